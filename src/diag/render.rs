@@ -1,0 +1,202 @@
+//! Rendering diagnostics: to text through miette's graphical handler, and to JSON lines.
+//!
+//! Labels that point into another source than the primary label are rendered
+//! as related reports, so a diagnostic can show spans in two files.
+
+use super::{Diagnostic, Severity};
+use crate::source::{SourceId, SourceMap, Span};
+use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceSpan};
+use serde::Serialize;
+use std::fmt;
+
+/// How to draw diagnostics as text.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderOptions {
+    pub color: bool,
+    pub width: usize,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions { color: false, width: 100 }
+    }
+}
+
+/// Renders one diagnostic as text (no trailing blank line).
+pub fn render(diagnostic: &Diagnostic, sources: &SourceMap, options: RenderOptions) -> String {
+    let theme = if options.color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
+    let handler = GraphicalReportHandler::new_themed(theme).with_width(options.width).with_links(false);
+    let report = Report::build(diagnostic, sources);
+    let mut out = String::new();
+    if handler.render_report(&mut out, &report).is_err() {
+        // Rendering into a String cannot fail on I/O; fall back to a plain line.
+        out = format!("{}[{}]: {}", severity_word(diagnostic.severity), diagnostic.code.as_str(), diagnostic.message);
+    }
+    out.trim_end().to_string()
+}
+
+/// Renders many diagnostics, separated by blank lines.
+pub fn render_all(diagnostics: &[Diagnostic], sources: &SourceMap, options: RenderOptions) -> String {
+    diagnostics.iter().map(|d| render(d, sources, options)).collect::<Vec<_>>().join("\n\n")
+}
+
+fn severity_word(severity: Severity) -> &'static str {
+    match severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    }
+}
+
+/// One diagnostic as a flat record for editors and CI (`fsac check --format json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct JsonDiagnostic {
+    pub file: Option<String>,
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    pub end_line: Option<usize>,
+    pub end_column: Option<usize>,
+    pub severity: Severity,
+    pub code: &'static str,
+    pub message: String,
+    pub help: Option<String>,
+}
+
+pub fn to_json(diagnostic: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
+    let mut res = JsonDiagnostic {
+        file: None,
+        line: None,
+        column: None,
+        end_line: None,
+        end_column: None,
+        severity: diagnostic.severity,
+        code: diagnostic.code.as_str(),
+        message: diagnostic.message.clone(),
+        help: diagnostic.help.clone(),
+    };
+    if let Some(span) = diagnostic.primary_span() {
+        if let Some(source) = sources.try_get(span.source) {
+            let (line, column) = source.line_col(span.start);
+            let (end_line, end_column) = source.line_col(span.end);
+            res.file = Some(source.name.clone());
+            res.line = Some(line);
+            res.column = Some(column);
+            res.end_line = Some(end_line);
+            res.end_column = Some(end_column);
+        }
+    }
+    res
+}
+
+/// A diagnostic bound to the text of one source, in the shape miette draws.
+#[derive(Debug)]
+struct Report {
+    message: String,
+    code: Option<String>,
+    severity: miette::Severity,
+    help: Option<String>,
+    source: Option<NamedSource<String>>,
+    labels: Vec<LabeledSpan>,
+    related: Vec<Report>,
+}
+
+impl Report {
+    fn build(diagnostic: &Diagnostic, sources: &SourceMap) -> Report {
+        let severity = match diagnostic.severity {
+            Severity::Error => miette::Severity::Error,
+            Severity::Warning => miette::Severity::Warning,
+        };
+        let home = diagnostic.primary_span().map(|s| s.source).filter(|id| sources.try_get(*id).is_some());
+        let mut help = diagnostic.help.clone();
+        for note in &diagnostic.notes {
+            help = Some(match help {
+                Some(h) => format!("{h}\nnote: {note}"),
+                None => format!("note: {note}"),
+            });
+        }
+        let mut res = Report {
+            message: diagnostic.message.clone(),
+            code: Some(diagnostic.code.as_str().to_string()),
+            severity,
+            help,
+            source: home.map(|id| named(sources, id)),
+            labels: Vec::new(),
+            related: Vec::new(),
+        };
+        for label in &diagnostic.labels {
+            if label.span.is_detached() || sources.try_get(label.span.source).is_none() {
+                continue;
+            }
+            if Some(label.span.source) == home {
+                res.labels.push(labeled(label.span, &label.message, label.primary));
+            } else {
+                res.related.push(Report {
+                    message: label.message.clone(),
+                    code: None,
+                    severity: miette::Severity::Advice,
+                    help: None,
+                    source: Some(named(sources, label.span.source)),
+                    labels: vec![labeled(label.span, &label.message, true)],
+                    related: Vec::new(),
+                });
+            }
+        }
+        res
+    }
+}
+
+fn named(sources: &SourceMap, id: SourceId) -> NamedSource<String> {
+    let source = sources.get(id);
+    NamedSource::new(source.name.clone(), source.text.clone())
+}
+
+fn labeled(span: Span, message: &str, primary: bool) -> LabeledSpan {
+    let text = if message.is_empty() { None } else { Some(message.to_string()) };
+    let span = SourceSpan::new((span.start as usize).into(), span.len());
+    if primary {
+        LabeledSpan::new_primary_with_span(text, span)
+    } else {
+        LabeledSpan::new_with_span(text, span)
+    }
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Report {}
+
+impl miette::Diagnostic for Report {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.code.as_ref().map(|c| Box::new(c) as Box<dyn fmt::Display>)
+    }
+
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(self.severity)
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        self.source.as_ref().map(|s| s as &dyn miette::SourceCode)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        if self.labels.is_empty() {
+            None
+        } else {
+            Some(Box::new(self.labels.iter().cloned()))
+        }
+    }
+
+    fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn miette::Diagnostic> + 'a>> {
+        if self.related.is_empty() {
+            None
+        } else {
+            Some(Box::new(self.related.iter().map(|r| r as &dyn miette::Diagnostic)))
+        }
+    }
+}
