@@ -7,8 +7,13 @@
 //! automata over it; `evolve` searches for automata; `export` writes them out
 //! (source, DOT, JSON). Only `cli` prints, touches files, or exits.
 
+pub mod check;
+pub mod cli;
 pub mod diag;
 pub mod evolve;
+pub mod export;
 pub mod fsa;
+pub mod rng;
+pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -1,1 +1,3 @@
 //! Evolutionary search over automata.
+
+pub mod settings;

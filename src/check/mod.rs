@@ -1,0 +1,1 @@
+//! Name resolution, types, the skill table, and lowering to IR.

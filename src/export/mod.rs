@@ -1,0 +1,1 @@
+//! Writers of automata: DOT, JSON, and others.

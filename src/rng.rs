@@ -1,0 +1,1 @@
+//! Random streams: every random draw comes from a stream derived from the run seed and a path.

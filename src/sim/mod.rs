@@ -1,0 +1,1 @@
+//! The interpreter of IR: world draws, skill bodies, rewards, builtins.
