@@ -1,0 +1,280 @@
+//! The IR: a checked program lowered for the interpreter, with every name resolved.
+//!
+//! Every value is a run of `f64`s of a width known at lowering time: `real`
+//! and `int` take one (ints are exact up to 2^53), `bool` one (0 or 1),
+//! `real[N]` N, a record the sum of its fields in declaration order. World
+//! fields, locals and skill parameters are offsets into flat `f64` buffers;
+//! slots and outcomes are indices. There are no names or maps in the hot path;
+//! spans are kept only for run-time fault messages.
+
+use crate::source::Span;
+use serde::Serialize;
+
+/// Index of a slot in `Program::slots`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct SlotId(pub u32);
+
+/// Index of a function in `Program::fns`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct FnId(pub u32);
+
+/// Index of a model in `Program::models`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct ModelId(pub u32);
+
+/// Index of an outcome name in `Program::outcomes` (names are shared by all skills).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct OutcomeId(pub u32);
+
+/// The lowered program: everything the interpreter and the executor need.
+#[derive(Clone, Debug)]
+pub struct Program {
+    pub world: World,
+    pub slots: Vec<Slot>,
+    pub fns: Vec<Function>,
+    pub skills: Vec<Skill>,
+    pub rewards: Vec<Reward>,
+    pub models: Vec<Model>,
+    /// Every outcome name used by any skill, plus `timeout` and `fault`, in first-seen order.
+    pub outcomes: Vec<String>,
+}
+
+/// One named piece of a flat buffer, for traces and for `fsac run`.
+#[derive(Clone, Debug, Serialize)]
+pub struct FieldLayout {
+    /// Dotted path for record members (`table.x`).
+    pub name: String,
+    /// The type as it would be written (`real`, `bool`, `real[3]`).
+    pub ty: String,
+    pub offset: u32,
+    pub width: u32,
+}
+
+/// The world: its flat layout and how a random one is drawn.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub name: String,
+    pub width: u32,
+    /// Scalar leaves of every field, in order (records flattened).
+    pub layout: Vec<FieldLayout>,
+    /// Draws the fields in declaration order (a sequence of `Stmt::Store` to
+    /// `Base::World`); may use locals.
+    pub init: Block,
+    pub n_locals: u32,
+    /// Each must be `bool`; a true one redraws the whole world.
+    pub rejects: Vec<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Slot {
+    pub name: String,
+    pub ty: String,
+    pub width: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct Function {
+    pub name: String,
+    /// Arguments are copied into locals `0..params_width` in order.
+    pub params_width: u32,
+    pub n_locals: u32,
+    pub body: Block,
+    pub span: Span,
+}
+
+/// How a skill parameter turns genes into the values its body reads.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum ParamKind {
+    /// `real in lo..hi` (len 1) or `real[len] in lo..hi`: value = lo + gene * (hi - lo).
+    Real { len: u32, lo: f64, hi: f64 },
+    /// The recurrent network of the paper; genes laid out as in
+    /// `original-system.md` §4: rows `inputs..n` of W row-major, then biases.
+    Ctrnn { inputs: u32, outputs: u32, hidden: u32, lo: f64, hi: f64 },
+}
+
+impl ParamKind {
+    pub fn n_genes(&self) -> usize {
+        match *self {
+            ParamKind::Real { len, .. } => len as usize,
+            ParamKind::Ctrnn { inputs, outputs, hidden, .. } => {
+                let n = (inputs + outputs + hidden) as usize;
+                (n - inputs as usize) * n + (outputs + hidden) as usize
+            }
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: String,
+    pub kind: ParamKind,
+    /// For `Real` kinds: offset of its values in the state's mapped parameter buffer.
+    pub offset: u32,
+}
+
+#[derive(Clone, Debug)]
+pub enum SkillImpl {
+    /// A body to interpret.
+    Body(Block),
+    /// A nested automaton, by index into whatever list the program keeps of them.
+    Automaton(u32),
+}
+
+#[derive(Clone, Debug)]
+pub struct Skill {
+    pub name: String,
+    pub params: Vec<Param>,
+    /// Wired outcomes in declaration order; the k-th is `Fsa` state `next[k]`.
+    pub wired: Vec<OutcomeId>,
+    pub exits: Vec<OutcomeId>,
+    pub reads: Vec<SlotId>,
+    pub writes: Vec<SlotId>,
+    pub n_locals: u32,
+    pub body: SkillImpl,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Reward {
+    pub name: String,
+    pub n_locals: u32,
+    /// Evaluated once per trial on the final world; must be `real`.
+    pub body: Expr,
+    pub span: Span,
+}
+
+/// A trained model (trained when the program is prepared, from its source data).
+#[derive(Clone, Debug)]
+pub enum Model {
+    Rbf(crate::check::rbf::RbfClassifier),
+}
+
+/// Where a load or store starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Base {
+    World,
+    Local,
+    /// The running state's mapped parameter values (read only).
+    Param,
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    /// Number of `f64`s the value takes.
+    pub width: u32,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    /// A literal, folded constant, or `const` item.
+    Const(Vec<f64>),
+    /// `width` values from `base` at `offset`.
+    Load { base: Base, offset: u32 },
+    /// Concatenation: vector literals and record constructors.
+    Pack(Vec<Expr>),
+    /// `width` values at a fixed `offset` inside `expr` (field access, constant index).
+    Extract { expr: Box<Expr>, offset: u32 },
+    /// One element of a vector at a computed index; out of range is a fault.
+    Index { expr: Box<Expr>, index: Box<Expr> },
+    Unary { op: UnOp, expr: Box<Expr> },
+    /// Scalar operators; `And`/`Or` short-circuit. `Eq`/`Ne` compare all values.
+    Binary { op: BinOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Call { func: FnId, args: Vec<Expr> },
+    Builtin { func: Builtin, args: Vec<Expr> },
+    /// `brain.settle(input, steps: n)` on the running state's parameter `param` (a ctrnn).
+    Settle { param: u32, input: Box<Expr>, steps: Box<Expr> },
+    /// `model.classify(input)`: the class index as a real.
+    Classify { model: ModelId, input: Box<Expr> },
+    /// `slot ?? default`
+    Coalesce { slot: SlotId, default: Box<Expr> },
+    If { cond: Box<Expr>, then_block: Block, else_block: Option<Block> },
+    Block(Block),
+    /// An outcome as a value (skill bodies return them; rewards compare with them).
+    Outcome(OutcomeId),
+    /// In a reward: the outcome the trial ended with (an exit, `timeout` or `fault`).
+    Ending,
+    /// In a reward: skill executions in the trial.
+    Transitions,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    /// Real division.
+    Div,
+    /// Integer division, truncating; division by zero is a fault.
+    IntDiv,
+    /// Remainder with the sign of the dividend (as Rust's `%`).
+    Rem,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    And,
+    Or,
+}
+
+/// Natively implemented functions. Random draws take the trial's stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+pub enum Builtin {
+    Sqrt,
+    Abs,
+    Sin,
+    Cos,
+    Tan,
+    Atan2,
+    Exp,
+    Ln,
+    Pow,
+    Hypot,
+    Min,
+    Max,
+    Clamp,
+    Floor,
+    Ceil,
+    /// `uniform(lo, hi)` = `rng::uniform`.
+    Uniform,
+    /// `normal(mean, sd)`.
+    Normal,
+    /// `random_unit(n)`: n draws in [0, 1); `n` must be a constant (the width).
+    RandomUnit,
+    /// `chance(p)`: true with probability p.
+    Chance,
+}
+
+#[derive(Clone, Debug)]
+pub struct Block {
+    pub stmts: Vec<Stmt>,
+    pub tail: Option<Box<Expr>>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum Stmt {
+    /// Store `value` into locals at `offset`.
+    Let { offset: u32, value: Expr },
+    /// `let x = slot else { ... }`: copy the slot into locals at `offset`, or
+    /// run `else_block` (which always returns) when the slot is empty.
+    LetElse { offset: u32, slot: SlotId, else_block: Block },
+    /// Store into a world field or local; `index` selects one element of a vector
+    /// (relative to `offset`, bounds-checked against `len`).
+    Store { base: Base, offset: u32, index: Option<(Expr, u32)>, value: Expr, span: Span },
+    /// Write a whole slot (it becomes set).
+    WriteSlot { slot: SlotId, value: Expr },
+    /// In skills the value is an outcome; in functions, the result.
+    Return(Expr),
+    Expr(Expr),
+}
