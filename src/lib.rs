@@ -16,4 +16,5 @@ pub mod fsa;
 pub mod rng;
 pub mod sim;
 pub mod source;
+pub mod stdlib;
 pub mod syntax;

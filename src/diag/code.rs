@@ -60,18 +60,70 @@ codes! {
     CyclicUse = "E0104", Error, "files that `use` each other in a cycle";
     RecursiveFn = "E0105", Error, "a function that calls itself, directly or not";
     UnknownImport = "E0106", Error, "a `use` that names an item its file does not define";
+    NoWorld = "E0107", Error, "a world field used where no world is in scope";
+    SeveralWorlds = "E0108", Error, "a world field used where several worlds are in scope";
+    FieldNotYetDrawn = "E0109", Error, "a world initialiser that uses a field drawn after it";
+    ExitOutsideReward = "E0110", Error, "`exit` used outside a reward";
+    WrongKindOfItem = "E0111", Error, "a name that refers to the wrong kind of item";
 
     // ---- E02xx: types (owned by src/check) ----
     TypeMismatch = "E0201", Error, "a value of the wrong type";
+    WrongArgCount = "E0202", Error, "a call with too many or too few arguments";
+    UnknownArgName = "E0203", Error, "a named argument the callee does not have";
+    MissingArg = "E0204", Error, "a call that leaves a parameter without a value";
+    DuplicateArg = "E0205", Error, "a call that gives a parameter two values";
+    PositionalAfterNamed = "E0206", Error, "a positional argument after a named one";
+    NotIndexable = "E0207", Error, "indexing a value that is not a vector";
+    IndexOutOfBounds = "E0208", Error, "a constant index outside the vector";
+    NotARecord = "E0209", Error, "field access on a value that is not a record";
+    UnknownField = "E0210", Error, "a record field that does not exist";
+    EmptyVector = "E0211", Error, "a vector type or literal of length zero";
+    NotConstant = "E0212", Error, "a value that must be known before the run but is not";
+    UnknownMethod = "E0213", Error, "a method that the value does not have";
+    RecursiveType = "E0214", Error, "a record type that contains itself";
+    NotAssignable = "E0215", Error, "an assignment to something that cannot be assigned";
+    IncompatibleBranches = "E0216", Error, "`if` and `else` branches of different types";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
+    WorldAssignOutsideSkill = "E0302", Error, "a world field assigned outside a skill body";
+    SlotNotWritten = "E0303", Error, "a slot assigned by a skill that does not declare it in `writes`";
+    SlotNotRead = "E0304", Error, "a slot read by a skill that does not declare it in `reads`";
+    UncheckedSlotRead = "E0305", Error, "a slot read without handling the empty case";
+    LetElseFallsThrough = "E0306", Error, "a `let ... else` block that does not end in `return`";
+    MissingOutcome = "E0307", Error, "a skill body that can end without an outcome";
+    NotAnOutcome = "E0308", Error, "a skill body that returns something other than an outcome";
+    ForeignOutcome = "E0309", Error, "an outcome that the skill does not declare";
+    DuplicateOutcome = "E0310", Error, "an outcome declared twice";
+    UnknownParamKind = "E0311", Error, "a skill parameter of a kind fsac does not know";
+    BadCtrnn = "E0312", Error, "a `ctrnn` parameter with missing, unknown or invalid arguments";
+    SettleWidth = "E0313", Error, "a `settle` input whose width is not the network's input count";
+    ReturnOutsideBody = "E0314", Error, "`return` where there is nothing to return from";
+    WorldMismatch = "E0315", Error, "a skill or reward acting on another world than the program's";
+    NotASlot = "E0316", Error, "`reads` or `writes` naming something that is not a slot";
 
     // ---- E04xx: automata (owned by src/check) ----
     MissingTransition = "E0401", Error, "a wired outcome of a state with no transition";
+    DuplicateTransition = "E0402", Error, "a wired outcome of a state with two transitions";
+    UnknownTransitionOutcome = "E0403", Error, "a transition on an outcome the state's skill does not wire";
+    UnknownState = "E0404", Error, "a transition or `start` naming a state that does not exist";
+    UnknownExit = "E0405", Error, "`-> exit` naming an outcome the automaton does not declare";
+    UndeclaredSkillExit = "E0406", Error, "a skill exit that the automaton does not declare";
+    GeneCount = "E0407", Error, "a gene list of the wrong length";
+    GeneOutOfRange = "E0408", Error, "a gene outside [0, 1]";
+    NotAGeneList = "E0409", Error, "a state argument that is not a list of numbers";
+    MissingGenes = "E0410", Error, "a state that gives no genes for a parameter";
+    UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";
+    BadLimit = "E0412", Error, "a transition limit below 1";
+    NotASkill = "E0413", Error, "a state whose skill is not a skill";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
+    SettingKindMismatch = "E0502", Error, "an `evolve` setting with a value of the wrong kind";
+    SettingOutOfBounds = "E0503", Error, "an `evolve` setting outside its allowed range";
+    DuplicateSetting = "E0504", Error, "an `evolve` setting given twice";
+    MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
+    BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

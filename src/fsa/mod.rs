@@ -1,5 +1,6 @@
 //! Automata: the model, its executor, and conversion to and from the syntax tree.
 
+pub mod from_syntax;
 pub mod model;
 
 pub use model::{Fsa, SkillId, State, Target};

@@ -1,0 +1,276 @@
+//! `evolve` items: the world, skills and reward of a search, and its settings
+//! checked against `evolve::settings::SETTINGS`.
+
+use super::resolve::Checker;
+use super::suggest;
+use super::CheckedEvolve;
+use crate::diag::{Code, Diagnostic};
+use crate::evolve::settings::{setting_info, SettingKind, SettingValue, SETTINGS};
+use crate::fsa::SkillId;
+use crate::syntax::ast::{self, ExprKind, UnaryOp};
+use std::collections::{BTreeMap, HashMap};
+
+/// The keys the checker handles itself, before the table's.
+const ITEM_KEYS: [&str; 3] = ["world", "skills", "reward"];
+
+/// A number as written, with its sign: `(text, value)`.
+fn number(e: &ast::Expr) -> Option<(String, f64)> {
+    match &e.kind {
+        ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| (n.text.clone(), v)),
+        ExprKind::Unary {
+            op: UnaryOp::Neg,
+            expr,
+        } => number(expr).map(|(t, v)| (format!("-{t}"), -v)),
+        ExprKind::Paren(inner) => number(inner),
+        _ => None,
+    }
+}
+
+impl Checker<'_> {
+    pub(super) fn check_evolves(
+        &mut self,
+        index: &HashMap<super::ItemRef, SkillId>,
+    ) -> Vec<CheckedEvolve> {
+        let mut out = Vec::new();
+        for (_, item) in self.items_of(0) {
+            if let ast::Item::Evolve(e) = item {
+                out.push(self.check_evolve(e, index));
+            }
+        }
+        out
+    }
+
+    fn check_evolve(
+        &mut self,
+        e: &ast::EvolveItem,
+        index: &HashMap<super::ItemRef, SkillId>,
+    ) -> CheckedEvolve {
+        let mut res = CheckedEvolve {
+            name: e.name.name.clone(),
+            world: None,
+            skills: Vec::new(),
+            reward: None,
+            settings: BTreeMap::new(),
+            span: e.span,
+        };
+        let mut seen: HashMap<&str, &ast::Setting> = HashMap::new();
+        for s in &e.settings {
+            let key = s.key.name.as_str();
+            if let Some(prev) = seen.get(key) {
+                let d = Diagnostic::new(
+                    Code::DuplicateSetting,
+                    format!("setting `{key}` is given twice"),
+                )
+                .at(s.key.span, "given again here")
+                .with_label(prev.key.span, "first given here")
+                .with_help("keep one of them");
+                self.report(d);
+                continue;
+            }
+            seen.insert(key, s);
+            match key {
+                "world" | "reward" => {
+                    let Some(name) = self.single_name(s) else {
+                        continue;
+                    };
+                    if key == "world" {
+                        if let Some(r) =
+                            self.expect_item(0, name, "world", |i| matches!(i, ast::Item::World(_)))
+                        {
+                            res.world = Some(name.name.clone());
+                            if self.program_world.is_some_and(|p| p != r) {
+                                let d = Diagnostic::new(Code::WorldMismatch, format!("this search runs on world `{}`, but the program runs on another", name.name))
+                                    .at(name.span, "a second world")
+                                    .with_help("search every `evolve` item of a file in the same world");
+                                self.report(d);
+                            }
+                        }
+                    } else if let Some(r) =
+                        self.expect_item(0, name, "reward", |i| matches!(i, ast::Item::Reward(_)))
+                    {
+                        res.reward = self.reward_ids.get(&r).copied();
+                    }
+                }
+                "skills" => {
+                    for v in &s.values {
+                        let ExprKind::Name(n) = &v.kind else {
+                            let d = Diagnostic::new(
+                                Code::SettingKindMismatch,
+                                "`skills` lists skill names",
+                            )
+                            .at(v.span, "not a skill name");
+                            self.report(d);
+                            continue;
+                        };
+                        let want =
+                            |i: &ast::Item| matches!(i, ast::Item::Skill(_) | ast::Item::Fsa(_));
+                        let Some(r) = self.expect_item(0, n, "skill", want) else {
+                            continue;
+                        };
+                        match index.get(&r) {
+                            Some(id) if res.skills.contains(id) => {
+                                let d = Diagnostic::new(
+                                    Code::DuplicateSetting,
+                                    format!("skill `{}` is listed twice", n.name),
+                                )
+                                .at(n.span, "listed again here");
+                                self.report(d);
+                            }
+                            Some(id) => res.skills.push(*id),
+                            None => {}
+                        }
+                    }
+                }
+                _ => {
+                    if let Some(v) = self.setting_value(s) {
+                        res.settings.insert(key.to_string(), v);
+                    }
+                }
+            }
+        }
+        if res.world.is_none() && !seen.contains_key("world") {
+            match self.program_world {
+                Some(r) => res.world = self.worlds.get(&r).map(|w| w.name.clone()),
+                None => self.missing(e, "world", "world: Room"),
+            }
+        }
+        if !seen.contains_key("skills") {
+            self.missing(e, "skills", "skills: NeuralNetwork, RobotMove");
+        }
+        if !seen.contains_key("reward") {
+            self.missing(e, "reward", "reward: found");
+        }
+        res
+    }
+
+    fn missing(&mut self, e: &ast::EvolveItem, key: &str, example: &str) {
+        let d = Diagnostic::new(
+            Code::MissingSetting,
+            format!("`evolve {}` does not say which {key} to use", e.name.name),
+        )
+        .at(e.name.span, format!("no `{key}` setting"))
+        .with_help(format!("add a line such as `{example}`"));
+        self.report(d);
+    }
+
+    fn single_name<'a>(&mut self, s: &'a ast::Setting) -> Option<&'a ast::Ident> {
+        match s.values.as_slice() {
+            [v] => match &v.kind {
+                ExprKind::Name(n) => Some(n),
+                _ => {
+                    let d = Diagnostic::new(
+                        Code::SettingKindMismatch,
+                        format!("`{}` takes a name", s.key.name),
+                    )
+                    .at(v.span, "not a name");
+                    self.report(d);
+                    None
+                }
+            },
+            _ => {
+                let d = Diagnostic::new(
+                    Code::SettingKindMismatch,
+                    format!("`{}` takes one value, found {}", s.key.name, s.values.len()),
+                )
+                .at(s.span, "expected one name");
+                self.report(d);
+                None
+            }
+        }
+    }
+
+    fn setting_value(&mut self, s: &ast::Setting) -> Option<SettingValue> {
+        let key = s.key.name.as_str();
+        let Some(info) = setting_info(key) else {
+            let candidates = ITEM_KEYS
+                .iter()
+                .copied()
+                .chain(SETTINGS.iter().map(|s| s.key));
+            let mut d = Diagnostic::new(Code::UnknownSetting, format!("unknown setting `{key}`"))
+                .at(s.key.span, "not a setting");
+            d = match suggest::did_you_mean(key, candidates) {
+                Some(h) => d.with_help(h),
+                None => d.with_note("`fsac check --explain E0501` lists the settings"),
+            };
+            self.report(d);
+            return None;
+        };
+        let [v] = s.values.as_slice() else {
+            let d = Diagnostic::new(
+                Code::SettingKindMismatch,
+                format!("`{key}` takes one value, found {}", s.values.len()),
+            )
+            .at(s.span, "expected one value");
+            self.report(d);
+            return None;
+        };
+        let mismatch = |this: &mut Self, want: &str| {
+            let d = Diagnostic::new(Code::SettingKindMismatch, format!("`{key}` takes {want}"))
+                .at(v.span, format!("expected {want}"))
+                .with_help(format!("the default is `{key}: {}`", info.default));
+            this.report(d);
+            None
+        };
+        let out_of_bounds = |this: &mut Self, text: &str, lo: String, hi: String| {
+            let d = Diagnostic::new(
+                Code::SettingOutOfBounds,
+                format!("`{key}` must be from {lo} to {hi}, found {text}"),
+            )
+            .at(v.span, "out of bounds")
+            .with_help(format!("the default is `{key}: {}`", info.default));
+            this.report(d);
+            None
+        };
+        match info.kind {
+            SettingKind::Int { min, max } => {
+                let Some((text, _)) = number(v).filter(|(t, _)| !t.contains(['.', 'e', 'E']))
+                else {
+                    return mismatch(self, "a whole number");
+                };
+                match text.parse::<i64>() {
+                    Ok(n) if (min..=max).contains(&n) => Some(SettingValue::Int(n)),
+                    _ => out_of_bounds(self, &text, min.to_string(), max.to_string()),
+                }
+            }
+            SettingKind::Real { min, max } => {
+                let Some((text, x)) = number(v) else {
+                    return mismatch(self, "a number");
+                };
+                if (min..=max).contains(&x) {
+                    Some(SettingValue::Real(x))
+                } else {
+                    out_of_bounds(self, &text, min.to_string(), max.to_string())
+                }
+            }
+            SettingKind::Bool => match v.kind {
+                ExprKind::Bool(b) => Some(SettingValue::Bool(b)),
+                _ => mismatch(self, "`true` or `false`"),
+            },
+            SettingKind::Choice(choices) => {
+                let list = choices
+                    .iter()
+                    .map(|c| format!("`{c}`"))
+                    .collect::<Vec<_>>()
+                    .join(" or ");
+                match &v.kind {
+                    ExprKind::Name(n) if choices.contains(&n.name.as_str()) => {
+                        Some(SettingValue::Choice(n.name.clone()))
+                    }
+                    ExprKind::Name(n) => {
+                        let mut d = Diagnostic::new(
+                            Code::SettingKindMismatch,
+                            format!("`{key}` is {list}, found `{}`", n.name),
+                        )
+                        .at(n.span, "not a choice");
+                        if let Some(h) = suggest::did_you_mean(&n.name, choices.iter().copied()) {
+                            d = d.with_help(h);
+                        }
+                        self.report(d);
+                        None
+                    }
+                    _ => mismatch(self, &list),
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! The skill table: what the checker understood of every skill in scope, for
+//! people (`fsac check --table`) and for every later phase (JSON via serde).
+
+use crate::check::ir::ParamKind;
+use serde::Serialize;
+
+/// Where a skill's behaviour comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Origin {
+    /// A skill with a body in some `.fsa` file.
+    Body,
+    /// A skill declared without a body, implemented natively.
+    Builtin,
+    /// An `fsa` item used as a skill.
+    Automaton,
+}
+
+impl Origin {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Origin::Body => "body",
+            Origin::Builtin => "builtin",
+            Origin::Automaton => "automaton",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParamRow {
+    pub name: String,
+    /// The type as written (`real in 0.1..1`, `ctrnn(inputs: 3, ...)`).
+    pub ty: String,
+    pub genes: usize,
+    pub kind: ParamKind,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SlotRow {
+    pub name: String,
+    pub ty: String,
+}
+
+/// One skill: its row index is its `SkillId`, the same index as in `Program::skills`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SkillRow {
+    pub name: String,
+    pub origin: Origin,
+    /// Wired outcomes in declaration order (`Fsa` state `next[k]` follows it).
+    pub wired: Vec<String>,
+    pub exits: Vec<String>,
+    pub params: Vec<ParamRow>,
+    /// Total genes of a state running this skill (sum over `params`).
+    pub genes: usize,
+    pub reads: Vec<SlotRow>,
+    pub writes: Vec<SlotRow>,
+    /// The source file that declares it.
+    pub file: String,
+    pub doc: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SkillTable {
+    pub skills: Vec<SkillRow>,
+}
+
+impl SkillTable {
+    pub fn find(&self, name: &str) -> Option<(crate::fsa::SkillId, &SkillRow)> {
+        self.skills
+            .iter()
+            .enumerate()
+            .find(|(_, r)| r.name == name)
+            .map(|(i, r)| (crate::fsa::SkillId(i as u32), r))
+    }
+}
+
+fn slots(list: &[SlotRow]) -> String {
+    if list.is_empty() {
+        "-".into()
+    } else {
+        list.iter()
+            .map(|s| format!("{}: {}", s.name, s.ty))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// The table as aligned text, one row per skill, with a docs line under documented skills.
+pub fn render_table(table: &SkillTable) -> String {
+    let header = [
+        "skill",
+        "origin",
+        "outcomes",
+        "genes",
+        "parameters",
+        "reads",
+        "writes",
+    ]
+    .map(String::from);
+    let mut rows: Vec<[String; 7]> = vec![header];
+    for s in &table.skills {
+        let outcomes = s
+            .wired
+            .iter()
+            .cloned()
+            .chain(s.exits.iter().map(|e| format!("exit {e}")))
+            .collect::<Vec<_>>()
+            .join(" | ");
+        let params = if s.params.is_empty() {
+            "-".into()
+        } else {
+            s.params
+                .iter()
+                .map(|p| format!("{}: {} ({} genes)", p.name, p.ty, p.genes))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        rows.push([
+            s.name.clone(),
+            s.origin.as_str().into(),
+            outcomes,
+            s.genes.to_string(),
+            params,
+            slots(&s.reads),
+            slots(&s.writes),
+        ]);
+    }
+    let mut widths = [0usize; 7];
+    for r in &rows {
+        for (w, c) in widths.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        let line: Vec<String> = r
+            .iter()
+            .zip(widths)
+            .map(|(c, w)| format!("{c:<w$}"))
+            .collect();
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+        if i > 0 {
+            if let Some(doc) = &table.skills[i - 1].doc {
+                for l in doc.lines() {
+                    out.push_str(format!("    /// {l}").trim_end());
+                    out.push('\n');
+                }
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,90 @@
+//! The checker's types: what a value is, how wide it is in the IR, how it is written.
+
+/// Index of a record type in the checker's record list.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct RecordId(pub u32);
+
+/// The type of a value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ty {
+    Real,
+    Int,
+    Bool,
+    Vector(u32),
+    Record(RecordId),
+    Outcome,
+    Str,
+    /// What a block without a value has (an `if` without `else`, a statement).
+    Unit,
+    /// A block that always returns: it fits any expected type.
+    Never,
+    /// Something already reported; fits everything so one mistake gives one error.
+    Error,
+}
+
+/// A record type: fields in declaration order, flattened in that order.
+#[derive(Clone, Debug)]
+pub struct Record {
+    pub name: String,
+    pub fields: Vec<(String, Ty)>,
+    pub width: u32,
+}
+
+impl Ty {
+    pub fn is_numeric(&self) -> bool {
+        matches!(self, Ty::Real | Ty::Int)
+    }
+
+    /// True for types that do not deserve a further error (already reported or unreachable).
+    pub fn is_quiet(&self) -> bool {
+        matches!(self, Ty::Error | Ty::Never)
+    }
+
+    /// Number of `f64`s a value of this type takes.
+    pub fn width(&self, records: &[Record]) -> u32 {
+        match self {
+            Ty::Real | Ty::Int | Ty::Bool | Ty::Outcome => 1,
+            Ty::Vector(n) => *n,
+            Ty::Record(r) => records.get(r.0 as usize).map_or(0, |r| r.width),
+            Ty::Str | Ty::Unit | Ty::Never | Ty::Error => 0,
+        }
+    }
+
+    /// The type as a user would write it.
+    pub fn name(&self, records: &[Record]) -> String {
+        match self {
+            Ty::Real => "real".into(),
+            Ty::Int => "int".into(),
+            Ty::Bool => "bool".into(),
+            Ty::Vector(n) => format!("real[{n}]"),
+            Ty::Record(r) => records
+                .get(r.0 as usize)
+                .map_or_else(|| "?".into(), |r| r.name.clone()),
+            Ty::Outcome => "outcome".into(),
+            Ty::Str => "string".into(),
+            Ty::Unit => "()".into(),
+            Ty::Never => "!".into(),
+            Ty::Error => "{unknown}".into(),
+        }
+    }
+
+    /// Whether a value of type `found` may be used where `self` is expected
+    /// (`int` converts to `real`; quiet types fit anything).
+    pub fn accepts(&self, found: &Ty) -> bool {
+        self == found
+            || found.is_quiet()
+            || self.is_quiet()
+            || (*self == Ty::Real && *found == Ty::Int)
+    }
+
+    /// The common type of two branches, if any.
+    pub fn join(&self, other: &Ty) -> Option<Ty> {
+        match (self, other) {
+            (Ty::Never, t) | (t, Ty::Never) => Some(t.clone()),
+            (Ty::Error, _) | (_, Ty::Error) => Some(Ty::Error),
+            (Ty::Int, Ty::Real) | (Ty::Real, Ty::Int) => Some(Ty::Real),
+            (a, b) if a == b => Some(a.clone()),
+            _ => None,
+        }
+    }
+}
