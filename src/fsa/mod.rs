@@ -3,3 +3,4 @@
 pub mod model;
 
 pub use model::{Fsa, SkillId, State, Target};
+pub mod emit;
