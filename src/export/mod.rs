@@ -1,1 +1,2 @@
 //! Writers of automata: DOT, JSON, and others.
+pub mod dot;

@@ -20,6 +20,8 @@ pub struct SkillShape {
     pub params: Vec<(String, usize)>,
     /// Wired outcome names in declaration order (`Fsa` `next[k]`).
     pub wired: Vec<String>,
+    /// Exit outcome names: each ends the automaton with the exit of the same name.
+    pub exits: Vec<String>,
 }
 
 /// One `use` line: a module path (`pr2.skills`) and the names it imports.
