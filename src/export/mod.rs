@@ -1,2 +1,3 @@
 //! Writers of automata: DOT, JSON, and others.
 pub mod dot;
+pub mod plot;
