@@ -9,10 +9,12 @@
 
 pub mod check;
 pub mod cli;
+pub mod datagen;
 pub mod diag;
 pub mod evolve;
 pub mod export;
 pub mod fsa;
+pub mod rbf;
 pub mod rng;
 pub mod sim;
 pub mod source;
