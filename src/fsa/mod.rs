@@ -4,3 +4,4 @@ pub mod from_syntax;
 pub mod model;
 
 pub use model::{Fsa, SkillId, State, Target};
+pub mod emit;
