@@ -2,7 +2,7 @@
 
 /// Every embedded module: (module name, source text). The source name of
 /// module `geometry` is `std/geometry.fsa`.
-const MODULES: &[(&str, &str)] = &[];
+const MODULES: &[(&str, &str)] = &[("geometry", include_str!("../stdlib/geometry.fsa"))];
 
 /// The text of `std.NAME`, if there is such a module.
 pub fn module(name: &str) -> Option<&'static str> {
