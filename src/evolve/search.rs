@@ -1,0 +1,661 @@
+//! The generational loop: selection, elitism, parallel evaluation on common random numbers, statistics, checkpoints.
+//!
+//! Randomness: generation 0's genome `i` comes from `stream(seed, [INIT, i])`;
+//! the pair `p` bred for generation `g` from `stream(seed, [BREED, g, p])`
+//! (selection, crossover and mutation of that pair); trial `t` of generation
+//! `g` from `stream(seed, [TRIAL, g, t])`, the same for every individual
+//! (common random numbers; without them `[TRIAL, g, i, t]`). So a run is a
+//! pure function of its settings and problem, whatever the thread count, and
+//! a checkpoint (the population after a generation) resumes to the same end.
+
+use crate::evolve::genome::{Genome, Shape};
+use crate::evolve::operators;
+use crate::evolve::problem::{Ending, Problem, SkillSig};
+use crate::evolve::settings::{ElitismMode, Selection, Settings};
+use crate::fsa::Fsa;
+use crate::rng::{self, Rng};
+use rand::Rng as _;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// First path entries of the search's random streams.
+pub mod tag {
+    /// Generation-0 genomes: `[INIT, individual]`.
+    pub const INIT: u64 = 1;
+    /// Breeding: `[BREED, generation, pair]`.
+    pub const BREED: u64 = 2;
+    /// Training trials: `[TRIAL, generation, trial]` (or `[TRIAL, generation, individual, trial]`).
+    pub const TRIAL: u64 = 3;
+    /// The final re-test of candidates: `[VALIDATE, trial]`.
+    pub const VALIDATE: u64 = 4;
+    /// Held-out tests (`fsac eval`, research): `[TEST, trial]`; never used by the search.
+    pub const TEST: u64 = 5;
+}
+
+/// Version of the checkpoint format.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
+/// A genome and its score in the generation it was last evaluated in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Individual {
+    pub genome: Genome,
+    /// Mean reward over the generation's trials.
+    pub fitness: f64,
+}
+
+/// One line of the run's history (JSON lines or CSV).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationStats {
+    pub generation: u64,
+    pub best: f64,
+    pub mean: f64,
+    pub worst: f64,
+    /// States of the best individual.
+    pub best_states: usize,
+    pub mean_states: f64,
+    /// Trials played so far in the run (all generations).
+    pub evaluations: u64,
+    /// Wall time of the run so far, in seconds (the only field that varies between equal runs).
+    pub elapsed: f64,
+}
+
+/// Everything needed to continue a run: what a checkpoint holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    pub format: u32,
+    pub settings: Settings,
+    /// The skill table the run was started with; resuming against another is refused.
+    pub skills: Vec<SkillSig>,
+    pub exits: Vec<String>,
+    /// The generation `population` belongs to (evaluated).
+    pub generation: u64,
+    /// Empty until generation 0 has been evaluated.
+    pub population: Vec<Individual>,
+    pub history: Vec<GenerationStats>,
+    pub evaluations: u64,
+    pub elapsed: f64,
+    /// The best of each of the last `final_candidates` generations, oldest first.
+    pub recent_best: VecDeque<Individual>,
+}
+
+/// How an automaton did over a set of trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    pub trials: usize,
+    /// Mean reward, summed in trial order.
+    pub mean: f64,
+    /// Trials that ended in each exit, by index into `Problem::exits`.
+    pub exits: Vec<usize>,
+    pub timeouts: usize,
+    pub faults: usize,
+    pub mean_transitions: f64,
+}
+
+/// The outcome of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub best: Genome,
+    /// Its score in the last generation it was evaluated in.
+    pub fitness: f64,
+    /// Its score in the final re-test (`final_candidates > 0`).
+    pub validation: Option<f64>,
+    /// Candidates re-tested at the end.
+    pub candidates: usize,
+    pub generation: u64,
+    /// The run ended at the stop flag before `generations`.
+    pub stopped: bool,
+}
+
+/// Pyevolve `LinearScaling` (c = 1.2) of raw scores, exactly as the original
+/// computes it, including its condition `min > c·avg − max/c − 1`.
+pub fn linear_scaling(raw: &[f64]) -> Vec<f64> {
+    const C: f64 = 1.2;
+    if raw.is_empty() {
+        return Vec::new();
+    }
+    let max = raw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = raw.iter().copied().fold(f64::INFINITY, f64::min);
+    let avg = raw.iter().sum::<f64>() / raw.len() as f64;
+    let (a, b) = if avg == max {
+        (1.0, 0.0)
+    } else if min > C * avg - max / C - 1.0 {
+        let delta = max - avg;
+        ((C - 1.0) * avg / delta, avg * (max - C * avg) / delta)
+    } else {
+        let delta = avg - min;
+        (avg / delta, -min * avg / delta)
+    };
+    raw.iter().map(|&f| (f * a + b).max(0.0)).collect()
+}
+
+/// Parent selection over one generation, built once per generation.
+enum Selector {
+    /// Individuals by scaled fitness, descending, with normalised cumulative sums.
+    Roulette { order: Vec<usize>, cumulative: Vec<f64> },
+    Tournament { fitness: Vec<f64>, size: usize },
+}
+
+impl Selector {
+    fn new(pop: &[Individual], s: &Settings) -> Selector {
+        let raw: Vec<f64> = pop.iter().map(|i| i.fitness).collect();
+        match s.selection {
+            Selection::Tournament => Selector::Tournament {
+                fitness: raw,
+                size: s.tournament_size.max(1),
+            },
+            Selection::Roulette => {
+                let scaled = linear_scaling(&raw);
+                let mut order: Vec<usize> = (0..pop.len()).collect();
+                order.sort_by(|&a, &b| scaled[b].total_cmp(&scaled[a]));
+                let max = scaled.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let min = scaled.iter().copied().fold(f64::INFINITY, f64::min);
+                let n = order.len();
+                let mut cumulative = Vec::with_capacity(n);
+                let mut total = 0.0;
+                for &i in &order {
+                    total += scaled[i];
+                    cumulative.push(total);
+                }
+                if max == min || total <= 0.0 {
+                    // Pyevolve: a flat population gives a uniform wheel.
+                    cumulative = (0..n).map(|i| (i + 1) as f64 / n as f64).collect();
+                } else {
+                    for c in &mut cumulative {
+                        *c /= total;
+                    }
+                }
+                Selector::Roulette { order, cumulative }
+            }
+        }
+    }
+
+    fn select(&self, rng: &mut Rng) -> usize {
+        match self {
+            Selector::Roulette { order, cumulative } => {
+                // Pyevolve: the first slot whose cumulative sum exceeds the cutoff.
+                let cutoff = rng.random::<f64>();
+                let slot = cumulative.partition_point(|&c| c <= cutoff);
+                order[slot.min(order.len() - 1)]
+            }
+            Selector::Tournament { fitness, size } => {
+                let mut best = rng.random_range(0..fitness.len());
+                for _ in 1..*size {
+                    let c = rng.random_range(0..fitness.len());
+                    if fitness[c] > fitness[best] {
+                        best = c;
+                    }
+                }
+                best
+            }
+        }
+    }
+}
+
+/// Indices by fitness, best first; ties keep the lower index first.
+fn ranking(pop: &[Individual]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..pop.len()).collect();
+    order.sort_by(|&a, &b| pop[b].fitness.total_cmp(&pop[a].fitness));
+    order
+}
+
+fn trial_rng(s: &Settings, generation: u64, individual: usize, trial: usize) -> Rng {
+    if s.common_random_numbers {
+        rng::stream(s.seed, &[tag::TRIAL, generation, trial as u64])
+    } else {
+        rng::stream(
+            s.seed,
+            &[tag::TRIAL, generation, individual as u64, trial as u64],
+        )
+    }
+}
+
+/// Mean reward of `fsa` over trials `0..trials` with streams `stream(seed, path ++ [t])`.
+/// Trials run in parallel; the sum is taken in trial order.
+pub fn evaluate<P: Problem>(
+    problem: &P,
+    fsa: &Fsa,
+    seed: u64,
+    path: &[u64],
+    trials: usize,
+) -> Evaluation {
+    let prepared = problem.prepare(fsa);
+    let outcomes: Vec<_> = (0..trials)
+        .into_par_iter()
+        .map(|t| {
+            let mut p = path.to_vec();
+            p.push(t as u64);
+            let mut r = rng::stream(seed, &p);
+            problem.trial(&prepared, &mut r)
+        })
+        .collect();
+    let mut ev = Evaluation {
+        trials,
+        mean: 0.0,
+        exits: vec![0; problem.exits().len()],
+        timeouts: 0,
+        faults: 0,
+        mean_transitions: 0.0,
+    };
+    let mut sum = 0.0;
+    let mut transitions = 0u64;
+    for o in &outcomes {
+        sum += o.reward;
+        transitions += u64::from(o.transitions);
+        match o.ending {
+            Ending::Exit(i) => {
+                if let Some(c) = ev.exits.get_mut(i as usize) {
+                    *c += 1;
+                }
+            }
+            Ending::Timeout => ev.timeouts += 1,
+            Ending::Fault => ev.faults += 1,
+        }
+    }
+    if trials > 0 {
+        ev.mean = sum / trials as f64;
+        ev.mean_transitions = transitions as f64 / trials as f64;
+    }
+    ev
+}
+
+/// A running search over one problem.
+pub struct Search<'p, P: Problem> {
+    problem: &'p P,
+    shape: Shape,
+    state: RunState,
+}
+
+impl<'p, P: Problem> Search<'p, P> {
+    /// A new run; generation 0 is drawn and scored by the first [`Search::step`].
+    pub fn new(problem: &'p P, settings: Settings) -> Result<Self, String> {
+        if problem.skills().is_empty() {
+            return Err("an evolve problem needs at least one skill".into());
+        }
+        if settings.population < 2 {
+            return Err("the population needs at least 2 individuals".into());
+        }
+        if settings.elitism >= settings.population {
+            return Err("elitism must be smaller than the population".into());
+        }
+        let state = RunState {
+            format: CHECKPOINT_FORMAT,
+            settings,
+            skills: problem.skills().to_vec(),
+            exits: problem.exits().to_vec(),
+            generation: 0,
+            population: Vec::new(),
+            history: Vec::new(),
+            evaluations: 0,
+            elapsed: 0.0,
+            recent_best: VecDeque::new(),
+        };
+        Ok(Search {
+            problem,
+            shape: Shape::from_skills(problem.skills()),
+            state,
+        })
+    }
+
+    /// Continues a run from its state (a loaded checkpoint).
+    pub fn resume(problem: &'p P, state: RunState) -> Result<Self, String> {
+        if state.format != CHECKPOINT_FORMAT {
+            return Err(format!(
+                "checkpoint format {} is not supported (expected {CHECKPOINT_FORMAT})",
+                state.format
+            ));
+        }
+        if state.skills != problem.skills() {
+            return Err("the checkpoint was made with a different skill table".into());
+        }
+        if state.exits != problem.exits() {
+            return Err("the checkpoint was made with different exit outcomes".into());
+        }
+        let shape = Shape::from_skills(problem.skills());
+        for (i, ind) in state
+            .population
+            .iter()
+            .chain(state.recent_best.iter())
+            .enumerate()
+        {
+            ind.genome
+                .check(&shape, false)
+                .map_err(|e| format!("checkpoint individual {i}: {e}"))?;
+        }
+        if !state.population.is_empty() && state.population.len() != state.settings.population {
+            return Err("the checkpoint's population does not match its settings".into());
+        }
+        Ok(Search {
+            problem,
+            shape,
+            state,
+        })
+    }
+
+    pub fn state(&self) -> &RunState {
+        &self.state
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.state.settings
+    }
+
+    /// Lets the caller change settings between generations (for example
+    /// `generations` to extend a resumed run).
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.state.settings
+    }
+
+    /// All generations are done.
+    pub fn is_done(&self) -> bool {
+        !self.state.population.is_empty() && self.state.generation >= self.state.settings.generations
+    }
+
+    /// The best individual of the current generation.
+    pub fn best(&self) -> Option<&Individual> {
+        ranking(&self.state.population)
+            .first()
+            .map(|&i| &self.state.population[i])
+    }
+
+    /// Mean reward of each genome over generation `g`'s trials; `slots[i]`
+    /// is the population index (it names the stream without common random numbers).
+    fn score(&self, genomes: &[&Genome], slots: &[usize], generation: u64) -> Vec<f64> {
+        let s = &self.state.settings;
+        let problem = self.problem;
+        let exits = problem.exits();
+        genomes
+            .par_iter()
+            .zip(slots.par_iter())
+            .map(|(g, &slot)| {
+                let prepared = problem.prepare(&g.to_fsa("candidate", exits));
+                let mut sum = 0.0;
+                for t in 0..s.trials {
+                    let mut r = trial_rng(s, generation, slot, t);
+                    sum += problem.trial(&prepared, &mut r).reward;
+                }
+                sum / s.trials as f64
+            })
+            .collect()
+    }
+
+    fn initial_population(&self) -> Vec<Genome> {
+        let s = &self.state.settings;
+        (0..s.population)
+            .into_par_iter()
+            .map(|i| {
+                let mut r = rng::stream(s.seed, &[tag::INIT, i as u64]);
+                operators::random_genome(&self.shape, s.initial_states, s, &mut r)
+            })
+            .collect()
+    }
+
+    fn breed(&self, generation: u64, count: usize) -> Vec<Genome> {
+        let s = &self.state.settings;
+        let pop = &self.state.population;
+        let selector = Selector::new(pop, s);
+        let pairs = count.div_ceil(2);
+        let children: Vec<(Genome, Genome)> = (0..pairs)
+            .into_par_iter()
+            .map(|p| {
+                let mut r = rng::stream(s.seed, &[tag::BREED, generation, p as u64]);
+                let mom = &pop[selector.select(&mut r)].genome;
+                let dad = &pop[selector.select(&mut r)].genome;
+                let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
+                    operators::crossover(mom, dad, &self.shape, s, &mut r)
+                } else {
+                    (mom.clone(), dad.clone())
+                };
+                operators::mutate(&mut a, &self.shape, s, &mut r);
+                operators::mutate(&mut b, &self.shape, s, &mut r);
+                (a, b)
+            })
+            .collect();
+        children
+            .into_iter()
+            .flat_map(|(a, b)| [a, b])
+            .take(count)
+            .collect()
+    }
+
+    /// Runs one generation: generation 0 if nothing was evaluated yet, else
+    /// the next one. Returns its statistics.
+    pub fn step(&mut self) -> GenerationStats {
+        let started = Instant::now();
+        let s = self.state.settings.clone();
+        let trials = s.trials as u64;
+        if self.state.population.is_empty() {
+            let genomes = self.initial_population();
+            let refs: Vec<&Genome> = genomes.iter().collect();
+            let slots: Vec<usize> = (0..genomes.len()).collect();
+            let fitness = self.score(&refs, &slots, 0);
+            self.state.evaluations += trials * genomes.len() as u64;
+            self.state.population = genomes
+                .into_iter()
+                .zip(fitness)
+                .map(|(genome, fitness)| Individual { genome, fitness })
+                .collect();
+            self.state.generation = 0;
+        } else {
+            let g = self.state.generation + 1;
+            let order = ranking(&self.state.population);
+            let next = match s.elitism_mode {
+                ElitismMode::Copy => {
+                    let elites: Vec<Individual> = order[..s.elitism]
+                        .iter()
+                        .map(|&i| self.state.population[i].clone())
+                        .collect();
+                    let children = self.breed(g, s.population - s.elitism);
+                    let mut genomes: Vec<Genome> = Vec::with_capacity(s.population);
+                    let mut slots = Vec::new();
+                    let mut kept = Vec::new();
+                    for (i, e) in elites.iter().enumerate() {
+                        if s.elite_reevaluate {
+                            slots.push(i);
+                        } else {
+                            kept.push(i);
+                        }
+                        genomes.push(e.genome.clone());
+                    }
+                    slots.extend(s.elitism..s.population);
+                    genomes.extend(children);
+                    let refs: Vec<&Genome> = slots.iter().map(|&i| &genomes[i]).collect();
+                    let fitness = self.score(&refs, &slots, g);
+                    self.state.evaluations += trials * slots.len() as u64;
+                    let mut scores = vec![0.0; s.population];
+                    for (&i, f) in slots.iter().zip(fitness) {
+                        scores[i] = f;
+                    }
+                    for i in kept {
+                        scores[i] = elites[i].fitness;
+                    }
+                    genomes
+                        .into_iter()
+                        .zip(scores)
+                        .map(|(genome, fitness)| Individual { genome, fitness })
+                        .collect::<Vec<_>>()
+                }
+                ElitismMode::Original => {
+                    let children = self.breed(g, s.population);
+                    let refs: Vec<&Genome> = children.iter().collect();
+                    let slots: Vec<usize> = (0..children.len()).collect();
+                    let fitness = self.score(&refs, &slots, g);
+                    self.state.evaluations += trials * children.len() as u64;
+                    let mut next: Vec<Individual> = children
+                        .into_iter()
+                        .zip(fitness)
+                        .map(|(genome, fitness)| Individual { genome, fitness })
+                        .collect();
+                    // The elite is re-scored (on the new trials; without common
+                    // random numbers, on the streams of an extra slot) and
+                    // replaces the worst only if it beats the new best.
+                    for &e in order.iter().take(s.elitism) {
+                        let elite = &self.state.population[e];
+                        let score = if s.elite_reevaluate {
+                            self.state.evaluations += trials;
+                            self.score(&[&elite.genome], &[s.population + e], g)[0]
+                        } else {
+                            elite.fitness
+                        };
+                        let new_order = ranking(&next);
+                        let best_new = next[new_order[0]].fitness;
+                        if score > best_new {
+                            let worst = new_order[new_order.len() - 1];
+                            next[worst] = Individual {
+                                genome: elite.genome.clone(),
+                                fitness: score,
+                            };
+                        }
+                    }
+                    next
+                }
+            };
+            self.state.population = next;
+            self.state.generation = g;
+        }
+        self.state.elapsed += started.elapsed().as_secs_f64();
+        let stats = self.stats();
+        if s.final_candidates > 0 {
+            if let Some(best) = self.best().cloned() {
+                self.state.recent_best.push_back(best);
+            }
+            while self.state.recent_best.len() > s.final_candidates {
+                self.state.recent_best.pop_front();
+            }
+        }
+        self.state.history.push(stats.clone());
+        stats
+    }
+
+    fn stats(&self) -> GenerationStats {
+        let pop = &self.state.population;
+        let n = pop.len().max(1) as f64;
+        let order = ranking(pop);
+        let best = order.first().map(|&i| &pop[i]);
+        GenerationStats {
+            generation: self.state.generation,
+            best: best.map(|b| b.fitness).unwrap_or(0.0),
+            mean: pop.iter().map(|i| i.fitness).sum::<f64>() / n,
+            worst: pop.iter().map(|i| i.fitness).fold(f64::INFINITY, f64::min),
+            best_states: best.map(|b| b.genome.len()).unwrap_or(0),
+            mean_states: pop.iter().map(|i| i.genome.len() as f64).sum::<f64>() / n,
+            evaluations: self.state.evaluations,
+            elapsed: self.state.elapsed,
+        }
+    }
+
+    /// Runs until `generations` or until `stop` is set (checked between
+    /// generations), calling `progress` after each generation.
+    pub fn run(&mut self, stop: &AtomicBool, mut progress: impl FnMut(&GenerationStats)) {
+        while !self.is_done() && !stop.load(Ordering::Relaxed) {
+            let stats = self.step();
+            progress(&stats);
+        }
+    }
+
+    /// The run's answer: the best of the current generation, or, with
+    /// `final_candidates > 0`, the best of the candidates (the final
+    /// generation's top ones and the best of each recent generation) re-tested
+    /// on `final_trials` fresh trials (`[VALIDATE, t]`, common to all).
+    pub fn finish(&self) -> Option<RunResult> {
+        let s = &self.state.settings;
+        let stopped = self.state.generation < s.generations;
+        let order = ranking(&self.state.population);
+        let best = &self.state.population[*order.first()?];
+        if s.final_candidates == 0 {
+            return Some(RunResult {
+                best: best.genome.clone(),
+                fitness: best.fitness,
+                validation: None,
+                candidates: 1,
+                generation: self.state.generation,
+                stopped,
+            });
+        }
+        let mut candidates: Vec<&Individual> = Vec::new();
+        let from_population = order
+            .iter()
+            .take(s.final_candidates)
+            .map(|&i| &self.state.population[i]);
+        for c in from_population.chain(self.state.recent_best.iter().rev()) {
+            if !candidates.iter().any(|k| k.genome == c.genome) {
+                candidates.push(c);
+            }
+        }
+        let exits = self.problem.exits();
+        let scores: Vec<f64> = candidates
+            .iter()
+            .map(|c| {
+                evaluate(
+                    self.problem,
+                    &c.genome.to_fsa("candidate", exits),
+                    s.seed,
+                    &[tag::VALIDATE],
+                    s.final_trials,
+                )
+                .mean
+            })
+            .collect();
+        let mut pick = 0;
+        for (i, &sc) in scores.iter().enumerate() {
+            if sc > scores[pick] {
+                pick = i;
+            }
+        }
+        Some(RunResult {
+            best: candidates[pick].genome.clone(),
+            fitness: candidates[pick].fitness,
+            validation: Some(scores[pick]),
+            candidates: candidates.len(),
+            generation: self.state.generation,
+            stopped,
+        })
+    }
+}
+
+/// Runs a whole search: `Search::new`, `run`, `finish`.
+pub fn evolve<P: Problem>(
+    problem: &P,
+    settings: Settings,
+    stop: &AtomicBool,
+    progress: impl FnMut(&GenerationStats),
+) -> Result<(RunResult, RunState), String> {
+    let mut search = Search::new(problem, settings)?;
+    search.run(stop, progress);
+    if search.state().population.is_empty() {
+        // Stopped before generation 0: score it anyway so there is an answer.
+        search.step();
+    }
+    let result = search.finish().ok_or("the search produced no individual")?;
+    Ok((result, search.state.clone()))
+}
+
+/// The run state as readable JSON (floats print in their shortest exact form).
+pub fn save_checkpoint(state: &RunState) -> Result<String, String> {
+    serde_json::to_string_pretty(state).map_err(|e| format!("cannot write checkpoint: {e}"))
+}
+
+/// Reads a checkpoint written by [`save_checkpoint`]; [`Search::resume`] checks it against the problem.
+pub fn load_checkpoint(text: &str) -> Result<RunState, String> {
+    serde_json::from_str(text).map_err(|e| format!("cannot read checkpoint: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_scaling_matches_hand_computed_values() {
+        // avg 0.5, max 0.9, min 0.1: min > 1.2·0.5 − 0.9/1.2 − 1 = −1.15,
+        // so a = 0.2·0.5/0.4 = 0.25, b = 0.5·(0.9 − 0.6)/0.4 = 0.375.
+        let f = linear_scaling(&[0.1, 0.5, 0.9]);
+        let want = [0.4, 0.5, 0.6];
+        for (a, b) in f.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{f:?}");
+        }
+        // A flat population keeps its raw scores.
+        assert_eq!(linear_scaling(&[0.3, 0.3]), vec![0.3, 0.3]);
+    }
+}
