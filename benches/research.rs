@@ -1,0 +1,156 @@
+//! Research runner: evolves explorers on the native world and re-tests them on held-out worlds.
+//!
+//! `cargo bench --bench research -- [key=value ...] [--test N] [--test-seed S]
+//! [--at g1,g2,...] [--every N] [--out FILE] [--threads N] [--eval FILE]`
+//!
+//! `key=value` are `evolve` settings. The held-out test uses streams
+//! `stream(test_seed, [TEST, t])`, which the search never draws from. With
+//! `--at`, the run's answer (`Search::finish`, so including the final
+//! re-test of candidates) is also held-out tested at those generations.
+//! Prints progress to stderr and one JSON line per test to stdout.
+
+#[path = "native/explore.rs"]
+mod explore;
+
+use fsac::evolve::{evaluate, tag, Genome, GenomeData, Problem, Search, Settings, Shape};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+struct Args {
+    settings: Settings,
+    overrides: Vec<String>,
+    test: usize,
+    test_seed: u64,
+    at: Vec<u64>,
+    every: u64,
+    out: Option<String>,
+    threads: usize,
+    eval: Option<String>,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        settings: Settings::default(),
+        overrides: Vec::new(),
+        test: 5000,
+        test_seed: 2012,
+        at: Vec::new(),
+        every: 25,
+        out: None,
+        threads: 0,
+        eval: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+        match arg.as_str() {
+            "--bench" => {}
+            "--test" => a.test = value("--test")?.parse().map_err(|_| "bad --test")?,
+            "--test-seed" => {
+                a.test_seed = value("--test-seed")?.parse().map_err(|_| "bad --test-seed")?
+            }
+            "--at" => {
+                a.at = value("--at")?
+                    .split(',')
+                    .map(|g| g.parse().map_err(|_| "bad --at"))
+                    .collect::<Result<_, _>>()?
+            }
+            "--every" => a.every = value("--every")?.parse().map_err(|_| "bad --every")?,
+            "--out" => a.out = Some(value("--out")?),
+            "--threads" => a.threads = value("--threads")?.parse().map_err(|_| "bad --threads")?,
+            "--eval" => a.eval = Some(value("--eval")?),
+            kv => {
+                let (k, v) = kv.split_once('=').ok_or(format!("unknown argument `{kv}`"))?;
+                a.settings.set_text(k, v)?;
+                a.overrides.push(kv.to_string());
+            }
+        }
+    }
+    Ok(a)
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
+    if args.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(args.threads)
+            .build_global()
+            .ok();
+    }
+    let problem = explore::Explore::new(args.settings.max_transitions);
+    let test = |genome: &Genome| {
+        let fsa = genome.to_fsa("Explorer", problem.exits());
+        evaluate(&problem, &fsa, args.test_seed, &[tag::TEST], args.test)
+    };
+    if let Some(path) = &args.eval {
+        let text = std::fs::read_to_string(path).expect("genome file");
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let data: GenomeData =
+            serde_json::from_value(v.get("genome").cloned().unwrap_or(v)).expect("genome json");
+        let genome = Genome::from_data(&data).expect("genome");
+        genome
+            .check(&Shape::from_skills(problem.skills()), true)
+            .expect("genome fits");
+        let ev = test(&genome);
+        println!(
+            "{}",
+            serde_json::json!({"eval": path, "max_transitions": args.settings.max_transitions,
+                "test": ev.mean, "trials": ev.trials, "mean_transitions": ev.mean_transitions,
+                "states": genome.len()})
+        );
+        return;
+    }
+    let started = Instant::now();
+    let mut search = Search::new(&problem, args.settings.clone()).expect("settings");
+    let stop = AtomicBool::new(false);
+    let report = |search: &Search<explore::Explore>| {
+        let r = search.finish().expect("result");
+        let ev = test(&r.best);
+        let line = serde_json::json!({
+            "overrides": args.overrides.join(" "),
+            "seed": args.settings.seed,
+            "generation": r.generation,
+            "wall_s": (started.elapsed().as_secs_f64() * 10.0).round() / 10.0,
+            "train_fitness": r.fitness,
+            "validation": r.validation,
+            "candidates": r.candidates,
+            "test": ev.mean,
+            "test_trials": ev.trials,
+            "mean_transitions": ev.mean_transitions,
+            "states": r.best.len(),
+            "evaluations": search.state().evaluations,
+        });
+        println!("{line}");
+        if let Some(out) = &args.out {
+            let doc = serde_json::json!({"result": line, "genome": r.best.to_data()});
+            let path = format!("{out}.g{}.json", r.generation);
+            std::fs::write(&path, serde_json::to_string_pretty(&doc).expect("json"))
+                .expect("write genome");
+        }
+    };
+    while !search.is_done() {
+        let stats = search.step();
+        if stats.generation % args.every.max(1) == 0 {
+            eprintln!(
+                "gen {:5} best {:.3} mean {:.3} states {:3} (mean {:5.1}) {:6.1}s",
+                stats.generation,
+                stats.best,
+                stats.mean,
+                stats.best_states,
+                stats.mean_states,
+                started.elapsed().as_secs_f64()
+            );
+        }
+        if args.at.contains(&stats.generation) && !search.is_done() {
+            report(&search);
+        }
+    }
+    search.run(&stop, |_| {});
+    report(&search);
+}
