@@ -12,7 +12,12 @@ use fsac::evolve::{Genome, GenomeData, Problem, Shape};
 use fsac::fsa::Fsa;
 use std::time::Instant;
 
-fn measure(problem: &explore::Explore, fsa: &Fsa, samples: usize, trials: usize) -> (f64, f64, f64) {
+fn measure(
+    problem: &explore::Explore,
+    fsa: &Fsa,
+    samples: usize,
+    trials: usize,
+) -> (f64, f64, f64) {
     let prepared = problem.prepare(fsa);
     let mut rates = Vec::with_capacity(samples);
     let mut reward = 0.0;

@@ -47,7 +47,9 @@ fn parse() -> Result<Args, String> {
             "--bench" => {}
             "--test" => a.test = value("--test")?.parse().map_err(|_| "bad --test")?,
             "--test-seed" => {
-                a.test_seed = value("--test-seed")?.parse().map_err(|_| "bad --test-seed")?
+                a.test_seed = value("--test-seed")?
+                    .parse()
+                    .map_err(|_| "bad --test-seed")?
             }
             "--at" => {
                 a.at = value("--at")?
@@ -60,7 +62,9 @@ fn parse() -> Result<Args, String> {
             "--threads" => a.threads = value("--threads")?.parse().map_err(|_| "bad --threads")?,
             "--eval" => a.eval = Some(value("--eval")?),
             kv => {
-                let (k, v) = kv.split_once('=').ok_or(format!("unknown argument `{kv}`"))?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or(format!("unknown argument `{kv}`"))?;
                 a.settings.set_text(k, v)?;
                 a.overrides.push(kv.to_string());
             }

@@ -29,7 +29,10 @@ pub fn mix64(mut z: u64) -> u64 {
 pub fn stream_key(seed: u64, path: &[u64]) -> u64 {
     let mut h = mix64(seed.wrapping_add(GAMMA));
     for &p in path {
-        h = mix64(h.wrapping_add(GAMMA).wrapping_add(mix64(p.wrapping_add(GAMMA))));
+        h = mix64(
+            h.wrapping_add(GAMMA)
+                .wrapping_add(mix64(p.wrapping_add(GAMMA))),
+        );
     }
     h
 }

@@ -183,7 +183,8 @@ impl World {
         let x = 0.0 + (5.0 - 0.0) * p[0];
         let y = -2.5 + (2.5 - -2.5) * p[1];
         let th = -PI + (PI - -PI) * p[2];
-        let inside = 0.0 <= x && x <= self.size_x && -self.size_y / 2.0 <= y && y <= self.size_y / 2.0;
+        let inside =
+            0.0 <= x && x <= self.size_x && -self.size_y / 2.0 <= y && y <= self.size_y / 2.0;
         if !inside {
             return false;
         }
@@ -259,8 +260,13 @@ impl Net {
 #[derive(Clone, Debug)]
 enum Op {
     Net(Box<Net>, Target),
-    Move { ok: Target, fail: Target },
-    Exit { fail: Target },
+    Move {
+        ok: Target,
+        fail: Target,
+    },
+    Exit {
+        fail: Target,
+    },
     /// A state the native world cannot run (wrong skill or gene count).
     Broken,
 }
@@ -325,7 +331,11 @@ impl Problem for Explore {
                 Op::Net(n, next) => {
                     let input = match net {
                         Some(v) => v,
-                        None => [rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()],
+                        None => [
+                            rng.random::<f64>(),
+                            rng.random::<f64>(),
+                            rng.random::<f64>(),
+                        ],
                     };
                     match n.settle(&input, rng) {
                         Some(out) => net = Some(out),
@@ -359,7 +369,11 @@ impl Problem for Explore {
 /// ES_57 failure → NN_52; NN_52 → RM_88. Used by the speed benchmark.
 pub fn figure2(rng: &mut Rng) -> Fsa {
     use fsac::fsa::{SkillId, State};
-    let mut genes = || (0..NN_GENES).map(|_| rng.random::<f64>()).collect::<Vec<_>>();
+    let mut genes = || {
+        (0..NN_GENES)
+            .map(|_| rng.random::<f64>())
+            .collect::<Vec<_>>()
+    };
     let st = |number, skill, genes, next: Vec<u32>| State {
         number,
         skill: SkillId(skill),

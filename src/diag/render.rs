@@ -18,26 +18,48 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { color: false, width: 100 }
+        RenderOptions {
+            color: false,
+            width: 100,
+        }
     }
 }
 
 /// Renders one diagnostic as text (no trailing blank line).
 pub fn render(diagnostic: &Diagnostic, sources: &SourceMap, options: RenderOptions) -> String {
-    let theme = if options.color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
-    let handler = GraphicalReportHandler::new_themed(theme).with_width(options.width).with_links(false);
+    let theme = if options.color {
+        GraphicalTheme::unicode()
+    } else {
+        GraphicalTheme::unicode_nocolor()
+    };
+    let handler = GraphicalReportHandler::new_themed(theme)
+        .with_width(options.width)
+        .with_links(false);
     let report = Report::build(diagnostic, sources);
     let mut out = String::new();
     if handler.render_report(&mut out, &report).is_err() {
         // Rendering into a String cannot fail on I/O; fall back to a plain line.
-        out = format!("{}[{}]: {}", severity_word(diagnostic.severity), diagnostic.code.as_str(), diagnostic.message);
+        out = format!(
+            "{}[{}]: {}",
+            severity_word(diagnostic.severity),
+            diagnostic.code.as_str(),
+            diagnostic.message
+        );
     }
     out.trim_end().to_string()
 }
 
 /// Renders many diagnostics, separated by blank lines.
-pub fn render_all(diagnostics: &[Diagnostic], sources: &SourceMap, options: RenderOptions) -> String {
-    diagnostics.iter().map(|d| render(d, sources, options)).collect::<Vec<_>>().join("\n\n")
+pub fn render_all(
+    diagnostics: &[Diagnostic],
+    sources: &SourceMap,
+    options: RenderOptions,
+) -> String {
+    diagnostics
+        .iter()
+        .map(|d| render(d, sources, options))
+        .collect::<Vec<_>>()
+        .join("\n\n")
 }
 
 fn severity_word(severity: Severity) -> &'static str {
@@ -105,7 +127,10 @@ impl Report {
             Severity::Error => miette::Severity::Error,
             Severity::Warning => miette::Severity::Warning,
         };
-        let home = diagnostic.primary_span().map(|s| s.source).filter(|id| sources.try_get(*id).is_some());
+        let home = diagnostic
+            .primary_span()
+            .map(|s| s.source)
+            .filter(|id| sources.try_get(*id).is_some());
         let mut help = diagnostic.help.clone();
         for note in &diagnostic.notes {
             help = Some(match help {
@@ -127,7 +152,8 @@ impl Report {
                 continue;
             }
             if Some(label.span.source) == home {
-                res.labels.push(labeled(label.span, &label.message, label.primary));
+                res.labels
+                    .push(labeled(label.span, &label.message, label.primary));
             } else {
                 res.related.push(Report {
                     message: label.message.clone(),
@@ -150,7 +176,11 @@ fn named(sources: &SourceMap, id: SourceId) -> NamedSource<String> {
 }
 
 fn labeled(span: Span, message: &str, primary: bool) -> LabeledSpan {
-    let text = if message.is_empty() { None } else { Some(message.to_string()) };
+    let text = if message.is_empty() {
+        None
+    } else {
+        Some(message.to_string())
+    };
     let span = SourceSpan::new((span.start as usize).into(), span.len());
     if primary {
         LabeledSpan::new_primary_with_span(text, span)
@@ -169,7 +199,9 @@ impl std::error::Error for Report {}
 
 impl miette::Diagnostic for Report {
     fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        self.code.as_ref().map(|c| Box::new(c) as Box<dyn fmt::Display>)
+        self.code
+            .as_ref()
+            .map(|c| Box::new(c) as Box<dyn fmt::Display>)
     }
 
     fn severity(&self) -> Option<miette::Severity> {
@@ -177,7 +209,9 @@ impl miette::Diagnostic for Report {
     }
 
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        self.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
+        self.help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
@@ -196,7 +230,9 @@ impl miette::Diagnostic for Report {
         if self.related.is_empty() {
             None
         } else {
-            Some(Box::new(self.related.iter().map(|r| r as &dyn miette::Diagnostic)))
+            Some(Box::new(
+                self.related.iter().map(|r| r as &dyn miette::Diagnostic),
+            ))
         }
     }
 }

@@ -17,4 +17,4 @@ pub use search::{
     evaluate, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, Evaluation,
     GenerationStats, Individual, RunResult, RunState, Search,
 };
-pub use settings::{Settings, SettingValue, SETTINGS};
+pub use settings::{SettingValue, Settings, SETTINGS};

@@ -28,7 +28,9 @@ fn pick<T: Copy>(rng: &mut Rng, items: &[T]) -> Option<T> {
 
 fn fresh_content(shape: &Shape, rng: &mut Rng) -> Content {
     let skill = rng.random_range(0..shape.n_skills());
-    let genes = (0..shape.genes[skill]).map(|_| rng.random::<f64>()).collect();
+    let genes = (0..shape.genes[skill])
+        .map(|_| rng.random::<f64>())
+        .collect();
     Content {
         skill: skill as u32,
         genes,
@@ -209,7 +211,13 @@ pub fn mutate_state(g: &mut Genome, shape: &Shape, n: u32, s: &Settings, rng: &m
             }
         }
         if let Some(c) = g.content_mut(n) {
-            mutate_genes(&mut c.genes, s.gene_rate, s.gene_sigma, s.gene_mutation, rng);
+            mutate_genes(
+                &mut c.genes,
+                s.gene_rate,
+                s.gene_sigma,
+                s.gene_mutation,
+                rng,
+            );
         }
     }
 }

@@ -134,8 +134,14 @@ pub fn linear_scaling(raw: &[f64]) -> Vec<f64> {
 /// Parent selection over one generation, built once per generation.
 enum Selector {
     /// Individuals by scaled fitness, descending, with normalised cumulative sums.
-    Roulette { order: Vec<usize>, cumulative: Vec<f64> },
-    Tournament { fitness: Vec<f64>, size: usize },
+    Roulette {
+        order: Vec<usize>,
+        cumulative: Vec<f64>,
+    },
+    Tournament {
+        fitness: Vec<f64>,
+        size: usize,
+    },
 }
 
 impl Selector {
@@ -350,7 +356,8 @@ impl<'p, P: Problem> Search<'p, P> {
 
     /// All generations are done.
     pub fn is_done(&self) -> bool {
-        !self.state.population.is_empty() && self.state.generation >= self.state.settings.generations
+        !self.state.population.is_empty()
+            && self.state.generation >= self.state.settings.generations
     }
 
     /// The best individual of the current generation.

@@ -10,9 +10,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SettingKind {
     /// A whole number with inclusive bounds.
-    Int { min: i64, max: i64 },
+    Int {
+        min: i64,
+        max: i64,
+    },
     /// A real number with inclusive bounds.
-    Real { min: f64, max: f64 },
+    Real {
+        min: f64,
+        max: f64,
+    },
     Bool,
     /// One of the listed names.
     Choice(&'static [&'static str]),
@@ -44,42 +50,60 @@ pub struct SettingInfo {
 pub const SETTINGS: &[SettingInfo] = &[
     SettingInfo {
         key: "population",
-        kind: SettingKind::Int { min: 2, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 2,
+            max: 1_000_000,
+        },
         default: "200",
         doc: "individuals per generation",
         source: "original code, explore v3 (v2 ran islands of 50)",
     },
     SettingInfo {
         key: "generations",
-        kind: SettingKind::Int { min: 0, max: 1_000_000_000 },
+        kind: SettingKind::Int {
+            min: 0,
+            max: 1_000_000_000,
+        },
         default: "400",
         doc: "generations to run",
         source: "paper: the explorer appeared after about 400 generations",
     },
     SettingInfo {
         key: "trials",
-        kind: SettingKind::Int { min: 1, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 1_000_000,
+        },
         default: "300",
         doc: "trials (random worlds) per evaluation",
         source: "paper",
     },
     SettingInfo {
         key: "max_transitions",
-        kind: SettingKind::Int { min: 1, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 1_000_000,
+        },
         default: "30",
         doc: "skill executions allowed in one trial before it ends with `timeout`",
         source: "original code, explore v2",
     },
     SettingInfo {
         key: "seed",
-        kind: SettingKind::Int { min: 0, max: i64::MAX },
+        kind: SettingKind::Int {
+            min: 0,
+            max: i64::MAX,
+        },
         default: "1",
         doc: "the run seed; every random draw derives from it",
         source: "fsac",
     },
     SettingInfo {
         key: "initial_states",
-        kind: SettingKind::Int { min: 1, max: 100_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 100_000,
+        },
         default: "100",
         doc: "states of each automaton of the first generation, before pruning",
         source: "original code (explore)",
@@ -100,7 +124,10 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "elitism",
-        kind: SettingKind::Int { min: 0, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 0,
+            max: 1_000_000,
+        },
         default: "1",
         doc: "best individuals copied unchanged into the next generation",
         source: "original code, explore v2",
@@ -195,7 +222,10 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "max_states",
-        kind: SettingKind::Int { min: 0, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 0,
+            max: 1_000_000,
+        },
         default: "0",
         doc: "adding a state is skipped when an automaton already has this many (0: no bound)",
         source: "fsac",
@@ -226,7 +256,10 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "final_candidates",
-        kind: SettingKind::Int { min: 0, max: 100_000 },
+        kind: SettingKind::Int {
+            min: 0,
+            max: 100_000,
+        },
         default: "0",
         doc: "at the end, re-test this many candidates (best of the final generation and the \
               best of each of the last generations) on final_trials fresh trials and return \
@@ -235,7 +268,10 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "final_trials",
-        kind: SettingKind::Int { min: 1, max: 100_000_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 100_000_000,
+        },
         default: "2000",
         doc: "trials per candidate of the final re-test (with final_candidates > 0)",
         source: "fsac",
@@ -289,9 +325,10 @@ pub fn check_value(kind: SettingKind, value: &SettingValue) -> Result<(), String
                 Err(format!("{v} is outside {min}..{max}"))
             }
         }
-        (SettingKind::Real { min, max }, SettingValue::Int(v)) => {
-            check_value(SettingKind::Real { min, max }, &SettingValue::Real(*v as f64))
-        }
+        (SettingKind::Real { min, max }, SettingValue::Int(v)) => check_value(
+            SettingKind::Real { min, max },
+            &SettingValue::Real(*v as f64),
+        ),
         (SettingKind::Bool, SettingValue::Bool(_)) => Ok(()),
         (SettingKind::Choice(names), SettingValue::Choice(v)) => {
             if names.contains(&v.as_str()) {

@@ -1,0 +1,3 @@
+//! Integration tests of fsac, one module per area.
+
+mod evolve;
