@@ -74,19 +74,19 @@ impl Checker<'_> {
                         continue;
                     };
                     if key == "world" {
-                        if let Some(r) =
-                            self.expect_item(0, name, "world", |i| matches!(i, ast::Item::World(_)))
+                        if let Some(r) = self
+                            .expect_item(file, name, "world", |i| matches!(i, ast::Item::World(_)))
                         {
                             res.world = Some(name.name.clone());
-                            if self.program_world.is_some_and(|p| p != r) {
+                            if file == 0 && self.program_world.is_some_and(|p| p != r) {
                                 let d = Diagnostic::new(Code::WorldMismatch, format!("this search runs on world `{}`, but the program runs on another", name.name))
                                     .at(name.span, "a second world")
                                     .with_help("search every `evolve` item of a file in the same world");
                                 self.report(d);
                             }
                         }
-                    } else if let Some(r) =
-                        self.expect_item(0, name, "reward", |i| matches!(i, ast::Item::Reward(_)))
+                    } else if let Some(r) = self
+                        .expect_item(file, name, "reward", |i| matches!(i, ast::Item::Reward(_)))
                     {
                         res.reward = self.reward_ids.get(&r).copied();
                     }
@@ -104,7 +104,7 @@ impl Checker<'_> {
                         };
                         let want =
                             |i: &ast::Item| matches!(i, ast::Item::Skill(_) | ast::Item::Fsa(_));
-                        let Some(r) = self.expect_item(0, n, "skill", want) else {
+                        let Some(r) = self.expect_item(file, n, "skill", want) else {
                             continue;
                         };
                         match index.get(&r) {

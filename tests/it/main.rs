@@ -1,3 +1,4 @@
 //! Integration tests of fsac, one module per area.
 
+mod check;
 mod evolve;

@@ -1,0 +1,251 @@
+//! The checker on data: every `tests/data/check/*.fsa` is checked and its
+//! diagnostics snapshotted beside it; `ok_*` files must check cleanly and
+//! every other file must produce the code named on its first line.
+
+use fsac::check::{check, render_table, Checked};
+use fsac::diag::code::Code;
+use fsac::diag::render::{render_all, RenderOptions};
+use fsac::source::Loader;
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
+
+/// Reads files below `root`; names are paths relative to it with `/` separators.
+struct DirLoader {
+    root: PathBuf,
+}
+
+/// `dir/../x` → `x`, so that a file has one name however it is reached.
+fn normalise(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    parts.join("/")
+}
+
+impl Loader for DirLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        std::fs::read_to_string(self.root.join(&name))
+            .map(|text| (name.clone(), text))
+            .map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+/// Files given in the test itself.
+struct MapLoader(BTreeMap<&'static str, &'static str>);
+
+impl Loader for MapLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        self.0
+            .get(name.as_str())
+            .map(|t| (name.clone(), t.to_string()))
+            .ok_or_else(|| format!("{name}: no such file"))
+    }
+}
+
+fn data_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/check")
+}
+
+fn check_path(root: &Path, name: &str) -> Checked {
+    let text = std::fs::read_to_string(root.join(name)).expect("test input is readable");
+    check(
+        name,
+        &text,
+        &DirLoader {
+            root: root.to_path_buf(),
+        },
+    )
+}
+
+fn rendered(checked: &Checked) -> String {
+    if checked.diagnostics.is_empty() {
+        return "(none)".into();
+    }
+    render_all(
+        &checked.diagnostics,
+        &checked.sources,
+        RenderOptions {
+            color: false,
+            width: 100,
+        },
+    )
+}
+
+fn codes(checked: &Checked) -> Vec<&'static str> {
+    checked
+        .diagnostics
+        .iter()
+        .map(|d| d.code.as_str())
+        .collect()
+}
+
+/// The codes named on a bad input's first line: `// expect: E0101 W0101`.
+fn expected_codes(text: &str) -> Vec<String> {
+    let first = text.lines().next().unwrap_or("");
+    first
+        .strip_prefix("// expect:")
+        .map(|rest| rest.split_whitespace().map(String::from).collect())
+        .unwrap_or_default()
+}
+
+fn snapshot_check(root: &Path, name: &str, snap_dir: &Path, snap_name: &str) {
+    let checked = check_path(root, name);
+    let text = std::fs::read_to_string(root.join(name)).unwrap_or_default();
+    let file = Path::new(name)
+        .file_name()
+        .and_then(|f| f.to_str())
+        .unwrap_or(name);
+    if file.starts_with("ok_") || name.contains("/ok_") {
+        assert!(
+            checked.diagnostics.is_empty(),
+            "{name} should check cleanly:\n{}",
+            rendered(&checked)
+        );
+        assert!(checked.program.is_some(), "{name} should lower");
+    } else {
+        let want = expected_codes(&text);
+        assert!(
+            !want.is_empty(),
+            "{name}: the first line must name the expected codes (`// expect: E0101`)"
+        );
+        for code in &want {
+            assert!(
+                codes(&checked).contains(&code.as_str()),
+                "{name}: expected {code}, got:\n{}",
+                rendered(&checked)
+            );
+        }
+        if checked.has_errors() {
+            assert!(
+                checked.program.is_none(),
+                "{name}: a program with errors must not lower"
+            );
+        }
+    }
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(snap_dir);
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        insta::assert_snapshot!(
+            snap_name,
+            format!("SOURCE\n{text}\nDIAGNOSTICS\n{}\n", rendered(&checked))
+        );
+    });
+}
+
+#[test]
+fn single_files() {
+    insta::glob!("../data", "check/*.fsa", |path| {
+        let root = data_root();
+        let name = path
+            .file_name()
+            .and_then(|f| f.to_str())
+            .expect("utf-8 file name");
+        let stem = name.trim_end_matches(".fsa");
+        snapshot_check(&root, name, &root.join("snapshots"), stem);
+    });
+}
+
+/// Each directory of `tests/data/check/multi/` is one program; `main.fsa` is the entry.
+#[test]
+fn multi_file() {
+    insta::glob!("../data", "check/multi/*/main.fsa", |path| {
+        let dir = path.parent().expect("in a directory");
+        let case = dir
+            .file_name()
+            .and_then(|f| f.to_str())
+            .expect("utf-8 name");
+        let root = data_root().join("multi");
+        snapshot_check(
+            &root,
+            &format!("{case}/main.fsa"),
+            &root.join("snapshots"),
+            case,
+        );
+    });
+}
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
+}
+
+#[test]
+fn examples_check_cleanly() {
+    for name in [
+        "explore.fsa",
+        "figure2.fsa",
+        "pr2/world.fsa",
+        "pr2/skills.fsa",
+    ] {
+        let checked = check_path(&examples(), name);
+        assert!(
+            checked.diagnostics.is_empty(),
+            "{name}:\n{}",
+            rendered(&checked)
+        );
+        assert!(checked.program.is_some(), "{name} lowers");
+    }
+}
+
+#[test]
+fn exploration_skill_table() {
+    let checked = check_path(&examples(), "explore.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let names: Vec<&str> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(names, ["NeuralNetwork", "RobotMove", "ExitSuccess"]);
+    assert_eq!(checked.table.skills[0].genes, 21);
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        insta::assert_snapshot!("table_explore", render_table(&checked.table));
+        insta::assert_json_snapshot!("table_explore_json", checked.table);
+    });
+}
+
+#[test]
+fn every_code_has_a_page() {
+    let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/errors");
+    let missing: Vec<&str> = Code::ALL
+        .iter()
+        .map(|c| c.as_str())
+        .filter(|c| !docs.join(format!("{c}.md")).exists())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "codes without a page in docs/errors/: {missing:?}"
+    );
+}
+
+#[test]
+fn map_loader_cycle_and_missing() {
+    let files = MapLoader(BTreeMap::from([
+        ("a.fsa", "use b.X\nconst Y: real = 1\n"),
+        ("b.fsa", "use a.Y\nconst X: real = 2\n"),
+    ]));
+    let checked = check(
+        "main.fsa",
+        "use a.Y\nuse nowhere.Z\nconst W: real = Y\n",
+        &files,
+    );
+    let codes = codes(&checked);
+    assert!(codes.contains(&"E0104"), "{codes:?}");
+    assert!(codes.contains(&"E0103"), "{codes:?}");
+}
