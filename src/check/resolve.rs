@@ -298,7 +298,10 @@ impl<'f> Checker<'f> {
             let mut scope = Scope::default();
             let mut first: HashMap<String, Span> = HashMap::new();
             for (r, item) in self.items_of(file) {
-                let Some(name) = item_name(item) else {
+                // Nothing refers to an `evolve` item, so it may share its name
+                // with the automaton it searches for.
+                let Some(name) = item_name(item).filter(|_| !matches!(item, ast::Item::Evolve(_)))
+                else {
                     continue;
                 };
                 if let Some(prev) = first.get(&name.name) {

@@ -27,14 +27,19 @@ fn number(e: &ast::Expr) -> Option<(String, f64)> {
 }
 
 impl Checker<'_> {
+    /// Checks the `evolve` items of every file (so that what they use counts
+    /// as used) and returns those of the entry file.
     pub(super) fn check_evolves(
         &mut self,
         index: &HashMap<super::ItemRef, SkillId>,
     ) -> Vec<CheckedEvolve> {
         let mut out = Vec::new();
-        for (_, item) in self.items_of(0) {
+        for (r, item) in self.all_items() {
             if let ast::Item::Evolve(e) = item {
-                out.push(self.check_evolve(e, index));
+                let checked = self.check_evolve(r.file, e, index);
+                if r.file == 0 {
+                    out.push(checked);
+                }
             }
         }
         out
@@ -42,6 +47,7 @@ impl Checker<'_> {
 
     fn check_evolve(
         &mut self,
+        file: usize,
         e: &ast::EvolveItem,
         index: &HashMap<super::ItemRef, SkillId>,
     ) -> CheckedEvolve {
@@ -128,11 +134,12 @@ impl Checker<'_> {
                 }
             }
         }
+        // Without a `world` setting the search runs on the program's world (or none).
         if res.world.is_none() && !seen.contains_key("world") {
-            match self.program_world {
-                Some(r) => res.world = self.worlds.get(&r).map(|w| w.name.clone()),
-                None => self.missing(e, "world", "world: Room"),
-            }
+            res.world = self
+                .program_world
+                .and_then(|r| self.worlds.get(&r))
+                .map(|w| w.name.clone());
         }
         if !seen.contains_key("skills") {
             self.missing(e, "skills", "skills: NeuralNetwork, RobotMove");

@@ -145,36 +145,50 @@ fn snapshot_check(root: &Path, name: &str, snap_dir: &Path, snap_name: &str) {
     });
 }
 
+/// The `.fsa` files directly in `dir` (or the `main.fsa` of each subdirectory), sorted.
+fn inputs(dir: &Path, entries_in_subdirs: bool) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .expect("test data directory exists")
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let path = e.path();
+            if entries_in_subdirs {
+                path.join("main.fsa")
+                    .exists()
+                    .then(|| format!("{name}/main.fsa"))
+            } else {
+                (path.is_file() && name.ends_with(".fsa")).then_some(name)
+            }
+        })
+        .collect();
+    out.sort();
+    out
+}
+
 #[test]
 fn single_files() {
-    insta::glob!("../data", "check/*.fsa", |path| {
-        let root = data_root();
-        let name = path
-            .file_name()
-            .and_then(|f| f.to_str())
-            .expect("utf-8 file name");
-        let stem = name.trim_end_matches(".fsa");
-        snapshot_check(&root, name, &root.join("snapshots"), stem);
-    });
+    let root = data_root();
+    let names = inputs(&root, false);
+    assert!(
+        names.len() >= 40,
+        "expected the full set of inputs, found {}",
+        names.len()
+    );
+    for name in names {
+        let stem = name.trim_end_matches(".fsa").to_string();
+        snapshot_check(&root, &name, &root.join("snapshots"), &stem);
+    }
 }
 
 /// Each directory of `tests/data/check/multi/` is one program; `main.fsa` is the entry.
 #[test]
 fn multi_file() {
-    insta::glob!("../data", "check/multi/*/main.fsa", |path| {
-        let dir = path.parent().expect("in a directory");
-        let case = dir
-            .file_name()
-            .and_then(|f| f.to_str())
-            .expect("utf-8 name");
-        let root = data_root().join("multi");
-        snapshot_check(
-            &root,
-            &format!("{case}/main.fsa"),
-            &root.join("snapshots"),
-            case,
-        );
-    });
+    let root = data_root().join("multi");
+    for name in inputs(&root, true) {
+        let case = name.trim_end_matches("/main.fsa").to_string();
+        snapshot_check(&root, &name, &root.join("snapshots"), &case);
+    }
 }
 
 fn examples() -> PathBuf {
