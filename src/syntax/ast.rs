@@ -88,7 +88,10 @@ pub enum TypeExpr {
     Int(Span),
     Bool(Span),
     /// `real[N]`
-    Vector { len: Num, span: Span },
+    Vector {
+        len: Num,
+        span: Span,
+    },
     /// A record type by name.
     Named(Ident),
 }
@@ -124,7 +127,12 @@ pub struct WorldItem {
 #[derive(Clone, Debug, PartialEq)]
 pub enum WorldMember {
     /// `name: Ty = initial` — drawn in declaration order; later fields see earlier ones.
-    Field { name: Ident, ty: TypeExpr, init: Expr, span: Span },
+    Field {
+        name: Ident,
+        ty: TypeExpr,
+        init: Expr,
+        span: Span,
+    },
     /// `reject if cond` — after all fields are drawn, a true condition redraws the world.
     Reject { cond: Expr, span: Span },
 }
@@ -164,16 +172,26 @@ pub enum ParamTy {
     /// `real in lo..hi` — one gene.
     Real { range: RangeLit, span: Span },
     /// `real[N] in lo..hi` — N genes.
-    Vector { len: Num, range: RangeLit, span: Span },
+    Vector {
+        len: Num,
+        range: RangeLit,
+        span: Span,
+    },
     /// `ctrnn(inputs: 3, outputs: 3, hidden: 0, weights: -4..4)`, or another
     /// parameterised kind; the checker validates `kind` and its arguments.
-    Kind { kind: Ident, args: Vec<KindArg>, span: Span },
+    Kind {
+        kind: Ident,
+        args: Vec<KindArg>,
+        span: Span,
+    },
 }
 
 impl ParamTy {
     pub fn span(&self) -> Span {
         match self {
-            ParamTy::Real { span, .. } | ParamTy::Vector { span, .. } | ParamTy::Kind { span, .. } => *span,
+            ParamTy::Real { span, .. }
+            | ParamTy::Vector { span, .. }
+            | ParamTy::Kind { span, .. } => *span,
         }
     }
 }
@@ -291,9 +309,18 @@ pub struct Block {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
     /// `let x = e` or `let x = e else { ... }` (for an optional `e`; the block must `return`).
-    Let { name: Ident, value: Expr, else_block: Option<Block>, span: Span },
+    Let {
+        name: Ident,
+        value: Expr,
+        else_block: Option<Block>,
+        span: Span,
+    },
     /// `place = e` where place is a name, field or index expression.
-    Assign { target: Expr, value: Expr, span: Span },
+    Assign {
+        target: Expr,
+        value: Expr,
+        span: Span,
+    },
     /// `return e` — in a skill body, `e` is an outcome.
     Return { value: Expr, span: Span },
     /// An expression evaluated for its effect (an `if` without a value, a call).
@@ -303,9 +330,10 @@ pub enum Stmt {
 impl Stmt {
     pub fn span(&self) -> Span {
         match self {
-            Stmt::Let { span, .. } | Stmt::Assign { span, .. } | Stmt::Return { span, .. } | Stmt::Expr { span, .. } => {
-                *span
-            }
+            Stmt::Let { span, .. }
+            | Stmt::Assign { span, .. }
+            | Stmt::Return { span, .. }
+            | Stmt::Expr { span, .. } => *span,
         }
     }
 }
@@ -331,18 +359,42 @@ pub enum ExprKind {
     Vector(Vec<Expr>),
     /// `(e)`, kept so printing keeps the parentheses as written.
     Paren(Box<Expr>),
-    Unary { op: UnaryOp, expr: Box<Expr> },
-    Binary { op: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Unary {
+        op: UnaryOp,
+        expr: Box<Expr>,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     /// `f(a, b, name: c)`: a function, builtin, record constructor or model kind.
-    Call { callee: Ident, args: Vec<Arg> },
+    Call {
+        callee: Ident,
+        args: Vec<Arg>,
+    },
     /// `recv.name(args)`: a builtin method (`brain.settle`, `model.classify`).
-    Method { receiver: Box<Expr>, name: Ident, args: Vec<Arg> },
+    Method {
+        receiver: Box<Expr>,
+        name: Ident,
+        args: Vec<Arg>,
+    },
     /// `e.name`
-    Field { expr: Box<Expr>, name: Ident },
+    Field {
+        expr: Box<Expr>,
+        name: Ident,
+    },
     /// `e[i]`
-    Index { expr: Box<Expr>, index: Box<Expr> },
+    Index {
+        expr: Box<Expr>,
+        index: Box<Expr>,
+    },
     /// `if c { ... } else { ... }`; `else_branch` is a block, or an `if` for `else if`.
-    If { cond: Box<Expr>, then_block: Block, else_branch: Option<Box<ElseBranch>> },
+    If {
+        cond: Box<Expr>,
+        then_block: Block,
+        else_branch: Option<Box<ElseBranch>>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

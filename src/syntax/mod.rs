@@ -1,3 +1,165 @@
 //! The front end's syntax layer: parsing `.fsa` text to a tree, printing and formatting it.
+//!
+//! - [`parse`]: text to [`ast::File`] plus [`ast::Trivia`] (comments, blank
+//!   lines) and at most one syntax diagnostic (pest stops at the first error).
+//! - [`format`] / [`format_source`]: the canonical layout, keeping every comment.
+//! - [`print`]: the canonical layout of a tree without comments (emitted automata).
+//! - [`dump`]: a compact, span-free tree listing for tests and debugging.
 
 pub mod ast;
+mod doc;
+mod dump;
+mod format;
+mod grammar;
+mod lower;
+mod trivia;
+
+pub use dump::dump;
+pub use format::{format, format_source, print};
+
+use crate::diag::{Code, Diagnostic};
+use crate::source::{SourceId, Span};
+use pest::Parser as _;
+
+/// The deepest bracket nesting (`(`, `[`, `{`) accepted before parsing starts.
+pub const MAX_NESTING: usize = 256;
+
+/// The result of parsing one source: the tree (empty, or what could be read,
+/// after a syntax error), its comments and blank lines, and the diagnostics.
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    pub file: ast::File,
+    pub trivia: ast::Trivia,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Parsed {
+    /// True if parsing reported an error.
+    pub fn has_errors(&self) -> bool {
+        crate::diag::has_errors(&self.diagnostics)
+    }
+}
+
+/// Parses one source. Never panics; on a syntax error `file` has no items and
+/// `diagnostics` holds one E0001 (E0002 for nesting beyond [`MAX_NESTING`]).
+pub fn parse(source: SourceId, text: &str) -> Parsed {
+    limits();
+    let whole = Span::new(source, 0, text.len().min(u32::MAX as usize));
+    let empty = ast::File {
+        items: Vec::new(),
+        span: whole,
+    };
+    if text.len() > u32::MAX as usize {
+        let d = Diagnostic::new(Code::SyntaxError, "the file is larger than 4 GiB")
+            .at(Span::new(source, 0, 0), "this file")
+            .with_help("split it into several files joined with `use`");
+        return Parsed {
+            file: empty,
+            trivia: ast::Trivia::default(),
+            diagnostics: vec![d],
+        };
+    }
+    let scan = trivia::scan(source, text, MAX_NESTING);
+    if let Some(at) = scan.too_deep {
+        let d = Diagnostic::new(
+            Code::NestingTooDeep,
+            format!("brackets nested more than {MAX_NESTING} deep"),
+        )
+        .at(
+            Span::new(source, at, at + 1),
+            format!("this bracket is {} levels deep", MAX_NESTING + 1),
+        )
+        .with_help("split the expression with `let` statements or helper functions");
+        return Parsed {
+            file: empty,
+            trivia: scan.trivia,
+            diagnostics: vec![d],
+        };
+    }
+    let (file, diagnostics) = if scan.max_depth <= SHALLOW {
+        parse_tree(source, text, &scan.unclosed, scan.unclosed_string)
+    } else {
+        // pest and lowering recurse once per bracket level, with large frames in
+        // debug builds; deeply nested (but accepted) text gets a thread with room.
+        let unclosed = &scan.unclosed;
+        let unclosed_string = scan.unclosed_string;
+        let run = std::thread::scope(|s| {
+            std::thread::Builder::new()
+                .name("fsac-parse".into())
+                .stack_size(DEEP_STACK)
+                .spawn_scoped(s, || parse_tree(source, text, unclosed, unclosed_string))
+                .ok()
+                .and_then(|h| h.join().ok())
+        });
+        match run {
+            Some(result) => result,
+            None => {
+                let d = Diagnostic::new(
+                    Code::NestingTooDeep,
+                    "brackets nested too deeply to parse here",
+                )
+                .at(Span::new(source, 0, 0), "in this file")
+                .with_help("split the expression with `let` statements or helper functions");
+                (None, vec![d])
+            }
+        }
+    };
+    Parsed {
+        file: file.unwrap_or(empty),
+        trivia: scan.trivia,
+        diagnostics,
+    }
+}
+
+/// Bracket nesting up to which parsing runs on the caller's stack.
+const SHALLOW: usize = 24;
+
+/// The stack for parsing text nested deeper than [`SHALLOW`].
+const DEEP_STACK: usize = 256 << 20;
+
+/// pest, then lowering and ExprIds; `None` for the file after an error.
+fn parse_tree(
+    source: SourceId,
+    text: &str,
+    unclosed: &[usize],
+    unclosed_string: Option<usize>,
+) -> (Option<ast::File>, Vec<Diagnostic>) {
+    let pairs = match grammar::FsaParser::parse(grammar::Rule::file, text) {
+        Ok(pairs) => pairs,
+        Err(_) => {
+            return (
+                None,
+                vec![grammar::explain_failure(
+                    source,
+                    text,
+                    unclosed,
+                    unclosed_string,
+                )],
+            )
+        }
+    };
+    let mut lower = lower::Lower::new(source);
+    let Some(root) = pairs.into_iter().next() else {
+        return (None, Vec::new());
+    };
+    match lower.file(root) {
+        Ok(mut file) => {
+            lower::number_exprs(&mut file);
+            (Some(file), lower.diagnostics)
+        }
+        Err(lower::Abort(d)) => {
+            let mut diagnostics = lower.diagnostics;
+            diagnostics.push(d);
+            (None, diagnostics)
+        }
+    }
+}
+
+/// pest's process-wide guards, set once: a cumulative call budget against
+/// pathological backtracking (generous: a 20,000-line file needs a few million calls).
+fn limits() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        pest::set_call_limit(std::num::NonZeroUsize::new(1 << 30));
+    });
+}
