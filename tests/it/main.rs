@@ -1,7 +1,8 @@
-//! The single integration test binary; each phase adds its module here.
+//! The single integration test binary of fsac, one module per area.
 //!
 //! Data-driven tests read `tests/data/<kind>/` and keep their snapshots
 //! beside the inputs (`tests/data/<kind>/snapshots/`).
 
+mod evolve;
 mod fmt;
 mod syntax;
