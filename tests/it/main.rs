@@ -1,4 +1,9 @@
-//! Integration tests of fsac, one module per area.
+//! The single integration test binary of fsac, one module per area.
+//!
+//! Data-driven tests read `tests/data/<kind>/` and keep their snapshots
+//! beside the inputs (`tests/data/<kind>/snapshots/`).
 
 mod check;
 mod evolve;
+mod fmt;
+mod syntax;
