@@ -31,9 +31,8 @@ pub(crate) struct Loaded {
 }
 
 fn parse(id: SourceId, text: &str) -> (ast::File, ast::Trivia, Vec<Diagnostic>) {
-    // TEMPORARY until the parser lands on branch `syntax`: every file reads as empty.
-    let _ = text;
-    (ast::File { items: Vec::new(), span: crate::source::Span::new(id, 0, 0) }, ast::Trivia::default(), Vec::new())
+    let parsed = crate::syntax::parse(id, text);
+    (parsed.file, parsed.trivia, parsed.diagnostics)
 }
 
 struct ModuleLoader<'l> {

@@ -263,3 +263,106 @@ fn map_loader_cycle_and_missing() {
     assert!(codes.contains(&"E0104"), "{codes:?}");
     assert!(codes.contains(&"E0103"), "{codes:?}");
 }
+
+/// The lowered program of a small world with vector fields, as the interpreter sees it.
+#[test]
+fn lowered_ir() {
+    let checked = check_path(&data_root(), "ok_world_vectors.fsa");
+    let program = checked.program.expect("lowers");
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        insta::assert_snapshot!(
+            "ir_world_vectors",
+            format!(
+                "{:#?}\n{:#?}\n{:?}",
+                program.world, program.skills, program.outcomes
+            )
+        );
+    });
+}
+
+/// The exploration program: layout, parameters and outcome ids the interpreter relies on.
+#[test]
+fn exploration_program() {
+    use fsac::check::ir::{ExprKind, ParamKind, SkillImpl};
+    let checked = check_path(&data_root(), "ok_exploration.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let program = checked.program.expect("lowers");
+    // size_x, size_y, room (6), table (6), robot (3), seen
+    assert_eq!(program.world.width, 1 + 1 + 6 + 6 + 3 + 1);
+    assert_eq!(program.world.layout[2].name, "room.x");
+    assert_eq!(program.world.rejects.len(), 1);
+    let outcome = |name: &str| program.outcomes.iter().position(|o| o == name);
+    assert!(outcome("timeout").is_some() && outcome("fault").is_some());
+    let nn = &program.skills[0];
+    assert_eq!(
+        nn.params[0].kind,
+        ParamKind::Ctrnn {
+            inputs: 3,
+            outputs: 3,
+            hidden: 0,
+            lo: -3.0,
+            hi: 3.0
+        }
+    );
+    assert_eq!(nn.params[0].kind.n_genes(), 21);
+    assert_eq!(nn.reads, nn.writes);
+    let exit = &program.skills[2];
+    assert_eq!(exit.exits.len(), 1);
+    assert_eq!(program.outcomes[exit.exits[0].0 as usize], "success");
+    assert_eq!(program.outcomes[exit.wired[0].0 as usize], "failure");
+    let SkillImpl::Body(body) = &nn.body else {
+        panic!("a body")
+    };
+    let settles = format!("{body:?}");
+    assert!(settles.contains("Settle { param: 0"), "{settles}");
+    assert!(matches!(program.rewards[0].body.kind, ExprKind::If { .. }));
+    // The automaton: states in source order, skills by table index, genes as written.
+    let fsa = &checked.fsas[0];
+    assert_eq!(fsa.limit, Some(30));
+    assert_eq!(fsa.reward, Some(0));
+    let states: Vec<(u32, u32, usize)> = fsa
+        .fsa
+        .states
+        .iter()
+        .map(|s| (s.number, s.skill.0, s.genes.len()))
+        .collect();
+    assert_eq!(states, [(17, 0, 21), (88, 1, 0), (57, 2, 0)]);
+    assert_eq!(
+        fsa.fsa.states[1].next,
+        [fsac::fsa::Target::State(2), fsac::fsa::Target::Exit(1)]
+    );
+    let evolve = &checked.evolve[0];
+    assert_eq!(evolve.skills.len(), 3);
+    assert_eq!(evolve.world.as_deref(), Some("Room"));
+    assert_eq!(
+        evolve.settings["population"],
+        fsac::evolve::settings::SettingValue::Int(200)
+    );
+}
+
+/// Input at the parser's nesting limits is checked without exhausting the stack.
+#[test]
+fn deep_input_is_checked() {
+    let n = fsac::syntax::MAX_NESTING - 1;
+    let cases = [
+        format!("const X: real = {}1{}", "(".repeat(n), ")".repeat(n)),
+        format!("const X: real = 1{}", " + 1".repeat(200)),
+        format!("const X: real = {}1", "-".repeat(200)),
+        format!(
+            "fn f(a: bool) -> real {{ if a {{ 1 }}{} else {{ 2 }} }}",
+            " else if a { 1 }".repeat(200)
+        ),
+        format!("const X: real = {}1{}", "[".repeat(n), "]".repeat(n)),
+    ];
+    for text in cases {
+        let parsed = fsac::syntax::parse(fsac::source::SourceId(0), &text);
+        if !parsed.diagnostics.is_empty() {
+            continue;
+        }
+        let checked = check("deep.fsa", &text, &MapLoader(BTreeMap::new()));
+        assert!(checked.diagnostics.len() <= 2, "{}", rendered(&checked));
+    }
+}
