@@ -324,10 +324,16 @@ impl<'f> Checker<'f> {
                     return error(span);
                 }
                 let mut parts = Vec::new();
+                let mut ok = true;
                 for el in elems {
                     let (t, x) = self.expr(b, el);
-                    self.expect(&Ty::Real, &t, el.span, "vector elements are numbers");
+                    ok &= self.expect(&Ty::Real, &t, el.span, "vector elements are numbers")
+                        && t != Ty::Error;
                     parts.push(x);
+                }
+                if !ok {
+                    // One wrong element is one mistake; the vector itself is not reported again.
+                    return error(span);
                 }
                 let n = parts.len() as u32;
                 (Ty::Vector(n), fold(mk(ir::ExprKind::Pack(parts), n, span)))

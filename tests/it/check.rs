@@ -363,6 +363,6 @@ fn deep_input_is_checked() {
             continue;
         }
         let checked = check("deep.fsa", &text, &MapLoader(BTreeMap::new()));
-        assert!(checked.diagnostics.len() <= 2, "{}", rendered(&checked));
+        assert!(checked.diagnostics.len() <= 1, "{}", rendered(&checked));
     }
 }
