@@ -366,3 +366,61 @@ fn deep_input_is_checked() {
         assert!(checked.diagnostics.len() <= 1, "{}", rendered(&checked));
     }
 }
+
+/// The fenced blocks of a page tagged exactly `fsa`, in order.
+fn fsa_blocks(page: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut current: Option<String> = None;
+    for line in page.lines() {
+        match (&mut current, line.trim_end()) {
+            (None, "```fsa") => current = Some(String::new()),
+            (Some(block), "```") => {
+                out.push(std::mem::take(block));
+                current = None;
+            }
+            (Some(block), l) => {
+                block.push_str(l);
+                block.push('\n');
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Each checker page's first example produces its code; the examples under `## Fix` check without errors.
+#[test]
+fn error_pages_examples() {
+    let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/errors");
+    for code in Code::ALL.iter().map(|c| c.as_str()) {
+        let owned =
+            matches!(&code[..3], "E01" | "E02" | "E03" | "E04" | "E05") || code.starts_with('W');
+        let Ok(page) = std::fs::read_to_string(docs.join(format!("{code}.md"))) else {
+            continue;
+        };
+        if !owned {
+            continue;
+        }
+        let (wrong, fixes) = match page.split_once("## Fix") {
+            Some((a, b)) => (fsa_blocks(a), fsa_blocks(b)),
+            None => (fsa_blocks(&page), Vec::new()),
+        };
+        let loader = MapLoader(BTreeMap::new());
+        if let Some(example) = wrong.first() {
+            let checked = check("example.fsa", example, &loader);
+            assert!(
+                codes(&checked).contains(&code),
+                "{code}: the example gives\n{}",
+                rendered(&checked)
+            );
+        }
+        for fix in fixes {
+            let checked = check("fix.fsa", &fix, &loader);
+            assert!(
+                !checked.has_errors(),
+                "{code}: the fix gives\n{}",
+                rendered(&checked)
+            );
+        }
+    }
+}
