@@ -195,15 +195,30 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
 }
 
+/// Every `.fsa` file below `dir`, relative to it, sorted.
+fn fsa_files(dir: &Path, prefix: &str, out: &mut Vec<String>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("directory exists")
+        .filter_map(|e| e.ok())
+        .collect();
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let name = format!("{prefix}{}", e.file_name().to_string_lossy());
+        if e.path().is_dir() {
+            fsa_files(&e.path(), &format!("{name}/"), out);
+        } else if name.ends_with(".fsa") {
+            out.push(name);
+        }
+    }
+}
+
 #[test]
 fn examples_check_cleanly() {
-    for name in [
-        "explore.fsa",
-        "figure2.fsa",
-        "pr2/world.fsa",
-        "pr2/skills.fsa",
-    ] {
-        let checked = check_path(&examples(), name);
+    let mut names = Vec::new();
+    fsa_files(&examples(), "", &mut names);
+    assert!(names.contains(&"explore.fsa".to_string()));
+    for name in names {
+        let checked = check_path(&examples(), &name);
         assert!(
             checked.diagnostics.is_empty(),
             "{name}:\n{}",
@@ -211,6 +226,13 @@ fn examples_check_cleanly() {
         );
         assert!(checked.program.is_some(), "{name} lowers");
     }
+}
+
+#[test]
+fn stdlib_checks_cleanly() {
+    let text = fsac::stdlib::module("geometry").expect("std.geometry is embedded");
+    let checked = check("std/geometry.fsa", text, &MapLoader(BTreeMap::new()));
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
 }
 
 #[test]
