@@ -67,6 +67,17 @@ impl Body {
     }
 }
 
+/// A `ctrnn` parameter as `settle` sees it.
+struct Network<'a> {
+    name: &'a str,
+    /// Its index in the skill's parameters.
+    index: u32,
+    inputs: u32,
+    outputs: u32,
+    /// Its declaration.
+    span: Span,
+}
+
 /// Where an assignment stores.
 struct Place {
     root: Root,
@@ -1256,63 +1267,18 @@ impl<'f> Checker<'f> {
                     pspan,
                 )) = found
                 {
-                    {
-                        if name.name != "settle" {
-                            return self.no_method(
-                                &format!("a `ctrnn` network (`{}`)", id.name),
-                                name,
-                                &["settle"],
-                            );
-                        }
-                        let (slots, ok) =
-                            self.match_args("settle", &["input", "steps"], args, span);
-                        let mut parts = Vec::new();
-                        if let Some(e) = slots[0] {
-                            let (t, x) = self.expr(b, e);
-                            match t {
-                                Ty::Vector(k) if k != inputs => {
-                                    let d = Diagnostic::new(
-                                        Code::SettleWidth,
-                                        format!(
-                                            "network `{}` takes {inputs} inputs, found `real[{k}]`",
-                                            id.name
-                                        ),
-                                    )
-                                    .at(e.span, format!("expected `real[{inputs}]`"))
-                                    .with_label(pspan, format!("declared with `inputs: {inputs}`"));
-                                    self.report(d);
-                                }
-                                t => {
-                                    self.expect(
-                                        &Ty::Vector(inputs),
-                                        &t,
-                                        e.span,
-                                        "the network's input",
-                                    );
-                                }
-                            }
-                            parts.push(x);
-                        }
-                        if let Some(e) = slots[1] {
-                            let (t, x) = self.expr(b, e);
-                            self.expect(&Ty::Int, &t, e.span, "the number of network updates");
-                            parts.push(x);
-                        }
-                        if !ok || parts.len() != 2 {
-                            return (Ty::Vector(outputs), konst(Vec::new(), span));
-                        }
-                        let steps = parts.pop().map(Box::new);
-                        let input = parts.pop().map(Box::new);
-                        let (Some(input), Some(steps)) = (input, steps) else {
-                            return error(span);
-                        };
-                        let kind = ir::ExprKind::Settle {
-                            param: index as u32,
-                            input,
-                            steps,
-                        };
-                        return (Ty::Vector(outputs), mk(kind, outputs, span));
+                    if name.name != "settle" {
+                        let what = format!("a `ctrnn` network (`{}`)", id.name);
+                        return self.no_method(&what, name, &["settle"]);
                     }
+                    let net = Network {
+                        name: &id.name,
+                        index: index as u32,
+                        inputs,
+                        outputs,
+                        span: pspan,
+                    };
+                    return self.settle(b, net, args, span);
                 }
             }
             if !local {
@@ -1356,6 +1322,55 @@ impl<'f> Checker<'f> {
         }
         let what = format!("`{}`", self.ty_name(&t));
         self.no_method(&what, name, &[])
+    }
+
+    /// `brain.settle(input, steps: n)` on the running skill's network parameter.
+    fn settle(
+        &mut self,
+        b: &mut Body,
+        net: Network,
+        args: &'f [ast::Arg],
+        span: Span,
+    ) -> (Ty, ir::Expr) {
+        let (slots, ok) = self.match_args("settle", &["input", "steps"], args, span);
+        let inputs = net.inputs;
+        let mut input = None;
+        if let Some(e) = slots[0] {
+            let (t, x) = self.expr(b, e);
+            match t {
+                Ty::Vector(k) if k != inputs => {
+                    let d = Diagnostic::new(
+                        Code::SettleWidth,
+                        format!(
+                            "network `{}` takes {inputs} inputs, found `real[{k}]`",
+                            net.name
+                        ),
+                    )
+                    .at(e.span, format!("expected `real[{inputs}]`"))
+                    .with_label(net.span, format!("declared with `inputs: {inputs}`"));
+                    self.report(d);
+                }
+                t => {
+                    self.expect(&Ty::Vector(inputs), &t, e.span, "the network's input");
+                }
+            }
+            input = Some(x);
+        }
+        let mut steps = None;
+        if let Some(e) = slots[1] {
+            let (t, x) = self.expr(b, e);
+            self.expect(&Ty::Int, &t, e.span, "the number of network updates");
+            steps = Some(x);
+        }
+        let (true, Some(input), Some(steps)) = (ok, input, steps) else {
+            return error(span);
+        };
+        let kind = ir::ExprKind::Settle {
+            param: net.index,
+            input: Box::new(input),
+            steps: Box::new(steps),
+        };
+        (Ty::Vector(net.outputs), mk(kind, net.outputs, span))
     }
 
     fn no_method(&mut self, what: &str, name: &ast::Ident, known: &[&str]) -> (Ty, ir::Expr) {
@@ -1854,15 +1869,16 @@ impl<'f> Checker<'f> {
         result
     }
 
-    pub(crate) fn lower_fn(&mut self, id: FnId) -> (ir::Function, Vec<(FnId, Span)>) {
+    pub(crate) fn lower_fn(
+        &mut self,
+        id: FnId,
+        f: &'f ast::FnItem,
+    ) -> (ir::Function, Vec<(FnId, Span)>) {
         let sig = &self.fns[id.0 as usize];
         let r = sig.item;
         let params = sig.params.clone();
         let ret = sig.ret.clone();
         let name = sig.name.clone();
-        let ast::Item::Fn(f) = self.item(r) else {
-            unreachable_fn()
-        };
         let mut b = Body::new(r.file, Mode::Fn(id));
         for (pname, pty) in &params {
             let offset = b.alloc(self.width(pty));
@@ -1898,10 +1914,7 @@ impl<'f> Checker<'f> {
         (func, b.calls)
     }
 
-    pub(crate) fn lower_world(&mut self, r: ItemRef) -> ir::World {
-        let ast::Item::World(w) = self.item(r) else {
-            unreachable_world()
-        };
+    pub(crate) fn lower_world(&mut self, r: ItemRef, w: &'f ast::WorldItem) -> ir::World {
         let mut b = Body::new(r.file, Mode::World { world: r, drawn: 0 });
         let mut stmts = Vec::new();
         let mut rejects = Vec::new();
@@ -1963,10 +1976,7 @@ impl<'f> Checker<'f> {
         }
     }
 
-    pub(crate) fn lower_skill(&mut self, r: ItemRef) -> ir::Skill {
-        let ast::Item::Skill(s) = self.item(r) else {
-            unreachable_skill()
-        };
+    pub(crate) fn lower_skill(&mut self, r: ItemRef, s: &'f ast::SkillItem) -> ir::Skill {
         let mut b = Body::new(r.file, Mode::Skill(r));
         let body = match &s.body {
             Some(blk) => {
@@ -2029,10 +2039,7 @@ impl<'f> Checker<'f> {
         }
     }
 
-    pub(crate) fn lower_reward(&mut self, r: ItemRef) -> ir::Reward {
-        let ast::Item::Reward(w) = self.item(r) else {
-            unreachable_reward()
-        };
+    pub(crate) fn lower_reward(&mut self, r: ItemRef, w: &'f ast::RewardItem) -> ir::Reward {
         let mut b = Body::new(r.file, Mode::Reward);
         let (t, x) = self.expr(&mut b, &w.value);
         self.expect(&Ty::Real, &t, w.value.span, "a reward is a `real`");
@@ -2043,18 +2050,4 @@ impl<'f> Checker<'f> {
             span: w.span,
         }
     }
-}
-
-// Callers pass references to items of the right kind; these document the impossible case.
-fn unreachable_fn() -> ! {
-    unreachable!("lower_fn is called with function items only")
-}
-fn unreachable_world() -> ! {
-    unreachable!("lower_world is called with world items only")
-}
-fn unreachable_skill() -> ! {
-    unreachable!("lower_skill is called with skill items only")
-}
-fn unreachable_reward() -> ! {
-    unreachable!("lower_reward is called with reward items only")
 }

@@ -95,10 +95,13 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
 
     let mut fns = Vec::new();
     let mut calls = Vec::new();
-    for id in 0..c.fns.len() {
-        let (f, cs) = c.lower_fn(ir::FnId(id as u32));
-        fns.push(f);
-        calls.push(cs);
+    // Function ids follow this same order (`collect_signatures`).
+    for (r, item) in c.all_items() {
+        if let ast::Item::Fn(f) = item {
+            let (func, cs) = c.lower_fn(c.fn_ids[&r], f);
+            fns.push(func);
+            calls.push(cs);
+        }
     }
     c.check_recursion(&calls);
 
@@ -107,8 +110,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     let mut rewards = Vec::new();
     for (r, item) in c.all_items() {
         match item {
-            ast::Item::World(_) => {
-                let w = c.lower_world(r);
+            ast::Item::World(w) => {
+                let w = c.lower_world(r, w);
                 if c.program_world == Some(r) {
                     world = Some(w);
                 }
@@ -116,11 +119,11 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             ast::Item::Const(_) => {
                 c.const_value(r);
             }
-            ast::Item::Skill(_) => {
-                let s = c.lower_skill(r);
+            ast::Item::Skill(s) => {
+                let s = c.lower_skill(r, s);
                 skills.insert(r, s);
             }
-            ast::Item::Reward(_) => rewards.push(c.lower_reward(r)),
+            ast::Item::Reward(w) => rewards.push(c.lower_reward(r, w)),
             _ => {}
         }
     }

@@ -19,6 +19,8 @@ pub(crate) struct LoadedFile {
     pub trivia: ast::Trivia,
     /// The text, for reading comments between items.
     pub text: String,
+    /// The parser reported an error, so items may be missing from `ast`.
+    pub broken: bool,
     /// For the index of each `use` item in `ast.items` that could be loaded: the file it names.
     pub use_targets: HashMap<usize, usize>,
 }
@@ -61,6 +63,7 @@ impl ModuleLoader<'_> {
     fn load(&mut self, name: String, text: String) -> usize {
         let id = self.out.sources.add(name.clone(), text);
         let (file, trivia, diags) = parse(id, &self.out.sources.get(id).text);
+        let broken = crate::diag::has_errors(&diags);
         self.out.diagnostics.extend(diags);
         let index = self.out.files.len();
         self.by_name.insert(name.clone(), index);
@@ -79,6 +82,7 @@ impl ModuleLoader<'_> {
             ast: file,
             trivia,
             text: self.out.sources.get(id).text.clone(),
+            broken,
             use_targets: HashMap::new(),
         });
         self.stack.push(index);

@@ -335,6 +335,10 @@ impl<'f> Checker<'f> {
     }
 
     fn import(&mut self, file: usize, target: usize, name: &ast::Ident) {
+        if self.files[target].broken && !self.scopes[target].names.contains_key(&name.name) {
+            // The item may be in the part the parser could not read; its error says enough.
+            return;
+        }
         let found = self.scopes[target]
             .names
             .get(&name.name)

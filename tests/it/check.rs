@@ -446,3 +446,43 @@ fn error_pages_examples() {
         }
     }
 }
+
+/// Automata and builtins in the table: an imported automaton (whose states use a skill not
+/// imported here) is a skill with its outcomes wired and its states' slots.
+#[test]
+fn table_with_automata() {
+    let root = data_root().join("multi");
+    let checked = check_path(&root, "imported_fsa/main.fsa");
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("table_automata", render_table(&checked.table)));
+    let program = checked.program.expect("lowers");
+    let kinds: Vec<String> = program
+        .skills
+        .iter()
+        .map(|s| match s.body {
+            fsac::check::ir::SkillImpl::Body(_) => format!("{}: body", s.name),
+            fsac::check::ir::SkillImpl::Automaton(i) => format!("{}: automaton {i}", s.name),
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "Inner: automaton 0",
+            "Done: body",
+            "Outer: automaton 1",
+            "Pause: body",
+            "Write: body"
+        ]
+    );
+    assert_eq!(
+        checked
+            .fsas
+            .iter()
+            .map(|f| f.fsa.name.as_str())
+            .collect::<Vec<_>>(),
+        ["Inner", "Outer"]
+    );
+}
