@@ -1399,7 +1399,13 @@ impl<'f> Checker<'f> {
     ) -> (Ty, ir::Expr) {
         let (ct, c) = self.expr(b, cond);
         self.expect(&Ty::Bool, &ct, cond.span, "an `if` condition");
-        let (tt, tb) = self.block(b, then_block);
+        let (tt, mut tb) = self.block(b, then_block);
+        if else_branch.is_none() {
+            // Without `else` the `if` has no value: a tail value is evaluated and dropped.
+            if let Some(tail) = tb.tail.take() {
+                tb.stmts.push(ir::Stmt::Expr(*tail));
+            }
+        }
         let (et, eb) = match else_branch.as_deref() {
             None => (Ty::Unit, None),
             Some(ast::ElseBranch::Block(bl)) => {
