@@ -128,7 +128,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         }
     }
 
-    let table = c.build_table(&list);
+    let slot_sets = c.slot_sets(&list);
+    let table = c.build_table(&list, &slot_sets);
     let index: HashMap<ItemRef, SkillId> = list
         .iter()
         .enumerate()
@@ -144,21 +145,15 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
                     fsas.push(f);
                 }
                 let row = &table.skills[i];
-                let slot_ids = |names: &[SlotRow], c: &Checker| -> Vec<ir::SlotId> {
-                    names
-                        .iter()
-                        .filter_map(|s| c.slots.iter().position(|x| x.name == s.name))
-                        .map(|p| ir::SlotId(p as u32))
-                        .collect()
-                };
+                let (reads, writes) = slot_sets[i].clone();
                 let wired = row.wired.iter().map(|o| c.intern_outcome(o)).collect();
                 program_skills.push(ir::Skill {
                     name: row.name.clone(),
                     params: Vec::new(),
                     wired,
                     exits: Vec::new(),
-                    reads: slot_ids(&row.reads, &c),
-                    writes: slot_ids(&row.writes, &c),
+                    reads,
+                    writes,
                     n_locals: 0,
                     body: ir::SkillImpl::Automaton(automata),
                     span: item.span,
@@ -441,7 +436,54 @@ impl<'f> Checker<'f> {
         }
     }
 
-    fn build_table(&self, list: &[ItemRef]) -> SkillTable {
+    /// The slots each listed skill reads and writes; an automaton uses those
+    /// of its states' skills (nested automata too).
+    fn slot_sets(&self, list: &[ItemRef]) -> Vec<(Vec<ir::SlotId>, Vec<ir::SlotId>)> {
+        let mut sets: Vec<(Vec<ir::SlotId>, Vec<ir::SlotId>)> = list
+            .iter()
+            .map(|r| {
+                self.skills
+                    .get(r)
+                    .map_or_else(Default::default, |s| (s.reads.clone(), s.writes.clone()))
+            })
+            .collect();
+        let index: HashMap<ItemRef, usize> =
+            list.iter().enumerate().map(|(i, r)| (*r, i)).collect();
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for (i, &r) in list.iter().enumerate() {
+                let ast::Item::Fsa(f) = self.item(r) else {
+                    continue;
+                };
+                for s in &f.states {
+                    let Some((t, _)) = self.scopes[r.file].names.get(&s.skill.name) else {
+                        continue;
+                    };
+                    let Some(&j) = index.get(t).filter(|j| **j != i) else {
+                        continue;
+                    };
+                    let (reads, writes) = sets[j].clone();
+                    let (mine_r, mine_w) = &mut sets[i];
+                    for (mine, theirs) in [(mine_r, reads), (mine_w, writes)] {
+                        for slot in theirs {
+                            if !mine.contains(&slot) {
+                                mine.push(slot);
+                                changed = true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        sets
+    }
+
+    fn build_table(
+        &self,
+        list: &[ItemRef],
+        slot_sets: &[(Vec<ir::SlotId>, Vec<ir::SlotId>)],
+    ) -> SkillTable {
         let slot_row = |id: &ir::SlotId| {
             let s = &self.slots[id.0 as usize];
             SlotRow {
@@ -484,8 +526,8 @@ impl<'f> Checker<'f> {
                         exits: sig.exits.clone(),
                         genes: params.iter().map(|p| p.genes).sum(),
                         params,
-                        reads: sig.reads.iter().map(slot_row).collect(),
-                        writes: sig.writes.iter().map(slot_row).collect(),
+                        reads: Vec::new(),
+                        writes: Vec::new(),
                         file: file.name.clone(),
                         doc: doc_comment(file, text, s.span),
                     });
@@ -505,36 +547,9 @@ impl<'f> Checker<'f> {
                 _ => {}
             }
         }
-        // An automaton reads and writes what its states' skills do (nested ones too).
-        let index: HashMap<ItemRef, usize> =
-            list.iter().enumerate().map(|(i, r)| (*r, i)).collect();
-        let mut changed = true;
-        while changed {
-            changed = false;
-            for (i, &r) in list.iter().enumerate() {
-                let ast::Item::Fsa(f) = self.item(r) else {
-                    continue;
-                };
-                for s in &f.states {
-                    let Some((t, _)) = self.scopes[r.file].names.get(&s.skill.name) else {
-                        continue;
-                    };
-                    let Some(&j) = index.get(t) else { continue };
-                    if i == j {
-                        continue;
-                    }
-                    let (reads, writes) = (rows[j].reads.clone(), rows[j].writes.clone());
-                    let row = &mut rows[i];
-                    for (mine, theirs) in [(&mut row.reads, reads), (&mut row.writes, writes)] {
-                        for slot in theirs {
-                            if !mine.contains(&slot) {
-                                mine.push(slot);
-                                changed = true;
-                            }
-                        }
-                    }
-                }
-            }
+        for (row, (reads, writes)) in rows.iter_mut().zip(slot_sets) {
+            row.reads = reads.iter().map(slot_row).collect();
+            row.writes = writes.iter().map(slot_row).collect();
         }
         SkillTable { skills: rows }
     }
