@@ -22,8 +22,11 @@ pub(crate) struct Abort(pub Diagnostic);
 
 type R<T> = Result<T, Abort>;
 
-pub(crate) struct Lower {
+pub(crate) struct Lower<'t> {
     source: SourceId,
+    text: &'t str,
+    /// The comments of the text, to trim them off span ends.
+    comments: &'t [Comment],
     pub diagnostics: Vec<Diagnostic>,
 }
 
@@ -38,17 +41,38 @@ fn expr(kind: ExprKind, span: Span) -> Expr {
     }
 }
 
-impl Lower {
-    pub fn new(source: SourceId) -> Lower {
+impl<'t> Lower<'t> {
+    pub fn new(source: SourceId, text: &'t str, comments: &'t [Comment]) -> Lower<'t> {
         Lower {
             source,
+            text,
+            comments,
             diagnostics: Vec::new(),
         }
     }
 
+    /// The span of a pair without the whitespace and comments pest lets a rule
+    /// swallow after its last token (an optional repetition skips them first).
     fn span(&self, p: &P) -> Span {
         let s = p.as_span();
-        Span::new(self.source, s.start(), s.end())
+        let start = s.start();
+        let bytes = self.text.as_bytes();
+        let mut end = s.end();
+        loop {
+            while end > start && matches!(bytes.get(end - 1), Some(b' ' | b'\t' | b'\r' | b'\n')) {
+                end -= 1;
+            }
+            let i = self
+                .comments
+                .partition_point(|c| (c.span.end as usize) < end);
+            match self.comments.get(i) {
+                Some(c) if c.span.end as usize == end && c.span.start as usize >= start => {
+                    end = c.span.start as usize
+                }
+                _ => break,
+            }
+        }
+        Span::new(self.source, start, end)
     }
 
     fn ident(&self, p: P) -> Ident {

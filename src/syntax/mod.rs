@@ -77,17 +77,26 @@ pub fn parse(source: SourceId, text: &str) -> Parsed {
         };
     }
     let (file, diagnostics) = if scan.max_depth <= SHALLOW {
-        parse_tree(source, text, &scan.unclosed, scan.unclosed_string)
+        parse_tree(
+            source,
+            text,
+            &scan.trivia.comments,
+            &scan.unclosed,
+            scan.unclosed_string,
+        )
     } else {
         // pest and lowering recurse once per bracket level, with large frames in
         // debug builds; deeply nested (but accepted) text gets a thread with room.
         let unclosed = &scan.unclosed;
+        let comments = &scan.trivia.comments;
         let unclosed_string = scan.unclosed_string;
         let run = std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("fsac-parse".into())
                 .stack_size(DEEP_STACK)
-                .spawn_scoped(s, || parse_tree(source, text, unclosed, unclosed_string))
+                .spawn_scoped(s, || {
+                    parse_tree(source, text, comments, unclosed, unclosed_string)
+                })
                 .ok()
                 .and_then(|h| h.join().ok())
         });
@@ -121,6 +130,7 @@ const DEEP_STACK: usize = 256 << 20;
 fn parse_tree(
     source: SourceId,
     text: &str,
+    comments: &[ast::Comment],
     unclosed: &[usize],
     unclosed_string: Option<usize>,
 ) -> (Option<ast::File>, Vec<Diagnostic>) {
@@ -138,7 +148,7 @@ fn parse_tree(
             )
         }
     };
-    let mut lower = lower::Lower::new(source);
+    let mut lower = lower::Lower::new(source, text, comments);
     let Some(root) = pairs.into_iter().next() else {
         return (None, Vec::new());
     };
