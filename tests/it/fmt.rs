@@ -169,3 +169,681 @@ fn scratch() {
         Err(d) => println!("{d:?}"),
     }
 }
+
+/// Random syntax trees: printing then parsing gives the same tree (ignoring spans and ids).
+mod roundtrip {
+    use fsac::source::{SourceId, Span};
+    use fsac::syntax::{self, ast::*};
+    use proptest::collection::vec;
+    use proptest::option;
+    use proptest::prelude::*;
+
+    const D: Span = Span::DETACHED;
+
+    fn e(kind: ExprKind) -> Expr {
+        Expr {
+            id: ExprId(0),
+            kind,
+            span: D,
+        }
+    }
+
+    fn id(name: String) -> Ident {
+        Ident { name, span: D }
+    }
+
+    const KEYWORDS: &[&str] = &[
+        "use", "const", "type", "fn", "world", "slot", "skill", "model", "reward", "evolve", "fsa",
+        "let", "else", "if", "return", "reject", "reads", "writes", "exit", "start", "state",
+        "limit", "in", "true", "false", "real", "int", "bool",
+    ];
+
+    fn name() -> impl Strategy<Value = String> {
+        "[a-zA-Z_][a-zA-Z0-9_]{0,5}".prop_filter("keyword", |s| !KEYWORDS.contains(&s.as_str()))
+    }
+
+    fn ident() -> impl Strategy<Value = Ident> {
+        name().prop_map(id)
+    }
+
+    /// Any identifier-shaped word, keywords included (module paths, setting keys).
+    fn word() -> impl Strategy<Value = Ident> {
+        prop_oneof![
+            ident(),
+            proptest::sample::select(KEYWORDS).prop_map(|k| id(k.to_string()))
+        ]
+    }
+
+    fn num_text() -> impl Strategy<Value = String> {
+        "[0-9]{1,3}(\\.[0-9]{1,3})?([eE][+-]?[0-9])?"
+    }
+
+    fn signed_text() -> impl Strategy<Value = String> {
+        (any::<bool>(), num_text()).prop_map(|(neg, t)| if neg { format!("-{t}") } else { t })
+    }
+
+    fn num() -> impl Strategy<Value = Num> {
+        num_text().prop_map(|text| Num { text, span: D })
+    }
+
+    fn signed() -> impl Strategy<Value = Num> {
+        signed_text().prop_map(|text| Num { text, span: D })
+    }
+
+    fn int() -> impl Strategy<Value = Num> {
+        "[0-9]{1,3}".prop_map(|text| Num { text, span: D })
+    }
+
+    fn unary_op() -> impl Strategy<Value = UnaryOp> {
+        prop_oneof![Just(UnaryOp::Neg), Just(UnaryOp::Not)]
+    }
+
+    fn binary_op() -> impl Strategy<Value = BinaryOp> {
+        use BinaryOp::*;
+        proptest::sample::select(vec![
+            Coalesce, Or, And, Eq, Ne, Lt, Le, Gt, Ge, Add, Sub, Mul, Div, Rem,
+        ])
+    }
+
+    fn arg(inner: BoxedStrategy<Expr>) -> impl Strategy<Value = Arg> {
+        (option::of(ident()), inner).prop_map(|(name, value)| Arg {
+            name,
+            value,
+            span: D,
+        })
+    }
+
+    fn block(inner: BoxedStrategy<Expr>) -> impl Strategy<Value = Block> {
+        (vec(stmt(inner.clone()), 0..3), option::of(inner)).prop_map(|(stmts, tail)| Block {
+            stmts,
+            tail: tail.map(Box::new),
+            span: D,
+        })
+    }
+
+    fn place(inner: BoxedStrategy<Expr>) -> impl Strategy<Value = Expr> {
+        let step = prop_oneof![ident().prop_map(Ok), inner.prop_map(Err)];
+        (ident(), vec(step, 0..3)).prop_map(|(base, steps)| {
+            let mut p = e(ExprKind::Name(base));
+            for s in steps {
+                p = match s {
+                    Ok(name) => e(ExprKind::Field {
+                        expr: Box::new(p),
+                        name,
+                    }),
+                    Err(index) => e(ExprKind::Index {
+                        expr: Box::new(p),
+                        index: Box::new(index),
+                    }),
+                };
+            }
+            p
+        })
+    }
+
+    fn stmt(inner: BoxedStrategy<Expr>) -> impl Strategy<Value = Stmt> {
+        let ret = inner
+            .clone()
+            .prop_map(|value| Stmt::Return { value, span: D });
+        let else_block = vec(ret.clone(), 0..2).prop_map(|stmts| Block {
+            stmts,
+            tail: None,
+            span: D,
+        });
+        prop_oneof![
+            (ident(), inner.clone(), option::of(else_block)).prop_map(
+                |(name, value, else_block)| Stmt::Let {
+                    name,
+                    value,
+                    else_block,
+                    span: D
+                }
+            ),
+            (place(inner.clone()), inner.clone()).prop_map(|(target, value)| Stmt::Assign {
+                target,
+                value,
+                span: D
+            }),
+            ret,
+            inner.prop_map(|expr| Stmt::Expr { expr, span: D }),
+        ]
+    }
+
+    fn expr() -> BoxedStrategy<Expr> {
+        let leaf = prop_oneof![
+            num().prop_map(|n| e(ExprKind::Num(n))),
+            any::<bool>().prop_map(|b| e(ExprKind::Bool(b))),
+            "[ -~é→]{0,6}".prop_map(|s| e(ExprKind::Str(s))),
+            ident().prop_map(|i| e(ExprKind::Name(i))),
+            Just(e(ExprKind::Name(id("exit".into())))),
+        ];
+        leaf.prop_recursive(4, 40, 4, |inner| {
+            let if_expr = (
+                inner.clone(),
+                block(inner.clone()),
+                option::of(block(inner.clone())),
+            )
+                .prop_map(|(cond, then_block, else_block)| {
+                    e(ExprKind::If {
+                        cond: Box::new(cond),
+                        then_block,
+                        else_branch: else_block.map(|b| Box::new(ElseBranch::Block(b))),
+                    })
+                })
+                .boxed();
+            prop_oneof![
+                vec(inner.clone(), 0..4).prop_map(|v| e(ExprKind::Vector(v))),
+                inner.clone().prop_map(|x| e(ExprKind::Paren(Box::new(x)))),
+                (unary_op(), inner.clone()).prop_map(|(op, x)| e(ExprKind::Unary {
+                    op,
+                    expr: Box::new(x)
+                })),
+                (binary_op(), inner.clone(), inner.clone()).prop_map(|(op, l, r)| e(
+                    ExprKind::Binary {
+                        op,
+                        lhs: Box::new(l),
+                        rhs: Box::new(r)
+                    }
+                )),
+                (ident(), vec(arg(inner.clone()), 0..3))
+                    .prop_map(|(callee, args)| e(ExprKind::Call { callee, args })),
+                (inner.clone(), ident(), vec(arg(inner.clone()), 0..3)).prop_map(
+                    |(r, name, args)| e(ExprKind::Method {
+                        receiver: Box::new(r),
+                        name,
+                        args
+                    })
+                ),
+                (inner.clone(), ident()).prop_map(|(x, name)| e(ExprKind::Field {
+                    expr: Box::new(x),
+                    name
+                })),
+                (inner.clone(), inner.clone()).prop_map(|(x, i)| e(ExprKind::Index {
+                    expr: Box::new(x),
+                    index: Box::new(i)
+                })),
+                if_expr.clone(),
+                (inner.clone(), block(inner.clone()), if_expr).prop_map(
+                    |(cond, then_block, next)| e(ExprKind::If {
+                        cond: Box::new(cond),
+                        then_block,
+                        else_branch: Some(Box::new(ElseBranch::If(next))),
+                    })
+                ),
+            ]
+        })
+        .boxed()
+    }
+
+    fn type_expr() -> impl Strategy<Value = TypeExpr> {
+        prop_oneof![
+            Just(TypeExpr::Real(D)),
+            Just(TypeExpr::Int(D)),
+            Just(TypeExpr::Bool(D)),
+            int().prop_map(|len| TypeExpr::Vector { len, span: D }),
+            ident().prop_map(TypeExpr::Named),
+        ]
+    }
+
+    fn field() -> impl Strategy<Value = FieldDecl> {
+        (ident(), type_expr()).prop_map(|(name, ty)| FieldDecl { name, ty, span: D })
+    }
+
+    fn range() -> impl Strategy<Value = RangeLit> {
+        (signed(), signed()).prop_map(|(lo, hi)| RangeLit { lo, hi, span: D })
+    }
+
+    fn param() -> impl Strategy<Value = SkillParam> {
+        let kind_arg = (
+            ident(),
+            prop_oneof![
+                signed().prop_map(KindValue::Num),
+                range().prop_map(KindValue::Range)
+            ],
+        )
+            .prop_map(|(name, value)| KindArg {
+                name,
+                value,
+                span: D,
+            });
+        let ty = prop_oneof![
+            range().prop_map(|range| ParamTy::Real { range, span: D }),
+            (int(), range()).prop_map(|(len, range)| ParamTy::Vector {
+                len,
+                range,
+                span: D
+            }),
+            (ident(), vec(kind_arg, 0..4)).prop_map(|(kind, args)| ParamTy::Kind {
+                kind,
+                args,
+                span: D
+            }),
+        ];
+        (ident(), ty).prop_map(|(name, ty)| SkillParam { name, ty, span: D })
+    }
+
+    fn state() -> impl Strategy<Value = StateDecl> {
+        let gene = signed().prop_map(|n| e(ExprKind::Num(n))).boxed();
+        let value = prop_oneof![
+            gene.clone(),
+            vec(gene, 0..12).prop_map(|v| e(ExprKind::Vector(v)))
+        ];
+        let arg = (option::of(ident()), value).prop_map(|(name, value)| Arg {
+            name,
+            value,
+            span: D,
+        });
+        let target = prop_oneof![
+            ident().prop_map(Target::State),
+            ident().prop_map(Target::Exit)
+        ];
+        let transition = (ident(), target).prop_map(|(outcome, target)| Transition {
+            outcome,
+            target,
+            span: D,
+        });
+        (ident(), ident(), vec(arg, 0..3), vec(transition, 0..3)).prop_map(
+            |(name, skill, args, transitions)| StateDecl {
+                name,
+                skill,
+                args,
+                transitions,
+                span: D,
+            },
+        )
+    }
+
+    fn item() -> impl Strategy<Value = Item> {
+        let x = expr();
+        prop_oneof![
+            (vec(word(), 1..3), vec(ident(), 1..3), any::<bool>()).prop_map(
+                |(path, mut names, braced)| {
+                    if !braced {
+                        names.truncate(1);
+                    }
+                    Item::Use(UseItem {
+                        path,
+                        names,
+                        braced,
+                        span: D,
+                    })
+                }
+            ),
+            (ident(), option::of(type_expr()), x.clone()).prop_map(
+                |(name, ty, value)| Item::Const(ConstItem {
+                    name,
+                    ty,
+                    value,
+                    span: D
+                })
+            ),
+            (ident(), vec(field(), 0..4)).prop_map(|(name, fields)| Item::Type(TypeItem {
+                name,
+                fields,
+                span: D
+            })),
+            (ident(), vec(field(), 0..3), type_expr(), block(x.clone())).prop_map(
+                |(name, params, ret, body)| {
+                    Item::Fn(FnItem {
+                        name,
+                        params,
+                        ret,
+                        body,
+                        span: D,
+                    })
+                }
+            ),
+            (
+                ident(),
+                vec((ident(), type_expr(), x.clone(), any::<bool>()), 0..4)
+            )
+                .prop_map(|(name, ms)| {
+                    let members = ms
+                        .into_iter()
+                        .map(|(name, ty, init, reject)| {
+                            if reject {
+                                WorldMember::Reject {
+                                    cond: init,
+                                    span: D,
+                                }
+                            } else {
+                                WorldMember::Field {
+                                    name,
+                                    ty,
+                                    init,
+                                    span: D,
+                                }
+                            }
+                        })
+                        .collect();
+                    Item::World(WorldItem {
+                        name,
+                        members,
+                        span: D,
+                    })
+                }),
+            (ident(), type_expr()).prop_map(|(name, ty)| Item::Slot(SlotItem {
+                name,
+                ty,
+                span: D
+            })),
+            (
+                ident(),
+                vec(param(), 0..3),
+                vec(ident(), 0..2),
+                vec(ident(), 0..2),
+                vec((ident(), any::<bool>()), 1..3),
+                option::of(block(x.clone()))
+            )
+                .prop_map(|(name, params, reads, writes, outcomes, body)| {
+                    let outcomes = outcomes
+                        .into_iter()
+                        .map(|(name, exit)| OutcomeDecl {
+                            name,
+                            exit,
+                            span: D,
+                        })
+                        .collect();
+                    Item::Skill(SkillItem {
+                        name,
+                        params,
+                        reads,
+                        writes,
+                        outcomes,
+                        body,
+                        span: D,
+                    })
+                }),
+            (ident(), x.clone()).prop_map(|(name, value)| Item::Model(ModelItem {
+                name,
+                value,
+                span: D
+            })),
+            (ident(), x.clone()).prop_map(|(name, value)| Item::Reward(RewardItem {
+                name,
+                value,
+                span: D
+            })),
+            (ident(), vec((word(), vec(x.clone(), 1..3)), 0..3)).prop_map(|(name, settings)| {
+                let settings = settings
+                    .into_iter()
+                    .map(|(key, values)| Setting {
+                        key,
+                        values,
+                        span: D,
+                    })
+                    .collect();
+                Item::Evolve(EvolveItem {
+                    name,
+                    settings,
+                    span: D,
+                })
+            }),
+            (
+                ident(),
+                vec(ident(), 1..3),
+                ident(),
+                option::of(int()),
+                option::of(ident()),
+                vec(state(), 0..3)
+            )
+                .prop_map(|(name, outcomes, start, limit, reward, states)| Item::Fsa(
+                    FsaItem {
+                        name,
+                        outcomes,
+                        start,
+                        limit,
+                        reward,
+                        states,
+                        span: D
+                    }
+                )),
+        ]
+    }
+
+    // ---- making a random tree one the parser can produce
+
+    /// Binding level: `if` 0, binary operators their precedence, unary 8, postfix and atoms 9.
+    fn level(x: &Expr) -> u8 {
+        match &x.kind {
+            ExprKind::If { .. } => 0,
+            ExprKind::Binary { op, .. } => op.precedence(),
+            ExprKind::Unary { .. } => 8,
+            _ => 9,
+        }
+    }
+
+    fn paren(x: Expr) -> Expr {
+        e(ExprKind::Paren(Box::new(x)))
+    }
+
+    /// Adds the parentheses a tree needs to print as itself, given the level its place requires.
+    fn fix(mut x: Expr, min: u8) -> Expr {
+        x.kind = match x.kind {
+            ExprKind::Vector(v) => ExprKind::Vector(v.into_iter().map(|i| fix(i, 0)).collect()),
+            ExprKind::Paren(i) => ExprKind::Paren(Box::new(fix(*i, 0))),
+            ExprKind::Unary { op, expr } => ExprKind::Unary {
+                op,
+                expr: Box::new(fix(*expr, 8)),
+            },
+            ExprKind::Binary { op, lhs, rhs } => {
+                let p = op.precedence();
+                ExprKind::Binary {
+                    op,
+                    lhs: Box::new(fix(*lhs, p)),
+                    rhs: Box::new(fix(*rhs, p + 1)),
+                }
+            }
+            ExprKind::Call { callee, args } => ExprKind::Call {
+                callee,
+                args: fix_args(args),
+            },
+            ExprKind::Method {
+                receiver,
+                name,
+                args,
+            } => ExprKind::Method {
+                receiver: Box::new(fix(*receiver, 9)),
+                name,
+                args: fix_args(args),
+            },
+            ExprKind::Field { expr, name } => ExprKind::Field {
+                expr: Box::new(fix(*expr, 9)),
+                name,
+            },
+            ExprKind::Index { expr, index } => ExprKind::Index {
+                expr: Box::new(fix(*expr, 9)),
+                index: Box::new(fix(*index, 0)),
+            },
+            ExprKind::If {
+                cond,
+                then_block,
+                else_branch,
+            } => ExprKind::If {
+                cond: Box::new(fix(*cond, 1)),
+                then_block: fix_block(then_block),
+                else_branch: else_branch.map(|b| {
+                    Box::new(match *b {
+                        ElseBranch::Block(b) => ElseBranch::Block(fix_block(b)),
+                        ElseBranch::If(i) => ElseBranch::If(fix(i, 0)),
+                    })
+                }),
+            },
+            k => k,
+        };
+        if level(&x) < min {
+            paren(x)
+        } else {
+            x
+        }
+    }
+
+    fn fix_args(args: Vec<Arg>) -> Vec<Arg> {
+        args.into_iter()
+            .map(|a| Arg {
+                value: fix(a.value, 0),
+                ..a
+            })
+            .collect()
+    }
+
+    /// True if an `if` chain ends without a final `else` (a following `else` would join it).
+    fn open_if(x: &Expr) -> bool {
+        match &x.kind {
+            ExprKind::If {
+                else_branch: None, ..
+            } => true,
+            ExprKind::If {
+                else_branch: Some(b),
+                ..
+            } => matches!(&**b, ElseBranch::If(i) if open_if(i)),
+            _ => false,
+        }
+    }
+
+    fn fix_block(mut b: Block) -> Block {
+        b.stmts = b.stmts.into_iter().map(fix_stmt).collect();
+        b.tail = b.tail.map(|t| Box::new(fix(*t, 0)));
+        // The parser makes a final expression statement the tail.
+        if b.tail.is_none() && matches!(b.stmts.last(), Some(Stmt::Expr { .. })) {
+            if let Some(Stmt::Expr { expr, .. }) = b.stmts.pop() {
+                b.tail = Some(Box::new(expr));
+            }
+        }
+        b
+    }
+
+    fn fix_stmt(s: Stmt) -> Stmt {
+        match s {
+            Stmt::Let {
+                name,
+                value,
+                else_block,
+                span,
+            } => {
+                let mut value = fix(value, 0);
+                if else_block.is_some() && open_if(&value) {
+                    value = paren(value);
+                }
+                Stmt::Let {
+                    name,
+                    value,
+                    else_block: else_block.map(fix_block),
+                    span,
+                }
+            }
+            Stmt::Assign {
+                target,
+                value,
+                span,
+            } => Stmt::Assign {
+                target: fix_place(target),
+                value: fix(value, 0),
+                span,
+            },
+            Stmt::Return { value, span } => Stmt::Return {
+                value: fix(value, 0),
+                span,
+            },
+            Stmt::Expr { expr, span } => Stmt::Expr {
+                expr: fix(expr, 0),
+                span,
+            },
+        }
+    }
+
+    fn fix_place(mut x: Expr) -> Expr {
+        x.kind = match x.kind {
+            ExprKind::Field { expr, name } => ExprKind::Field {
+                expr: Box::new(fix_place(*expr)),
+                name,
+            },
+            ExprKind::Index { expr, index } => ExprKind::Index {
+                expr: Box::new(fix_place(*expr)),
+                index: Box::new(fix(*index, 0)),
+            },
+            k => k,
+        };
+        x
+    }
+
+    fn fix_item(item: Item) -> Item {
+        match item {
+            Item::Const(mut c) => {
+                c.value = fix(c.value, 0);
+                Item::Const(c)
+            }
+            Item::Fn(mut f) => {
+                f.body = fix_block(f.body);
+                Item::Fn(f)
+            }
+            Item::World(mut w) => {
+                w.members = w
+                    .members
+                    .into_iter()
+                    .map(|m| match m {
+                        WorldMember::Field {
+                            name,
+                            ty,
+                            init,
+                            span,
+                        } => WorldMember::Field {
+                            name,
+                            ty,
+                            init: fix(init, 0),
+                            span,
+                        },
+                        WorldMember::Reject { cond, span } => WorldMember::Reject {
+                            cond: fix(cond, 0),
+                            span,
+                        },
+                    })
+                    .collect();
+                Item::World(w)
+            }
+            Item::Skill(mut s) => {
+                s.body = s.body.map(fix_block);
+                Item::Skill(s)
+            }
+            Item::Model(mut m) => {
+                m.value = fix(m.value, 0);
+                Item::Model(m)
+            }
+            Item::Reward(mut r) => {
+                r.value = fix(r.value, 0);
+                Item::Reward(r)
+            }
+            Item::Evolve(mut ev) => {
+                for s in &mut ev.settings {
+                    s.values = std::mem::take(&mut s.values)
+                        .into_iter()
+                        .map(|v| fix(v, 0))
+                        .collect();
+                }
+                Item::Evolve(ev)
+            }
+            other => other,
+        }
+    }
+
+    fn file() -> impl Strategy<Value = File> {
+        vec(item(), 0..5).prop_map(|items| File {
+            items: items.into_iter().map(fix_item).collect(),
+            span: D,
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+        #[test]
+        fn print_then_parse_gives_the_same_tree(file in file()) {
+            let printed = syntax::print(&file);
+            let parsed = syntax::parse(SourceId(0), &printed);
+            prop_assert!(parsed.diagnostics.is_empty(), "{:?}\n{printed}", parsed.diagnostics);
+            prop_assert_eq!(syntax::dump(&parsed.file), syntax::dump(&file), "{}", printed);
+            let again = syntax::format(&parsed.file, &parsed.trivia, &printed);
+            prop_assert_eq!(again, printed);
+        }
+    }
+}

@@ -192,3 +192,74 @@ fn long_chains_are_refused_not_crashed() {
         assert_eq!(parsed.diagnostics[0].code.as_str(), "E0002");
     }
 }
+
+/// Every `.fsa` input the tests know: parse and fmt fixtures, examples, stdlib.
+fn all_inputs() -> Vec<(std::path::PathBuf, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    for dir in ["tests/data/parse", "tests/data/fmt", "examples", "stdlib"] {
+        for path in crate::fmt::fsa_files(&root.join(dir)) {
+            if let Ok(text) = std::fs::read_to_string(&path) {
+                out.push((path, text));
+            }
+        }
+    }
+    out
+}
+
+/// Parses and, if that worked, formats: neither may panic, and a text that
+/// parses keeps its tree and comments through formatting.
+fn parse_and_format(text: &str) {
+    let parsed = syntax::parse(SourceId(0), text);
+    if parsed.diagnostics.is_empty() {
+        crate::fmt::check_guarantees(Path::new("<generated>"), text);
+    }
+}
+
+#[test]
+fn truncated_inputs_never_panic() {
+    for (_, text) in all_inputs() {
+        let cuts: Vec<usize> = (0..=text.len())
+            .filter(|&i| text.is_char_boundary(i))
+            .collect();
+        // About 64 evenly spread cuts per file: every prefix and suffix would take minutes in debug builds.
+        let step = (cuts.len() / 64).max(1);
+        for &cut in cuts.iter().step_by(step) {
+            parse_and_format(&text[..cut]);
+            parse_and_format(&text[cut..]);
+        }
+    }
+}
+
+mod hostile {
+    use proptest::prelude::*;
+
+    /// Tokens of the language, so random sequences get deep into the grammar.
+    const TOKENS: &[&str] = &[
+        "use", "const", "type", "fn", "world", "slot", "skill", "model", "reward", "evolve", "fsa",
+        "let", "else", "if", "return", "reject", "reads", "writes", "exit", "start", "state",
+        "limit", "in", "true", "false", "real", "int", "bool", "x", "Pose", "1", "2.5", "1e-3",
+        "1e999", "-", "+", "*", "/", "%", "??", "||", "&&", "==", "!=", "<", "<=", ">", ">=", "!",
+        "=", ":", ",", ";", ".", "..", "->", "|", "(", ")", "[", "]", "{", "}", "\"s\"", "\"",
+        "//c\n", "\n", " ",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_text_never_panics(text in "\\PC{0,200}") {
+            super::parse_and_format(&text);
+        }
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+            super::parse_and_format(&String::from_utf8_lossy(&bytes));
+        }
+
+        #[test]
+        fn random_token_soup_never_panics(tokens in proptest::collection::vec(proptest::sample::select(TOKENS), 0..80)) {
+            super::parse_and_format(&tokens.join(" "));
+        }
+    }
+}
