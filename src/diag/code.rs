@@ -75,6 +75,14 @@ codes! {
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";
+    IndexOutOfRange = "E0602", Error, "an index outside its vector at run time";
+    NonFiniteValue = "E0603", Error, "a value that is not a finite number where one is required";
+    DivisionByZero = "E0604", Error, "integer division or remainder by zero";
+    NetworkInputOutOfRange = "E0605", Error, "a network input that is not a number in [0, 1]";
+    InvalidArgument = "E0606", Error, "a builtin argument outside what the builtin accepts";
+    MalformedIr = "E0607", Error, "a lowered program the interpreter cannot run (an internal error)";
+    NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
+    AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";

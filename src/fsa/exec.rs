@@ -1,0 +1,600 @@
+//! The automaton executor: runs an `Fsa` over a lowered `Program` for one trial.
+//!
+//! A trial draws a world, empties the slots, and starts at `Fsa::start`.
+//! Each step runs the current state's skill once (one transition). A wired
+//! outcome k follows `next[k]`; `Target::Exit(i)` ends with exit
+//! `fsa.exits[i]`; an exit outcome of the skill ends with the exit of the same
+//! name. At most `limit` skills run: the one after that would end the trial
+//! with `timeout`. A fault (in the world draw, a body or the reward) ends the
+//! trial with `fault`. Then the reward, if any, is evaluated on the final world.
+//!
+//! Everything that depends only on the automaton (gene → parameter values,
+//! network matrices, outcome dispatch) is computed once in [`PreparedFsa`];
+//! a trial then only touches the caller's [`Scratch`].
+
+use crate::check::ir::{OutcomeId, ParamKind, Program};
+use crate::diag::Code;
+use crate::fsa::model::{Fsa, Target};
+use crate::sim::api::{Ending, TrialOutcome};
+use crate::sim::ctrnn::Ctrnn;
+use crate::sim::interp::{Fault, Interp, Scratch, StateParams};
+use crate::sim::rng::Rng;
+use crate::source::Span;
+use serde::Serialize;
+
+/// How a trial is run, independent of the automaton.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Transition limit L: at most L skill executions per trial.
+    pub limit: u32,
+    /// Index into `Program::rewards`. `None`: 1.0 when the trial ends with
+    /// the exit named `success`, else 0.0.
+    pub reward: Option<usize>,
+}
+
+/// One trial's result: the search's outcome plus the fault, if it ended in one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialResult {
+    pub outcome: TrialOutcome,
+    pub fault: Option<Fault>,
+}
+
+/// A record of every step of one trial (`fsac run --trace`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Trace {
+    /// The world as drawn, one entry per `World::layout` field.
+    pub world: Vec<FieldValue>,
+    pub steps: Vec<TraceStep>,
+    /// The ending as a name: an exit, `timeout` or `fault`.
+    pub ending: String,
+    pub reward: f64,
+    pub transitions: u32,
+    pub fault: Option<Fault>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FieldValue {
+    pub name: String,
+    pub value: Vec<f64>,
+}
+
+/// One skill execution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TraceStep {
+    /// 1-based: the number of skills run so far, this one included.
+    pub step: u32,
+    /// Index into `Fsa::states`.
+    pub state: u32,
+    pub state_name: String,
+    pub skill: String,
+    /// The outcome the skill returned, or `fault`.
+    pub outcome: String,
+    /// Every slot after the step; `None` while empty.
+    pub slots: Vec<SlotValue>,
+    /// World fields whose value the step changed.
+    pub changed: Vec<FieldChange>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SlotValue {
+    pub name: String,
+    pub value: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FieldChange {
+    pub name: String,
+    pub before: Vec<f64>,
+    pub after: Vec<f64>,
+}
+
+/// Where an outcome of a state leads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Step {
+    Goto(u32),
+    /// Index into `PreparedFsa::exits`.
+    Exit(u32),
+    /// An exit that is not in the ending list: a fault, by index into `broken`.
+    Broken(u32),
+}
+
+#[derive(Clone, Debug)]
+struct PreparedState {
+    /// Index into `Program::skills`.
+    skill: usize,
+    values: Vec<f64>,
+    nets: Vec<Option<Ctrnn>>,
+    /// (outcome id, where it leads) for every wired and exit outcome; a
+    /// linear scan over one to three entries beats any map.
+    dispatch: Vec<(u32, Step)>,
+}
+
+/// An automaton bound to a program: ready to run trials.
+#[derive(Clone, Debug)]
+pub struct PreparedFsa {
+    states: Vec<PreparedState>,
+    names: Vec<String>,
+    start: usize,
+    options: RunOptions,
+    /// The names `Ending::Exit(i)` refers to.
+    exits: Vec<String>,
+    /// Outcome id of each exit for the reward's `exit` (u32::MAX when the
+    /// program has no outcome of that name).
+    exit_ids: Vec<OutcomeId>,
+    success_exit: Option<u32>,
+    timeout_id: OutcomeId,
+    fault_id: OutcomeId,
+    broken: Vec<Fault>,
+    /// Set when the automaton does not fit the program: every trial faults.
+    invalid: Option<Fault>,
+}
+
+impl PreparedFsa {
+    /// Binds `fsa` to `program`: `SkillId(k)` is `program.skills[k]` and the
+    /// endings are `fsa.exits`.
+    pub fn new(program: &Program, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
+        PreparedFsa::build(program, fsa, None, &fsa.exits, options)
+    }
+
+    /// Binds `fsa` to `program` through a skill subset: `SkillId(k)` is
+    /// `program.skills[skill_map[k]]`, and `Ending::Exit(i)` names `exits[i]`
+    /// (every exit the automaton can reach must be in `exits`, or reaching it
+    /// is a fault).
+    pub fn with_skill_map(
+        program: &Program,
+        fsa: &Fsa,
+        skill_map: &[usize],
+        exits: &[String],
+        options: RunOptions,
+    ) -> PreparedFsa {
+        PreparedFsa::build(program, fsa, Some(skill_map), exits, options)
+    }
+
+    fn build(
+        program: &Program,
+        fsa: &Fsa,
+        skill_map: Option<&[usize]>,
+        exits: &[String],
+        options: RunOptions,
+    ) -> PreparedFsa {
+        let outcome_id = |name: &str| {
+            program
+                .outcomes
+                .iter()
+                .position(|o| o == name)
+                .map_or(OutcomeId(u32::MAX), |i| OutcomeId(i as u32))
+        };
+        let mut p = PreparedFsa {
+            states: Vec::with_capacity(fsa.states.len()),
+            names: Vec::with_capacity(fsa.states.len()),
+            start: fsa.start as usize,
+            options,
+            exits: exits.to_vec(),
+            exit_ids: exits.iter().map(|e| outcome_id(e)).collect(),
+            success_exit: exits.iter().position(|e| e == "success").map(|i| i as u32),
+            timeout_id: outcome_id("timeout"),
+            fault_id: outcome_id("fault"),
+            broken: Vec::new(),
+            invalid: None,
+        };
+        if let Err(message) = p.bind_states(program, fsa, skill_map) {
+            p.invalid = Some(Fault::new(Code::AutomatonMismatch, Span::DETACHED, message));
+        }
+        p
+    }
+
+    fn bind_states(
+        &mut self,
+        program: &Program,
+        fsa: &Fsa,
+        skill_map: Option<&[usize]>,
+    ) -> Result<(), String> {
+        if self.start >= fsa.states.len() {
+            return Err(format!(
+                "automaton `{}`: start state {} does not exist",
+                fsa.name, self.start
+            ));
+        }
+        for (si, st) in fsa.states.iter().enumerate() {
+            let k = st.skill.0 as usize;
+            let index = match skill_map {
+                Some(map) => map.get(k).copied(),
+                None => Some(k),
+            };
+            let Some(skill) = index.and_then(|i| program.skills.get(i).map(|s| (i, s))) else {
+                return Err(format!(
+                    "automaton `{}`: state {si} uses skill {k}, which does not exist",
+                    fsa.name
+                ));
+            };
+            let (index, skill) = skill;
+            let name = st
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{}_{}", skill.name, st.number));
+            let n_genes: usize = skill.params.iter().map(|p| p.kind.n_genes()).sum();
+            if st.genes.len() != n_genes {
+                return Err(format!(
+                    "state `{name}`: skill `{}` takes {n_genes} genes, the state has {}",
+                    skill.name,
+                    st.genes.len()
+                ));
+            }
+            if st.next.len() != skill.wired.len() {
+                return Err(format!(
+                    "state `{name}`: skill `{}` has {} wired outcomes, the state has {} transitions",
+                    skill.name,
+                    skill.wired.len(),
+                    st.next.len()
+                ));
+            }
+            // Genes → values: one run of genes per parameter, in order.
+            let width = skill
+                .params
+                .iter()
+                .map(|p| match p.kind {
+                    ParamKind::Real { len, .. } => (p.offset + len) as usize,
+                    ParamKind::Ctrnn { .. } => 0,
+                })
+                .max()
+                .unwrap_or(0);
+            let mut values = vec![0.0; width];
+            let mut nets = Vec::with_capacity(skill.params.len());
+            let mut g = 0usize;
+            for param in &skill.params {
+                let n = param.kind.n_genes();
+                let genes = &st.genes[g..g + n];
+                g += n;
+                match param.kind {
+                    ParamKind::Real { lo, hi, .. } => {
+                        let o = param.offset as usize;
+                        for (v, gene) in values[o..o + n].iter_mut().zip(genes) {
+                            *v = lo + gene * (hi - lo);
+                        }
+                        nets.push(None);
+                    }
+                    ParamKind::Ctrnn {
+                        inputs,
+                        outputs,
+                        hidden,
+                        lo,
+                        hi,
+                    } => {
+                        let net = Ctrnn::from_genes(
+                            inputs as usize,
+                            outputs as usize,
+                            hidden as usize,
+                            lo,
+                            hi,
+                            genes,
+                        );
+                        nets.push(net);
+                    }
+                }
+            }
+            let mut dispatch = Vec::with_capacity(skill.wired.len() + skill.exits.len());
+            for (o, target) in skill.wired.iter().zip(&st.next) {
+                let step = match *target {
+                    Target::State(i) if (i as usize) < fsa.states.len() => Step::Goto(i),
+                    Target::State(i) => {
+                        return Err(format!(
+                            "state `{name}`: transition to state {i}, which does not exist"
+                        ))
+                    }
+                    Target::Exit(i) => match fsa.exits.get(i as usize) {
+                        Some(exit) => self.exit_step(exit, &fsa.name),
+                        None => {
+                            return Err(format!(
+                                "state `{name}`: transition to exit {i}, which does not exist"
+                            ))
+                        }
+                    },
+                };
+                dispatch.push((o.0, step));
+            }
+            for o in &skill.exits {
+                let exit = program
+                    .outcomes
+                    .get(o.0 as usize)
+                    .map_or("?", |s| s.as_str());
+                let step = self.exit_step(exit, &fsa.name);
+                dispatch.push((o.0, step));
+            }
+            self.states.push(PreparedState {
+                skill: index,
+                values,
+                nets,
+                dispatch,
+            });
+            self.names.push(name);
+        }
+        Ok(())
+    }
+
+    fn exit_step(&mut self, exit: &str, fsa: &str) -> Step {
+        match self.exits.iter().position(|e| e == exit) {
+            Some(i) => Step::Exit(i as u32),
+            None => {
+                self.broken.push(Fault::new(
+                    Code::AutomatonMismatch,
+                    Span::DETACHED,
+                    format!(
+                        "automaton `{fsa}` reached exit `{exit}`, which is not one of its exits"
+                    ),
+                ));
+                Step::Broken(self.broken.len() as u32 - 1)
+            }
+        }
+    }
+
+    /// The names `Ending::Exit(i)` refers to.
+    pub fn exits(&self) -> &[String] {
+        &self.exits
+    }
+
+    pub fn options(&self) -> RunOptions {
+        self.options
+    }
+
+    /// Why the automaton cannot run on the program, if it cannot.
+    pub fn invalid(&self) -> Option<&Fault> {
+        self.invalid.as_ref()
+    }
+
+    /// The ending as a name: an exit, `timeout` or `fault`.
+    pub fn ending_name(&self, ending: Ending) -> &str {
+        match ending {
+            Ending::Exit(i) => self.exits.get(i as usize).map_or("?", |s| s.as_str()),
+            Ending::Timeout => "timeout",
+            Ending::Fault => "fault",
+        }
+    }
+
+    /// Runs one trial with the caller's stream and scratch; records every
+    /// step into `trace` when given.
+    pub fn run_trial(
+        &self,
+        program: &Program,
+        rng: &mut Rng,
+        scratch: &mut Scratch,
+        mut trace: Option<&mut Trace>,
+    ) -> TrialResult {
+        scratch.reset(program);
+        if let Some(t) = trace.as_deref_mut() {
+            *t = Trace::default();
+        }
+        if let Some(f) = &self.invalid {
+            return self.finish(Ending::Fault, 0, 0.0, Some(f.clone()), trace);
+        }
+        if let Err(f) = Interp::new(program, scratch, rng).draw_world() {
+            return self.finish(Ending::Fault, 0, 0.0, Some(f), trace);
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.world = program
+                .world
+                .layout
+                .iter()
+                .map(|f| FieldValue {
+                    name: f.name.clone(),
+                    value: field(&scratch.world, f.offset, f.width),
+                })
+                .collect();
+        }
+        let mut before = Vec::new();
+        let mut cur = self.start;
+        let mut transitions = 0u32;
+        let (ending, fault) = loop {
+            if transitions >= self.options.limit {
+                break (Ending::Timeout, None);
+            }
+            let Some(st) = self.states.get(cur) else {
+                break (Ending::Fault, Some(internal("state index out of range")));
+            };
+            let Some(skill) = program.skills.get(st.skill) else {
+                break (Ending::Fault, Some(internal("skill index out of range")));
+            };
+            if trace.is_some() {
+                before.clear();
+                before.extend_from_slice(&scratch.world);
+            }
+            let params = StateParams {
+                values: &st.values,
+                nets: &st.nets,
+            };
+            let r = Interp::new(program, scratch, rng)
+                .with_params(params)
+                .run_skill(skill);
+            transitions += 1;
+            let (next, outcome) = match r {
+                Err(f) => (
+                    Err((Ending::Fault, Some(f))),
+                    self.outcome_name(program, None),
+                ),
+                Ok(o) => {
+                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
+                        Some((_, Step::Goto(i))) => Ok(*i as usize),
+                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
+                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
+                        None => Err((
+                            Ending::Fault,
+                            Some(Fault::new(
+                                Code::MalformedIr,
+                                skill.span,
+                                format!(
+                                    "internal error: skill `{}` returned `{}`, which it does not declare",
+                                    skill.name,
+                                    self.outcome_name(program, Some(o))
+                                ),
+                            )),
+                        )),
+                    };
+                    (next, self.outcome_name(program, Some(o)))
+                }
+            };
+            if let Some(t) = trace.as_deref_mut() {
+                t.steps.push(self.trace_step(
+                    program,
+                    scratch,
+                    &before,
+                    cur,
+                    transitions,
+                    &skill.name,
+                    outcome,
+                ));
+            }
+            match next {
+                Ok(i) => cur = i,
+                Err(end) => break end,
+            }
+        };
+        let ending_id = match ending {
+            Ending::Exit(i) => self
+                .exit_ids
+                .get(i as usize)
+                .copied()
+                .unwrap_or(OutcomeId(u32::MAX)),
+            Ending::Timeout => self.timeout_id,
+            Ending::Fault => self.fault_id,
+        };
+        let (ending, reward, fault) = match self.options.reward {
+            None => (
+                ending,
+                if ending == Ending::Exit(self.success_exit.unwrap_or(u32::MAX)) {
+                    1.0
+                } else {
+                    0.0
+                },
+                fault,
+            ),
+            Some(r) => match program.rewards.get(r) {
+                None => (
+                    Ending::Fault,
+                    0.0,
+                    fault.or_else(|| Some(internal("reward index out of range"))),
+                ),
+                Some(rw) => {
+                    match Interp::new(program, scratch, rng).reward(rw, ending_id, transitions) {
+                        Ok(v) => (ending, v, fault),
+                        // The first fault is the one to report.
+                        Err(f) => (Ending::Fault, 0.0, fault.or(Some(f))),
+                    }
+                }
+            },
+        };
+        self.finish(ending, transitions, reward, fault, trace)
+    }
+
+    fn outcome_name(&self, program: &Program, o: Option<OutcomeId>) -> String {
+        match o {
+            None => "fault".to_string(),
+            Some(o) => program
+                .outcomes
+                .get(o.0 as usize)
+                .cloned()
+                .unwrap_or_else(|| format!("#{}", o.0)),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn trace_step(
+        &self,
+        program: &Program,
+        scratch: &Scratch,
+        before: &[f64],
+        state: usize,
+        step: u32,
+        skill: &str,
+        outcome: String,
+    ) -> TraceStep {
+        let slots = program
+            .slots
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SlotValue {
+                name: s.name.clone(),
+                value: scratch
+                    .slots
+                    .get(crate::check::ir::SlotId(i as u32))
+                    .map(<[f64]>::to_vec),
+            })
+            .collect();
+        let changed = program
+            .world
+            .layout
+            .iter()
+            .filter_map(|f| {
+                let (b, a) = (
+                    field(before, f.offset, f.width),
+                    field(&scratch.world, f.offset, f.width),
+                );
+                // Bitwise comparison: a field set to the value it had did not change.
+                let same =
+                    b.len() == a.len() && b.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits());
+                (!same).then(|| FieldChange {
+                    name: f.name.clone(),
+                    before: b,
+                    after: a,
+                })
+            })
+            .collect();
+        TraceStep {
+            step,
+            state: state as u32,
+            state_name: self.names.get(state).cloned().unwrap_or_default(),
+            skill: skill.to_string(),
+            outcome,
+            slots,
+            changed,
+        }
+    }
+
+    fn finish(
+        &self,
+        ending: Ending,
+        transitions: u32,
+        reward: f64,
+        fault: Option<Fault>,
+        trace: Option<&mut Trace>,
+    ) -> TrialResult {
+        if let Some(t) = trace {
+            t.ending = self.ending_name(ending).to_string();
+            t.reward = reward;
+            t.transitions = transitions;
+            t.fault = fault.clone();
+        }
+        TrialResult {
+            outcome: TrialOutcome {
+                reward,
+                ending,
+                transitions,
+            },
+            fault,
+        }
+    }
+}
+
+/// Prepares and runs one trial with fresh buffers (`fsac run`; the search
+/// reuses a `PreparedFsa` and a per-thread `Scratch` instead).
+pub fn run_trial(
+    program: &Program,
+    fsa: &Fsa,
+    options: RunOptions,
+    rng: &mut Rng,
+    trace: Option<&mut Trace>,
+) -> TrialResult {
+    let prepared = PreparedFsa::new(program, fsa, options);
+    prepared.run_trial(program, rng, &mut Scratch::new(), trace)
+}
+
+fn field(buf: &[f64], offset: u32, width: u32) -> Vec<f64> {
+    let (o, w) = (offset as usize, width as usize);
+    buf.get(o..o + w).map_or_else(Vec::new, <[f64]>::to_vec)
+}
+
+fn internal(what: &str) -> Fault {
+    Fault::new(
+        Code::MalformedIr,
+        Span::DETACHED,
+        format!("internal error: {what}"),
+    )
+}

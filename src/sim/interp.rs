@@ -1,0 +1,972 @@
+//! The IR interpreter: expressions, statements and blocks over flat `f64` buffers.
+//!
+//! Values are evaluated onto one value stack (`Scratch::stack`): an
+//! expression of width w pushes exactly w numbers. Width-1 expressions take a
+//! scalar fast path that never touches the stack. Locals live in one frame
+//! stack (`Scratch::locals`) with a frame base; a call pushes a frame. No
+//! names, maps or allocations in the hot path once the scratch is warm.
+//!
+//! `return` unwinds through `Err(Unwind::Return)` (its value in
+//! `Scratch::ret`) to the enclosing function or skill; a run-time fault
+//! unwinds through `Err(Unwind::Fault)` and ends the trial. Nothing here
+//! panics on any IR: malformed IR is a fault too (E0607).
+//!
+//! Evaluation order (it fixes the order of random draws): arguments, pack
+//! items and operands left to right; `a[i] = v` evaluates `i` then `v`;
+//! `reject if` clauses in order, stopping at the first true one.
+
+use super::ctrnn::{Ctrnn, SettleError};
+use super::rng::{self, Rng};
+use crate::check::ir::{
+    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, OutcomeId, Program, Reward, Skill,
+    SkillImpl, SlotId, Stmt, UnOp,
+};
+use crate::diag::{Code, Diagnostic};
+use crate::source::Span;
+use rand::Rng as _;
+use serde::Serialize;
+
+/// Draws of a world before `reject if` is declared unsatisfiable (E0601).
+pub const MAX_WORLD_ATTEMPTS: u32 = 10_000;
+
+/// Upper bound on `settle(steps: n)`, so a wild value cannot hang a trial.
+pub const MAX_SETTLE_STEPS: f64 = 1_000_000.0;
+
+/// A run-time fault: it ends the trial (outcome `fault`) and is reported with its span.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fault {
+    /// Always one of the E06xx codes.
+    #[serde(serialize_with = "ser_code")]
+    pub code: Code,
+    pub span: Span,
+    pub message: String,
+}
+
+fn ser_code<S: serde::Serializer>(code: &Code, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(code.as_str())
+}
+
+impl Fault {
+    pub fn new(code: Code, span: Span, message: impl Into<String>) -> Fault {
+        Fault {
+            code,
+            span,
+            message: message.into(),
+        }
+    }
+
+    /// The fault as a diagnostic pointing at its span.
+    pub fn to_diagnostic(&self) -> Diagnostic {
+        let d = Diagnostic::new(self.code, self.message.clone());
+        if self.span.is_detached() {
+            d
+        } else {
+            d.at(self.span, self.code.title())
+        }
+    }
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.code.as_str(), self.message)
+    }
+}
+
+/// How evaluation leaves an expression early.
+#[derive(Debug)]
+pub(crate) enum Unwind {
+    /// A `return`; the value is in `Scratch::ret`.
+    Return,
+    Fault(Box<Fault>),
+}
+
+type R<T> = Result<T, Unwind>;
+
+fn fault<T>(code: Code, span: Span, message: impl Into<String>) -> R<T> {
+    Err(Unwind::Fault(Box::new(Fault::new(code, span, message))))
+}
+
+fn malformed<T>(span: Span, what: &str) -> R<T> {
+    fault(
+        Code::MalformedIr,
+        span,
+        format!("internal error: malformed IR: {what}"),
+    )
+}
+
+/// The slots of one trial: flat values plus a set/empty flag per slot.
+#[derive(Clone, Debug, Default)]
+pub struct Slots {
+    values: Vec<f64>,
+    offsets: Vec<u32>,
+    widths: Vec<u32>,
+    set: Vec<bool>,
+}
+
+impl Slots {
+    /// Slots laid out for `program`, all empty.
+    pub fn new(program: &Program) -> Slots {
+        let mut s = Slots::default();
+        s.reset(program);
+        s
+    }
+
+    /// Lays out for `program` (reusing storage) and empties every slot.
+    pub fn reset(&mut self, program: &Program) {
+        self.offsets.clear();
+        self.widths.clear();
+        let mut total = 0u32;
+        for slot in &program.slots {
+            self.offsets.push(total);
+            self.widths.push(slot.width);
+            total = total.saturating_add(slot.width);
+        }
+        self.values.clear();
+        self.values.resize(total as usize, 0.0);
+        self.set.clear();
+        self.set.resize(program.slots.len(), false);
+    }
+
+    /// The slot's values, or `None` while it is empty (or does not exist).
+    pub fn get(&self, slot: SlotId) -> Option<&[f64]> {
+        let i = slot.0 as usize;
+        if !*self.set.get(i)? {
+            return None;
+        }
+        let o = *self.offsets.get(i)? as usize;
+        self.values.get(o..o + *self.widths.get(i)? as usize)
+    }
+
+    fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
+        let i = slot.0 as usize;
+        let o = *self.offsets.get(i)? as usize;
+        Some(o..o + *self.widths.get(i)? as usize)
+    }
+
+    pub fn len(&self) -> usize {
+        self.set.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.set.is_empty()
+    }
+}
+
+/// Reusable buffers for running trials; one per thread. Holds the world
+/// and slots of the trial being run.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    pub world: Vec<f64>,
+    pub slots: Slots,
+    stack: Vec<f64>,
+    locals: Vec<f64>,
+    ret: Vec<f64>,
+    net_x: Vec<f64>,
+    net_next: Vec<f64>,
+}
+
+impl Scratch {
+    pub fn new() -> Scratch {
+        Scratch::default()
+    }
+
+    /// Sizes the world and slots for `program`: world zeroed, slots empty.
+    pub fn reset(&mut self, program: &Program) {
+        self.world.clear();
+        self.world.resize(program.world.width as usize, 0.0);
+        self.slots.reset(program);
+    }
+}
+
+/// What a running state can see besides the world and slots.
+#[derive(Clone, Copy, Debug)]
+pub struct StateParams<'a> {
+    /// The state's mapped `Real` parameter values (`Base::Param`).
+    pub values: &'a [f64],
+    /// One entry per skill parameter: its network when the parameter is a ctrnn.
+    pub nets: &'a [Option<Ctrnn>],
+}
+
+impl StateParams<'_> {
+    pub const NONE: StateParams<'static> = StateParams {
+        values: &[],
+        nets: &[],
+    };
+}
+
+/// One evaluation context: the program, the trial's buffers and stream.
+pub struct Interp<'a> {
+    program: &'a Program,
+    params: StateParams<'a>,
+    rng: &'a mut Rng,
+    s: &'a mut Scratch,
+    /// Base of the current locals frame in `s.locals`.
+    fp: usize,
+    /// For rewards: the ending outcome id and the number of transitions.
+    ending: f64,
+    transitions: f64,
+}
+
+impl<'a> Interp<'a> {
+    pub fn new(program: &'a Program, scratch: &'a mut Scratch, rng: &'a mut Rng) -> Interp<'a> {
+        Interp {
+            program,
+            params: StateParams::NONE,
+            rng,
+            s: scratch,
+            fp: 0,
+            ending: -1.0,
+            transitions: 0.0,
+        }
+    }
+
+    /// The parameters of the state whose skill runs next.
+    pub fn with_params(mut self, params: StateParams<'a>) -> Interp<'a> {
+        self.params = params;
+        self
+    }
+
+    fn enter_top_frame(&mut self, n_locals: u32) {
+        self.s.stack.clear();
+        self.s.locals.clear();
+        self.s.locals.resize(n_locals as usize, 0.0);
+        self.fp = 0;
+    }
+
+    /// Draws the world into `scratch.world`: runs `World::init`, then the
+    /// rejects, redrawing the whole world while one is true, at most
+    /// `MAX_WORLD_ATTEMPTS` times (then E0601 naming the last rejecting clause).
+    pub fn draw_world(&mut self) -> Result<(), Fault> {
+        let world = &self.program.world;
+        let mut last = 0usize;
+        for _ in 0..MAX_WORLD_ATTEMPTS {
+            self.enter_top_frame(world.n_locals);
+            self.s.world.clear();
+            self.s.world.resize(world.width as usize, 0.0);
+            match self.block(&world.init) {
+                Ok(()) => {}
+                Err(Unwind::Return) => {
+                    return Err(Fault::new(
+                        Code::MalformedIr,
+                        world.span,
+                        "`return` in a world",
+                    ))
+                }
+                Err(Unwind::Fault(f)) => return Err(*f),
+            }
+            let mut rejected = None;
+            for (k, r) in world.rejects.iter().enumerate() {
+                match self.scalar(r) {
+                    Ok(v) if v != 0.0 => {
+                        rejected = Some(k);
+                        break;
+                    }
+                    Ok(_) => {}
+                    Err(e) => return Err(unwrap_fault(e, r.span)),
+                }
+            }
+            match rejected {
+                None => return Ok(()),
+                Some(k) => last = k,
+            }
+        }
+        let span = world.rejects.get(last).map_or(world.span, |r| r.span);
+        Err(Fault::new(
+            Code::RejectExhausted,
+            span,
+            format!(
+                "all {MAX_WORLD_ATTEMPTS} draws of world `{}` were rejected (this `reject if` rejected the last one)",
+                world.name
+            ),
+        ))
+    }
+
+    /// Runs a skill body once; the outcome it returns, or a fault.
+    pub fn run_skill(&mut self, skill: &Skill) -> Result<OutcomeId, Fault> {
+        let body = match &skill.body {
+            SkillImpl::Body(b) => b,
+            SkillImpl::Automaton(_) => {
+                return Err(Fault::new(
+                    Code::NotRunnable,
+                    skill.span,
+                    format!(
+                        "skill `{}` is an automaton; nested automata do not run yet",
+                        skill.name
+                    ),
+                ))
+            }
+        };
+        self.enter_top_frame(skill.n_locals);
+        let value = match self.block(body) {
+            Ok(()) => self.s.stack.first().copied(),
+            Err(Unwind::Return) => self.s.ret.first().copied(),
+            Err(Unwind::Fault(f)) => return Err(*f),
+        };
+        match value {
+            Some(v)
+                if v >= 0.0 && v.fract() == 0.0 && (v as usize) < self.program.outcomes.len() =>
+            {
+                Ok(OutcomeId(v as u32))
+            }
+            _ => Err(Fault::new(
+                Code::MalformedIr,
+                body.span,
+                format!(
+                    "internal error: skill `{}` did not end with an outcome",
+                    skill.name
+                ),
+            )),
+        }
+    }
+
+    /// Evaluates a reward on the current world: `ending` is the outcome id the
+    /// trial ended with (`Ending`), `transitions` the skill executions.
+    pub fn reward(
+        &mut self,
+        reward: &Reward,
+        ending: OutcomeId,
+        transitions: u32,
+    ) -> Result<f64, Fault> {
+        self.ending = ending.0 as f64;
+        self.transitions = transitions as f64;
+        self.enter_top_frame(reward.n_locals);
+        let v = match self.scalar(&reward.body) {
+            Ok(v) => v,
+            Err(e) => return Err(unwrap_fault(e, reward.span)),
+        };
+        if !v.is_finite() {
+            return Err(Fault::new(
+                Code::NonFiniteValue,
+                reward.span,
+                format!("reward `{}` is {v}, not a finite number", reward.name),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// Evaluates one expression with an empty top frame of `n_locals` and
+    /// returns its values (tests and tools).
+    pub fn eval_expr(&mut self, e: &Expr, n_locals: u32) -> Result<Vec<f64>, Fault> {
+        self.enter_top_frame(n_locals);
+        match self.eval(e) {
+            Ok(()) => Ok(self.s.stack.clone()),
+            Err(u) => Err(unwrap_fault(u, e.span)),
+        }
+    }
+
+    // ---- blocks and statements ----
+
+    fn block(&mut self, b: &Block) -> R<()> {
+        for s in &b.stmts {
+            self.stmt(s)?;
+        }
+        if let Some(t) = &b.tail {
+            self.eval(t)?;
+        }
+        Ok(())
+    }
+
+    fn stmt(&mut self, s: &Stmt) -> R<()> {
+        match s {
+            Stmt::Let { offset, value } => {
+                let start = self.s.stack.len();
+                self.eval(value)?;
+                self.store_local(*offset as usize, start, value.span)
+            }
+            Stmt::LetElse {
+                offset,
+                slot,
+                else_block,
+            } => match self.s.slots.range(*slot) {
+                Some(r) if self.s.slots.set.get(slot.0 as usize) == Some(&true) => {
+                    let base = self.fp + *offset as usize;
+                    let Scratch { slots, locals, .. } = &mut *self.s;
+                    match (locals.get_mut(base..base + r.len()), slots.values.get(r)) {
+                        (Some(dst), Some(src)) => {
+                            dst.copy_from_slice(src);
+                            Ok(())
+                        }
+                        _ => malformed(else_block.span, "let-else target out of the frame"),
+                    }
+                }
+                Some(_) => {
+                    self.block(else_block)?;
+                    malformed(else_block.span, "the `else` of a let-else did not return")
+                }
+                None => malformed(else_block.span, "unknown slot"),
+            },
+            Stmt::Store {
+                base,
+                offset,
+                index,
+                value,
+                span,
+            } => {
+                let mut dst = *offset as usize;
+                if let Some((ie, len)) = index {
+                    let i = self.scalar(ie)?;
+                    let k = check_index(i, *len as usize, ie.span)?;
+                    dst += k * value.width as usize;
+                }
+                let start = self.s.stack.len();
+                self.eval(value)?;
+                match base {
+                    Base::Local => self.store_local(dst, start, *span),
+                    Base::World => {
+                        let Scratch { stack, world, .. } = &mut *self.s;
+                        let src = stack.get(start..).unwrap_or(&[]);
+                        if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
+                            let field = field_name(self.program, dst);
+                            return fault(
+                                Code::NonFiniteValue,
+                                *span,
+                                format!("stored {bad} into world field `{field}`; world fields must be finite"),
+                            );
+                        }
+                        match world.get_mut(dst..dst + src.len()) {
+                            Some(d) => d.copy_from_slice(src),
+                            None => return malformed(*span, "world store out of bounds"),
+                        }
+                        stack.truncate(start);
+                        Ok(())
+                    }
+                    Base::Param => malformed(*span, "store into a parameter"),
+                }
+            }
+            Stmt::WriteSlot { slot, value } => {
+                let start = self.s.stack.len();
+                self.eval(value)?;
+                let Some(r) = self.s.slots.range(*slot) else {
+                    return malformed(value.span, "unknown slot");
+                };
+                let Scratch { stack, slots, .. } = &mut *self.s;
+                let src = stack.get(start..).unwrap_or(&[]);
+                if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
+                    let name = self
+                        .program
+                        .slots
+                        .get(slot.0 as usize)
+                        .map_or("?", |s| s.name.as_str());
+                    return fault(
+                        Code::NonFiniteValue,
+                        value.span,
+                        format!("wrote {bad} into slot `{name}`; slot values must be finite"),
+                    );
+                }
+                if src.len() != r.len() {
+                    return malformed(value.span, "slot write of the wrong width");
+                }
+                slots.values[r].copy_from_slice(src);
+                slots.set[slot.0 as usize] = true;
+                stack.truncate(start);
+                Ok(())
+            }
+            Stmt::Return(e) => {
+                let start = self.s.stack.len();
+                self.eval(e)?;
+                let Scratch { stack, ret, .. } = &mut *self.s;
+                ret.clear();
+                ret.extend_from_slice(stack.get(start..).unwrap_or(&[]));
+                stack.truncate(start);
+                Err(Unwind::Return)
+            }
+            Stmt::Expr(e) => {
+                let start = self.s.stack.len();
+                self.eval(e)?;
+                self.s.stack.truncate(start);
+                Ok(())
+            }
+        }
+    }
+
+    /// Moves the values pushed since `start` into the current frame at `offset`.
+    fn store_local(&mut self, offset: usize, start: usize, span: Span) -> R<()> {
+        let base = self.fp + offset;
+        let Scratch { stack, locals, .. } = &mut *self.s;
+        let src = stack.get(start..).unwrap_or(&[]);
+        match locals.get_mut(base..base + src.len()) {
+            Some(d) => d.copy_from_slice(src),
+            None => return malformed(span, "local store out of the frame"),
+        }
+        stack.truncate(start);
+        Ok(())
+    }
+
+    // ---- expressions ----
+
+    /// Pushes the value of `e` (its `width` numbers) onto the stack.
+    fn eval(&mut self, e: &Expr) -> R<()> {
+        if is_wide(e) {
+            self.eval_wide(e)
+        } else {
+            let v = self.scalar(e)?;
+            self.s.stack.push(v);
+            Ok(())
+        }
+    }
+
+    fn load(&mut self, base: Base, offset: usize, width: usize, span: Span) -> R<()> {
+        let Scratch {
+            stack,
+            locals,
+            world,
+            ..
+        } = &mut *self.s;
+        let src: &[f64] = match base {
+            Base::World => world,
+            Base::Local => locals.get(self.fp..).unwrap_or(&[]),
+            Base::Param => self.params.values,
+        };
+        match src.get(offset..offset + width) {
+            Some(v) => {
+                stack.extend_from_slice(v);
+                Ok(())
+            }
+            None => malformed(span, "load out of bounds"),
+        }
+    }
+
+    fn load1(&self, base: Base, offset: usize, span: Span) -> R<f64> {
+        let v = match base {
+            Base::World => self.s.world.get(offset),
+            Base::Local => self.s.locals.get(self.fp + offset),
+            Base::Param => self.params.values.get(offset),
+        };
+        match v {
+            Some(&v) => Ok(v),
+            None => malformed(span, "load out of bounds"),
+        }
+    }
+
+    /// The expressions that may be wider than one number (or need the stack).
+    fn eval_wide(&mut self, e: &Expr) -> R<()> {
+        let w = e.width as usize;
+        match &e.kind {
+            ExprKind::Const(v) => self.s.stack.extend_from_slice(v),
+            ExprKind::Load { base, offset } => self.load(*base, *offset as usize, w, e.span)?,
+            ExprKind::Pack(items) => {
+                for it in items {
+                    self.eval(it)?;
+                }
+            }
+            ExprKind::Extract { expr, offset } => {
+                if let ExprKind::Load { base, offset: o } = &expr.kind {
+                    // Field of a stored record: load only the field.
+                    self.load(*base, (*o + *offset) as usize, w, e.span)?;
+                } else {
+                    let start = self.s.stack.len();
+                    self.eval(expr)?;
+                    let from = start + *offset as usize;
+                    if from + w > self.s.stack.len() {
+                        return malformed(e.span, "extract out of the value");
+                    }
+                    self.s.stack.copy_within(from..from + w, start);
+                    self.s.stack.truncate(start + w);
+                }
+            }
+            ExprKind::Index { expr, index } => {
+                let start = self.s.stack.len();
+                self.eval(expr)?;
+                let i = self.scalar(index)?;
+                let n = (expr.width as usize).checked_div(w).unwrap_or(0);
+                let k = check_index(i, n, index.span)?;
+                let from = start + k * w;
+                if from + w > self.s.stack.len() {
+                    return malformed(e.span, "index out of the value");
+                }
+                self.s.stack.copy_within(from..from + w, start);
+                self.s.stack.truncate(start + w);
+            }
+            ExprKind::Binary { op, lhs, rhs } if matches!(op, BinOp::Eq | BinOp::Ne) => {
+                let start = self.s.stack.len();
+                self.eval(lhs)?;
+                let mid = self.s.stack.len();
+                self.eval(rhs)?;
+                let (a, b) = self.s.stack[start..].split_at(mid - start);
+                let eq = a == b;
+                self.s.stack.truncate(start);
+                self.s.stack.push(bool_f(eq == (*op == BinOp::Eq)));
+            }
+            ExprKind::Call { func, args } => self.call(*func, args, e.span)?,
+            ExprKind::Builtin {
+                func: Builtin::RandomUnit,
+                ..
+            } => {
+                for _ in 0..w {
+                    let v = self.rng.random::<f64>();
+                    self.s.stack.push(v);
+                }
+            }
+            ExprKind::Settle {
+                param,
+                input,
+                steps,
+            } => self.settle(*param, input, steps, e.span)?,
+            ExprKind::Coalesce { slot, default } => {
+                let Scratch { stack, slots, .. } = &mut *self.s;
+                match slots.get(*slot) {
+                    Some(v) => stack.extend_from_slice(v),
+                    None => self.eval(default)?,
+                }
+            }
+            ExprKind::If {
+                cond,
+                then_block,
+                else_block,
+            } => {
+                if self.scalar(cond)? != 0.0 {
+                    self.block(then_block)?;
+                } else if let Some(b) = else_block {
+                    self.block(b)?;
+                }
+            }
+            ExprKind::Block(b) => self.block(b)?,
+            _ => return malformed(e.span, "scalar expression on the wide path"),
+        }
+        Ok(())
+    }
+
+    /// The value of a width-1 expression, without touching the stack when possible.
+    fn scalar(&mut self, e: &Expr) -> R<f64> {
+        match &e.kind {
+            ExprKind::Const(v) => match v.first() {
+                Some(&v) => Ok(v),
+                None => malformed(e.span, "empty constant used as a number"),
+            },
+            ExprKind::Load { base, offset } => self.load1(*base, *offset as usize, e.span),
+            ExprKind::Extract { expr, offset } if matches!(expr.kind, ExprKind::Load { .. }) => {
+                let ExprKind::Load { base, offset: o } = &expr.kind else {
+                    return malformed(e.span, "extract");
+                };
+                self.load1(*base, (*o + *offset) as usize, e.span)
+            }
+            ExprKind::Unary { op, expr } => {
+                let x = self.scalar(expr)?;
+                Ok(match op {
+                    UnOp::Neg => -x,
+                    UnOp::Not => bool_f(x == 0.0),
+                })
+            }
+            ExprKind::Binary { op, lhs, rhs } if !is_wide_eq(*op, lhs) => {
+                self.binary(*op, lhs, rhs, e.span)
+            }
+            ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
+                self.builtin(*func, args, e.span)
+            }
+            ExprKind::Classify { .. } => fault(
+                Code::NotRunnable,
+                e.span,
+                "`classify` on models does not run yet",
+            ),
+            ExprKind::Outcome(id) => Ok(id.0 as f64),
+            ExprKind::Ending => Ok(self.ending),
+            ExprKind::Transitions => Ok(self.transitions),
+            _ => {
+                let start = self.s.stack.len();
+                self.eval_wide(e)?;
+                let v = self.s.stack.get(start).copied();
+                self.s.stack.truncate(start);
+                match v {
+                    Some(v) => Ok(v),
+                    None => malformed(e.span, "expression without a value used as a number"),
+                }
+            }
+        }
+    }
+
+    fn binary(&mut self, op: BinOp, lhs: &Expr, rhs: &Expr, span: Span) -> R<f64> {
+        // Short-circuit operators evaluate the right side only when needed.
+        match op {
+            BinOp::And => return Ok(bool_f(self.scalar(lhs)? != 0.0 && self.scalar(rhs)? != 0.0)),
+            BinOp::Or => return Ok(bool_f(self.scalar(lhs)? != 0.0 || self.scalar(rhs)? != 0.0)),
+            _ => {}
+        }
+        let a = self.scalar(lhs)?;
+        let b = self.scalar(rhs)?;
+        Ok(match op {
+            BinOp::Add => a + b,
+            BinOp::Sub => a - b,
+            BinOp::Mul => a * b,
+            BinOp::Div => a / b,
+            BinOp::IntDiv => {
+                if b == 0.0 {
+                    return fault(Code::DivisionByZero, span, "integer division by zero");
+                }
+                int_div(a, b)
+            }
+            BinOp::Rem => {
+                if b == 0.0 {
+                    return fault(Code::DivisionByZero, span, "remainder by zero");
+                }
+                a % b
+            }
+            BinOp::Lt => bool_f(a < b),
+            BinOp::Le => bool_f(a <= b),
+            BinOp::Gt => bool_f(a > b),
+            BinOp::Ge => bool_f(a >= b),
+            BinOp::Eq => bool_f(a == b),
+            BinOp::Ne => bool_f(a != b),
+            BinOp::And | BinOp::Or => unreachable_and_or(),
+        })
+    }
+
+    fn builtin(&mut self, func: Builtin, args: &[Expr], span: Span) -> R<f64> {
+        let want = match func {
+            Builtin::Sqrt
+            | Builtin::Abs
+            | Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Tan
+            | Builtin::Exp
+            | Builtin::Ln
+            | Builtin::Floor
+            | Builtin::Ceil
+            | Builtin::Chance => 1,
+            Builtin::Atan2
+            | Builtin::Pow
+            | Builtin::Hypot
+            | Builtin::Min
+            | Builtin::Max
+            | Builtin::Uniform
+            | Builtin::Normal => 2,
+            Builtin::Clamp => 3,
+            Builtin::RandomUnit => return malformed(span, "random_unit as a number"),
+        };
+        if args.len() != want {
+            return malformed(span, "builtin called with the wrong number of arguments");
+        }
+        let mut a = [0.0f64; 3];
+        for (slot, arg) in a.iter_mut().zip(args) {
+            *slot = self.scalar(arg)?;
+        }
+        let [x, y, z] = a;
+        Ok(match func {
+            Builtin::Sqrt => x.sqrt(),
+            Builtin::Abs => x.abs(),
+            Builtin::Sin => x.sin(),
+            Builtin::Cos => x.cos(),
+            Builtin::Tan => x.tan(),
+            Builtin::Exp => x.exp(),
+            Builtin::Ln => x.ln(),
+            Builtin::Floor => x.floor(),
+            Builtin::Ceil => x.ceil(),
+            Builtin::Atan2 => x.atan2(y),
+            Builtin::Pow => x.powf(y),
+            Builtin::Hypot => x.hypot(y),
+            Builtin::Min => x.min(y),
+            Builtin::Max => x.max(y),
+            // Not `f64::clamp`, which panics when lo > hi.
+            Builtin::Clamp => {
+                if x < y {
+                    y
+                } else if x > z {
+                    z
+                } else {
+                    x
+                }
+            }
+            Builtin::Uniform => {
+                finite_args(&a[..2], args, "uniform")?;
+                rng::uniform(self.rng, x, y)
+            }
+            Builtin::Normal => {
+                finite_args(&a[..2], args, "normal")?;
+                if y < 0.0 {
+                    return fault(
+                        Code::InvalidArgument,
+                        args[1].span,
+                        format!("`normal` needs a standard deviation >= 0, got {y}"),
+                    );
+                }
+                let n: f64 = self.rng.sample(rand_distr::StandardNormal);
+                x + y * n
+            }
+            Builtin::Chance => {
+                finite_args(&a[..1], args, "chance")?;
+                bool_f(self.rng.random::<f64>() < x)
+            }
+            Builtin::RandomUnit => return malformed(span, "random_unit as a number"),
+        })
+    }
+
+    fn call(&mut self, func: FnId, args: &[Expr], span: Span) -> R<()> {
+        let program = self.program;
+        let Some(f) = program.fns.get(func.0 as usize) else {
+            return malformed(span, "unknown function");
+        };
+        let start = self.s.stack.len();
+        for a in args {
+            self.eval(a)?;
+        }
+        let pw = f.params_width as usize;
+        if self.s.stack.len() - start != pw {
+            return malformed(span, "call with arguments of the wrong width");
+        }
+        let base = self.s.locals.len();
+        let size = (f.n_locals as usize).max(pw);
+        {
+            let Scratch { stack, locals, .. } = &mut *self.s;
+            locals.resize(base + size, 0.0);
+            locals[base..base + pw].copy_from_slice(&stack[start..]);
+            stack.truncate(start);
+        }
+        let saved = self.fp;
+        self.fp = base;
+        let r = self.block(&f.body);
+        self.fp = saved;
+        self.s.locals.truncate(base);
+        match r {
+            Ok(()) => Ok(()),
+            Err(Unwind::Return) => {
+                let Scratch { stack, ret, .. } = &mut *self.s;
+                stack.truncate(start);
+                stack.extend_from_slice(ret);
+                Ok(())
+            }
+            Err(f) => Err(f),
+        }
+    }
+
+    fn settle(&mut self, param: u32, input: &Expr, steps: &Expr, span: Span) -> R<()> {
+        let nets = self.params.nets;
+        let Some(Some(net)) = nets.get(param as usize) else {
+            return malformed(span, "settle on a parameter that is not a network");
+        };
+        let start = self.s.stack.len();
+        self.eval(input)?;
+        let n = self.scalar(steps)?;
+        if !((0.0..=MAX_SETTLE_STEPS).contains(&n) && n.fract() == 0.0) {
+            return fault(
+                Code::InvalidArgument,
+                steps.span,
+                format!(
+                    "`settle` needs a whole number of steps in 0..={MAX_SETTLE_STEPS}, got {n}"
+                ),
+            );
+        }
+        let Scratch {
+            stack,
+            net_x,
+            net_next,
+            ..
+        } = &mut *self.s;
+        match net.settle(&stack[start..], n as u32, self.rng, net_x, net_next) {
+            Ok(()) => {}
+            Err(SettleError::InputOutOfRange { index, value }) => {
+                return fault(
+                    Code::NetworkInputOutOfRange,
+                    input.span,
+                    format!("network input {index} is {value}; inputs must be numbers in [0, 1]"),
+                )
+            }
+            Err(SettleError::WrongInputWidth { .. }) => {
+                return malformed(input.span, "network input of the wrong width")
+            }
+        }
+        stack.truncate(start);
+        let i0 = net.inputs();
+        stack.extend_from_slice(&net_x[i0..i0 + net.outputs()]);
+        Ok(())
+    }
+}
+
+/// Kinds that go through `eval_wide` (everything else is a scalar kind).
+fn is_wide(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Const(v) => v.len() != 1,
+        ExprKind::Load { .. } => e.width != 1,
+        ExprKind::Extract { expr, .. } => {
+            e.width != 1 || !matches!(expr.kind, ExprKind::Load { .. })
+        }
+        ExprKind::Binary { op, lhs, .. } => is_wide_eq(*op, lhs),
+        ExprKind::Builtin { func, .. } => *func == Builtin::RandomUnit,
+        ExprKind::Unary { .. }
+        | ExprKind::Classify { .. }
+        | ExprKind::Outcome(_)
+        | ExprKind::Ending
+        | ExprKind::Transitions => false,
+        ExprKind::Pack(_)
+        | ExprKind::Index { .. }
+        | ExprKind::Call { .. }
+        | ExprKind::Settle { .. }
+        | ExprKind::Coalesce { .. }
+        | ExprKind::If { .. }
+        | ExprKind::Block(_) => true,
+    }
+}
+
+/// `==`/`!=` on operands wider than one number compare all their values.
+fn is_wide_eq(op: BinOp, lhs: &Expr) -> bool {
+    matches!(op, BinOp::Eq | BinOp::Ne) && lhs.width != 1
+}
+
+#[inline]
+fn bool_f(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+#[inline]
+fn unreachable_and_or() -> f64 {
+    // `And`/`Or` return before the operands are evaluated eagerly.
+    0.0
+}
+
+/// Truncating division of two ints; exact through i64 where they fit.
+fn int_div(a: f64, b: f64) -> f64 {
+    const LIM: f64 = 9.0e18;
+    if a.fract() == 0.0 && b.fract() == 0.0 && a.abs() < LIM && b.abs() < LIM {
+        ((a as i64) / (b as i64)) as f64
+    } else {
+        (a / b).trunc()
+    }
+}
+
+fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
+    if i >= 0.0 && i < len as f64 && i.fract() == 0.0 {
+        Ok(i as usize)
+    } else {
+        fault(
+            Code::IndexOutOfRange,
+            span,
+            format!("index {i} is out of range for a vector of {len}"),
+        )
+    }
+}
+
+fn finite_args(values: &[f64], args: &[Expr], name: &str) -> R<()> {
+    for (v, a) in values.iter().zip(args) {
+        if !v.is_finite() {
+            return fault(
+                Code::NonFiniteValue,
+                a.span,
+                format!("`{name}` needs finite arguments, got {v}"),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The world field containing flat offset `o` (fault messages only).
+fn field_name(program: &Program, o: usize) -> String {
+    program
+        .world
+        .layout
+        .iter()
+        .find(|f| (f.offset as usize) <= o && o < (f.offset + f.width.max(1)) as usize)
+        .map_or_else(|| format!("@{o}"), |f| f.name.clone())
+}
+
+fn unwrap_fault(u: Unwind, span: Span) -> Fault {
+    match u {
+        Unwind::Fault(f) => *f,
+        Unwind::Return => Fault::new(
+            Code::MalformedIr,
+            span,
+            "internal error: malformed IR: `return` outside a body",
+        ),
+    }
+}

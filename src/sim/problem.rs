@@ -1,0 +1,151 @@
+//! `Simulation`: an interpreted program as the search's `Problem`.
+//!
+//! An `evolve` item names the skills the search may use. The search numbers
+//! them 0..n in that order: **`SkillId(k)` in an `Fsa` given to
+//! `Simulation::prepare` means `program.skills[skills[k]]`**, where `skills`
+//! is the subset passed to [`Simulation::new`], and `Problem::skills()[k]` is
+//! that skill's signature. `Ending::Exit(i)` indexes `Problem::exits()`: the
+//! union of the chosen skills' exit outcomes, in first-seen order.
+
+use super::api::{Problem, SkillSig, TrialOutcome};
+use super::interp::Scratch;
+use super::rng::Rng;
+use crate::check::ir::Program;
+use crate::diag::{Code, Diagnostic};
+use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
+use crate::fsa::stats::{EvalStats, StatsBuilder};
+use crate::fsa::Fsa;
+use std::cell::RefCell;
+
+thread_local! {
+    // One scratch per worker thread: trials allocate nothing once it is warm.
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::new());
+}
+
+/// A program, a skill subset, a reward and a transition limit.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    program: Program,
+    skills: Vec<usize>,
+    sigs: Vec<SkillSig>,
+    exits: Vec<String>,
+    options: RunOptions,
+}
+
+impl Simulation {
+    /// `skills`: indices into `program.skills` the search may use (the
+    /// `SkillId` mapping above); `reward`: index into `program.rewards`, or
+    /// `None` for 1.0 on the exit `success` and 0.0 otherwise; `limit`: the
+    /// transition limit L.
+    pub fn new(
+        program: Program,
+        skills: Vec<usize>,
+        reward: Option<usize>,
+        limit: u32,
+    ) -> Result<Simulation, Diagnostic> {
+        let mut sigs = Vec::with_capacity(skills.len());
+        let mut exits: Vec<String> = Vec::new();
+        let name = |id: crate::check::ir::OutcomeId| program.outcomes.get(id.0 as usize).cloned();
+        for &k in &skills {
+            let Some(skill) = program.skills.get(k) else {
+                return Err(Diagnostic::new(
+                    Code::MalformedIr,
+                    format!("internal error: skill index {k} out of range"),
+                ));
+            };
+            let names = |ids: &[crate::check::ir::OutcomeId]| -> Result<Vec<String>, Diagnostic> {
+                ids.iter()
+                    .map(|&o| {
+                        name(o).ok_or_else(|| {
+                            Diagnostic::new(
+                                Code::MalformedIr,
+                                format!("internal error: outcome {} out of range", o.0),
+                            )
+                        })
+                    })
+                    .collect()
+            };
+            let wired = names(&skill.wired)?;
+            let skill_exits = names(&skill.exits)?;
+            for e in &skill_exits {
+                if !exits.contains(e) {
+                    exits.push(e.clone());
+                }
+            }
+            sigs.push(SkillSig {
+                name: skill.name.clone(),
+                wired,
+                exits: skill_exits,
+                n_genes: skill.params.iter().map(|p| p.kind.n_genes()).sum(),
+            });
+        }
+        if let Some(r) = reward {
+            if r >= program.rewards.len() {
+                return Err(Diagnostic::new(
+                    Code::MalformedIr,
+                    format!("internal error: reward index {r} out of range"),
+                ));
+            }
+        }
+        Ok(Simulation {
+            program,
+            skills,
+            sigs,
+            exits,
+            options: RunOptions { limit, reward },
+        })
+    }
+
+    pub fn program(&self) -> &Program {
+        &self.program
+    }
+
+    /// Indices into `program.skills`, in `SkillId` order.
+    pub fn skill_map(&self) -> &[usize] {
+        &self.skills
+    }
+
+    pub fn options(&self) -> RunOptions {
+        self.options
+    }
+
+    /// One trial with its fault, for reports (`trial` drops the fault).
+    pub fn trial_result(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialResult {
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => prepared.run_trial(&self.program, rng, &mut scratch, None),
+            // Only if a trial re-entered this thread's scratch: use a fresh one.
+            Err(_) => prepared.run_trial(&self.program, rng, &mut Scratch::new(), None),
+        })
+    }
+
+    /// Runs `trials` trials of `fsa` one after another on one stream.
+    pub fn evaluate(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
+        let prepared = self.prepare(fsa);
+        let mut stats = StatsBuilder::new(&self.exits);
+        for _ in 0..trials {
+            let r = self.trial_result(&prepared, rng);
+            stats.add(&r.outcome, r.fault.as_ref());
+        }
+        stats.finish()
+    }
+}
+
+impl Problem for Simulation {
+    type Prepared = PreparedFsa;
+
+    fn skills(&self) -> &[SkillSig] {
+        &self.sigs
+    }
+
+    fn exits(&self) -> &[String] {
+        &self.exits
+    }
+
+    fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
+        PreparedFsa::with_skill_map(&self.program, fsa, &self.skills, &self.exits, self.options)
+    }
+
+    fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
+        self.trial_result(prepared, rng).outcome
+    }
+}
