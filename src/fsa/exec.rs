@@ -406,10 +406,7 @@ impl PreparedFsa {
                 .run_skill(skill);
             transitions += 1;
             let (next, outcome) = match r {
-                Err(f) => (
-                    Err((Ending::Fault, Some(f))),
-                    self.outcome_name(program, None),
-                ),
+                Err(f) => (Err((Ending::Fault, Some(f))), None),
                 Ok(o) => {
                     let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
                         Some((_, Step::Goto(i))) => Ok(*i as usize),
@@ -428,10 +425,12 @@ impl PreparedFsa {
                             )),
                         )),
                     };
-                    (next, self.outcome_name(program, Some(o)))
+                    (next, Some(o))
                 }
             };
             if let Some(t) = trace.as_deref_mut() {
+                // The outcome's name is built only when tracing.
+                let outcome = self.outcome_name(program, outcome);
                 t.steps.push(self.trace_step(
                     program,
                     scratch,

@@ -114,16 +114,15 @@ impl Ctrnn {
     }
 
     /// Randomises the state (N draws `rng.random::<f64>()`, entries 0..N−1 in
-    /// order), then applies `steps` updates with input `u`. On success the
-    /// outputs are `x[inputs..inputs + outputs]`. `x` and `next` are caller
-    /// scratch (resized here, no allocation once warm).
+    /// order), then applies `steps` updates with input `u`. On success
+    /// [`Ctrnn::output`] gives x[I..I+O] (with `steps == 0`, the random
+    /// state). The scratch is resized here and allocates nothing once warm.
     pub fn settle(
         &self,
         u: &[f64],
         steps: u32,
         rng: &mut Rng,
-        x: &mut Vec<f64>,
-        next: &mut Vec<f64>,
+        s: &mut SettleScratch,
     ) -> Result<(), SettleError> {
         if u.len() != self.inputs {
             return Err(SettleError::WrongInputWidth {
@@ -136,45 +135,86 @@ impl Ctrnn {
                 return Err(SettleError::InputOutOfRange { index, value });
             }
         }
-        let n = self.n;
-        let i0 = self.inputs;
+        let (n, i0) = (self.n, self.inputs);
+        let SettleScratch { x, next, pre } = s;
         x.clear();
         for _ in 0..n {
             x.push(rng.random::<f64>());
         }
-        // The squashed inputs are the same every step: compute them once.
         next.clear();
-        next.extend(u.iter().map(|&v| sigmoid(v)));
         next.resize(n, 0.0);
         let weights = self.w.as_slice();
-        if weights.is_empty() {
-            // No non-input neurons (and `chunks_exact(0)` would panic).
+        if weights.is_empty() || steps == 0 {
+            // No update to run (and `chunks_exact(0)` would panic).
             return Ok(());
         }
+        // The squashed inputs are the same every step, so they sit in both
+        // buffers, and each step writes `next[i0..]` from `x`, then the
+        // buffers swap. The sum b_i + W_i0·x_0 + ... runs over the inputs
+        // first (j ascending), so that prefix is the same every step:
+        // computing it once, in the same order, gives the same bits.
+        for (i, &v) in u.iter().enumerate() {
+            let sv = sigmoid(v);
+            x[i] = sv;
+            next[i] = sv;
+        }
+        pre.clear();
+        for (c, col) in weights.chunks_exact(n).enumerate() {
+            let mut acc = self.bias[c];
+            for (w, xj) in col[..i0].iter().zip(&x[..i0]) {
+                acc += w * xj;
+            }
+            pre.push(acc);
+        }
         for _ in 0..steps {
-            x[..i0].copy_from_slice(&next[..i0]);
-            for (c, col) in weights.chunks_exact(n).enumerate() {
-                let mut acc = self.bias[c];
-                for (w, xj) in col.iter().zip(x.iter()) {
+            for ((col, &p), out) in weights
+                .chunks_exact(n)
+                .zip(pre.iter())
+                .zip(next[i0..].iter_mut())
+            {
+                let mut acc = p;
+                for (w, xj) in col[i0..].iter().zip(&x[i0..]) {
                     acc += w * xj;
                 }
-                next[i0 + c] = sigmoid(acc);
+                *out = sigmoid(acc);
             }
-            x[i0..].copy_from_slice(&next[i0..]);
+            std::mem::swap(x, next);
         }
         Ok(())
     }
 
+    /// The outputs x[I..I+O] after [`Ctrnn::settle`].
+    pub fn output<'s>(&self, s: &'s SettleScratch) -> &'s [f64] {
+        s.x.get(self.inputs..self.inputs + self.outputs)
+            .unwrap_or(&[])
+    }
+
     /// `settle` returning a fresh output vector (tests and tools; the
-    /// interpreter uses the scratch form).
+    /// interpreter keeps a scratch).
     pub fn settle_vec(
         &self,
         u: &[f64],
         steps: u32,
         rng: &mut Rng,
     ) -> Result<Vec<f64>, SettleError> {
-        let (mut x, mut next) = (Vec::new(), Vec::new());
-        self.settle(u, steps, rng, &mut x, &mut next)?;
-        Ok(x[self.inputs..self.inputs + self.outputs].to_vec())
+        let mut s = SettleScratch::default();
+        self.settle(u, steps, rng, &mut s)?;
+        Ok(self.output(&s).to_vec())
+    }
+}
+
+/// Buffers for [`Ctrnn::settle`]: the state, the next state, and the
+/// per-step constant part of each neuron's sum.
+#[derive(Clone, Debug, Default)]
+pub struct SettleScratch {
+    x: Vec<f64>,
+    next: Vec<f64>,
+    pre: Vec<f64>,
+}
+
+impl SettleScratch {
+    /// The whole state x after the last `settle`.
+    pub fn state(&self) -> &[f64] {
+        &self.x
     }
 }

@@ -15,7 +15,7 @@
 //! items and operands left to right; `a[i] = v` evaluates `i` then `v`;
 //! `reject if` clauses in order, stopping at the first true one.
 
-use super::ctrnn::{Ctrnn, SettleError};
+use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
 use super::rng::{self, Rng};
 use crate::check::ir::{
     Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, OutcomeId, Program, Reward, Skill,
@@ -161,8 +161,7 @@ pub struct Scratch {
     stack: Vec<f64>,
     locals: Vec<f64>,
     ret: Vec<f64>,
-    net_x: Vec<f64>,
-    net_next: Vec<f64>,
+    net: SettleScratch,
 }
 
 impl Scratch {
@@ -845,12 +844,9 @@ impl<'a> Interp<'a> {
             );
         }
         let Scratch {
-            stack,
-            net_x,
-            net_next,
-            ..
+            stack, net: buf, ..
         } = &mut *self.s;
-        match net.settle(&stack[start..], n as u32, self.rng, net_x, net_next) {
+        match net.settle(&stack[start..], n as u32, self.rng, buf) {
             Ok(()) => {}
             Err(SettleError::InputOutOfRange { index, value }) => {
                 return fault(
@@ -864,8 +860,9 @@ impl<'a> Interp<'a> {
             }
         }
         stack.truncate(start);
-        let i0 = net.inputs();
-        stack.extend_from_slice(&net_x[i0..i0 + net.outputs()]);
+        for &v in net.output(buf) {
+            stack.push(v);
+        }
         Ok(())
     }
 }

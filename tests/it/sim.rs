@@ -334,6 +334,57 @@ fn ctrnn_one_input_one_output_by_hand() {
     assert_eq!(r.random::<u64>(), twin.random::<u64>());
 }
 
+/// The equations of `original-system.md` §4 written out plainly: the
+/// network must give these bits (a native baseline does the same).
+fn reference_settle(
+    i: usize,
+    o: usize,
+    h: usize,
+    genes: &[f64],
+    u: &[f64],
+    steps: u32,
+    r: &mut Rng,
+) -> Vec<f64> {
+    let n = i + o + h;
+    let map = |g: f64| -3.0 + (3.0 - -3.0) * g;
+    let wt = |a: usize, j: usize| map(genes[(a - i) * n + j]);
+    let b = |a: usize| map(genes[(n - i) * n + (a - i)]);
+    let mut x: Vec<f64> = (0..n).map(|_| r.random::<f64>()).collect();
+    for _ in 0..steps {
+        for k in 0..i {
+            x[k] = sigmoid(u[k]);
+        }
+        let old = x.clone();
+        for a in i..n {
+            let mut acc = b(a);
+            for (j, xj) in old.iter().enumerate() {
+                acc += wt(a, j) * xj;
+            }
+            x[a] = sigmoid(acc);
+        }
+    }
+    x[i..i + o].to_vec()
+}
+
+#[test]
+fn ctrnn_matches_the_plain_equations_bit_for_bit() {
+    let mut g = rng(42);
+    for &(i, o, h) in &[(3, 3, 0), (2, 2, 2), (4, 4, 3), (1, 1, 0)] {
+        for _ in 0..20 {
+            let genes: Vec<f64> = (0..Ctrnn::n_genes(i, o, h))
+                .map(|_| g.random::<f64>())
+                .collect();
+            let u: Vec<f64> = (0..i).map(|_| g.random::<f64>()).collect();
+            let net = Ctrnn::from_genes(i, o, h, -3.0, 3.0, &genes).unwrap();
+            let seed = g.random::<u64>();
+            let got = net.settle_vec(&u, 30, &mut rng(seed)).unwrap();
+            let want = reference_settle(i, o, h, &genes, &u, 30, &mut rng(seed));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "{i}/{o}/{h}");
+        }
+    }
+}
+
 #[test]
 fn ctrnn_rejects_inputs_outside_the_unit_interval() {
     let net = Ctrnn::from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 3]).unwrap();
