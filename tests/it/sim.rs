@@ -1088,6 +1088,16 @@ fn trace_records_every_step() {
     assert!(found_move);
 }
 
+/// CPU seconds used by this thread so far (utime + stime from
+/// `/proc/thread-self/stat`), so a busy machine does not skew the rate.
+fn thread_cpu_secs() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 /// Trials per second of the Figure 2 explorer on one core. Run with:
 /// `cargo test --release --test it explore_throughput -- --ignored --nocapture`
 #[test]
@@ -1099,6 +1109,7 @@ fn explore_throughput() {
     let n = 200_000;
     let mut successes = 0;
     let mut transitions = 0u64;
+    let cpu0 = thread_cpu_secs();
     let t = std::time::Instant::now();
     for _ in 0..n {
         let o = sim.trial(&prepared, &mut r);
@@ -1106,8 +1117,12 @@ fn explore_throughput() {
         transitions += o.transitions as u64;
     }
     let secs = t.elapsed().as_secs_f64();
+    let cpu = match (cpu0, thread_cpu_secs()) {
+        (Some(a), Some(b)) if b > a => format!(", {:.0} trials per CPU second", n as f64 / (b - a)),
+        _ => String::new(),
+    };
     println!(
-        "{n} trials in {secs:.3} s: {:.0} trials/s; success {:.3}; mean transitions {:.2}",
+        "{n} trials in {secs:.3} s: {:.0} trials/s{cpu}; success {:.3}; mean transitions {:.2}",
         n as f64 / secs,
         successes as f64 / n as f64,
         transitions as f64 / n as f64
