@@ -5,3 +5,4 @@ pub mod model;
 pub mod stats;
 
 pub use model::{Fsa, SkillId, State, Target};
+pub mod emit;

@@ -8,13 +8,11 @@
 pub mod ctrnn;
 pub mod interp;
 pub mod problem;
-mod temp;
 
-// The random stream and the search contract. TEMP until evolve branch lands:
-// at merge these become `pub use crate::rng;` and
-// `pub use crate::evolve as api;` (or wherever `Problem` lives).
-pub use temp::api;
-pub use temp::rng;
+// The random streams and the search contract, under the names `sim` and
+// `fsa` use for them (`crate::rng`, and `crate::evolve`'s `Problem` types).
+pub use crate::evolve as api;
+pub use crate::rng;
 
 pub use ctrnn::Ctrnn;
 pub use interp::{Fault, Scratch, Slots};

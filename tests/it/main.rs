@@ -1,3 +1,4 @@
-//! Integration tests, one module per area.
+//! Integration tests of fsac, one module per area.
 
+mod evolve;
 mod sim;
