@@ -11,7 +11,9 @@ use super::api::{Problem, SkillSig, TrialOutcome};
 use super::interp::Scratch;
 use super::rng::Rng;
 use crate::check::ir::Program;
+use crate::check::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
+use crate::evolve::{SettingValue, Settings};
 use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
 use crate::fsa::Fsa;
@@ -94,6 +96,18 @@ impl Simulation {
             exits,
             options: RunOptions { limit, reward },
         })
+    }
+
+    /// The simulation an `evolve` item describes: its skills (table rows are
+    /// `program.skills` indices), its reward, and its `max_transitions`
+    /// setting (the search's default when absent).
+    pub fn from_evolve(program: Program, item: &CheckedEvolve) -> Result<Simulation, Diagnostic> {
+        let limit = match item.settings.get("max_transitions") {
+            Some(SettingValue::Int(n)) => u32::try_from(*n).unwrap_or(u32::MAX),
+            _ => Settings::default().max_transitions,
+        };
+        let skills = item.skills.iter().map(|s| s.0 as usize).collect();
+        Simulation::new(program, skills, item.reward, limit)
     }
 
     pub fn program(&self) -> &Program {

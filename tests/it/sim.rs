@@ -1128,3 +1128,126 @@ fn explore_throughput() {
         transitions as f64 / n as f64
     );
 }
+
+// ---- end to end: real `.fsa` text through the checker ----
+
+#[path = "../../benches/native/explore.rs"]
+#[allow(dead_code)]
+mod native;
+
+/// Reads files below `examples/`; names are relative paths with `/`.
+struct Examples;
+
+impl fsac::source::Loader for Examples {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = std::path::Path::new(relative_to)
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        let mut parts: Vec<String> = Vec::new();
+        for c in dir.join(path).components() {
+            match c {
+                std::path::Component::ParentDir => {
+                    parts.pop();
+                }
+                std::path::Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+                _ => {}
+            }
+        }
+        let name = parts.join("/");
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        std::fs::read_to_string(root.join(&name))
+            .map(|t| (name.clone(), t))
+            .map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+fn check_example(name: &str) -> fsac::check::Checked {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let text = std::fs::read_to_string(root.join(name)).unwrap();
+    let checked = fsac::check::check(name, &text, &Examples);
+    assert!(!checked.has_errors(), "{name}: {:?}", checked.diagnostics);
+    checked
+}
+
+fn explore_fsa_sim() -> Simulation {
+    let checked = check_example("explore.fsa");
+    let item = &checked.evolve[0];
+    Simulation::from_evolve(checked.program.unwrap(), item).unwrap()
+}
+
+#[test]
+fn explore_fsa_has_the_native_signatures() {
+    let sim = explore_fsa_sim();
+    let nat = native::Explore::new(30);
+    assert_eq!(sim.skills(), nat.skills());
+    assert_eq!(sim.exits(), nat.exits());
+    assert_eq!(sim.options().limit, 30);
+}
+
+/// The interpreted `examples/explore.fsa` and the native Rust world give the
+/// same trial, bit for bit, on the same stream.
+#[test]
+fn explore_fsa_matches_the_native_world_bit_for_bit() {
+    let sim = explore_fsa_sim();
+    let nat = native::Explore::new(30);
+    let mut outcomes = [0u32; 3];
+    for k in 0..20u64 {
+        let fsa = native::figure2(&mut fsac::rng::stream(k, &[0]));
+        let (ps, pn) = (sim.prepare(&fsa), nat.prepare(&fsa));
+        for t in 0..100u64 {
+            let a = sim.trial_result(&ps, &mut fsac::rng::stream(k, &[1, t]));
+            let b = nat.trial(&pn, &mut fsac::rng::stream(k, &[1, t]));
+            assert_eq!(a.outcome, b, "automaton {k}, trial {t}: {:?}", a.fault);
+            outcomes[match b.ending {
+                Ending::Exit(_) => 0,
+                Ending::Timeout => 1,
+                Ending::Fault => 2,
+            }] += 1;
+        }
+    }
+    // Both kinds of ending were exercised.
+    assert!(outcomes[0] > 0 && outcomes[1] > 0, "{outcomes:?}");
+}
+
+/// `examples/figure2.fsa` through the checker and the executor, traced.
+#[test]
+fn figure2_fsa_runs_through_the_executor() {
+    let checked = check_example("figure2.fsa");
+    let program = checked.program.as_ref().unwrap();
+    let cf = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Figure2")
+        .expect("Figure2 is checked");
+    let options = RunOptions {
+        limit: cf.limit.unwrap_or(30),
+        reward: cf.reward,
+    };
+    assert_eq!(options.limit, 30);
+    assert!(options.reward.is_some());
+    let prepared = PreparedFsa::new(program, &cf.fsa, options);
+    assert!(prepared.invalid().is_none(), "{:?}", prepared.invalid());
+    let mut stats = StatsBuilder::new(prepared.exits());
+    let mut scratch = Scratch::new();
+    for t in 0..500u64 {
+        let r = prepared.run_trial(program, &mut fsac::rng::stream(3, &[t]), &mut scratch, None);
+        stats.add(&r.outcome, r.fault.as_ref());
+    }
+    let stats = stats.finish();
+    assert_eq!(stats.trials, 500);
+    assert_eq!(stats.faults, 0, "{:?}", stats.first_fault);
+    assert_eq!(stats.mean_reward, stats.success_rate);
+
+    let mut trace = Trace::default();
+    let r = run_trial(
+        program,
+        &cf.fsa,
+        options,
+        &mut fsac::rng::stream(3, &[0]),
+        Some(&mut trace),
+    );
+    assert_eq!(trace.steps.len() as u32, r.outcome.transitions);
+    assert_eq!(trace.steps[0].state_name, "NeuralNetwork_17");
+    assert!(trace.world.iter().any(|f| f.name == "table.x"));
+    assert!(serde_json::to_string(&trace).is_ok());
+}
