@@ -336,6 +336,7 @@ fn ctrnn_one_input_one_output_by_hand() {
 
 /// The equations of `original-system.md` §4 written out plainly: the
 /// network must give these bits (a native baseline does the same).
+#[allow(clippy::needless_range_loop)] // indices mirror the equations
 fn reference_settle(
     i: usize,
     o: usize,
@@ -1131,8 +1132,10 @@ fn explore_throughput() {
 
 // ---- end to end: real `.fsa` text through the checker ----
 
+// `tests/it/evolve.rs` includes the same file privately; a second copy
+// here keeps the two test modules independent.
 #[path = "../../benches/native/explore.rs"]
-#[allow(dead_code)]
+#[allow(clippy::duplicate_mod)]
 mod native;
 
 /// Reads files below `examples/`; names are relative paths with `/`.
