@@ -6,4 +6,5 @@
 mod check;
 mod evolve;
 mod fmt;
+mod sim;
 mod syntax;
