@@ -140,7 +140,7 @@ fn main() {
     };
     while !search.is_done() {
         let stats = search.step();
-        if stats.generation % args.every.max(1) == 0 {
+        if stats.generation.is_multiple_of(args.every.max(1)) {
             eprintln!(
                 "gen {:5} best {:.3} mean {:.3} states {:3} (mean {:5.1}) {:6.1}s",
                 stats.generation,

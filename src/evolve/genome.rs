@@ -439,10 +439,12 @@ impl Genome {
                             .ok_or_else(|| format!("state {} leads to missing state", s.number))?;
                         next.push(target.number);
                     }
-                    Target::Exit(_) => return Err(format!(
+                    Target::Exit(_) => {
+                        return Err(format!(
                         "state {} wires an outcome straight to an exit, which a genome cannot hold",
                         s.number
-                    )),
+                    ))
+                    }
                 }
             }
             states.push(StateData {

@@ -1,5 +1,8 @@
 //! Tests of the evolutionary search: operator invariants, determinism, checkpoints, a small evolution, scaling.
 
+// Settings read best as a list of overrides.
+#![allow(clippy::field_reassign_with_default)]
+
 #[path = "../../benches/native/explore.rs"]
 mod explore;
 
