@@ -122,7 +122,11 @@ mod tests {
         assert_eq!(a, reachability_csv(872, 7, &model));
         assert_eq!(a.lines().count(), 873);
         for class in ["0", "1", "2"] {
-            let n = a.lines().skip(1).filter(|l| l.ends_with(&format!(",{class}"))).count();
+            let n = a
+                .lines()
+                .skip(1)
+                .filter(|l| l.ends_with(&format!(",{class}")))
+                .count();
             assert!(n > 100, "class {class} has only {n} rows");
         }
     }

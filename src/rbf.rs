@@ -30,7 +30,10 @@ pub struct CsvError {
 /// A first line that is not numeric is taken as a header; blank lines and
 /// lines starting with `#` are skipped.
 pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Dataset, CsvError> {
-    let mut res = Dataset { inputs: Vec::new(), classes: Vec::new() };
+    let mut res = Dataset {
+        inputs: Vec::new(),
+        classes: Vec::new(),
+    };
     let mut seen_data = false;
     for (idx, raw) in text.lines().enumerate() {
         let line_no = idx + 1;
@@ -46,7 +49,12 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
                 return Err(CsvError {
                     line: line_no,
                     column: 1,
-                    message: format!("the header has {} columns, expected {} ({} inputs and a class)", fields.len(), n_inputs + 1, n_inputs),
+                    message: format!(
+                        "the header has {} columns, expected {} ({} inputs and a class)",
+                        fields.len(),
+                        n_inputs + 1,
+                        n_inputs
+                    ),
                 });
             }
             continue;
@@ -56,7 +64,12 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
             return Err(CsvError {
                 line: line_no,
                 column: fields.len().min(n_inputs + 1) + 1,
-                message: format!("this row has {} columns, expected {} ({} inputs and a class)", fields.len(), n_inputs + 1, n_inputs),
+                message: format!(
+                    "this row has {} columns, expected {} ({} inputs and a class)",
+                    fields.len(),
+                    n_inputs + 1,
+                    n_inputs
+                ),
             });
         }
         let mut row = Vec::with_capacity(n_inputs);
@@ -64,7 +77,11 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
             match field.parse::<f64>() {
                 Ok(v) if v.is_finite() => row.push(v),
                 _ => {
-                    return Err(CsvError { line: line_no, column: col + 1, message: format!("`{field}` is not a finite number") })
+                    return Err(CsvError {
+                        line: line_no,
+                        column: col + 1,
+                        message: format!("`{field}` is not a finite number"),
+                    })
                 }
             }
         }
@@ -75,14 +92,20 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
                 return Err(CsvError {
                     line: line_no,
                     column: n_inputs + 1,
-                    message: format!("class {c} is out of range: classes are 0..{}", n_classes - 1),
+                    message: format!(
+                        "class {c} is out of range: classes are 0..{}",
+                        n_classes - 1
+                    ),
                 })
             }
             Err(_) => {
                 return Err(CsvError {
                     line: line_no,
                     column: n_inputs + 1,
-                    message: format!("`{class_field}` is not a class index (0..{})", n_classes.saturating_sub(1)),
+                    message: format!(
+                        "`{class_field}` is not a class index (0..{})",
+                        n_classes.saturating_sub(1)
+                    ),
                 })
             }
         };
@@ -137,7 +160,11 @@ impl RbfClassifier {
     }
 
     fn features(&self, input: &[f64]) -> Vec<f64> {
-        let x: Vec<f64> = (0..self.n_inputs).map(|i| (input.get(i).copied().unwrap_or(0.0) - self.input_min[i]) / self.input_range[i]).collect();
+        let x: Vec<f64> = (0..self.n_inputs)
+            .map(|i| {
+                (input.get(i).copied().unwrap_or(0.0) - self.input_min[i]) / self.input_range[i]
+            })
+            .collect();
         let mut phi = Vec::with_capacity(self.centres.len() + 1);
         phi.push(1.0);
         let denom = 2.0 * self.sigma * self.sigma;
@@ -158,10 +185,19 @@ impl RbfClassifier {
                 phi[(r, c)] = f;
             }
         }
-        let targets = DMatrix::from_fn(inputs.len(), self.n_classes, |r, c| if classes[r] == c { 1.0 } else { 0.0 });
+        let targets = DMatrix::from_fn(inputs.len(), self.n_classes, |r, c| {
+            if classes[r] == c {
+                1.0
+            } else {
+                0.0
+            }
+        });
         let lhs = phi.transpose() * &phi + DMatrix::identity(k, k) * 1e-3;
         let rhs = phi.transpose() * targets;
-        self.weights = lhs.cholesky().map(|ch| ch.solve(&rhs)).ok_or("the training system is singular; use fewer centres")?;
+        self.weights = lhs
+            .cholesky()
+            .map(|ch| ch.solve(&rhs))
+            .ok_or("the training system is singular; use fewer centres")?;
         Ok(())
     }
 
@@ -169,7 +205,11 @@ impl RbfClassifier {
         if inputs.is_empty() {
             return 0.0;
         }
-        let hits = inputs.iter().zip(classes).filter(|(x, c)| self.classify(x) == **c).count();
+        let hits = inputs
+            .iter()
+            .zip(classes)
+            .filter(|(x, c)| self.classify(x) == **c)
+            .count();
         hits as f64 / inputs.len() as f64
     }
 }
@@ -186,7 +226,10 @@ pub fn train(data: &Dataset, n_classes: usize, config: RbfConfig) -> Result<RbfC
         ));
     }
     if config.centers == 0 || config.centers > config.train {
-        return Err(format!("`centers` must be between 1 and the number of training rows ({})", config.train));
+        return Err(format!(
+            "`centers` must be between 1 and the number of training rows ({})",
+            config.train
+        ));
     }
     let n_inputs = data.inputs.first().map_or(0, Vec::len);
     let train_x = &data.inputs[..config.train];
@@ -200,8 +243,23 @@ pub fn train(data: &Dataset, n_classes: usize, config: RbfConfig) -> Result<RbfC
             input_max[i] = input_max[i].max(row[i]);
         }
     }
-    let input_range: Vec<f64> = (0..n_inputs).map(|i| if input_max[i] > input_min[i] { input_max[i] - input_min[i] } else { 1.0 }).collect();
-    let normalised: Vec<Vec<f64>> = train_x.iter().map(|row| (0..n_inputs).map(|i| (row[i] - input_min[i]) / input_range[i]).collect()).collect();
+    let input_range: Vec<f64> = (0..n_inputs)
+        .map(|i| {
+            if input_max[i] > input_min[i] {
+                input_max[i] - input_min[i]
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let normalised: Vec<Vec<f64>> = train_x
+        .iter()
+        .map(|row| {
+            (0..n_inputs)
+                .map(|i| (row[i] - input_min[i]) / input_range[i])
+                .collect()
+        })
+        .collect();
 
     let centres = kmeans(&normalised, config.centers, config.seed);
     let base_sigma = width(&centres);
@@ -243,10 +301,19 @@ pub fn train(data: &Dataset, n_classes: usize, config: RbfConfig) -> Result<RbfC
 /// Lloyd's k-means from a k-means++ start, fixed iterations, seeded.
 fn kmeans(points: &[Vec<f64>], k: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let dist2 = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum() };
+    let dist2 =
+        |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum() };
     let mut centres: Vec<Vec<f64>> = vec![points[rng.random_range(0..points.len())].clone()];
     while centres.len() < k {
-        let d: Vec<f64> = points.iter().map(|p| centres.iter().map(|c| dist2(p, c)).fold(f64::INFINITY, f64::min)).collect();
+        let d: Vec<f64> = points
+            .iter()
+            .map(|p| {
+                centres
+                    .iter()
+                    .map(|c| dist2(p, c))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
         let total: f64 = d.iter().sum();
         let pick = if total > 0.0 {
             let mut target = rng.random::<f64>() * total;
@@ -308,7 +375,12 @@ fn width(centres: &[Vec<f64>]) -> f64 {
     let mut d_max: f64 = 0.0;
     for (i, a) in centres.iter().enumerate() {
         for b in &centres[i + 1..] {
-            let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+            let d: f64 = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
             d_max = d_max.max(d);
         }
     }
@@ -329,10 +401,37 @@ mod tests {
     fn trains_near_the_label_noise_ceiling_on_the_reach_data() {
         let text = reachability_csv(872, 1, &ReachModel::default());
         let data = parse_csv(&text, 5, 3).expect("generated data parses");
-        let model = train(&data, 3, RbfConfig { centers: 40, train: 500, validate: 372, seed: 1 }).expect("trains");
-        assert!(model.validation_accuracy > 0.8, "validation accuracy {}", model.validation_accuracy);
-        assert!(model.validation_accuracy < 0.99, "label noise must keep it below 100%");
-        let again = train(&data, 3, RbfConfig { centers: 40, train: 500, validate: 372, seed: 1 }).expect("trains");
+        let model = train(
+            &data,
+            3,
+            RbfConfig {
+                centers: 40,
+                train: 500,
+                validate: 372,
+                seed: 1,
+            },
+        )
+        .expect("trains");
+        assert!(
+            model.validation_accuracy > 0.8,
+            "validation accuracy {}",
+            model.validation_accuracy
+        );
+        assert!(
+            model.validation_accuracy < 0.99,
+            "label noise must keep it below 100%"
+        );
+        let again = train(
+            &data,
+            3,
+            RbfConfig {
+                centers: 40,
+                train: 500,
+                validate: 372,
+                seed: 1,
+            },
+        )
+        .expect("trains");
         assert_eq!(model.validation_accuracy, again.validation_accuracy);
     }
 

@@ -90,14 +90,25 @@ pub enum ParamKind {
     Real { len: u32, lo: f64, hi: f64 },
     /// The recurrent network of the paper; genes laid out as in
     /// `original-system.md` §4: rows `inputs..n` of W row-major, then biases.
-    Ctrnn { inputs: u32, outputs: u32, hidden: u32, lo: f64, hi: f64 },
+    Ctrnn {
+        inputs: u32,
+        outputs: u32,
+        hidden: u32,
+        lo: f64,
+        hi: f64,
+    },
 }
 
 impl ParamKind {
     pub fn n_genes(&self) -> usize {
         match *self {
             ParamKind::Real { len, .. } => len as usize,
-            ParamKind::Ctrnn { inputs, outputs, hidden, .. } => {
+            ParamKind::Ctrnn {
+                inputs,
+                outputs,
+                hidden,
+                ..
+            } => {
                 let n = (inputs + outputs + hidden) as usize;
                 (n - inputs as usize) * n + (outputs + hidden) as usize
             }
@@ -172,25 +183,61 @@ pub enum ExprKind {
     /// A literal, folded constant, or `const` item.
     Const(Vec<f64>),
     /// `width` values from `base` at `offset`.
-    Load { base: Base, offset: u32 },
+    Load {
+        base: Base,
+        offset: u32,
+    },
     /// Concatenation: vector literals and record constructors.
     Pack(Vec<Expr>),
     /// `width` values at a fixed `offset` inside `expr` (field access, constant index).
-    Extract { expr: Box<Expr>, offset: u32 },
+    Extract {
+        expr: Box<Expr>,
+        offset: u32,
+    },
     /// One element of a vector at a computed index; out of range is a fault.
-    Index { expr: Box<Expr>, index: Box<Expr> },
-    Unary { op: UnOp, expr: Box<Expr> },
+    Index {
+        expr: Box<Expr>,
+        index: Box<Expr>,
+    },
+    Unary {
+        op: UnOp,
+        expr: Box<Expr>,
+    },
     /// Scalar operators; `And`/`Or` short-circuit. `Eq`/`Ne` compare all values.
-    Binary { op: BinOp, lhs: Box<Expr>, rhs: Box<Expr> },
-    Call { func: FnId, args: Vec<Expr> },
-    Builtin { func: Builtin, args: Vec<Expr> },
+    Binary {
+        op: BinOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    Call {
+        func: FnId,
+        args: Vec<Expr>,
+    },
+    Builtin {
+        func: Builtin,
+        args: Vec<Expr>,
+    },
     /// `brain.settle(input, steps: n)` on the running state's parameter `param` (a ctrnn).
-    Settle { param: u32, input: Box<Expr>, steps: Box<Expr> },
+    Settle {
+        param: u32,
+        input: Box<Expr>,
+        steps: Box<Expr>,
+    },
     /// `model.classify(input)`: the class index as a real.
-    Classify { model: ModelId, input: Box<Expr> },
+    Classify {
+        model: ModelId,
+        input: Box<Expr>,
+    },
     /// `slot ?? default`
-    Coalesce { slot: SlotId, default: Box<Expr> },
-    If { cond: Box<Expr>, then_block: Block, else_block: Option<Block> },
+    Coalesce {
+        slot: SlotId,
+        default: Box<Expr>,
+    },
+    If {
+        cond: Box<Expr>,
+        then_block: Block,
+        else_block: Option<Block>,
+    },
     Block(Block),
     /// An outcome as a value (skill bodies return them; rewards compare with them).
     Outcome(OutcomeId),
@@ -265,15 +312,31 @@ pub struct Block {
 #[derive(Clone, Debug)]
 pub enum Stmt {
     /// Store `value` into locals at `offset`.
-    Let { offset: u32, value: Expr },
+    Let {
+        offset: u32,
+        value: Expr,
+    },
     /// `let x = slot else { ... }`: copy the slot into locals at `offset`, or
     /// run `else_block` (which always returns) when the slot is empty.
-    LetElse { offset: u32, slot: SlotId, else_block: Block },
+    LetElse {
+        offset: u32,
+        slot: SlotId,
+        else_block: Block,
+    },
     /// Store into a world field or local; `index` selects one element of a vector
     /// (relative to `offset`, bounds-checked against `len`).
-    Store { base: Base, offset: u32, index: Option<(Expr, u32)>, value: Expr, span: Span },
+    Store {
+        base: Base,
+        offset: u32,
+        index: Option<(Expr, u32)>,
+        value: Expr,
+        span: Span,
+    },
     /// Write a whole slot (it becomes set).
-    WriteSlot { slot: SlotId, value: Expr },
+    WriteSlot {
+        slot: SlotId,
+        value: Expr,
+    },
     /// In skills the value is an outcome; in functions, the result.
     Return(Expr),
     Expr(Expr),

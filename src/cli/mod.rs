@@ -1,7 +1,102 @@
 //! The command line: clap commands; the only place that prints, touches files or exits.
+//!
+//! Exit codes, for every command: 0 success; 1 fsac ran and found problems
+//! (errors in a spec, unformatted files with `fmt --check`, a failed run);
+//! 2 fsac could not do its job (unreadable files, bad arguments).
 
+// The CLI is the one layer allowed to print and to touch the file system.
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+mod check;
+mod fmt;
+mod fs;
+
+use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
 
+/// Compose robot skills into finite state automata by evolutionary search.
+///
+/// Write skills, a minimal simulator and a reward in an `.fsa` file; `fsac
+/// check` checks it, `fsac evolve` searches for an automaton, `fsac eval`
+/// re-tests one.
+///
+/// Exit codes: 0 success, 1 problems found, 2 could not run.
+#[derive(Debug, Parser)]
+#[command(name = "fsac", version, propagate_version = true)]
+pub struct Cli {
+    /// When to colour diagnostics.
+    #[arg(long, value_enum, global = true, default_value_t = Color::Auto)]
+    color: Color,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq, Default)]
+enum Format {
+    /// Human-readable text.
+    #[default]
+    Text,
+    /// JSON: one object per line (diagnostics) or one document (tables, results).
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Check .fsa files: names, types, skills, slots, automata, settings.
+    Check(check::CheckArgs),
+    /// Print the explanation of a diagnostic code (e.g. `fsac explain E0101`).
+    Explain {
+        /// The code, as shown in a diagnostic.
+        code: String,
+    },
+    /// Rewrite .fsa files in the canonical style (comments are kept).
+    Fmt(fmt::FmtArgs),
+}
+
 pub fn main() -> ExitCode {
-    ExitCode::SUCCESS
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => {
+            let _ = err.print();
+            // clap's own convention: 0 for --help/--version, 2 for usage errors.
+            return ExitCode::from(if err.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let color = match cli.color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => {
+            std::env::var_os("NO_COLOR").is_none()
+                && std::io::IsTerminal::is_terminal(&std::io::stderr())
+        }
+    };
+    let status = match cli.command {
+        Command::Check(args) => check::run(args, color),
+        Command::Explain { code } => check::explain(&code),
+        Command::Fmt(args) => fmt::run(args, color),
+    };
+    ExitCode::from(status as u8)
+}
+
+/// What a command reports back to `main`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Ok = 0,
+    Problems = 1,
+    Failed = 2,
+}
+
+fn render_options(color: bool) -> crate::diag::render::RenderOptions {
+    let width = std::env::var("COLUMNS")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(100);
+    crate::diag::render::RenderOptions { color, width }
 }

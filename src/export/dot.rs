@@ -36,7 +36,10 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
     let exit_node = |name: &str| quote(&format!("{prefix}exit:{name}"));
     let start_node = quote(&format!("{prefix}start"));
 
-    let _ = writeln!(out, "{pad}{start_node} [shape=point, width=0.12, label=\"\"];");
+    let _ = writeln!(
+        out,
+        "{pad}{start_node} [shape=point, width=0.12, label=\"\"];"
+    );
     for (i, state) in fsa.states.iter().enumerate() {
         let name = state_name(fsa, i, skills);
         let n_params = skills[state.skill.0 as usize].params.len();
@@ -48,14 +51,23 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
         match drawing.nested.iter().find(|(id, _)| *id == state.skill.0) {
             Some((_, inner)) => {
                 let inner_prefix = format!("{prefix}{name}/");
-                let _ = writeln!(out, "{pad}subgraph {} {{", quote(&format!("cluster_{inner_prefix}")));
+                let _ = writeln!(
+                    out,
+                    "{pad}subgraph {} {{",
+                    quote(&format!("cluster_{inner_prefix}"))
+                );
                 let _ = writeln!(out, "{pad}    label={};", quote(&name));
                 let _ = writeln!(out, "{pad}    style=rounded;");
                 let _ = writeln!(out, "{pad}    color=gray50;");
                 write_body(out, inner, &inner_prefix, depth + 1);
                 let _ = writeln!(out, "{pad}}}");
                 // The state stays a node of its own so the outer edges have an end.
-                let _ = writeln!(out, "{pad}{} [label={}, style=\"rounded,dashed\"];", node(i), quote(&label));
+                let _ = writeln!(
+                    out,
+                    "{pad}{} [label={}, style=\"rounded,dashed\"];",
+                    node(i),
+                    quote(&label)
+                );
             }
             None => {
                 let _ = writeln!(out, "{pad}{} [label={}];", node(i), quote(&label));
@@ -63,7 +75,12 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
         }
     }
     for exit in &fsa.exits {
-        let _ = writeln!(out, "{pad}{} [label={}, shape=doublecircle, fontsize=10];", exit_node(exit), quote(exit));
+        let _ = writeln!(
+            out,
+            "{pad}{} [label={}, shape=doublecircle, fontsize=10];",
+            exit_node(exit),
+            quote(exit)
+        );
     }
     if (fsa.start as usize) < fsa.states.len() {
         let _ = writeln!(out, "{pad}{start_node} -> {};", node(fsa.start as usize));
@@ -80,7 +97,13 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
         }
         for exit in &skill.exits {
             if fsa.exits.contains(exit) {
-                let _ = writeln!(out, "{pad}{} -> {} [label={}];", node(i), exit_node(exit), quote(exit));
+                let _ = writeln!(
+                    out,
+                    "{pad}{} -> {} [label={}];",
+                    node(i),
+                    exit_node(exit),
+                    quote(exit)
+                );
             }
         }
     }

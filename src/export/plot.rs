@@ -28,22 +28,61 @@ pub fn fitness_svg(rows: &[PlotRow], title: &str) -> String {
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(out, r#"<text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#, WIDTH / 2.0, escape(title));
+    let _ = writeln!(
+        out,
+        r#"<text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
+        WIDTH / 2.0,
+        escape(title)
+    );
 
     let g_max = rows.iter().map(|r| r.generation).fold(1.0_f64, f64::max);
-    let fit_hi = rows.iter().flat_map(|r| [r.best, r.mean]).fold(0.0_f64, f64::max);
-    let fit_hi = if fit_hi <= 1.0 { 1.0 } else { nice_ceiling(fit_hi) };
+    let fit_hi = rows
+        .iter()
+        .flat_map(|r| [r.best, r.mean])
+        .fold(0.0_f64, f64::max);
+    let fit_hi = if fit_hi <= 1.0 {
+        1.0
+    } else {
+        nice_ceiling(fit_hi)
+    };
     let size_hi = nice_ceiling(rows.iter().map(|r| r.size).fold(1.0_f64, f64::max));
 
     let top1 = TOP;
     panel(&mut out, top1, g_max, fit_hi, "fitness");
-    series(&mut out, rows, |r| r.mean, top1, g_max, fit_hi, "#7f9fbf", "mean");
-    series(&mut out, rows, |r| r.best, top1, g_max, fit_hi, "#c0392b", "best");
+    series(
+        &mut out,
+        rows,
+        |r| r.mean,
+        top1,
+        g_max,
+        fit_hi,
+        "#7f9fbf",
+        "mean",
+    );
+    series(
+        &mut out,
+        rows,
+        |r| r.best,
+        top1,
+        g_max,
+        fit_hi,
+        "#c0392b",
+        "best",
+    );
     legend(&mut out, top1, &[("#c0392b", "best"), ("#7f9fbf", "mean")]);
 
     let top2 = TOP + PANEL_H + GAP;
     panel(&mut out, top2, g_max, size_hi, "states in best");
-    series(&mut out, rows, |r| r.size, top2, g_max, size_hi, "#2c3e50", "size");
+    series(
+        &mut out,
+        rows,
+        |r| r.size,
+        top2,
+        g_max,
+        size_hi,
+        "#2c3e50",
+        "size",
+    );
     let _ = writeln!(
         out,
         r#"<text x="{}" y="{}" text-anchor="middle">generation</text>"#,
@@ -64,17 +103,35 @@ fn y_of(value: f64, top: f64, hi: f64) -> f64 {
 
 fn panel(out: &mut String, top: f64, g_max: f64, hi: f64, label: &str) {
     let right = WIDTH - RIGHT;
-    let _ = writeln!(out, r##"<rect x="{LEFT}" y="{top}" width="{}" height="{PANEL_H}" fill="none" stroke="#888"/>"##, right - LEFT);
+    let _ = writeln!(
+        out,
+        r##"<rect x="{LEFT}" y="{top}" width="{}" height="{PANEL_H}" fill="none" stroke="#888"/>"##,
+        right - LEFT
+    );
     for i in 0..=4 {
         let v = hi * i as f64 / 4.0;
         let y = y_of(v, top, hi);
-        let _ = writeln!(out, r##"<line x1="{LEFT}" y1="{y:.1}" x2="{right}" y2="{y:.1}" stroke="#eee"/>"##);
-        let _ = writeln!(out, r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#, LEFT - 6.0, y + 4.0, tick(v));
+        let _ = writeln!(
+            out,
+            r##"<line x1="{LEFT}" y1="{y:.1}" x2="{right}" y2="{y:.1}" stroke="#eee"/>"##
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#,
+            LEFT - 6.0,
+            y + 4.0,
+            tick(v)
+        );
     }
     for i in 0..=5 {
         let g = g_max * i as f64 / 5.0;
         let x = x_of(g, g_max);
-        let _ = writeln!(out, r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#, top + PANEL_H + 16.0, tick(g.round()));
+        let _ = writeln!(
+            out,
+            r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#,
+            top + PANEL_H + 16.0,
+            tick(g.round())
+        );
     }
     let _ = writeln!(
         out,
@@ -86,13 +143,27 @@ fn panel(out: &mut String, top: f64, g_max: f64, hi: f64, label: &str) {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn series(out: &mut String, rows: &[PlotRow], value: impl Fn(&PlotRow) -> f64, top: f64, g_max: f64, hi: f64, color: &str, name: &str) {
+fn series(
+    out: &mut String,
+    rows: &[PlotRow],
+    value: impl Fn(&PlotRow) -> f64,
+    top: f64,
+    g_max: f64,
+    hi: f64,
+    color: &str,
+    name: &str,
+) {
     if rows.is_empty() {
         return;
     }
     let mut points = String::new();
     for r in rows {
-        let _ = write!(points, "{:.1},{:.1} ", x_of(r.generation, g_max), y_of(value(r), top, hi));
+        let _ = write!(
+            points,
+            "{:.1},{:.1} ",
+            x_of(r.generation, g_max),
+            y_of(value(r), top, hi)
+        );
     }
     let _ = writeln!(
         out,
@@ -106,8 +177,18 @@ fn legend(out: &mut String, top: f64, entries: &[(&str, &str)]) {
     let mut x = WIDTH - RIGHT - 150.0;
     for (color, name) in entries {
         let y = top + PANEL_H - 14.0;
-        let _ = writeln!(out, r#"<line x1="{x}" y1="{y}" x2="{}" y2="{y}" stroke="{color}" stroke-width="3"/>"#, x + 18.0);
-        let _ = writeln!(out, r#"<text x="{}" y="{}">{}</text>"#, x + 22.0, y + 4.0, escape(name));
+        let _ = writeln!(
+            out,
+            r#"<line x1="{x}" y1="{y}" x2="{}" y2="{y}" stroke="{color}" stroke-width="3"/>"#,
+            x + 18.0
+        );
+        let _ = writeln!(
+            out,
+            r#"<text x="{}" y="{}">{}</text>"#,
+            x + 22.0,
+            y + 4.0,
+            escape(name)
+        );
         x += 70.0;
     }
 }
@@ -134,7 +215,9 @@ fn tick(v: f64) -> String {
 }
 
 fn escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 #[cfg(test)]
@@ -144,11 +227,19 @@ mod tests {
     #[test]
     fn chart_has_both_panels_and_a_point_per_generation() {
         let rows: Vec<PlotRow> = (0..10)
-            .map(|g| PlotRow { generation: g as f64, best: g as f64 / 10.0, mean: g as f64 / 20.0, size: 5.0 + g as f64 })
+            .map(|g| PlotRow {
+                generation: g as f64,
+                best: g as f64 / 10.0,
+                mean: g as f64 / 20.0,
+                size: 5.0 + g as f64,
+            })
             .collect();
         let svg = fitness_svg(&rows, "test");
         assert_eq!(svg.matches("<polyline").count(), 3);
-        let best = svg.lines().find(|l| l.contains("<title>best</title>")).unwrap_or_default();
+        let best = svg
+            .lines()
+            .find(|l| l.contains("<title>best</title>"))
+            .unwrap_or_default();
         assert_eq!(best.matches(',').count(), 10);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     }

@@ -65,7 +65,9 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillShape], options: &EmitOptions) -> Fil
 
     let mut order: Vec<usize> = (0..fsa.states.len()).collect();
     order.sort_by_key(|&i| (fsa.states[i].number, i));
-    let names: Vec<String> = (0..fsa.states.len()).map(|i| state_name(fsa, i, skills)).collect();
+    let names: Vec<String> = (0..fsa.states.len())
+        .map(|i| state_name(fsa, i, skills))
+        .collect();
 
     let states = order
         .iter()
@@ -75,10 +77,18 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillShape], options: &EmitOptions) -> Fil
             let mut args = Vec::new();
             let mut at = 0;
             for (param, n_genes) in &skill.params {
-                let genes = &state.genes[at.min(state.genes.len())..(at + n_genes).min(state.genes.len())];
+                let genes =
+                    &state.genes[at.min(state.genes.len())..(at + n_genes).min(state.genes.len())];
                 at += n_genes;
-                let elems = genes.iter().map(|g| expr(ExprKind::Num(num(&gene_text(*g))))).collect();
-                args.push(Arg { name: Some(ident(param)), value: expr(ExprKind::Vector(elems)), span: Span::DETACHED });
+                let elems = genes
+                    .iter()
+                    .map(|g| expr(ExprKind::Num(num(&gene_text(*g)))))
+                    .collect();
+                args.push(Arg {
+                    name: Some(ident(param)),
+                    value: expr(ExprKind::Vector(elems)),
+                    span: Span::DETACHED,
+                });
             }
             let transitions = state
                 .next
@@ -93,7 +103,13 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillShape], options: &EmitOptions) -> Fil
                     span: Span::DETACHED,
                 })
                 .collect();
-            StateDecl { name: ident(&names[i]), skill: ident(&skill.name), args, transitions, span: Span::DETACHED }
+            StateDecl {
+                name: ident(&names[i]),
+                skill: ident(&skill.name),
+                args,
+                transitions,
+                span: Span::DETACHED,
+            }
         })
         .collect();
 
@@ -106,7 +122,10 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillShape], options: &EmitOptions) -> Fil
         states,
         span: Span::DETACHED,
     }));
-    File { items, span: Span::DETACHED }
+    File {
+        items,
+        span: Span::DETACHED,
+    }
 }
 
 /// Shortest text that reads back to the same `f64`, always with a decimal point.
@@ -120,15 +139,25 @@ pub fn gene_text(gene: f64) -> String {
 }
 
 fn ident(name: &str) -> Ident {
-    Ident { name: name.to_string(), span: Span::DETACHED }
+    Ident {
+        name: name.to_string(),
+        span: Span::DETACHED,
+    }
 }
 
 fn num(text: &str) -> Num {
-    Num { text: text.to_string(), span: Span::DETACHED }
+    Num {
+        text: text.to_string(),
+        span: Span::DETACHED,
+    }
 }
 
 fn expr(kind: ExprKind) -> Expr {
-    Expr { id: ExprId::default(), kind, span: Span::DETACHED }
+    Expr {
+        id: ExprId::default(),
+        kind,
+        span: Span::DETACHED,
+    }
 }
 
 #[cfg(test)]
