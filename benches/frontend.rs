@@ -22,9 +22,7 @@ impl Loader for MapLoader {
 
 fn spec(n_states: usize) -> String {
     let mut out = String::from("// Generated for the front-end benchmark.\nuse pr2.skills.{NeuralNetwork, RobotMove, ExitSuccess}\n\n");
-    out.push_str(&format!(
-        "fsa Big -> success {{\n    start NeuralNetwork_0\n    limit 30\n\n"
-    ));
+    out.push_str("fsa Big -> success {\n    start NeuralNetwork_0\n    limit 30\n\n");
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut next = move || {
         x ^= x << 13;
@@ -93,7 +91,7 @@ fn main() {
         ("pr2/world.fsa".into(), read("pr2/world.fsa")),
         ("world.fsa".into(), read("pr2/world.fsa")),
     ]);
-    let text = spec(2_000);
+    let text = spec(3_000);
     let lines = text.lines().count();
     let mb = text.len() as f64 / 1e6;
 
@@ -118,7 +116,7 @@ fn main() {
     let fmt = time(11, || {
         std::hint::black_box(fsac::syntax::format_source(SourceId(0), &text).expect("formats"));
     });
-    println!("spec: {lines} lines, {:.2} MB, 2000 states", mb);
+    println!("spec: {lines} lines, {:.2} MB, 3000 states", mb);
     println!("parse  median {:>8.1} ms", parse.as_secs_f64() * 1e3);
     println!(
         "check  median {:>8.1} ms   (target < 200 ms; includes parsing every file)",

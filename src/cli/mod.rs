@@ -8,8 +8,13 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 mod check;
+mod data;
+mod draw;
+mod eval;
+mod evolve;
 mod fmt;
 mod fs;
+mod load;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -58,6 +63,18 @@ enum Command {
     },
     /// Rewrite .fsa files in the canonical style (comments are kept).
     Fmt(fmt::FmtArgs),
+    /// Evolve an automaton from a spec's `evolve` item and write it as .fsa source.
+    Evolve(evolve::EvolveArgs),
+    /// Re-test an automaton on fresh random worlds: success rate, endings, transitions.
+    Eval(eval::EvalArgs),
+    /// Run an automaton on one random world, step by step.
+    Run(eval::RunArgs),
+    /// Draw an automaton as a Graphviz DOT graph (or SVG with --svg).
+    Dot(draw::DotArgs),
+    /// Chart the fitness and size per generation from `fsac evolve`'s statistics, as SVG.
+    Plot(draw::PlotArgs),
+    /// Write the synthetic data sets the examples use (they say where they are stand-ins).
+    Data(data::DataArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -81,6 +98,12 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(args, color),
         Command::Explain { code } => check::explain(&code),
         Command::Fmt(args) => fmt::run(args, color),
+        Command::Evolve(args) => evolve::run(args, color),
+        Command::Eval(args) => eval::eval(args, color),
+        Command::Run(args) => eval::run(args, color),
+        Command::Dot(args) => draw::dot(args, color),
+        Command::Plot(args) => draw::plot(args),
+        Command::Data(args) => data::run(args),
     };
     ExitCode::from(status as u8)
 }

@@ -1,0 +1,227 @@
+//! `fsac eval` (many fresh trials of an automaton, with statistics) and
+//! `fsac run` (one trial, step by step).
+
+use super::load::{checked, entry_fsa};
+use super::{Format, Status};
+use crate::evolve::search::tag;
+use crate::fsa::exec::{run_trial, RunOptions, Trace};
+use crate::fsa::stats::StatsBuilder;
+use crate::rng;
+use crate::sim::Simulation;
+use clap::Args;
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// The limit when neither the command line nor the automaton gives one (the paper's).
+const DEFAULT_LIMIT: u32 = 30;
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A .fsa file declaring an automaton (hand-written or evolved).
+    fsa: PathBuf,
+    /// Fresh trials (random worlds) to run.
+    #[arg(long, default_value_t = 5000)]
+    trials: u32,
+    /// Seed of the test worlds; test streams never coincide with the ones evolution trains on.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Transition limit (default: the automaton's `limit`, else 30).
+    #[arg(long)]
+    limit: Option<u32>,
+    /// Which automaton, when the file declares several.
+    #[arg(long)]
+    name: Option<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+pub fn eval(args: EvalArgs, color: bool) -> Status {
+    let checked = match checked(&args.fsa, color) {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    let Ok(item) = entry_fsa(&checked, args.name.as_deref(), &args.fsa) else {
+        return Status::Failed;
+    };
+    let Some(program) = checked.program.clone() else {
+        return Status::Problems;
+    };
+    if let Some(n) = args.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+        {
+            eprintln!("error: {e}");
+            return Status::Failed;
+        }
+    }
+    let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
+    let all: Vec<usize> = (0..checked.table.skills.len()).collect();
+    let sim = match Simulation::new(program, all, item.reward, limit) {
+        Ok(s) => s,
+        Err(d) => {
+            eprintln!("error: {}", d.message);
+            return Status::Failed;
+        }
+    };
+    let prepared = crate::fsa::exec::PreparedFsa::new(sim.program(), &item.fsa, sim.options());
+    let results: Vec<_> = (0..args.trials)
+        .into_par_iter()
+        .map(|t| {
+            let mut r = rng::stream(args.seed, &[tag::TEST, u64::from(t)]);
+            sim.trial_result(&prepared, &mut r)
+        })
+        .collect();
+    let mut builder = StatsBuilder::new(prepared.exits());
+    for r in &results {
+        builder.add(&r.outcome, r.fault.as_ref());
+    }
+    let stats = builder.finish();
+    match args.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&stats).unwrap_or_default()
+        ),
+        Format::Text => {
+            let pct = |n: u64| 100.0 * n as f64 / stats.trials.max(1) as f64;
+            println!(
+                "{} on {} fresh worlds (seed {}, limit {limit})",
+                item.fsa.name, stats.trials, args.seed
+            );
+            println!(
+                "success rate  {:.2}%  (95% interval {:.2}% to {:.2}%)",
+                100.0 * stats.success_rate,
+                100.0 * stats.success_ci95[0],
+                100.0 * stats.success_ci95[1]
+            );
+            println!("mean reward   {:.4}", stats.mean_reward);
+            println!("mean transitions {:.2}", stats.mean_transitions);
+            println!(
+                "endings       success {} ({:.2}%), failure {} ({:.2}%), timeout {} ({:.2}%), fault {} ({:.2}%)",
+                stats.successes,
+                pct(stats.successes),
+                stats.failures,
+                pct(stats.failures),
+                stats.timeouts,
+                pct(stats.timeouts),
+                stats.faults,
+                pct(stats.faults)
+            );
+            if let Some(f) = &stats.first_fault {
+                let d = f.to_diagnostic();
+                eprintln!(
+                    "first fault:\n{}",
+                    crate::diag::render::render(&d, &checked.sources, super::render_options(color))
+                );
+            }
+        }
+    }
+    Status::Ok
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// A .fsa file declaring an automaton.
+    fsa: PathBuf,
+    /// Seed of the world.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Which trial of that seed (the same numbering as `fsac eval`).
+    #[arg(long, default_value_t = 0)]
+    trial: u64,
+    /// Transition limit (default: the automaton's `limit`, else 30).
+    #[arg(long)]
+    limit: Option<u32>,
+    /// Which automaton, when the file declares several.
+    #[arg(long)]
+    name: Option<String>,
+    /// Show slot values and every changed world field after each step.
+    #[arg(long)]
+    trace: bool,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+pub fn run(args: RunArgs, color: bool) -> Status {
+    let checked = match checked(&args.fsa, color) {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    let Ok(item) = entry_fsa(&checked, args.name.as_deref(), &args.fsa) else {
+        return Status::Failed;
+    };
+    let Some(program) = checked.program.as_ref() else {
+        return Status::Problems;
+    };
+    let options = RunOptions {
+        limit: args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT),
+        reward: item.reward,
+    };
+    let mut r = rng::stream(args.seed, &[tag::TEST, args.trial]);
+    let mut trace = Trace::default();
+    let result = run_trial(program, &item.fsa, options, &mut r, Some(&mut trace));
+    if args.format == Format::Json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&trace).unwrap_or_default()
+        );
+        return Status::Ok;
+    }
+    println!("world:");
+    for f in &trace.world {
+        println!("    {} = {}", f.name, values(&f.value));
+    }
+    for step in &trace.steps {
+        println!(
+            "{:>3}. {:<24} -> {}",
+            step.step, step.state_name, step.outcome
+        );
+        if args.trace {
+            for s in &step.slots {
+                println!(
+                    "       slot {} = {}",
+                    s.name,
+                    s.value.as_deref().map_or("(empty)".to_string(), values)
+                );
+            }
+            for c in &step.changed {
+                println!(
+                    "       {}: {} -> {}",
+                    c.name,
+                    values(&c.before),
+                    values(&c.after)
+                );
+            }
+        }
+    }
+    println!(
+        "ended: {} after {} transitions, reward {}",
+        trace.ending, trace.transitions, trace.reward
+    );
+    if let Some(f) = &result.fault {
+        eprintln!(
+            "{}",
+            crate::diag::render::render(
+                &f.to_diagnostic(),
+                &checked.sources,
+                super::render_options(color)
+            )
+        );
+    }
+    Status::Ok
+}
+
+fn values(v: &[f64]) -> String {
+    let parts: Vec<String> = v
+        .iter()
+        .map(|x| format!("{}", (x * 1e4).round() / 1e4))
+        .collect();
+    if parts.len() == 1 {
+        parts[0].clone()
+    } else {
+        format!("[{}]", parts.join(", "))
+    }
+}

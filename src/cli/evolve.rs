@@ -1,0 +1,416 @@
+//! `fsac evolve`: search for an automaton, show progress, write it back as source,
+//! with per-generation statistics and resumable checkpoints.
+
+use super::fs::{write_atomic, FsLoader};
+use super::load::{checked, shapes};
+use super::Status;
+use crate::check::Checked;
+use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, RunResult, Search};
+use crate::evolve::{Problem, Settings};
+use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
+use crate::fsa::Fsa;
+use crate::sim::Simulation;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct EvolveArgs {
+    /// The spec: a .fsa file with an `evolve` item.
+    spec: PathBuf,
+    /// Where to write the best automaton (default: the spec's directory, `<evolve name, lower case>.evolved.fsa`).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Which `evolve` item to run, when the spec has several.
+    #[arg(long)]
+    name: Option<String>,
+    /// Run seed (overrides the item's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Generations to run (overrides the item's `generations`).
+    #[arg(long)]
+    generations: Option<u64>,
+    /// Any other setting, as KEY=VALUE (e.g. `--set population=100`); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Save the whole run state to DIR/checkpoint.json every --checkpoint-every generations.
+    #[arg(long, value_name = "DIR")]
+    checkpoint: Option<PathBuf>,
+    /// Generations between checkpoints.
+    #[arg(long, default_value_t = 10)]
+    checkpoint_every: u64,
+    /// Continue the run saved in DIR/checkpoint.json (same spec); it ends exactly as an uninterrupted run.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+pub fn run(args: EvolveArgs, color: bool) -> Status {
+    match evolve(args, color) {
+        Ok(status) => status,
+        Err(status) => status,
+    }
+}
+
+fn fail(message: impl std::fmt::Display) -> Status {
+    eprintln!("error: {message}");
+    Status::Failed
+}
+
+fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
+    let checked = checked(&args.spec, color)?;
+    let item = match (&args.name, checked.evolve.len()) {
+        (None, 1) => &checked.evolve[0],
+        (None, 0) => {
+            return Err(fail(format!(
+                "`{}` has no `evolve` item; add one naming the world, skills and reward",
+                args.spec.display()
+            )))
+        }
+        (None, _) => {
+            return Err(fail(
+                "the spec has several `evolve` items; choose one with --name",
+            ))
+        }
+        (Some(n), _) => checked
+            .evolve
+            .iter()
+            .find(|e| &e.name == n)
+            .ok_or_else(|| fail(format!("no `evolve {n}` in the spec")))?,
+    };
+
+    let mut settings = Settings::default();
+    for (key, value) in &item.settings {
+        settings.set(key, value).map_err(fail)?;
+    }
+    if let Some(seed) = args.seed {
+        settings.seed = seed;
+    }
+    if let Some(g) = args.generations {
+        settings.generations = g;
+    }
+    for set in &args.sets {
+        let (key, value) = set
+            .split_once('=')
+            .ok_or_else(|| fail(format!("`--set {set}`: expected KEY=VALUE")))?;
+        settings
+            .set_text(key.trim(), value.trim())
+            .map_err(|e| fail(format!("`--set {set}`: {e}")))?;
+    }
+
+    let output = match &args.output {
+        Some(o) => o.clone(),
+        None => args
+            .spec
+            .with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
+    };
+    let stats_path = output.with_extension("stats.csv");
+    // Check now that the automaton can be written where asked, not after an hour of search.
+    let uses = use_lines(&checked, item, &output).map_err(fail)?;
+
+    if let Some(n) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+            .map_err(fail)?;
+    }
+
+    let program = checked.program.clone().ok_or(Status::Problems)?;
+    let skill_map: Vec<usize> = item.skills.iter().map(|s| s.0 as usize).collect();
+    let problem = Simulation::new(program, skill_map, item.reward, settings.max_transitions)
+        .map_err(|d| fail(d.message))?;
+
+    let mut search = match &args.resume {
+        Some(dir) => {
+            let path = dir.join("checkpoint.json");
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
+            let mut state = load_checkpoint(&text).map_err(fail)?;
+            // A resumed run may be extended; everything else must stay as it was.
+            state.settings.generations = args.generations.unwrap_or(state.settings.generations);
+            Search::resume(&problem, state)
+                .map_err(|e| fail(format!("cannot resume from `{}`: {e}", path.display())))?
+        }
+        None => Search::new(&problem, settings.clone()).map_err(fail)?,
+    };
+    let settings = search.settings().clone();
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // If a handler cannot be installed, Ctrl-C simply kills the run as usual.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(settings.generations + 1);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} gen {pos}/{len} [{bar:30}] {msg} | {elapsed} elapsed, {eta} left",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar
+    };
+    bar.set_position(search.state().generation.min(settings.generations + 1));
+    let started = Instant::now();
+    let evals_at_start = search.state().evaluations;
+    if let Some(dir) = &args.checkpoint {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| fail(format!("cannot create `{}`: {e}", dir.display())))?;
+    }
+    while !search.is_done() && !stop.load(Ordering::SeqCst) {
+        let stats = search.step();
+        let rate =
+            (stats.evaluations - evals_at_start) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_position(stats.generation + 1);
+        bar.set_message(format!(
+            "best {:.4} mean {:.4} | {} states | {:.0} trials/s",
+            stats.best, stats.mean, stats.best_states, rate
+        ));
+        write_stats(&stats_path, &search.state().history).map_err(fail)?;
+        if let Some(dir) = &args.checkpoint {
+            if stats.generation % args.checkpoint_every.max(1) == 0 || search.is_done() {
+                let text = save_checkpoint(search.state()).map_err(fail)?;
+                write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
+                    .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let stopped = stop.load(Ordering::SeqCst);
+    if search.state().population.is_empty() {
+        // Stopped before generation 0 was scored: score it so there is an answer.
+        search.step();
+    }
+    if stopped {
+        if let Some(dir) = &args.checkpoint {
+            let text = save_checkpoint(search.state()).map_err(fail)?;
+            write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
+                .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
+        }
+    }
+    let result = search
+        .finish()
+        .ok_or_else(|| fail("the search produced no automaton"))?;
+    let fsa = result.best.to_fsa(&item.name, problem.exits());
+    let text = emit(&checked, item, &fsa, &result, &settings, &args.spec, uses);
+
+    // What we write must be ordinary source: check it as a user would.
+    let name = output.to_string_lossy().into_owned();
+    let rechecked = crate::check::check(&name, &text, &FsLoader);
+    if rechecked.has_errors() {
+        eprintln!("internal error: the emitted automaton does not check; writing it anyway for a bug report");
+    }
+    write_atomic(&output, text.as_bytes())
+        .map_err(|e| fail(format!("cannot write `{}`: {e}", output.display())))?;
+    write_stats(&stats_path, &search.state().history).map_err(fail)?;
+
+    let last = search.state().history.last();
+    eprintln!(
+        "{} generation {}: best fitness {:.4} ({} states){}",
+        if stopped { "stopped at" } else { "finished" },
+        result.generation,
+        result.fitness,
+        fsa.states.len(),
+        result.validation.map_or(String::new(), |v| format!(
+            ", {v:.4} on {} re-test trials",
+            settings.final_trials
+        )),
+    );
+    if let Some(last) = last {
+        eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
+    }
+    eprintln!("wrote {} and {}", output.display(), stats_path.display());
+    eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
+    Ok(if rechecked.has_errors() {
+        Status::Failed
+    } else {
+        Status::Ok
+    })
+}
+
+/// The source of the evolved automaton, with its provenance in a header comment.
+fn emit(
+    checked: &Checked,
+    item: &crate::check::CheckedEvolve,
+    fsa: &Fsa,
+    result: &RunResult,
+    settings: &Settings,
+    spec: &Path,
+    uses: Vec<UseLine>,
+) -> String {
+    let table_shapes = shapes(checked);
+    // The genome numbers skills by the evolve item's list; emit by table row.
+    let shapes: Vec<_> = item
+        .skills
+        .iter()
+        .map(|s| table_shapes[s.0 as usize].clone())
+        .collect();
+    let reward = item
+        .reward
+        .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));
+    let options = EmitOptions {
+        uses,
+        limit: Some(settings.max_transitions),
+        reward,
+    };
+    let file = to_syntax(fsa, &shapes, &options);
+
+    let mut hasher = Sha256::new();
+    for (_, source) in checked.sources.iter() {
+        hasher.update(source.name.as_bytes());
+        hasher.update([0]);
+        hasher.update(source.text.as_bytes());
+        hasher.update([0]);
+    }
+    let digest = hasher.finalize();
+    let hash: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
+    let spec_name = spec.to_string_lossy().replace('\\', "/");
+    let mut header = format!(
+        "// Evolved by fsac from {spec_name} (sources sha256 {hash}), seed {}, generation {} of {}{}.\n",
+        settings.seed,
+        result.generation,
+        settings.generations,
+        if result.stopped { ", stopped early" } else { "" }
+    );
+    header.push_str(&format!(
+        "// Fitness {} over {} trials",
+        short(result.fitness),
+        settings.trials
+    ));
+    match result.validation {
+        Some(v) => header.push_str(&format!(
+            "; {} on a re-test of {} trials (best of {} candidates).\n",
+            short(v),
+            settings.final_trials,
+            result.candidates
+        )),
+        None => header.push_str(".\n"),
+    }
+    header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
+    format!("{header}{}", crate::syntax::print(&file))
+}
+
+fn short(v: f64) -> String {
+    format!("{:.4}", v)
+}
+
+/// The `use` lines the emitted file needs, with module paths relative to where it is written.
+fn use_lines(
+    checked: &Checked,
+    item: &crate::check::CheckedEvolve,
+    output: &Path,
+) -> Result<Vec<UseLine>, String> {
+    let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
+    let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
+        Some((_, names)) => {
+            if !names.iter().any(|n| n == name) {
+                names.push(name.to_string())
+            }
+        }
+        None => by_file.push((file.to_string(), vec![name.to_string()])),
+    };
+    for skill in &item.skills {
+        let row = &checked.table.skills[skill.0 as usize];
+        add(&row.file, &row.name);
+    }
+    if let (Some(r), Some(program)) = (item.reward, &checked.program) {
+        // Rewards are looked up where the spec is: it declares or imports them.
+        let spec = checked
+            .sources
+            .iter()
+            .next()
+            .map(|(_, s)| s.name.clone())
+            .unwrap_or_default();
+        add(&spec, &program.rewards[r].name);
+    }
+    let out_dir = absolute(
+        output
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    )?;
+    by_file
+        .into_iter()
+        .map(|(file, names)| {
+            Ok(UseLine {
+                module: module_path(&file, &out_dir)?,
+                names,
+            })
+        })
+        .collect()
+}
+
+fn absolute(path: &Path) -> Result<PathBuf, String> {
+    std::fs::canonicalize(path).map_err(|e| {
+        format!(
+            "cannot use `{}` as the output directory: {e}",
+            path.display()
+        )
+    })
+}
+
+/// `examples/pr2/skills.fsa` seen from `examples/` is `pr2.skills`.
+fn module_path(file: &str, out_dir: &Path) -> Result<Vec<String>, String> {
+    if let Some(rest) = file.strip_prefix("std/") {
+        return Ok(std::iter::once("std".to_string())
+            .chain(rest.trim_end_matches(".fsa").split('/').map(String::from))
+            .collect());
+    }
+    let full = std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"))?;
+    let rel = full.strip_prefix(out_dir).map_err(|_| {
+        format!(
+            "the output must be in a directory that contains `{file}` (or beside it), so that it can `use` the skills; write it next to the spec"
+        )
+    })?;
+    let mut parts: Vec<String> = rel
+        .iter()
+        .map(|c| c.to_string_lossy().into_owned())
+        .collect();
+    if let Some(last) = parts.last_mut() {
+        *last = last.trim_end_matches(".fsa").to_string();
+    }
+    let ident = |s: &str| {
+        s.chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    if let Some(bad) = parts.iter().find(|p| !ident(p)) {
+        return Err(format!("`{bad}` (in the path of `{file}`) is not a name a `use` can spell; rename it or write the output elsewhere"));
+    }
+    Ok(parts)
+}
+
+fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
+    let mut out =
+        String::from("generation,best,mean,worst,best_states,mean_states,evaluations,elapsed\n");
+    for s in history {
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{:.3}\n",
+            s.generation,
+            s.best,
+            s.mean,
+            s.worst,
+            s.best_states,
+            s.mean_states,
+            s.evaluations,
+            s.elapsed
+        ));
+    }
+    write_atomic(path, out.as_bytes())
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}

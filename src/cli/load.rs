@@ -1,0 +1,85 @@
+//! Reading and checking a spec for the commands that run it (`evolve`, `eval`, `run`, `dot`).
+
+use super::fs::FsLoader;
+use super::{render_options, Status};
+use crate::check::{Checked, CheckedFsa};
+use crate::diag;
+use crate::fsa::emit::SkillShape;
+use std::path::Path;
+
+/// Reads and checks `path`; prints its diagnostics (warnings too). On errors
+/// the status to exit with.
+pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
+    let name = path.to_string_lossy().into_owned();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        eprintln!("error: cannot read `{name}`: {e}");
+        Status::Failed
+    })?;
+    let res = crate::check::check(&name, &text, &FsLoader);
+    if !res.diagnostics.is_empty() {
+        eprintln!(
+            "{}\n",
+            diag::render::render_all(&res.diagnostics, &res.sources, render_options(color))
+        );
+    }
+    if res.has_errors() || res.program.is_none() {
+        eprintln!("{name}: cannot run a spec with errors; `fsac check {name}` lists them");
+        return Err(Status::Problems);
+    }
+    Ok(res)
+}
+
+/// The skill shapes of the table, by `SkillId`, for emitting and drawing.
+pub fn shapes(checked: &Checked) -> Vec<SkillShape> {
+    checked
+        .table
+        .skills
+        .iter()
+        .map(|row| SkillShape {
+            name: row.name.clone(),
+            params: row
+                .params
+                .iter()
+                .map(|p| (p.name.clone(), p.genes))
+                .collect(),
+            wired: row.wired.clone(),
+            exits: row.exits.clone(),
+        })
+        .collect()
+}
+
+/// The automaton declared in the entry file: the one named `name`, or the only one.
+pub fn entry_fsa<'c>(
+    checked: &'c Checked,
+    name: Option<&str>,
+    path: &Path,
+) -> Result<&'c CheckedFsa, Status> {
+    let entry = checked.sources.iter().next().map(|(id, _)| id);
+    let own: Vec<&CheckedFsa> = checked
+        .fsas
+        .iter()
+        .filter(|f| Some(f.span.source) == entry)
+        .collect();
+    let pick = match name {
+        Some(n) => own.iter().find(|f| f.fsa.name == n).copied(),
+        None if own.len() == 1 => Some(own[0]),
+        None => None,
+    };
+    pick.ok_or_else(|| {
+        let names: Vec<&str> = own.iter().map(|f| f.fsa.name.as_str()).collect();
+        match (name, names.is_empty()) {
+            (_, true) => eprintln!("error: `{}` declares no `fsa` item to run", path.display()),
+            (Some(n), false) => eprintln!(
+                "error: no automaton `{n}` in `{}`; it declares {}",
+                path.display(),
+                names.join(", ")
+            ),
+            (None, false) => eprintln!(
+                "error: `{}` declares several automata ({}); choose one with --name",
+                path.display(),
+                names.join(", ")
+            ),
+        }
+        Status::Failed
+    })
+}
