@@ -4,6 +4,7 @@
 //! beside the inputs (`tests/data/<kind>/snapshots/`).
 
 mod check;
+mod cli;
 mod evolve;
 mod fmt;
 mod sim;
