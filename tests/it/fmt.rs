@@ -847,3 +847,28 @@ mod roundtrip {
         }
     }
 }
+
+/// `FSA_BENCH=file cargo test --release --test it fmt::speed -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn speed() {
+    let path = std::env::var("FSA_BENCH").unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        let parsed = syntax::parse(SourceId(0), &text);
+        let parse = t.elapsed();
+        let t = std::time::Instant::now();
+        let out = syntax::format(&parsed.file, &parsed.trivia, &text);
+        let format = t.elapsed();
+        let mb = text.len() as f64 / 1e6;
+        eprintln!(
+            "{} bytes: parse {parse:?} ({:.1} MB/s), format {format:?} ({:.1} MB/s), {} diagnostics, out {} bytes",
+            text.len(),
+            mb / parse.as_secs_f64(),
+            mb / format.as_secs_f64(),
+            parsed.diagnostics.len(),
+            out.len()
+        );
+    }
+}

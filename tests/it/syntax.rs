@@ -263,3 +263,49 @@ mod hostile {
         }
     }
 }
+
+/// The bodies of the fenced ```fsa blocks of a Markdown text.
+fn fsa_blocks(markdown: &str) -> Vec<String> {
+    let mut blocks = Vec::new();
+    let mut current: Option<String> = None;
+    for line in markdown.lines() {
+        match &mut current {
+            None if line.trim_start().starts_with("```fsa") => current = Some(String::new()),
+            Some(_) if line.trim_start().starts_with("```") => blocks.extend(current.take()),
+            Some(block) => {
+                block.push_str(line);
+                block.push('\n');
+            }
+            None => {}
+        }
+    }
+    blocks
+}
+
+#[test]
+fn language_reference_examples_parse() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/language.md");
+    let doc = std::fs::read_to_string(&path).unwrap();
+    let blocks = fsa_blocks(&doc);
+    assert!(blocks.len() >= 14, "docs/language.md has only {} fsa blocks", blocks.len());
+    for block in blocks {
+        let (map, parsed) = parse_in_map("docs/language.md", &block);
+        assert!(parsed.diagnostics.is_empty(), "{block}\n{}", rendered(&map, &parsed));
+        crate::fmt::check_guarantees(&path, &block);
+    }
+}
+
+/// Each syntax error page: its first example produces its code, its last (the fix) parses.
+#[test]
+fn syntax_error_pages_show_their_codes() {
+    for code in ["E0001", "E0002", "E0003"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("docs/errors/{code}.md"));
+        let page = std::fs::read_to_string(&path).unwrap();
+        let blocks = fsa_blocks(&page);
+        assert!(blocks.len() >= 2, "{code}.md needs an erroneous example and a fix");
+        let parsed = syntax::parse(SourceId(0), &blocks[0]);
+        assert!(parsed.diagnostics.iter().any(|d| d.code.as_str() == code), "{code}: {:?}", parsed.diagnostics);
+        let fixed = syntax::parse(SourceId(0), &blocks[blocks.len() - 1]);
+        assert!(fixed.diagnostics.is_empty(), "{code} fix: {:?}", fixed.diagnostics);
+    }
+}
