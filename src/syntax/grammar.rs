@@ -275,6 +275,15 @@ fn syntax_error(
     if expected.iter().any(|e| !CONTINUATIONS.contains(e)) {
         expected.retain(|e| !CONTINUATIONS.contains(e));
     }
+    // Right after a word or number, pest also tried to make it longer; that is no advice.
+    let glued = pos > 0
+        && text
+            .as_bytes()
+            .get(pos - 1)
+            .is_some_and(|b| b.is_ascii_alphanumeric() || *b == b'_');
+    if glued && expected.iter().any(|e| *e != "a name" && *e != "a number") {
+        expected.retain(|e| *e != "a name" && *e != "a number");
+    }
     if let Some(i) = expected.iter().position(|e| *e == "end of file") {
         let eof = expected.remove(i);
         expected.push(eof);
@@ -332,6 +341,13 @@ fn syntax_error(
                 )
                 .with_help(format!("add the missing `{close}`"));
         }
+    } else if word == ":" && expected == ["`=`"] {
+        diag = diag.with_help("`let`, `model` and `reward` take no type: write `let x = 1`");
+    } else if word == "else" {
+        diag =
+            diag.with_help("`else` follows the `}` that closes an `if` block; is a `}` missing?");
+    } else if expects("`:`") && word == "=" {
+        diag = diag.with_help("write the type after the name, as in `x: real = 1`");
     } else if expects("`:`") && word.starts_with(|c: char| c.is_ascii_alphabetic()) {
         diag = diag.with_help("write `:` between a name and its type, as in `x: real`");
     }

@@ -872,3 +872,79 @@ fn speed() {
         );
     }
 }
+
+/// Comments inserted at random places of the fixtures survive formatting, in order.
+mod comments_anywhere {
+    use fsac::source::SourceId;
+    use fsac::syntax;
+    use proptest::prelude::*;
+    use std::path::Path;
+
+    /// Byte offsets of whitespace outside strings and comments.
+    fn gaps(text: &str) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut in_string = false;
+        let mut in_comment = false;
+        let mut prev = '\0';
+        for (i, c) in text.char_indices() {
+            match c {
+                '\n' => {
+                    in_comment = false;
+                    in_string = false;
+                    out.push(i);
+                }
+                '"' if !in_comment && prev != '\\' => in_string = !in_string,
+                '/' if !in_string && prev == '/' => in_comment = true,
+                ' ' if !in_string && !in_comment => out.push(i),
+                _ => {}
+            }
+            prev = c;
+        }
+        out
+    }
+
+    fn inputs() -> Vec<String> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut out = Vec::new();
+        for dir in [
+            "tests/data/parse/ok",
+            "tests/data/fmt",
+            "examples",
+            "stdlib",
+        ] {
+            for p in super::fsa_files(&root.join(dir)) {
+                out.push(std::fs::read_to_string(p).unwrap());
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+        #[test]
+        fn inserted_comments_are_kept(seed in any::<usize>(), picks in proptest::collection::vec(any::<usize>(), 1..6)) {
+            let inputs = inputs();
+            let text = &inputs[seed % inputs.len()];
+            let gaps = gaps(text);
+            prop_assume!(!gaps.is_empty());
+            let mut at: Vec<usize> = picks.iter().map(|p| gaps[p % gaps.len()]).collect();
+            at.sort();
+            at.dedup();
+            let mut mutated = String::new();
+            let mut last = 0;
+            for (k, &pos) in at.iter().enumerate() {
+                mutated.push_str(&text[last..pos]);
+                mutated.push_str(&format!(" // inserted {k}\n"));
+                last = pos;
+            }
+            mutated.push_str(&text[last..]);
+            // A line break can end a call or an index; keep only insertions that mean the same.
+            let original = syntax::parse(SourceId(0), text);
+            let parsed = syntax::parse(SourceId(0), &mutated);
+            prop_assume!(parsed.diagnostics.is_empty());
+            prop_assume!(syntax::dump(&parsed.file) == syntax::dump(&original.file));
+            super::check_guarantees(Path::new("<mutated>"), &mutated);
+        }
+    }
+}

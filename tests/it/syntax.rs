@@ -287,10 +287,18 @@ fn language_reference_examples_parse() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/language.md");
     let doc = std::fs::read_to_string(&path).unwrap();
     let blocks = fsa_blocks(&doc);
-    assert!(blocks.len() >= 14, "docs/language.md has only {} fsa blocks", blocks.len());
+    assert!(
+        blocks.len() >= 14,
+        "docs/language.md has only {} fsa blocks",
+        blocks.len()
+    );
     for block in blocks {
         let (map, parsed) = parse_in_map("docs/language.md", &block);
-        assert!(parsed.diagnostics.is_empty(), "{block}\n{}", rendered(&map, &parsed));
+        assert!(
+            parsed.diagnostics.is_empty(),
+            "{block}\n{}",
+            rendered(&map, &parsed)
+        );
         crate::fmt::check_guarantees(&path, &block);
     }
 }
@@ -302,10 +310,30 @@ fn syntax_error_pages_show_their_codes() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("docs/errors/{code}.md"));
         let page = std::fs::read_to_string(&path).unwrap();
         let blocks = fsa_blocks(&page);
-        assert!(blocks.len() >= 2, "{code}.md needs an erroneous example and a fix");
+        assert!(
+            blocks.len() >= 2,
+            "{code}.md needs an erroneous example and a fix"
+        );
         let parsed = syntax::parse(SourceId(0), &blocks[0]);
-        assert!(parsed.diagnostics.iter().any(|d| d.code.as_str() == code), "{code}: {:?}", parsed.diagnostics);
+        assert!(
+            parsed.diagnostics.iter().any(|d| d.code.as_str() == code),
+            "{code}: {:?}",
+            parsed.diagnostics
+        );
         let fixed = syntax::parse(SourceId(0), &blocks[blocks.len() - 1]);
-        assert!(fixed.diagnostics.is_empty(), "{code} fix: {:?}", fixed.diagnostics);
+        assert!(
+            fixed.diagnostics.is_empty(),
+            "{code} fix: {:?}",
+            fixed.diagnostics
+        );
     }
+}
+
+/// `FSA_ERR='text' cargo test --test it syntax::scratch -- --ignored --nocapture` shows a diagnostic.
+#[test]
+#[ignore]
+fn scratch() {
+    let text = std::env::var("FSA_ERR").unwrap().replace("\\n", "\n");
+    let (map, parsed) = parse_in_map("scratch.fsa", &text);
+    eprintln!("{}", rendered(&map, &parsed));
 }
