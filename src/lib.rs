@@ -18,4 +18,5 @@ pub mod rbf;
 pub mod rng;
 pub mod sim;
 pub mod source;
+pub mod stdlib;
 pub mod syntax;

@@ -3,6 +3,8 @@
 //! Data-driven tests read `tests/data/<kind>/` and keep their snapshots
 //! beside the inputs (`tests/data/<kind>/snapshots/`).
 
+mod check;
 mod evolve;
 mod fmt;
+mod sim;
 mod syntax;

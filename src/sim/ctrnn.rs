@@ -1,0 +1,220 @@
+//! The paper's recurrent network (`original-system.md` §4): a discrete-time,
+//! synchronously updated sigmoid network, built once per state from its genes.
+//!
+//! Neurons are laid out `[inputs | outputs | hidden]`, N = I + O + H. Every
+//! neuron feeds every non-input neuron (self-connections included). One
+//! update with input u sets x_i = σ(u_i) for i < I, then for every i ≥ I
+//! computes x'_i = σ(b_i + Σ_j W_ij x_j), j = 0..N−1 ascending, from the x
+//! that already holds the new inputs and the old non-input values. The
+//! summation order is fixed (no fused multiply-add) so a native baseline
+//! written the same way is bit-identical.
+
+use super::rng::Rng;
+use nalgebra::DMatrix;
+use rand::Rng as _;
+
+/// A network with its weights mapped from genes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ctrnn {
+    inputs: usize,
+    outputs: usize,
+    n: usize,
+    /// W transposed and without the (unused) input rows: column `c` holds the
+    /// weights into neuron `inputs + c` from neurons 0..n, so the inner sum
+    /// reads one contiguous column.
+    w: DMatrix<f64>,
+    /// Biases of neurons `inputs..n`.
+    bias: Vec<f64>,
+}
+
+/// Why `settle` refused its input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SettleError {
+    /// Input `index` is not finite or outside [0, 1].
+    InputOutOfRange { index: usize, value: f64 },
+    /// The input vector does not have `inputs` values.
+    WrongInputWidth { expected: usize, got: usize },
+}
+
+/// σ(z) = 1 / (1 + e^(−z)).
+#[inline]
+pub fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+impl Ctrnn {
+    /// Number of genes for the given sizes: (N − I)·N weights + (O + H) biases.
+    pub fn n_genes(inputs: usize, outputs: usize, hidden: usize) -> usize {
+        let n = inputs + outputs + hidden;
+        (n - inputs) * n + outputs + hidden
+    }
+
+    /// Maps genes to weights, w = lo + g·(hi − lo), in the layout of §4: rows
+    /// I..N−1 of W row-major, then the biases of neurons I..N−1. `None` when
+    /// the gene count is wrong.
+    pub fn from_genes(
+        inputs: usize,
+        outputs: usize,
+        hidden: usize,
+        lo: f64,
+        hi: f64,
+        genes: &[f64],
+    ) -> Option<Ctrnn> {
+        let n = inputs + outputs + hidden;
+        let rows = n - inputs;
+        if genes.len() != Ctrnn::n_genes(inputs, outputs, hidden) {
+            return None;
+        }
+        let map = |g: &f64| lo + g * (hi - lo);
+        // Row i of W (genes[(i - I) * n ..]) becomes column i - I: exactly
+        // nalgebra's column-major order.
+        let weights: Vec<f64> = genes[..rows * n].iter().map(map).collect();
+        let w = DMatrix::from_vec(n, rows, weights);
+        let bias = genes[rows * n..].iter().map(map).collect();
+        Some(Ctrnn {
+            inputs,
+            outputs,
+            n,
+            w,
+            bias,
+        })
+    }
+
+    pub fn inputs(&self) -> usize {
+        self.inputs
+    }
+
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// Total neurons N.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// W_ij for a non-input neuron i (≥ I); 0 for input rows, which are unused.
+    pub fn weight(&self, i: usize, j: usize) -> f64 {
+        if i < self.inputs || i >= self.n || j >= self.n {
+            return 0.0;
+        }
+        self.w[(j, i - self.inputs)]
+    }
+
+    /// b_i for a non-input neuron i; 0 for inputs.
+    pub fn bias(&self, i: usize) -> f64 {
+        if i < self.inputs {
+            return 0.0;
+        }
+        self.bias.get(i - self.inputs).copied().unwrap_or(0.0)
+    }
+
+    /// Randomises the state (N draws `rng.random::<f64>()`, entries 0..N−1 in
+    /// order), then applies `steps` updates with input `u`. On success
+    /// [`Ctrnn::output`] gives x[I..I+O] (with `steps == 0`, the random
+    /// state). The scratch is resized here and allocates nothing once warm.
+    pub fn settle(
+        &self,
+        u: &[f64],
+        steps: u32,
+        rng: &mut Rng,
+        s: &mut SettleScratch,
+    ) -> Result<(), SettleError> {
+        if u.len() != self.inputs {
+            return Err(SettleError::WrongInputWidth {
+                expected: self.inputs,
+                got: u.len(),
+            });
+        }
+        for (index, &value) in u.iter().enumerate() {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(SettleError::InputOutOfRange { index, value });
+            }
+        }
+        let (n, i0) = (self.n, self.inputs);
+        let SettleScratch { x, next, pre } = s;
+        x.clear();
+        for _ in 0..n {
+            x.push(rng.random::<f64>());
+        }
+        next.clear();
+        next.resize(n, 0.0);
+        let weights = self.w.as_slice();
+        if weights.is_empty() || steps == 0 {
+            // No update to run (and `chunks_exact(0)` would panic).
+            return Ok(());
+        }
+        // The squashed inputs are the same every step, so they sit in both
+        // buffers, and each step writes `next[i0..]` from `x`, then the
+        // buffers swap. The sum b_i + W_i0·x_0 + ... runs over the inputs
+        // first (j ascending), so that prefix is the same every step:
+        // computing it once, in the same order, gives the same bits.
+        for (i, &v) in u.iter().enumerate() {
+            let sv = sigmoid(v);
+            x[i] = sv;
+            next[i] = sv;
+        }
+        pre.clear();
+        for (c, col) in weights.chunks_exact(n).enumerate() {
+            let mut acc = self.bias[c];
+            for (w, xj) in col[..i0].iter().zip(&x[..i0]) {
+                acc += w * xj;
+            }
+            pre.push(acc);
+        }
+        for _ in 0..steps {
+            for ((col, &p), out) in weights
+                .chunks_exact(n)
+                .zip(pre.iter())
+                .zip(next[i0..].iter_mut())
+            {
+                let mut acc = p;
+                for (w, xj) in col[i0..].iter().zip(&x[i0..]) {
+                    acc += w * xj;
+                }
+                *out = sigmoid(acc);
+            }
+            std::mem::swap(x, next);
+        }
+        Ok(())
+    }
+
+    /// The outputs x[I..I+O] after [`Ctrnn::settle`].
+    pub fn output<'s>(&self, s: &'s SettleScratch) -> &'s [f64] {
+        s.x.get(self.inputs..self.inputs + self.outputs)
+            .unwrap_or(&[])
+    }
+
+    /// `settle` returning a fresh output vector (tests and tools; the
+    /// interpreter keeps a scratch).
+    pub fn settle_vec(
+        &self,
+        u: &[f64],
+        steps: u32,
+        rng: &mut Rng,
+    ) -> Result<Vec<f64>, SettleError> {
+        let mut s = SettleScratch::default();
+        self.settle(u, steps, rng, &mut s)?;
+        Ok(self.output(&s).to_vec())
+    }
+}
+
+/// Buffers for [`Ctrnn::settle`]: the state, the next state, and the
+/// per-step constant part of each neuron's sum.
+#[derive(Clone, Debug, Default)]
+pub struct SettleScratch {
+    x: Vec<f64>,
+    next: Vec<f64>,
+    pre: Vec<f64>,
+}
+
+impl SettleScratch {
+    /// The whole state x after the last `settle`.
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+}

@@ -1,0 +1,488 @@
+//! The checker on data: every `tests/data/check/*.fsa` is checked and its
+//! diagnostics snapshotted beside it; `ok_*` files must check cleanly and
+//! every other file must produce the code named on its first line.
+
+use fsac::check::{check, render_table, Checked};
+use fsac::diag::code::Code;
+use fsac::diag::render::{render_all, RenderOptions};
+use fsac::source::Loader;
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
+
+/// Reads files below `root`; names are paths relative to it with `/` separators.
+struct DirLoader {
+    root: PathBuf,
+}
+
+/// `dir/../x` → `x`, so that a file has one name however it is reached.
+fn normalise(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    parts.join("/")
+}
+
+impl Loader for DirLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        std::fs::read_to_string(self.root.join(&name))
+            .map(|text| (name.clone(), text))
+            .map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+/// Files given in the test itself.
+struct MapLoader(BTreeMap<&'static str, &'static str>);
+
+impl Loader for MapLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        self.0
+            .get(name.as_str())
+            .map(|t| (name.clone(), t.to_string()))
+            .ok_or_else(|| format!("{name}: no such file"))
+    }
+}
+
+fn data_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/check")
+}
+
+fn check_path(root: &Path, name: &str) -> Checked {
+    let text = std::fs::read_to_string(root.join(name)).expect("test input is readable");
+    check(
+        name,
+        &text,
+        &DirLoader {
+            root: root.to_path_buf(),
+        },
+    )
+}
+
+fn rendered(checked: &Checked) -> String {
+    if checked.diagnostics.is_empty() {
+        return "(none)".into();
+    }
+    render_all(
+        &checked.diagnostics,
+        &checked.sources,
+        RenderOptions {
+            color: false,
+            width: 100,
+        },
+    )
+}
+
+fn codes(checked: &Checked) -> Vec<&'static str> {
+    checked
+        .diagnostics
+        .iter()
+        .map(|d| d.code.as_str())
+        .collect()
+}
+
+/// The codes named on a bad input's first line: `// expect: E0101 W0101`.
+fn expected_codes(text: &str) -> Vec<String> {
+    let first = text.lines().next().unwrap_or("");
+    first
+        .strip_prefix("// expect:")
+        .map(|rest| rest.split_whitespace().map(String::from).collect())
+        .unwrap_or_default()
+}
+
+fn snapshot_check(root: &Path, name: &str, snap_dir: &Path, snap_name: &str) {
+    let checked = check_path(root, name);
+    let text = std::fs::read_to_string(root.join(name)).unwrap_or_default();
+    let file = Path::new(name)
+        .file_name()
+        .and_then(|f| f.to_str())
+        .unwrap_or(name);
+    if file.starts_with("ok_") || name.contains("/ok_") {
+        assert!(
+            checked.diagnostics.is_empty(),
+            "{name} should check cleanly:\n{}",
+            rendered(&checked)
+        );
+        assert!(checked.program.is_some(), "{name} should lower");
+    } else {
+        let want = expected_codes(&text);
+        assert!(
+            !want.is_empty(),
+            "{name}: the first line must name the expected codes (`// expect: E0101`)"
+        );
+        for code in &want {
+            assert!(
+                codes(&checked).contains(&code.as_str()),
+                "{name}: expected {code}, got:\n{}",
+                rendered(&checked)
+            );
+        }
+        if checked.has_errors() {
+            assert!(
+                checked.program.is_none(),
+                "{name}: a program with errors must not lower"
+            );
+        }
+    }
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(snap_dir);
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        insta::assert_snapshot!(
+            snap_name,
+            format!("SOURCE\n{text}\nDIAGNOSTICS\n{}\n", rendered(&checked))
+        );
+    });
+}
+
+/// The `.fsa` files directly in `dir` (or the `main.fsa` of each subdirectory), sorted.
+fn inputs(dir: &Path, entries_in_subdirs: bool) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .expect("test data directory exists")
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let path = e.path();
+            if entries_in_subdirs {
+                path.join("main.fsa")
+                    .exists()
+                    .then(|| format!("{name}/main.fsa"))
+            } else {
+                (path.is_file() && name.ends_with(".fsa")).then_some(name)
+            }
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn single_files() {
+    let root = data_root();
+    let names = inputs(&root, false);
+    assert!(
+        names.len() >= 40,
+        "expected the full set of inputs, found {}",
+        names.len()
+    );
+    for name in names {
+        let stem = name.trim_end_matches(".fsa").to_string();
+        snapshot_check(&root, &name, &root.join("snapshots"), &stem);
+    }
+}
+
+/// Each directory of `tests/data/check/multi/` is one program; `main.fsa` is the entry.
+#[test]
+fn multi_file() {
+    let root = data_root().join("multi");
+    for name in inputs(&root, true) {
+        let case = name.trim_end_matches("/main.fsa").to_string();
+        snapshot_check(&root, &name, &root.join("snapshots"), &case);
+    }
+}
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
+}
+
+/// Every `.fsa` file below `dir`, relative to it, sorted.
+fn fsa_files(dir: &Path, prefix: &str, out: &mut Vec<String>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("directory exists")
+        .filter_map(|e| e.ok())
+        .collect();
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let name = format!("{prefix}{}", e.file_name().to_string_lossy());
+        if e.path().is_dir() {
+            fsa_files(&e.path(), &format!("{name}/"), out);
+        } else if name.ends_with(".fsa") {
+            out.push(name);
+        }
+    }
+}
+
+#[test]
+fn examples_check_cleanly() {
+    let mut names = Vec::new();
+    fsa_files(&examples(), "", &mut names);
+    assert!(names.contains(&"explore.fsa".to_string()));
+    for name in names {
+        let checked = check_path(&examples(), &name);
+        assert!(
+            checked.diagnostics.is_empty(),
+            "{name}:\n{}",
+            rendered(&checked)
+        );
+        assert!(checked.program.is_some(), "{name} lowers");
+    }
+}
+
+#[test]
+fn stdlib_checks_cleanly() {
+    let text = fsac::stdlib::module("geometry").expect("std.geometry is embedded");
+    let checked = check("std/geometry.fsa", text, &MapLoader(BTreeMap::new()));
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+}
+
+#[test]
+fn exploration_skill_table() {
+    let checked = check_path(&examples(), "explore.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let names: Vec<&str> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(names, ["NeuralNetwork", "RobotMove", "ExitSuccess"]);
+    assert_eq!(checked.table.skills[0].genes, 21);
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        insta::assert_snapshot!("table_explore", render_table(&checked.table));
+        insta::assert_json_snapshot!("table_explore_json", checked.table);
+    });
+}
+
+#[test]
+fn every_code_has_a_page() {
+    let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/errors");
+    let missing: Vec<&str> = Code::ALL
+        .iter()
+        .map(|c| c.as_str())
+        .filter(|c| !docs.join(format!("{c}.md")).exists())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "codes without a page in docs/errors/: {missing:?}"
+    );
+}
+
+#[test]
+fn map_loader_cycle_and_missing() {
+    let files = MapLoader(BTreeMap::from([
+        ("a.fsa", "use b.X\nconst Y: real = 1\n"),
+        ("b.fsa", "use a.Y\nconst X: real = 2\n"),
+    ]));
+    let checked = check(
+        "main.fsa",
+        "use a.Y\nuse nowhere.Z\nconst W: real = Y\n",
+        &files,
+    );
+    let codes = codes(&checked);
+    assert!(codes.contains(&"E0104"), "{codes:?}");
+    assert!(codes.contains(&"E0103"), "{codes:?}");
+}
+
+/// The lowered program of a small world with vector fields, as the interpreter sees it.
+#[test]
+fn lowered_ir() {
+    let checked = check_path(&data_root(), "ok_world_vectors.fsa");
+    let program = checked.program.expect("lowers");
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        insta::assert_snapshot!(
+            "ir_world_vectors",
+            format!(
+                "{:#?}\n{:#?}\n{:?}",
+                program.world, program.skills, program.outcomes
+            )
+        );
+    });
+}
+
+/// The exploration program: layout, parameters and outcome ids the interpreter relies on.
+#[test]
+fn exploration_program() {
+    use fsac::check::ir::{ExprKind, ParamKind, SkillImpl};
+    let checked = check_path(&data_root(), "ok_exploration.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let program = checked.program.expect("lowers");
+    // size_x, size_y, room (6), table (6), robot (3), seen
+    assert_eq!(program.world.width, 1 + 1 + 6 + 6 + 3 + 1);
+    assert_eq!(program.world.layout[2].name, "room.x");
+    assert_eq!(program.world.rejects.len(), 1);
+    let outcome = |name: &str| program.outcomes.iter().position(|o| o == name);
+    assert!(outcome("timeout").is_some() && outcome("fault").is_some());
+    let nn = &program.skills[0];
+    assert_eq!(
+        nn.params[0].kind,
+        ParamKind::Ctrnn {
+            inputs: 3,
+            outputs: 3,
+            hidden: 0,
+            lo: -3.0,
+            hi: 3.0
+        }
+    );
+    assert_eq!(nn.params[0].kind.n_genes(), 21);
+    assert_eq!(nn.reads, nn.writes);
+    let exit = &program.skills[2];
+    assert_eq!(exit.exits.len(), 1);
+    assert_eq!(program.outcomes[exit.exits[0].0 as usize], "success");
+    assert_eq!(program.outcomes[exit.wired[0].0 as usize], "failure");
+    let SkillImpl::Body(body) = &nn.body else {
+        panic!("a body")
+    };
+    let settles = format!("{body:?}");
+    assert!(settles.contains("Settle { param: 0"), "{settles}");
+    assert!(matches!(program.rewards[0].body.kind, ExprKind::If { .. }));
+    // The automaton: states in source order, skills by table index, genes as written.
+    let fsa = &checked.fsas[0];
+    assert_eq!(fsa.limit, Some(30));
+    assert_eq!(fsa.reward, Some(0));
+    let states: Vec<(u32, u32, usize)> = fsa
+        .fsa
+        .states
+        .iter()
+        .map(|s| (s.number, s.skill.0, s.genes.len()))
+        .collect();
+    assert_eq!(states, [(17, 0, 21), (88, 1, 0), (57, 2, 0)]);
+    assert_eq!(
+        fsa.fsa.states[1].next,
+        [fsac::fsa::Target::State(2), fsac::fsa::Target::Exit(1)]
+    );
+    let evolve = &checked.evolve[0];
+    assert_eq!(evolve.skills.len(), 3);
+    assert_eq!(evolve.world.as_deref(), Some("Room"));
+    assert_eq!(
+        evolve.settings["population"],
+        fsac::evolve::settings::SettingValue::Int(200)
+    );
+}
+
+/// Input at the parser's nesting limits is checked without exhausting the stack.
+#[test]
+fn deep_input_is_checked() {
+    let n = fsac::syntax::MAX_NESTING - 1;
+    let cases = [
+        format!("const X: real = {}1{}", "(".repeat(n), ")".repeat(n)),
+        format!("const X: real = 1{}", " + 1".repeat(200)),
+        format!("const X: real = {}1", "-".repeat(200)),
+        format!(
+            "fn f(a: bool) -> real {{ if a {{ 1 }}{} else {{ 2 }} }}",
+            " else if a { 1 }".repeat(200)
+        ),
+        format!("const X: real = {}1{}", "[".repeat(n), "]".repeat(n)),
+    ];
+    for text in cases {
+        let parsed = fsac::syntax::parse(fsac::source::SourceId(0), &text);
+        if !parsed.diagnostics.is_empty() {
+            continue;
+        }
+        let checked = check("deep.fsa", &text, &MapLoader(BTreeMap::new()));
+        assert!(checked.diagnostics.len() <= 1, "{}", rendered(&checked));
+    }
+}
+
+/// The fenced blocks of a page tagged exactly `fsa`, in order.
+fn fsa_blocks(page: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut current: Option<String> = None;
+    for line in page.lines() {
+        match (&mut current, line.trim_end()) {
+            (None, "```fsa") => current = Some(String::new()),
+            (Some(block), "```") => {
+                out.push(std::mem::take(block));
+                current = None;
+            }
+            (Some(block), l) => {
+                block.push_str(l);
+                block.push('\n');
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Each checker page's first example produces its code; the examples under `## Fix` check without errors.
+#[test]
+fn error_pages_examples() {
+    let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/errors");
+    for code in Code::ALL.iter().map(|c| c.as_str()) {
+        let owned =
+            matches!(&code[..3], "E01" | "E02" | "E03" | "E04" | "E05") || code.starts_with('W');
+        let Ok(page) = std::fs::read_to_string(docs.join(format!("{code}.md"))) else {
+            continue;
+        };
+        if !owned {
+            continue;
+        }
+        let (wrong, fixes) = match page.split_once("## Fix") {
+            Some((a, b)) => (fsa_blocks(a), fsa_blocks(b)),
+            None => (fsa_blocks(&page), Vec::new()),
+        };
+        let loader = MapLoader(BTreeMap::new());
+        if let Some(example) = wrong.first() {
+            let checked = check("example.fsa", example, &loader);
+            assert!(
+                codes(&checked).contains(&code),
+                "{code}: the example gives\n{}",
+                rendered(&checked)
+            );
+        }
+        for fix in fixes {
+            let checked = check("fix.fsa", &fix, &loader);
+            assert!(
+                !checked.has_errors(),
+                "{code}: the fix gives\n{}",
+                rendered(&checked)
+            );
+        }
+    }
+}
+
+/// Automata and builtins in the table: an imported automaton (whose states use a skill not
+/// imported here) is a skill with its outcomes wired and its states' slots.
+#[test]
+fn table_with_automata() {
+    let root = data_root().join("multi");
+    let checked = check_path(&root, "imported_fsa/main.fsa");
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(data_root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("table_automata", render_table(&checked.table)));
+    let program = checked.program.expect("lowers");
+    let kinds: Vec<String> = program
+        .skills
+        .iter()
+        .map(|s| match s.body {
+            fsac::check::ir::SkillImpl::Body(_) => format!("{}: body", s.name),
+            fsac::check::ir::SkillImpl::Automaton(i) => format!("{}: automaton {i}", s.name),
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "Inner: automaton 0",
+            "Done: body",
+            "Outer: automaton 1",
+            "Pause: body",
+            "Write: body"
+        ]
+    );
+    assert_eq!(
+        checked
+            .fsas
+            .iter()
+            .map(|f| f.fsa.name.as_str())
+            .collect::<Vec<_>>(),
+        ["Inner", "Outer"]
+    );
+}
