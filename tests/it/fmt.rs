@@ -113,10 +113,7 @@ fn guarantees_on_examples_and_stdlib() {
     }
 }
 
-// The files in examples/ and stdlib/ were written before the formatter
-// existed; once their owners have run `fsac fmt` on them, drop the `ignore`.
 #[test]
-#[ignore = "examples/ and stdlib/ need one `fsac fmt` pass by their owners"]
 fn examples_and_stdlib_are_formatted() {
     let mut unformatted = Vec::new();
     for dir in ["examples", "stdlib"] {
@@ -158,11 +155,13 @@ fn format_source_reports_errors() {
     assert_eq!(syntax::format_source(SourceId(0), "").unwrap(), "");
 }
 
-/// `FSA_FMT=path cargo test --test it fmt::scratch -- --ignored --nocapture` prints the formatted file.
+/// `FSA_FMT=path cargo test --test it fmt::scratch -- --ignored` writes the formatted file to `path.out`.
 #[test]
 #[ignore]
 fn scratch() {
-    let path = std::env::var("FSA_FMT").unwrap();
+    let Ok(path) = std::env::var("FSA_FMT") else {
+        return;
+    };
     let text = std::fs::read_to_string(&path).unwrap();
     match syntax::format_source(SourceId(0), &text) {
         Ok(out) => std::fs::write(format!("{path}.out"), out).unwrap(),
@@ -852,7 +851,9 @@ mod roundtrip {
 #[test]
 #[ignore]
 fn speed() {
-    let path = std::env::var("FSA_BENCH").unwrap();
+    let Ok(path) = std::env::var("FSA_BENCH") else {
+        return;
+    };
     let text = std::fs::read_to_string(&path).unwrap();
     for _ in 0..3 {
         let t = std::time::Instant::now();

@@ -333,7 +333,10 @@ fn syntax_error_pages_show_their_codes() {
 #[test]
 #[ignore]
 fn scratch() {
-    let text = std::env::var("FSA_ERR").unwrap().replace("\\n", "\n");
+    let Ok(text) = std::env::var("FSA_ERR") else {
+        return;
+    };
+    let text = text.replace("\\n", "\n");
     let (map, parsed) = parse_in_map("scratch.fsa", &text);
     eprintln!("{}", rendered(&map, &parsed));
 }
