@@ -79,7 +79,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::gene_list => "a gene list (`[0.5, ...]`)",
         Rule::transition => "a transition (`outcome -> Target`)",
         Rule::block => "a block (`{ ... }`)",
-        Rule::assign_stmt | Rule::place | Rule::place_field | Rule::expr_stmt => "a statement",
+        Rule::expr_stmt => "a statement",
         Rule::expr
         | Rule::binary
         | Rule::unary

@@ -724,42 +724,39 @@ impl<'t> Lower<'t> {
                     }
                     Stmt::Return { value, span: sspan }
                 }
-                Rule::assign_stmt => {
-                    let mut target = hole(sspan);
-                    let mut value = hole(sspan);
-                    for i in c.into_inner() {
-                        match i.as_rule() {
-                            Rule::place => {
-                                let (e, d) = self.place(i)?;
-                                depth = depth.max(d);
-                                target = e;
-                            }
-                            Rule::expr => {
-                                let (e, d) = self.expr(i)?;
-                                depth = depth.max(d);
-                                value = e;
-                            }
-                            _ => {}
-                        }
-                    }
-                    Stmt::Assign {
-                        target,
-                        value,
-                        span: sspan,
-                    }
-                }
                 Rule::expr_stmt => {
-                    let mut value = hole(sspan);
+                    let mut exprs = Vec::with_capacity(2);
                     for i in c.into_inner() {
                         if i.as_rule() == Rule::expr {
                             let (e, d) = self.expr(i)?;
                             depth = depth.max(d);
-                            value = e;
+                            exprs.push(e);
                         }
                     }
-                    Stmt::Expr {
-                        expr: value,
-                        span: sspan,
+                    let mut exprs = exprs.into_iter();
+                    let first = exprs.next().unwrap_or_else(|| hole(sspan));
+                    match exprs.next() {
+                        Some(value) => {
+                            if !is_place(&first) {
+                                self.diagnostics.push(
+                                    Diagnostic::new(
+                                        Code::SyntaxError,
+                                        "expected a name, a field or an element before `=`",
+                                    )
+                                    .at(first.span, "this cannot be assigned to")
+                                    .with_help("assign to a world field, a slot or a `let` name, e.g. `robot.x = 1` or `goal[0] = 1`; compare with `==`"),
+                                );
+                            }
+                            Stmt::Assign {
+                                target: first,
+                                value,
+                                span: sspan,
+                            }
+                        }
+                        None => Stmt::Expr {
+                            expr: first,
+                            span: sspan,
+                        },
                     }
                 }
                 _ => continue,
@@ -775,59 +772,6 @@ impl<'t> Lower<'t> {
             _ => None,
         };
         Ok((Block { stmts, tail, span }, depth + 1))
-    }
-
-    /// `a.b[i]` on the left of `=`.
-    fn place(&mut self, p: P) -> R<D> {
-        let mut acc: Option<D> = None;
-        for c in p.into_inner() {
-            let cspan = self.span(&c);
-            acc = Some(match (c.as_rule(), acc.take()) {
-                (Rule::ident, None) => {
-                    let id = self.ident(c);
-                    (expr(ExprKind::Name(id), cspan), 1)
-                }
-                (Rule::place_field, Some((base, d))) => {
-                    let name = match c.into_inner().find(|i| i.as_rule() == Rule::ident) {
-                        Some(i) => self.ident(i),
-                        None => missing(cspan),
-                    };
-                    let span = base.span.to(cspan);
-                    (
-                        expr(
-                            ExprKind::Field {
-                                expr: Box::new(base),
-                                name,
-                            },
-                            span,
-                        ),
-                        d + 1,
-                    )
-                }
-                (Rule::index, Some((base, d))) => {
-                    let (index, di) = self.index(c)?;
-                    let span = base.span.to(cspan);
-                    (
-                        expr(
-                            ExprKind::Index {
-                                expr: Box::new(base),
-                                index: Box::new(index),
-                            },
-                            span,
-                        ),
-                        d.max(di) + 1,
-                    )
-                }
-                (_, prev) => match prev {
-                    Some(prev) => prev,
-                    None => continue,
-                },
-            });
-            if let Some((e, d)) = &acc {
-                self.check_depth(*d, e.span)?;
-            }
-        }
-        Ok(acc.unwrap_or_else(|| (hole(self.span_dummy()), 1)))
     }
 
     fn span_dummy(&self) -> Span {
@@ -1159,6 +1103,18 @@ impl<'t> Lower<'t> {
             });
         }
         Ok((args, depth))
+    }
+}
+
+/// A name, or fields and elements of one: what `=` can assign to.
+fn is_place(e: &Expr) -> bool {
+    let mut e = e;
+    loop {
+        match &e.kind {
+            ExprKind::Name(_) => return true,
+            ExprKind::Field { expr, .. } | ExprKind::Index { expr, .. } => e = expr,
+            _ => return false,
+        }
     }
 }
 

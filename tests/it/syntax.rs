@@ -340,3 +340,19 @@ fn scratch() {
     let (map, parsed) = parse_in_map("scratch.fsa", &text);
     eprintln!("{}", rendered(&map, &parsed));
 }
+
+/// Statements nested in indexes used to be read twice per level (assignment
+/// first, then expression): exponential. They are read once now.
+#[test]
+fn nested_statements_parse_in_linear_time() {
+    let n = 120;
+    let text = format!(
+        "fn f() -> real {{\n{}1{}\n}}\n",
+        "a[if x { ".repeat(n),
+        " }]".repeat(n)
+    );
+    let start = std::time::Instant::now();
+    let parsed = syntax::parse(SourceId(0), &text);
+    assert!(parsed.diagnostics.is_empty(), "{:?}", parsed.diagnostics);
+    assert!(start.elapsed().as_secs() < 10, "took {:?}", start.elapsed());
+}
