@@ -949,3 +949,19 @@ mod comments_anywhere {
         }
     }
 }
+
+/// The deepest text the parser accepts also formats, on an ordinary test thread's stack.
+#[test]
+fn deepest_accepted_nesting_formats() {
+    let n = syntax::MAX_NESTING - 1;
+    let cases = [
+        format!("const X = {}1{}", "(".repeat(n), ")".repeat(n)),
+        format!("const X = {}1{}", "[".repeat(n), "]".repeat(n)),
+        format!("const X = {}1{}", "f(".repeat(n), ")".repeat(n)),
+        format!("fn f() -> real {{ {}1{} }}", "if a { ".repeat(n - 1), " }".repeat(n - 1)),
+        format!("const X = 1{}", " + 1".repeat(500)),
+    ];
+    for text in cases {
+        check_guarantees(Path::new("<deep>"), &text);
+    }
+}
