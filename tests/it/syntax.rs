@@ -83,15 +83,13 @@ fn expr_ids_are_preorder_and_unique() {
     let text = "fn f(a: real) -> real { let x = g(a + 1, n: [a, 2]).m()[0]\n x * -(a) }";
     let parsed = syntax::parse(SourceId(0), text);
     assert!(parsed.diagnostics.is_empty());
-    let mut ids = Vec::new();
-    collect_ids(&parsed.file, &mut ids);
-    let expected: Vec<u32> = (0..ids.len() as u32).collect();
-    assert_eq!(ids, expected);
+    assert_eq!(walk(&parsed.file).len(), 15);
+    check_ids_and_spans(text, &parsed);
 }
 
-/// ExprIds in source pre-order, as a walk over the tree sees them.
-fn collect_ids(file: &ast::File, out: &mut Vec<u32>) {
-    fn block(b: &ast::Block, out: &mut Vec<u32>) {
+/// Every expression of a file in pre-order (the order ExprIds follow).
+fn walk(file: &ast::File) -> Vec<&ast::Expr> {
+    fn block<'a>(b: &'a ast::Block, out: &mut Vec<&'a ast::Expr>) {
         for s in &b.stmts {
             match s {
                 ast::Stmt::Let {
@@ -115,9 +113,9 @@ fn collect_ids(file: &ast::File, out: &mut Vec<u32>) {
             expr(t, out);
         }
     }
-    fn expr(e: &ast::Expr, out: &mut Vec<u32>) {
+    fn expr<'a>(e: &'a ast::Expr, out: &mut Vec<&'a ast::Expr>) {
         use ast::ExprKind::*;
-        out.push(e.id.0);
+        out.push(e);
         match &e.kind {
             Num(_) | Bool(_) | Str(_) | Name(_) => {}
             Vector(v) => v.iter().for_each(|e| expr(e, out)),
@@ -150,9 +148,97 @@ fn collect_ids(file: &ast::File, out: &mut Vec<u32>) {
             }
         }
     }
+    let mut out = Vec::new();
     for item in &file.items {
-        if let ast::Item::Fn(f) = item {
-            block(&f.body, out);
+        match item {
+            ast::Item::Use(_) | ast::Item::Type(_) | ast::Item::Slot(_) => {}
+            ast::Item::Const(c) => expr(&c.value, &mut out),
+            ast::Item::Fn(f) => block(&f.body, &mut out),
+            ast::Item::World(w) => {
+                for m in &w.members {
+                    match m {
+                        ast::WorldMember::Field { init, .. } => expr(init, &mut out),
+                        ast::WorldMember::Reject { cond, .. } => expr(cond, &mut out),
+                    }
+                }
+            }
+            ast::Item::Skill(s) => {
+                if let Some(b) = &s.body {
+                    block(b, &mut out);
+                }
+            }
+            ast::Item::Model(m) => expr(&m.value, &mut out),
+            ast::Item::Reward(r) => expr(&r.value, &mut out),
+            ast::Item::Evolve(e) => e
+                .settings
+                .iter()
+                .flat_map(|s| &s.values)
+                .for_each(|v| expr(v, &mut out)),
+            ast::Item::Fsa(f) => f
+                .states
+                .iter()
+                .flat_map(|s| &s.args)
+                .for_each(|a| expr(&a.value, &mut out)),
+        }
+    }
+    out
+}
+
+/// ExprIds run 0, 1, 2, ... in pre-order, and every span covers exactly its text.
+fn check_ids_and_spans(text: &str, parsed: &Parsed) {
+    use ast::ExprKind::*;
+    for (i, e) in walk(&parsed.file).iter().enumerate() {
+        assert_eq!(e.id.0 as usize, i, "ExprIds are not pre-order");
+        let s = &text[e.span.range()];
+        assert!(
+            !s.is_empty() && s.trim() == s,
+            "span {:?} of {:?} has edges {s:?}",
+            e.span,
+            e.kind
+        );
+        match &e.kind {
+            Name(n) => assert_eq!(s, n.name),
+            Num(n) => assert_eq!(s, n.text),
+            Str(_) => assert!(s.starts_with('"') && s.ends_with('"'), "{s}"),
+            Paren(_) => assert!(s.starts_with('(') && s.ends_with(')'), "{s}"),
+            Vector(_) => assert!(s.starts_with('[') && s.ends_with(']'), "{s}"),
+            Call { callee, .. } => assert!(s.starts_with(&callee.name) && s.ends_with(')'), "{s}"),
+            Method { .. } => assert!(s.ends_with(')'), "{s}"),
+            Index { .. } => assert!(s.ends_with(']'), "{s}"),
+            If { .. } => assert!(s.starts_with("if") && s.ends_with('}'), "{s}"),
+            _ => {}
+        }
+    }
+    for item in &parsed.file.items {
+        let span = match item {
+            ast::Item::Use(i) => i.span,
+            ast::Item::Const(i) => i.span,
+            ast::Item::Type(i) => i.span,
+            ast::Item::Fn(i) => i.span,
+            ast::Item::World(i) => i.span,
+            ast::Item::Slot(i) => i.span,
+            ast::Item::Skill(i) => i.span,
+            ast::Item::Model(i) => i.span,
+            ast::Item::Reward(i) => i.span,
+            ast::Item::Evolve(i) => i.span,
+            ast::Item::Fsa(i) => i.span,
+        };
+        let s = &text[span.range()];
+        assert!(s.trim() == s && !s.is_empty(), "item span has edges: {s:?}");
+        assert!(
+            !s.trim_end_matches('}').trim_end().ends_with("//"),
+            "item span ends in a comment: {s:?}"
+        );
+    }
+}
+
+#[test]
+fn ids_and_spans_of_every_input() {
+    for (path, text) in all_inputs() {
+        let parsed = syntax::parse(SourceId(0), &text);
+        if parsed.diagnostics.is_empty() {
+            println!("{}", path.display());
+            check_ids_and_spans(&text, &parsed);
         }
     }
 }
