@@ -958,7 +958,11 @@ fn deepest_accepted_nesting_formats() {
         format!("const X = {}1{}", "(".repeat(n), ")".repeat(n)),
         format!("const X = {}1{}", "[".repeat(n), "]".repeat(n)),
         format!("const X = {}1{}", "f(".repeat(n), ")".repeat(n)),
-        format!("fn f() -> real {{ {}1{} }}", "if a { ".repeat(n - 1), " }".repeat(n - 1)),
+        format!(
+            "fn f() -> real {{ {}1{} }}",
+            "if a { ".repeat(n - 1),
+            " }".repeat(n - 1)
+        ),
         format!("const X = 1{}", " + 1".repeat(500)),
     ];
     for text in cases {
