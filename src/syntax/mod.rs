@@ -123,8 +123,9 @@ pub fn parse(source: SourceId, text: &str) -> Parsed {
 /// Bracket nesting up to which parsing runs on the caller's stack.
 const SHALLOW: usize = 24;
 
-/// The stack for parsing text nested deeper than [`SHALLOW`].
-const DEEP_STACK: usize = 256 << 20;
+/// The stack for parsing text nested deeper than [`SHALLOW`]: a debug build
+/// needs about 15 KiB per bracket level, so [`MAX_NESTING`] fits with room.
+const DEEP_STACK: usize = 64 << 20;
 
 /// pest, then lowering and ExprIds; `None` for the file after an error.
 fn parse_tree(
