@@ -494,3 +494,26 @@ pub struct Trivia {
     pub comments: Vec<Comment>,
     pub blank_lines: Vec<u32>,
 }
+
+impl Trivia {
+    /// The `///` comments directly above the code starting at `start` (an
+    /// item's span start) in `text`, in source order: a run of doc comments
+    /// with nothing but line breaks and spaces between them and the code.
+    pub fn doc_comments(&self, text: &str, start: u32) -> Vec<&Comment> {
+        let mut i = self.comments.partition_point(|c| c.span.start < start);
+        let mut next = start as usize;
+        let mut run = Vec::new();
+        while i > 0 {
+            let c = &self.comments[i - 1];
+            let between = text.get(c.span.end as usize..next).unwrap_or("x");
+            if !c.doc || !between.trim().is_empty() || between.matches('\n').count() > 1 {
+                break;
+            }
+            run.push(c);
+            next = c.span.start as usize;
+            i -= 1;
+        }
+        run.reverse();
+        run
+    }
+}

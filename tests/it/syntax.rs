@@ -442,3 +442,20 @@ fn nested_statements_parse_in_linear_time() {
     assert!(parsed.diagnostics.is_empty(), "{:?}", parsed.diagnostics);
     assert!(start.elapsed().as_secs() < 10, "took {:?}", start.elapsed());
 }
+
+#[test]
+fn doc_comments_of_an_item() {
+    let text = "/// not this one\n\n// plain\n/// first\n/// second\nconst X = 1\n";
+    let parsed = syntax::parse(SourceId(0), text);
+    let start = match &parsed.file.items[0] {
+        ast::Item::Const(c) => c.span.start,
+        _ => unreachable!(),
+    };
+    let docs: Vec<&str> = parsed
+        .trivia
+        .doc_comments(text, start)
+        .iter()
+        .map(|c| c.text.as_str())
+        .collect();
+    assert_eq!(docs, ["/// first", "/// second"]);
+}
