@@ -113,10 +113,7 @@ fn guarantees_on_examples_and_stdlib() {
     }
 }
 
-// The files in examples/ and stdlib/ were written before the formatter
-// existed; once their owners have run `fsac fmt` on them, drop the `ignore`.
 #[test]
-#[ignore = "examples/ and stdlib/ need one `fsac fmt` pass by their owners"]
 fn examples_and_stdlib_are_formatted() {
     let mut unformatted = Vec::new();
     for dir in ["examples", "stdlib"] {
@@ -158,11 +155,13 @@ fn format_source_reports_errors() {
     assert_eq!(syntax::format_source(SourceId(0), "").unwrap(), "");
 }
 
-/// `FSA_FMT=path cargo test --test it fmt::scratch -- --ignored --nocapture` prints the formatted file.
+/// `FSA_FMT=path cargo test --test it fmt::scratch -- --ignored` writes the formatted file to `path.out`.
 #[test]
 #[ignore]
 fn scratch() {
-    let path = std::env::var("FSA_FMT").unwrap();
+    let Ok(path) = std::env::var("FSA_FMT") else {
+        return;
+    };
     let text = std::fs::read_to_string(&path).unwrap();
     match syntax::format_source(SourceId(0), &text) {
         Ok(out) => std::fs::write(format!("{path}.out"), out).unwrap(),
@@ -845,5 +844,128 @@ mod roundtrip {
             let again = syntax::format(&parsed.file, &parsed.trivia, &printed);
             prop_assert_eq!(again, printed);
         }
+    }
+}
+
+/// `FSA_BENCH=file cargo test --release --test it fmt::speed -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn speed() {
+    let Ok(path) = std::env::var("FSA_BENCH") else {
+        return;
+    };
+    let text = std::fs::read_to_string(&path).unwrap();
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        let parsed = syntax::parse(SourceId(0), &text);
+        let parse = t.elapsed();
+        let t = std::time::Instant::now();
+        let out = syntax::format(&parsed.file, &parsed.trivia, &text);
+        let format = t.elapsed();
+        let mb = text.len() as f64 / 1e6;
+        eprintln!(
+            "{} bytes: parse {parse:?} ({:.1} MB/s), format {format:?} ({:.1} MB/s), {} diagnostics, out {} bytes",
+            text.len(),
+            mb / parse.as_secs_f64(),
+            mb / format.as_secs_f64(),
+            parsed.diagnostics.len(),
+            out.len()
+        );
+    }
+}
+
+/// Comments inserted at random places of the fixtures survive formatting, in order.
+mod comments_anywhere {
+    use fsac::source::SourceId;
+    use fsac::syntax;
+    use proptest::prelude::*;
+    use std::path::Path;
+
+    /// Byte offsets of whitespace outside strings and comments.
+    fn gaps(text: &str) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut in_string = false;
+        let mut in_comment = false;
+        let mut prev = '\0';
+        for (i, c) in text.char_indices() {
+            match c {
+                '\n' => {
+                    in_comment = false;
+                    in_string = false;
+                    out.push(i);
+                }
+                '"' if !in_comment && prev != '\\' => in_string = !in_string,
+                '/' if !in_string && prev == '/' => in_comment = true,
+                ' ' if !in_string && !in_comment => out.push(i),
+                _ => {}
+            }
+            prev = c;
+        }
+        out
+    }
+
+    fn inputs() -> Vec<String> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut out = Vec::new();
+        for dir in [
+            "tests/data/parse/ok",
+            "tests/data/fmt",
+            "examples",
+            "stdlib",
+        ] {
+            for p in super::fsa_files(&root.join(dir)) {
+                out.push(std::fs::read_to_string(p).unwrap());
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+        #[test]
+        fn inserted_comments_are_kept(seed in any::<usize>(), picks in proptest::collection::vec(any::<usize>(), 1..6)) {
+            let inputs = inputs();
+            let text = &inputs[seed % inputs.len()];
+            let gaps = gaps(text);
+            prop_assume!(!gaps.is_empty());
+            let mut at: Vec<usize> = picks.iter().map(|p| gaps[p % gaps.len()]).collect();
+            at.sort();
+            at.dedup();
+            let mut mutated = String::new();
+            let mut last = 0;
+            for (k, &pos) in at.iter().enumerate() {
+                mutated.push_str(&text[last..pos]);
+                mutated.push_str(&format!(" // inserted {k}\n"));
+                last = pos;
+            }
+            mutated.push_str(&text[last..]);
+            // A line break can end a call or an index; keep only insertions that mean the same.
+            let original = syntax::parse(SourceId(0), text);
+            let parsed = syntax::parse(SourceId(0), &mutated);
+            prop_assume!(parsed.diagnostics.is_empty());
+            prop_assume!(syntax::dump(&parsed.file) == syntax::dump(&original.file));
+            super::check_guarantees(Path::new("<mutated>"), &mutated);
+        }
+    }
+}
+
+/// The deepest text the parser accepts also formats, on an ordinary test thread's stack.
+#[test]
+fn deepest_accepted_nesting_formats() {
+    let n = syntax::MAX_NESTING - 1;
+    let cases = [
+        format!("const X = {}1{}", "(".repeat(n), ")".repeat(n)),
+        format!("const X = {}1{}", "[".repeat(n), "]".repeat(n)),
+        format!("const X = {}1{}", "f(".repeat(n), ")".repeat(n)),
+        format!(
+            "fn f() -> real {{ {}1{} }}",
+            "if a { ".repeat(n - 1),
+            " }".repeat(n - 1)
+        ),
+        format!("const X = 1{}", " + 1".repeat(500)),
+    ];
+    for text in cases {
+        check_guarantees(Path::new("<deep>"), &text);
     }
 }
