@@ -486,3 +486,57 @@ fn table_with_automata() {
         ["Inner", "Outer"]
     );
 }
+
+/// Splits text into identifiers, numbers and single other characters, keeping everything.
+fn tokens(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        let mut tok = c.to_string();
+        let word = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '.';
+        if c.is_ascii_alphanumeric() || c == '_' {
+            while let Some(&n) = chars.peek() {
+                // `.` continues a number (`1.5`) but not a name (`a.b`).
+                if word(n) && (n != '.' || c.is_ascii_digit()) {
+                    tok.push(n);
+                    chars.next();
+                } else {
+                    break;
+                }
+            }
+        }
+        out.push(tok);
+    }
+    out
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, ..Default::default() })]
+
+    /// Replacing names and numbers of good programs by others never makes the checker
+    /// panic, and a program is produced exactly when there is no error.
+    #[test]
+    fn mutated_programs_never_panic(
+        file in 0usize..4,
+        edits in proptest::collection::vec((0usize..10_000, 0usize..10_000), 1..6),
+    ) {
+        let names = ["ok_exploration.fsa", "ok_locals_and_shadowing.fsa", "ok_model.fsa", "ok_world_vectors.fsa"];
+        let text = std::fs::read_to_string(data_root().join(names[file])).expect("readable");
+        let mut toks = tokens(&text);
+        let words: Vec<String> = toks.iter().filter(|t| t.starts_with(|c: char| c.is_ascii_alphabetic())).cloned().collect();
+        let numbers = ["0", "1", "3", "0.5", "2.5", "100000000000", "1e300", "4294967296"];
+        let spots: Vec<usize> = (0..toks.len()).filter(|&i| toks[i].starts_with(|c: char| c.is_ascii_alphanumeric())).collect();
+        for (at, with) in edits {
+            let i = spots[at % spots.len()];
+            toks[i] = if toks[i].starts_with(|c: char| c.is_ascii_digit()) {
+                numbers[with % numbers.len()].to_string()
+            } else {
+                words[with % words.len()].clone()
+            };
+        }
+        let mutated: String = toks.concat();
+        let checked = check("mutated.fsa", &mutated, &MapLoader(BTreeMap::new()));
+        proptest::prop_assert_eq!(checked.program.is_some(), !checked.has_errors());
+        let _ = render_all(&checked.diagnostics, &checked.sources, RenderOptions { color: false, width: 100 });
+    }
+}
