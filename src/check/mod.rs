@@ -167,6 +167,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             }
         }
     }
+    c.check_nesting(&list);
     let evolve = c.check_evolves(&index);
     c.warn_unused_imports();
 
@@ -552,6 +553,63 @@ impl<'f> Checker<'f> {
             row.writes = writes.iter().map(slot_row).collect();
         }
         SkillTable { skills: rows }
+    }
+
+    /// Automata that run each other in a cycle would never end (an automaton
+    /// using itself is reported by `check_fsa`).
+    fn check_nesting(&mut self, list: &[ItemRef]) {
+        let uses = |c: &Self, r: ItemRef| -> Vec<(ItemRef, Span)> {
+            let ast::Item::Fsa(f) = c.item(r) else {
+                return Vec::new();
+            };
+            f.states
+                .iter()
+                .filter_map(|s| {
+                    c.scopes[r.file]
+                        .names
+                        .get(&s.skill.name)
+                        .map(|(t, _)| (*t, s.skill.span))
+                })
+                .filter(|(t, _)| *t != r && matches!(c.item(*t), ast::Item::Fsa(_)))
+                .collect()
+        };
+        // Depth-first search from every automaton, in list order; a path back to the start is a cycle.
+        let mut reported: Vec<ItemRef> = Vec::new();
+        for &start in list {
+            if reported.contains(&start) || !matches!(self.item(start), ast::Item::Fsa(_)) {
+                continue;
+            }
+            let mut stack: Vec<(ItemRef, Vec<ItemRef>)> = vec![(start, vec![start])];
+            let mut seen: Vec<ItemRef> = Vec::new();
+            while let Some((at, path)) = stack.pop() {
+                for (next, span) in uses(self, at) {
+                    if next == start {
+                        let mut names: Vec<String> = path
+                            .iter()
+                            .filter_map(|r| resolve::item_name(self.item(*r)))
+                            .map(|n| format!("`{}`", n.name))
+                            .collect();
+                        names.push(names[0].clone());
+                        let d = Diagnostic::new(
+                            Code::NotASkill,
+                            format!("automata run each other in a cycle: {}", names.join(" -> ")),
+                        )
+                        .at(span, "this state closes the cycle")
+                        .with_help("an automaton cannot run itself, directly or through others");
+                        self.report(d);
+                        reported.extend(path.iter().copied());
+                        stack.clear();
+                        break;
+                    }
+                    if !seen.contains(&next) {
+                        seen.push(next);
+                        let mut longer = path.clone();
+                        longer.push(next);
+                        stack.push((next, longer));
+                    }
+                }
+            }
+        }
     }
 
     fn check_fsa(
