@@ -591,7 +591,7 @@ impl<'f> Checker<'f> {
                             .collect();
                         names.push(names[0].clone());
                         let d = Diagnostic::new(
-                            Code::NotASkill,
+                            Code::RecursiveAutomaton,
                             format!("automata run each other in a cycle: {}", names.join(" -> ")),
                         )
                         .at(span, "this state closes the cycle")
@@ -628,7 +628,7 @@ impl<'f> Checker<'f> {
             let t = t?;
             if t == r {
                 let d = Diagnostic::new(
-                    Code::NotASkill,
+                    Code::RecursiveAutomaton,
                     format!("automaton `{}` uses itself as a state", ident.name),
                 )
                 .at(ident.span, "used inside itself")

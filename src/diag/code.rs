@@ -115,7 +115,7 @@ codes! {
     MissingGenes = "E0410", Error, "a state that gives no genes for a parameter";
     UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";
     BadLimit = "E0412", Error, "a transition limit below 1";
-    NotASkill = "E0413", Error, "a state whose skill is not a skill";
+    RecursiveAutomaton = "E0413", Error, "an automaton that runs itself, directly or through others";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
