@@ -5,7 +5,7 @@ use super::resolve::Checker;
 use super::suggest;
 use super::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::settings::{setting_info, SettingKind, SettingValue, SETTINGS};
+use crate::evolve::settings::{check_value, setting_info, SettingKind, SettingValue, SETTINGS};
 use crate::fsa::SkillId;
 use crate::syntax::ast::{self, ExprKind, UnaryOp};
 use std::collections::{BTreeMap, HashMap};
@@ -218,40 +218,25 @@ impl Checker<'_> {
             this.report(d);
             None
         };
-        let out_of_bounds = |this: &mut Self, text: &str, lo: String, hi: String| {
-            let d = Diagnostic::new(
-                Code::SettingOutOfBounds,
-                format!("`{key}` must be from {lo} to {hi}, found {text}"),
-            )
-            .at(v.span, "out of bounds")
-            .with_help(format!("the default is `{key}: {}`", info.default));
-            this.report(d);
-            None
-        };
-        match info.kind {
-            SettingKind::Int { min, max } => {
-                let Some((text, _)) = number(v).filter(|(t, _)| !t.contains(['.', 'e', 'E']))
-                else {
-                    return mismatch(self, "a whole number");
-                };
-                match text.parse::<i64>() {
-                    Ok(n) if (min..=max).contains(&n) => Some(SettingValue::Int(n)),
-                    _ => out_of_bounds(self, &text, min.to_string(), max.to_string()),
+        let value = match info.kind {
+            SettingKind::Int { .. } => match number(v) {
+                // A whole number too large for an `i64` is out of bounds, not of the wrong kind.
+                Some((text, x)) if !text.contains(['.', 'e', 'E']) => {
+                    SettingValue::Int(text.parse::<i64>().unwrap_or(if x < 0.0 {
+                        i64::MIN
+                    } else {
+                        i64::MAX
+                    }))
                 }
-            }
-            SettingKind::Real { min, max } => {
-                let Some((text, x)) = number(v) else {
-                    return mismatch(self, "a number");
-                };
-                if (min..=max).contains(&x) {
-                    Some(SettingValue::Real(x))
-                } else {
-                    out_of_bounds(self, &text, min.to_string(), max.to_string())
-                }
-            }
+                _ => return mismatch(self, "a whole number"),
+            },
+            SettingKind::Real { .. } => match number(v) {
+                Some((_, x)) => SettingValue::Real(x),
+                None => return mismatch(self, "a number"),
+            },
             SettingKind::Bool => match v.kind {
-                ExprKind::Bool(b) => Some(SettingValue::Bool(b)),
-                _ => mismatch(self, "`true` or `false`"),
+                ExprKind::Bool(b) => SettingValue::Bool(b),
+                _ => return mismatch(self, "`true` or `false`"),
             },
             SettingKind::Choice(choices) => {
                 let list = choices
@@ -261,7 +246,7 @@ impl Checker<'_> {
                     .join(" or ");
                 match &v.kind {
                     ExprKind::Name(n) if choices.contains(&n.name.as_str()) => {
-                        Some(SettingValue::Choice(n.name.clone()))
+                        SettingValue::Choice(n.name.clone())
                     }
                     ExprKind::Name(n) => {
                         let mut d = Diagnostic::new(
@@ -273,11 +258,23 @@ impl Checker<'_> {
                             d = d.with_help(h);
                         }
                         self.report(d);
-                        None
+                        return None;
                     }
-                    _ => mismatch(self, &list),
+                    _ => return mismatch(self, &list),
                 }
             }
+        };
+        // The bounds are the settings table's own check.
+        if let Err(why) = check_value(info.kind, &value) {
+            let d = Diagnostic::new(
+                Code::SettingOutOfBounds,
+                format!("`{key}` is out of bounds: {why}"),
+            )
+            .at(v.span, "out of bounds")
+            .with_help(format!("the default is `{key}: {}`", info.default));
+            self.report(d);
+            return None;
         }
+        Some(value)
     }
 }
