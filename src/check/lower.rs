@@ -910,13 +910,26 @@ impl<'f> Checker<'f> {
                 },
                 ast::Item::Slot(_) => {
                     if self.read_slot(b, id, r).is_some() {
+                        // `read_slot` succeeds only in skill bodies; suggest one of the skill's outcomes.
+                        let outcome = match b.mode {
+                            Mode::Skill(s) => {
+                                let sig = &self.skills[&s];
+                                sig.wired
+                                    .iter()
+                                    .chain(&sig.exits)
+                                    .next()
+                                    .cloned()
+                                    .unwrap_or_default()
+                            }
+                            _ => String::new(),
+                        };
                         let d = Diagnostic::new(
                             Code::UncheckedSlotRead,
                             format!("slot `{n}` may be empty"),
                         )
                         .at(span, "read without a default")
                         .with_help(format!(
-                            "write `{n} ?? default` or `let x = {n} else {{ return failure }}`"
+                            "write `{n} ?? default` or `let x = {n} else {{ return {outcome} }}`"
                         ));
                         self.report(d);
                     }
