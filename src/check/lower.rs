@@ -1392,9 +1392,13 @@ impl<'f> Checker<'f> {
             format!("{what} has no method `{}`", name.name),
         )
         .at(name.span, "unknown method");
-        d = match suggest::did_you_mean(&name.name, known.iter().copied()) {
-            Some(h) => d.with_help(h),
-            None => d.with_note(
+        d = match (
+            suggest::did_you_mean(&name.name, known.iter().copied()),
+            known,
+        ) {
+            (Some(h), _) => d.with_help(h),
+            (None, [only]) => d.with_help(format!("its only method is `{only}`")),
+            _ => d.with_note(
                 "the methods are `settle` on `ctrnn` parameters and `classify` on models",
             ),
         };
