@@ -83,6 +83,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.build_scopes();
     c.collect_signatures();
     let list = c.skill_list();
+    // Outcome ids: the table's skills first (in table order), then `timeout`
+    // and `fault`, then outcomes of skills the entry file does not see.
     for &r in &list {
         c.intern_outcomes_of(r);
     }

@@ -151,12 +151,13 @@ pub fn from_syntax(
         diags.push(unknown_state(&item.start, "the start state"));
     }
     if let Some(limit) = &item.limit {
-        if !limit.text.parse::<u64>().is_ok_and(|n| n >= 1) {
+        if !limit.text.parse::<u32>().is_ok_and(|n| n >= 1) {
             diags.push(
                 Diagnostic::new(
                     Code::BadLimit,
                     format!(
-                        "the transition limit must be a whole number of at least 1, found `{}`",
+                        "the transition limit must be a whole number from 1 to {}, found `{}`",
+                        u32::MAX,
                         limit.text
                     ),
                 )
