@@ -294,6 +294,8 @@ fn lowered_ir() {
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path(data_root().join("snapshots"));
     settings.set_prepend_module_to_snapshot(false);
+    // Spans are for fault messages; leaving them out keeps the snapshot about the IR.
+    settings.add_filter(r"\n\s*span: Span \{\n\s*source: SourceId\(\n\s*\d+,\n\s*\),\n\s*start: \d+,\n\s*end: \d+,\n\s*\},", "");
     settings.bind(|| {
         insta::assert_snapshot!(
             "ir_world_vectors",
