@@ -542,3 +542,70 @@ proptest::proptest! {
         let _ = render_all(&checked.diagnostics, &checked.sources, RenderOptions { color: false, width: 100 });
     }
 }
+
+/// An automaton in the shape of its states, independent of their order:
+/// number → (skill, genes, targets by state number or exit name).
+fn by_number(fsa: &fsac::fsa::Fsa) -> BTreeMap<u32, (u32, Vec<f64>, Vec<String>)> {
+    use fsac::fsa::Target;
+    fsa.states
+        .iter()
+        .map(|s| {
+            let next = s
+                .next
+                .iter()
+                .map(|t| match t {
+                    Target::State(i) => format!("state {}", fsa.states[*i as usize].number),
+                    Target::Exit(i) => format!("exit {}", fsa.exits[*i as usize]),
+                })
+                .collect();
+            (s.number, (s.skill.0, s.genes.clone(), next))
+        })
+        .collect()
+}
+
+/// Emitting a checked automaton as source and checking that source gives the same automaton.
+#[test]
+fn emitted_automata_check_back_to_the_same() {
+    use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+    let checked = check_path(&examples(), "figure2.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let original = &checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Figure2")
+        .expect("checked")
+        .fsa;
+    let shapes: Vec<SkillShape> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| SkillShape {
+            name: s.name.clone(),
+            params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
+            wired: s.wired.clone(),
+            exits: s.exits.clone(),
+        })
+        .collect();
+    let options = EmitOptions {
+        uses: vec![UseLine {
+            module: vec!["pr2".into(), "skills".into()],
+            names: vec![
+                "NeuralNetwork".into(),
+                "RobotMove".into(),
+                "ExitSuccess".into(),
+            ],
+        }],
+        limit: Some(30),
+        reward: None,
+    };
+    let text = fsac::syntax::print(&to_syntax(original, &shapes, &options));
+    let again = check("emitted.fsa", &text, &DirLoader { root: examples() });
+    assert!(again.diagnostics.is_empty(), "{text}\n{}", rendered(&again));
+    let back = &again.fsas[0];
+    assert_eq!(back.limit, Some(30));
+    assert_eq!(by_number(&back.fsa), by_number(original));
+    assert_eq!(
+        back.fsa.states[back.fsa.start as usize].number,
+        original.states[original.start as usize].number
+    );
+}
