@@ -609,3 +609,65 @@ fn emitted_automata_check_back_to_the_same() {
         original.states[original.start as usize].number
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Random automata over the exploration skills survive emit, print and check unchanged.
+    #[test]
+    fn random_automata_round_trip(
+        states in proptest::collection::vec(
+            (0u32..3, proptest::collection::vec(0.0f64..=1.0, 21), proptest::collection::vec(0u32..12, 2)),
+            1..8,
+        ),
+        start in 0usize..8,
+    ) {
+        use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+        use fsac::fsa::{Fsa, SkillId, State, Target};
+        let table = check_path(&examples(), "pr2/skills.fsa").table;
+        let shapes: Vec<SkillShape> = table
+            .skills
+            .iter()
+            .map(|s| SkillShape {
+                name: s.name.clone(),
+                params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
+                wired: s.wired.clone(),
+                exits: s.exits.clone(),
+            })
+            .collect();
+        let n = states.len() as u32;
+        let fsa = Fsa {
+            name: "Random".into(),
+            exits: vec!["success".into(), "failure".into()],
+            start: (start % states.len()) as u32,
+            states: states
+                .iter()
+                .enumerate()
+                .map(|(i, (skill, genes, targets))| {
+                    let row = &table.skills[*skill as usize];
+                    State {
+                        number: 3 * i as u32 + 1,
+                        skill: SkillId(*skill),
+                        genes: genes[..row.genes].to_vec(),
+                        next: targets[..row.wired.len()]
+                            .iter()
+                            .map(|t| if *t < n { Target::State(*t) } else { Target::Exit(t % 2) })
+                            .collect(),
+                        name: None,
+                    }
+                })
+                .collect(),
+        };
+        let options = EmitOptions {
+            uses: vec![UseLine { module: vec!["pr2".into(), "skills".into()], names: table.skills.iter().map(|s| s.name.clone()).collect() }],
+            limit: None,
+            reward: None,
+        };
+        let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
+        let checked = check("emitted.fsa", &text, &DirLoader { root: examples() });
+        proptest::prop_assert!(!checked.has_errors(), "{}\n{}", text, rendered(&checked));
+        let back = &checked.fsas[0].fsa;
+        proptest::prop_assert_eq!(by_number(back), by_number(&fsa));
+        proptest::prop_assert_eq!(back.states[back.start as usize].number, fsa.states[fsa.start as usize].number);
+    }
+}
