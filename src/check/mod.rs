@@ -212,6 +212,19 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     }
 }
 
+/// A number literal with its optional minus sign (`-4`, `(0.5)`): its spelling and value.
+pub(crate) fn signed_number(e: &ast::Expr) -> Option<(String, f64)> {
+    match &e.kind {
+        ast::ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| (n.text.clone(), v)),
+        ast::ExprKind::Unary {
+            op: ast::UnaryOp::Neg,
+            expr,
+        } => signed_number(expr).map(|(t, v)| (format!("-{t}"), -v)),
+        ast::ExprKind::Paren(inner) => signed_number(inner),
+        _ => None,
+    }
+}
+
 fn empty_world(files: &[modules::LoadedFile]) -> ir::World {
     let span = files
         .first()

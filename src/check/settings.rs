@@ -7,24 +7,11 @@ use super::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::settings::{check_value, setting_info, SettingKind, SettingValue, SETTINGS};
 use crate::fsa::SkillId;
-use crate::syntax::ast::{self, ExprKind, UnaryOp};
+use crate::syntax::ast::{self, ExprKind};
 use std::collections::{BTreeMap, HashMap};
 
 /// The keys the checker handles itself, before the table's.
 const ITEM_KEYS: [&str; 3] = ["world", "skills", "reward"];
-
-/// A number as written, with its sign: `(text, value)`.
-fn number(e: &ast::Expr) -> Option<(String, f64)> {
-    match &e.kind {
-        ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| (n.text.clone(), v)),
-        ExprKind::Unary {
-            op: UnaryOp::Neg,
-            expr,
-        } => number(expr).map(|(t, v)| (format!("-{t}"), -v)),
-        ExprKind::Paren(inner) => number(inner),
-        _ => None,
-    }
-}
 
 impl Checker<'_> {
     /// Checks the `evolve` items of every file (so that what they use counts
@@ -219,7 +206,7 @@ impl Checker<'_> {
             None
         };
         let value = match info.kind {
-            SettingKind::Int { .. } => match number(v) {
+            SettingKind::Int { .. } => match super::signed_number(v) {
                 // A whole number too large for an `i64` is out of bounds, not of the wrong kind.
                 Some((text, x)) if !text.contains(['.', 'e', 'E']) => {
                     SettingValue::Int(text.parse::<i64>().unwrap_or(if x < 0.0 {
@@ -230,7 +217,7 @@ impl Checker<'_> {
                 }
                 _ => return mismatch(self, "a whole number"),
             },
-            SettingKind::Real { .. } => match number(v) {
+            SettingKind::Real { .. } => match super::signed_number(v) {
                 Some((_, x)) => SettingValue::Real(x),
                 None => return mismatch(self, "a number"),
             },

@@ -49,17 +49,7 @@ fn genes(
     let mut out = Vec::new();
     let mut ok = true;
     for e in elems {
-        let value = match &e.kind {
-            ast::ExprKind::Num(n) => n.text.parse::<f64>().ok(),
-            ast::ExprKind::Unary {
-                op: ast::UnaryOp::Neg,
-                expr,
-            } => match &expr.kind {
-                ast::ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| -v),
-                _ => None,
-            },
-            _ => None,
-        };
+        let value = crate::check::signed_number(e).map(|(_, v)| v);
         match value {
             Some(v) if (0.0..=1.0).contains(&v) => out.push(v),
             Some(v) => {
