@@ -82,6 +82,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.diags = loaded.diagnostics;
     c.build_scopes();
     c.collect_signatures();
+    c.check_model_data(loader);
     let list = c.skill_list();
     // Outcome ids: the table's skills first (in table order), then `timeout`
     // and `fault`, then outcomes of skills the entry file does not see.
@@ -624,6 +625,50 @@ impl<'f> Checker<'f> {
                     }
                 }
             }
+        }
+    }
+
+    /// Reads each model's data through the loader, so a missing or malformed
+    /// file is reported at check time, where the model is declared.
+    fn check_model_data(&mut self, loader: &dyn Loader) {
+        let models: Vec<ItemRef> = self
+            .all_items()
+            .into_iter()
+            .filter(|(_, i)| matches!(i, ast::Item::Model(_)))
+            .map(|(r, _)| r)
+            .collect();
+        for r in models {
+            let sig = &self.models[self.model_ids[&r].0 as usize];
+            let (Some((path, span)), inputs, classes) = (sig.data.clone(), sig.inputs, sig.classes)
+            else {
+                continue;
+            };
+            let d = match loader.load(&self.files[r.file].name, &path) {
+                Err(why) => {
+                    Diagnostic::new(Code::BadModel, format!("cannot read model data `{path}`"))
+                        .at(span, "looked for this file beside the model's file")
+                        .with_note(why)
+                }
+                // Sizes already reported as wrong make every row look wrong; skip the rows then.
+                Ok(_) if inputs == 0 || classes == 0 => continue,
+                Ok((name, text)) => {
+                    match crate::rbf::parse_csv(&text, inputs as usize, classes as usize) {
+                        Ok(_) => continue,
+                        Err(e) => Diagnostic::new(
+                            Code::BadModel,
+                            format!(
+                                "model data `{name}`, line {}, column {}: {}",
+                                e.line, e.column, e.message
+                            ),
+                        )
+                        .at(
+                            span,
+                            format!("rows of {inputs} inputs and a class below {classes}"),
+                        ),
+                    }
+                }
+            };
+            self.report(d);
         }
     }
 

@@ -51,6 +51,8 @@ pub(crate) struct SlotSig {
 pub(crate) struct ModelSig {
     pub inputs: u32,
     pub classes: u32,
+    /// The `data` file as written, and where.
+    pub data: Option<(String, Span)>,
 }
 
 pub(crate) struct WorldField {
@@ -898,6 +900,7 @@ impl<'f> Checker<'f> {
         let mut sig = ModelSig {
             inputs: 0,
             classes: 0,
+            data: None,
         };
         let ast::ExprKind::Call { callee, args } = &m.value.kind else {
             let d = Diagnostic::new(Code::BadModel, "a model is made by a model kind")
@@ -952,7 +955,7 @@ impl<'f> Checker<'f> {
             }
             seen.push(key);
             match (&a.value.kind, key) {
-                (ast::ExprKind::Str(_), "data") => {}
+                (ast::ExprKind::Str(path), "data") => sig.data = Some((path.clone(), a.value.span)),
                 (ast::ExprKind::Num(n), k)
                     if k != "data" && parse_int(n).is_some_and(|v| v >= 1) =>
                 {
