@@ -68,7 +68,7 @@ codes! {
 
     // ---- E02xx: types (owned by src/check) ----
     TypeMismatch = "E0201", Error, "a value of the wrong type";
-    WrongArgCount = "E0202", Error, "a call with too many or too few arguments";
+    WrongArgCount = "E0202", Error, "a call with more arguments than parameters";
     UnknownArgName = "E0203", Error, "a named argument the callee does not have";
     MissingArg = "E0204", Error, "a call that leaves a parameter without a value";
     DuplicateArg = "E0205", Error, "a call that gives a parameter two values";
@@ -114,7 +114,7 @@ codes! {
     NotAGeneList = "E0409", Error, "a state argument that is not a list of numbers";
     MissingGenes = "E0410", Error, "a state that gives no genes for a parameter";
     UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";
-    BadLimit = "E0412", Error, "a transition limit below 1";
+    BadLimit = "E0412", Error, "a transition limit below 1 or too large";
     RecursiveAutomaton = "E0413", Error, "an automaton that runs itself, directly or through others";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
