@@ -235,7 +235,7 @@ fn pure_builtin(func: Builtin, a: &[f64]) -> Option<f64> {
     })
 }
 
-/// The builtin functions: name, IR builtin, parameter names, and whether the result is `bool`.
+/// The builtin functions: name, IR builtin and parameter names (results are typed in `call`).
 const BUILTINS: &[(&str, Builtin, &[&str])] = &[
     ("sqrt", Builtin::Sqrt, &["x"]),
     ("abs", Builtin::Abs, &["x"]),

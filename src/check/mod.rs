@@ -2,7 +2,7 @@
 //!
 //! [`check`] loads the entry file and everything it uses, checks them all,
 //! and returns the lowered program (if there was no error), the skill table,
-//! the automata and `evolve` items of the entry file, and every diagnostic.
+//! the automata of that table, the `evolve` items of the entry file, and every diagnostic.
 //! The checker never stops at the first error: a broken item is skipped only
 //! by what depends on it.
 
