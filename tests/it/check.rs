@@ -671,3 +671,93 @@ proptest::proptest! {
         proptest::prop_assert_eq!(back.states[back.start as usize].number, fsa.states[fsa.start as usize].number);
     }
 }
+
+/// Reads from the first root that has the file.
+struct ChainLoader(Vec<DirLoader>);
+
+impl Loader for ChainLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let mut last = Err(format!("{path}: no loader"));
+        for l in &self.0 {
+            last = l.load(relative_to, path);
+            if last.is_ok() {
+                break;
+            }
+        }
+        last
+    }
+}
+
+/// The shape of the paper's second experiment: an evolved automaton reused as a skill,
+/// a larger network writing a new slot, and a model deciding the exit.
+#[test]
+fn pregrasp_spec_checks() {
+    let text = r#"
+use pr2.world.Room
+use std.geometry.{in_robot_frame, bearing}
+use figure2.Figure2
+
+model reachable = rbf_classifier(data: "data/reachability.csv", inputs: 2, classes: 3, centers: 2, train: 2, validate: 1)
+
+slot goal: real[4]
+
+skill Approach(brain: ctrnn(inputs: 6, outputs: 4, hidden: 3, weights: -4..4)) writes goal -> success | failure {
+    if !seen {
+        return failure
+    }
+    goal = brain.settle([object.x, object.y, table.x, table.y, table.w, table.l], steps: 30)
+    success
+}
+
+skill Reach -> exit success | failure {
+    let o = in_robot_frame(robot, object.x, object.y, object.z)
+    if reachable.classify([o[0], bearing(robot, object.x, object.y)]) != 0 { success } else { failure }
+}
+
+reward grasp = if exit == success { 1.0 } else { 0.0 }
+
+evolve PreGrasp {
+    world: Room
+    skills: Figure2, Approach, Reach
+    reward: grasp
+    generations: 2300
+}
+"#;
+    let loader = ChainLoader(vec![
+        DirLoader { root: examples() },
+        DirLoader { root: data_root() },
+    ]);
+    let checked = check("pregrasp.fsa", text, &loader);
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let names: Vec<&str> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "Figure2",
+            "Approach",
+            "Reach",
+            "NeuralNetwork",
+            "RobotMove",
+            "ExitSuccess"
+        ]
+    );
+    let approach = &checked.table.skills[1];
+    // (N - I) * N + (H + O) with N = 13, I = 6, H = 3, O = 4
+    assert_eq!(approach.genes, 7 * 13 + 7);
+    assert_eq!(
+        checked.table.skills[0].origin,
+        fsac::check::Origin::Automaton
+    );
+    assert_eq!(checked.table.skills[0].writes.len(), 1);
+    let evolve = &checked.evolve[0];
+    assert_eq!(
+        evolve.skills.iter().map(|s| s.0).collect::<Vec<_>>(),
+        [0, 1, 2]
+    );
+    assert!(checked.program.is_some());
+}
