@@ -519,11 +519,20 @@ proptest::proptest! {
     /// panic, and a program is produced exactly when there is no error.
     #[test]
     fn mutated_programs_never_panic(
-        file in 0usize..4,
+        file in 0usize..7,
         edits in proptest::collection::vec((0usize..10_000, 0usize..10_000), 1..6),
     ) {
-        let names = ["ok_exploration.fsa", "ok_locals_and_shadowing.fsa", "ok_model.fsa", "ok_world_vectors.fsa"];
-        let text = std::fs::read_to_string(data_root().join(names[file])).expect("readable");
+        let inputs = [
+            (data_root(), "ok_exploration.fsa"),
+            (data_root(), "ok_locals_and_shadowing.fsa"),
+            (data_root(), "ok_model.fsa"),
+            (data_root(), "ok_world_vectors.fsa"),
+            (examples(), "figure2.fsa"),
+            (examples(), "pr2/skills.fsa"),
+            (examples(), "pr2/world.fsa"),
+        ];
+        let (root, name) = &inputs[file];
+        let text = std::fs::read_to_string(root.join(name)).expect("readable");
         let mut toks = tokens(&text);
         let words: Vec<String> = toks.iter().filter(|t| t.starts_with(|c: char| c.is_ascii_alphabetic())).cloned().collect();
         let numbers = ["0", "1", "3", "0.5", "2.5", "100000000000", "1e300", "4294967296"];
@@ -537,7 +546,7 @@ proptest::proptest! {
             };
         }
         let mutated: String = toks.concat();
-        let checked = check("mutated.fsa", &mutated, &MapLoader(BTreeMap::new()));
+        let checked = check(name, &mutated, &DirLoader { root: root.clone() });
         proptest::prop_assert_eq!(checked.program.is_some(), !checked.has_errors());
         let _ = render_all(&checked.diagnostics, &checked.sources, RenderOptions { color: false, width: 100 });
     }
