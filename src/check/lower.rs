@@ -668,11 +668,32 @@ impl<'f> Checker<'f> {
                 return None;
             }
         }
+        if self.names_world_field(b, name) {
+            return None;
+        }
         let r = *self.scopes[b.file].names.get(name).map(|(r, _)| r)?;
         if !matches!(self.item(r), ast::Item::Slot(_)) {
             return None;
         }
         self.lookup(b.file, name)
+    }
+
+    /// Whether `name` is a field of a world this body sees (which shadows items), without
+    /// reporting or marking anything.
+    fn names_world_field(&self, b: &Body, name: &str) -> bool {
+        let has = |w: &ItemRef| {
+            self.worlds
+                .get(w)
+                .is_some_and(|s| s.fields.iter().any(|f| f.name == name))
+        };
+        match b.mode {
+            Mode::World { world, .. } => has(&world),
+            Mode::Skill(_) | Mode::Reward => self.scopes[b.file]
+                .names
+                .values()
+                .any(|(r, _)| matches!(self.item(*r), ast::Item::World(_)) && has(r)),
+            Mode::Fn(_) | Mode::Const => false,
+        }
     }
 
     /// Checks that this body may read the slot; returns its id and type.
