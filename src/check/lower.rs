@@ -235,7 +235,7 @@ fn pure_builtin(func: Builtin, a: &[f64]) -> Option<f64> {
     })
 }
 
-/// The builtin functions: name, IR builtin, parameter names, and whether the result is `bool`.
+/// The builtin functions: name, IR builtin and parameter names (results are typed in `call`).
 const BUILTINS: &[(&str, Builtin, &[&str])] = &[
     ("sqrt", Builtin::Sqrt, &["x"]),
     ("abs", Builtin::Abs, &["x"]),
@@ -668,11 +668,32 @@ impl<'f> Checker<'f> {
                 return None;
             }
         }
+        if self.names_world_field(b, name) {
+            return None;
+        }
         let r = *self.scopes[b.file].names.get(name).map(|(r, _)| r)?;
         if !matches!(self.item(r), ast::Item::Slot(_)) {
             return None;
         }
         self.lookup(b.file, name)
+    }
+
+    /// Whether `name` is a field of a world this body sees (which shadows items), without
+    /// reporting or marking anything.
+    fn names_world_field(&self, b: &Body, name: &str) -> bool {
+        let has = |w: &ItemRef| {
+            self.worlds
+                .get(w)
+                .is_some_and(|s| s.fields.iter().any(|f| f.name == name))
+        };
+        match b.mode {
+            Mode::World { world, .. } => has(&world),
+            Mode::Skill(_) | Mode::Reward => self.scopes[b.file]
+                .names
+                .values()
+                .any(|(r, _)| matches!(self.item(*r), ast::Item::World(_)) && has(r)),
+            Mode::Fn(_) | Mode::Const => false,
+        }
     }
 
     /// Checks that this body may read the slot; returns its id and type.
@@ -910,13 +931,26 @@ impl<'f> Checker<'f> {
                 },
                 ast::Item::Slot(_) => {
                     if self.read_slot(b, id, r).is_some() {
+                        // `read_slot` succeeds only in skill bodies; suggest one of the skill's outcomes.
+                        let outcome = match b.mode {
+                            Mode::Skill(s) => {
+                                let sig = &self.skills[&s];
+                                sig.wired
+                                    .iter()
+                                    .chain(&sig.exits)
+                                    .next()
+                                    .cloned()
+                                    .unwrap_or_default()
+                            }
+                            _ => String::new(),
+                        };
                         let d = Diagnostic::new(
                             Code::UncheckedSlotRead,
                             format!("slot `{n}` may be empty"),
                         )
                         .at(span, "read without a default")
                         .with_help(format!(
-                            "write `{n} ?? default` or `let x = {n} else {{ return failure }}`"
+                            "write `{n} ?? default` or `let x = {n} else {{ return {outcome} }}`"
                         ));
                         self.report(d);
                     }
@@ -1379,9 +1413,13 @@ impl<'f> Checker<'f> {
             format!("{what} has no method `{}`", name.name),
         )
         .at(name.span, "unknown method");
-        d = match suggest::did_you_mean(&name.name, known.iter().copied()) {
-            Some(h) => d.with_help(h),
-            None => d.with_note(
+        d = match (
+            suggest::did_you_mean(&name.name, known.iter().copied()),
+            known,
+        ) {
+            (Some(h), _) => d.with_help(h),
+            (None, [only]) => d.with_help(format!("its only method is `{only}`")),
+            _ => d.with_note(
                 "the methods are `settle` on `ctrnn` parameters and `classify` on models",
             ),
         };

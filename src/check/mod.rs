@@ -2,7 +2,7 @@
 //!
 //! [`check`] loads the entry file and everything it uses, checks them all,
 //! and returns the lowered program (if there was no error), the skill table,
-//! the automata and `evolve` items of the entry file, and every diagnostic.
+//! the automata of that table, the `evolve` items of the entry file, and every diagnostic.
 //! The checker never stops at the first error: a broken item is skipped only
 //! by what depends on it.
 
@@ -82,7 +82,10 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.diags = loaded.diagnostics;
     c.build_scopes();
     c.collect_signatures();
+    c.check_model_data(loader);
     let list = c.skill_list();
+    // Outcome ids: the table's skills first (in table order), then `timeout`
+    // and `fault`, then outcomes of skills the entry file does not see.
     for &r in &list {
         c.intern_outcomes_of(r);
     }
@@ -167,6 +170,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             }
         }
     }
+    c.check_nesting(&list);
     let evolve = c.check_evolves(&index);
     c.warn_unused_imports();
 
@@ -206,6 +210,19 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         fsas,
         evolve,
         diagnostics,
+    }
+}
+
+/// A number literal with its optional minus sign (`-4`, `(0.5)`): its spelling and value.
+pub(crate) fn signed_number(e: &ast::Expr) -> Option<(String, f64)> {
+    match &e.kind {
+        ast::ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| (n.text.clone(), v)),
+        ast::ExprKind::Unary {
+            op: ast::UnaryOp::Neg,
+            expr,
+        } => signed_number(expr).map(|(t, v)| (format!("-{t}"), -v)),
+        ast::ExprKind::Paren(inner) => signed_number(inner),
+        _ => None,
     }
 }
 
@@ -554,6 +571,107 @@ impl<'f> Checker<'f> {
         SkillTable { skills: rows }
     }
 
+    /// Automata that run each other in a cycle would never end (an automaton
+    /// using itself is reported by `check_fsa`).
+    fn check_nesting(&mut self, list: &[ItemRef]) {
+        let uses = |c: &Self, r: ItemRef| -> Vec<(ItemRef, Span)> {
+            let ast::Item::Fsa(f) = c.item(r) else {
+                return Vec::new();
+            };
+            f.states
+                .iter()
+                .filter_map(|s| {
+                    c.scopes[r.file]
+                        .names
+                        .get(&s.skill.name)
+                        .map(|(t, _)| (*t, s.skill.span))
+                })
+                .filter(|(t, _)| *t != r && matches!(c.item(*t), ast::Item::Fsa(_)))
+                .collect()
+        };
+        // Depth-first search from every automaton, in list order; a path back to the start is a cycle.
+        let mut reported: Vec<ItemRef> = Vec::new();
+        for &start in list {
+            if reported.contains(&start) || !matches!(self.item(start), ast::Item::Fsa(_)) {
+                continue;
+            }
+            let mut stack: Vec<(ItemRef, Vec<ItemRef>)> = vec![(start, vec![start])];
+            let mut seen: Vec<ItemRef> = Vec::new();
+            while let Some((at, path)) = stack.pop() {
+                for (next, span) in uses(self, at) {
+                    if next == start {
+                        let mut names: Vec<String> = path
+                            .iter()
+                            .filter_map(|r| resolve::item_name(self.item(*r)))
+                            .map(|n| format!("`{}`", n.name))
+                            .collect();
+                        names.push(names[0].clone());
+                        let d = Diagnostic::new(
+                            Code::RecursiveAutomaton,
+                            format!("automata run each other in a cycle: {}", names.join(" -> ")),
+                        )
+                        .at(span, "this state closes the cycle")
+                        .with_help("an automaton cannot run itself, directly or through others");
+                        self.report(d);
+                        reported.extend(path.iter().copied());
+                        stack.clear();
+                        break;
+                    }
+                    if !seen.contains(&next) {
+                        seen.push(next);
+                        let mut longer = path.clone();
+                        longer.push(next);
+                        stack.push((next, longer));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Reads each model's data through the loader, so a missing or malformed
+    /// file is reported at check time, where the model is declared.
+    fn check_model_data(&mut self, loader: &dyn Loader) {
+        let models: Vec<ItemRef> = self
+            .all_items()
+            .into_iter()
+            .filter(|(_, i)| matches!(i, ast::Item::Model(_)))
+            .map(|(r, _)| r)
+            .collect();
+        for r in models {
+            let sig = &self.models[self.model_ids[&r].0 as usize];
+            let (Some((path, span)), inputs, classes) = (sig.data.clone(), sig.inputs, sig.classes)
+            else {
+                continue;
+            };
+            let d = match loader.load(&self.files[r.file].name, &path) {
+                Err(why) => {
+                    Diagnostic::new(Code::BadModel, format!("cannot read model data `{path}`"))
+                        .at(span, "looked for this file beside the model's file")
+                        .with_note(why)
+                }
+                // Sizes already reported as wrong make every row look wrong; skip the rows then.
+                Ok(_) if inputs == 0 || classes == 0 => continue,
+                Ok((name, text)) => {
+                    match crate::rbf::parse_csv(&text, inputs as usize, classes as usize) {
+                        Ok(_) => continue,
+                        Err(e) => Diagnostic::new(
+                            Code::BadModel,
+                            format!(
+                                "model data `{name}`, line {}, column {}: {}",
+                                e.line, e.column, e.message
+                            ),
+                        )
+                        .at(
+                            span,
+                            format!("rows of {inputs} inputs and a class below {classes}"),
+                        ),
+                    }
+                }
+            };
+            self.report(d);
+        }
+    }
+
     fn check_fsa(
         &mut self,
         r: ItemRef,
@@ -570,7 +688,7 @@ impl<'f> Checker<'f> {
             let t = t?;
             if t == r {
                 let d = Diagnostic::new(
-                    Code::NotASkill,
+                    Code::RecursiveAutomaton,
                     format!("automaton `{}` uses itself as a state", ident.name),
                 )
                 .at(ident.span, "used inside itself")

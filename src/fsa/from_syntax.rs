@@ -49,17 +49,7 @@ fn genes(
     let mut out = Vec::new();
     let mut ok = true;
     for e in elems {
-        let value = match &e.kind {
-            ast::ExprKind::Num(n) => n.text.parse::<f64>().ok(),
-            ast::ExprKind::Unary {
-                op: ast::UnaryOp::Neg,
-                expr,
-            } => match &expr.kind {
-                ast::ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| -v),
-                _ => None,
-            },
-            _ => None,
-        };
+        let value = crate::check::signed_number(e).map(|(_, v)| v);
         match value {
             Some(v) if (0.0..=1.0).contains(&v) => out.push(v),
             Some(v) => {
@@ -151,12 +141,13 @@ pub fn from_syntax(
         diags.push(unknown_state(&item.start, "the start state"));
     }
     if let Some(limit) = &item.limit {
-        if !limit.text.parse::<u64>().is_ok_and(|n| n >= 1) {
+        if !limit.text.parse::<u32>().is_ok_and(|n| n >= 1) {
             diags.push(
                 Diagnostic::new(
                     Code::BadLimit,
                     format!(
-                        "the transition limit must be a whole number of at least 1, found `{}`",
+                        "the transition limit must be a whole number from 1 to {}, found `{}`",
+                        u32::MAX,
                         limit.text
                     ),
                 )

@@ -294,6 +294,8 @@ fn lowered_ir() {
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path(data_root().join("snapshots"));
     settings.set_prepend_module_to_snapshot(false);
+    // Spans are for fault messages; leaving them out keeps the snapshot about the IR.
+    settings.add_filter(r"\n\s*span: Span \{\n\s*source: SourceId\(\n\s*\d+,\n\s*\),\n\s*start: \d+,\n\s*end: \d+,\n\s*\},", "");
     settings.bind(|| {
         insta::assert_snapshot!(
             "ir_world_vectors",
@@ -485,4 +487,286 @@ fn table_with_automata() {
             .collect::<Vec<_>>(),
         ["Inner", "Outer"]
     );
+}
+
+/// Splits text into identifiers, numbers and single other characters, keeping everything.
+fn tokens(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        let mut tok = c.to_string();
+        let word = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '.';
+        if c.is_ascii_alphanumeric() || c == '_' {
+            while let Some(&n) = chars.peek() {
+                // `.` continues a number (`1.5`) but not a name (`a.b`).
+                if word(n) && (n != '.' || c.is_ascii_digit()) {
+                    tok.push(n);
+                    chars.next();
+                } else {
+                    break;
+                }
+            }
+        }
+        out.push(tok);
+    }
+    out
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, ..Default::default() })]
+
+    /// Replacing names and numbers of good programs by others never makes the checker
+    /// panic, and a program is produced exactly when there is no error.
+    #[test]
+    fn mutated_programs_never_panic(
+        file in 0usize..7,
+        edits in proptest::collection::vec((0usize..10_000, 0usize..10_000), 1..6),
+    ) {
+        let inputs = [
+            (data_root(), "ok_exploration.fsa"),
+            (data_root(), "ok_locals_and_shadowing.fsa"),
+            (data_root(), "ok_model.fsa"),
+            (data_root(), "ok_world_vectors.fsa"),
+            (examples(), "figure2.fsa"),
+            (examples(), "pr2/skills.fsa"),
+            (examples(), "pr2/world.fsa"),
+        ];
+        let (root, name) = &inputs[file];
+        let text = std::fs::read_to_string(root.join(name)).expect("readable");
+        let mut toks = tokens(&text);
+        let words: Vec<String> = toks.iter().filter(|t| t.starts_with(|c: char| c.is_ascii_alphabetic())).cloned().collect();
+        let numbers = ["0", "1", "3", "0.5", "2.5", "100000000000", "1e300", "4294967296"];
+        let spots: Vec<usize> = (0..toks.len()).filter(|&i| toks[i].starts_with(|c: char| c.is_ascii_alphanumeric())).collect();
+        for (at, with) in edits {
+            let i = spots[at % spots.len()];
+            toks[i] = if toks[i].starts_with(|c: char| c.is_ascii_digit()) {
+                numbers[with % numbers.len()].to_string()
+            } else {
+                words[with % words.len()].clone()
+            };
+        }
+        let mutated: String = toks.concat();
+        let checked = check(name, &mutated, &DirLoader { root: root.clone() });
+        proptest::prop_assert_eq!(checked.program.is_some(), !checked.has_errors());
+        let _ = render_all(&checked.diagnostics, &checked.sources, RenderOptions { color: false, width: 100 });
+    }
+}
+
+/// An automaton in the shape of its states, independent of their order:
+/// number → (skill, genes, targets by state number or exit name).
+fn by_number(fsa: &fsac::fsa::Fsa) -> BTreeMap<u32, (u32, Vec<f64>, Vec<String>)> {
+    use fsac::fsa::Target;
+    fsa.states
+        .iter()
+        .map(|s| {
+            let next = s
+                .next
+                .iter()
+                .map(|t| match t {
+                    Target::State(i) => format!("state {}", fsa.states[*i as usize].number),
+                    Target::Exit(i) => format!("exit {}", fsa.exits[*i as usize]),
+                })
+                .collect();
+            (s.number, (s.skill.0, s.genes.clone(), next))
+        })
+        .collect()
+}
+
+/// Emitting a checked automaton as source and checking that source gives the same automaton.
+#[test]
+fn emitted_automata_check_back_to_the_same() {
+    use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+    let checked = check_path(&examples(), "figure2.fsa");
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let original = &checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Figure2")
+        .expect("checked")
+        .fsa;
+    let shapes: Vec<SkillShape> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| SkillShape {
+            name: s.name.clone(),
+            params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
+            wired: s.wired.clone(),
+            exits: s.exits.clone(),
+        })
+        .collect();
+    let options = EmitOptions {
+        uses: vec![UseLine {
+            module: vec!["pr2".into(), "skills".into()],
+            names: vec![
+                "NeuralNetwork".into(),
+                "RobotMove".into(),
+                "ExitSuccess".into(),
+            ],
+        }],
+        limit: Some(30),
+        reward: None,
+    };
+    let text = fsac::syntax::print(&to_syntax(original, &shapes, &options));
+    let again = check("emitted.fsa", &text, &DirLoader { root: examples() });
+    assert!(again.diagnostics.is_empty(), "{text}\n{}", rendered(&again));
+    let back = &again.fsas[0];
+    assert_eq!(back.limit, Some(30));
+    assert_eq!(by_number(&back.fsa), by_number(original));
+    assert_eq!(
+        back.fsa.states[back.fsa.start as usize].number,
+        original.states[original.start as usize].number
+    );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Random automata over the exploration skills survive emit, print and check unchanged.
+    #[test]
+    fn random_automata_round_trip(
+        states in proptest::collection::vec(
+            (0u32..3, proptest::collection::vec(0.0f64..=1.0, 21), proptest::collection::vec(0u32..12, 2)),
+            1..8,
+        ),
+        start in 0usize..8,
+    ) {
+        use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+        use fsac::fsa::{Fsa, SkillId, State, Target};
+        let table = check_path(&examples(), "pr2/skills.fsa").table;
+        let shapes: Vec<SkillShape> = table
+            .skills
+            .iter()
+            .map(|s| SkillShape {
+                name: s.name.clone(),
+                params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
+                wired: s.wired.clone(),
+                exits: s.exits.clone(),
+            })
+            .collect();
+        let n = states.len() as u32;
+        let fsa = Fsa {
+            name: "Random".into(),
+            exits: vec!["success".into(), "failure".into()],
+            start: (start % states.len()) as u32,
+            states: states
+                .iter()
+                .enumerate()
+                .map(|(i, (skill, genes, targets))| {
+                    let row = &table.skills[*skill as usize];
+                    State {
+                        number: 3 * i as u32 + 1,
+                        skill: SkillId(*skill),
+                        genes: genes[..row.genes].to_vec(),
+                        next: targets[..row.wired.len()]
+                            .iter()
+                            .map(|t| if *t < n { Target::State(*t) } else { Target::Exit(t % 2) })
+                            .collect(),
+                        name: None,
+                    }
+                })
+                .collect(),
+        };
+        let options = EmitOptions {
+            uses: vec![UseLine { module: vec!["pr2".into(), "skills".into()], names: table.skills.iter().map(|s| s.name.clone()).collect() }],
+            limit: None,
+            reward: None,
+        };
+        let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
+        let checked = check("emitted.fsa", &text, &DirLoader { root: examples() });
+        proptest::prop_assert!(!checked.has_errors(), "{}\n{}", text, rendered(&checked));
+        let back = &checked.fsas[0].fsa;
+        proptest::prop_assert_eq!(by_number(back), by_number(&fsa));
+        proptest::prop_assert_eq!(back.states[back.start as usize].number, fsa.states[fsa.start as usize].number);
+    }
+}
+
+/// Reads from the first root that has the file.
+struct ChainLoader(Vec<DirLoader>);
+
+impl Loader for ChainLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let mut last = Err(format!("{path}: no loader"));
+        for l in &self.0 {
+            last = l.load(relative_to, path);
+            if last.is_ok() {
+                break;
+            }
+        }
+        last
+    }
+}
+
+/// The shape of the paper's second experiment: an evolved automaton reused as a skill,
+/// a larger network writing a new slot, and a model deciding the exit.
+#[test]
+fn pregrasp_spec_checks() {
+    let text = r#"
+use pr2.world.Room
+use std.geometry.{in_robot_frame, bearing}
+use figure2.Figure2
+
+model reachable = rbf_classifier(data: "data/reachability.csv", inputs: 2, classes: 3, centers: 2, train: 2, validate: 1)
+
+slot goal: real[4]
+
+skill Approach(brain: ctrnn(inputs: 6, outputs: 4, hidden: 3, weights: -4..4)) writes goal -> success | failure {
+    if !seen {
+        return failure
+    }
+    goal = brain.settle([object.x, object.y, table.x, table.y, table.w, table.l], steps: 30)
+    success
+}
+
+skill Reach -> exit success | failure {
+    let o = in_robot_frame(robot, object.x, object.y, object.z)
+    if reachable.classify([o[0], bearing(robot, object.x, object.y)]) != 0 { success } else { failure }
+}
+
+reward grasp = if exit == success { 1.0 } else { 0.0 }
+
+evolve PreGrasp {
+    world: Room
+    skills: Figure2, Approach, Reach
+    reward: grasp
+    generations: 2300
+}
+"#;
+    let loader = ChainLoader(vec![
+        DirLoader { root: examples() },
+        DirLoader { root: data_root() },
+    ]);
+    let checked = check("pregrasp.fsa", text, &loader);
+    assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
+    let names: Vec<&str> = checked
+        .table
+        .skills
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "Figure2",
+            "Approach",
+            "Reach",
+            "NeuralNetwork",
+            "RobotMove",
+            "ExitSuccess"
+        ]
+    );
+    let approach = &checked.table.skills[1];
+    // (N - I) * N + (H + O) with N = 13, I = 6, H = 3, O = 4
+    assert_eq!(approach.genes, 7 * 13 + 7);
+    assert_eq!(
+        checked.table.skills[0].origin,
+        fsac::check::Origin::Automaton
+    );
+    assert_eq!(checked.table.skills[0].writes.len(), 1);
+    let evolve = &checked.evolve[0];
+    assert_eq!(
+        evolve.skills.iter().map(|s| s.0).collect::<Vec<_>>(),
+        [0, 1, 2]
+    );
+    assert!(checked.program.is_some());
 }
