@@ -166,6 +166,18 @@ impl Ctrnn {
             }
             pre.push(acc);
         }
+        // The paper's shapes get a kernel with the sizes known at compile
+        // time (fully unrolled, same operations in the same order).
+        let fixed = match (n, i0) {
+            (6, 3) => kernel::<6, 3>(weights, pre, x, steps),
+            (11, 4) => kernel::<11, 4>(weights, pre, x, steps),
+            (9, 3) => kernel::<9, 3>(weights, pre, x, steps),
+            (2, 1) => kernel::<2, 1>(weights, pre, x, steps),
+            _ => false,
+        };
+        if fixed {
+            return Ok(());
+        }
         for _ in 0..steps {
             for ((col, &p), out) in weights
                 .chunks_exact(n)
@@ -201,6 +213,36 @@ impl Ctrnn {
         self.settle(u, steps, rng, &mut s)?;
         Ok(self.output(&s).to_vec())
     }
+}
+
+/// `steps` updates of a network with `N` neurons of which `I` are inputs, on
+/// stack arrays: `x` holds the state with the squashed inputs in place,
+/// `pre[r]` the input part of neuron `I + r`'s sum. `false` (nothing done)
+/// if the sizes do not match.
+fn kernel<const N: usize, const I: usize>(
+    weights: &[f64],
+    pre: &[f64],
+    x: &mut [f64],
+    steps: u32,
+) -> bool {
+    if weights.len() != N * (N - I) || pre.len() != N - I || x.len() != N {
+        return false;
+    }
+    let mut s = [0.0f64; N];
+    s.copy_from_slice(x);
+    let mut next = s;
+    for _ in 0..steps {
+        for (r, col) in weights.chunks_exact(N).enumerate() {
+            let mut acc = pre[r];
+            for j in I..N {
+                acc += col[j] * s[j];
+            }
+            next[I + r] = sigmoid(acc);
+        }
+        s = next;
+    }
+    x.copy_from_slice(&s);
+    true
 }
 
 /// Buffers for [`Ctrnn::settle`]: the state, the next state, and the

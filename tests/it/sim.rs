@@ -1099,22 +1099,16 @@ fn thread_cpu_secs() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-/// Trials per second of the Figure 2 explorer on one core. Run with:
-/// `cargo test --release --test it explore_throughput -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn explore_throughput() {
-    let sim = explore_sim();
-    let prepared = sim.prepare(&figure2());
-    let mut r = rng(1);
-    let n = 200_000;
-    let mut successes = 0;
-    let mut transitions = 0u64;
+/// Trials per second and per CPU second of `trial` on one thread.
+fn rate<P: Problem>(label: &str, p: &P, fsa: &Fsa) {
+    let prepared = p.prepare(fsa);
+    let n = 200_000u64;
+    let (mut successes, mut transitions) = (0u64, 0u64);
     let cpu0 = thread_cpu_secs();
     let t = std::time::Instant::now();
-    for _ in 0..n {
-        let o = sim.trial(&prepared, &mut r);
-        successes += (o.ending == Ending::Exit(0)) as u32;
+    for k in 0..n {
+        let o = p.trial(&prepared, &mut fsac::rng::stream(1, &[k]));
+        successes += (o.ending == Ending::Exit(0)) as u64;
         transitions += o.transitions as u64;
     }
     let secs = t.elapsed().as_secs_f64();
@@ -1123,10 +1117,30 @@ fn explore_throughput() {
         _ => String::new(),
     };
     println!(
-        "{n} trials in {secs:.3} s: {:.0} trials/s{cpu}; success {:.3}; mean transitions {:.2}",
+        "{label}: {n} trials in {secs:.3} s: {:.0} trials/s{cpu}; success {:.3}; mean transitions {:.2}",
         n as f64 / secs,
         successes as f64 / n as f64,
         transitions as f64 / n as f64
+    );
+}
+
+/// Trials per second of a Figure-2-shaped explorer on one core: hand-built
+/// IR, `examples/explore.fsa` through the checker, and the native world.
+/// Run with: `cargo test --release --test it explore_throughput -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_throughput() {
+    rate(
+        "hand-built IR, figure2.fsa genes",
+        &explore_sim(),
+        &figure2(),
+    );
+    let random = native::figure2(&mut fsac::rng::stream(1, &[0]));
+    rate("explore.fsa, random genes", &explore_fsa_sim(), &random);
+    rate(
+        "native world, random genes",
+        &native::Explore::new(30),
+        &random,
     );
 }
 
