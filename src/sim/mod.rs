@@ -2,10 +2,12 @@
 //! recurrent network, and the search's `Problem` over interpreted programs.
 //!
 //! Layout: `interp` evaluates IR over flat `f64` buffers; `ctrnn` is the
-//! paper's recurrent network; `problem` wraps a program as a `Problem`. The
+//! paper's recurrent network; `inline` replaces calls of one-expression
+//! functions by their bodies; `problem` wraps a program as a `Problem`. The
 //! automaton executor that drives them lives in `crate::fsa::exec`.
 
 pub mod ctrnn;
+pub mod inline;
 pub mod interp;
 pub mod problem;
 

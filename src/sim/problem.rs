@@ -38,7 +38,8 @@ impl Simulation {
     /// `skills`: indices into `program.skills` the search may use (the
     /// `SkillId` mapping above); `reward`: index into `program.rewards`, or
     /// `None` for 1.0 on the exit `success` and 0.0 otherwise; `limit`: the
-    /// transition limit L.
+    /// transition limit L. Small function calls are inlined here, once
+    /// (`sim::inline`), which changes no result.
     pub fn new(
         program: Program,
         skills: Vec<usize>,
@@ -89,6 +90,8 @@ impl Simulation {
                 ));
             }
         }
+        let mut program = program;
+        super::inline::inline_calls(&mut program);
         Ok(Simulation {
             program,
             skills,

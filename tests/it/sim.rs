@@ -1268,3 +1268,84 @@ fn figure2_fsa_runs_through_the_executor() {
     assert!(trace.world.iter().any(|f| f.name == "table.x"));
     assert!(serde_json::to_string(&trace).is_ok());
 }
+
+fn count_calls(e: &Expr) -> usize {
+    let blk = |b: &Block| -> usize {
+        b.stmts
+            .iter()
+            .map(|s| match s {
+                Stmt::Let { value, .. }
+                | Stmt::WriteSlot { value, .. }
+                | Stmt::Return(value)
+                | Stmt::Expr(value) => count_calls(value),
+                Stmt::Store { value, .. } => count_calls(value),
+                Stmt::LetElse { .. } => 0,
+            })
+            .sum::<usize>()
+            + b.tail.as_deref().map_or(0, count_calls)
+    };
+    match &e.kind {
+        ExprKind::Call { args, .. } => 1 + args.iter().map(count_calls).sum::<usize>(),
+        ExprKind::Pack(v) | ExprKind::Builtin { args: v, .. } => v.iter().map(count_calls).sum(),
+        ExprKind::Extract { expr, .. } | ExprKind::Unary { expr, .. } => count_calls(expr),
+        ExprKind::Binary { lhs, rhs, .. }
+        | ExprKind::Index {
+            expr: lhs,
+            index: rhs,
+        } => count_calls(lhs) + count_calls(rhs),
+        ExprKind::Settle { input, .. } => count_calls(input),
+        ExprKind::Coalesce { default, .. } => count_calls(default),
+        ExprKind::If {
+            cond,
+            then_block,
+            else_block,
+        } => count_calls(cond) + blk(then_block) + else_block.as_ref().map_or(0, blk),
+        ExprKind::Block(b) => blk(b),
+        _ => 0,
+    }
+}
+
+/// Inlining removes the helper calls of RobotMove and changes no trial.
+#[test]
+fn inlining_changes_no_result() {
+    let checked = check_example("figure2.fsa");
+    let program = checked.program.clone().unwrap();
+    let mut inlined = program.clone();
+    fsac::sim::inline::inline_calls(&mut inlined);
+    let body = |p: &Program| match &p.skills[1].body {
+        SkillImpl::Body(b) => ex(ExprKind::Block(b.clone()), 1),
+        _ => unreachable!(),
+    };
+    assert_eq!(program.skills[1].name, "RobotMove");
+    assert!(count_calls(&body(&program)) > 0);
+    assert_eq!(count_calls(&body(&inlined)), 0);
+    let cf = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Figure2")
+        .unwrap();
+    let options = RunOptions {
+        limit: 30,
+        reward: cf.reward,
+    };
+    let (a, b) = (
+        PreparedFsa::new(&program, &cf.fsa, options),
+        PreparedFsa::new(&inlined, &cf.fsa, options),
+    );
+    let mut scratch = Scratch::new();
+    for t in 0..300u64 {
+        let x = a.run_trial(
+            &program,
+            &mut fsac::rng::stream(8, &[t]),
+            &mut scratch,
+            None,
+        );
+        let y = b.run_trial(
+            &inlined,
+            &mut fsac::rng::stream(8, &[t]),
+            &mut scratch,
+            None,
+        );
+        assert_eq!(x, y, "trial {t}");
+    }
+}
