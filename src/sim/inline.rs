@@ -192,7 +192,7 @@ fn nodes(e: &Expr) -> usize {
 /// if some part cannot be substituted.
 fn subst(e: &Expr, args: &[Expr], ranges: &[u32]) -> Option<Expr> {
     let s = |x: &Expr| subst(x, args, ranges);
-    let sb = |x: &Box<Expr>| subst(x, args, ranges).map(Box::new);
+    let sb = |x: &Expr| subst(x, args, ranges).map(Box::new);
     let kind = match &e.kind {
         ExprKind::Load {
             base: Base::Local,
