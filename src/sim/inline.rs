@@ -14,9 +14,10 @@
 //!   the same value, draws nothing and cannot fault.
 //!
 //! Random draws inside the callee stay in the same order. Other calls stay
-//! calls.
+//! calls. Arithmetic on two constants is then folded (same bits as at run
+//! time).
 
-use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt};
+use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt, UnOp};
 use crate::source::Span;
 
 /// Callee bodies larger than this (in expression nodes) are not copied.
@@ -112,8 +113,81 @@ fn expr(e: &mut Expr, fns: &[Function]) {
         if let Some(f) = fns.get(func.0 as usize) {
             if let Some(new) = try_inline(f, args, e.width) {
                 *e = new;
+                // The substituted body may now hold constant operations.
+                fold_all(e);
             }
         }
+    }
+    fold(e);
+}
+
+/// Folds `fold` through a whole expression (children first).
+fn fold_all(e: &mut Expr) {
+    match &mut e.kind {
+        ExprKind::Pack(items)
+        | ExprKind::Call { args: items, .. }
+        | ExprKind::Builtin { args: items, .. } => items.iter_mut().for_each(fold_all),
+        ExprKind::Extract { expr: x, .. }
+        | ExprKind::Unary { expr: x, .. }
+        | ExprKind::Classify { input: x, .. } => fold_all(x),
+        ExprKind::Index { expr: a, index: b }
+        | ExprKind::Binary { lhs: a, rhs: b, .. }
+        | ExprKind::Settle {
+            input: a, steps: b, ..
+        } => {
+            fold_all(a);
+            fold_all(b);
+        }
+        ExprKind::Coalesce { default, .. } => fold_all(default),
+        ExprKind::If {
+            cond,
+            then_block,
+            else_block,
+        } => {
+            fold_all(cond);
+            for b in std::iter::once(then_block).chain(else_block.as_mut()) {
+                if let Some(t) = &mut b.tail {
+                    fold_all(t);
+                }
+            }
+        }
+        ExprKind::Block(b) => {
+            if let Some(t) = &mut b.tail {
+                fold_all(t);
+            }
+        }
+        _ => {}
+    }
+    fold(e);
+}
+
+/// Replaces arithmetic on two constants by its value: IEEE arithmetic gives
+/// the same bits now as at run time. Int division and remainder (which can
+/// fault) and everything else are left alone.
+fn fold(e: &mut Expr) {
+    let c = |x: &Expr| match &x.kind {
+        ExprKind::Const(v) if v.len() == 1 && x.width == 1 => Some(v[0]),
+        _ => None,
+    };
+    let v = match &e.kind {
+        ExprKind::Unary {
+            op: UnOp::Neg,
+            expr,
+        } => c(expr).map(|a| -a),
+        ExprKind::Binary { op, lhs, rhs } if e.width == 1 => match (c(lhs), c(rhs)) {
+            (Some(a), Some(b)) => match op {
+                BinOp::Add => Some(a + b),
+                BinOp::Sub => Some(a - b),
+                BinOp::Mul => Some(a * b),
+                BinOp::Div => Some(a / b),
+                _ => None,
+            },
+            _ => None,
+        },
+        _ => None,
+    };
+    if let Some(v) = v {
+        e.kind = ExprKind::Const(vec![v]);
     }
 }
 
