@@ -15,6 +15,7 @@
 use crate::check::ir::{OutcomeId, ParamKind, Program};
 use crate::diag::Code;
 use crate::fsa::model::{Fsa, Target};
+use crate::fsa::stats::{EvalStats, StatsBuilder};
 use crate::sim::api::{Ending, TrialOutcome};
 use crate::sim::ctrnn::Ctrnn;
 use crate::sim::interp::{Fault, Interp, Scratch, StateParams};
@@ -583,6 +584,25 @@ pub fn run_trial(
 ) -> TrialResult {
     let prepared = PreparedFsa::new(program, fsa, options);
     prepared.run_trial(program, rng, &mut Scratch::new(), trace)
+}
+
+/// Runs `trials` trials in parallel, trial `t` on the stream
+/// `rng::stream(seed, &[tag::TEST, t])` (the held-out tests of `fsac eval`),
+/// and summarises them in trial order: the same result for any thread count.
+pub fn evaluate(program: &Program, prepared: &PreparedFsa, trials: u32, seed: u64) -> EvalStats {
+    use rayon::prelude::*;
+    let results: Vec<TrialResult> = (0..trials)
+        .into_par_iter()
+        .map_init(Scratch::new, |scratch, t| {
+            let mut rng = crate::rng::stream(seed, &[crate::evolve::tag::TEST, u64::from(t)]);
+            prepared.run_trial(program, &mut rng, scratch, None)
+        })
+        .collect();
+    let mut stats = StatsBuilder::new(prepared.exits());
+    for r in &results {
+        stats.add(&r.outcome, r.fault.as_ref());
+    }
+    stats.finish()
 }
 
 fn field(buf: &[f64], offset: u32, width: u32) -> Vec<f64> {

@@ -136,7 +136,7 @@ impl Simulation {
     }
 
     /// Runs `trials` trials of `fsa` one after another on one stream.
-    pub fn evaluate(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
+    pub fn evaluate_on(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
         let prepared = self.prepare(fsa);
         let mut stats = StatsBuilder::new(&self.exits);
         for _ in 0..trials {
@@ -144,6 +144,12 @@ impl Simulation {
             stats.add(&r.outcome, r.fault.as_ref());
         }
         stats.finish()
+    }
+
+    /// Runs `trials` trials of `fsa` in parallel on the held-out streams
+    /// `[tag::TEST, t]` of `seed` (see `fsa::exec::evaluate`).
+    pub fn evaluate(&self, fsa: &Fsa, trials: u32, seed: u64) -> EvalStats {
+        crate::fsa::exec::evaluate(&self.program, &self.prepare(fsa), trials, seed)
     }
 }
 

@@ -245,7 +245,7 @@ fn coin_success_rate_is_the_chance() {
     assert_eq!(sim.exits(), &exits[..]);
     assert_eq!(sim.skills()[0].exits, exits);
     let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
-    let stats = sim.evaluate(&fsa, 20_000, &mut rng(1));
+    let stats = sim.evaluate(&fsa, 20_000, 1);
     assert_eq!(stats.trials, 20_000);
     assert_eq!(stats.successes + stats.failures, 20_000);
     assert_eq!(stats.timeouts + stats.faults, 0);
@@ -282,7 +282,7 @@ fn a_loop_times_out_at_the_limit() {
         assert_eq!(r.outcome.reward, 0.0);
     }
     let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate(&fsa, 10, &mut rng(3));
+    let stats = sim.evaluate_on(&fsa, 10, &mut rng(3));
     assert_eq!(stats.timeouts, 10);
     assert_eq!(stats.mean_transitions, 5.0);
 }
@@ -451,7 +451,7 @@ fn fault_of(body: Block, n_locals: u32) -> fsac::sim::Fault {
     );
     let fsa = one_state_fsa(0, vec![], &["success"]);
     let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate(&fsa, 3, &mut rng(0));
+    let stats = sim.evaluate_on(&fsa, 3, &mut rng(0));
     assert_eq!(stats.faults, 3);
     stats.first_fault.unwrap()
 }
@@ -1034,7 +1034,13 @@ fn figure2_runs_with_consistent_stats_and_is_deterministic() {
         .map(|t| sim.trial(&prepared, &mut rng(1000 + t)))
         .collect();
     assert_eq!(a, b);
-    let stats = sim.evaluate(&fsa, 2000, &mut rng(77));
+    let stats = sim.evaluate(&fsa, 2000, 77);
+    // Parallel evaluation does not depend on the thread count.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(one.install(|| sim.evaluate(&fsa, 2000, 77)), stats);
     assert_eq!(
         stats.successes + stats.failures + stats.timeouts + stats.faults,
         2000
