@@ -38,7 +38,8 @@ impl Simulation {
     /// `skills`: indices into `program.skills` the search may use (the
     /// `SkillId` mapping above); `reward`: index into `program.rewards`, or
     /// `None` for 1.0 on the exit `success` and 0.0 otherwise; `limit`: the
-    /// transition limit L.
+    /// transition limit L. Small function calls are inlined here, once
+    /// (`sim::inline`), which changes no result.
     pub fn new(
         program: Program,
         skills: Vec<usize>,
@@ -89,6 +90,8 @@ impl Simulation {
                 ));
             }
         }
+        let mut program = program;
+        super::inline::inline_calls(&mut program);
         Ok(Simulation {
             program,
             skills,
@@ -133,7 +136,7 @@ impl Simulation {
     }
 
     /// Runs `trials` trials of `fsa` one after another on one stream.
-    pub fn evaluate(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
+    pub fn evaluate_on(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
         let prepared = self.prepare(fsa);
         let mut stats = StatsBuilder::new(&self.exits);
         for _ in 0..trials {
@@ -141,6 +144,12 @@ impl Simulation {
             stats.add(&r.outcome, r.fault.as_ref());
         }
         stats.finish()
+    }
+
+    /// Runs `trials` trials of `fsa` in parallel on the held-out streams
+    /// `[tag::TEST, t]` of `seed` (see `fsa::exec::evaluate`).
+    pub fn evaluate(&self, fsa: &Fsa, trials: u32, seed: u64) -> EvalStats {
+        crate::fsa::exec::evaluate(&self.program, &self.prepare(fsa), trials, seed)
     }
 }
 

@@ -245,7 +245,7 @@ fn coin_success_rate_is_the_chance() {
     assert_eq!(sim.exits(), &exits[..]);
     assert_eq!(sim.skills()[0].exits, exits);
     let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
-    let stats = sim.evaluate(&fsa, 20_000, &mut rng(1));
+    let stats = sim.evaluate(&fsa, 20_000, 1);
     assert_eq!(stats.trials, 20_000);
     assert_eq!(stats.successes + stats.failures, 20_000);
     assert_eq!(stats.timeouts + stats.faults, 0);
@@ -282,7 +282,7 @@ fn a_loop_times_out_at_the_limit() {
         assert_eq!(r.outcome.reward, 0.0);
     }
     let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate(&fsa, 10, &mut rng(3));
+    let stats = sim.evaluate_on(&fsa, 10, &mut rng(3));
     assert_eq!(stats.timeouts, 10);
     assert_eq!(stats.mean_transitions, 5.0);
 }
@@ -451,7 +451,7 @@ fn fault_of(body: Block, n_locals: u32) -> fsac::sim::Fault {
     );
     let fsa = one_state_fsa(0, vec![], &["success"]);
     let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate(&fsa, 3, &mut rng(0));
+    let stats = sim.evaluate_on(&fsa, 3, &mut rng(0));
     assert_eq!(stats.faults, 3);
     stats.first_fault.unwrap()
 }
@@ -1034,7 +1034,13 @@ fn figure2_runs_with_consistent_stats_and_is_deterministic() {
         .map(|t| sim.trial(&prepared, &mut rng(1000 + t)))
         .collect();
     assert_eq!(a, b);
-    let stats = sim.evaluate(&fsa, 2000, &mut rng(77));
+    let stats = sim.evaluate(&fsa, 2000, 77);
+    // Parallel evaluation does not depend on the thread count.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(one.install(|| sim.evaluate(&fsa, 2000, 77)), stats);
     assert_eq!(
         stats.successes + stats.failures + stats.timeouts + stats.faults,
         2000
@@ -1099,22 +1105,16 @@ fn thread_cpu_secs() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-/// Trials per second of the Figure 2 explorer on one core. Run with:
-/// `cargo test --release --test it explore_throughput -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn explore_throughput() {
-    let sim = explore_sim();
-    let prepared = sim.prepare(&figure2());
-    let mut r = rng(1);
-    let n = 200_000;
-    let mut successes = 0;
-    let mut transitions = 0u64;
+/// Trials per second and per CPU second of `trial` on one thread.
+fn rate<P: Problem>(label: &str, p: &P, fsa: &Fsa) {
+    let prepared = p.prepare(fsa);
+    let n = 200_000u64;
+    let (mut successes, mut transitions) = (0u64, 0u64);
     let cpu0 = thread_cpu_secs();
     let t = std::time::Instant::now();
-    for _ in 0..n {
-        let o = sim.trial(&prepared, &mut r);
-        successes += (o.ending == Ending::Exit(0)) as u32;
+    for k in 0..n {
+        let o = p.trial(&prepared, &mut fsac::rng::stream(1, &[k]));
+        successes += (o.ending == Ending::Exit(0)) as u64;
         transitions += o.transitions as u64;
     }
     let secs = t.elapsed().as_secs_f64();
@@ -1123,10 +1123,30 @@ fn explore_throughput() {
         _ => String::new(),
     };
     println!(
-        "{n} trials in {secs:.3} s: {:.0} trials/s{cpu}; success {:.3}; mean transitions {:.2}",
+        "{label}: {n} trials in {secs:.3} s: {:.0} trials/s{cpu}; success {:.3}; mean transitions {:.2}",
         n as f64 / secs,
         successes as f64 / n as f64,
         transitions as f64 / n as f64
+    );
+}
+
+/// Trials per second of a Figure-2-shaped explorer on one core: hand-built
+/// IR, `examples/explore.fsa` through the checker, and the native world.
+/// Run with: `cargo test --release --test it explore_throughput -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_throughput() {
+    rate(
+        "hand-built IR, figure2.fsa genes",
+        &explore_sim(),
+        &figure2(),
+    );
+    let random = native::figure2(&mut fsac::rng::stream(1, &[0]));
+    rate("explore.fsa, random genes", &explore_fsa_sim(), &random);
+    rate(
+        "native world, random genes",
+        &native::Explore::new(30),
+        &random,
     );
 }
 
@@ -1253,4 +1273,85 @@ fn figure2_fsa_runs_through_the_executor() {
     assert_eq!(trace.steps[0].state_name, "NeuralNetwork_17");
     assert!(trace.world.iter().any(|f| f.name == "table.x"));
     assert!(serde_json::to_string(&trace).is_ok());
+}
+
+fn count_calls(e: &Expr) -> usize {
+    let blk = |b: &Block| -> usize {
+        b.stmts
+            .iter()
+            .map(|s| match s {
+                Stmt::Let { value, .. }
+                | Stmt::WriteSlot { value, .. }
+                | Stmt::Return(value)
+                | Stmt::Expr(value) => count_calls(value),
+                Stmt::Store { value, .. } => count_calls(value),
+                Stmt::LetElse { .. } => 0,
+            })
+            .sum::<usize>()
+            + b.tail.as_deref().map_or(0, count_calls)
+    };
+    match &e.kind {
+        ExprKind::Call { args, .. } => 1 + args.iter().map(count_calls).sum::<usize>(),
+        ExprKind::Pack(v) | ExprKind::Builtin { args: v, .. } => v.iter().map(count_calls).sum(),
+        ExprKind::Extract { expr, .. } | ExprKind::Unary { expr, .. } => count_calls(expr),
+        ExprKind::Binary { lhs, rhs, .. }
+        | ExprKind::Index {
+            expr: lhs,
+            index: rhs,
+        } => count_calls(lhs) + count_calls(rhs),
+        ExprKind::Settle { input, .. } => count_calls(input),
+        ExprKind::Coalesce { default, .. } => count_calls(default),
+        ExprKind::If {
+            cond,
+            then_block,
+            else_block,
+        } => count_calls(cond) + blk(then_block) + else_block.as_ref().map_or(0, blk),
+        ExprKind::Block(b) => blk(b),
+        _ => 0,
+    }
+}
+
+/// Inlining removes the helper calls of RobotMove and changes no trial.
+#[test]
+fn inlining_changes_no_result() {
+    let checked = check_example("figure2.fsa");
+    let program = checked.program.clone().unwrap();
+    let mut inlined = program.clone();
+    fsac::sim::inline::inline_calls(&mut inlined);
+    let body = |p: &Program| match &p.skills[1].body {
+        SkillImpl::Body(b) => ex(ExprKind::Block(b.clone()), 1),
+        _ => unreachable!(),
+    };
+    assert_eq!(program.skills[1].name, "RobotMove");
+    assert!(count_calls(&body(&program)) > 0);
+    assert_eq!(count_calls(&body(&inlined)), 0);
+    let cf = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Figure2")
+        .unwrap();
+    let options = RunOptions {
+        limit: 30,
+        reward: cf.reward,
+    };
+    let (a, b) = (
+        PreparedFsa::new(&program, &cf.fsa, options),
+        PreparedFsa::new(&inlined, &cf.fsa, options),
+    );
+    let mut scratch = Scratch::new();
+    for t in 0..300u64 {
+        let x = a.run_trial(
+            &program,
+            &mut fsac::rng::stream(8, &[t]),
+            &mut scratch,
+            None,
+        );
+        let y = b.run_trial(
+            &inlined,
+            &mut fsac::rng::stream(8, &[t]),
+            &mut scratch,
+            None,
+        );
+        assert_eq!(x, y, "trial {t}");
+    }
 }
