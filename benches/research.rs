@@ -116,7 +116,10 @@ fn main() {
     let report = |search: &Search<explore::Explore>| {
         let r = search.finish().expect("result");
         let ev = test(&r.best);
+        // The plain best of the current generation, to measure what the re-test adds.
+        let plain = search.best().map(|b| test(&b.genome).mean);
         let line = serde_json::json!({
+            "plain_best_test": plain,
             "overrides": args.overrides.join(" "),
             "seed": args.settings.seed,
             "generation": r.generation,

@@ -267,6 +267,23 @@ pub fn evaluate<P: Problem>(
     ev
 }
 
+/// Checks what the settings table's bounds cannot express.
+fn validate(s: &Settings) -> Result<(), String> {
+    if s.population < 2 {
+        return Err("the population needs at least 2 individuals".into());
+    }
+    if s.elitism >= s.population {
+        return Err(format!(
+            "elitism ({}) must be smaller than the population ({})",
+            s.elitism, s.population
+        ));
+    }
+    if s.trials == 0 || s.final_trials == 0 {
+        return Err("trials and final_trials must be at least 1".into());
+    }
+    Ok(())
+}
+
 /// A running search over one problem.
 pub struct Search<'p, P: Problem> {
     problem: &'p P,
@@ -280,12 +297,7 @@ impl<'p, P: Problem> Search<'p, P> {
         if problem.skills().is_empty() {
             return Err("an evolve problem needs at least one skill".into());
         }
-        if settings.population < 2 {
-            return Err("the population needs at least 2 individuals".into());
-        }
-        if settings.elitism >= settings.population {
-            return Err("elitism must be smaller than the population".into());
-        }
+        validate(&settings)?;
         let state = RunState {
             format: CHECKPOINT_FORMAT,
             settings,
@@ -319,6 +331,7 @@ impl<'p, P: Problem> Search<'p, P> {
         if state.exits != problem.exits() {
             return Err("the checkpoint was made with different exit outcomes".into());
         }
+        validate(&state.settings)?;
         let shape = Shape::from_skills(problem.skills());
         for (i, ind) in state
             .population
@@ -379,11 +392,11 @@ impl<'p, P: Problem> Search<'p, P> {
             .map(|(g, &slot)| {
                 let prepared = problem.prepare(&g.to_fsa("candidate", exits));
                 let mut sum = 0.0;
-                for t in 0..s.trials {
+                for t in 0..s.trials.max(1) {
                     let mut r = trial_rng(s, generation, slot, t);
                     sum += problem.trial(&prepared, &mut r).reward;
                 }
-                sum / s.trials as f64
+                sum / s.trials.max(1) as f64
             })
             .collect()
     }
@@ -431,7 +444,11 @@ impl<'p, P: Problem> Search<'p, P> {
     /// the next one. Returns its statistics.
     pub fn step(&mut self) -> GenerationStats {
         let started = Instant::now();
-        let s = self.state.settings.clone();
+        let mut s = self.state.settings.clone();
+        // Settings may have been changed through `settings_mut`; keep them usable.
+        s.population = s.population.max(2);
+        s.elitism = s.elitism.min(s.population - 1);
+        s.trials = s.trials.max(1);
         let trials = s.trials as u64;
         if self.state.population.is_empty() {
             let genomes = self.initial_population();
