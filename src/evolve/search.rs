@@ -62,6 +62,27 @@ pub struct GenerationStats {
     pub elapsed: f64,
 }
 
+impl GenerationStats {
+    /// Column names of [`GenerationStats::csv_row`].
+    pub const CSV_HEADER: &'static str =
+        "generation,best,mean,worst,best_states,mean_states,evaluations,elapsed";
+
+    /// One CSV line (no newline); floats in their shortest exact form.
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{}",
+            self.generation,
+            self.best,
+            self.mean,
+            self.worst,
+            self.best_states,
+            self.mean_states,
+            self.evaluations,
+            self.elapsed
+        )
+    }
+}
+
 /// Everything needed to continue a run: what a checkpoint holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunState {
