@@ -221,6 +221,22 @@ impl Selector {
     }
 }
 
+/// Contiguous slices of the population, one per island; the first
+/// `population % islands` islands get one more individual.
+fn island_ranges(population: usize, islands: usize) -> Vec<std::ops::Range<usize>> {
+    let n = islands.clamp(1, (population / 2).max(1));
+    let (base, extra) = (population / n, population % n);
+    let mut start = 0;
+    (0..n)
+        .map(|j| {
+            let len = base + usize::from(j < extra);
+            let r = start..start + len;
+            start += len;
+            r
+        })
+        .collect()
+}
+
 /// Indices by fitness, best first; ties keep the lower index first.
 fn ranking(pop: &[Individual]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..pop.len()).collect();
@@ -433,15 +449,23 @@ impl<'p, P: Problem> Search<'p, P> {
             .collect()
     }
 
-    fn breed(&self, generation: u64, count: usize) -> Vec<Genome> {
+    /// `count` children bred from `pop` (one island); pair `p` draws from
+    /// `[BREED, generation, first_pair + p]`.
+    fn breed(
+        &self,
+        pop: &[Individual],
+        generation: u64,
+        first_pair: usize,
+        count: usize,
+    ) -> Vec<Genome> {
         let s = &self.state.settings;
-        let pop = &self.state.population;
         let selector = Selector::new(pop, s);
         let pairs = count.div_ceil(2);
         let children: Vec<(Genome, Genome)> = (0..pairs)
             .into_par_iter()
             .map(|p| {
-                let mut r = rng::stream(s.seed, &[tag::BREED, generation, p as u64]);
+                let path = [tag::BREED, generation, (first_pair + p) as u64];
+                let mut r = rng::stream(s.seed, &path);
                 let mom = &pop[selector.select(&mut r)].genome;
                 let dad = &pop[selector.select(&mut r)].genome;
                 let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
@@ -461,6 +485,108 @@ impl<'p, P: Problem> Search<'p, P> {
             .collect()
     }
 
+    /// The next generation, island by island (one island unless `islands > 1`).
+    fn next_generation(&mut self, s: &Settings, g: u64) -> Vec<Individual> {
+        let trials = s.trials as u64;
+        let islands = island_ranges(s.population, s.islands);
+        let old = std::mem::take(&mut self.state.population);
+        // Genomes of the new generation, which slots to score, and the scores of
+        // elites that keep theirs.
+        let mut genomes: Vec<Genome> = Vec::with_capacity(s.population);
+        let mut kept: Vec<(usize, f64)> = Vec::new();
+        let mut first_pair = 0;
+        let mut elites_of: Vec<Vec<usize>> = Vec::new();
+        for range in &islands {
+            let sub = &old[range.clone()];
+            let order = ranking(sub);
+            let e = s.elitism.min(sub.len().saturating_sub(1));
+            elites_of.push(order[..e].iter().map(|&i| range.start + i).collect());
+            let n_children = match s.elitism_mode {
+                ElitismMode::Copy => {
+                    for &i in &order[..e] {
+                        if !s.elite_reevaluate {
+                            kept.push((genomes.len(), sub[i].fitness));
+                        }
+                        genomes.push(sub[i].genome.clone());
+                    }
+                    range.len() - e
+                }
+                ElitismMode::Original => range.len(),
+            };
+            genomes.extend(self.breed(sub, g, first_pair, n_children));
+            first_pair += n_children.div_ceil(2);
+        }
+        let slots: Vec<usize> = (0..genomes.len())
+            .filter(|i| !kept.iter().any(|&(k, _)| k == *i))
+            .collect();
+        let refs: Vec<&Genome> = slots.iter().map(|&i| &genomes[i]).collect();
+        let fitness = self.score(&refs, &slots, g);
+        self.state.evaluations += trials * slots.len() as u64;
+        let mut scores = vec![0.0; genomes.len()];
+        for (&i, f) in slots.iter().zip(fitness) {
+            scores[i] = f;
+        }
+        for &(i, f) in &kept {
+            scores[i] = f;
+        }
+        let mut next: Vec<Individual> = genomes
+            .into_iter()
+            .zip(scores)
+            .map(|(genome, fitness)| Individual { genome, fitness })
+            .collect();
+        if s.elitism_mode == ElitismMode::Original {
+            // Each elite is re-scored (on the new trials; without common random
+            // numbers, on the streams of an extra slot) and replaces the worst
+            // of its island only if it beats the island's new best.
+            for (range, elites) in islands.iter().zip(&elites_of) {
+                for &e in elites {
+                    let elite = &old[e];
+                    let score = if s.elite_reevaluate {
+                        self.state.evaluations += trials;
+                        self.score(&[&elite.genome], &[s.population + e], g)[0]
+                    } else {
+                        elite.fitness
+                    };
+                    let order = ranking(&next[range.clone()]);
+                    let best_new = next[range.start + order[0]].fitness;
+                    if score > best_new {
+                        let worst = range.start + order[order.len() - 1];
+                        next[worst] = Individual {
+                            genome: elite.genome.clone(),
+                            fitness: score,
+                        };
+                    }
+                }
+            }
+        }
+        if islands.len() > 1 && s.migrants > 0 && g.is_multiple_of(s.migration_interval.max(1)) {
+            // Ring migration: the best of each island replace the worst of the next,
+            // all chosen before any is moved.
+            let moves: Vec<(usize, Vec<Individual>)> = islands
+                .iter()
+                .enumerate()
+                .map(|(j, r)| {
+                    let order = ranking(&next[r.clone()]);
+                    let m = s.migrants.min(r.len() - 1);
+                    let out = order[..m]
+                        .iter()
+                        .map(|&i| next[r.start + i].clone())
+                        .collect();
+                    ((j + 1) % islands.len(), out)
+                })
+                .collect();
+            for (to, migrants) in moves {
+                let r = islands[to].clone();
+                let order = ranking(&next[r.clone()]);
+                for (k, m) in migrants.into_iter().enumerate() {
+                    let worst = r.start + order[order.len() - 1 - k];
+                    next[worst] = m;
+                }
+            }
+        }
+        next
+    }
+
     /// Runs one generation: generation 0 if nothing was evaluated yet, else
     /// the next one. Returns its statistics.
     pub fn step(&mut self) -> GenerationStats {
@@ -469,6 +595,7 @@ impl<'p, P: Problem> Search<'p, P> {
         // Settings may have been changed through `settings_mut`; keep them usable.
         s.population = s.population.max(2);
         s.elitism = s.elitism.min(s.population - 1);
+        s.islands = s.islands.max(1);
         s.trials = s.trials.max(1);
         let trials = s.trials as u64;
         if self.state.population.is_empty() {
@@ -485,78 +612,7 @@ impl<'p, P: Problem> Search<'p, P> {
             self.state.generation = 0;
         } else {
             let g = self.state.generation + 1;
-            let order = ranking(&self.state.population);
-            let next = match s.elitism_mode {
-                ElitismMode::Copy => {
-                    let elites: Vec<Individual> = order[..s.elitism]
-                        .iter()
-                        .map(|&i| self.state.population[i].clone())
-                        .collect();
-                    let children = self.breed(g, s.population - s.elitism);
-                    let mut genomes: Vec<Genome> = Vec::with_capacity(s.population);
-                    let mut slots = Vec::new();
-                    let mut kept = Vec::new();
-                    for (i, e) in elites.iter().enumerate() {
-                        if s.elite_reevaluate {
-                            slots.push(i);
-                        } else {
-                            kept.push(i);
-                        }
-                        genomes.push(e.genome.clone());
-                    }
-                    slots.extend(s.elitism..s.population);
-                    genomes.extend(children);
-                    let refs: Vec<&Genome> = slots.iter().map(|&i| &genomes[i]).collect();
-                    let fitness = self.score(&refs, &slots, g);
-                    self.state.evaluations += trials * slots.len() as u64;
-                    let mut scores = vec![0.0; s.population];
-                    for (&i, f) in slots.iter().zip(fitness) {
-                        scores[i] = f;
-                    }
-                    for i in kept {
-                        scores[i] = elites[i].fitness;
-                    }
-                    genomes
-                        .into_iter()
-                        .zip(scores)
-                        .map(|(genome, fitness)| Individual { genome, fitness })
-                        .collect::<Vec<_>>()
-                }
-                ElitismMode::Original => {
-                    let children = self.breed(g, s.population);
-                    let refs: Vec<&Genome> = children.iter().collect();
-                    let slots: Vec<usize> = (0..children.len()).collect();
-                    let fitness = self.score(&refs, &slots, g);
-                    self.state.evaluations += trials * children.len() as u64;
-                    let mut next: Vec<Individual> = children
-                        .into_iter()
-                        .zip(fitness)
-                        .map(|(genome, fitness)| Individual { genome, fitness })
-                        .collect();
-                    // The elite is re-scored (on the new trials; without common
-                    // random numbers, on the streams of an extra slot) and
-                    // replaces the worst only if it beats the new best.
-                    for &e in order.iter().take(s.elitism) {
-                        let elite = &self.state.population[e];
-                        let score = if s.elite_reevaluate {
-                            self.state.evaluations += trials;
-                            self.score(&[&elite.genome], &[s.population + e], g)[0]
-                        } else {
-                            elite.fitness
-                        };
-                        let new_order = ranking(&next);
-                        let best_new = next[new_order[0]].fitness;
-                        if score > best_new {
-                            let worst = new_order[new_order.len() - 1];
-                            next[worst] = Individual {
-                                genome: elite.genome.clone(),
-                                fitness: score,
-                            };
-                        }
-                    }
-                    next
-                }
-            };
+            let next = self.next_generation(&s, g);
             self.state.population = next;
             self.state.generation = g;
         }

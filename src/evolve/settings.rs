@@ -255,6 +255,28 @@ pub const SETTINGS: &[SettingInfo] = &[
         source: "original code (the authors' Pyevolve fork re-evaluates the elite)",
     },
     SettingInfo {
+        key: "islands",
+        kind: SettingKind::Int { min: 1, max: 10_000 },
+        default: "1",
+        doc: "sub-populations that breed separately (population is split evenly; elitism and \
+              selection apply per island)",
+        source: "original code (MPI islands, one per process; their number is not recorded)",
+    },
+    SettingInfo {
+        key: "migration_interval",
+        kind: SettingKind::Int { min: 1, max: 1_000_000 },
+        default: "1",
+        doc: "generations between migrations (with islands > 1)",
+        source: "original code, explore v2",
+    },
+    SettingInfo {
+        key: "migrants",
+        kind: SettingKind::Int { min: 0, max: 1_000_000 },
+        default: "1",
+        doc: "best individuals of each island that replace the worst of the next island (ring)",
+        source: "original code, explore v2",
+    },
+    SettingInfo {
         key: "final_candidates",
         kind: SettingKind::Int {
             min: 0,
@@ -412,6 +434,9 @@ pub struct Settings {
     pub common_random_numbers: bool,
     pub elitism_mode: ElitismMode,
     pub elite_reevaluate: bool,
+    pub islands: usize,
+    pub migration_interval: u64,
+    pub migrants: usize,
     pub final_candidates: usize,
     pub final_trials: usize,
 }
@@ -444,6 +469,9 @@ impl Default for Settings {
             common_random_numbers: true,
             elitism_mode: ElitismMode::Copy,
             elite_reevaluate: true,
+            islands: 1,
+            migration_interval: 1,
+            migrants: 1,
             final_candidates: 0,
             final_trials: 2000,
         }
@@ -535,6 +563,9 @@ impl Settings {
                 }
             }
             "elite_reevaluate" => self.elite_reevaluate = boolean(v),
+            "islands" => self.islands = int(v) as usize,
+            "migration_interval" => self.migration_interval = int(v) as u64,
+            "migrants" => self.migrants = int(v) as usize,
             "final_candidates" => self.final_candidates = int(v) as usize,
             "final_trials" => self.final_trials = int(v) as usize,
             _ => return Err(format!("setting `{key}` is not handled by the search")),
@@ -594,6 +625,9 @@ impl Settings {
                 ElitismMode::Original => "original",
             }),
             "elite_reevaluate" => Some(SettingValue::Bool(self.elite_reevaluate)),
+            "islands" => Some(SettingValue::Int(self.islands as i64)),
+            "migration_interval" => Some(SettingValue::Int(self.migration_interval as i64)),
+            "migrants" => Some(SettingValue::Int(self.migrants as i64)),
             "final_candidates" => Some(SettingValue::Int(self.final_candidates as i64)),
             "final_trials" => Some(SettingValue::Int(self.final_trials as i64)),
             _ => None,

@@ -198,6 +198,11 @@ fn same_seed_same_result_whatever_the_thread_count() {
         assert_eq!(one, two);
     }
     let mut s = small_settings();
+    s.islands = 3;
+    s.migration_interval = 2;
+    s.migrants = 2;
+    assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
+    let mut s = small_settings();
     s.common_random_numbers = false;
     s.elitism_mode = fsac::evolve::settings::ElitismMode::Original;
     assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
