@@ -92,6 +92,19 @@ fn sep_list(items: Vec<Doc>) -> Vec<Doc> {
     out
 }
 
+/// Items separated by `, `, each break taken only when the next item does not fit.
+fn fill_list(items: Vec<Doc>) -> Vec<Doc> {
+    let mut out = Vec::with_capacity(items.len() * 3);
+    for (i, item) in items.into_iter().enumerate() {
+        if i > 0 {
+            out.push(text(","));
+            out.push(group(line()));
+        }
+        out.push(item);
+    }
+    out
+}
+
 /// `open items close` on one line, or one item per line with a trailing comma.
 fn bracketed(open: &'static str, items: Vec<Doc>, close: &'static str) -> Doc {
     if items.is_empty() {
@@ -114,13 +127,7 @@ fn filled(open: &'static str, items: Vec<Doc>, close: &'static str) -> Doc {
         return text(format!("{open}{close}"));
     }
     let mut inner = vec![softline()];
-    for (i, item) in items.into_iter().enumerate() {
-        if i > 0 {
-            inner.push(text(","));
-            inner.push(group(line()));
-        }
-        inner.push(item);
-    }
+    inner.extend(fill_list(items));
     inner.push(if_break(","));
     group(concat(vec![
         text(open),
@@ -382,7 +389,7 @@ impl<'a> Fmt<'a> {
             Item::Use(u) => {
                 let path = names(&u.path, ".");
                 let tail = if u.braced {
-                    bracketed("{", u.names.iter().map(ident).collect(), "}")
+                    filled("{", u.names.iter().map(ident).collect(), "}")
                 } else {
                     names(&u.names, ", ")
                 };
@@ -473,7 +480,7 @@ impl<'a> Fmt<'a> {
                     concat(vec![
                         ident(&s.key),
                         text(": "),
-                        group(nest(INDENT, concat(sep_list(values)))),
+                        nest(INDENT, concat(fill_list(values))),
                     ])
                 });
                 concat(vec![text("evolve "), ident(&e.name), text(" "), body])
