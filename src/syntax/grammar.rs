@@ -317,6 +317,10 @@ fn syntax_error(
         ));
     } else if word.starts_with('.') && text[pos + 1..].starts_with(|c: char| c.is_ascii_digit()) {
         diag = diag.with_help("numbers start with a digit: write `0.5`, not `.5`");
+    } else if text[..pos].ends_with('.')
+        && text[..pos.saturating_sub(1)].ends_with(|c: char| c.is_ascii_digit())
+    {
+        diag = diag.with_help("a number needs a digit after its point: write `1.0`, not `1.`");
     } else if expects("`start`") {
         diag = diag.with_help("an `fsa` names its first state first: `start STATE`");
     } else if expects("`.`")
