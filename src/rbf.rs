@@ -141,6 +141,9 @@ pub struct RbfClassifier {
     pub weights: DMatrix<f64>,
     pub train_accuracy: f64,
     pub validation_accuracy: f64,
+    /// Rows trained on and validated on.
+    pub train_rows: usize,
+    pub validation_rows: usize,
 }
 
 impl RbfClassifier {
@@ -273,6 +276,8 @@ pub fn train(data: &Dataset, n_classes: usize, config: RbfConfig) -> Result<RbfC
         weights: DMatrix::zeros(config.centers + 1, n_classes),
         train_accuracy: 0.0,
         validation_accuracy: 0.0,
+        train_rows: config.train,
+        validation_rows: config.validate,
     };
 
     // The width: the spread heuristic scaled by the factor that fits the

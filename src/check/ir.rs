@@ -35,6 +35,8 @@ pub struct Program {
     pub skills: Vec<Skill>,
     pub rewards: Vec<Reward>,
     pub models: Vec<Model>,
+    /// The automata used as skills: `SkillImpl::Automaton(i)` runs `automata[i]`.
+    pub automata: Vec<Automaton>,
     /// Every outcome name used by any skill, plus `timeout` and `fault`, in first-seen order.
     pub outcomes: Vec<String>,
 }
@@ -128,7 +130,7 @@ pub struct Param {
 pub enum SkillImpl {
     /// A body to interpret.
     Body(Block),
-    /// A nested automaton, by index into whatever list the program keeps of them.
+    /// A nested automaton: `Program::automata[i]` (and `Checked::fsas[i]`).
     Automaton(u32),
 }
 
@@ -155,10 +157,19 @@ pub struct Reward {
     pub span: Span,
 }
 
-/// A trained model (trained when the program is prepared, from its source data).
+/// A trained model (trained at check time, from its source data).
 #[derive(Clone, Debug)]
 pub enum Model {
-    Rbf(crate::check::rbf::RbfClassifier),
+    Rbf(crate::rbf::RbfClassifier),
+}
+
+/// An `fsa` item used as a skill. Its states' `SkillId`s index
+/// `Program::skills` directly; its exits are the skill's wired outcomes.
+#[derive(Clone, Debug)]
+pub struct Automaton {
+    pub fsa: crate::fsa::Fsa,
+    /// `limit N`: at most N skill executions per entry (the parent's limit also applies).
+    pub limit: Option<u32>,
 }
 
 /// Where a load or store starts.

@@ -9,14 +9,13 @@
 pub mod ir;
 mod lower;
 mod modules;
-pub mod rbf;
 mod resolve;
 mod settings;
 pub mod suggest;
 pub mod table;
 mod ty;
 
-pub use table::{render_table, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
+pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::settings::SettingValue;
@@ -191,14 +190,17 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         fns,
         skills: program_skills,
         rewards,
+        // Without errors every model trained (a failed training is E0506).
         models: c
             .models
+            .iter_mut()
+            .filter_map(|m| m.trained.take().map(ir::Model::Rbf))
+            .collect(),
+        automata: fsas
             .iter()
-            .map(|m| {
-                ir::Model::Rbf(rbf::RbfClassifier {
-                    inputs: m.inputs as usize,
-                    classes: m.classes as usize,
-                })
+            .map(|f| ir::Automaton {
+                fsa: f.fsa.clone(),
+                limit: f.limit,
             })
             .collect(),
         outcomes: c.outcomes.clone(),
@@ -568,7 +570,30 @@ impl<'f> Checker<'f> {
             row.reads = reads.iter().map(slot_row).collect();
             row.writes = writes.iter().map(slot_row).collect();
         }
-        SkillTable { skills: rows }
+        let models = self
+            .models
+            .iter()
+            .zip(self.model_items())
+            .map(|(m, r)| {
+                let t = m.trained.as_ref();
+                ModelRow {
+                    name: m.name.clone(),
+                    file: self.files[r.file].name.clone(),
+                    inputs: m.inputs as usize,
+                    classes: m.classes as usize,
+                    centers: t.map_or(0, |t| t.centres.len()),
+                    train_rows: t.map_or(0, |t| t.train_rows),
+                    validation_rows: t.map_or(0, |t| t.validation_rows),
+                    seed: m.seed.unwrap_or(1),
+                    train_accuracy: t.map(|t| t.train_accuracy),
+                    validation_accuracy: t.map(|t| t.validation_accuracy),
+                }
+            })
+            .collect();
+        SkillTable {
+            skills: rows,
+            models,
+        }
     }
 
     /// Automata that run each other in a cycle would never end (an automaton
@@ -630,14 +655,20 @@ impl<'f> Checker<'f> {
 
     /// Reads each model's data through the loader, so a missing or malformed
     /// file is reported at check time, where the model is declared.
-    fn check_model_data(&mut self, loader: &dyn Loader) {
-        let models: Vec<ItemRef> = self
+    /// Every `model` item, in `ModelId` order.
+    fn model_items(&self) -> Vec<ItemRef> {
+        let mut items: Vec<ItemRef> = self
             .all_items()
             .into_iter()
             .filter(|(_, i)| matches!(i, ast::Item::Model(_)))
             .map(|(r, _)| r)
             .collect();
-        for r in models {
+        items.sort_by_key(|r| self.model_ids[r]);
+        items
+    }
+
+    fn check_model_data(&mut self, loader: &dyn Loader) {
+        for r in self.model_items() {
             let sig = &self.models[self.model_ids[&r].0 as usize];
             let (Some((path, span)), inputs, classes) = (sig.data.clone(), sig.inputs, sig.classes)
             else {
@@ -653,7 +684,10 @@ impl<'f> Checker<'f> {
                 Ok(_) if inputs == 0 || classes == 0 => continue,
                 Ok((name, text)) => {
                     match crate::rbf::parse_csv(&text, inputs as usize, classes as usize) {
-                        Ok(_) => continue,
+                        Ok(data) => match self.train_model(r, &name, &data) {
+                            Ok(()) => continue,
+                            Err(d) => d,
+                        },
                         Err(e) => Diagnostic::new(
                             Code::BadModel,
                             format!(
@@ -669,6 +703,41 @@ impl<'f> Checker<'f> {
                 }
             };
             self.report(d);
+        }
+    }
+
+    /// Trains model `r` on its parsed data (defaults: every row not
+    /// validating trains, 40 centres at most, seed 1), keeping the result in its signature.
+    fn train_model(
+        &mut self,
+        r: ItemRef,
+        file: &str,
+        data: &crate::rbf::Dataset,
+    ) -> Result<(), Diagnostic> {
+        let sig = &self.models[self.model_ids[&r].0 as usize];
+        let rows = data.inputs.len();
+        let validate = sig.validate.map_or(0, |v| v as usize);
+        let train = sig
+            .train
+            .map_or(rows.saturating_sub(validate), |v| v as usize);
+        let config = crate::rbf::RbfConfig {
+            centers: sig.centers.map_or(train.min(40), |v| v as usize),
+            train,
+            validate,
+            seed: sig.seed.unwrap_or(1),
+        };
+        match crate::rbf::train(data, sig.classes as usize, config) {
+            Ok(model) => {
+                let id = self.model_ids[&r].0 as usize;
+                self.models[id].trained = Some(model);
+                Ok(())
+            }
+            Err(why) => Err(Diagnostic::new(
+                Code::BadModel,
+                format!("model `{}` cannot be trained on `{file}`: {why}", sig.name),
+            )
+            .at(sig.span, "this model")
+            .with_help("check `centers`, `train` and `validate` against the rows of the data")),
         }
     }
 

@@ -49,10 +49,20 @@ pub(crate) struct SlotSig {
 }
 
 pub(crate) struct ModelSig {
+    pub name: String,
     pub inputs: u32,
     pub classes: u32,
     /// The `data` file as written, and where.
     pub data: Option<(String, Span)>,
+    /// `centers`, `train`, `validate`, `seed` when given (defaults are applied when training).
+    pub centers: Option<u32>,
+    pub train: Option<u32>,
+    pub validate: Option<u32>,
+    pub seed: Option<u64>,
+    /// The whole `model` item, where training problems are reported.
+    pub span: Span,
+    /// Trained by `check_model_data` when the data reads and the sizes fit.
+    pub trained: Option<crate::rbf::RbfClassifier>,
 }
 
 pub(crate) struct WorldField {
@@ -898,9 +908,16 @@ impl<'f> Checker<'f> {
 
     fn model_sig(&mut self, m: &ast::ModelItem) -> ModelSig {
         let mut sig = ModelSig {
+            name: m.name.name.clone(),
             inputs: 0,
             classes: 0,
             data: None,
+            centers: None,
+            train: None,
+            validate: None,
+            seed: None,
+            span: m.span,
+            trained: None,
         };
         let ast::ExprKind::Call { callee, args } = &m.value.kind else {
             let d = Diagnostic::new(Code::BadModel, "a model is made by a model kind")
@@ -924,7 +941,9 @@ impl<'f> Checker<'f> {
             self.report(d);
             return sig;
         }
-        const KEYS: [&str; 6] = ["data", "inputs", "classes", "centers", "train", "validate"];
+        const KEYS: [&str; 7] = [
+            "data", "inputs", "classes", "centers", "train", "validate", "seed",
+        ];
         let mut seen: Vec<&str> = Vec::new();
         for a in args {
             let Some(name) = &a.name else {
@@ -956,6 +975,10 @@ impl<'f> Checker<'f> {
             seen.push(key);
             match (&a.value.kind, key) {
                 (ast::ExprKind::Str(path), "data") => sig.data = Some((path.clone(), a.value.span)),
+                // A seed may be 0; every other number counts something.
+                (ast::ExprKind::Num(n), "seed") if parse_int(n).is_some_and(|v| v >= 0) => {
+                    sig.seed = parse_int(n).map(|v| v as u64);
+                }
                 (ast::ExprKind::Num(n), k)
                     if k != "data" && parse_int(n).is_some_and(|v| v >= 1) =>
                 {
@@ -963,12 +986,17 @@ impl<'f> Checker<'f> {
                     match k {
                         "inputs" => sig.inputs = v,
                         "classes" => sig.classes = v,
+                        "centers" => sig.centers = Some(v),
+                        "train" => sig.train = Some(v),
+                        "validate" => sig.validate = Some(v),
                         _ => {}
                     }
                 }
                 _ => {
                     let want = if key == "data" {
                         "a file name in quotes"
+                    } else if key == "seed" {
+                        "a whole number of at least 0"
                     } else {
                         "a whole number of at least 1"
                     };

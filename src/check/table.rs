@@ -59,9 +59,28 @@ pub struct SkillRow {
     pub doc: Option<String>,
 }
 
+/// One trained model: its sizes and how well it classifies (`None` when it
+/// could not be trained, which is an error reported elsewhere).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelRow {
+    pub name: String,
+    /// The source file that declares it.
+    pub file: String,
+    pub inputs: usize,
+    pub classes: usize,
+    pub centers: usize,
+    pub train_rows: usize,
+    pub validation_rows: usize,
+    pub seed: u64,
+    pub train_accuracy: Option<f64>,
+    pub validation_accuracy: Option<f64>,
+}
+
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SkillTable {
     pub skills: Vec<SkillRow>,
+    /// Every model of the program, in `ModelId` order.
+    pub models: Vec<ModelRow>,
 }
 
 impl SkillTable {
@@ -132,6 +151,61 @@ pub fn render_table(table: &SkillTable) -> String {
         }
     }
     let mut out = String::new();
+    push_aligned(&mut out, &rows, &widths, table);
+    if !table.models.is_empty() {
+        out.push('\n');
+        out.push_str(&render_models(&table.models));
+    }
+    out
+}
+
+fn percent(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".into(), |a| format!("{:.1}%", a * 100.0))
+}
+
+/// The models as aligned text, after the skills.
+fn render_models(models: &[ModelRow]) -> String {
+    let header = [
+        "model", "inputs", "classes", "centres", "train", "validate", "accuracy",
+    ]
+    .map(String::from);
+    let mut rows: Vec<[String; 7]> = vec![header];
+    for m in models {
+        rows.push([
+            m.name.clone(),
+            m.inputs.to_string(),
+            m.classes.to_string(),
+            m.centers.to_string(),
+            format!("{} rows", m.train_rows),
+            format!("{} rows", m.validation_rows),
+            format!(
+                "{} train, {} validation",
+                percent(m.train_accuracy),
+                percent(m.validation_accuracy)
+            ),
+        ]);
+    }
+    let mut widths = [0usize; 7];
+    for r in &rows {
+        for (w, c) in widths.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for r in &rows {
+        let line: Vec<String> = r
+            .iter()
+            .zip(widths)
+            .map(|(c, w)| format!("{c:<w$}"))
+            .collect();
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+fn push_aligned(out: &mut String, rows: &[[String; 7]], widths: &[usize; 7], table: &SkillTable) {
+    let widths = *widths;
     for (i, r) in rows.iter().enumerate() {
         let line: Vec<String> = r
             .iter()
@@ -149,5 +223,4 @@ pub fn render_table(table: &SkillTable) -> String {
             }
         }
     }
-    out
 }

@@ -18,8 +18,8 @@
 use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
 use super::rng::{self, Rng};
 use crate::check::ir::{
-    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, OutcomeId, Program, Reward, Skill,
-    SkillImpl, SlotId, Stmt, UnOp,
+    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, Model, ModelId, OutcomeId, Program, Reward,
+    Skill, SkillImpl, SlotId, Stmt, UnOp,
 };
 use crate::diag::{Code, Diagnostic};
 use crate::source::Span;
@@ -652,11 +652,7 @@ impl<'a> Interp<'a> {
             ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
                 self.builtin(*func, args, e.span)
             }
-            ExprKind::Classify { .. } => fault(
-                Code::NotRunnable,
-                e.span,
-                "`classify` on models does not run yet",
-            ),
+            ExprKind::Classify { model, input } => self.classify(*model, input, e.span),
             ExprKind::Outcome(id) => Ok(id.0 as f64),
             ExprKind::Ending => Ok(self.ending),
             ExprKind::Transitions => Ok(self.transitions),
@@ -824,6 +820,29 @@ impl<'a> Interp<'a> {
             }
             Err(f) => Err(f),
         }
+    }
+
+    /// `model.classify(input)`: the class index; the input must be finite and as wide as the model's.
+    fn classify(&mut self, model: ModelId, input: &Expr, span: Span) -> R<f64> {
+        let Some(Model::Rbf(m)) = self.program.models.get(model.0 as usize) else {
+            return malformed(span, "unknown model");
+        };
+        let start = self.s.stack.len();
+        self.eval(input)?;
+        let x = self.s.stack.get(start..).unwrap_or(&[]);
+        if x.len() != m.n_inputs {
+            return malformed(span, "classify input of the wrong width");
+        }
+        if let Some(v) = x.iter().find(|v| !v.is_finite()) {
+            return fault(
+                Code::NonFiniteValue,
+                span,
+                format!("a `classify` input is {v}, not a finite number"),
+            );
+        }
+        let class = m.classify(x);
+        self.s.stack.truncate(start);
+        Ok(class as f64)
     }
 
     fn settle(&mut self, param: u32, input: &Expr, steps: &Expr, span: Span) -> R<()> {

@@ -184,6 +184,7 @@ fn program(world: World, skills: Vec<Skill>) -> Program {
         skills,
         rewards: vec![],
         models: vec![],
+        automata: vec![],
         outcomes: outcomes(),
     }
 }
@@ -940,6 +941,7 @@ fn explore_program() -> Program {
             span: Span::DETACHED,
         }],
         models: vec![],
+        automata: vec![],
         outcomes: ["success", "failure", "timeout", "fault"]
             .iter()
             .map(|s| s.to_string())
