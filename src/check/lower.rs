@@ -797,7 +797,11 @@ impl<'f> Checker<'f> {
             )
             .at(span, format!("`{name}` is a field of `{this}`"))
             .with_help("use one world for every skill and reward of a program");
-            self.report(d);
+            // A skill's mismatch gets a label where it is reused (`check::reuse`).
+            match b.mode {
+                Mode::Skill(r) => self.world_mismatches.push((r, d)),
+                _ => self.report(d),
+            }
         }
         found
     }

@@ -10,6 +10,7 @@ pub mod ir;
 mod lower;
 mod modules;
 mod resolve;
+mod reuse;
 mod settings;
 pub mod suggest;
 pub mod table;
@@ -171,6 +172,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     }
     c.check_nesting(&list);
     let evolve = c.check_evolves(&index);
+    c.report_world_mismatches(&list);
+    c.check_slot_types(&list, &evolve, &slot_sets);
     c.warn_unused_imports();
 
     let mut diagnostics = std::mem::take(&mut c.diags);

@@ -132,6 +132,8 @@ pub(crate) struct Checker<'f> {
     pub outcome_ids: HashMap<String, OutcomeId>,
     /// The world the program runs on (`None`: no world anywhere).
     pub program_world: Option<ItemRef>,
+    /// E0315 found in skill bodies, reported by `check::reuse` with the place of reuse.
+    pub world_mismatches: Vec<(ItemRef, Diagnostic)>,
 }
 
 pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
@@ -202,6 +204,7 @@ impl<'f> Checker<'f> {
             outcomes: Vec::new(),
             outcome_ids: HashMap::new(),
             program_world: None,
+            world_mismatches: Vec::new(),
         }
     }
 

@@ -101,6 +101,7 @@ codes! {
     ReturnOutsideBody = "E0314", Error, "`return` where there is nothing to return from";
     WorldMismatch = "E0315", Error, "a skill or reward acting on another world than the program's";
     NotASlot = "E0316", Error, "`reads` or `writes` naming something that is not a slot";
+    SlotTypeMismatch = "E0317", Error, "a reused automaton and the skills beside it using slots of one name but different types";
 
     // ---- E04xx: automata (owned by src/check) ----
     MissingTransition = "E0401", Error, "a wired outcome of a state with no transition";

@@ -11,8 +11,17 @@
 //! Everything that depends only on the automaton (gene → parameter values,
 //! network matrices, outcome dispatch) is computed once in [`PreparedFsa`];
 //! a trial then only touches the caller's [`Scratch`].
+//!
+//! A state whose skill is an automaton (`SkillImpl::Automaton(i)`) runs
+//! `Program::automata[i]`, prepared once into a shared library: from its own
+//! start state on every entry, on the same world and slots, until it reaches
+//! one of its exits, which is the state's outcome. Only skills with bodies
+//! count as transitions, at any depth, against the trial's one counter; a
+//! nested automaton's own `limit` also bounds the executions within one
+//! entry. Running out of either ends the whole trial with `timeout`, and a
+//! fault at any depth ends it with `fault` (see `docs/reuse.md`).
 
-use crate::check::ir::{OutcomeId, ParamKind, Program};
+use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl};
 use crate::diag::Code;
 use crate::fsa::model::{Fsa, Target};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
@@ -22,6 +31,7 @@ use crate::sim::interp::{Fault, Interp, Scratch, StateParams};
 use crate::sim::rng::Rng;
 use crate::source::Span;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// How a trial is run, independent of the automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,6 +118,25 @@ struct PreparedState {
     /// (outcome id, where it leads) for every wired and exit outcome; a
     /// linear scan over one to three entries beats any map.
     dispatch: Vec<(u32, Step)>,
+    /// When the skill is an automaton: its index in the library.
+    automaton: Option<u32>,
+}
+
+/// How a run of states (the trial's automaton or a nested one) ended.
+enum End {
+    /// Index into the running automaton's `exits`.
+    Exit(u32),
+    Timeout,
+    Fault(Option<Fault>),
+}
+
+/// What one trial's runs at every depth share: the transition counter and the trace.
+struct Run<'t> {
+    transitions: u32,
+    limit: u32,
+    trace: Option<&'t mut Trace>,
+    /// The world before the step being traced.
+    before: Vec<f64>,
 }
 
 /// An automaton bound to a program: ready to run trials.
@@ -128,13 +157,54 @@ pub struct PreparedFsa {
     broken: Vec<Fault>,
     /// Set when the automaton does not fit the program: every trial faults.
     invalid: Option<Fault>,
+    /// Skill executions allowed within one entry (a nested automaton's
+    /// `limit`; `u32::MAX` for the trial's automaton, bound by `options.limit`).
+    entry_limit: u32,
+    /// Every automaton of the program, prepared once (`SkillImpl::Automaton(i)`
+    /// is `library[i]`); nested entries of the library itself have none of their own.
+    library: Arc<[PreparedFsa]>,
 }
 
 impl PreparedFsa {
     /// Binds `fsa` to `program`: `SkillId(k)` is `program.skills[k]` and the
     /// endings are `fsa.exits`.
     pub fn new(program: &Program, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
-        PreparedFsa::build(program, fsa, None, &fsa.exits, options)
+        let library = PreparedFsa::library(program);
+        PreparedFsa::build(program, fsa, None, &fsa.exits, options, library)
+    }
+
+    /// Prepares every automaton of `program` that can be used as a skill,
+    /// once; pass the result to [`PreparedFsa::with_library`] to share it.
+    pub fn library(program: &Program) -> Arc<[PreparedFsa]> {
+        let empty: Arc<[PreparedFsa]> = Arc::from(Vec::new());
+        program
+            .automata
+            .iter()
+            .map(|a| {
+                let options = RunOptions {
+                    limit: u32::MAX,
+                    reward: None,
+                };
+                let mut p =
+                    PreparedFsa::build(program, &a.fsa, None, &a.fsa.exits, options, empty.clone());
+                p.entry_limit = a.limit.unwrap_or(u32::MAX);
+                p
+            })
+            .collect::<Vec<_>>()
+            .into()
+    }
+
+    /// As [`PreparedFsa::with_skill_map`], with the nested automata already
+    /// prepared (the search prepares them once, not once per genome).
+    pub fn with_library(
+        program: &Program,
+        fsa: &Fsa,
+        skill_map: &[usize],
+        exits: &[String],
+        options: RunOptions,
+        library: Arc<[PreparedFsa]>,
+    ) -> PreparedFsa {
+        PreparedFsa::build(program, fsa, Some(skill_map), exits, options, library)
     }
 
     /// Binds `fsa` to `program` through a skill subset: `SkillId(k)` is
@@ -148,7 +218,8 @@ impl PreparedFsa {
         exits: &[String],
         options: RunOptions,
     ) -> PreparedFsa {
-        PreparedFsa::build(program, fsa, Some(skill_map), exits, options)
+        let library = PreparedFsa::library(program);
+        PreparedFsa::build(program, fsa, Some(skill_map), exits, options, library)
     }
 
     fn build(
@@ -157,6 +228,7 @@ impl PreparedFsa {
         skill_map: Option<&[usize]>,
         exits: &[String],
         options: RunOptions,
+        library: Arc<[PreparedFsa]>,
     ) -> PreparedFsa {
         let outcome_id = |name: &str| {
             program
@@ -177,6 +249,8 @@ impl PreparedFsa {
             fault_id: outcome_id("fault"),
             broken: Vec::new(),
             invalid: None,
+            entry_limit: u32::MAX,
+            library,
         };
         if let Err(message) = p.bind_states(program, fsa, skill_map) {
             p.invalid = Some(Fault::new(Code::AutomatonMismatch, Span::DETACHED, message));
@@ -301,11 +375,22 @@ impl PreparedFsa {
                 let step = self.exit_step(exit, &fsa.name);
                 dispatch.push((o.0, step));
             }
+            let automaton = match skill.body {
+                SkillImpl::Automaton(i) if (i as usize) < program.automata.len() => Some(i),
+                SkillImpl::Automaton(i) => {
+                    return Err(format!(
+                        "state `{name}`: skill `{}` is automaton {i}, which does not exist",
+                        skill.name
+                    ))
+                }
+                SkillImpl::Body(_) => None,
+            };
             self.states.push(PreparedState {
                 skill: index,
                 values,
                 nets,
                 dispatch,
+                automaton,
             });
             self.names.push(name);
         }
@@ -381,72 +466,21 @@ impl PreparedFsa {
                 })
                 .collect();
         }
-        let mut before = Vec::new();
-        let mut cur = self.start;
-        let mut transitions = 0u32;
-        let (ending, fault) = loop {
-            if transitions >= self.options.limit {
-                break (Ending::Timeout, None);
-            }
-            let Some(st) = self.states.get(cur) else {
-                break (Ending::Fault, Some(internal("state index out of range")));
-            };
-            let Some(skill) = program.skills.get(st.skill) else {
-                break (Ending::Fault, Some(internal("skill index out of range")));
-            };
-            if trace.is_some() {
-                before.clear();
-                before.extend_from_slice(&scratch.world);
-            }
-            let params = StateParams {
-                values: &st.values,
-                nets: &st.nets,
-            };
-            let r = Interp::new(program, scratch, rng)
-                .with_params(params)
-                .run_skill(skill);
-            transitions += 1;
-            let (next, outcome) = match r {
-                Err(f) => (Err((Ending::Fault, Some(f))), None),
-                Ok(o) => {
-                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
-                        Some((_, Step::Goto(i))) => Ok(*i as usize),
-                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
-                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
-                        None => Err((
-                            Ending::Fault,
-                            Some(Fault::new(
-                                Code::MalformedIr,
-                                skill.span,
-                                format!(
-                                    "internal error: skill `{}` returned `{}`, which it does not declare",
-                                    skill.name,
-                                    self.outcome_name(program, Some(o))
-                                ),
-                            )),
-                        )),
-                    };
-                    (next, Some(o))
-                }
-            };
-            if let Some(t) = trace.as_deref_mut() {
-                // The outcome's name is built only when tracing.
-                let outcome = self.outcome_name(program, outcome);
-                t.steps.push(self.trace_step(
-                    program,
-                    scratch,
-                    &before,
-                    cur,
-                    transitions,
-                    &skill.name,
-                    outcome,
-                ));
-            }
-            match next {
-                Ok(i) => cur = i,
-                Err(end) => break end,
-            }
+        let mut run = Run {
+            transitions: 0,
+            limit: self.options.limit,
+            trace,
+            before: Vec::new(),
         };
+        let (ending, fault) =
+            match self.run_states(program, &self.library, rng, scratch, &mut run, "", 0) {
+                End::Exit(i) => (Ending::Exit(i), None),
+                End::Timeout => (Ending::Timeout, None),
+                End::Fault(f) => (Ending::Fault, f),
+            };
+        let Run {
+            transitions, trace, ..
+        } = run;
         let ending_id = match ending {
             Ending::Exit(i) => self
                 .exit_ids
@@ -482,6 +516,122 @@ impl PreparedFsa {
             },
         };
         self.finish(ending, transitions, reward, fault, trace)
+    }
+
+    /// Runs this automaton from its start state until it ends; nested
+    /// automata run through `lib` at `depth + 1`. `prefix` names the states
+    /// of the enclosing automata in the trace (`Explorer_3/`).
+    #[allow(clippy::too_many_arguments)]
+    fn run_states(
+        &self,
+        program: &Program,
+        lib: &[PreparedFsa],
+        rng: &mut Rng,
+        scratch: &mut Scratch,
+        run: &mut Run<'_>,
+        prefix: &str,
+        depth: usize,
+    ) -> End {
+        let entered = run.transitions;
+        let mut cur = self.start;
+        loop {
+            if run.transitions >= run.limit || run.transitions - entered >= self.entry_limit {
+                return End::Timeout;
+            }
+            let Some(st) = self.states.get(cur) else {
+                return End::Fault(Some(internal("state index out of range")));
+            };
+            let Some(skill) = program.skills.get(st.skill) else {
+                return End::Fault(Some(internal("skill index out of range")));
+            };
+            let outcome = match st.automaton {
+                Some(i) => {
+                    // Acyclic nesting is never deeper than the number of automata.
+                    let Some(inner) = lib.get(i as usize).filter(|_| depth < lib.len()) else {
+                        return End::Fault(Some(internal("automata nest in a cycle")));
+                    };
+                    if let Some(f) = &inner.invalid {
+                        return End::Fault(Some(f.clone()));
+                    }
+                    let inner_prefix = if run.trace.is_some() {
+                        format!(
+                            "{prefix}{}/",
+                            self.names.get(cur).map_or("?", |s| s.as_str())
+                        )
+                    } else {
+                        String::new()
+                    };
+                    match inner.run_states(
+                        program,
+                        lib,
+                        rng,
+                        scratch,
+                        run,
+                        &inner_prefix,
+                        depth + 1,
+                    ) {
+                        End::Exit(k) => match inner.exit_ids.get(k as usize) {
+                            Some(o) => *o,
+                            None => return End::Fault(Some(internal("exit index out of range"))),
+                        },
+                        other => return other,
+                    }
+                }
+                None => {
+                    if run.trace.is_some() {
+                        run.before.clear();
+                        run.before.extend_from_slice(&scratch.world);
+                    }
+                    let params = StateParams {
+                        values: &st.values,
+                        nets: &st.nets,
+                    };
+                    let r = Interp::new(program, scratch, rng)
+                        .with_params(params)
+                        .run_skill(skill);
+                    run.transitions += 1;
+                    if let Some(t) = run.trace.as_deref_mut() {
+                        // The outcome's name is built only when tracing.
+                        let outcome = self.outcome_name(program, r.as_ref().ok().copied());
+                        let mut step = self.trace_step(
+                            program,
+                            scratch,
+                            &run.before,
+                            cur,
+                            run.transitions,
+                            &skill.name,
+                            outcome,
+                        );
+                        if !prefix.is_empty() {
+                            step.state_name = format!("{prefix}{}", step.state_name);
+                        }
+                        t.steps.push(step);
+                    }
+                    match r {
+                        Ok(o) => o,
+                        Err(f) => return End::Fault(Some(f)),
+                    }
+                }
+            };
+            match st.dispatch.iter().find(|(id, _)| *id == outcome.0) {
+                Some((_, Step::Goto(i))) => cur = *i as usize,
+                Some((_, Step::Exit(i))) => return End::Exit(*i),
+                Some((_, Step::Broken(k))) => {
+                    return End::Fault(self.broken.get(*k as usize).cloned())
+                }
+                None => {
+                    return End::Fault(Some(Fault::new(
+                        Code::MalformedIr,
+                        skill.span,
+                        format!(
+                            "internal error: skill `{}` returned `{}`, which it does not declare",
+                            skill.name,
+                            self.outcome_name(program, Some(outcome))
+                        ),
+                    )))
+                }
+            }
+        }
     }
 
     fn outcome_name(&self, program: &Program, o: Option<OutcomeId>) -> String {

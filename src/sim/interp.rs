@@ -289,7 +289,7 @@ impl<'a> Interp<'a> {
                     Code::NotRunnable,
                     skill.span,
                     format!(
-                        "skill `{}` is an automaton; nested automata do not run yet",
+                        "skill `{}` is an automaton; it runs only as a state of another automaton",
                         skill.name
                     ),
                 ))

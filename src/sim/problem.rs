@@ -32,6 +32,8 @@ pub struct Simulation {
     sigs: Vec<SkillSig>,
     exits: Vec<String>,
     options: RunOptions,
+    /// The program's automata used as skills, prepared once for every genome.
+    library: std::sync::Arc<[PreparedFsa]>,
 }
 
 impl Simulation {
@@ -92,7 +94,9 @@ impl Simulation {
         }
         let mut program = program;
         super::inline::inline_calls(&mut program);
+        let library = PreparedFsa::library(&program);
         Ok(Simulation {
+            library,
             program,
             skills,
             sigs,
@@ -165,7 +169,14 @@ impl Problem for Simulation {
     }
 
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
-        PreparedFsa::with_skill_map(&self.program, fsa, &self.skills, &self.exits, self.options)
+        PreparedFsa::with_library(
+            &self.program,
+            fsa,
+            &self.skills,
+            &self.exits,
+            self.options,
+            self.library.clone(),
+        )
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
