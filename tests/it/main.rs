@@ -7,5 +7,6 @@ mod check;
 mod cli;
 mod evolve;
 mod fmt;
+mod reuse;
 mod sim;
 mod syntax;

@@ -1,0 +1,326 @@
+//! Automata reused as skills and trained models, end to end from `.fsa` files.
+//!
+//! The programs live in `tests/data/reuse/`: `nest/` is a hand-computable
+//! world (skill `A` adds 1 to `a` and writes it to slot `last`, `B` adds 1
+//! to `b`; automaton `Two` runs A then B and exits `success`), so counts,
+//! restarts and shared slots can be checked exactly. Rendered diagnostics and
+//! tables are snapshots in `tests/data/reuse/snapshots/`.
+
+use fsac::check::{check, render_table, Checked};
+use fsac::diag::render::{render_all, RenderOptions};
+use fsac::evolve::{Problem, Search, Settings};
+use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+use fsac::fsa::exec::{run_trial, RunOptions, Trace, TrialResult};
+use fsac::sim::api::Ending;
+use fsac::sim::Simulation;
+use fsac::source::Loader;
+use std::path::{Component, Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+struct DirLoader(PathBuf);
+
+fn normalise(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    parts.join("/")
+}
+
+impl Loader for DirLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        std::fs::read_to_string(self.0.join(&name))
+            .map(|text| (name.clone(), text))
+            .map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reuse")
+}
+
+/// Checks `dir/name` with imports read from `dir`.
+fn check_in(dir: &str, name: &str) -> Checked {
+    let dir = root().join(dir);
+    let text = std::fs::read_to_string(dir.join(name)).expect("test input is readable");
+    check(name, &text, &DirLoader(dir))
+}
+
+fn rendered(checked: &Checked) -> String {
+    render_all(
+        &checked.diagnostics,
+        &checked.sources,
+        RenderOptions {
+            color: false,
+            width: 100,
+        },
+    )
+}
+
+fn codes(checked: &Checked) -> Vec<&'static str> {
+    checked.diagnostics.iter().map(|d| d.code.as_str()).collect()
+}
+
+fn snapshot(name: &str, value: &str) {
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path(root().join("snapshots"));
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!(name, value));
+}
+
+/// Runs the automaton named `fsa` of a checked program once, traced, with its own reward.
+fn run(checked: &Checked, fsa: &str, limit: u32) -> (TrialResult, Trace) {
+    assert!(!checked.has_errors(), "{}", rendered(checked));
+    let program = checked.program.as_ref().expect("lowers");
+    let item = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == fsa)
+        .expect("automaton exists");
+    let options = RunOptions {
+        limit,
+        reward: item.reward,
+    };
+    let mut rng = fsac::rng::stream(1, &[0]);
+    let mut trace = Trace::default();
+    let r = run_trial(program, &item.fsa, options, &mut rng, Some(&mut trace));
+    (r, trace)
+}
+
+fn names(trace: &Trace) -> Vec<&str> {
+    trace.steps.iter().map(|s| s.state_name.as_str()).collect()
+}
+
+#[test]
+fn nested_automaton_shares_counter_world_and_slots_and_restarts() {
+    let checked = check_in("nest", "main.fsa");
+    let (r, trace) = run(&checked, "Outer", 10);
+    assert_eq!(r.fault, None);
+    assert_eq!(r.outcome.ending, Ending::Exit(0), "{trace:#?}");
+    // A, B, A, B, Read: every body counts once, entering `Two` does not.
+    assert_eq!(r.outcome.transitions, 5);
+    assert_eq!(
+        names(&trace),
+        ["Two_1/A_1", "Two_1/B_1", "Two_2/A_1", "Two_2/B_1", "Read_1"]
+    );
+    // Restarted at `A_1` on the second entry: a = 2 and b = 2 (else a = 1, b = 2).
+    assert_eq!(r.outcome.reward, 22.0);
+    // The slot `Two` wrote is the one `Read` read (`high` needs last >= 2).
+    assert_eq!(trace.steps[4].outcome, "high");
+    assert_eq!(trace.steps[4].slots[0].value, Some(vec![2.0]));
+}
+
+#[test]
+fn the_shared_counter_ends_the_trial_inside_the_nested_automaton() {
+    let checked = check_in("nest", "main.fsa");
+    // Limit 4: both entries of `Two` run, then `Read` would be the fifth.
+    let (r, _) = run(&checked, "Outer", 4);
+    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 4));
+    // Limit 3: the second entry runs A and then times out before B.
+    let (r, trace) = run(&checked, "Outer", 3);
+    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 3));
+    assert_eq!(names(&trace), ["Two_1/A_1", "Two_1/B_1", "Two_2/A_1"]);
+    assert_eq!(r.outcome.reward, 21.0);
+}
+
+#[test]
+fn a_nested_limit_bounds_one_entry() {
+    let mut checked = check_in("nest", "main.fsa");
+    let program = checked.program.as_mut().expect("lowers");
+    let two = program
+        .automata
+        .iter_mut()
+        .find(|a| a.fsa.name == "Two")
+        .expect("Two is in the program");
+    two.limit = Some(1);
+    let (r, trace) = run(&checked, "Outer", 10);
+    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 1));
+    assert_eq!(names(&trace), ["Two_1/A_1"]);
+    // Two executions per entry are exactly enough.
+    let program = checked.program.as_mut().expect("lowers");
+    program.automata.iter_mut().for_each(|a| a.limit = Some(2));
+    let (r, _) = run(&checked, "Outer", 10);
+    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Exit(0), 5));
+}
+
+#[test]
+fn nesting_three_deep() {
+    let checked = check_in("nest", "deep.fsa");
+    let (r, trace) = run(&checked, "Top", 100);
+    assert_eq!(r.fault, None);
+    assert_eq!(r.outcome.ending, Ending::Exit(0));
+    // Mid = Two (A, B) then B; Top = Mid twice.
+    assert_eq!(
+        names(&trace),
+        [
+            "Mid_1/Two_1/A_1",
+            "Mid_1/Two_1/B_1",
+            "Mid_1/B_1",
+            "Mid_2/Two_1/A_1",
+            "Mid_2/Two_1/B_1",
+            "Mid_2/B_1"
+        ]
+    );
+    assert_eq!(r.outcome.transitions, 6);
+    assert_eq!(r.outcome.reward, 24.0);
+    let program = checked.program.as_ref().expect("lowers");
+    assert_eq!(program.automata.len(), 3);
+}
+
+#[test]
+fn the_search_sees_a_nested_automaton_as_a_skill_without_genes() {
+    let checked = check_in("nest", "main.fsa");
+    let program = checked.program.clone().expect("lowers");
+    let item = &checked.evolve[0];
+    let problem = Simulation::from_evolve(program, item).expect("simulation");
+    let two = &problem.skills()[0];
+    assert_eq!(
+        (two.name.as_str(), two.wired.as_slice(), two.n_genes),
+        ("Two", ["success".to_string()].as_slice(), 0)
+    );
+    assert!(two.exits.is_empty());
+    let row = checked.table.find("Two").expect("row").1;
+    assert_eq!(row.origin.as_str(), "automaton");
+    assert_eq!(row.genes, 0);
+    assert_eq!(row.wired, ["success"]);
+    assert_eq!(row.writes.len(), 1);
+}
+
+#[test]
+fn evolve_with_an_automaton_among_the_skills() {
+    let checked = check_in("nest", "main.fsa");
+    let program = checked.program.clone().expect("lowers");
+    let item = &checked.evolve[0];
+    let problem = Simulation::from_evolve(program, item).expect("simulation");
+    let mut settings = Settings::default();
+    settings.population = 8;
+    settings.generations = 2;
+    settings.trials = 2;
+    settings.initial_states = 4;
+    settings.final_candidates = 1;
+    settings.final_trials = 4;
+    settings.max_transitions = 10;
+    settings.seed = 3;
+    let mut search = Search::new(&problem, settings).expect("search");
+    search.run(&AtomicBool::new(false), |_| {});
+    let result = search.finish().expect("a result");
+    // The best can reach at most a = b = 2 within 10 transitions ... and does reach something.
+    assert!(result.fitness > 0.0, "fitness {}", result.fitness);
+    let fsa = result.best.to_fsa("Evolved", problem.exits());
+    let shapes: Vec<SkillShape> = problem
+        .skills()
+        .iter()
+        .map(|s| SkillShape {
+            name: s.name.clone(),
+            params: Vec::new(),
+            wired: s.wired.clone(),
+            exits: s.exits.clone(),
+        })
+        .collect();
+    let options = EmitOptions {
+        uses: vec![
+            UseLine {
+                module: vec!["two".into()],
+                names: vec!["Two".into()],
+            },
+            UseLine {
+                module: vec!["main".into()],
+                names: vec!["Read".into(), "Finish".into(), "tally".into()],
+            },
+        ],
+        limit: Some(10),
+        reward: Some("tally".into()),
+    };
+    let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
+    let rechecked = check("evolved.fsa", &text, &DirLoader(root().join("nest")));
+    assert!(!rechecked.has_errors(), "{text}\n{}", rendered(&rechecked));
+    // And it runs with the same result as in the search's terms.
+    let (r, _) = run(&rechecked, "Evolved", 10);
+    assert_ne!(r.outcome.ending, Ending::Fault, "{:?}", r.fault);
+}
+
+#[test]
+fn two_file_cycle_of_automata() {
+    let checked = check_in("cycle", "main.fsa");
+    let codes = codes(&checked);
+    // The files also use each other, which is E0104 by itself.
+    assert!(codes.contains(&"E0413"), "{codes:?}");
+    snapshot("cycle", &rendered(&checked));
+}
+
+#[test]
+fn world_mismatch_through_a_reused_automaton() {
+    let checked = check_in("world", "main.fsa");
+    assert_eq!(codes(&checked), ["E0315"]);
+    let d = &checked.diagnostics[0];
+    let files: std::collections::HashSet<_> = d.labels.iter().map(|l| l.span.source).collect();
+    assert_eq!(files.len(), 2, "labels in both files: {files:?}");
+    snapshot("world_mismatch", &rendered(&checked));
+}
+
+#[test]
+fn slot_type_mismatch_with_a_reused_automaton() {
+    let checked = check_in("slots", "main.fsa");
+    assert_eq!(codes(&checked), ["E0317"]);
+    let d = &checked.diagnostics[0];
+    let files: std::collections::HashSet<_> = d.labels.iter().map(|l| l.span.source).collect();
+    assert_eq!(files.len(), 2, "labels in both files: {files:?}");
+    snapshot("slot_mismatch", &rendered(&checked));
+}
+
+#[test]
+fn model_trains_at_check_time_and_classify_agrees() {
+    let started = std::time::Instant::now();
+    let checked = check_in("nest", "model.fsa");
+    assert!(
+        started.elapsed().as_secs_f64() < 5.0,
+        "training took {:?}",
+        started.elapsed()
+    );
+    let program = checked.program.as_ref().expect("lowers");
+    let fsac::check::ir::Model::Rbf(model) = &program.models[0];
+    assert_eq!((model.n_inputs, model.n_classes, model.centres.len()), (5, 3, 40));
+    assert!(model.validation_accuracy > 0.6, "{}", model.validation_accuracy);
+    // Deterministic for the seed.
+    let again = check_in("nest", "model.fsa");
+    let fsac::check::ir::Model::Rbf(other) = &again.program.as_ref().expect("lowers").models[0];
+    assert_eq!(model.centres, other.centres);
+    assert_eq!(model.train_accuracy, other.train_accuracy);
+    for seed in 0..20u64 {
+        let item = &checked.fsas.iter().find(|f| f.fsa.name == "Probing").expect("fsa");
+        let mut rng = fsac::rng::stream(seed, &[0]);
+        let mut trace = Trace::default();
+        let options = RunOptions {
+            limit: 10,
+            reward: None,
+        };
+        let r = run_trial(program, &item.fsa, options, &mut rng, Some(&mut trace));
+        assert_eq!(r.outcome.ending, Ending::Exit(0), "{:?}", r.fault);
+        let p = &trace.world.iter().find(|f| f.name == "p").expect("p").value;
+        let class = trace.steps[0]
+            .changed
+            .iter()
+            .find(|c| c.name == "class")
+            .expect("class written")
+            .after[0];
+        assert_eq!(class, model.classify(p) as f64);
+    }
+}
+
+#[test]
+fn table_with_a_nested_automaton_and_a_model() {
+    let checked = check_in("nest", "model.fsa");
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let m = &checked.table.models[0];
+    assert_eq!((m.train_rows, m.validation_rows, m.centers), (500, 372, 40));
+    let json = serde_json::to_string_pretty(&checked.table.models).expect("json");
+    snapshot("table", &format!("{}\n{json}", render_table(&checked.table)));
+}
