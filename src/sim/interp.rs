@@ -82,10 +82,22 @@ pub(crate) enum Unwind {
 
 type R<T> = Result<T, Unwind>;
 
+#[cold]
+fn division_by_zero<T>(op: BinOp, span: Span) -> R<T> {
+    let what = if op == BinOp::Rem {
+        "remainder by zero"
+    } else {
+        "integer division by zero"
+    };
+    fault(Code::DivisionByZero, span, what)
+}
+
+#[cold]
 fn fault<T>(code: Code, span: Span, message: impl Into<String>) -> R<T> {
     Err(Unwind::Fault(Box::new(Fault::new(code, span, message))))
 }
 
+#[cold]
 fn malformed<T>(span: Span, what: &str) -> R<T> {
     fault(
         Code::MalformedIr,
@@ -627,18 +639,17 @@ impl<'a> Interp<'a> {
 
     /// The value of a width-1 expression, without touching the stack when possible.
     fn scalar(&mut self, e: &Expr) -> R<f64> {
+        // The hot kinds only, so this stays a small function (few saved
+        // registers per node); everything else is in `scalar_slow`.
         match &e.kind {
-            ExprKind::Const(v) => match v.first() {
-                Some(&v) => Ok(v),
-                None => malformed(e.span, "empty constant used as a number"),
-            },
+            ExprKind::Const(v) if v.len() == 1 => Ok(v[0]),
             ExprKind::Load { base, offset } => self.load1(*base, *offset as usize, e.span),
-            ExprKind::Extract { expr, offset } if matches!(expr.kind, ExprKind::Load { .. }) => {
-                let ExprKind::Load { base, offset: o } = &expr.kind else {
-                    return malformed(e.span, "extract");
-                };
-                self.load1(*base, (*o + *offset) as usize, e.span)
-            }
+            ExprKind::Extract { expr, offset } => match &expr.kind {
+                ExprKind::Load { base, offset: o } => {
+                    self.load1(*base, (*o + *offset) as usize, e.span)
+                }
+                _ => self.scalar_slow(e),
+            },
             ExprKind::Unary { op, expr } => {
                 let x = self.scalar(expr)?;
                 Ok(match op {
@@ -647,8 +658,48 @@ impl<'a> Interp<'a> {
                 })
             }
             ExprKind::Binary { op, lhs, rhs } if !is_wide_eq(*op, lhs) => {
-                self.binary(*op, lhs, rhs, e.span)
+                // Short-circuit operators evaluate the right side only when needed.
+                match op {
+                    BinOp::And => {
+                        return Ok(bool_f(self.scalar(lhs)? != 0.0 && self.scalar(rhs)? != 0.0))
+                    }
+                    BinOp::Or => {
+                        return Ok(bool_f(self.scalar(lhs)? != 0.0 || self.scalar(rhs)? != 0.0))
+                    }
+                    _ => {}
+                }
+                let a = self.scalar(lhs)?;
+                let b = self.scalar(rhs)?;
+                Ok(match op {
+                    BinOp::Add => a + b,
+                    BinOp::Sub => a - b,
+                    BinOp::Mul => a * b,
+                    BinOp::Div => a / b,
+                    BinOp::IntDiv if b != 0.0 => int_div(a, b),
+                    BinOp::Rem if b != 0.0 => a % b,
+                    BinOp::IntDiv | BinOp::Rem => return division_by_zero(*op, e.span),
+                    BinOp::Lt => bool_f(a < b),
+                    BinOp::Le => bool_f(a <= b),
+                    BinOp::Gt => bool_f(a > b),
+                    BinOp::Ge => bool_f(a >= b),
+                    BinOp::Eq => bool_f(a == b),
+                    BinOp::Ne => bool_f(a != b),
+                    // Returned above.
+                    BinOp::And | BinOp::Or => 0.0,
+                })
             }
+            ExprKind::Outcome(id) => Ok(id.0 as f64),
+            _ => self.scalar_slow(e),
+        }
+    }
+
+    #[inline(never)]
+    fn scalar_slow(&mut self, e: &Expr) -> R<f64> {
+        match &e.kind {
+            ExprKind::Const(v) => match v.first() {
+                Some(&v) => Ok(v),
+                None => malformed(e.span, "empty constant used as a number"),
+            },
             ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
                 self.builtin(*func, args, e.span)
             }
@@ -657,7 +708,6 @@ impl<'a> Interp<'a> {
                 e.span,
                 "`classify` on models does not run yet",
             ),
-            ExprKind::Outcome(id) => Ok(id.0 as f64),
             ExprKind::Ending => Ok(self.ending),
             ExprKind::Transitions => Ok(self.transitions),
             _ => {
@@ -671,42 +721,6 @@ impl<'a> Interp<'a> {
                 }
             }
         }
-    }
-
-    fn binary(&mut self, op: BinOp, lhs: &Expr, rhs: &Expr, span: Span) -> R<f64> {
-        // Short-circuit operators evaluate the right side only when needed.
-        match op {
-            BinOp::And => return Ok(bool_f(self.scalar(lhs)? != 0.0 && self.scalar(rhs)? != 0.0)),
-            BinOp::Or => return Ok(bool_f(self.scalar(lhs)? != 0.0 || self.scalar(rhs)? != 0.0)),
-            _ => {}
-        }
-        let a = self.scalar(lhs)?;
-        let b = self.scalar(rhs)?;
-        Ok(match op {
-            BinOp::Add => a + b,
-            BinOp::Sub => a - b,
-            BinOp::Mul => a * b,
-            BinOp::Div => a / b,
-            BinOp::IntDiv => {
-                if b == 0.0 {
-                    return fault(Code::DivisionByZero, span, "integer division by zero");
-                }
-                int_div(a, b)
-            }
-            BinOp::Rem => {
-                if b == 0.0 {
-                    return fault(Code::DivisionByZero, span, "remainder by zero");
-                }
-                a % b
-            }
-            BinOp::Lt => bool_f(a < b),
-            BinOp::Le => bool_f(a <= b),
-            BinOp::Gt => bool_f(a > b),
-            BinOp::Ge => bool_f(a >= b),
-            BinOp::Eq => bool_f(a == b),
-            BinOp::Ne => bool_f(a != b),
-            BinOp::And | BinOp::Or => unreachable_and_or(),
-        })
     }
 
     fn builtin(&mut self, func: Builtin, args: &[Expr], span: Span) -> R<f64> {
@@ -904,12 +918,6 @@ fn bool_f(b: bool) -> f64 {
     } else {
         0.0
     }
-}
-
-#[inline]
-fn unreachable_and_or() -> f64 {
-    // `And`/`Or` return before the operands are evaluated eagerly.
-    0.0
 }
 
 /// Truncating division of two ints; exact through i64 where they fit.

@@ -1107,6 +1107,10 @@ fn thread_cpu_secs() -> Option<f64> {
 
 /// Trials per second and per CPU second of `trial` on one thread.
 fn rate<P: Problem>(label: &str, p: &P, fsa: &Fsa) {
+    // `FSAC_RATE=word` measures only the runs whose label contains it (for profiling).
+    if std::env::var("FSAC_RATE").is_ok_and(|w| !label.contains(&w)) {
+        return;
+    }
     let prepared = p.prepare(fsa);
     let n = 200_000u64;
     let (mut successes, mut transitions) = (0u64, 0u64);
