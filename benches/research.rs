@@ -116,7 +116,10 @@ fn main() {
     let report = |search: &Search<explore::Explore>| {
         let r = search.finish().expect("result");
         let ev = test(&r.best);
+        // The plain best of the current generation, to measure what the re-test adds.
+        let plain = search.best().map(|b| test(&b.genome).mean);
         let line = serde_json::json!({
+            "plain_best_test": plain,
             "overrides": args.overrides.join(" "),
             "seed": args.settings.seed,
             "generation": r.generation,
@@ -140,7 +143,7 @@ fn main() {
     };
     while !search.is_done() {
         let stats = search.step();
-        if stats.generation % args.every.max(1) == 0 {
+        if stats.generation.is_multiple_of(args.every.max(1)) {
             eprintln!(
                 "gen {:5} best {:.3} mean {:.3} states {:3} (mean {:5.1}) {:6.1}s",
                 stats.generation,

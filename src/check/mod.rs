@@ -2,7 +2,7 @@
 //!
 //! [`check`] loads the entry file and everything it uses, checks them all,
 //! and returns the lowered program (if there was no error), the skill table,
-//! the automata and `evolve` items of the entry file, and every diagnostic.
+//! the automata of that table, the `evolve` items of the entry file, and every diagnostic.
 //! The checker never stops at the first error: a broken item is skipped only
 //! by what depends on it.
 
@@ -82,7 +82,10 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.diags = loaded.diagnostics;
     c.build_scopes();
     c.collect_signatures();
+    c.check_model_data(loader);
     let list = c.skill_list();
+    // Outcome ids: the table's skills first (in table order), then `timeout`
+    // and `fault`, then outcomes of skills the entry file does not see.
     for &r in &list {
         c.intern_outcomes_of(r);
     }
@@ -95,10 +98,13 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
 
     let mut fns = Vec::new();
     let mut calls = Vec::new();
-    for id in 0..c.fns.len() {
-        let (f, cs) = c.lower_fn(ir::FnId(id as u32));
-        fns.push(f);
-        calls.push(cs);
+    // Function ids follow this same order (`collect_signatures`).
+    for (r, item) in c.all_items() {
+        if let ast::Item::Fn(f) = item {
+            let (func, cs) = c.lower_fn(c.fn_ids[&r], f);
+            fns.push(func);
+            calls.push(cs);
+        }
     }
     c.check_recursion(&calls);
 
@@ -107,8 +113,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     let mut rewards = Vec::new();
     for (r, item) in c.all_items() {
         match item {
-            ast::Item::World(_) => {
-                let w = c.lower_world(r);
+            ast::Item::World(w) => {
+                let w = c.lower_world(r, w);
                 if c.program_world == Some(r) {
                     world = Some(w);
                 }
@@ -116,16 +122,17 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             ast::Item::Const(_) => {
                 c.const_value(r);
             }
-            ast::Item::Skill(_) => {
-                let s = c.lower_skill(r);
+            ast::Item::Skill(s) => {
+                let s = c.lower_skill(r, s);
                 skills.insert(r, s);
             }
-            ast::Item::Reward(_) => rewards.push(c.lower_reward(r)),
+            ast::Item::Reward(w) => rewards.push(c.lower_reward(r, w)),
             _ => {}
         }
     }
 
-    let table = c.build_table(&list);
+    let slot_sets = c.slot_sets(&list);
+    let table = c.build_table(&list, &slot_sets);
     let index: HashMap<ItemRef, SkillId> = list
         .iter()
         .enumerate()
@@ -141,21 +148,15 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
                     fsas.push(f);
                 }
                 let row = &table.skills[i];
-                let slot_ids = |names: &[SlotRow], c: &Checker| -> Vec<ir::SlotId> {
-                    names
-                        .iter()
-                        .filter_map(|s| c.slots.iter().position(|x| x.name == s.name))
-                        .map(|p| ir::SlotId(p as u32))
-                        .collect()
-                };
+                let (reads, writes) = slot_sets[i].clone();
                 let wired = row.wired.iter().map(|o| c.intern_outcome(o)).collect();
                 program_skills.push(ir::Skill {
                     name: row.name.clone(),
                     params: Vec::new(),
                     wired,
                     exits: Vec::new(),
-                    reads: slot_ids(&row.reads, &c),
-                    writes: slot_ids(&row.writes, &c),
+                    reads,
+                    writes,
                     n_locals: 0,
                     body: ir::SkillImpl::Automaton(automata),
                     span: item.span,
@@ -169,6 +170,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             }
         }
     }
+    c.check_nesting(&list);
     let evolve = c.check_evolves(&index);
     c.warn_unused_imports();
 
@@ -208,6 +210,19 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         fsas,
         evolve,
         diagnostics,
+    }
+}
+
+/// A number literal with its optional minus sign (`-4`, `(0.5)`): its spelling and value.
+pub(crate) fn signed_number(e: &ast::Expr) -> Option<(String, f64)> {
+    match &e.kind {
+        ast::ExprKind::Num(n) => n.text.parse::<f64>().ok().map(|v| (n.text.clone(), v)),
+        ast::ExprKind::Unary {
+            op: ast::UnaryOp::Neg,
+            expr,
+        } => signed_number(expr).map(|(t, v)| (format!("-{t}"), -v)),
+        ast::ExprKind::Paren(inner) => signed_number(inner),
+        _ => None,
     }
 }
 
@@ -438,7 +453,54 @@ impl<'f> Checker<'f> {
         }
     }
 
-    fn build_table(&self, list: &[ItemRef]) -> SkillTable {
+    /// The slots each listed skill reads and writes; an automaton uses those
+    /// of its states' skills (nested automata too).
+    fn slot_sets(&self, list: &[ItemRef]) -> Vec<(Vec<ir::SlotId>, Vec<ir::SlotId>)> {
+        let mut sets: Vec<(Vec<ir::SlotId>, Vec<ir::SlotId>)> = list
+            .iter()
+            .map(|r| {
+                self.skills
+                    .get(r)
+                    .map_or_else(Default::default, |s| (s.reads.clone(), s.writes.clone()))
+            })
+            .collect();
+        let index: HashMap<ItemRef, usize> =
+            list.iter().enumerate().map(|(i, r)| (*r, i)).collect();
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for (i, &r) in list.iter().enumerate() {
+                let ast::Item::Fsa(f) = self.item(r) else {
+                    continue;
+                };
+                for s in &f.states {
+                    let Some((t, _)) = self.scopes[r.file].names.get(&s.skill.name) else {
+                        continue;
+                    };
+                    let Some(&j) = index.get(t).filter(|j| **j != i) else {
+                        continue;
+                    };
+                    let (reads, writes) = sets[j].clone();
+                    let (mine_r, mine_w) = &mut sets[i];
+                    for (mine, theirs) in [(mine_r, reads), (mine_w, writes)] {
+                        for slot in theirs {
+                            if !mine.contains(&slot) {
+                                mine.push(slot);
+                                changed = true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        sets
+    }
+
+    fn build_table(
+        &self,
+        list: &[ItemRef],
+        slot_sets: &[(Vec<ir::SlotId>, Vec<ir::SlotId>)],
+    ) -> SkillTable {
         let slot_row = |id: &ir::SlotId| {
             let s = &self.slots[id.0 as usize];
             SlotRow {
@@ -481,8 +543,8 @@ impl<'f> Checker<'f> {
                         exits: sig.exits.clone(),
                         genes: params.iter().map(|p| p.genes).sum(),
                         params,
-                        reads: sig.reads.iter().map(slot_row).collect(),
-                        writes: sig.writes.iter().map(slot_row).collect(),
+                        reads: Vec::new(),
+                        writes: Vec::new(),
                         file: file.name.clone(),
                         doc: doc_comment(file, text, s.span),
                     });
@@ -502,38 +564,112 @@ impl<'f> Checker<'f> {
                 _ => {}
             }
         }
-        // An automaton reads and writes what its states' skills do (nested ones too).
-        let index: HashMap<ItemRef, usize> =
-            list.iter().enumerate().map(|(i, r)| (*r, i)).collect();
-        let mut changed = true;
-        while changed {
-            changed = false;
-            for (i, &r) in list.iter().enumerate() {
-                let ast::Item::Fsa(f) = self.item(r) else {
-                    continue;
-                };
-                for s in &f.states {
-                    let Some((t, _)) = self.scopes[r.file].names.get(&s.skill.name) else {
-                        continue;
-                    };
-                    let Some(&j) = index.get(t) else { continue };
-                    if i == j {
-                        continue;
+        for (row, (reads, writes)) in rows.iter_mut().zip(slot_sets) {
+            row.reads = reads.iter().map(slot_row).collect();
+            row.writes = writes.iter().map(slot_row).collect();
+        }
+        SkillTable { skills: rows }
+    }
+
+    /// Automata that run each other in a cycle would never end (an automaton
+    /// using itself is reported by `check_fsa`).
+    fn check_nesting(&mut self, list: &[ItemRef]) {
+        let uses = |c: &Self, r: ItemRef| -> Vec<(ItemRef, Span)> {
+            let ast::Item::Fsa(f) = c.item(r) else {
+                return Vec::new();
+            };
+            f.states
+                .iter()
+                .filter_map(|s| {
+                    c.scopes[r.file]
+                        .names
+                        .get(&s.skill.name)
+                        .map(|(t, _)| (*t, s.skill.span))
+                })
+                .filter(|(t, _)| *t != r && matches!(c.item(*t), ast::Item::Fsa(_)))
+                .collect()
+        };
+        // Depth-first search from every automaton, in list order; a path back to the start is a cycle.
+        let mut reported: Vec<ItemRef> = Vec::new();
+        for &start in list {
+            if reported.contains(&start) || !matches!(self.item(start), ast::Item::Fsa(_)) {
+                continue;
+            }
+            let mut stack: Vec<(ItemRef, Vec<ItemRef>)> = vec![(start, vec![start])];
+            let mut seen: Vec<ItemRef> = Vec::new();
+            while let Some((at, path)) = stack.pop() {
+                for (next, span) in uses(self, at) {
+                    if next == start {
+                        let mut names: Vec<String> = path
+                            .iter()
+                            .filter_map(|r| resolve::item_name(self.item(*r)))
+                            .map(|n| format!("`{}`", n.name))
+                            .collect();
+                        names.push(names[0].clone());
+                        let d = Diagnostic::new(
+                            Code::RecursiveAutomaton,
+                            format!("automata run each other in a cycle: {}", names.join(" -> ")),
+                        )
+                        .at(span, "this state closes the cycle")
+                        .with_help("an automaton cannot run itself, directly or through others");
+                        self.report(d);
+                        reported.extend(path.iter().copied());
+                        stack.clear();
+                        break;
                     }
-                    let (reads, writes) = (rows[j].reads.clone(), rows[j].writes.clone());
-                    let row = &mut rows[i];
-                    for (mine, theirs) in [(&mut row.reads, reads), (&mut row.writes, writes)] {
-                        for slot in theirs {
-                            if !mine.contains(&slot) {
-                                mine.push(slot);
-                                changed = true;
-                            }
-                        }
+                    if !seen.contains(&next) {
+                        seen.push(next);
+                        let mut longer = path.clone();
+                        longer.push(next);
+                        stack.push((next, longer));
                     }
                 }
             }
         }
-        SkillTable { skills: rows }
+    }
+
+    /// Reads each model's data through the loader, so a missing or malformed
+    /// file is reported at check time, where the model is declared.
+    fn check_model_data(&mut self, loader: &dyn Loader) {
+        let models: Vec<ItemRef> = self
+            .all_items()
+            .into_iter()
+            .filter(|(_, i)| matches!(i, ast::Item::Model(_)))
+            .map(|(r, _)| r)
+            .collect();
+        for r in models {
+            let sig = &self.models[self.model_ids[&r].0 as usize];
+            let (Some((path, span)), inputs, classes) = (sig.data.clone(), sig.inputs, sig.classes)
+            else {
+                continue;
+            };
+            let d = match loader.load(&self.files[r.file].name, &path) {
+                Err(why) => {
+                    Diagnostic::new(Code::BadModel, format!("cannot read model data `{path}`"))
+                        .at(span, "looked for this file beside the model's file")
+                        .with_note(why)
+                }
+                // Sizes already reported as wrong make every row look wrong; skip the rows then.
+                Ok(_) if inputs == 0 || classes == 0 => continue,
+                Ok((name, text)) => {
+                    match crate::rbf::parse_csv(&text, inputs as usize, classes as usize) {
+                        Ok(_) => continue,
+                        Err(e) => Diagnostic::new(
+                            Code::BadModel,
+                            format!(
+                                "model data `{name}`, line {}, column {}: {}",
+                                e.line, e.column, e.message
+                            ),
+                        )
+                        .at(
+                            span,
+                            format!("rows of {inputs} inputs and a class below {classes}"),
+                        ),
+                    }
+                }
+            };
+            self.report(d);
+        }
     }
 
     fn check_fsa(
@@ -552,7 +688,7 @@ impl<'f> Checker<'f> {
             let t = t?;
             if t == r {
                 let d = Diagnostic::new(
-                    Code::NotASkill,
+                    Code::RecursiveAutomaton,
                     format!("automaton `{}` uses itself as a state", ident.name),
                 )
                 .at(ident.span, "used inside itself")

@@ -77,17 +77,26 @@ pub fn parse(source: SourceId, text: &str) -> Parsed {
         };
     }
     let (file, diagnostics) = if scan.max_depth <= SHALLOW {
-        parse_tree(source, text, &scan.unclosed, scan.unclosed_string)
+        parse_tree(
+            source,
+            text,
+            &scan.trivia.comments,
+            &scan.unclosed,
+            scan.unclosed_string,
+        )
     } else {
         // pest and lowering recurse once per bracket level, with large frames in
         // debug builds; deeply nested (but accepted) text gets a thread with room.
         let unclosed = &scan.unclosed;
+        let comments = &scan.trivia.comments;
         let unclosed_string = scan.unclosed_string;
         let run = std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("fsac-parse".into())
                 .stack_size(DEEP_STACK)
-                .spawn_scoped(s, || parse_tree(source, text, unclosed, unclosed_string))
+                .spawn_scoped(s, || {
+                    parse_tree(source, text, comments, unclosed, unclosed_string)
+                })
                 .ok()
                 .and_then(|h| h.join().ok())
         });
@@ -114,13 +123,15 @@ pub fn parse(source: SourceId, text: &str) -> Parsed {
 /// Bracket nesting up to which parsing runs on the caller's stack.
 const SHALLOW: usize = 24;
 
-/// The stack for parsing text nested deeper than [`SHALLOW`].
-const DEEP_STACK: usize = 256 << 20;
+/// The stack for parsing text nested deeper than [`SHALLOW`]: a debug build
+/// needs about 15 KiB per bracket level, so [`MAX_NESTING`] fits with room.
+const DEEP_STACK: usize = 64 << 20;
 
 /// pest, then lowering and ExprIds; `None` for the file after an error.
 fn parse_tree(
     source: SourceId,
     text: &str,
+    comments: &[ast::Comment],
     unclosed: &[usize],
     unclosed_string: Option<usize>,
 ) -> (Option<ast::File>, Vec<Diagnostic>) {
@@ -138,7 +149,7 @@ fn parse_tree(
             )
         }
     };
-    let mut lower = lower::Lower::new(source);
+    let mut lower = lower::Lower::new(source, text, comments);
     let Some(root) = pairs.into_iter().next() else {
         return (None, Vec::new());
     };

@@ -1,5 +1,8 @@
 //! Tests of the evolutionary search: operator invariants, determinism, checkpoints, a small evolution, scaling.
 
+// Settings read best as a list of overrides.
+#![allow(clippy::field_reassign_with_default)]
+
 #[path = "../../benches/native/explore.rs"]
 mod explore;
 
@@ -194,6 +197,11 @@ fn same_seed_same_result_whatever_the_thread_count() {
         let two = run_in_pool(2, &s);
         assert_eq!(one, two);
     }
+    let mut s = small_settings();
+    s.islands = 3;
+    s.migration_interval = 2;
+    s.migrants = 2;
+    assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
     let mut s = small_settings();
     s.common_random_numbers = false;
     s.elitism_mode = fsac::evolve::settings::ElitismMode::Original;
