@@ -91,7 +91,9 @@ impl StatsBuilder {
 
     pub fn finish(&self) -> EvalStats {
         let successes = self.success.map_or(0, |i| self.exits[i].count);
-        let exited: u64 = self.exits.iter().map(|e| e.count).sum();
+        // Every exit but `success` is a failure (an exit index outside the
+        // list too, so the four counts always add up to the trials).
+        let exited = self.trials - self.timeouts - self.faults;
         let n = self.trials;
         let mean = |sum: f64| if n == 0 { 0.0 } else { sum / n as f64 };
         let (lo, hi) = wilson(successes, n, Z95);

@@ -585,6 +585,39 @@ fn an_automaton_that_does_not_fit_faults_every_trial() {
 }
 
 #[test]
+fn an_exit_outside_the_ending_list_is_a_fault_and_faulting_steps_are_traced() {
+    // Coin exits with success or failure; the search's list has only success.
+    let p = coin_program();
+    let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
+    let exits = vec!["success".to_string()];
+    let prepared = PreparedFsa::with_skill_map(&p, &fsa, &[0], &exits, opts(3));
+    let mut scratch = Scratch::new();
+    let mut stats = StatsBuilder::new(&exits);
+    for t in 0..200 {
+        let r = prepared.run_trial(&p, &mut rng(t), &mut scratch, None);
+        match r.outcome.ending {
+            Ending::Exit(0) => assert!(r.fault.is_none()),
+            Ending::Fault => assert_eq!(r.fault.as_ref().unwrap().code, Code::AutomatonMismatch),
+            e => panic!("unexpected {e:?}"),
+        }
+        stats.add(&r.outcome, r.fault.as_ref());
+    }
+    let s = stats.finish();
+    assert_eq!(s.successes + s.failures + s.timeouts + s.faults, 200);
+    assert!(s.successes > 0 && s.faults > 0);
+
+    let bad = program(empty_world(), vec![net_skill(consts(&[2.0]))]);
+    let mut f = one_state_fsa(0, vec![], &["success"]);
+    f.states[0].genes = vec![0.5; 3];
+    let mut trace = Trace::default();
+    let r = run_trial(&bad, &f, opts(5), &mut rng(0), Some(&mut trace));
+    assert_eq!(trace.steps.len(), 1);
+    assert_eq!(trace.steps[0].outcome, "fault");
+    assert_eq!(trace.ending, "fault");
+    assert_eq!(trace.fault, r.fault);
+}
+
+#[test]
 fn wilson_interval_known_values() {
     let (lo, hi) = wilson(5, 10, Z95);
     assert!(
