@@ -657,8 +657,9 @@ impl<'a> Interp<'a> {
                     UnOp::Not => bool_f(x == 0.0),
                 })
             }
-            ExprKind::Binary { op, lhs, rhs } if !is_wide_eq(*op, lhs) => {
-                // Short-circuit operators evaluate the right side only when needed.
+            ExprKind::Binary { op, lhs, rhs } => {
+                // Short-circuit operators evaluate the right side only when
+                // needed; `==` on wide values goes through the stack.
                 match op {
                     BinOp::And => {
                         return Ok(bool_f(self.scalar(lhs)? != 0.0 && self.scalar(rhs)? != 0.0))
@@ -666,6 +667,7 @@ impl<'a> Interp<'a> {
                     BinOp::Or => {
                         return Ok(bool_f(self.scalar(lhs)? != 0.0 || self.scalar(rhs)? != 0.0))
                     }
+                    BinOp::Eq | BinOp::Ne if lhs.width != 1 => return self.scalar_slow(e),
                     _ => {}
                 }
                 let a = self.scalar(lhs)?;

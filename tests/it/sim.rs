@@ -1145,7 +1145,10 @@ fn rate<P: Problem>(label: &str, p: &P, fsa: &Fsa) {
         return;
     }
     let prepared = p.prepare(fsa);
-    let n = 200_000u64;
+    let n: u64 = std::env::var("FSAC_RATE_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200_000);
     let (mut successes, mut transitions) = (0u64, 0u64);
     let cpu0 = thread_cpu_secs();
     let t = std::time::Instant::now();
