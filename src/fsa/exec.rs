@@ -12,7 +12,8 @@
 //! network matrices, outcome dispatch) is computed once in [`PreparedFsa`];
 //! a trial then only touches the caller's [`Scratch`].
 
-use crate::check::ir::{OutcomeId, ParamKind, Program};
+use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl};
+use crate::check::CheckedFsa;
 use crate::diag::Code;
 use crate::fsa::model::{Fsa, Target};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
@@ -22,6 +23,10 @@ use crate::sim::interp::{Fault, Interp, Scratch, StateParams};
 use crate::sim::rng::Rng;
 use crate::source::Span;
 use serde::Serialize;
+use std::sync::Arc;
+
+/// Automata run by automata, at most this deep (the checker rejects cycles).
+pub const MAX_NESTING: u32 = 16;
 
 /// How a trial is run, independent of the automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,8 +67,12 @@ pub struct FieldValue {
 /// One skill execution.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TraceStep {
-    /// 1-based: the number of skills run so far, this one included.
+    /// 1-based: the number of skills run so far, this one included. Steps
+    /// are listed as they finish, so the steps of a nested automaton come
+    /// before the step of the state that ran it.
     pub step: u32,
+    /// The automaton the state belongs to.
+    pub automaton: String,
     /// Index into `Fsa::states`.
     pub state: u32,
     pub state_name: String,
@@ -128,6 +137,9 @@ pub struct PreparedFsa {
     broken: Vec<Fault>,
     /// Set when the automaton does not fit the program: every trial faults.
     invalid: Option<Fault>,
+    /// The automata that states may run as skills (see `with_automata`).
+    automata: Arc<Vec<PreparedFsa>>,
+    name: String,
 }
 
 impl PreparedFsa {
@@ -177,6 +189,8 @@ impl PreparedFsa {
             fault_id: outcome_id("fault"),
             broken: Vec::new(),
             invalid: None,
+            automata: Arc::new(Vec::new()),
+            name: fsa.name.clone(),
         };
         if let Err(message) = p.bind_states(program, fsa, skill_map) {
             p.invalid = Some(Fault::new(Code::AutomatonMismatch, Span::DETACHED, message));
@@ -381,72 +395,18 @@ impl PreparedFsa {
                 })
                 .collect();
         }
-        let mut before = Vec::new();
-        let mut cur = self.start;
         let mut transitions = 0u32;
-        let (ending, fault) = loop {
-            if transitions >= self.options.limit {
-                break (Ending::Timeout, None);
-            }
-            let Some(st) = self.states.get(cur) else {
-                break (Ending::Fault, Some(internal("state index out of range")));
-            };
-            let Some(skill) = program.skills.get(st.skill) else {
-                break (Ending::Fault, Some(internal("skill index out of range")));
-            };
-            if trace.is_some() {
-                before.clear();
-                before.extend_from_slice(&scratch.world);
-            }
-            let params = StateParams {
-                values: &st.values,
-                nets: &st.nets,
-            };
-            let r = Interp::new(program, scratch, rng)
-                .with_params(params)
-                .run_skill(skill);
-            transitions += 1;
-            let (next, outcome) = match r {
-                Err(f) => (Err((Ending::Fault, Some(f))), None),
-                Ok(o) => {
-                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
-                        Some((_, Step::Goto(i))) => Ok(*i as usize),
-                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
-                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
-                        None => Err((
-                            Ending::Fault,
-                            Some(Fault::new(
-                                Code::MalformedIr,
-                                skill.span,
-                                format!(
-                                    "internal error: skill `{}` returned `{}`, which it does not declare",
-                                    skill.name,
-                                    self.outcome_name(program, Some(o))
-                                ),
-                            )),
-                        )),
-                    };
-                    (next, Some(o))
-                }
-            };
-            if let Some(t) = trace.as_deref_mut() {
-                // The outcome's name is built only when tracing.
-                let outcome = self.outcome_name(program, outcome);
-                t.steps.push(self.trace_step(
-                    program,
-                    scratch,
-                    &before,
-                    cur,
-                    transitions,
-                    &skill.name,
-                    outcome,
-                ));
-            }
-            match next {
-                Ok(i) => cur = i,
-                Err(end) => break end,
-            }
-        };
+        let table = self.automata.clone();
+        let (ending, fault) = self.run_steps(
+            &table,
+            program,
+            rng,
+            scratch,
+            &mut trace,
+            &mut transitions,
+            self.options.limit,
+            0,
+        );
         let ending_id = match ending {
             Ending::Exit(i) => self
                 .exit_ids
@@ -482,6 +442,146 @@ impl PreparedFsa {
             },
         };
         self.finish(ending, transitions, reward, fault, trace)
+    }
+
+    /// Runs states from the start until an exit, the limit or a fault.
+    /// `count` is the trial's transition counter, shared with any nested
+    /// automaton (each skill execution counts, the one of an automaton used
+    /// as a skill included); `top_limit` is the trial's limit, and this
+    /// automaton's own `limit` also bounds the executions of this run.
+    #[allow(clippy::too_many_arguments)]
+    fn run_steps(
+        &self,
+        table: &[PreparedFsa],
+        program: &Program,
+        rng: &mut Rng,
+        scratch: &mut Scratch,
+        trace: &mut Option<&mut Trace>,
+        count: &mut u32,
+        top_limit: u32,
+        depth: u32,
+    ) -> (Ending, Option<Fault>) {
+        if let Some(f) = &self.invalid {
+            return (Ending::Fault, Some(f.clone()));
+        }
+        let mut before = Vec::new();
+        let mut cur = self.start;
+        let mut own = 0u32;
+        loop {
+            if *count >= top_limit || own >= self.options.limit {
+                return (Ending::Timeout, None);
+            }
+            let Some(st) = self.states.get(cur) else {
+                return (Ending::Fault, Some(internal("state index out of range")));
+            };
+            let Some(skill) = program.skills.get(st.skill) else {
+                return (Ending::Fault, Some(internal("skill index out of range")));
+            };
+            if trace.is_some() {
+                before.clear();
+                before.extend_from_slice(&scratch.world);
+            }
+            *count += 1;
+            own += 1;
+            let step = *count;
+            let r = match &skill.body {
+                SkillImpl::Automaton(i) => match table.get(*i as usize) {
+                    Some(_) if depth >= MAX_NESTING => Err(Fault::new(
+                        Code::NotRunnable,
+                        skill.span,
+                        format!("automata nested more than {MAX_NESTING} deep"),
+                    )),
+                    Some(inner) => {
+                        match inner.run_steps(table, program, rng, scratch, trace, count, top_limit, depth + 1) {
+                            (Ending::Exit(e), _) => {
+                                Ok(inner.exit_ids.get(e as usize).copied().unwrap_or(OutcomeId(u32::MAX)))
+                            }
+                            // The whole trial ends as the nested run did.
+                            (end, f) => return (end, f),
+                        }
+                    }
+                    None => Err(Fault::new(
+                        Code::NotRunnable,
+                        skill.span,
+                        format!(
+                            "skill `{}` is an automaton, and this run was prepared without automata \
+                             (`PreparedFsa::with_automata`)",
+                            skill.name
+                        ),
+                    )),
+                },
+                SkillImpl::Body(_) => {
+                    let params = StateParams { values: &st.values, nets: &st.nets };
+                    Interp::new(program, scratch, rng).with_params(params).run_skill(skill)
+                }
+            };
+            let (next, outcome) = match r {
+                Err(f) => (Err((Ending::Fault, Some(f))), None),
+                Ok(o) => {
+                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
+                        Some((_, Step::Goto(i))) => Ok(*i as usize),
+                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
+                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
+                        None => Err((
+                            Ending::Fault,
+                            Some(Fault::new(
+                                Code::MalformedIr,
+                                skill.span,
+                                format!(
+                                    "internal error: skill `{}` returned `{}`, which it does not declare",
+                                    skill.name,
+                                    self.outcome_name(program, Some(o))
+                                ),
+                            )),
+                        )),
+                    };
+                    (next, Some(o))
+                }
+            };
+            if let Some(t) = trace.as_deref_mut() {
+                // The outcome's name is built only when tracing.
+                let outcome = self.outcome_name(program, outcome);
+                t.steps.push(self.trace_step(
+                    program,
+                    scratch,
+                    &before,
+                    cur,
+                    step,
+                    &skill.name,
+                    outcome,
+                ));
+            }
+            match next {
+                Ok(i) => cur = i,
+                Err(end) => return end,
+            }
+        }
+    }
+
+    /// Lets states whose skill is an automaton run it: `automata[i]` is the
+    /// automaton of `SkillImpl::Automaton(i)` (the checker's `Checked::fsas`).
+    /// Each runs from its start on the trial's world and slots; its exit is
+    /// the outcome of the state that ran it; a timeout or fault inside ends
+    /// the whole trial the same way.
+    pub fn with_automata(mut self, program: &Program, automata: &[CheckedFsa]) -> PreparedFsa {
+        let prepared = automata
+            .iter()
+            .map(|c| {
+                let options = RunOptions {
+                    limit: c.limit.unwrap_or(u32::MAX),
+                    reward: None,
+                };
+                PreparedFsa::new(program, &c.fsa, options)
+            })
+            .collect();
+        self.automata = Arc::new(prepared);
+        self
+    }
+
+    /// Shares automata already prepared for the same program (see `with_automata`).
+    pub fn with_prepared_automata(mut self, automata: Arc<Vec<PreparedFsa>>) -> PreparedFsa {
+        self.automata = automata;
+        self
     }
 
     fn outcome_name(&self, program: &Program, o: Option<OutcomeId>) -> String {
@@ -539,6 +639,7 @@ impl PreparedFsa {
             .collect();
         TraceStep {
             step,
+            automaton: self.name.clone(),
             state: state as u32,
             state_name: self.names.get(state).cloned().unwrap_or_default(),
             skill: skill.to_string(),

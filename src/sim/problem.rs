@@ -11,13 +11,14 @@ use super::api::{Problem, SkillSig, TrialOutcome};
 use super::interp::Scratch;
 use super::rng::Rng;
 use crate::check::ir::Program;
-use crate::check::CheckedEvolve;
+use crate::check::{CheckedEvolve, CheckedFsa};
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::{SettingValue, Settings};
 use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
 use crate::fsa::Fsa;
 use std::cell::RefCell;
+use std::sync::Arc;
 
 thread_local! {
     // One scratch per worker thread: trials allocate nothing once it is warm.
@@ -32,6 +33,8 @@ pub struct Simulation {
     sigs: Vec<SkillSig>,
     exits: Vec<String>,
     options: RunOptions,
+    /// Automata that states may run as skills (`with_automata`).
+    automata: Arc<Vec<PreparedFsa>>,
 }
 
 impl Simulation {
@@ -98,6 +101,7 @@ impl Simulation {
             sigs,
             exits,
             options: RunOptions { limit, reward },
+            automata: Arc::new(Vec::new()),
         })
     }
 
@@ -111,6 +115,24 @@ impl Simulation {
         };
         let skills = item.skills.iter().map(|s| s.0 as usize).collect();
         Simulation::new(program, skills, item.reward, limit)
+    }
+
+    /// Lets states run automata as skills: `automata` is the checker's
+    /// `Checked::fsas` (`SkillImpl::Automaton(i)` is `automata[i]`); they are
+    /// prepared once here (see `PreparedFsa::with_automata`).
+    pub fn with_automata(mut self, automata: &[CheckedFsa]) -> Simulation {
+        let prepared = automata
+            .iter()
+            .map(|c| {
+                let options = RunOptions {
+                    limit: c.limit.unwrap_or(u32::MAX),
+                    reward: None,
+                };
+                PreparedFsa::new(&self.program, &c.fsa, options)
+            })
+            .collect();
+        self.automata = Arc::new(prepared);
+        self
     }
 
     pub fn program(&self) -> &Program {
@@ -166,6 +188,7 @@ impl Problem for Simulation {
 
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
         PreparedFsa::with_skill_map(&self.program, fsa, &self.skills, &self.exits, self.options)
+            .with_prepared_automata(self.automata.clone())
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {

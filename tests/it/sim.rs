@@ -1395,3 +1395,91 @@ fn inlining_changes_no_result() {
         assert_eq!(x, y, "trial {t}");
     }
 }
+
+/// One file given as text (no imports).
+struct OneFile;
+
+impl fsac::source::Loader for OneFile {
+    fn load(&self, _: &str, path: &str) -> Result<(String, String), String> {
+        Err(format!("{path}: no such file"))
+    }
+}
+
+const NESTED: &str = r#"
+world Counter {
+    n: real = 0
+}
+
+skill Inc -> done {
+    n = n + 1
+    done
+}
+
+skill Check -> exit success | again {
+    if n >= 3 { success } else { again }
+}
+
+fsa Inner -> done {
+    start Inc_1
+    state Inc_1 = Inc {
+        done -> Inc_2
+    }
+    state Inc_2 = Inc {
+        done -> exit done
+    }
+}
+
+fsa Outer -> success {
+    start Inner_1
+    state Inner_1 = Inner {
+        done -> Check_1
+    }
+    state Check_1 = Check {
+        again -> Inner_1
+    }
+}
+"#;
+
+/// An automaton used as a skill runs on the same world and shares the
+/// trial's transition counter.
+#[test]
+fn a_nested_automaton_runs_as_a_skill() {
+    let checked = fsac::check::check("nested.fsa", NESTED, &OneFile);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let program = checked.program.clone().unwrap();
+    let outer = checked.fsas.iter().find(|f| f.fsa.name == "Outer").unwrap();
+    // Outer: Inner (1) + Inc, Inc (2) → n = 2; Check again; Inner (1 + 2) → n = 4; Check → success.
+    let run = |limit: u32| {
+        let p = PreparedFsa::new(&program, &outer.fsa, opts(limit))
+            .with_automata(&program, &checked.fsas);
+        let mut trace = Trace::default();
+        let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), Some(&mut trace));
+        (r, trace)
+    };
+    let (r, trace) = run(30);
+    assert_eq!(r.outcome.ending, Ending::Exit(0), "{:?}", r.fault);
+    assert_eq!(r.outcome.transitions, 8);
+    assert_eq!(trace.steps.len(), 8);
+    assert_eq!(trace.steps[0].automaton, "Inner");
+    assert_eq!(trace.steps[2].automaton, "Outer");
+    assert_eq!(trace.steps[2].outcome, "done");
+    assert!(trace.steps[0].changed.iter().any(|c| c.name == "n"));
+    // The shared counter times out inside the nested run.
+    let (r, _) = run(6);
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Timeout, 6)
+    );
+    // Without the automata the state faults, with a message that says why.
+    let p = PreparedFsa::new(&program, &outer.fsa, opts(30));
+    let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), None);
+    assert_eq!(r.fault.unwrap().code, Code::NotRunnable);
+    // Through a Simulation: the skill subset is all rows; exits are the skills' own.
+    let all: Vec<usize> = (0..program.skills.len()).collect();
+    let sim = Simulation::new(program.clone(), all, None, 30)
+        .unwrap()
+        .with_automata(&checked.fsas);
+    let stats = sim.evaluate(&outer.fsa, 10, 1);
+    assert_eq!(stats.successes, 10, "{:?}", stats.first_fault);
+    assert_eq!(stats.mean_transitions, 8.0);
+}
