@@ -1,0 +1,157 @@
+//! Engine benchmark (issue 3): the interpreted exploration world against the
+//! native Rust one, one generation at 1 and 2 threads, and peak memory.
+//!
+//! `cargo bench --bench engine`. It first shows that `examples/explore.fsa`,
+//! interpreted, gives exactly the native world's trials for the same streams;
+//! then it times both on the same automata, interleaving samples so that the
+//! shared machine's noise hits both alike, and reports medians and the ratio.
+
+#[path = "native/explore.rs"]
+mod native;
+
+use fsac::evolve::search::Search;
+use fsac::evolve::{Problem, Settings};
+use fsac::fsa::Fsa;
+use fsac::sim::Simulation;
+use fsac::source::Loader;
+use std::path::Path;
+use std::time::Instant;
+
+/// Reads files below `examples/`.
+struct Examples;
+
+impl Loader for Examples {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = dir.join(path).to_string_lossy().replace('\\', "/");
+        let full = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples")
+            .join(&name);
+        std::fs::read_to_string(full)
+            .map(|t| (name, t))
+            .map_err(|e| e.to_string())
+    }
+}
+
+fn interpreted() -> Simulation {
+    let (_, text) = Examples
+        .load("explore.fsa", "explore.fsa")
+        .expect("examples/explore.fsa");
+    let checked = fsac::check::check("explore.fsa", &text, &Examples);
+    assert!(!checked.has_errors(), "examples/explore.fsa must check");
+    let item = &checked.evolve[0];
+    Simulation::from_evolve(checked.program.clone().expect("program"), item).expect("simulation")
+}
+
+fn trials_per_second<P: Problem>(problem: &P, fsas: &[Fsa], trials: usize, sample: u64) -> f64 {
+    let prepared: Vec<_> = fsas.iter().map(|f| problem.prepare(f)).collect();
+    let t0 = Instant::now();
+    let mut sink = 0.0;
+    for (k, p) in prepared.iter().enumerate() {
+        for t in 0..trials {
+            let mut rng = fsac::rng::stream(sample, &[k as u64, t as u64]);
+            sink += problem.trial(p, &mut rng).reward;
+        }
+    }
+    std::hint::black_box(sink);
+    (fsas.len() * trials) as f64 / t0.elapsed().as_secs_f64()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn generation_seconds(problem: &Simulation, threads: usize) -> f64 {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    pool.install(|| {
+        let settings = Settings {
+            population: 200,
+            trials: 300,
+            generations: 1,
+            ..Settings::default()
+        };
+        let mut search = Search::new(problem, settings).expect("search");
+        search.step(); // generation 0: random automata, scored
+        let t0 = Instant::now();
+        search.step(); // one bred generation: the steady state of a run
+        t0.elapsed().as_secs_f64()
+    })
+}
+
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn main() {
+    let sim = interpreted();
+    let nat = native::Explore::new(30);
+    let fsas: Vec<Fsa> = (0..8)
+        .map(|k| native::figure2(&mut fsac::rng::stream(k, &[0])))
+        .collect();
+
+    // 1. Same streams, same trials.
+    let mut compared = 0;
+    for (k, fsa) in fsas.iter().enumerate() {
+        let (ps, pn) = (sim.prepare(fsa), nat.prepare(fsa));
+        for t in 0..500u64 {
+            let a = sim.trial(&ps, &mut fsac::rng::stream(7, &[k as u64, t]));
+            let b = nat.trial(&pn, &mut fsac::rng::stream(7, &[k as u64, t]));
+            assert_eq!(
+                a, b,
+                "interpreted and native differ on automaton {k}, trial {t}"
+            );
+            compared += 1;
+        }
+    }
+    println!("identical: {compared} trials of 8 Figure-2-shaped automata, interpreted == native");
+
+    // 2. Trials per second, one thread, interleaved samples.
+    let (samples, trials) = (9, 2_000);
+    let mut rates_i = Vec::new();
+    let mut rates_n = Vec::new();
+    let mut ratios = Vec::new();
+    for s in 0..samples {
+        let n = trials_per_second(&nat, &fsas, trials, s);
+        let i = trials_per_second(&sim, &fsas, trials, s);
+        rates_n.push(n);
+        rates_i.push(i);
+        ratios.push(i / n);
+    }
+    println!(
+        "one thread, Figure-2 shape, random genes: native {:.0} trials/s, interpreted {:.0} trials/s (medians of {samples} x {} trials)",
+        median(rates_n),
+        median(rates_i),
+        trials * fsas.len()
+    );
+    println!(
+        "interpreted / native: median ratio {:.3} (target >= 0.8)",
+        median(ratios)
+    );
+
+    // 3. One generation of population 200 x 300 trials.
+    let mut one = Vec::new();
+    let mut two = Vec::new();
+    for _ in 0..3 {
+        one.push(generation_seconds(&sim, 1));
+        two.push(generation_seconds(&sim, 2));
+    }
+    let (one, two) = (median(one), median(two));
+    println!(
+        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8)",
+        one,
+        two,
+        one / two
+    );
+
+    // 4. Peak memory of this process, which has run whole generations of the search.
+    if let Some(mb) = peak_rss_mb() {
+        println!("peak resident memory of the benchmark process: {mb:.1} MB (target < 200 MB)");
+    }
+}
