@@ -13,15 +13,16 @@
 //! a trial then only touches the caller's [`Scratch`].
 //!
 //! A state whose skill is an automaton (`SkillImpl::Automaton(i)`) runs
-//! `Program::automata[i]`, prepared once into a shared library: from its own
-//! start state on every entry, on the same world and slots, until it reaches
-//! one of its exits, which is the state's outcome. Only skills with bodies
-//! count as transitions, at any depth, against the trial's one counter; a
-//! nested automaton's own `limit` also bounds the executions within one
-//! entry. Running out of either ends the whole trial with `timeout`, and a
-//! fault at any depth ends it with `fault` (see `docs/reuse.md`).
+//! automaton `i` (`Program::automata[i]`, prepared once; see
+//! [`PreparedFsa::with_automata`]) from its start state, on the same world and
+//! slots, until one of its exits, which is the state's outcome. The trial's
+//! one counter counts every skill execution at any depth, the automaton's
+//! own entry included; a nested automaton's `limit` bounds the executions
+//! of its own states within one entry. Running out of either, or a fault at
+//! any depth, ends the whole trial (see `docs/reuse.md`).
 
 use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl};
+use crate::check::CheckedFsa;
 use crate::diag::Code;
 use crate::fsa::model::{Fsa, Target};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
@@ -32,6 +33,9 @@ use crate::sim::rng::Rng;
 use crate::source::Span;
 use serde::Serialize;
 use std::sync::Arc;
+
+/// Automata run by automata, at most this deep (the checker rejects cycles).
+pub const MAX_NESTING: u32 = 16;
 
 /// How a trial is run, independent of the automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,8 +76,12 @@ pub struct FieldValue {
 /// One skill execution.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TraceStep {
-    /// 1-based: the number of skills run so far, this one included.
+    /// 1-based: the number of skills run so far, this one included. Steps
+    /// are listed as they finish, so the steps of a nested automaton come
+    /// before the step of the state that ran it.
     pub step: u32,
+    /// The automaton the state belongs to.
+    pub automaton: String,
     /// Index into `Fsa::states`.
     pub state: u32,
     pub state_name: String,
@@ -118,25 +126,6 @@ struct PreparedState {
     /// (outcome id, where it leads) for every wired and exit outcome; a
     /// linear scan over one to three entries beats any map.
     dispatch: Vec<(u32, Step)>,
-    /// When the skill is an automaton: its index in the library.
-    automaton: Option<u32>,
-}
-
-/// How a run of states (the trial's automaton or a nested one) ended.
-enum End {
-    /// Index into the running automaton's `exits`.
-    Exit(u32),
-    Timeout,
-    Fault(Option<Fault>),
-}
-
-/// What one trial's runs at every depth share: the transition counter and the trace.
-struct Run<'t> {
-    transitions: u32,
-    limit: u32,
-    trace: Option<&'t mut Trace>,
-    /// The world before the step being traced.
-    before: Vec<f64>,
 }
 
 /// An automaton bound to a program: ready to run trials.
@@ -157,54 +146,16 @@ pub struct PreparedFsa {
     broken: Vec<Fault>,
     /// Set when the automaton does not fit the program: every trial faults.
     invalid: Option<Fault>,
-    /// Skill executions allowed within one entry (a nested automaton's
-    /// `limit`; `u32::MAX` for the trial's automaton, bound by `options.limit`).
-    entry_limit: u32,
-    /// Every automaton of the program, prepared once (`SkillImpl::Automaton(i)`
-    /// is `library[i]`); nested entries of the library itself have none of their own.
-    library: Arc<[PreparedFsa]>,
+    /// The automata that states may run as skills (see `with_automata`).
+    automata: Arc<Vec<PreparedFsa>>,
+    name: String,
 }
 
 impl PreparedFsa {
     /// Binds `fsa` to `program`: `SkillId(k)` is `program.skills[k]` and the
     /// endings are `fsa.exits`.
     pub fn new(program: &Program, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
-        let library = PreparedFsa::library(program);
-        PreparedFsa::build(program, fsa, None, &fsa.exits, options, library)
-    }
-
-    /// Prepares every automaton of `program` that can be used as a skill,
-    /// once; pass the result to [`PreparedFsa::with_library`] to share it.
-    pub fn library(program: &Program) -> Arc<[PreparedFsa]> {
-        let empty: Arc<[PreparedFsa]> = Arc::from(Vec::new());
-        program
-            .automata
-            .iter()
-            .map(|a| {
-                let options = RunOptions {
-                    limit: u32::MAX,
-                    reward: None,
-                };
-                let mut p =
-                    PreparedFsa::build(program, &a.fsa, None, &a.fsa.exits, options, empty.clone());
-                p.entry_limit = a.limit.unwrap_or(u32::MAX);
-                p
-            })
-            .collect::<Vec<_>>()
-            .into()
-    }
-
-    /// As [`PreparedFsa::with_skill_map`], with the nested automata already
-    /// prepared (the search prepares them once, not once per genome).
-    pub fn with_library(
-        program: &Program,
-        fsa: &Fsa,
-        skill_map: &[usize],
-        exits: &[String],
-        options: RunOptions,
-        library: Arc<[PreparedFsa]>,
-    ) -> PreparedFsa {
-        PreparedFsa::build(program, fsa, Some(skill_map), exits, options, library)
+        PreparedFsa::build(program, fsa, None, &fsa.exits, options)
     }
 
     /// Binds `fsa` to `program` through a skill subset: `SkillId(k)` is
@@ -218,8 +169,7 @@ impl PreparedFsa {
         exits: &[String],
         options: RunOptions,
     ) -> PreparedFsa {
-        let library = PreparedFsa::library(program);
-        PreparedFsa::build(program, fsa, Some(skill_map), exits, options, library)
+        PreparedFsa::build(program, fsa, Some(skill_map), exits, options)
     }
 
     fn build(
@@ -228,7 +178,6 @@ impl PreparedFsa {
         skill_map: Option<&[usize]>,
         exits: &[String],
         options: RunOptions,
-        library: Arc<[PreparedFsa]>,
     ) -> PreparedFsa {
         let outcome_id = |name: &str| {
             program
@@ -249,8 +198,8 @@ impl PreparedFsa {
             fault_id: outcome_id("fault"),
             broken: Vec::new(),
             invalid: None,
-            entry_limit: u32::MAX,
-            library,
+            automata: Arc::new(Vec::new()),
+            name: fsa.name.clone(),
         };
         if let Err(message) = p.bind_states(program, fsa, skill_map) {
             p.invalid = Some(Fault::new(Code::AutomatonMismatch, Span::DETACHED, message));
@@ -375,22 +324,11 @@ impl PreparedFsa {
                 let step = self.exit_step(exit, &fsa.name);
                 dispatch.push((o.0, step));
             }
-            let automaton = match skill.body {
-                SkillImpl::Automaton(i) if (i as usize) < program.automata.len() => Some(i),
-                SkillImpl::Automaton(i) => {
-                    return Err(format!(
-                        "state `{name}`: skill `{}` is automaton {i}, which does not exist",
-                        skill.name
-                    ))
-                }
-                SkillImpl::Body(_) => None,
-            };
             self.states.push(PreparedState {
                 skill: index,
                 values,
                 nets,
                 dispatch,
-                automaton,
             });
             self.names.push(name);
         }
@@ -466,21 +404,19 @@ impl PreparedFsa {
                 })
                 .collect();
         }
-        let mut run = Run {
-            transitions: 0,
-            limit: self.options.limit,
-            trace,
-            before: Vec::new(),
-        };
-        let (ending, fault) =
-            match self.run_states(program, &self.library, rng, scratch, &mut run, "", 0) {
-                End::Exit(i) => (Ending::Exit(i), None),
-                End::Timeout => (Ending::Timeout, None),
-                End::Fault(f) => (Ending::Fault, f),
-            };
-        let Run {
-            transitions, trace, ..
-        } = run;
+        let mut transitions = 0u32;
+        let table = self.automata.clone();
+        let (ending, fault) = self.run_steps(
+            &table,
+            program,
+            rng,
+            scratch,
+            &mut trace,
+            &mut transitions,
+            self.options.limit,
+            0,
+            "",
+        );
         let ending_id = match ending {
             Ending::Exit(i) => self
                 .exit_ids
@@ -518,120 +454,147 @@ impl PreparedFsa {
         self.finish(ending, transitions, reward, fault, trace)
     }
 
-    /// Runs this automaton from its start state until it ends; nested
-    /// automata run through `lib` at `depth + 1`. `prefix` names the states
-    /// of the enclosing automata in the trace (`Explorer_3/`).
+    /// Runs states from the start until an exit, the limit or a fault.
+    /// `count` is the trial's transition counter, shared with any nested
+    /// automaton (each skill execution counts, the one of an automaton used
+    /// as a skill included); `top_limit` is the trial's limit, and this
+    /// automaton's own `limit` also bounds the executions of this run.
     #[allow(clippy::too_many_arguments)]
-    fn run_states(
+    fn run_steps(
         &self,
+        table: &[PreparedFsa],
         program: &Program,
-        lib: &[PreparedFsa],
         rng: &mut Rng,
         scratch: &mut Scratch,
-        run: &mut Run<'_>,
+        trace: &mut Option<&mut Trace>,
+        count: &mut u32,
+        top_limit: u32,
+        depth: u32,
         prefix: &str,
-        depth: usize,
-    ) -> End {
-        let entered = run.transitions;
+    ) -> (Ending, Option<Fault>) {
+        if let Some(f) = &self.invalid {
+            return (Ending::Fault, Some(f.clone()));
+        }
+        let mut before = Vec::new();
         let mut cur = self.start;
+        let mut own = 0u32;
         loop {
-            if run.transitions >= run.limit || run.transitions - entered >= self.entry_limit {
-                return End::Timeout;
+            if *count >= top_limit || own >= self.options.limit {
+                return (Ending::Timeout, None);
             }
             let Some(st) = self.states.get(cur) else {
-                return End::Fault(Some(internal("state index out of range")));
+                return (Ending::Fault, Some(internal("state index out of range")));
             };
             let Some(skill) = program.skills.get(st.skill) else {
-                return End::Fault(Some(internal("skill index out of range")));
+                return (Ending::Fault, Some(internal("skill index out of range")));
             };
-            let outcome = match st.automaton {
-                Some(i) => {
-                    // Acyclic nesting is never deeper than the number of automata.
-                    let Some(inner) = lib.get(i as usize).filter(|_| depth < lib.len()) else {
-                        return End::Fault(Some(internal("automata nest in a cycle")));
-                    };
-                    if let Some(f) = &inner.invalid {
-                        return End::Fault(Some(f.clone()));
-                    }
-                    let inner_prefix = if run.trace.is_some() {
-                        format!(
-                            "{prefix}{}/",
-                            self.names.get(cur).map_or("?", |s| s.as_str())
-                        )
-                    } else {
-                        String::new()
-                    };
-                    match inner.run_states(
-                        program,
-                        lib,
-                        rng,
-                        scratch,
-                        run,
-                        &inner_prefix,
-                        depth + 1,
-                    ) {
-                        End::Exit(k) => match inner.exit_ids.get(k as usize) {
-                            Some(o) => *o,
-                            None => return End::Fault(Some(internal("exit index out of range"))),
-                        },
-                        other => return other,
-                    }
-                }
-                None => {
-                    if run.trace.is_some() {
-                        run.before.clear();
-                        run.before.extend_from_slice(&scratch.world);
-                    }
-                    let params = StateParams {
-                        values: &st.values,
-                        nets: &st.nets,
-                    };
-                    let r = Interp::new(program, scratch, rng)
-                        .with_params(params)
-                        .run_skill(skill);
-                    run.transitions += 1;
-                    if let Some(t) = run.trace.as_deref_mut() {
-                        // The outcome's name is built only when tracing.
-                        let outcome = self.outcome_name(program, r.as_ref().ok().copied());
-                        let mut step = self.trace_step(
-                            program,
-                            scratch,
-                            &run.before,
-                            cur,
-                            run.transitions,
-                            &skill.name,
-                            outcome,
-                        );
-                        if !prefix.is_empty() {
-                            step.state_name = format!("{prefix}{}", step.state_name);
+            if trace.is_some() {
+                before.clear();
+                before.extend_from_slice(&scratch.world);
+            }
+            *count += 1;
+            own += 1;
+            let step = *count;
+            let r = match &skill.body {
+                SkillImpl::Automaton(i) => match table.get(*i as usize) {
+                    Some(_) if depth >= MAX_NESTING => Err(Fault::new(
+                        Code::NotRunnable,
+                        skill.span,
+                        format!("automata nested more than {MAX_NESTING} deep"),
+                    )),
+                    Some(inner) => {
+                        // Trace names of nested steps: `Parent_3/Child_7`.
+                        let path = match trace {
+                            Some(_) => format!(
+                                "{prefix}{}/",
+                                self.names.get(cur).map_or("?", String::as_str)
+                            ),
+                            None => String::new(),
+                        };
+                        match inner.run_steps(table, program, rng, scratch, trace, count, top_limit, depth + 1, &path) {
+                            (Ending::Exit(e), _) => {
+                                Ok(inner.exit_ids.get(e as usize).copied().unwrap_or(OutcomeId(u32::MAX)))
+                            }
+                            // The whole trial ends as the nested run did.
+                            (end, f) => return (end, f),
                         }
-                        t.steps.push(step);
                     }
-                    match r {
-                        Ok(o) => o,
-                        Err(f) => return End::Fault(Some(f)),
-                    }
-                }
-            };
-            match st.dispatch.iter().find(|(id, _)| *id == outcome.0) {
-                Some((_, Step::Goto(i))) => cur = *i as usize,
-                Some((_, Step::Exit(i))) => return End::Exit(*i),
-                Some((_, Step::Broken(k))) => {
-                    return End::Fault(self.broken.get(*k as usize).cloned())
-                }
-                None => {
-                    return End::Fault(Some(Fault::new(
-                        Code::MalformedIr,
+                    None => Err(Fault::new(
+                        Code::NotRunnable,
                         skill.span,
                         format!(
-                            "internal error: skill `{}` returned `{}`, which it does not declare",
-                            skill.name,
-                            self.outcome_name(program, Some(outcome))
+                            "skill `{}` is an automaton, and this run was prepared without automata \
+                             (`PreparedFsa::with_automata`)",
+                            skill.name
                         ),
-                    )))
+                    )),
+                },
+                SkillImpl::Body(_) => {
+                    let params = StateParams { values: &st.values, nets: &st.nets };
+                    Interp::new(program, scratch, rng).with_params(params).run_skill(skill)
                 }
+            };
+            let (next, outcome) = match r {
+                Err(f) => (Err((Ending::Fault, Some(f))), None),
+                Ok(o) => {
+                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
+                        Some((_, Step::Goto(i))) => Ok(*i as usize),
+                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
+                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
+                        None => Err((
+                            Ending::Fault,
+                            Some(Fault::new(
+                                Code::MalformedIr,
+                                skill.span,
+                                format!(
+                                    "internal error: skill `{}` returned `{}`, which it does not declare",
+                                    skill.name,
+                                    self.outcome_name(program, Some(o))
+                                ),
+                            )),
+                        )),
+                    };
+                    (next, Some(o))
+                }
+            };
+            if let Some(t) = trace.as_deref_mut() {
+                // The outcome's name is built only when tracing.
+                let outcome = self.outcome_name(program, outcome);
+                let mut traced =
+                    self.trace_step(program, scratch, &before, cur, step, &skill.name, outcome);
+                if !prefix.is_empty() {
+                    traced.state_name.insert_str(0, prefix);
+                }
+                t.steps.push(traced);
+            }
+            match next {
+                Ok(i) => cur = i,
+                Err(end) => return end,
             }
         }
+    }
+
+    /// Lets states whose skill is an automaton run it: `automata[i]` is the
+    /// automaton of `SkillImpl::Automaton(i)` (the checker's `Checked::fsas`).
+    /// Each runs from its start on the trial's world and slots; its exit is
+    /// the outcome of the state that ran it; a timeout or fault inside ends
+    /// the whole trial the same way.
+    pub fn with_automata(mut self, program: &Program, automata: &[CheckedFsa]) -> PreparedFsa {
+        self.automata = prepare_automata(program, automata.iter().map(|c| (&c.fsa, c.limit)));
+        self
+    }
+
+    /// Every automaton of `program` that states may run (`Program::automata`,
+    /// the same list as `Checked::fsas`), prepared once, to share with
+    /// [`PreparedFsa::with_prepared_automata`].
+    pub fn automata_of(program: &Program) -> Arc<Vec<PreparedFsa>> {
+        prepare_automata(program, program.automata.iter().map(|a| (&a.fsa, a.limit)))
+    }
+
+    /// Shares automata already prepared for the same program (see `with_automata`).
+    pub fn with_prepared_automata(mut self, automata: Arc<Vec<PreparedFsa>>) -> PreparedFsa {
+        self.automata = automata;
+        self
     }
 
     fn outcome_name(&self, program: &Program, o: Option<OutcomeId>) -> String {
@@ -689,6 +652,7 @@ impl PreparedFsa {
             .collect();
         TraceStep {
             step,
+            automaton: self.name.clone(),
             state: state as u32,
             state_name: self.names.get(state).cloned().unwrap_or_default(),
             skill: skill.to_string(),
@@ -732,8 +696,26 @@ pub fn run_trial(
     rng: &mut Rng,
     trace: Option<&mut Trace>,
 ) -> TrialResult {
-    let prepared = PreparedFsa::new(program, fsa, options);
+    let prepared = PreparedFsa::new(program, fsa, options)
+        .with_prepared_automata(PreparedFsa::automata_of(program));
     prepared.run_trial(program, rng, &mut Scratch::new(), trace)
+}
+
+/// Nested automata: each bound to the program with its own `limit` (none: unbounded per entry).
+fn prepare_automata<'a>(
+    program: &Program,
+    automata: impl Iterator<Item = (&'a Fsa, Option<u32>)>,
+) -> Arc<Vec<PreparedFsa>> {
+    let prepared = automata
+        .map(|(fsa, limit)| {
+            let options = RunOptions {
+                limit: limit.unwrap_or(u32::MAX),
+                reward: None,
+            };
+            PreparedFsa::new(program, fsa, options)
+        })
+        .collect();
+    Arc::new(prepared)
 }
 
 /// Runs `trials` trials in parallel, trial `t` on the stream

@@ -66,7 +66,11 @@ fn rendered(checked: &Checked) -> String {
 }
 
 fn codes(checked: &Checked) -> Vec<&'static str> {
-    checked.diagnostics.iter().map(|d| d.code.as_str()).collect()
+    checked
+        .diagnostics
+        .iter()
+        .map(|d| d.code.as_str())
+        .collect()
 }
 
 fn snapshot(name: &str, value: &str) {
@@ -105,29 +109,50 @@ fn nested_automaton_shares_counter_world_and_slots_and_restarts() {
     let (r, trace) = run(&checked, "Outer", 10);
     assert_eq!(r.fault, None);
     assert_eq!(r.outcome.ending, Ending::Exit(0), "{trace:#?}");
-    // A, B, A, B, Read: every body counts once, entering `Two` does not.
-    assert_eq!(r.outcome.transitions, 5);
+    // Two, A, B, Two, A, B, Read: every skill execution counts once, the
+    // entry of `Two` too (its step is traced after the steps it ran).
+    assert_eq!(r.outcome.transitions, 7);
     assert_eq!(
         names(&trace),
-        ["Two_1/A_1", "Two_1/B_1", "Two_2/A_1", "Two_2/B_1", "Read_1"]
+        [
+            "Two_1/A_1",
+            "Two_1/B_1",
+            "Two_1",
+            "Two_2/A_1",
+            "Two_2/B_1",
+            "Two_2",
+            "Read_1"
+        ]
     );
+    assert_eq!(trace.steps[0].automaton, "Two");
+    assert_eq!(trace.steps[2].automaton, "Outer");
+    assert_eq!(trace.steps[2].outcome, "success");
     // Restarted at `A_1` on the second entry: a = 2 and b = 2 (else a = 1, b = 2).
     assert_eq!(r.outcome.reward, 22.0);
     // The slot `Two` wrote is the one `Read` read (`high` needs last >= 2).
-    assert_eq!(trace.steps[4].outcome, "high");
-    assert_eq!(trace.steps[4].slots[0].value, Some(vec![2.0]));
+    assert_eq!(trace.steps[6].outcome, "high");
+    assert_eq!(trace.steps[6].slots[0].value, Some(vec![2.0]));
 }
 
 #[test]
 fn the_shared_counter_ends_the_trial_inside_the_nested_automaton() {
     let checked = check_in("nest", "main.fsa");
-    // Limit 4: both entries of `Two` run, then `Read` would be the fifth.
-    let (r, _) = run(&checked, "Outer", 4);
-    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 4));
-    // Limit 3: the second entry runs A and then times out before B.
-    let (r, trace) = run(&checked, "Outer", 3);
-    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 3));
-    assert_eq!(names(&trace), ["Two_1/A_1", "Two_1/B_1", "Two_2/A_1"]);
+    // Limit 6: both entries of `Two` run, then `Read` would be the seventh.
+    let (r, _) = run(&checked, "Outer", 6);
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Timeout, 6)
+    );
+    // Limit 5: the second entry runs A and then times out before B.
+    let (r, trace) = run(&checked, "Outer", 5);
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Timeout, 5)
+    );
+    assert_eq!(
+        names(&trace),
+        ["Two_1/A_1", "Two_1/B_1", "Two_1", "Two_2/A_1"]
+    );
     assert_eq!(r.outcome.reward, 21.0);
 }
 
@@ -141,14 +166,21 @@ fn a_nested_limit_bounds_one_entry() {
         .find(|a| a.fsa.name == "Two")
         .expect("Two is in the program");
     two.limit = Some(1);
+    // The entry of `Two` and A count; B would be `Two`'s second execution.
     let (r, trace) = run(&checked, "Outer", 10);
-    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Timeout, 1));
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Timeout, 2)
+    );
     assert_eq!(names(&trace), ["Two_1/A_1"]);
     // Two executions per entry are exactly enough.
     let program = checked.program.as_mut().expect("lowers");
     program.automata.iter_mut().for_each(|a| a.limit = Some(2));
     let (r, _) = run(&checked, "Outer", 10);
-    assert_eq!((r.outcome.ending, r.outcome.transitions), (Ending::Exit(0), 5));
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Exit(0), 7)
+    );
 }
 
 #[test]
@@ -163,13 +195,17 @@ fn nesting_three_deep() {
         [
             "Mid_1/Two_1/A_1",
             "Mid_1/Two_1/B_1",
+            "Mid_1/Two_1",
             "Mid_1/B_1",
+            "Mid_1",
             "Mid_2/Two_1/A_1",
             "Mid_2/Two_1/B_1",
-            "Mid_2/B_1"
+            "Mid_2/Two_1",
+            "Mid_2/B_1",
+            "Mid_2"
         ]
     );
-    assert_eq!(r.outcome.transitions, 6);
+    assert_eq!(r.outcome.transitions, 10);
     assert_eq!(r.outcome.reward, 24.0);
     let program = checked.program.as_ref().expect("lowers");
     assert_eq!(program.automata.len(), 3);
@@ -287,15 +323,26 @@ fn model_trains_at_check_time_and_classify_agrees() {
     );
     let program = checked.program.as_ref().expect("lowers");
     let fsac::check::ir::Model::Rbf(model) = &program.models[0];
-    assert_eq!((model.n_inputs, model.n_classes, model.centres.len()), (5, 3, 40));
-    assert!(model.validation_accuracy > 0.6, "{}", model.validation_accuracy);
+    assert_eq!(
+        (model.n_inputs, model.n_classes, model.centres.len()),
+        (5, 3, 40)
+    );
+    assert!(
+        model.validation_accuracy > 0.6,
+        "{}",
+        model.validation_accuracy
+    );
     // Deterministic for the seed.
     let again = check_in("nest", "model.fsa");
     let fsac::check::ir::Model::Rbf(other) = &again.program.as_ref().expect("lowers").models[0];
     assert_eq!(model.centres, other.centres);
     assert_eq!(model.train_accuracy, other.train_accuracy);
     for seed in 0..20u64 {
-        let item = &checked.fsas.iter().find(|f| f.fsa.name == "Probing").expect("fsa");
+        let item = &checked
+            .fsas
+            .iter()
+            .find(|f| f.fsa.name == "Probing")
+            .expect("fsa");
         let mut rng = fsac::rng::stream(seed, &[0]);
         let mut trace = Trace::default();
         let options = RunOptions {
@@ -322,5 +369,8 @@ fn table_with_a_nested_automaton_and_a_model() {
     let m = &checked.table.models[0];
     assert_eq!((m.train_rows, m.validation_rows, m.centers), (500, 372, 40));
     let json = serde_json::to_string_pretty(&checked.table.models).expect("json");
-    snapshot("table", &format!("{}\n{json}", render_table(&checked.table)));
+    snapshot(
+        "table",
+        &format!("{}\n{json}", render_table(&checked.table)),
+    );
 }
