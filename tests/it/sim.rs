@@ -585,6 +585,39 @@ fn an_automaton_that_does_not_fit_faults_every_trial() {
 }
 
 #[test]
+fn an_exit_outside_the_ending_list_is_a_fault_and_faulting_steps_are_traced() {
+    // Coin exits with success or failure; the search's list has only success.
+    let p = coin_program();
+    let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
+    let exits = vec!["success".to_string()];
+    let prepared = PreparedFsa::with_skill_map(&p, &fsa, &[0], &exits, opts(3));
+    let mut scratch = Scratch::new();
+    let mut stats = StatsBuilder::new(&exits);
+    for t in 0..200 {
+        let r = prepared.run_trial(&p, &mut rng(t), &mut scratch, None);
+        match r.outcome.ending {
+            Ending::Exit(0) => assert!(r.fault.is_none()),
+            Ending::Fault => assert_eq!(r.fault.as_ref().unwrap().code, Code::AutomatonMismatch),
+            e => panic!("unexpected {e:?}"),
+        }
+        stats.add(&r.outcome, r.fault.as_ref());
+    }
+    let s = stats.finish();
+    assert_eq!(s.successes + s.failures + s.timeouts + s.faults, 200);
+    assert!(s.successes > 0 && s.faults > 0);
+
+    let bad = program(empty_world(), vec![net_skill(consts(&[2.0]))]);
+    let mut f = one_state_fsa(0, vec![], &["success"]);
+    f.states[0].genes = vec![0.5; 3];
+    let mut trace = Trace::default();
+    let r = run_trial(&bad, &f, opts(5), &mut rng(0), Some(&mut trace));
+    assert_eq!(trace.steps.len(), 1);
+    assert_eq!(trace.steps[0].outcome, "fault");
+    assert_eq!(trace.ending, "fault");
+    assert_eq!(trace.fault, r.fault);
+}
+
+#[test]
 fn wilson_interval_known_values() {
     let (lo, hi) = wilson(5, 10, Z95);
     assert!(
@@ -1107,8 +1140,15 @@ fn thread_cpu_secs() -> Option<f64> {
 
 /// Trials per second and per CPU second of `trial` on one thread.
 fn rate<P: Problem>(label: &str, p: &P, fsa: &Fsa) {
+    // `FSAC_RATE=word` measures only the runs whose label contains it (for profiling).
+    if std::env::var("FSAC_RATE").is_ok_and(|w| !label.contains(&w)) {
+        return;
+    }
     let prepared = p.prepare(fsa);
-    let n = 200_000u64;
+    let n: u64 = std::env::var("FSAC_RATE_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200_000);
     let (mut successes, mut transitions) = (0u64, 0u64);
     let cpu0 = thread_cpu_secs();
     let t = std::time::Instant::now();
@@ -1354,4 +1394,92 @@ fn inlining_changes_no_result() {
         );
         assert_eq!(x, y, "trial {t}");
     }
+}
+
+/// One file given as text (no imports).
+struct OneFile;
+
+impl fsac::source::Loader for OneFile {
+    fn load(&self, _: &str, path: &str) -> Result<(String, String), String> {
+        Err(format!("{path}: no such file"))
+    }
+}
+
+const NESTED: &str = r#"
+world Counter {
+    n: real = 0
+}
+
+skill Inc -> done {
+    n = n + 1
+    done
+}
+
+skill Check -> exit success | again {
+    if n >= 3 { success } else { again }
+}
+
+fsa Inner -> done {
+    start Inc_1
+    state Inc_1 = Inc {
+        done -> Inc_2
+    }
+    state Inc_2 = Inc {
+        done -> exit done
+    }
+}
+
+fsa Outer -> success {
+    start Inner_1
+    state Inner_1 = Inner {
+        done -> Check_1
+    }
+    state Check_1 = Check {
+        again -> Inner_1
+    }
+}
+"#;
+
+/// An automaton used as a skill runs on the same world and shares the
+/// trial's transition counter.
+#[test]
+fn a_nested_automaton_runs_as_a_skill() {
+    let checked = fsac::check::check("nested.fsa", NESTED, &OneFile);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let program = checked.program.clone().unwrap();
+    let outer = checked.fsas.iter().find(|f| f.fsa.name == "Outer").unwrap();
+    // Outer: Inner (1) + Inc, Inc (2) → n = 2; Check again; Inner (1 + 2) → n = 4; Check → success.
+    let run = |limit: u32| {
+        let p = PreparedFsa::new(&program, &outer.fsa, opts(limit))
+            .with_automata(&program, &checked.fsas);
+        let mut trace = Trace::default();
+        let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), Some(&mut trace));
+        (r, trace)
+    };
+    let (r, trace) = run(30);
+    assert_eq!(r.outcome.ending, Ending::Exit(0), "{:?}", r.fault);
+    assert_eq!(r.outcome.transitions, 8);
+    assert_eq!(trace.steps.len(), 8);
+    assert_eq!(trace.steps[0].automaton, "Inner");
+    assert_eq!(trace.steps[2].automaton, "Outer");
+    assert_eq!(trace.steps[2].outcome, "done");
+    assert!(trace.steps[0].changed.iter().any(|c| c.name == "n"));
+    // The shared counter times out inside the nested run.
+    let (r, _) = run(6);
+    assert_eq!(
+        (r.outcome.ending, r.outcome.transitions),
+        (Ending::Timeout, 6)
+    );
+    // Without the automata the state faults, with a message that says why.
+    let p = PreparedFsa::new(&program, &outer.fsa, opts(30));
+    let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), None);
+    assert_eq!(r.fault.unwrap().code, Code::NotRunnable);
+    // Through a Simulation: the skill subset is all rows; exits are the skills' own.
+    let all: Vec<usize> = (0..program.skills.len()).collect();
+    let sim = Simulation::new(program.clone(), all, None, 30)
+        .unwrap()
+        .with_automata(&checked.fsas);
+    let stats = sim.evaluate(&outer.fsa, 10, 1);
+    assert_eq!(stats.successes, 10, "{:?}", stats.first_fault);
+    assert_eq!(stats.mean_transitions, 8.0);
 }
