@@ -256,7 +256,10 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "islands",
-        kind: SettingKind::Int { min: 1, max: 10_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 10_000,
+        },
         default: "1",
         doc: "sub-populations that breed separately (population is split evenly; elitism and \
               selection apply per island)",
@@ -264,14 +267,20 @@ pub const SETTINGS: &[SettingInfo] = &[
     },
     SettingInfo {
         key: "migration_interval",
-        kind: SettingKind::Int { min: 1, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 1,
+            max: 1_000_000,
+        },
         default: "1",
         doc: "generations between migrations (with islands > 1)",
         source: "original code, explore v2",
     },
     SettingInfo {
         key: "migrants",
-        kind: SettingKind::Int { min: 0, max: 1_000_000 },
+        kind: SettingKind::Int {
+            min: 0,
+            max: 1_000_000,
+        },
         default: "1",
         doc: "best individuals of each island that replace the worst of the next island (ring)",
         source: "original code, explore v2",
