@@ -4,9 +4,10 @@
 use super::load::{checked, entry_fsa};
 use super::{Format, Status};
 use crate::evolve::search::tag;
-use crate::fsa::exec::{run_trial, RunOptions, Trace};
+use crate::fsa::exec::{PreparedFsa, RunOptions, Trace};
 use crate::fsa::stats::StatsBuilder;
 use crate::rng;
+use crate::sim::Scratch;
 use crate::sim::Simulation;
 use clap::Args;
 use rayon::prelude::*;
@@ -61,13 +62,14 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
     let all: Vec<usize> = (0..checked.table.skills.len()).collect();
     let sim = match Simulation::new(program, all, item.reward, limit) {
-        Ok(s) => s,
+        Ok(s) => s.with_automata(&checked.fsas),
         Err(d) => {
             eprintln!("error: {}", d.message);
             return Status::Failed;
         }
     };
-    let prepared = crate::fsa::exec::PreparedFsa::new(sim.program(), &item.fsa, sim.options());
+    let prepared = crate::fsa::exec::PreparedFsa::new(sim.program(), &item.fsa, sim.options())
+        .with_automata(sim.program(), &checked.fsas);
     let results: Vec<_> = (0..args.trials)
         .into_par_iter()
         .map(|t| {
@@ -162,7 +164,9 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     };
     let mut r = rng::stream(args.seed, &[tag::TEST, args.trial]);
     let mut trace = Trace::default();
-    let result = run_trial(program, &item.fsa, options, &mut r, Some(&mut trace));
+    let prepared =
+        PreparedFsa::new(program, &item.fsa, options).with_automata(program, &checked.fsas);
+    let result = prepared.run_trial(program, &mut r, &mut Scratch::new(), Some(&mut trace));
     if args.format == Format::Json {
         println!(
             "{}",

@@ -706,7 +706,7 @@ use pr2.world.Room
 use std.geometry.{in_robot_frame, bearing}
 use figure2.Figure2
 
-model reachable = rbf_classifier(data: "data/reachability.csv", inputs: 2, classes: 3, centers: 2, train: 2, validate: 1)
+model reachable = rbf_classifier(data: "data/reachability.csv", inputs: 5, classes: 3, centers: 2, train: 2, validate: 1)
 
 slot goal: real[4]
 
@@ -720,7 +720,7 @@ skill Approach(brain: ctrnn(inputs: 6, outputs: 4, hidden: 3, weights: -4..4)) w
 
 skill Reach -> exit success | failure {
     let o = in_robot_frame(robot, object.x, object.y, object.z)
-    if reachable.classify([o[0], bearing(robot, object.x, object.y)]) != 0 { success } else { failure }
+    if reachable.classify([o[0], o[1], o[2], bearing(robot, object.x, object.y), torso]) != 0 { success } else { failure }
 }
 
 reward grasp = if exit == success { 1.0 } else { 0.0 }
