@@ -147,8 +147,16 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
-        // If a handler cannot be installed, Ctrl-C simply kills the run as usual.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+        // The first Ctrl-C stops after the current generation and writes the
+        // best so far; a second one quits at once (the output file is only
+        // ever replaced by a rename, so it is never left half-written). If a
+        // handler cannot be installed, Ctrl-C simply kills the run as usual.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\nstopping after this generation (Ctrl-C again to quit now)");
+        });
     }
 
     let bar = if args.quiet {
