@@ -52,7 +52,10 @@ fn main() {
     );
     if let Ok(path) = std::env::var("FSAC_BENCH_GENOME") {
         let text = std::fs::read_to_string(&path).expect("genome file");
-        let data: GenomeData = serde_json::from_str(&text).expect("genome json");
+        // A bare genome, or the research runner's `{"result": ..., "genome": ...}`.
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let data: GenomeData =
+            serde_json::from_value(v.get("genome").cloned().unwrap_or(v)).expect("genome json");
         let genome = Genome::from_data(&data).expect("genome");
         genome
             .check(&Shape::from_skills(problem.skills()), true)
