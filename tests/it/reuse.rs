@@ -236,15 +236,17 @@ fn evolve_with_an_automaton_among_the_skills() {
     let program = checked.program.clone().expect("lowers");
     let item = &checked.evolve[0];
     let problem = Simulation::from_evolve(program, item).expect("simulation");
-    let mut settings = Settings::default();
-    settings.population = 8;
-    settings.generations = 2;
-    settings.trials = 2;
-    settings.initial_states = 4;
-    settings.final_candidates = 1;
-    settings.final_trials = 4;
-    settings.max_transitions = 10;
-    settings.seed = 3;
+    let settings = Settings {
+        population: 8,
+        generations: 2,
+        trials: 2,
+        initial_states: 4,
+        final_candidates: 1,
+        final_trials: 4,
+        max_transitions: 10,
+        seed: 3,
+        ..Settings::default()
+    };
     let mut search = Search::new(&problem, settings).expect("search");
     search.run(&AtomicBool::new(false), |_| {});
     let result = search.finish().expect("a result");
