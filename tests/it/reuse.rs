@@ -376,3 +376,14 @@ fn table_with_a_nested_automaton_and_a_model() {
         &format!("{}\n{json}", render_table(&checked.table)),
     );
 }
+
+#[test]
+fn a_model_that_cannot_be_trained_is_reported_at_check_time() {
+    let checked = check_in("badmodel", "main.fsa");
+    assert_eq!(codes(&checked), ["E0506"]);
+    assert!(checked.program.is_none());
+    // The table still lists it, without accuracies.
+    let m = &checked.table.models[0];
+    assert_eq!((m.name.as_str(), m.train_accuracy), ("m", None));
+    snapshot("bad_model", &rendered(&checked));
+}
