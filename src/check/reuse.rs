@@ -125,8 +125,8 @@ impl<'f> Checker<'f> {
     }
 
     /// Slots of a reused automaton and of the skills beside it that have the
-    /// same name but different types (E0317): two declarations, two slots, and
-    /// data written for one would never reach the other.
+    /// same name but are two declarations, so data written to one never
+    /// reaches the other: E0317 when their types differ, else W0301.
     pub(crate) fn check_slot_types(
         &mut self,
         list: &[ItemRef],
@@ -173,12 +173,12 @@ impl<'f> Checker<'f> {
                         let (a, b) = (&self.slots[m.0 as usize], &self.slots[theirs.0 as usize]);
                         if m == theirs
                             || a.name != b.name
-                            || a.ty == b.ty
                             || reported.contains(&(m, theirs))
                             || reported.contains(&(theirs, m))
                         {
                             continue;
                         }
+                        let same_type = a.ty == b.ty;
                         reported.push((m, theirs));
                         let (ta, tb) = (a.ty.name(&self.records), b.ty.name(&self.records));
                         let name = a.name.clone();
@@ -190,12 +190,22 @@ impl<'f> Checker<'f> {
                                 _ => None,
                             })
                         };
-                        let mut d = Diagnostic::new(
-                            Code::SlotTypeMismatch,
-                            format!(
-                                "automaton `{nested}` uses a slot `{name}: {ta}`, but the skills beside it use a slot `{name}: {tb}`"
-                            ),
-                        );
+                        // Same type: legal, but the two never exchange data, which is rarely meant.
+                        let mut d = if same_type {
+                            Diagnostic::new(
+                                Code::SeparateSlots,
+                                format!(
+                                    "automaton `{nested}` and the skills beside it use two different slots named `{name}`"
+                                ),
+                            )
+                        } else {
+                            Diagnostic::new(
+                                Code::SlotTypeMismatch,
+                                format!(
+                                    "automaton `{nested}` uses a slot `{name}: {ta}`, but the skills beside it use a slot `{name}: {tb}`"
+                                ),
+                            )
+                        };
                         if let Some(s) = span_of(m) {
                             d = d.at(s, format!("`{name}` is `{ta}` for `{nested}`"));
                         }

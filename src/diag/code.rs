@@ -139,5 +139,6 @@ codes! {
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";
+    SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
 }

@@ -387,3 +387,11 @@ fn a_model_that_cannot_be_trained_is_reported_at_check_time() {
     assert_eq!((m.name.as_str(), m.train_accuracy), ("m", None));
     snapshot("bad_model", &rendered(&checked));
 }
+
+#[test]
+fn two_slots_of_one_name_beside_a_reused_automaton_warn() {
+    let checked = check_in("twoslots", "main.fsa");
+    assert_eq!(codes(&checked), ["W0301"]);
+    assert!(!checked.has_errors());
+    snapshot("two_slots", &rendered(&checked));
+}
