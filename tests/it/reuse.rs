@@ -236,15 +236,17 @@ fn evolve_with_an_automaton_among_the_skills() {
     let program = checked.program.clone().expect("lowers");
     let item = &checked.evolve[0];
     let problem = Simulation::from_evolve(program, item).expect("simulation");
-    let mut settings = Settings::default();
-    settings.population = 8;
-    settings.generations = 2;
-    settings.trials = 2;
-    settings.initial_states = 4;
-    settings.final_candidates = 1;
-    settings.final_trials = 4;
-    settings.max_transitions = 10;
-    settings.seed = 3;
+    let settings = Settings {
+        population: 8,
+        generations: 2,
+        trials: 2,
+        initial_states: 4,
+        final_candidates: 1,
+        final_trials: 4,
+        max_transitions: 10,
+        seed: 3,
+        ..Settings::default()
+    };
     let mut search = Search::new(&problem, settings).expect("search");
     search.run(&AtomicBool::new(false), |_| {});
     let result = search.finish().expect("a result");
@@ -373,4 +375,23 @@ fn table_with_a_nested_automaton_and_a_model() {
         "table",
         &format!("{}\n{json}", render_table(&checked.table)),
     );
+}
+
+#[test]
+fn a_model_that_cannot_be_trained_is_reported_at_check_time() {
+    let checked = check_in("badmodel", "main.fsa");
+    assert_eq!(codes(&checked), ["E0506"]);
+    assert!(checked.program.is_none());
+    // The table still lists it, without accuracies.
+    let m = &checked.table.models[0];
+    assert_eq!((m.name.as_str(), m.train_accuracy), ("m", None));
+    snapshot("bad_model", &rendered(&checked));
+}
+
+#[test]
+fn two_slots_of_one_name_beside_a_reused_automaton_warn() {
+    let checked = check_in("twoslots", "main.fsa");
+    assert_eq!(codes(&checked), ["W0301"]);
+    assert!(!checked.has_errors());
+    snapshot("two_slots", &rendered(&checked));
 }
