@@ -30,14 +30,9 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
     }
     let mut status = Status::Ok;
     for path in &args.files {
-        let name = path.to_string_lossy().into_owned();
-        let text = match std::fs::read_to_string(path) {
-            Ok(t) => t,
-            Err(e) => {
-                eprintln!("error: cannot read `{name}`: {e}");
-                status = Status::Failed;
-                continue;
-            }
+        let Ok((name, text)) = super::load::read_source(path) else {
+            status = Status::Failed;
+            continue;
         };
         let checked = crate::check::check(&name, &text, &FsLoader);
         match args.format {

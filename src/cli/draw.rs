@@ -1,7 +1,7 @@
 //! `fsac dot` (an automaton as a Graphviz graph) and `fsac plot` (fitness curves as SVG).
 
 use super::fs::write_atomic;
-use super::load::{checked, entry_fsa, shapes};
+use super::load::{checked_fsa, shapes};
 use super::Status;
 use crate::export::dot::{to_dot, Drawing};
 use crate::export::plot::{fitness_svg, PlotRow};
@@ -28,13 +28,11 @@ pub struct DotArgs {
 }
 
 pub fn dot(args: DotArgs, color: bool) -> Status {
-    let checked = match checked(&args.fsa, color) {
+    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
         Ok(c) => c,
         Err(s) => return s,
     };
-    let Ok(item) = entry_fsa(&checked, args.name.as_deref(), &args.fsa) else {
-        return Status::Failed;
-    };
+    let item = &checked.fsas[idx];
     let shapes = shapes(&checked);
     let nested = if args.expand {
         nested_drawings(&checked, &item.fsa, &shapes, 0)

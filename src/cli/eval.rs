@@ -1,7 +1,7 @@
 //! `fsac eval` (many fresh trials of an automaton, with statistics) and
 //! `fsac run` (one trial, step by step).
 
-use super::load::{checked, entry_fsa};
+use super::load::{checked_fsa, set_threads};
 use super::{Format, Status};
 use crate::evolve::search::tag;
 use crate::fsa::exec::{PreparedFsa, RunOptions, Trace};
@@ -40,24 +40,16 @@ pub struct EvalArgs {
 }
 
 pub fn eval(args: EvalArgs, color: bool) -> Status {
-    let checked = match checked(&args.fsa, color) {
+    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
         Ok(c) => c,
         Err(s) => return s,
     };
-    let Ok(item) = entry_fsa(&checked, args.name.as_deref(), &args.fsa) else {
-        return Status::Failed;
-    };
+    let item = &checked.fsas[idx];
     let Some(program) = checked.program.clone() else {
         return Status::Problems;
     };
-    if let Some(n) = args.threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()
-        {
-            eprintln!("error: {e}");
-            return Status::Failed;
-        }
+    if let Err(s) = set_threads(args.threads) {
+        return s;
     }
     let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
     let all: Vec<usize> = (0..checked.table.skills.len()).collect();
@@ -148,13 +140,11 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs, color: bool) -> Status {
-    let checked = match checked(&args.fsa, color) {
+    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
         Ok(c) => c,
         Err(s) => return s,
     };
-    let Ok(item) = entry_fsa(&checked, args.name.as_deref(), &args.fsa) else {
-        return Status::Failed;
-    };
+    let item = &checked.fsas[idx];
     let Some(program) = checked.program.as_ref() else {
         return Status::Problems;
     };

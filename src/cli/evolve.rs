@@ -117,12 +117,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     // Check now that the automaton can be written where asked, not after an hour of search.
     let uses = use_lines(&checked, item, &output).map_err(fail)?;
 
-    if let Some(n) = args.threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()
-            .map_err(fail)?;
-    }
+    super::load::set_threads(args.threads)?;
 
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let skill_map: Vec<usize> = item.skills.iter().map(|s| s.0 as usize).collect();

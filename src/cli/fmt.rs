@@ -32,14 +32,9 @@ pub fn run(args: FmtArgs, color: bool) -> Status {
     let mut status = Status::Ok;
     let mut n_changed = 0;
     for path in &files {
-        let name = path.to_string_lossy().into_owned();
-        let text = match std::fs::read_to_string(path) {
-            Ok(t) => t,
-            Err(e) => {
-                eprintln!("error: cannot read `{name}`: {e}");
-                status = Status::Failed;
-                continue;
-            }
+        let Ok((name, text)) = super::load::read_source(path) else {
+            status = Status::Failed;
+            continue;
         };
         let Some(formatted) = format_text(&name, &text, color) else {
             if status == Status::Ok {

@@ -7,14 +7,34 @@ use crate::diag;
 use crate::fsa::emit::SkillShape;
 use std::path::Path;
 
+/// Reads a file as text; says why not (and returns the exit status) when it cannot.
+pub fn read_source(path: &Path) -> Result<(String, String), Status> {
+    let name = path.to_string_lossy().into_owned();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((name, text)),
+        Err(e) => {
+            eprintln!("error: cannot read `{name}`: {e}");
+            Err(Status::Failed)
+        }
+    }
+}
+
+/// Sets the worker threads of the whole process (`None`: all cores).
+pub fn set_threads(threads: Option<usize>) -> Result<(), Status> {
+    let Some(n) = threads else { return Ok(()) };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n.max(1))
+        .build_global()
+        .map_err(|e| {
+            eprintln!("error: cannot start {n} threads: {e}");
+            Status::Failed
+        })
+}
+
 /// Reads and checks `path`; prints its diagnostics (warnings too). On errors
 /// the status to exit with.
 pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
-    let name = path.to_string_lossy().into_owned();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        eprintln!("error: cannot read `{name}`: {e}");
-        Status::Failed
-    })?;
+    let (name, text) = read_source(path)?;
     let res = crate::check::check(&name, &text, &FsLoader);
     if !res.diagnostics.is_empty() {
         eprintln!(
@@ -48,8 +68,24 @@ pub fn shapes(checked: &Checked) -> Vec<SkillShape> {
         .collect()
 }
 
-/// The automaton declared in the entry file: the one named `name`, or the only one.
-pub fn entry_fsa<'c>(
+/// Reads and checks a file that declares an automaton to run; returns the
+/// check and the index of that automaton in `Checked::fsas`.
+pub fn checked_fsa(
+    path: &Path,
+    name: Option<&str>,
+    color: bool,
+) -> Result<(Checked, usize), Status> {
+    let res = checked(path, color)?;
+    let item = entry_fsa(&res, name, path)?;
+    let idx = res
+        .fsas
+        .iter()
+        .position(|f| std::ptr::eq(f, item))
+        .ok_or(Status::Failed)?;
+    Ok((res, idx))
+}
+
+fn entry_fsa<'c>(
     checked: &'c Checked,
     name: Option<&str>,
     path: &Path,
