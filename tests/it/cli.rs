@@ -340,3 +340,16 @@ fn dot_output_is_a_graph() {
         assert!(stdout(&out).contains("<svg"));
     }
 }
+
+#[test]
+fn the_shipped_reachability_data_is_what_the_generator_writes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = fsac(&["data", "reachability", "-o", "again.csv"], dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let again = std::fs::read(dir.path().join("again.csv")).expect("written");
+    let shipped = std::fs::read(root().join("examples/data/reachability.csv")).expect("shipped");
+    assert!(
+        again == shipped,
+        "regenerate with `fsac data reachability -o examples/data/reachability.csv`"
+    );
+}
