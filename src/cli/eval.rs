@@ -164,9 +164,24 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         );
         return Status::Ok;
     }
+    // Booleans are stored as 0 and 1; show them as the user declared them.
+    let is_bool = |name: &str| {
+        program
+            .world
+            .layout
+            .iter()
+            .any(|l| l.name == name && l.ty == "bool")
+    };
+    let shown = |name: &str, v: &[f64]| {
+        if is_bool(name) && v.len() == 1 {
+            (v[0] != 0.0).to_string()
+        } else {
+            values(v)
+        }
+    };
     println!("world:");
     for f in &trace.world {
-        println!("    {} = {}", f.name, values(&f.value));
+        println!("    {} = {}", f.name, shown(&f.name, &f.value));
     }
     for step in &trace.steps {
         println!(
@@ -185,8 +200,8 @@ pub fn run(args: RunArgs, color: bool) -> Status {
                 println!(
                     "       {}: {} -> {}",
                     c.name,
-                    values(&c.before),
-                    values(&c.after)
+                    shown(&c.name, &c.before),
+                    shown(&c.name, &c.after)
                 );
             }
         }
