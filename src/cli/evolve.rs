@@ -115,7 +115,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     };
     let stats_path = output.with_extension("stats.csv");
     // Check now that the automaton can be written where asked, not after an hour of search.
-    let uses = use_lines(&checked, item, &output).map_err(fail)?;
+    use_lines(&checked, item, &output, None).map_err(fail)?;
 
     super::load::set_threads(args.threads)?;
 
@@ -209,6 +209,8 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         .finish()
         .ok_or_else(|| fail("the search produced no automaton"))?;
     let fsa = result.best.to_fsa(&item.name, problem.exits());
+    let used: Vec<usize> = fsa.states.iter().map(|s| s.skill.0 as usize).collect();
+    let uses = use_lines(&checked, item, &output, Some(&used)).map_err(fail)?;
     let text = emit(&checked, item, &fsa, &result, &settings, &args.spec, uses);
 
     // What we write must be ordinary source: check it as a user would.
@@ -312,10 +314,13 @@ fn short(v: f64) -> String {
 }
 
 /// The `use` lines the emitted file needs, with module paths relative to where it is written.
+/// `used` (indices into the item's skills) limits the imports to the skills
+/// the automaton has states of; `None` imports all of them.
 fn use_lines(
     checked: &Checked,
     item: &crate::check::CheckedEvolve,
     output: &Path,
+    used: Option<&[usize]>,
 ) -> Result<Vec<UseLine>, String> {
     let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
     let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
@@ -326,7 +331,10 @@ fn use_lines(
         }
         None => by_file.push((file.to_string(), vec![name.to_string()])),
     };
-    for skill in &item.skills {
+    for (k, skill) in item.skills.iter().enumerate() {
+        if used.is_some_and(|u| !u.contains(&k)) {
+            continue;
+        }
         let row = &checked.table.skills[skill.0 as usize];
         add(&row.file, &row.name);
     }
