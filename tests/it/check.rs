@@ -7,37 +7,9 @@ use fsac::diag::code::Code;
 use fsac::diag::render::{render_all, RenderOptions};
 use fsac::source::Loader;
 use std::collections::BTreeMap;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
-/// Reads files below `root`; names are paths relative to it with `/` separators.
-struct DirLoader {
-    root: PathBuf,
-}
-
-/// `dir/../x` → `x`, so that a file has one name however it is reached.
-fn normalise(path: &Path) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    for c in path.components() {
-        match c {
-            Component::ParentDir => {
-                parts.pop();
-            }
-            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
-            _ => {}
-        }
-    }
-    parts.join("/")
-}
-
-impl Loader for DirLoader {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let name = normalise(&dir.join(path));
-        std::fs::read_to_string(self.root.join(&name))
-            .map(|text| (name.clone(), text))
-            .map_err(|e| format!("{name}: {e}"))
-    }
-}
+use crate::support::{normalise, DirLoader};
 
 /// Files given in the test itself.
 struct MapLoader(BTreeMap<&'static str, &'static str>);

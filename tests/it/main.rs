@@ -9,4 +9,5 @@ mod evolve;
 mod fmt;
 mod reuse;
 mod sim;
+mod support;
 mod syntax;

@@ -13,35 +13,10 @@ use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
 use fsac::fsa::exec::{run_trial, RunOptions, Trace, TrialResult};
 use fsac::sim::api::Ending;
 use fsac::sim::Simulation;
-use fsac::source::Loader;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-struct DirLoader(PathBuf);
-
-fn normalise(path: &Path) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    for c in path.components() {
-        match c {
-            Component::ParentDir => {
-                parts.pop();
-            }
-            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
-            _ => {}
-        }
-    }
-    parts.join("/")
-}
-
-impl Loader for DirLoader {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let name = normalise(&dir.join(path));
-        std::fs::read_to_string(self.0.join(&name))
-            .map(|text| (name.clone(), text))
-            .map_err(|e| format!("{name}: {e}"))
-    }
-}
+use crate::support::DirLoader;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reuse")
@@ -51,7 +26,7 @@ fn root() -> PathBuf {
 fn check_in(dir: &str, name: &str) -> Checked {
     let dir = root().join(dir);
     let text = std::fs::read_to_string(dir.join(name)).expect("test input is readable");
-    check(name, &text, &DirLoader(dir))
+    check(name, &text, &DirLoader { root: dir })
 }
 
 fn rendered(checked: &Checked) -> String {
@@ -278,7 +253,13 @@ fn evolve_with_an_automaton_among_the_skills() {
         reward: Some("tally".into()),
     };
     let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
-    let rechecked = check("evolved.fsa", &text, &DirLoader(root().join("nest")));
+    let rechecked = check(
+        "evolved.fsa",
+        &text,
+        &DirLoader {
+            root: root().join("nest"),
+        },
+    );
     assert!(!rechecked.has_errors(), "{text}\n{}", rendered(&rechecked));
     // And it runs with the same result as in the search's terms.
     let (r, _) = run(&rechecked, "Evolved", 10);

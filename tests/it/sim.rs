@@ -1200,36 +1200,10 @@ fn explore_throughput() {
 #[allow(clippy::duplicate_mod)]
 mod native;
 
-/// Reads files below `examples/`; names are relative paths with `/`.
-struct Examples;
-
-impl fsac::source::Loader for Examples {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = std::path::Path::new(relative_to)
-            .parent()
-            .unwrap_or(std::path::Path::new(""));
-        let mut parts: Vec<String> = Vec::new();
-        for c in dir.join(path).components() {
-            match c {
-                std::path::Component::ParentDir => {
-                    parts.pop();
-                }
-                std::path::Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
-                _ => {}
-            }
-        }
-        let name = parts.join("/");
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
-        std::fs::read_to_string(root.join(&name))
-            .map(|t| (name.clone(), t))
-            .map_err(|e| format!("{name}: {e}"))
-    }
-}
-
 fn check_example(name: &str) -> fsac::check::Checked {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
     let text = std::fs::read_to_string(root.join(name)).unwrap();
-    let checked = fsac::check::check(name, &text, &Examples);
+    let checked = fsac::check::check(name, &text, &crate::support::examples_loader());
     assert!(!checked.has_errors(), "{name}: {:?}", checked.diagnostics);
     checked
 }

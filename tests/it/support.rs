@@ -1,0 +1,41 @@
+//! Helpers shared by the test modules: a `Loader` over a directory.
+
+use fsac::source::Loader;
+use std::path::{Component, Path, PathBuf};
+
+/// Reads files below `root`; names are paths relative to it with `/` separators.
+pub struct DirLoader {
+    pub root: PathBuf,
+}
+
+/// `dir/../x` → `x`, so that a file has one name however it is reached.
+pub fn normalise(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    parts.join("/")
+}
+
+impl Loader for DirLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = normalise(&dir.join(path));
+        std::fs::read_to_string(self.root.join(&name))
+            .map(|text| (name.clone(), text))
+            .map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+/// The loader over `examples/`.
+pub fn examples_loader() -> DirLoader {
+    DirLoader {
+        root: Path::new(env!("CARGO_MANIFEST_DIR")).join("examples"),
+    }
+}
