@@ -54,7 +54,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
     let all: Vec<usize> = (0..checked.table.skills.len()).collect();
     let sim = match Simulation::new(program, all, item.reward, limit) {
-        Ok(s) => s.with_automata(&checked.fsas),
+        Ok(s) => s,
         Err(d) => {
             eprintln!("error: {}", d.message);
             return Status::Failed;
