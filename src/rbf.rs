@@ -217,15 +217,24 @@ impl RbfClassifier {
     }
 }
 
+/// The most classes a classifier may have.
+pub const MAX_CLASSES: usize = 1000;
+
 /// Trains on the first `config.train` rows and reports accuracy on the next `config.validate`.
 pub fn train(data: &Dataset, n_classes: usize, config: RbfConfig) -> Result<RbfClassifier, String> {
+    // The output layer is (centres + 1) x classes: bound it before allocating,
+    // so a typo such as `classes: 3000000000` is a diagnostic, not an abort.
+    if n_classes == 0 || n_classes > MAX_CLASSES {
+        return Err(format!(
+            "`classes` must be between 1 and {MAX_CLASSES}, not {n_classes}"
+        ));
+    }
     let n_rows = data.inputs.len();
-    if config.train + config.validate > n_rows {
+    let declared = config.train.saturating_add(config.validate);
+    if declared > n_rows {
         return Err(format!(
             "the data has {n_rows} rows, but {} are declared ({} to train, {} to validate)",
-            config.train + config.validate,
-            config.train,
-            config.validate
+            declared, config.train, config.validate
         ));
     }
     if config.centers == 0 || config.centers > config.train {
@@ -438,6 +447,29 @@ mod tests {
         )
         .expect("trains");
         assert_eq!(model.validation_accuracy, again.validation_accuracy);
+    }
+
+    #[test]
+    fn absurd_sizes_are_errors_not_aborts() {
+        let data = parse_csv("1,0\n2,1\n3,0\n", 1, 2).expect("parses");
+        let config = RbfConfig {
+            centers: 1,
+            train: 2,
+            validate: 1,
+            seed: 1,
+        };
+        assert!(train(&data, 3_000_000_000, config).is_err());
+        assert!(train(&data, 0, config).is_err());
+        assert!(train(
+            &data,
+            2,
+            RbfConfig {
+                validate: usize::MAX,
+                ..config
+            }
+        )
+        .is_err());
+        assert!(train(&data, 2, config).is_ok());
     }
 
     #[test]
