@@ -1246,8 +1246,24 @@ impl<'f> Checker<'f> {
         }
         let (ty, width) = match func {
             Builtin::RandomUnit => match xs.first().and_then(scalar) {
-                Some(n) if n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64 => {
+                Some(n)
+                    if n >= 1.0
+                        && n.fract() == 0.0
+                        && n <= f64::from(super::resolve::MAX_VECTOR_LEN) =>
+                {
                     (Ty::Vector(n as u32), n as u32)
+                }
+                Some(n) if n > f64::from(super::resolve::MAX_VECTOR_LEN) => {
+                    let d = Diagnostic::new(
+                        Code::TypeMismatch,
+                        format!(
+                            "`random_unit` draws at most {} numbers, not {n}",
+                            super::resolve::MAX_VECTOR_LEN
+                        ),
+                    )
+                    .at(span, "too many elements");
+                    self.report(d);
+                    return error(span);
                 }
                 Some(_) => {
                     let d = Diagnostic::new(

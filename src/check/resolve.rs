@@ -429,7 +429,7 @@ impl<'f> Checker<'f> {
         }
     }
 
-    /// The length of `real[N]`, which must be a whole number of at least 1.
+    /// The length of `real[N]`, a whole number from 1 to `MAX_VECTOR_LEN`.
     pub fn vector_len(&mut self, len: &ast::Num, span: Span) -> Option<u32> {
         match parse_int(len) {
             Some(0) => {
@@ -439,11 +439,14 @@ impl<'f> Checker<'f> {
                 self.report(d);
                 None
             }
-            Some(n) if (1..=u32::MAX as i64).contains(&n) => Some(n as u32),
+            Some(n) if (1..=MAX_VECTOR_LEN as i64).contains(&n) => Some(n as u32),
             _ => {
                 let d = Diagnostic::new(
                     Code::TypeMismatch,
-                    format!("expected a whole number of elements, found `{}`", len.text),
+                    format!(
+                        "expected a whole number of elements from 1 to {MAX_VECTOR_LEN}, found `{}`",
+                        len.text
+                    ),
                 )
                 .at(len.span, "not a vector length");
                 self.report(d);
@@ -1025,3 +1028,8 @@ impl<'f> Checker<'f> {
         sig
     }
 }
+
+/// The longest vector a type may declare. Every value is a run of `f64`s
+/// copied by the interpreter, so a typo such as `real[3000000000]` must be a
+/// diagnostic rather than gigabytes allocated per trial.
+pub const MAX_VECTOR_LEN: u32 = 65_536;
