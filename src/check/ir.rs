@@ -39,6 +39,9 @@ pub struct Program {
     pub automata: Vec<Automaton>,
     /// Every outcome name used by any skill, plus `timeout` and `fault`, in first-seen order.
     pub outcomes: Vec<String>,
+    /// The program compiled to closures (`sim::compile::attach`), run instead
+    /// of walking the tree when present. `None` from the checker.
+    pub code: Option<std::sync::Arc<crate::sim::compile::Code>>,
 }
 
 /// One named piece of a flat buffer, for traces and for `fsac run`.

@@ -436,19 +436,10 @@ impl PreparedFsa {
                 },
                 fault,
             ),
-            Some(r) => match program.rewards.get(r) {
-                None => (
-                    Ending::Fault,
-                    0.0,
-                    fault.or_else(|| Some(internal("reward index out of range"))),
-                ),
-                Some(rw) => {
-                    match Interp::new(program, scratch, rng).reward(rw, ending_id, transitions) {
-                        Ok(v) => (ending, v, fault),
-                        // The first fault is the one to report.
-                        Err(f) => (Ending::Fault, 0.0, fault.or(Some(f))),
-                    }
-                }
+            Some(r) => match Interp::new(program, scratch, rng).reward(r, ending_id, transitions) {
+                Ok(v) => (ending, v, fault),
+                // The first fault is the one to report.
+                Err(f) => (Ending::Fault, 0.0, fault.or(Some(f))),
             },
         };
         self.finish(ending, transitions, reward, fault, trace)
@@ -531,7 +522,7 @@ impl PreparedFsa {
                 },
                 SkillImpl::Body(_) => {
                     let params = StateParams { values: &st.values, nets: &st.nets };
-                    Interp::new(program, scratch, rng).with_params(params).run_skill(skill)
+                    Interp::new(program, scratch, rng).with_params(params).run_skill(st.skill)
                 }
             };
             let (next, outcome) = match r {

@@ -18,8 +18,8 @@
 use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
 use super::rng::{self, Rng};
 use crate::check::ir::{
-    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, Model, ModelId, OutcomeId, Program, Reward,
-    Skill, SkillImpl, SlotId, Stmt, UnOp,
+    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, Model, ModelId, OutcomeId, Program,
+    SkillImpl, SlotId, Stmt, UnOp,
 };
 use crate::diag::{Code, Diagnostic};
 use crate::source::Span;
@@ -80,10 +80,10 @@ pub(crate) enum Unwind {
     Fault(Box<Fault>),
 }
 
-type R<T> = Result<T, Unwind>;
+pub(super) type R<T> = Result<T, Unwind>;
 
 #[cold]
-fn division_by_zero<T>(op: BinOp, span: Span) -> R<T> {
+pub(super) fn division_by_zero<T>(op: BinOp, span: Span) -> R<T> {
     let what = if op == BinOp::Rem {
         "remainder by zero"
     } else {
@@ -93,12 +93,12 @@ fn division_by_zero<T>(op: BinOp, span: Span) -> R<T> {
 }
 
 #[cold]
-fn fault<T>(code: Code, span: Span, message: impl Into<String>) -> R<T> {
+pub(super) fn fault<T>(code: Code, span: Span, message: impl Into<String>) -> R<T> {
     Err(Unwind::Fault(Box::new(Fault::new(code, span, message))))
 }
 
 #[cold]
-fn malformed<T>(span: Span, what: &str) -> R<T> {
+pub(super) fn malformed<T>(span: Span, what: &str) -> R<T> {
     fault(
         Code::MalformedIr,
         span,
@@ -109,10 +109,10 @@ fn malformed<T>(span: Span, what: &str) -> R<T> {
 /// The slots of one trial: flat values plus a set/empty flag per slot.
 #[derive(Clone, Debug, Default)]
 pub struct Slots {
-    values: Vec<f64>,
+    pub(super) values: Vec<f64>,
     offsets: Vec<u32>,
     widths: Vec<u32>,
-    set: Vec<bool>,
+    pub(super) set: Vec<bool>,
 }
 
 impl Slots {
@@ -149,7 +149,7 @@ impl Slots {
         self.values.get(o..o + *self.widths.get(i)? as usize)
     }
 
-    fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
+    pub(super) fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
         let i = slot.0 as usize;
         let o = *self.offsets.get(i)? as usize;
         Some(o..o + *self.widths.get(i)? as usize)
@@ -170,9 +170,9 @@ impl Slots {
 pub struct Scratch {
     pub world: Vec<f64>,
     pub slots: Slots,
-    stack: Vec<f64>,
-    locals: Vec<f64>,
-    ret: Vec<f64>,
+    pub(super) stack: Vec<f64>,
+    pub(super) locals: Vec<f64>,
+    pub(super) ret: Vec<f64>,
     net: SettleScratch,
 }
 
@@ -207,15 +207,15 @@ impl StateParams<'_> {
 
 /// One evaluation context: the program, the trial's buffers and stream.
 pub struct Interp<'a> {
-    program: &'a Program,
-    params: StateParams<'a>,
-    rng: &'a mut Rng,
-    s: &'a mut Scratch,
+    pub(super) program: &'a Program,
+    pub(super) params: StateParams<'a>,
+    pub(super) rng: &'a mut Rng,
+    pub(super) s: &'a mut Scratch,
     /// Base of the current locals frame in `s.locals`.
-    fp: usize,
+    pub(super) fp: usize,
     /// For rewards: the ending outcome id and the number of transitions.
-    ending: f64,
-    transitions: f64,
+    pub(super) ending: f64,
+    pub(super) transitions: f64,
 }
 
 impl<'a> Interp<'a> {
@@ -237,7 +237,7 @@ impl<'a> Interp<'a> {
         self
     }
 
-    fn enter_top_frame(&mut self, n_locals: u32) {
+    pub(super) fn enter_top_frame(&mut self, n_locals: u32) {
         self.s.stack.clear();
         self.s.locals.clear();
         self.s.locals.resize(n_locals as usize, 0.0);
@@ -248,13 +248,19 @@ impl<'a> Interp<'a> {
     /// rejects, redrawing the whole world while one is true, at most
     /// `MAX_WORLD_ATTEMPTS` times (then E0601 naming the last rejecting clause).
     pub fn draw_world(&mut self) -> Result<(), Fault> {
-        let world = &self.program.world;
+        let program = self.program;
+        let world = &program.world;
+        let code = program.code.as_deref();
         let mut last = 0usize;
         for _ in 0..MAX_WORLD_ATTEMPTS {
             self.enter_top_frame(world.n_locals);
             self.s.world.clear();
             self.s.world.resize(world.width as usize, 0.0);
-            match self.block(&world.init) {
+            let drawn = match code {
+                Some(c) => (c.world_init)(self),
+                None => self.block(&world.init),
+            };
+            match drawn {
                 Ok(()) => {}
                 Err(Unwind::Return) => {
                     return Err(Fault::new(
@@ -267,7 +273,11 @@ impl<'a> Interp<'a> {
             }
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
-                match self.scalar(r) {
+                let v = match code.and_then(|c| c.rejects.get(k)) {
+                    Some(f) => f(self),
+                    None => self.scalar(r),
+                };
+                match v {
                     Ok(v) if v != 0.0 => {
                         rejected = Some(k);
                         break;
@@ -292,8 +302,22 @@ impl<'a> Interp<'a> {
         ))
     }
 
-    /// Runs a skill body once; the outcome it returns, or a fault.
-    pub fn run_skill(&mut self, skill: &Skill) -> Result<OutcomeId, Fault> {
+    /// Runs the body of `program.skills[index]` once; the outcome it
+    /// returns, or a fault.
+    pub fn run_skill(&mut self, index: usize) -> Result<OutcomeId, Fault> {
+        let program = self.program;
+        let Some(skill) = program.skills.get(index) else {
+            return Err(Fault::new(
+                Code::MalformedIr,
+                Span::DETACHED,
+                format!("internal error: skill {index} does not exist"),
+            ));
+        };
+        let compiled = program
+            .code
+            .as_deref()
+            .and_then(|c| c.skills.get(index))
+            .and_then(Option::as_ref);
         let body = match &skill.body {
             SkillImpl::Body(b) => b,
             SkillImpl::Automaton(_) => {
@@ -308,7 +332,11 @@ impl<'a> Interp<'a> {
             }
         };
         self.enter_top_frame(skill.n_locals);
-        let value = match self.block(body) {
+        let ran = match compiled {
+            Some(f) => f(self),
+            None => self.block(body),
+        };
+        let value = match ran {
             Ok(()) => self.s.stack.first().copied(),
             Err(Unwind::Return) => self.s.ret.first().copied(),
             Err(Unwind::Fault(f)) => return Err(*f),
@@ -334,14 +362,27 @@ impl<'a> Interp<'a> {
     /// trial ended with (`Ending`), `transitions` the skill executions.
     pub fn reward(
         &mut self,
-        reward: &Reward,
+        index: usize,
         ending: OutcomeId,
         transitions: u32,
     ) -> Result<f64, Fault> {
+        let program = self.program;
+        let Some(reward) = program.rewards.get(index) else {
+            return Err(Fault::new(
+                Code::MalformedIr,
+                Span::DETACHED,
+                format!("internal error: reward {index} does not exist"),
+            ));
+        };
         self.ending = ending.0 as f64;
         self.transitions = transitions as f64;
         self.enter_top_frame(reward.n_locals);
-        let v = match self.scalar(&reward.body) {
+        let compiled = program.code.as_deref().and_then(|c| c.rewards.get(index));
+        let v = match compiled {
+            Some(f) => f(self),
+            None => self.scalar(&reward.body),
+        };
+        let v = match v {
             Ok(v) => v,
             Err(e) => return Err(unwrap_fault(e, reward.span)),
         };
@@ -421,56 +462,12 @@ impl<'a> Interp<'a> {
                 }
                 let start = self.s.stack.len();
                 self.eval(value)?;
-                match base {
-                    Base::Local => self.store_local(dst, start, *span),
-                    Base::World => {
-                        let Scratch { stack, world, .. } = &mut *self.s;
-                        let src = stack.get(start..).unwrap_or(&[]);
-                        if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
-                            let field = field_name(self.program, dst);
-                            return fault(
-                                Code::NonFiniteValue,
-                                *span,
-                                format!("stored {bad} into world field `{field}`; world fields must be finite"),
-                            );
-                        }
-                        match world.get_mut(dst..dst + src.len()) {
-                            Some(d) => d.copy_from_slice(src),
-                            None => return malformed(*span, "world store out of bounds"),
-                        }
-                        stack.truncate(start);
-                        Ok(())
-                    }
-                    Base::Param => malformed(*span, "store into a parameter"),
-                }
+                self.store_pushed(*base, dst, start, *span)
             }
             Stmt::WriteSlot { slot, value } => {
                 let start = self.s.stack.len();
                 self.eval(value)?;
-                let Some(r) = self.s.slots.range(*slot) else {
-                    return malformed(value.span, "unknown slot");
-                };
-                let Scratch { stack, slots, .. } = &mut *self.s;
-                let src = stack.get(start..).unwrap_or(&[]);
-                if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
-                    let name = self
-                        .program
-                        .slots
-                        .get(slot.0 as usize)
-                        .map_or("?", |s| s.name.as_str());
-                    return fault(
-                        Code::NonFiniteValue,
-                        value.span,
-                        format!("wrote {bad} into slot `{name}`; slot values must be finite"),
-                    );
-                }
-                if src.len() != r.len() {
-                    return malformed(value.span, "slot write of the wrong width");
-                }
-                slots.values[r].copy_from_slice(src);
-                slots.set[slot.0 as usize] = true;
-                stack.truncate(start);
-                Ok(())
+                self.write_slot_pushed(*slot, start, value.span)
             }
             Stmt::Return(e) => {
                 let start = self.s.stack.len();
@@ -490,8 +487,71 @@ impl<'a> Interp<'a> {
         }
     }
 
+    /// Moves the values pushed since `start` into `base` at flat offset
+    /// `dst` (world values must be finite).
+    pub(super) fn store_pushed(
+        &mut self,
+        base: Base,
+        dst: usize,
+        start: usize,
+        span: Span,
+    ) -> R<()> {
+        match base {
+            Base::Local => self.store_local(dst, start, span),
+            Base::World => {
+                let Scratch { stack, world, .. } = &mut *self.s;
+                let src = stack.get(start..).unwrap_or(&[]);
+                if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
+                    let field = field_name(self.program, dst);
+                    return fault(
+                        Code::NonFiniteValue,
+                        span,
+                        format!(
+                            "stored {bad} into world field `{field}`; world fields must be finite"
+                        ),
+                    );
+                }
+                match world.get_mut(dst..dst + src.len()) {
+                    Some(d) => d.copy_from_slice(src),
+                    None => return malformed(span, "world store out of bounds"),
+                }
+                stack.truncate(start);
+                Ok(())
+            }
+            Base::Param => malformed(span, "store into a parameter"),
+        }
+    }
+
+    /// Writes the values pushed since `start` into `slot` (they must be finite).
+    pub(super) fn write_slot_pushed(&mut self, slot: SlotId, start: usize, span: Span) -> R<()> {
+        let Some(r) = self.s.slots.range(slot) else {
+            return malformed(span, "unknown slot");
+        };
+        let Scratch { stack, slots, .. } = &mut *self.s;
+        let src = stack.get(start..).unwrap_or(&[]);
+        if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
+            let name = self
+                .program
+                .slots
+                .get(slot.0 as usize)
+                .map_or("?", |s| s.name.as_str());
+            return fault(
+                Code::NonFiniteValue,
+                span,
+                format!("wrote {bad} into slot `{name}`; slot values must be finite"),
+            );
+        }
+        if src.len() != r.len() {
+            return malformed(span, "slot write of the wrong width");
+        }
+        slots.values[r].copy_from_slice(src);
+        slots.set[slot.0 as usize] = true;
+        stack.truncate(start);
+        Ok(())
+    }
+
     /// Moves the values pushed since `start` into the current frame at `offset`.
-    fn store_local(&mut self, offset: usize, start: usize, span: Span) -> R<()> {
+    pub(super) fn store_local(&mut self, offset: usize, start: usize, span: Span) -> R<()> {
         let base = self.fp + offset;
         let Scratch { stack, locals, .. } = &mut *self.s;
         let src = stack.get(start..).unwrap_or(&[]);
@@ -516,7 +576,7 @@ impl<'a> Interp<'a> {
         }
     }
 
-    fn load(&mut self, base: Base, offset: usize, width: usize, span: Span) -> R<()> {
+    pub(super) fn load(&mut self, base: Base, offset: usize, width: usize, span: Span) -> R<()> {
         let Scratch {
             stack,
             locals,
@@ -638,7 +698,7 @@ impl<'a> Interp<'a> {
     }
 
     /// The value of a width-1 expression, without touching the stack when possible.
-    fn scalar(&mut self, e: &Expr) -> R<f64> {
+    pub(super) fn scalar(&mut self, e: &Expr) -> R<f64> {
         // The hot kinds only, so this stays a small function (few saved
         // registers per node); everything else is in `scalar_slow`.
         match &e.kind {
@@ -747,9 +807,22 @@ impl<'a> Interp<'a> {
             return malformed(span, "builtin called with the wrong number of arguments");
         }
         let mut a = [0.0f64; 3];
-        for (slot, arg) in a.iter_mut().zip(args) {
+        let mut spans = [span; 3];
+        for ((slot, sp), arg) in a.iter_mut().zip(&mut spans).zip(args) {
             *slot = self.scalar(arg)?;
+            *sp = arg.span;
         }
+        self.builtin_values(func, a, &spans, span)
+    }
+
+    /// A builtin on its evaluated arguments (`spans`: where each argument is written).
+    pub(super) fn builtin_values(
+        &mut self,
+        func: Builtin,
+        a: [f64; 3],
+        spans: &[Span; 3],
+        span: Span,
+    ) -> R<f64> {
         let [x, y, z] = a;
         Ok(match func {
             Builtin::Sqrt => x.sqrt(),
@@ -777,15 +850,15 @@ impl<'a> Interp<'a> {
                 }
             }
             Builtin::Uniform => {
-                finite_args(&a[..2], args, "uniform")?;
+                finite_args(&a[..2], spans, "uniform")?;
                 rng::uniform(self.rng, x, y)
             }
             Builtin::Normal => {
-                finite_args(&a[..2], args, "normal")?;
+                finite_args(&a[..2], spans, "normal")?;
                 if y < 0.0 {
                     return fault(
                         Code::InvalidArgument,
-                        args[1].span,
+                        spans[1],
                         format!("`normal` needs a standard deviation >= 0, got {y}"),
                     );
                 }
@@ -793,7 +866,7 @@ impl<'a> Interp<'a> {
                 x + y * n
             }
             Builtin::Chance => {
-                finite_args(&a[..1], args, "chance")?;
+                finite_args(&a[..1], spans, "chance")?;
                 bool_f(self.rng.random::<f64>() < x)
             }
             Builtin::RandomUnit => return malformed(span, "random_unit as a number"),
@@ -840,11 +913,19 @@ impl<'a> Interp<'a> {
 
     /// `model.classify(input)`: the class index; the input must be finite and as wide as the model's.
     fn classify(&mut self, model: ModelId, input: &Expr, span: Span) -> R<f64> {
+        if self.program.models.get(model.0 as usize).is_none() {
+            return malformed(span, "unknown model");
+        }
+        let start = self.s.stack.len();
+        self.eval(input)?;
+        self.classify_pushed(model, start, span)
+    }
+
+    /// `classify` on the input values pushed since `start`.
+    pub(super) fn classify_pushed(&mut self, model: ModelId, start: usize, span: Span) -> R<f64> {
         let Some(Model::Rbf(m)) = self.program.models.get(model.0 as usize) else {
             return malformed(span, "unknown model");
         };
-        let start = self.s.stack.len();
-        self.eval(input)?;
         let x = self.s.stack.get(start..).unwrap_or(&[]);
         if x.len() != m.n_inputs {
             return malformed(span, "classify input of the wrong width");
@@ -869,10 +950,23 @@ impl<'a> Interp<'a> {
         let start = self.s.stack.len();
         self.eval(input)?;
         let n = self.scalar(steps)?;
+        self.settle_pushed(net, start, n, input.span, steps.span)
+    }
+
+    /// Settles `net` on the input pushed since `start` for `n` steps and
+    /// leaves its outputs there instead.
+    pub(super) fn settle_pushed(
+        &mut self,
+        net: &Ctrnn,
+        start: usize,
+        n: f64,
+        input_span: Span,
+        steps_span: Span,
+    ) -> R<()> {
         if !((0.0..=MAX_SETTLE_STEPS).contains(&n) && n.fract() == 0.0) {
             return fault(
                 Code::InvalidArgument,
-                steps.span,
+                steps_span,
                 format!(
                     "`settle` needs a whole number of steps in 0..={MAX_SETTLE_STEPS}, got {n}"
                 ),
@@ -886,12 +980,12 @@ impl<'a> Interp<'a> {
             Err(SettleError::InputOutOfRange { index, value }) => {
                 return fault(
                     Code::NetworkInputOutOfRange,
-                    input.span,
+                    input_span,
                     format!("network input {index} is {value}; inputs must be numbers in [0, 1]"),
                 )
             }
             Err(SettleError::WrongInputWidth { .. }) => {
-                return malformed(input.span, "network input of the wrong width")
+                return malformed(input_span, "network input of the wrong width")
             }
         }
         stack.truncate(start);
@@ -903,7 +997,7 @@ impl<'a> Interp<'a> {
 }
 
 /// Kinds that go through `eval_wide` (everything else is a scalar kind).
-fn is_wide(e: &Expr) -> bool {
+pub(super) fn is_wide(e: &Expr) -> bool {
     match &e.kind {
         ExprKind::Const(v) => v.len() != 1,
         ExprKind::Load { .. } => e.width != 1,
@@ -933,7 +1027,7 @@ fn is_wide_eq(op: BinOp, lhs: &Expr) -> bool {
 }
 
 #[inline]
-fn bool_f(b: bool) -> f64 {
+pub(super) fn bool_f(b: bool) -> f64 {
     if b {
         1.0
     } else {
@@ -942,7 +1036,7 @@ fn bool_f(b: bool) -> f64 {
 }
 
 /// Truncating division of two ints; exact through i64 where they fit.
-fn int_div(a: f64, b: f64) -> f64 {
+pub(super) fn int_div(a: f64, b: f64) -> f64 {
     const LIM: f64 = 9.0e18;
     if a.fract() == 0.0 && b.fract() == 0.0 && a.abs() < LIM && b.abs() < LIM {
         ((a as i64) / (b as i64)) as f64
@@ -951,7 +1045,7 @@ fn int_div(a: f64, b: f64) -> f64 {
     }
 }
 
-fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
+pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
     if i >= 0.0 && i < len as f64 && i.fract() == 0.0 {
         Ok(i as usize)
     } else {
@@ -963,12 +1057,12 @@ fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
     }
 }
 
-fn finite_args(values: &[f64], args: &[Expr], name: &str) -> R<()> {
-    for (v, a) in values.iter().zip(args) {
+fn finite_args(values: &[f64], spans: &[Span; 3], name: &str) -> R<()> {
+    for (v, &span) in values.iter().zip(spans) {
         if !v.is_finite() {
             return fault(
                 Code::NonFiniteValue,
-                a.span,
+                span,
                 format!("`{name}` needs finite arguments, got {v}"),
             );
         }
@@ -986,7 +1080,7 @@ fn field_name(program: &Program, o: usize) -> String {
         .map_or_else(|| format!("@{o}"), |f| f.name.clone())
 }
 
-fn unwrap_fault(u: Unwind, span: Span) -> Fault {
+pub(super) fn unwrap_fault(u: Unwind, span: Span) -> Fault {
     match u {
         Unwind::Fault(f) => *f,
         Unwind::Return => Fault::new(

@@ -42,7 +42,8 @@ impl Simulation {
     /// `SkillId` mapping above); `reward`: index into `program.rewards`, or
     /// `None` for 1.0 on the exit `success` and 0.0 otherwise; `limit`: the
     /// transition limit L. Small function calls are inlined here, once
-    /// (`sim::inline`), which changes no result.
+    /// (`sim::inline`), and the program is compiled to closures
+    /// (`sim::compile`); neither changes any result.
     pub fn new(
         program: Program,
         skills: Vec<usize>,
@@ -95,6 +96,7 @@ impl Simulation {
         }
         let mut program = program;
         super::inline::inline_calls(&mut program);
+        super::compile::attach(&mut program);
         Ok(Simulation {
             skills,
             sigs,

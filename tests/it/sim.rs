@@ -4,10 +4,12 @@
 //! parallel): a coin world whose success rate is known, tiny networks with
 //! hand-computed outputs, faulting bodies, and the exploration world of the
 //! paper (the shape of `examples/pr2/*.fsa`) with the Figure 2 automaton.
+//! Every trial run through `run_trial` here runs twice, walking the IR tree
+//! and as compiled closures (`sim::compile`), and the two must agree exactly.
 
 use fsac::check::ir::*;
 use fsac::diag::Code;
-use fsac::fsa::exec::{run_trial, PreparedFsa, RunOptions, Trace};
+use fsac::fsa::exec::{PreparedFsa, RunOptions, Trace, TrialResult};
 use fsac::fsa::stats::{wilson, StatsBuilder, Z95};
 use fsac::fsa::{Fsa, SkillId, State, Target};
 use fsac::sim::api::{Ending, Problem};
@@ -17,6 +19,46 @@ use fsac::sim::{Scratch, Simulation};
 use fsac::source::{SourceId, Span};
 use rand::{Rng as _, SeedableRng};
 use std::f64::consts::PI;
+
+/// One trial of `fsa`, run by walking the tree of `program` and again by
+/// its compiled closures from the same stream: the results, traces and the
+/// streams' positions after the trial must be identical.
+fn run_trial(
+    program: &Program,
+    fsa: &Fsa,
+    options: RunOptions,
+    rng: &mut Rng,
+    trace: Option<&mut Trace>,
+) -> TrialResult {
+    let mut tree_program = program.clone();
+    tree_program.code = None;
+    let mut compiled = program.clone();
+    fsac::sim::compile::attach(&mut compiled);
+    let mut rng2 = rng.clone();
+    let mut trace = trace;
+    let mut trace2 = Trace::default();
+    let traced = trace.is_some();
+    let a = fsac::fsa::exec::run_trial(&tree_program, fsa, options, rng, trace.as_deref_mut());
+    let b = fsac::fsa::exec::run_trial(
+        &compiled,
+        fsa,
+        options,
+        &mut rng2,
+        traced.then_some(&mut trace2),
+    );
+    assert_eq!(a, b, "tree walk and compiled closures differ");
+    assert_eq!(
+        *rng, rng2,
+        "tree walk and compiled closures drew differently"
+    );
+    if let Some(t) = trace {
+        assert_eq!(
+            *t, trace2,
+            "tree walk and compiled closures traced differently"
+        );
+    }
+    a
+}
 
 // ---- a tiny IR builder ----
 
@@ -186,6 +228,7 @@ fn program(world: World, skills: Vec<Skill>) -> Program {
         models: vec![],
         automata: vec![],
         outcomes: outcomes(),
+        code: None,
     }
 }
 
@@ -451,9 +494,11 @@ fn fault_of(body: Block, n_locals: u32) -> fsac::sim::Fault {
         vec![skill("F", &[], &[0], n_locals, vec![], body)],
     );
     let fsa = one_state_fsa(0, vec![], &["success"]);
+    let walked = run_trial(&p, &fsa, opts(5), &mut rng(0), None);
     let sim = Simulation::new(p, vec![0], None, 5).unwrap();
     let stats = sim.evaluate_on(&fsa, 3, &mut rng(0));
     assert_eq!(stats.faults, 3);
+    assert_eq!(walked.fault, stats.first_fault);
     stats.first_fault.unwrap()
 }
 
@@ -979,6 +1024,7 @@ fn explore_program() -> Program {
             .iter()
             .map(|s| s.to_string())
             .collect(),
+        code: None,
     }
 }
 
@@ -1458,4 +1504,41 @@ fn a_nested_automaton_runs_as_a_skill() {
     let stats = sim.evaluate(&outer.fsa, 10, 1);
     assert_eq!(stats.successes, 10, "{:?}", stats.first_fault);
     assert_eq!(stats.mean_transitions, 8.0);
+}
+
+/// The shipped examples (an evolved explorer; the pre-grasp automaton with
+/// the explorer nested and the trained classifier; Figure 2) give the same
+/// trials walking the tree and as compiled closures.
+#[test]
+fn compiled_closures_run_the_examples_exactly_as_the_tree_walk() {
+    for (file, name, trials) in [
+        ("explorer.fsa", "Explorer", 300u64),
+        ("pregrasp-evolved.fsa", "PreGrasp", 100),
+        ("figure2.fsa", "Figure2", 300),
+    ] {
+        let checked = check_example(file);
+        let item = checked.fsas.iter().find(|f| f.fsa.name == name).unwrap();
+        let all: Vec<usize> = (0..checked.table.skills.len()).collect();
+        let program = checked.program.clone().unwrap();
+        let sim = Simulation::new(program, all, item.reward, item.limit.unwrap_or(30)).unwrap();
+        let compiled = sim.program();
+        assert!(compiled.code.is_some(), "a Simulation runs compiled code");
+        let mut walked = compiled.clone();
+        walked.code = None;
+        let prepare = |p: &Program| {
+            PreparedFsa::new(p, &item.fsa, sim.options()).with_automata(p, &checked.fsas)
+        };
+        let (a, b) = (prepare(compiled), prepare(&walked));
+        let mut scratch = Scratch::new();
+        let mut successes = 0;
+        for t in 0..trials {
+            let (mut r1, mut r2) = (rng(t), rng(t));
+            let x = a.run_trial(compiled, &mut r1, &mut scratch, None);
+            let y = b.run_trial(&walked, &mut r2, &mut scratch, None);
+            assert_eq!(x, y, "{file}, trial {t}");
+            assert_eq!(r1, r2, "{file}, trial {t}: the streams moved differently");
+            successes += u64::from(x.outcome.reward > 0.5);
+        }
+        assert!(successes > 0, "{file}: no trial succeeded");
+    }
 }

@@ -1,0 +1,817 @@
+//! Closure compilation of the IR: every expression, statement and block of a
+//! program becomes a tree of boxed closures, built once per `Simulation`.
+//!
+//! The tree interpreter (`interp`) dispatches every node through one `match`,
+//! whose indirect jump the CPU cannot predict; here each node's children are
+//! called from their own call site, operators are fixed when the closure is
+//! built, and constant and load operands are read in place instead of
+//! through a call. The meaning is the interpreter's, to the bit: the same
+//! evaluation order (so the same random draws), the same faults with the
+//! same spans, and the runtime helpers (stores, slots, builtins, networks,
+//! models) are the interpreter's own. `tests/it/sim.rs` runs programs both
+//! ways and compares trial by trial.
+//!
+//! A program carries its code in `Program::code` (set by
+//! [`attach`]); `Interp` runs the code when present, else walks the tree.
+
+use super::interp::{
+    bool_f, check_index, division_by_zero, int_div, is_wide, malformed, Interp, Scratch, Unwind, R,
+};
+use crate::check::ir::{
+    Base, BinOp, Block, Builtin, Expr, ExprKind, Program, SkillImpl, Stmt, UnOp,
+};
+use crate::source::Span;
+use rand::Rng as _;
+use std::sync::Arc;
+
+/// Computes one number.
+type Val = Box<dyn Fn(&mut Interp<'_>) -> R<f64> + Send + Sync>;
+/// Pushes a value's numbers onto the value stack, or runs a statement.
+type Run = Box<dyn Fn(&mut Interp<'_>) -> R<()> + Send + Sync>;
+
+/// A compiled function: its body as a pusher and, when its value is one
+/// number, as a value.
+pub(crate) struct CompiledFn {
+    pub(crate) push: Run,
+    pub(crate) val: Option<Val>,
+    params_width: usize,
+    frame: usize,
+}
+
+/// The compiled program; indices as in `Program`.
+pub struct Code {
+    pub(crate) world_init: Run,
+    pub(crate) rejects: Vec<Val>,
+    /// `None` for skills that are automata.
+    pub(crate) skills: Vec<Option<Run>>,
+    pub(crate) rewards: Vec<Val>,
+    pub(crate) fns: Vec<CompiledFn>,
+}
+
+impl std::fmt::Debug for Code {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Code")
+            .field("skills", &self.skills.len())
+            .field("fns", &self.fns.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// Compiles `program` and stores the code in it. Call it last: a program
+/// changed afterwards would run stale code.
+pub fn attach(program: &mut Program) {
+    program.code = None;
+    let code = compile(program);
+    program.code = Some(Arc::new(code));
+}
+
+fn compile(p: &Program) -> Code {
+    Code {
+        world_init: block_run(&p.world.init),
+        rejects: p.world.rejects.iter().map(val).collect(),
+        skills: p
+            .skills
+            .iter()
+            .map(|s| match &s.body {
+                SkillImpl::Body(b) => Some(block_run(b)),
+                SkillImpl::Automaton(_) => None,
+            })
+            .collect(),
+        rewards: p.rewards.iter().map(|r| val(&r.body)).collect(),
+        fns: p
+            .fns
+            .iter()
+            .map(|f| CompiledFn {
+                push: block_run(&f.body),
+                val: match &f.body.tail {
+                    Some(t) if t.width == 1 => Some(block_val(&f.body)),
+                    _ => None,
+                },
+                params_width: f.params_width as usize,
+                frame: (f.n_locals as usize).max(f.params_width as usize),
+            })
+            .collect(),
+    }
+}
+
+// ---- operands read in place ----
+
+/// An operand of an operator: leaves are read without a call.
+trait Get: Send + Sync + 'static {
+    fn get(&self, it: &mut Interp<'_>) -> R<f64>;
+}
+
+struct K(f64);
+struct W(usize, Span);
+struct L(usize, Span);
+struct P(usize, Span);
+struct D(Val);
+
+impl Get for K {
+    #[inline(always)]
+    fn get(&self, _: &mut Interp<'_>) -> R<f64> {
+        Ok(self.0)
+    }
+}
+
+impl Get for W {
+    #[inline(always)]
+    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+        match it.s.world.get(self.0) {
+            Some(&v) => Ok(v),
+            None => malformed(self.1, "load out of bounds"),
+        }
+    }
+}
+
+impl Get for L {
+    #[inline(always)]
+    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+        match it.s.locals.get(it.fp + self.0) {
+            Some(&v) => Ok(v),
+            None => malformed(self.1, "load out of bounds"),
+        }
+    }
+}
+
+impl Get for P {
+    #[inline(always)]
+    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+        match it.params.values.get(self.0) {
+            Some(&v) => Ok(v),
+            None => malformed(self.1, "load out of bounds"),
+        }
+    }
+}
+
+impl Get for D {
+    #[inline(always)]
+    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+        (self.0)(it)
+    }
+}
+
+/// A width-1 expression as an operand.
+enum Operand {
+    K(f64),
+    W(usize),
+    L(usize),
+    P(usize),
+    D(Val),
+}
+
+fn operand(e: &Expr) -> Operand {
+    let leaf = |base: Base, o: u32| match base {
+        Base::World => Operand::W(o as usize),
+        Base::Local => Operand::L(o as usize),
+        Base::Param => Operand::P(o as usize),
+    };
+    match &e.kind {
+        ExprKind::Const(v) if v.len() == 1 => Operand::K(v[0]),
+        ExprKind::Outcome(id) => Operand::K(id.0 as f64),
+        ExprKind::Load { base, offset } if e.width == 1 => leaf(*base, *offset),
+        ExprKind::Extract { expr, offset } if e.width == 1 => match &expr.kind {
+            ExprKind::Load { base, offset: o } => leaf(*base, o + offset),
+            _ => Operand::D(val(e)),
+        },
+        _ => Operand::D(val(e)),
+    }
+}
+
+impl Operand {
+    fn into_val(self, span: Span) -> Val {
+        match self {
+            Operand::K(v) => val_fn(move |_| Ok(v)),
+            Operand::W(o) => leaf_val(W(o, span)),
+            Operand::L(o) => leaf_val(L(o, span)),
+            Operand::P(o) => leaf_val(P(o, span)),
+            Operand::D(v) => v,
+        }
+    }
+}
+
+/// Boxes a value closure (the bound gives the closure its signature).
+fn val_fn<F: Fn(&mut Interp<'_>) -> R<f64> + Send + Sync + 'static>(f: F) -> Val {
+    Box::new(f)
+}
+
+/// Boxes a pusher or statement closure.
+fn run_fn<F: Fn(&mut Interp<'_>) -> R<()> + Send + Sync + 'static>(f: F) -> Run {
+    Box::new(f)
+}
+
+fn leaf_val<A: Get>(a: A) -> Val {
+    val_fn(move |it| a.get(it))
+}
+
+/// Calls `$f::<operand type>(value, $args...)` for an `Operand`.
+macro_rules! with_operand {
+    ($op:expr, $span:expr, |$a:ident| $body:expr) => {
+        match $op {
+            Operand::K(v) => {
+                let $a = K(v);
+                $body
+            }
+            Operand::W(o) => {
+                let $a = W(o, $span);
+                $body
+            }
+            Operand::L(o) => {
+                let $a = L(o, $span);
+                $body
+            }
+            Operand::P(o) => {
+                let $a = P(o, $span);
+                $body
+            }
+            Operand::D(v) => {
+                let $a = D(v);
+                $body
+            }
+        }
+    };
+}
+
+fn binary(op: BinOp, lhs: &Expr, rhs: &Expr, span: Span) -> Val {
+    let (a, b) = (operand(lhs), operand(rhs));
+    let (sa, sb) = (lhs.span, rhs.span);
+    with_operand!(a, sa, |a| with_operand!(b, sb, |b| binary_op(
+        op, a, b, span
+    )))
+}
+
+macro_rules! op2 {
+    ($a:ident, $b:ident, |$x:ident, $y:ident| $body:expr) => {
+        val_fn(move |it| {
+            let $x = $a.get(it)?;
+            let $y = $b.get(it)?;
+            Ok($body)
+        })
+    };
+}
+
+fn binary_op<A: Get, B: Get>(op: BinOp, a: A, b: B, span: Span) -> Val {
+    match op {
+        BinOp::Add => op2!(a, b, |x, y| x + y),
+        BinOp::Sub => op2!(a, b, |x, y| x - y),
+        BinOp::Mul => op2!(a, b, |x, y| x * y),
+        BinOp::Div => op2!(a, b, |x, y| x / y),
+        BinOp::Lt => op2!(a, b, |x, y| bool_f(x < y)),
+        BinOp::Le => op2!(a, b, |x, y| bool_f(x <= y)),
+        BinOp::Gt => op2!(a, b, |x, y| bool_f(x > y)),
+        BinOp::Ge => op2!(a, b, |x, y| bool_f(x >= y)),
+        BinOp::Eq => op2!(a, b, |x, y| bool_f(x == y)),
+        BinOp::Ne => op2!(a, b, |x, y| bool_f(x != y)),
+        BinOp::IntDiv | BinOp::Rem => val_fn(move |it| {
+            let x = a.get(it)?;
+            let y = b.get(it)?;
+            if y == 0.0 {
+                return division_by_zero(op, span);
+            }
+            Ok(if op == BinOp::Rem {
+                x % y
+            } else {
+                int_div(x, y)
+            })
+        }),
+        BinOp::And => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 && b.get(it)? != 0.0))),
+        BinOp::Or => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 || b.get(it)? != 0.0))),
+    }
+}
+
+fn unary(op: UnOp, x: &Expr) -> Val {
+    with_operand!(operand(x), x.span, |a| unary_op(op, a))
+}
+
+fn unary_op<A: Get>(op: UnOp, a: A) -> Val {
+    match op {
+        UnOp::Neg => val_fn(move |it| Ok(-a.get(it)?)),
+        UnOp::Not => val_fn(move |it| Ok(bool_f(a.get(it)? == 0.0))),
+    }
+}
+
+fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
+    macro_rules! f1 {
+        (|$x:ident| $body:expr) => {{
+            let a = val(&args[0]);
+            val_fn(move |it: &mut Interp<'_>| {
+                let $x = a(it)?;
+                Ok($body)
+            })
+        }};
+    }
+    macro_rules! f2 {
+        (|$x:ident, $y:ident| $body:expr) => {{
+            let (a, b) = (val(&args[0]), val(&args[1]));
+            val_fn(move |it: &mut Interp<'_>| {
+                let $x = a(it)?;
+                let $y = b(it)?;
+                Ok($body)
+            })
+        }};
+    }
+    let arity = match func {
+        Builtin::Atan2
+        | Builtin::Pow
+        | Builtin::Hypot
+        | Builtin::Min
+        | Builtin::Max
+        | Builtin::Uniform
+        | Builtin::Normal => 2,
+        Builtin::Clamp => 3,
+        Builtin::RandomUnit => 0,
+        _ => 1,
+    };
+    if func == Builtin::RandomUnit || args.len() != arity {
+        // The interpreter reports these; keep its message.
+        let e = Expr {
+            kind: ExprKind::Builtin {
+                func,
+                args: args.to_vec(),
+            },
+            width: 1,
+            span,
+        };
+        return val_fn(move |it| it.scalar(&e));
+    }
+    match func {
+        Builtin::Sqrt => f1!(|x| x.sqrt()),
+        Builtin::Abs => f1!(|x| x.abs()),
+        Builtin::Sin => f1!(|x| x.sin()),
+        Builtin::Cos => f1!(|x| x.cos()),
+        Builtin::Tan => f1!(|x| x.tan()),
+        Builtin::Exp => f1!(|x| x.exp()),
+        Builtin::Ln => f1!(|x| x.ln()),
+        Builtin::Floor => f1!(|x| x.floor()),
+        Builtin::Ceil => f1!(|x| x.ceil()),
+        Builtin::Atan2 => f2!(|x, y| x.atan2(y)),
+        Builtin::Pow => f2!(|x, y| x.powf(y)),
+        Builtin::Hypot => f2!(|x, y| x.hypot(y)),
+        Builtin::Min => f2!(|x, y| x.min(y)),
+        Builtin::Max => f2!(|x, y| x.max(y)),
+        // Draws and checked arguments: the interpreter's own code on the values.
+        _ => {
+            let vals: Vec<Val> = args.iter().map(val).collect();
+            let mut spans = [span; 3];
+            for (s, a) in spans.iter_mut().zip(args) {
+                *s = a.span;
+            }
+            val_fn(move |it| {
+                let mut a = [0.0f64; 3];
+                for (slot, v) in a.iter_mut().zip(&vals) {
+                    *slot = v(it)?;
+                }
+                it.builtin_values(func, a, &spans, span)
+            })
+        }
+    }
+}
+
+// ---- values ----
+
+/// A width-1 expression as a closure computing it.
+fn val(e: &Expr) -> Val {
+    let span = e.span;
+    match &e.kind {
+        ExprKind::Const(v) => match v.first() {
+            Some(&v) => val_fn(move |_| Ok(v)),
+            None => val_fn(move |_| malformed(span, "empty constant used as a number")),
+        },
+        ExprKind::Load { .. } | ExprKind::Extract { .. } | ExprKind::Outcome(_) if !is_wide(e) => {
+            operand(e).into_val(span)
+        }
+        ExprKind::Unary { op, expr } => unary(*op, expr),
+        ExprKind::Binary { op, lhs, rhs } if !is_wide(e) => binary(*op, lhs, rhs, span),
+        ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
+            builtin(*func, args, span)
+        }
+        ExprKind::Classify { model, input } => {
+            let (model, input) = (*model, push(input));
+            val_fn(move |it| {
+                let start = it.s.stack.len();
+                input(it)?;
+                it.classify_pushed(model, start, span)
+            })
+        }
+        ExprKind::Ending => val_fn(|it| Ok(it.ending)),
+        ExprKind::Transitions => val_fn(|it| Ok(it.transitions)),
+        ExprKind::If {
+            cond,
+            then_block,
+            else_block,
+        } if e.width == 1 => {
+            let (c, t) = (val(cond), block_val(then_block));
+            match else_block {
+                Some(b) => {
+                    let f = block_val(b);
+                    val_fn(move |it| if c(it)? != 0.0 { t(it) } else { f(it) })
+                }
+                None => val_fn(move |it| {
+                    if c(it)? != 0.0 {
+                        t(it)
+                    } else {
+                        malformed(span, "expression without a value used as a number")
+                    }
+                }),
+            }
+        }
+        ExprKind::Block(b) if e.width == 1 => block_val(b),
+        ExprKind::Call { func, args } if e.width == 1 && args.iter().all(|a| a.width == 1) => {
+            call_val(func.0 as usize, args, span)
+        }
+        // Everything else: push its numbers and take the first.
+        _ => {
+            let p = push(e);
+            val_fn(move |it| {
+                let start = it.s.stack.len();
+                p(it)?;
+                let v = it.s.stack.get(start).copied();
+                it.s.stack.truncate(start);
+                match v {
+                    Some(v) => Ok(v),
+                    None => malformed(span, "expression without a value used as a number"),
+                }
+            })
+        }
+    }
+}
+
+/// A call of a function of one-number arguments and result: the arguments go
+/// straight into the callee's frame.
+fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
+    let args: Vec<Val> = args.iter().map(val).collect();
+    val_fn(move |it| {
+        let program = it.program;
+        let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
+            return malformed(span, "unknown function");
+        };
+        if args.len() != f.params_width {
+            return malformed(span, "call with arguments of the wrong width");
+        }
+        let base = it.s.locals.len();
+        it.s.locals.resize(base + f.frame, 0.0);
+        for (k, a) in args.iter().enumerate() {
+            match a(it) {
+                Ok(v) => it.s.locals[base + k] = v,
+                Err(e) => {
+                    it.s.locals.truncate(base);
+                    return Err(e);
+                }
+            }
+        }
+        let saved = it.fp;
+        it.fp = base;
+        let r = match &f.val {
+            Some(body) => body(it),
+            None => {
+                let start = it.s.stack.len();
+                let r = (f.push)(it).map(|()| it.s.stack.get(start).copied());
+                it.s.stack.truncate(start);
+                r.and_then(|v| match v {
+                    Some(v) => Ok(v),
+                    None => malformed(span, "expression without a value used as a number"),
+                })
+            }
+        };
+        it.fp = saved;
+        it.s.locals.truncate(base);
+        match r {
+            Err(Unwind::Return) => match it.s.ret.first() {
+                Some(&v) => Ok(v),
+                None => malformed(span, "expression without a value used as a number"),
+            },
+            r => r,
+        }
+    })
+}
+
+// ---- pushers ----
+
+/// An expression of any width as a closure pushing its numbers.
+fn push(e: &Expr) -> Run {
+    let (span, w) = (e.span, e.width as usize);
+    if !is_wide(e) {
+        let v = val(e);
+        return run_fn(move |it| {
+            let x = v(it)?;
+            it.s.stack.push(x);
+            Ok(())
+        });
+    }
+    match &e.kind {
+        ExprKind::Const(v) => {
+            let v = v.clone();
+            run_fn(move |it| {
+                it.s.stack.extend_from_slice(&v);
+                Ok(())
+            })
+        }
+        ExprKind::Load { base, offset } => {
+            let (base, offset) = (*base, *offset as usize);
+            run_fn(move |it| it.load(base, offset, w, span))
+        }
+        ExprKind::Pack(items) => {
+            let items: Vec<Run> = items.iter().map(push).collect();
+            run_fn(move |it| {
+                for i in &items {
+                    i(it)?;
+                }
+                Ok(())
+            })
+        }
+        ExprKind::Extract { expr, offset } => {
+            if let ExprKind::Load { base, offset: o } = &expr.kind {
+                let (base, o) = (*base, (*o + *offset) as usize);
+                return run_fn(move |it| it.load(base, o, w, span));
+            }
+            let (inner, offset) = (push(expr), *offset as usize);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                inner(it)?;
+                let from = start + offset;
+                if from + w > it.s.stack.len() {
+                    return malformed(span, "extract out of the value");
+                }
+                it.s.stack.copy_within(from..from + w, start);
+                it.s.stack.truncate(start + w);
+                Ok(())
+            })
+        }
+        ExprKind::Index { expr, index } => {
+            let n = (expr.width as usize).checked_div(w).unwrap_or(0);
+            let (inner, i, ispan) = (push(expr), val(index), index.span);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                inner(it)?;
+                let k = check_index(i(it)?, n, ispan)?;
+                let from = start + k * w;
+                if from + w > it.s.stack.len() {
+                    return malformed(span, "index out of the value");
+                }
+                it.s.stack.copy_within(from..from + w, start);
+                it.s.stack.truncate(start + w);
+                Ok(())
+            })
+        }
+        ExprKind::Binary { op, lhs, rhs } if matches!(op, BinOp::Eq | BinOp::Ne) => {
+            let (a, b, want) = (push(lhs), push(rhs), *op == BinOp::Eq);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                a(it)?;
+                let mid = it.s.stack.len();
+                b(it)?;
+                let (x, y) = it.s.stack[start..].split_at(mid - start);
+                let eq = x == y;
+                it.s.stack.truncate(start);
+                it.s.stack.push(bool_f(eq == want));
+                Ok(())
+            })
+        }
+        ExprKind::Call { func, args } => call_push(func.0 as usize, args, span),
+        ExprKind::Builtin {
+            func: Builtin::RandomUnit,
+            ..
+        } => run_fn(move |it| {
+            for _ in 0..w {
+                let v = it.rng.random::<f64>();
+                it.s.stack.push(v);
+            }
+            Ok(())
+        }),
+        ExprKind::Settle {
+            param,
+            input,
+            steps,
+        } => {
+            let param = *param as usize;
+            let (input, steps, ispan, sspan) = (push(input), val(steps), input.span, steps.span);
+            run_fn(move |it| {
+                let nets = it.params.nets;
+                let Some(Some(net)) = nets.get(param) else {
+                    return malformed(span, "settle on a parameter that is not a network");
+                };
+                let start = it.s.stack.len();
+                input(it)?;
+                let n = steps(it)?;
+                it.settle_pushed(net, start, n, ispan, sspan)
+            })
+        }
+        ExprKind::Coalesce { slot, default } => {
+            let (slot, default) = (*slot, push(default));
+            run_fn(move |it| {
+                let Scratch { stack, slots, .. } = &mut *it.s;
+                match slots.get(slot) {
+                    Some(v) => {
+                        stack.extend_from_slice(v);
+                        Ok(())
+                    }
+                    None => default(it),
+                }
+            })
+        }
+        ExprKind::If {
+            cond,
+            then_block,
+            else_block,
+        } => {
+            let (c, t) = (val(cond), block_run(then_block));
+            let f = else_block.as_ref().map(block_run);
+            run_fn(move |it| {
+                if c(it)? != 0.0 {
+                    t(it)
+                } else if let Some(f) = &f {
+                    f(it)
+                } else {
+                    Ok(())
+                }
+            })
+        }
+        ExprKind::Block(b) => block_run(b),
+        _ => run_fn(move |_| malformed(span, "scalar expression on the wide path")),
+    }
+}
+
+fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
+    let args: Vec<Run> = args.iter().map(push).collect();
+    run_fn(move |it| {
+        let program = it.program;
+        let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
+            return malformed(span, "unknown function");
+        };
+        let start = it.s.stack.len();
+        for a in &args {
+            a(it)?;
+        }
+        let pw = f.params_width;
+        if it.s.stack.len() - start != pw {
+            return malformed(span, "call with arguments of the wrong width");
+        }
+        let base = it.s.locals.len();
+        {
+            let Scratch { stack, locals, .. } = &mut *it.s;
+            locals.resize(base + f.frame, 0.0);
+            locals[base..base + pw].copy_from_slice(&stack[start..]);
+            stack.truncate(start);
+        }
+        let saved = it.fp;
+        it.fp = base;
+        let r = (f.push)(it);
+        it.fp = saved;
+        it.s.locals.truncate(base);
+        match r {
+            Err(Unwind::Return) => {
+                let Scratch { stack, ret, .. } = &mut *it.s;
+                stack.truncate(start);
+                stack.extend_from_slice(ret);
+                Ok(())
+            }
+            r => r,
+        }
+    })
+}
+
+// ---- blocks and statements ----
+
+fn block_run(b: &Block) -> Run {
+    let stmts: Vec<Run> = b.stmts.iter().map(stmt).collect();
+    let tail = b.tail.as_deref().map(push);
+    match (stmts.len(), tail) {
+        (0, Some(t)) => t,
+        (_, tail) => run_fn(move |it| {
+            for s in &stmts {
+                s(it)?;
+            }
+            match &tail {
+                Some(t) => t(it),
+                None => Ok(()),
+            }
+        }),
+    }
+}
+
+fn block_val(b: &Block) -> Val {
+    let span = b.span;
+    let stmts: Vec<Run> = b.stmts.iter().map(stmt).collect();
+    let tail = b.tail.as_deref().map(val);
+    match (stmts.len(), tail) {
+        (0, Some(t)) => t,
+        (_, tail) => val_fn(move |it| {
+            for s in &stmts {
+                s(it)?;
+            }
+            match &tail {
+                Some(t) => t(it),
+                None => malformed(span, "expression without a value used as a number"),
+            }
+        }),
+    }
+}
+
+fn stmt(s: &Stmt) -> Run {
+    match s {
+        Stmt::Let { offset, value } => {
+            let (o, span) = (*offset as usize, value.span);
+            if value.width == 1 {
+                let v = val(value);
+                return run_fn(move |it| {
+                    let x = v(it)?;
+                    match it.s.locals.get_mut(it.fp + o) {
+                        Some(d) => {
+                            *d = x;
+                            Ok(())
+                        }
+                        None => malformed(span, "local store out of the frame"),
+                    }
+                });
+            }
+            let v = push(value);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                v(it)?;
+                it.store_local(o, start, span)
+            })
+        }
+        Stmt::LetElse {
+            offset,
+            slot,
+            else_block,
+        } => {
+            let (o, slot, span) = (*offset as usize, *slot, else_block.span);
+            let other = block_run(else_block);
+            run_fn(move |it| match it.s.slots.range(slot) {
+                Some(r) if it.s.slots.set.get(slot.0 as usize) == Some(&true) => {
+                    let base = it.fp + o;
+                    let Scratch { slots, locals, .. } = &mut *it.s;
+                    match (locals.get_mut(base..base + r.len()), slots.values.get(r)) {
+                        (Some(dst), Some(src)) => {
+                            dst.copy_from_slice(src);
+                            Ok(())
+                        }
+                        _ => malformed(span, "let-else target out of the frame"),
+                    }
+                }
+                Some(_) => {
+                    other(it)?;
+                    malformed(span, "the `else` of a let-else did not return")
+                }
+                None => malformed(span, "unknown slot"),
+            })
+        }
+        Stmt::Store {
+            base,
+            offset,
+            index,
+            value,
+            span,
+        } => {
+            let (base, offset, span, vw) = (*base, *offset as usize, *span, value.width as usize);
+            let index = index
+                .as_ref()
+                .map(|(ie, len)| (val(ie), *len as usize, ie.span));
+            let v = push(value);
+            run_fn(move |it| {
+                let mut dst = offset;
+                if let Some((ie, len, ispan)) = &index {
+                    let k = check_index(ie(it)?, *len, *ispan)?;
+                    dst += k * vw;
+                }
+                let start = it.s.stack.len();
+                v(it)?;
+                it.store_pushed(base, dst, start, span)
+            })
+        }
+        Stmt::WriteSlot { slot, value } => {
+            let (slot, span, v) = (*slot, value.span, push(value));
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                v(it)?;
+                it.write_slot_pushed(slot, start, span)
+            })
+        }
+        Stmt::Return(e) => {
+            let v = push(e);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                v(it)?;
+                let Scratch { stack, ret, .. } = &mut *it.s;
+                ret.clear();
+                ret.extend_from_slice(stack.get(start..).unwrap_or(&[]));
+                stack.truncate(start);
+                Err(Unwind::Return)
+            })
+        }
+        Stmt::Expr(e) => {
+            if !is_wide(e) {
+                let v = val(e);
+                return run_fn(move |it| v(it).map(|_| ()));
+            }
+            let v = push(e);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                v(it)?;
+                it.s.stack.truncate(start);
+                Ok(())
+            })
+        }
+    }
+}
