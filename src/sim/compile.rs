@@ -349,6 +349,21 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
         Builtin::Hypot => f2!(|x, y| x.hypot(y)),
         Builtin::Min => f2!(|x, y| x.min(y)),
         Builtin::Max => f2!(|x, y| x.max(y)),
+        // The hot draw of world generators; bad arguments take the
+        // interpreter's path, which reports them.
+        Builtin::Uniform => {
+            let (a, b) = (val(&args[0]), val(&args[1]));
+            let spans = [args[0].span, args[1].span, span];
+            val_fn(move |it| {
+                let x = a(it)?;
+                let y = b(it)?;
+                if x.is_finite() && y.is_finite() {
+                    Ok(super::rng::uniform(it.rng, x, y))
+                } else {
+                    it.builtin_values(func, [x, y, 0.0], &spans, span)
+                }
+            })
+        }
         // Draws and checked arguments: the interpreter's own code on the values.
         _ => {
             let vals: Vec<Val> = args.iter().map(val).collect();
@@ -768,6 +783,25 @@ fn stmt(s: &Stmt) -> Run {
             let index = index
                 .as_ref()
                 .map(|(ie, len)| (val(ie), *len as usize, ie.span));
+            if base == Base::World && index.is_none() && vw == 1 {
+                // One finite number into the world; anything else takes the
+                // general path, which reports it.
+                let v = val(value);
+                return run_fn(move |it| {
+                    let x = v(it)?;
+                    match it.s.world.get_mut(offset) {
+                        Some(d) if x.is_finite() => {
+                            *d = x;
+                            Ok(())
+                        }
+                        _ => {
+                            let start = it.s.stack.len();
+                            it.s.stack.push(x);
+                            it.store_pushed(base, offset, start, span)
+                        }
+                    }
+                });
+            }
             let v = push(value);
             run_fn(move |it| {
                 let mut dst = offset;

@@ -137,11 +137,10 @@ impl Ctrnn {
         }
         let (n, i0) = (self.n, self.inputs);
         let SettleScratch { x, next, pre } = s;
-        x.clear();
-        for _ in 0..n {
-            x.push(rng.random::<f64>());
+        x.resize(n, 0.0);
+        for v in x.iter_mut() {
+            *v = rng.random::<f64>();
         }
-        next.clear();
         next.resize(n, 0.0);
         let weights = self.w.as_slice();
         if weights.is_empty() || steps == 0 {
