@@ -135,6 +135,19 @@ impl Ctrnn {
                 return Err(SettleError::InputOutOfRange { index, value });
             }
         }
+        // The paper's shapes run on stack arrays with the sizes known at
+        // compile time (fully unrolled, same operations in the same order).
+        let fixed = match (self.n, self.inputs) {
+            (6, 3) => self.settle_fixed::<6, 3>(u, steps, rng, &mut s.x),
+            (13, 6) => self.settle_fixed::<13, 6>(u, steps, rng, &mut s.x),
+            (9, 3) => self.settle_fixed::<9, 3>(u, steps, rng, &mut s.x),
+            (11, 4) => self.settle_fixed::<11, 4>(u, steps, rng, &mut s.x),
+            (2, 1) => self.settle_fixed::<2, 1>(u, steps, rng, &mut s.x),
+            _ => false,
+        };
+        if fixed {
+            return Ok(());
+        }
         let (n, i0) = (self.n, self.inputs);
         let SettleScratch { x, next, pre } = s;
         x.resize(n, 0.0);
@@ -165,18 +178,6 @@ impl Ctrnn {
             }
             pre.push(acc);
         }
-        // The paper's shapes get a kernel with the sizes known at compile
-        // time (fully unrolled, same operations in the same order).
-        let fixed = match (n, i0) {
-            (6, 3) => kernel::<6, 3>(weights, pre, x, steps),
-            (11, 4) => kernel::<11, 4>(weights, pre, x, steps),
-            (9, 3) => kernel::<9, 3>(weights, pre, x, steps),
-            (2, 1) => kernel::<2, 1>(weights, pre, x, steps),
-            _ => false,
-        };
-        if fixed {
-            return Ok(());
-        }
         for _ in 0..steps {
             for ((col, &p), out) in weights
                 .chunks_exact(n)
@@ -192,6 +193,56 @@ impl Ctrnn {
             std::mem::swap(x, next);
         }
         Ok(())
+    }
+
+    /// [`Ctrnn::settle`] after its checks, for a network of `N` neurons of
+    /// which `I` are inputs, on stack arrays; the state ends in `x`. The
+    /// same draws and operations in the same order as the general path.
+    /// `false` (nothing drawn) if the sizes do not match.
+    fn settle_fixed<const N: usize, const I: usize>(
+        &self,
+        u: &[f64],
+        steps: u32,
+        rng: &mut Rng,
+        x: &mut Vec<f64>,
+    ) -> bool {
+        let weights = self.w.as_slice();
+        if self.n != N || weights.len() != N * (N - I) || self.bias.len() != N - I || u.len() != I
+        {
+            return false;
+        }
+        let mut s = [0.0f64; N];
+        for v in s.iter_mut() {
+            *v = rng.random::<f64>();
+        }
+        if steps > 0 {
+            for (si, &v) in s.iter_mut().zip(u) {
+                *si = sigmoid(v);
+            }
+            // The input part of each sum is the same every step.
+            let mut pre = [0.0f64; N];
+            for ((p, col), &b) in pre.iter_mut().zip(weights.chunks_exact(N)).zip(&self.bias) {
+                let mut acc = b;
+                for j in 0..I {
+                    acc += col[j] * s[j];
+                }
+                *p = acc;
+            }
+            let mut next = s;
+            for _ in 0..steps {
+                for (r, col) in weights.chunks_exact(N).enumerate() {
+                    let mut acc = pre[r];
+                    for j in I..N {
+                        acc += col[j] * s[j];
+                    }
+                    next[I + r] = sigmoid(acc);
+                }
+                s = next;
+            }
+        }
+        x.clear();
+        x.extend_from_slice(&s);
+        true
     }
 
     /// The outputs x[I..I+O] after [`Ctrnn::settle`].
@@ -212,36 +263,6 @@ impl Ctrnn {
         self.settle(u, steps, rng, &mut s)?;
         Ok(self.output(&s).to_vec())
     }
-}
-
-/// `steps` updates of a network with `N` neurons of which `I` are inputs, on
-/// stack arrays: `x` holds the state with the squashed inputs in place,
-/// `pre[r]` the input part of neuron `I + r`'s sum. `false` (nothing done)
-/// if the sizes do not match.
-fn kernel<const N: usize, const I: usize>(
-    weights: &[f64],
-    pre: &[f64],
-    x: &mut [f64],
-    steps: u32,
-) -> bool {
-    if weights.len() != N * (N - I) || pre.len() != N - I || x.len() != N {
-        return false;
-    }
-    let mut s = [0.0f64; N];
-    s.copy_from_slice(x);
-    let mut next = s;
-    for _ in 0..steps {
-        for (r, col) in weights.chunks_exact(N).enumerate() {
-            let mut acc = pre[r];
-            for j in I..N {
-                acc += col[j] * s[j];
-            }
-            next[I + r] = sigmoid(acc);
-        }
-        s = next;
-    }
-    x.copy_from_slice(&s);
-    true
 }
 
 /// Buffers for [`Ctrnn::settle`]: the state, the next state, and the
