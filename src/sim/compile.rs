@@ -24,28 +24,78 @@ use crate::source::Span;
 use rand::Rng as _;
 use std::sync::Arc;
 
+/// A compiled closure stopped early: the reason (a `return` or a fault) is
+/// in `Interp::unwound`. Keeping the reason out of the result lets
+/// `Result<f64, Stop>` come back in registers.
+pub(super) struct Stop;
+
+type C<T> = Result<T, Stop>;
+
 /// Computes one number.
-type Val = Box<dyn Fn(&mut Interp<'_>) -> R<f64> + Send + Sync>;
+type Val = Box<dyn Fn(&mut Interp<'_>) -> C<f64> + Send + Sync>;
 /// Pushes a value's numbers onto the value stack, or runs a statement.
-type Run = Box<dyn Fn(&mut Interp<'_>) -> R<()> + Send + Sync>;
+type Run = Box<dyn Fn(&mut Interp<'_>) -> C<()> + Send + Sync>;
+
+/// An interpreter result as a compiled one: the reason of an early stop
+/// goes into `Interp::unwound`.
+macro_rules! lift {
+    ($it:ident, $e:expr) => {
+        match $e {
+            Ok(v) => Ok(v),
+            Err(u) => {
+                $it.unwound = Some(u);
+                Err(Stop)
+            }
+        }
+    };
+}
+
+/// Runs compiled code for the interpreter: the early stop becomes its reason again.
+pub(super) fn run(it: &mut Interp<'_>, f: &Run) -> R<()> {
+    f(it).map_err(|Stop| taken(it))
+}
+
+/// Computes a compiled value for the interpreter.
+pub(super) fn value(it: &mut Interp<'_>, f: &Val) -> R<f64> {
+    f(it).map_err(|Stop| taken(it))
+}
+
+fn taken(it: &mut Interp<'_>) -> Unwind {
+    it.unwound.take().unwrap_or_else(|| {
+        match malformed::<()>(Span::DETACHED, "a compiled closure stopped without a reason") {
+            Err(u) => u,
+            Ok(()) => Unwind::Return,
+        }
+    })
+}
+
+/// Whether the last stop was a `return` (and clears it, for the caller to take the value).
+fn returned(it: &mut Interp<'_>) -> bool {
+    if matches!(it.unwound, Some(Unwind::Return)) {
+        it.unwound = None;
+        true
+    } else {
+        false
+    }
+}
 
 /// A compiled function: its body as a pusher and, when its value is one
 /// number, as a value.
-pub(crate) struct CompiledFn {
-    pub(crate) push: Run,
-    pub(crate) val: Option<Val>,
+pub(super) struct CompiledFn {
+    pub(super) push: Run,
+    pub(super) val: Option<Val>,
     params_width: usize,
     frame: usize,
 }
 
 /// The compiled program; indices as in `Program`.
 pub struct Code {
-    pub(crate) world_init: Run,
-    pub(crate) rejects: Vec<Val>,
+    pub(super) world_init: Run,
+    pub(super) rejects: Vec<Val>,
     /// `None` for skills that are automata.
-    pub(crate) skills: Vec<Option<Run>>,
-    pub(crate) rewards: Vec<Val>,
-    pub(crate) fns: Vec<CompiledFn>,
+    pub(super) skills: Vec<Option<Run>>,
+    pub(super) rewards: Vec<Val>,
+    pub(super) fns: Vec<CompiledFn>,
 }
 
 impl std::fmt::Debug for Code {
@@ -98,7 +148,7 @@ fn compile(p: &Program) -> Code {
 
 /// An operand of an operator: leaves are read without a call.
 trait Get: Send + Sync + 'static {
-    fn get(&self, it: &mut Interp<'_>) -> R<f64>;
+    fn get(&self, it: &mut Interp<'_>) -> C<f64>;
 }
 
 struct K(f64);
@@ -109,44 +159,44 @@ struct D(Val);
 
 impl Get for K {
     #[inline(always)]
-    fn get(&self, _: &mut Interp<'_>) -> R<f64> {
+    fn get(&self, _: &mut Interp<'_>) -> C<f64> {
         Ok(self.0)
     }
 }
 
 impl Get for W {
     #[inline(always)]
-    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+    fn get(&self, it: &mut Interp<'_>) -> C<f64> {
         match it.s.world.get(self.0) {
             Some(&v) => Ok(v),
-            None => malformed(self.1, "load out of bounds"),
+            None => lift!(it, malformed(self.1, "load out of bounds")),
         }
     }
 }
 
 impl Get for L {
     #[inline(always)]
-    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+    fn get(&self, it: &mut Interp<'_>) -> C<f64> {
         match it.s.locals.get(it.fp + self.0) {
             Some(&v) => Ok(v),
-            None => malformed(self.1, "load out of bounds"),
+            None => lift!(it, malformed(self.1, "load out of bounds")),
         }
     }
 }
 
 impl Get for P {
     #[inline(always)]
-    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+    fn get(&self, it: &mut Interp<'_>) -> C<f64> {
         match it.params.values.get(self.0) {
             Some(&v) => Ok(v),
-            None => malformed(self.1, "load out of bounds"),
+            None => lift!(it, malformed(self.1, "load out of bounds")),
         }
     }
 }
 
 impl Get for D {
     #[inline(always)]
-    fn get(&self, it: &mut Interp<'_>) -> R<f64> {
+    fn get(&self, it: &mut Interp<'_>) -> C<f64> {
         (self.0)(it)
     }
 }
@@ -191,12 +241,12 @@ impl Operand {
 }
 
 /// Boxes a value closure (the bound gives the closure its signature).
-fn val_fn<F: Fn(&mut Interp<'_>) -> R<f64> + Send + Sync + 'static>(f: F) -> Val {
+fn val_fn<F: Fn(&mut Interp<'_>) -> C<f64> + Send + Sync + 'static>(f: F) -> Val {
     Box::new(f)
 }
 
 /// Boxes a pusher or statement closure.
-fn run_fn<F: Fn(&mut Interp<'_>) -> R<()> + Send + Sync + 'static>(f: F) -> Run {
+fn run_fn<F: Fn(&mut Interp<'_>) -> C<()> + Send + Sync + 'static>(f: F) -> Run {
     Box::new(f)
 }
 
@@ -266,7 +316,7 @@ fn binary_op<A: Get, B: Get>(op: BinOp, a: A, b: B, span: Span) -> Val {
             let x = a.get(it)?;
             let y = b.get(it)?;
             if y == 0.0 {
-                return division_by_zero(op, span);
+                return lift!(it, division_by_zero(op, span));
             }
             Ok(if op == BinOp::Rem {
                 x % y
@@ -332,7 +382,7 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
             width: 1,
             span,
         };
-        return val_fn(move |it| it.scalar(&e));
+        return val_fn(move |it| lift!(it, it.scalar(&e)));
     }
     match func {
         Builtin::Sqrt => f1!(|x| x.sqrt()),
@@ -360,7 +410,7 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
                 if x.is_finite() && y.is_finite() {
                     Ok(super::rng::uniform(it.rng, x, y))
                 } else {
-                    it.builtin_values(func, [x, y, 0.0], &spans, span)
+                    lift!(it, it.builtin_values(func, [x, y, 0.0], &spans, span))
                 }
             })
         }
@@ -376,7 +426,7 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
                 for (slot, v) in a.iter_mut().zip(&vals) {
                     *slot = v(it)?;
                 }
-                it.builtin_values(func, a, &spans, span)
+                lift!(it, it.builtin_values(func, a, &spans, span))
             })
         }
     }
@@ -390,7 +440,7 @@ fn val(e: &Expr) -> Val {
     match &e.kind {
         ExprKind::Const(v) => match v.first() {
             Some(&v) => val_fn(move |_| Ok(v)),
-            None => val_fn(move |_| malformed(span, "empty constant used as a number")),
+            None => val_fn(move |it| lift!(it, malformed(span, "empty constant used as a number"))),
         },
         ExprKind::Load { .. } | ExprKind::Extract { .. } | ExprKind::Outcome(_) if !is_wide(e) => {
             operand(e).into_val(span)
@@ -405,7 +455,7 @@ fn val(e: &Expr) -> Val {
             val_fn(move |it| {
                 let start = it.s.stack.len();
                 input(it)?;
-                it.classify_pushed(model, start, span)
+                lift!(it, it.classify_pushed(model, start, span))
             })
         }
         ExprKind::Ending => val_fn(|it| Ok(it.ending)),
@@ -425,7 +475,7 @@ fn val(e: &Expr) -> Val {
                     if c(it)? != 0.0 {
                         t(it)
                     } else {
-                        malformed(span, "expression without a value used as a number")
+                        lift!(it, malformed(span, "expression without a value used as a number"))
                     }
                 }),
             }
@@ -444,7 +494,7 @@ fn val(e: &Expr) -> Val {
                 it.s.stack.truncate(start);
                 match v {
                     Some(v) => Ok(v),
-                    None => malformed(span, "expression without a value used as a number"),
+                    None => lift!(it, malformed(span, "expression without a value used as a number")),
                 }
             })
         }
@@ -458,10 +508,10 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
     val_fn(move |it| {
         let program = it.program;
         let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
-            return malformed(span, "unknown function");
+            return lift!(it, malformed(span, "unknown function"));
         };
         if args.len() != f.params_width {
-            return malformed(span, "call with arguments of the wrong width");
+            return lift!(it, malformed(span, "call with arguments of the wrong width"));
         }
         let base = it.s.locals.len();
         it.s.locals.resize(base + f.frame, 0.0);
@@ -484,16 +534,16 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
                 it.s.stack.truncate(start);
                 r.and_then(|v| match v {
                     Some(v) => Ok(v),
-                    None => malformed(span, "expression without a value used as a number"),
+                    None => lift!(it, malformed(span, "expression without a value used as a number")),
                 })
             }
         };
         it.fp = saved;
         it.s.locals.truncate(base);
         match r {
-            Err(Unwind::Return) => match it.s.ret.first() {
+            Err(Stop) if returned(it) => match it.s.ret.first() {
                 Some(&v) => Ok(v),
-                None => malformed(span, "expression without a value used as a number"),
+                None => lift!(it, malformed(span, "expression without a value used as a number")),
             },
             r => r,
         }
@@ -523,7 +573,7 @@ fn push(e: &Expr) -> Run {
         }
         ExprKind::Load { base, offset } => {
             let (base, offset) = (*base, *offset as usize);
-            run_fn(move |it| it.load(base, offset, w, span))
+            run_fn(move |it| lift!(it, it.load(base, offset, w, span)))
         }
         ExprKind::Pack(items) => {
             let items: Vec<Run> = items.iter().map(push).collect();
@@ -537,7 +587,7 @@ fn push(e: &Expr) -> Run {
         ExprKind::Extract { expr, offset } => {
             if let ExprKind::Load { base, offset: o } = &expr.kind {
                 let (base, o) = (*base, (*o + *offset) as usize);
-                return run_fn(move |it| it.load(base, o, w, span));
+                return run_fn(move |it| lift!(it, it.load(base, o, w, span)));
             }
             let (inner, offset) = (push(expr), *offset as usize);
             run_fn(move |it| {
@@ -545,7 +595,7 @@ fn push(e: &Expr) -> Run {
                 inner(it)?;
                 let from = start + offset;
                 if from + w > it.s.stack.len() {
-                    return malformed(span, "extract out of the value");
+                    return lift!(it, malformed(span, "extract out of the value"));
                 }
                 it.s.stack.copy_within(from..from + w, start);
                 it.s.stack.truncate(start + w);
@@ -558,10 +608,10 @@ fn push(e: &Expr) -> Run {
             run_fn(move |it| {
                 let start = it.s.stack.len();
                 inner(it)?;
-                let k = check_index(i(it)?, n, ispan)?;
+                let k = lift!(it, check_index(i(it)?, n, ispan))?;
                 let from = start + k * w;
                 if from + w > it.s.stack.len() {
-                    return malformed(span, "index out of the value");
+                    return lift!(it, malformed(span, "index out of the value"));
                 }
                 it.s.stack.copy_within(from..from + w, start);
                 it.s.stack.truncate(start + w);
@@ -603,12 +653,12 @@ fn push(e: &Expr) -> Run {
             run_fn(move |it| {
                 let nets = it.params.nets;
                 let Some(Some(net)) = nets.get(param) else {
-                    return malformed(span, "settle on a parameter that is not a network");
+                    return lift!(it, malformed(span, "settle on a parameter that is not a network"));
                 };
                 let start = it.s.stack.len();
                 input(it)?;
                 let n = steps(it)?;
-                it.settle_pushed(net, start, n, ispan, sspan)
+                lift!(it, it.settle_pushed(net, start, n, ispan, sspan))
             })
         }
         ExprKind::Coalesce { slot, default } => {
@@ -642,7 +692,7 @@ fn push(e: &Expr) -> Run {
             })
         }
         ExprKind::Block(b) => block_run(b),
-        _ => run_fn(move |_| malformed(span, "scalar expression on the wide path")),
+        _ => run_fn(move |it| lift!(it, malformed(span, "scalar expression on the wide path"))),
     }
 }
 
@@ -651,7 +701,7 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
     run_fn(move |it| {
         let program = it.program;
         let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
-            return malformed(span, "unknown function");
+            return lift!(it, malformed(span, "unknown function"));
         };
         let start = it.s.stack.len();
         for a in &args {
@@ -659,7 +709,7 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
         }
         let pw = f.params_width;
         if it.s.stack.len() - start != pw {
-            return malformed(span, "call with arguments of the wrong width");
+            return lift!(it, malformed(span, "call with arguments of the wrong width"));
         }
         let base = it.s.locals.len();
         {
@@ -674,7 +724,7 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
         it.fp = saved;
         it.s.locals.truncate(base);
         match r {
-            Err(Unwind::Return) => {
+            Err(Stop) if returned(it) => {
                 let Scratch { stack, ret, .. } = &mut *it.s;
                 stack.truncate(start);
                 stack.extend_from_slice(ret);
@@ -716,7 +766,7 @@ fn block_val(b: &Block) -> Val {
             }
             match &tail {
                 Some(t) => t(it),
-                None => malformed(span, "expression without a value used as a number"),
+                None => lift!(it, malformed(span, "expression without a value used as a number")),
             }
         }),
     }
@@ -735,7 +785,7 @@ fn stmt(s: &Stmt) -> Run {
                             *d = x;
                             Ok(())
                         }
-                        None => malformed(span, "local store out of the frame"),
+                        None => lift!(it, malformed(span, "local store out of the frame")),
                     }
                 });
             }
@@ -743,7 +793,7 @@ fn stmt(s: &Stmt) -> Run {
             run_fn(move |it| {
                 let start = it.s.stack.len();
                 v(it)?;
-                it.store_local(o, start, span)
+                lift!(it, it.store_local(o, start, span))
             })
         }
         Stmt::LetElse {
@@ -762,14 +812,14 @@ fn stmt(s: &Stmt) -> Run {
                             dst.copy_from_slice(src);
                             Ok(())
                         }
-                        _ => malformed(span, "let-else target out of the frame"),
+                        _ => lift!(it, malformed(span, "let-else target out of the frame")),
                     }
                 }
                 Some(_) => {
                     other(it)?;
-                    malformed(span, "the `else` of a let-else did not return")
+                    lift!(it, malformed(span, "the `else` of a let-else did not return"))
                 }
-                None => malformed(span, "unknown slot"),
+                None => lift!(it, malformed(span, "unknown slot")),
             })
         }
         Stmt::Store {
@@ -797,7 +847,7 @@ fn stmt(s: &Stmt) -> Run {
                         _ => {
                             let start = it.s.stack.len();
                             it.s.stack.push(x);
-                            it.store_pushed(base, offset, start, span)
+                            lift!(it, it.store_pushed(base, offset, start, span))
                         }
                     }
                 });
@@ -806,12 +856,12 @@ fn stmt(s: &Stmt) -> Run {
             run_fn(move |it| {
                 let mut dst = offset;
                 if let Some((ie, len, ispan)) = &index {
-                    let k = check_index(ie(it)?, *len, *ispan)?;
+                    let k = lift!(it, check_index(ie(it)?, *len, *ispan))?;
                     dst += k * vw;
                 }
                 let start = it.s.stack.len();
                 v(it)?;
-                it.store_pushed(base, dst, start, span)
+                lift!(it, it.store_pushed(base, dst, start, span))
             })
         }
         Stmt::WriteSlot { slot, value } => {
@@ -819,7 +869,7 @@ fn stmt(s: &Stmt) -> Run {
             run_fn(move |it| {
                 let start = it.s.stack.len();
                 v(it)?;
-                it.write_slot_pushed(slot, start, span)
+                lift!(it, it.write_slot_pushed(slot, start, span))
             })
         }
         Stmt::Return(e) => {
@@ -831,7 +881,8 @@ fn stmt(s: &Stmt) -> Run {
                 ret.clear();
                 ret.extend_from_slice(stack.get(start..).unwrap_or(&[]));
                 stack.truncate(start);
-                Err(Unwind::Return)
+                it.unwound = Some(Unwind::Return);
+                Err(Stop)
             })
         }
         Stmt::Expr(e) => {

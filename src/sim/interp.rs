@@ -15,6 +15,7 @@
 //! items and operands left to right; `a[i] = v` evaluates `i` then `v`;
 //! `reject if` clauses in order, stopping at the first true one.
 
+use super::compile;
 use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
 use super::rng::{self, Rng};
 use crate::check::ir::{
@@ -216,6 +217,8 @@ pub struct Interp<'a> {
     /// For rewards: the ending outcome id and the number of transitions.
     pub(super) ending: f64,
     pub(super) transitions: f64,
+    /// Why compiled code stopped early (see `compile::Stop`).
+    pub(super) unwound: Option<Unwind>,
 }
 
 impl<'a> Interp<'a> {
@@ -228,6 +231,7 @@ impl<'a> Interp<'a> {
             fp: 0,
             ending: -1.0,
             transitions: 0.0,
+            unwound: None,
         }
     }
 
@@ -257,7 +261,7 @@ impl<'a> Interp<'a> {
             self.s.world.clear();
             self.s.world.resize(world.width as usize, 0.0);
             let drawn = match code {
-                Some(c) => (c.world_init)(self),
+                Some(c) => compile::run(self, &c.world_init),
                 None => self.block(&world.init),
             };
             match drawn {
@@ -274,7 +278,7 @@ impl<'a> Interp<'a> {
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
                 let v = match code.and_then(|c| c.rejects.get(k)) {
-                    Some(f) => f(self),
+                    Some(f) => compile::value(self, f),
                     None => self.scalar(r),
                 };
                 match v {
@@ -333,7 +337,7 @@ impl<'a> Interp<'a> {
         };
         self.enter_top_frame(skill.n_locals);
         let ran = match compiled {
-            Some(f) => f(self),
+            Some(f) => compile::run(self, f),
             None => self.block(body),
         };
         let value = match ran {
@@ -343,7 +347,7 @@ impl<'a> Interp<'a> {
         };
         match value {
             Some(v)
-                if v >= 0.0 && v.fract() == 0.0 && (v as usize) < self.program.outcomes.len() =>
+                if is_whole_below(v, self.program.outcomes.len() as f64) =>
             {
                 Ok(OutcomeId(v as u32))
             }
@@ -379,7 +383,7 @@ impl<'a> Interp<'a> {
         self.enter_top_frame(reward.n_locals);
         let compiled = program.code.as_deref().and_then(|c| c.rewards.get(index));
         let v = match compiled {
-            Some(f) => f(self),
+            Some(f) => compile::value(self, f),
             None => self.scalar(&reward.body),
         };
         let v = match v {
@@ -963,7 +967,7 @@ impl<'a> Interp<'a> {
         input_span: Span,
         steps_span: Span,
     ) -> R<()> {
-        if !((0.0..=MAX_SETTLE_STEPS).contains(&n) && n.fract() == 0.0) {
+        if !(n <= MAX_SETTLE_STEPS && is_whole_below(n, MAX_SETTLE_STEPS + 1.0)) {
             return fault(
                 Code::InvalidArgument,
                 steps_span,
@@ -1035,6 +1039,13 @@ pub(super) fn bool_f(b: bool) -> f64 {
     }
 }
 
+/// Whether `v` is one of 0, 1, ..., below `limit` (at most 2^53): a cast
+/// and back instead of `fract`, which is a libm call on baseline x86-64.
+#[inline]
+pub(super) fn is_whole_below(v: f64, limit: f64) -> bool {
+    v >= 0.0 && v < limit && (v as u64) as f64 == v
+}
+
 /// Truncating division of two ints; exact through i64 where they fit.
 pub(super) fn int_div(a: f64, b: f64) -> f64 {
     const LIM: f64 = 9.0e18;
@@ -1046,7 +1057,7 @@ pub(super) fn int_div(a: f64, b: f64) -> f64 {
 }
 
 pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
-    if i >= 0.0 && i < len as f64 && i.fract() == 0.0 {
+    if is_whole_below(i, len as f64) {
         Ok(i as usize)
     } else {
         fault(
