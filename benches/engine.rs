@@ -112,14 +112,22 @@ fn main() {
     }
     println!("identical: {compared} trials of 8 Figure-2-shaped automata, interpreted == native");
 
-    // 2. Trials per second, one thread, interleaved samples.
-    let (samples, trials) = (9, 2_000);
+    // 2. Trials per second, one thread. Many short samples, native and
+    // interpreted back to back (alternating which goes first), so that a
+    // burst of load on the shared machine hits a pair, not one side; the
+    // ratio is the median of the pairs' ratios.
+    let (samples, trials) = (41, 250);
     let mut rates_i = Vec::new();
     let mut rates_n = Vec::new();
     let mut ratios = Vec::new();
     for s in 0..samples {
-        let n = trials_per_second(&nat, &fsas, trials, s);
-        let i = trials_per_second(&sim, &fsas, trials, s);
+        let (n, i) = if s % 2 == 0 {
+            let n = trials_per_second(&nat, &fsas, trials, s);
+            (n, trials_per_second(&sim, &fsas, trials, s))
+        } else {
+            let i = trials_per_second(&sim, &fsas, trials, s);
+            (trials_per_second(&nat, &fsas, trials, s), i)
+        };
         rates_n.push(n);
         rates_i.push(i);
         ratios.push(i / n);
