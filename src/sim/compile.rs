@@ -93,7 +93,7 @@ pub struct Code {
     pub(super) world_init: Run,
     pub(super) rejects: Vec<Val>,
     /// `None` for skills that are automata.
-    pub(super) skills: Vec<Option<Run>>,
+    pub(super) skills: Vec<Option<SkillCode>>,
     pub(super) rewards: Vec<Val>,
     pub(super) fns: Vec<CompiledFn>,
 }
@@ -104,6 +104,20 @@ impl std::fmt::Debug for Code {
             .field("skills", &self.skills.len())
             .field("fns", &self.fns.len())
             .finish_non_exhaustive()
+    }
+}
+
+/// A skill body: a value (its outcome) or, when it has no one-number tail, a pusher.
+pub(super) enum SkillCode {
+    Val(Val),
+    Run(Run),
+}
+
+/// Runs a skill body: the number it ended with (the outcome), if any.
+pub(super) fn skill(it: &mut Interp<'_>, code: &SkillCode) -> R<Option<f64>> {
+    match code {
+        SkillCode::Val(f) => value(it, f).map(Some),
+        SkillCode::Run(f) => run(it, f).map(|()| it.s.stack.first().copied()),
     }
 }
 
@@ -123,7 +137,11 @@ fn compile(p: &Program) -> Code {
             .skills
             .iter()
             .map(|s| match &s.body {
-                SkillImpl::Body(b) => Some(block_run(b)),
+                SkillImpl::Body(b) => Some(match &b.tail {
+                    // The usual body ends with its outcome: computed, not pushed.
+                    Some(t) if t.width == 1 => SkillCode::Val(block_val(b)),
+                    _ => SkillCode::Run(block_run(b)),
+                }),
                 SkillImpl::Automaton(_) => None,
             })
             .collect(),
@@ -870,6 +888,16 @@ fn stmt(s: &Stmt) -> Run {
                 let start = it.s.stack.len();
                 v(it)?;
                 lift!(it, it.write_slot_pushed(slot, start, span))
+            })
+        }
+        Stmt::Return(e) if !is_wide(e) => {
+            let v = val(e);
+            run_fn(move |it| {
+                let x = v(it)?;
+                it.s.ret.clear();
+                it.s.ret.push(x);
+                it.unwound = Some(Unwind::Return);
+                Err(Stop)
             })
         }
         Stmt::Return(e) => {

@@ -337,11 +337,11 @@ impl<'a> Interp<'a> {
         };
         self.enter_top_frame(skill.n_locals);
         let ran = match compiled {
-            Some(f) => compile::run(self, f),
-            None => self.block(body),
+            Some(code) => compile::skill(self, code),
+            None => self.block(body).map(|()| self.s.stack.first().copied()),
         };
         let value = match ran {
-            Ok(()) => self.s.stack.first().copied(),
+            Ok(v) => v,
             Err(Unwind::Return) => self.s.ret.first().copied(),
             Err(Unwind::Fault(f)) => return Err(*f),
         };
