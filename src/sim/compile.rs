@@ -62,7 +62,10 @@ pub(super) fn value(it: &mut Interp<'_>, f: &Val) -> R<f64> {
 
 fn taken(it: &mut Interp<'_>) -> Unwind {
     it.unwound.take().unwrap_or_else(|| {
-        match malformed::<()>(Span::DETACHED, "a compiled closure stopped without a reason") {
+        match malformed::<()>(
+            Span::DETACHED,
+            "a compiled closure stopped without a reason",
+        ) {
             Err(u) => u,
             Ok(()) => Unwind::Return,
         }
@@ -493,7 +496,10 @@ fn val(e: &Expr) -> Val {
                     if c(it)? != 0.0 {
                         t(it)
                     } else {
-                        lift!(it, malformed(span, "expression without a value used as a number"))
+                        lift!(
+                            it,
+                            malformed(span, "expression without a value used as a number")
+                        )
                     }
                 }),
             }
@@ -512,7 +518,10 @@ fn val(e: &Expr) -> Val {
                 it.s.stack.truncate(start);
                 match v {
                     Some(v) => Ok(v),
-                    None => lift!(it, malformed(span, "expression without a value used as a number")),
+                    None => lift!(
+                        it,
+                        malformed(span, "expression without a value used as a number")
+                    ),
                 }
             })
         }
@@ -529,7 +538,10 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
             return lift!(it, malformed(span, "unknown function"));
         };
         if args.len() != f.params_width {
-            return lift!(it, malformed(span, "call with arguments of the wrong width"));
+            return lift!(
+                it,
+                malformed(span, "call with arguments of the wrong width")
+            );
         }
         let base = it.s.locals.len();
         it.s.locals.resize(base + f.frame, 0.0);
@@ -552,7 +564,10 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
                 it.s.stack.truncate(start);
                 r.and_then(|v| match v {
                     Some(v) => Ok(v),
-                    None => lift!(it, malformed(span, "expression without a value used as a number")),
+                    None => lift!(
+                        it,
+                        malformed(span, "expression without a value used as a number")
+                    ),
                 })
             }
         };
@@ -561,7 +576,10 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
         match r {
             Err(Stop) if returned(it) => match it.s.ret.first() {
                 Some(&v) => Ok(v),
-                None => lift!(it, malformed(span, "expression without a value used as a number")),
+                None => lift!(
+                    it,
+                    malformed(span, "expression without a value used as a number")
+                ),
             },
             r => r,
         }
@@ -671,7 +689,10 @@ fn push(e: &Expr) -> Run {
             run_fn(move |it| {
                 let nets = it.params.nets;
                 let Some(Some(net)) = nets.get(param) else {
-                    return lift!(it, malformed(span, "settle on a parameter that is not a network"));
+                    return lift!(
+                        it,
+                        malformed(span, "settle on a parameter that is not a network")
+                    );
                 };
                 let start = it.s.stack.len();
                 input(it)?;
@@ -727,7 +748,10 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
         }
         let pw = f.params_width;
         if it.s.stack.len() - start != pw {
-            return lift!(it, malformed(span, "call with arguments of the wrong width"));
+            return lift!(
+                it,
+                malformed(span, "call with arguments of the wrong width")
+            );
         }
         let base = it.s.locals.len();
         {
@@ -784,7 +808,10 @@ fn block_val(b: &Block) -> Val {
             }
             match &tail {
                 Some(t) => t(it),
-                None => lift!(it, malformed(span, "expression without a value used as a number")),
+                None => lift!(
+                    it,
+                    malformed(span, "expression without a value used as a number")
+                ),
             }
         }),
     }
@@ -835,7 +862,10 @@ fn stmt(s: &Stmt) -> Run {
                 }
                 Some(_) => {
                     other(it)?;
-                    lift!(it, malformed(span, "the `else` of a let-else did not return"))
+                    lift!(
+                        it,
+                        malformed(span, "the `else` of a let-else did not return")
+                    )
                 }
                 None => lift!(it, malformed(span, "unknown slot")),
             })

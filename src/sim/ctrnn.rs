@@ -207,8 +207,7 @@ impl Ctrnn {
         x: &mut Vec<f64>,
     ) -> bool {
         let weights = self.w.as_slice();
-        if self.n != N || weights.len() != N * (N - I) || self.bias.len() != N - I || u.len() != I
-        {
+        if self.n != N || weights.len() != N * (N - I) || self.bias.len() != N - I || u.len() != I {
             return false;
         }
         let mut s = [0.0f64; N];

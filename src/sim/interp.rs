@@ -346,9 +346,7 @@ impl<'a> Interp<'a> {
             Err(Unwind::Fault(f)) => return Err(*f),
         };
         match value {
-            Some(v)
-                if is_whole_below(v, self.program.outcomes.len() as f64) =>
-            {
+            Some(v) if is_whole_below(v, self.program.outcomes.len() as f64) => {
                 Ok(OutcomeId(v as u32))
             }
             _ => Err(Fault::new(

@@ -521,6 +521,26 @@ proptest::proptest! {
         let checked = check(name, &mutated, &DirLoader { root: root.clone() });
         proptest::prop_assert_eq!(checked.program.is_some(), !checked.has_errors());
         let _ = render_all(&checked.diagnostics, &checked.sources, RenderOptions { color: false, width: 100 });
+        // Whatever the mutation made of the program, its automata run the
+        // same walking the tree and as compiled closures (faults included).
+        if let Some(program) = &checked.program {
+            use fsac::fsa::exec::{PreparedFsa, RunOptions};
+            let mut walked = program.clone();
+            fsac::sim::inline::inline_calls(&mut walked);
+            let mut compiled = walked.clone();
+            fsac::sim::compile::attach(&mut compiled);
+            for f in &checked.fsas {
+                let options = RunOptions { limit: f.limit.unwrap_or(30).min(60), reward: f.reward };
+                let run = |p: &fsac::check::ir::Program, t: u64| {
+                    PreparedFsa::new(p, &f.fsa, options)
+                        .with_automata(p, &checked.fsas)
+                        .run_trial(p, &mut fsac::rng::stream(t, &[]), &mut fsac::sim::Scratch::new(), None)
+                };
+                for t in 0..3 {
+                    proptest::prop_assert_eq!(run(&walked, t), run(&compiled, t));
+                }
+            }
+        }
     }
 }
 
