@@ -144,18 +144,22 @@ fn main() {
     );
 
     // 3. One generation of population 200 x 300 trials.
+    // Pairs of runs back to back; the speed-up is the median of the pairs'.
     let mut one = Vec::new();
     let mut two = Vec::new();
-    for _ in 0..3 {
-        one.push(generation_seconds(&sim, 1));
-        two.push(generation_seconds(&sim, 2));
+    let mut speedups = Vec::new();
+    for _ in 0..7 {
+        let a = generation_seconds(&sim, 1);
+        let b = generation_seconds(&sim, 2);
+        one.push(a);
+        two.push(b);
+        speedups.push(a / b);
     }
-    let (one, two) = (median(one), median(two));
     println!(
-        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8)",
-        one,
-        two,
-        one / two
+        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8; medians of 7 pairs)",
+        median(one),
+        median(two),
+        median(speedups)
     );
 
     // 4. Peak memory of this process, which has run whole generations of the search.

@@ -779,6 +779,86 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
 
 // ---- blocks and statements ----
 
+/// Values of 2 to 8 numbers whose parts are one-number expressions (vector
+/// and record literals, loads): stored part by part, without the value stack.
+fn items_of(e: &Expr) -> Option<Vec<Val>> {
+    if !(2..=8).contains(&e.width) {
+        return None;
+    }
+    match &e.kind {
+        ExprKind::Pack(items) if items.iter().all(|i| i.width == 1) => {
+            Some(items.iter().map(val).collect())
+        }
+        ExprKind::Load { base, offset } => Some(
+            (0..e.width)
+                .map(|k| {
+                    let part = Expr {
+                        kind: ExprKind::Load {
+                            base: *base,
+                            offset: offset + k,
+                        },
+                        width: 1,
+                        span: e.span,
+                    };
+                    val(&part)
+                })
+                .collect(),
+        ),
+        ExprKind::Const(v) if v.len() == e.width as usize => Some(
+            v.iter()
+                .map(|&x| -> Val { val_fn(move |_| Ok(x)) })
+                .collect(),
+        ),
+        _ => None,
+    }
+}
+
+/// A store of `items` into a local frame or the world at `offset`: all parts
+/// are computed first, in order, then written (world values must be finite;
+/// otherwise the general path reports it, with the same message).
+fn small_store(base: Base, offset: usize, items: Vec<Val>, span: Span) -> Run {
+    fn store<const N: usize>(base: Base, offset: usize, items: Vec<Val>, span: Span) -> Run {
+        run_fn(move |it| {
+            let mut buf = [0.0f64; N];
+            for (b, v) in buf.iter_mut().zip(&items) {
+                *b = v(it)?;
+            }
+            let (dst, ok) = match base {
+                Base::Local => (
+                    it.s.locals.get_mut(it.fp + offset..it.fp + offset + N),
+                    true,
+                ),
+                _ => (
+                    it.s.world.get_mut(offset..offset + N),
+                    buf.iter().all(|v| v.is_finite()),
+                ),
+            };
+            match dst {
+                Some(d) if ok => {
+                    for (d, b) in d.iter_mut().zip(buf) {
+                        *d = b;
+                    }
+                    Ok(())
+                }
+                _ => {
+                    let start = it.s.stack.len();
+                    it.s.stack.extend_from_slice(&buf);
+                    lift!(it, it.store_pushed(base, offset, start, span))
+                }
+            }
+        })
+    }
+    match items.len() {
+        2 => store::<2>(base, offset, items, span),
+        3 => store::<3>(base, offset, items, span),
+        4 => store::<4>(base, offset, items, span),
+        5 => store::<5>(base, offset, items, span),
+        6 => store::<6>(base, offset, items, span),
+        7 => store::<7>(base, offset, items, span),
+        _ => store::<8>(base, offset, items, span),
+    }
+}
+
 fn block_run(b: &Block) -> Run {
     let stmts: Vec<Run> = b.stmts.iter().map(stmt).collect();
     let tail = b.tail.as_deref().map(push);
@@ -833,6 +913,9 @@ fn stmt(s: &Stmt) -> Run {
                         None => lift!(it, malformed(span, "local store out of the frame")),
                     }
                 });
+            }
+            if let Some(items) = items_of(value) {
+                return small_store(Base::Local, o, items, span);
             }
             let v = push(value);
             run_fn(move |it| {
@@ -899,6 +982,11 @@ fn stmt(s: &Stmt) -> Run {
                         }
                     }
                 });
+            }
+            if base == Base::World && index.is_none() {
+                if let Some(items) = items_of(value) {
+                    return small_store(base, offset, items, span);
+                }
             }
             let v = push(value);
             run_fn(move |it| {
