@@ -1038,10 +1038,11 @@ pub(super) fn bool_f(b: bool) -> f64 {
 }
 
 /// Whether `v` is one of 0, 1, ..., below `limit` (at most 2^53): a cast
-/// and back instead of `fract`, which is a libm call on baseline x86-64.
+/// and back instead of `fract`, which is a libm call on baseline x86-64
+/// (and through `i64`, which converts in one instruction there; `u64` does not).
 #[inline]
 pub(super) fn is_whole_below(v: f64, limit: f64) -> bool {
-    v >= 0.0 && v < limit && (v as u64) as f64 == v
+    v >= 0.0 && v < limit && (v as i64) as f64 == v
 }
 
 /// Truncating division of two ints; exact through i64 where they fit.
