@@ -405,9 +405,11 @@ impl PreparedFsa {
                 .collect();
         }
         let mut transitions = 0u32;
-        let table = self.automata.clone();
+        // Borrowed, not cloned: a reference count touched by every trial on
+        // every thread would bounce one cache line between the cores.
+        let table: &[PreparedFsa] = &self.automata;
         let (ending, fault) = self.run_steps(
-            &table,
+            table,
             program,
             rng,
             scratch,
