@@ -304,11 +304,55 @@ macro_rules! with_operand {
 }
 
 fn binary(op: BinOp, lhs: &Expr, rhs: &Expr, span: Span) -> Val {
+    if matches!(op, BinOp::And | BinOp::Or) {
+        let mut parts = Vec::new();
+        chain(op, lhs, &mut parts);
+        chain(op, rhs, &mut parts);
+        if parts.len() > 2 {
+            return logic_chain(op, parts);
+        }
+    }
     let (a, b) = (operand(lhs), operand(rhs));
     let (sa, sb) = (lhs.span, rhs.span);
     with_operand!(a, sa, |a| with_operand!(b, sb, |b| binary_op(
         op, a, b, span
     )))
+}
+
+/// The operands of a run of one operator (`a && b && c && d`), left to right.
+fn chain<'e>(op: BinOp, e: &'e Expr, out: &mut Vec<&'e Expr>) {
+    match &e.kind {
+        ExprKind::Binary { op: o, lhs, rhs } if *o == op && e.width == 1 => {
+            chain(op, lhs, out);
+            chain(op, rhs, out);
+        }
+        _ => out.push(e),
+    }
+}
+
+/// `a && b && ...` (or `||`) as one closure: the operands in order, stopping
+/// at the first that decides, as the nested pairs would.
+fn logic_chain(op: BinOp, parts: Vec<&Expr>) -> Val {
+    let parts: Vec<Val> = parts.into_iter().map(val).collect();
+    if op == BinOp::And {
+        val_fn(move |it| {
+            for p in &parts {
+                if p(it)? == 0.0 {
+                    return Ok(0.0);
+                }
+            }
+            Ok(1.0)
+        })
+    } else {
+        val_fn(move |it| {
+            for p in &parts {
+                if p(it)? != 0.0 {
+                    return Ok(1.0);
+                }
+            }
+            Ok(0.0)
+        })
+    }
 }
 
 macro_rules! op2 {
