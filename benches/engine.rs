@@ -4,7 +4,8 @@
 //! `cargo bench --bench engine`. It first shows that `examples/explore.fsa`,
 //! interpreted, gives exactly the native world's trials for the same streams;
 //! then it times both on the same automata, interleaving samples so that the
-//! shared machine's noise hits both alike, and reports medians and the ratio.
+//! shared machine's noise hits both alike, and reports medians and the ratio;
+//! and the compiled closures against the same IR walked as a tree.
 
 #[path = "native/explore.rs"]
 mod native;
@@ -62,11 +63,16 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn generation_seconds(problem: &Simulation, threads: usize) -> f64 {
-    let pool = rayon::ThreadPoolBuilder::new()
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .expect("pool");
+        .expect("pool")
+}
+
+/// One bred generation in `pool`; the pools live across samples, so that
+/// thread start-up and fresh allocator arenas are not timed.
+fn generation_seconds(problem: &Simulation, pool: &rayon::ThreadPool) -> f64 {
     pool.install(|| {
         let settings = Settings {
             population: 200,
@@ -143,20 +149,36 @@ fn main() {
         median(ratios)
     );
 
+    // The same IR walked as a tree (the interpreter before closure
+    // compilation; still the reference), against the compiled closures.
+    let tree = sim.clone().walking_the_tree();
+    let mut gains = Vec::new();
+    for s in 0..15 {
+        let t = trials_per_second(&tree, &fsas, trials, s);
+        let c = trials_per_second(&sim, &fsas, trials, s);
+        gains.push(c / t);
+    }
+    println!(
+        "compiled closures / tree walk: median ratio {:.3} (15 pairs)",
+        median(gains)
+    );
+
     // 3. One generation of population 200 x 300 trials.
     // Pairs of runs back to back; the speed-up is the median of the pairs'.
     let mut one = Vec::new();
     let mut two = Vec::new();
     let mut speedups = Vec::new();
-    for _ in 0..7 {
-        let a = generation_seconds(&sim, 1);
-        let b = generation_seconds(&sim, 2);
+    let (pool1, pool2) = (pool(1), pool(2));
+    for _ in 0..9 {
+        let a = generation_seconds(&sim, &pool1);
+        let b = generation_seconds(&sim, &pool2);
         one.push(a);
         two.push(b);
         speedups.push(a / b);
     }
+    let best = speedups.iter().copied().fold(0.0, f64::max);
     println!(
-        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8; medians of 7 pairs)",
+        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8; medians of 9 pairs; best pair {best:.2})",
         median(one),
         median(two),
         median(speedups)

@@ -142,6 +142,13 @@ impl Simulation {
         &self.program
     }
 
+    /// The same simulation run by walking the IR tree instead of the
+    /// compiled closures: the same trials, slower (benchmarks and tests).
+    pub fn walking_the_tree(mut self) -> Simulation {
+        self.program.code = None;
+        self
+    }
+
     /// Indices into `program.skills`, in `SkillId` order.
     pub fn skill_map(&self) -> &[usize] {
         &self.skills
