@@ -316,6 +316,34 @@ pub enum Builtin {
     Chance,
 }
 
+impl Builtin {
+    /// How many one-number arguments it takes; `None` for `random_unit`,
+    /// whose argument is its width (a constant), not a value.
+    pub fn arity(self) -> Option<usize> {
+        Some(match self {
+            Builtin::Atan2
+            | Builtin::Pow
+            | Builtin::Hypot
+            | Builtin::Min
+            | Builtin::Max
+            | Builtin::Uniform
+            | Builtin::Normal => 2,
+            Builtin::Clamp => 3,
+            Builtin::RandomUnit => return None,
+            Builtin::Sqrt
+            | Builtin::Abs
+            | Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Tan
+            | Builtin::Exp
+            | Builtin::Ln
+            | Builtin::Floor
+            | Builtin::Ceil
+            | Builtin::Chance => 1,
+        })
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Block {
     pub stmts: Vec<Stmt>,

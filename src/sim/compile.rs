@@ -425,19 +425,7 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
             })
         }};
     }
-    let arity = match func {
-        Builtin::Atan2
-        | Builtin::Pow
-        | Builtin::Hypot
-        | Builtin::Min
-        | Builtin::Max
-        | Builtin::Uniform
-        | Builtin::Normal => 2,
-        Builtin::Clamp => 3,
-        Builtin::RandomUnit => 0,
-        _ => 1,
-    };
-    if func == Builtin::RandomUnit || args.len() != arity {
+    if func.arity() != Some(args.len()) {
         // The interpreter reports these; keep its message.
         let e = Expr {
             kind: ExprKind::Builtin {

@@ -311,11 +311,7 @@ impl<'a> Interp<'a> {
     pub fn run_skill(&mut self, index: usize) -> Result<OutcomeId, Fault> {
         let program = self.program;
         let Some(skill) = program.skills.get(index) else {
-            return Err(Fault::new(
-                Code::MalformedIr,
-                Span::DETACHED,
-                format!("internal error: skill {index} does not exist"),
-            ));
+            return Err(missing("skill", index));
         };
         let compiled = program
             .code
@@ -370,11 +366,7 @@ impl<'a> Interp<'a> {
     ) -> Result<f64, Fault> {
         let program = self.program;
         let Some(reward) = program.rewards.get(index) else {
-            return Err(Fault::new(
-                Code::MalformedIr,
-                Span::DETACHED,
-                format!("internal error: reward {index} does not exist"),
-            ));
+            return Err(missing("reward", index));
         };
         self.ending = ending.0 as f64;
         self.transitions = transitions as f64;
@@ -784,26 +776,8 @@ impl<'a> Interp<'a> {
     }
 
     fn builtin(&mut self, func: Builtin, args: &[Expr], span: Span) -> R<f64> {
-        let want = match func {
-            Builtin::Sqrt
-            | Builtin::Abs
-            | Builtin::Sin
-            | Builtin::Cos
-            | Builtin::Tan
-            | Builtin::Exp
-            | Builtin::Ln
-            | Builtin::Floor
-            | Builtin::Ceil
-            | Builtin::Chance => 1,
-            Builtin::Atan2
-            | Builtin::Pow
-            | Builtin::Hypot
-            | Builtin::Min
-            | Builtin::Max
-            | Builtin::Uniform
-            | Builtin::Normal => 2,
-            Builtin::Clamp => 3,
-            Builtin::RandomUnit => return malformed(span, "random_unit as a number"),
+        let Some(want) = func.arity() else {
+            return malformed(span, "random_unit as a number");
         };
         if args.len() != want {
             return malformed(span, "builtin called with the wrong number of arguments");
@@ -1035,6 +1009,16 @@ pub(super) fn bool_f(b: bool) -> f64 {
     } else {
         0.0
     }
+}
+
+/// A skill or reward index the program does not have (malformed IR).
+#[cold]
+fn missing(what: &str, index: usize) -> Fault {
+    Fault::new(
+        Code::MalformedIr,
+        Span::DETACHED,
+        format!("internal error: {what} {index} does not exist"),
+    )
 }
 
 /// Whether `v` is one of 0, 1, ..., below `limit` (at most 2^53): a cast
