@@ -1,7 +1,8 @@
 //! The front end's syntax layer: parsing `.fsa` text to a tree, printing and formatting it.
 //!
 //! - [`parse`]: text to [`ast::File`] plus [`ast::Trivia`] (comments, blank
-//!   lines) and at most one syntax diagnostic (pest stops at the first error).
+//!   lines) and the syntax diagnostics (pest stops at the first error; the
+//!   parse restarts at the next item to find more).
 //! - [`format`] / [`format_source`]: the canonical layout, keeping every comment.
 //! - [`print`]: the canonical layout of a tree without comments (emitted automata).
 //! - [`dump`]: a compact, span-free tree listing for tests and debugging.
@@ -41,7 +42,8 @@ impl Parsed {
 }
 
 /// Parses one source. Never panics; on a syntax error `file` has no items and
-/// `diagnostics` holds one E0001 (E0002 for nesting beyond [`MAX_NESTING`]).
+/// `diagnostics` holds an E0001 for it and for each later item that has one
+/// too, up to [`MAX_SYNTAX_ERRORS`] (E0002 for nesting beyond [`MAX_NESTING`]).
 pub fn parse(source: SourceId, text: &str) -> Parsed {
     limits();
     let whole = Span::new(source, 0, text.len().min(u32::MAX as usize));
@@ -140,12 +142,7 @@ fn parse_tree(
         Err(_) => {
             return (
                 None,
-                vec![grammar::explain_failure(
-                    source,
-                    text,
-                    unclosed,
-                    unclosed_string,
-                )],
+                more_syntax_errors(source, text, unclosed, unclosed_string),
             )
         }
     };
@@ -164,6 +161,91 @@ fn parse_tree(
             (None, diagnostics)
         }
     }
+}
+
+/// Syntax errors reported for one file at most (the first, then one per
+/// later restart).
+pub const MAX_SYNTAX_ERRORS: usize = 20;
+
+/// The first syntax error, then more: pest stops at the first error, so the
+/// parse restarts at the next item that begins a line (`skill`, `fn`, ...,
+/// in column 0) from the line of each error on, on the text with everything
+/// before that point blanked out, which keeps every offset. Brackets and
+/// strings left open before the restart are not the later errors' business.
+fn more_syntax_errors(
+    source: SourceId,
+    text: &str,
+    unclosed: &[usize],
+    unclosed_string: Option<usize>,
+) -> Vec<Diagnostic> {
+    let mut diagnostics = vec![grammar::explain_failure(
+        source,
+        text,
+        unclosed,
+        unclosed_string,
+    )];
+    let mut from = 0usize;
+    while diagnostics.len() < MAX_SYNTAX_ERRORS {
+        let at = diagnostics
+            .last()
+            .and_then(|d| d.primary_span())
+            .map_or(text.len(), |s| s.start as usize)
+            .max(from);
+        let Some(start) = next_item_line(text, at, from) else {
+            break;
+        };
+        from = start;
+        // Blanking bytes (not characters) keeps every offset; `start` begins
+        // a line, so no character is cut in two.
+        let mut bytes = text.as_bytes().to_vec();
+        for b in &mut bytes[..start] {
+            if *b != b'\n' {
+                *b = b' ';
+            }
+        }
+        let Ok(blanked) = String::from_utf8(bytes) else {
+            break;
+        };
+        if grammar::FsaParser::parse(grammar::Rule::file, &blanked).is_ok() {
+            break;
+        }
+        let later: Vec<usize> = unclosed.iter().copied().filter(|&u| u >= start).collect();
+        let string = unclosed_string.filter(|&u| u >= start);
+        let d = grammar::explain_failure(source, &blanked, &later, string);
+        if diagnostics
+            .iter()
+            .any(|e| e.primary_span() == d.primary_span())
+        {
+            break;
+        }
+        diagnostics.push(d);
+    }
+    diagnostics
+}
+
+/// The offset of the first line that starts (in column 0) with an item
+/// keyword or a doc comment, after `after` and after the line holding `at`;
+/// an error in column 0 (the item itself was unexpected) restarts at its line.
+fn next_item_line(text: &str, at: usize, after: usize) -> Option<usize> {
+    const STARTS: &[&str] = &[
+        "use", "const", "type", "fn", "world", "slot", "skill", "model", "reward", "evolve", "fsa",
+    ];
+    let line_start = text.get(..at)?.rfind('\n').map_or(0, |i| i + 1);
+    let mut offset = if at == line_start {
+        line_start
+    } else {
+        text.get(at..)?.find('\n')? + at + 1
+    };
+    for line in text.get(offset..)?.split_inclusive('\n') {
+        let word_end = line
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(line.len());
+        if offset > after && (STARTS.contains(&&line[..word_end]) || line.starts_with("///")) {
+            return Some(offset);
+        }
+        offset += line.len();
+    }
+    None
 }
 
 /// pest's process-wide guards, set once: a cumulative call budget against
