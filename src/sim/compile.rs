@@ -963,26 +963,15 @@ fn stmt(s: &Stmt) -> Run {
         } => {
             let (o, slot, span) = (*offset as usize, *slot, else_block.span);
             let other = block_run(else_block);
-            run_fn(move |it| match it.s.slots.range(slot) {
-                Some(r) if it.s.slots.set.get(slot.0 as usize) == Some(&true) => {
-                    let base = it.fp + o;
-                    let Scratch { slots, locals, .. } = &mut *it.s;
-                    match (locals.get_mut(base..base + r.len()), slots.values.get(r)) {
-                        (Some(dst), Some(src)) => {
-                            dst.copy_from_slice(src);
-                            Ok(())
-                        }
-                        _ => lift!(it, malformed(span, "let-else target out of the frame")),
-                    }
+            run_fn(move |it| {
+                if lift!(it, it.bind_slot(slot, o, span))? {
+                    return Ok(());
                 }
-                Some(_) => {
-                    other(it)?;
-                    lift!(
-                        it,
-                        malformed(span, "the `else` of a let-else did not return")
-                    )
-                }
-                None => lift!(it, malformed(span, "unknown slot")),
+                other(it)?;
+                lift!(
+                    it,
+                    malformed(span, "the `else` of a let-else did not return")
+                )
             })
         }
         Stmt::Store {

@@ -423,24 +423,13 @@ impl<'a> Interp<'a> {
                 offset,
                 slot,
                 else_block,
-            } => match self.s.slots.range(*slot) {
-                Some(r) if self.s.slots.set.get(slot.0 as usize) == Some(&true) => {
-                    let base = self.fp + *offset as usize;
-                    let Scratch { slots, locals, .. } = &mut *self.s;
-                    match (locals.get_mut(base..base + r.len()), slots.values.get(r)) {
-                        (Some(dst), Some(src)) => {
-                            dst.copy_from_slice(src);
-                            Ok(())
-                        }
-                        _ => malformed(else_block.span, "let-else target out of the frame"),
-                    }
+            } => {
+                if self.bind_slot(*slot, *offset as usize, else_block.span)? {
+                    return Ok(());
                 }
-                Some(_) => {
-                    self.block(else_block)?;
-                    malformed(else_block.span, "the `else` of a let-else did not return")
-                }
-                None => malformed(else_block.span, "unknown slot"),
-            },
+                self.block(else_block)?;
+                malformed(else_block.span, "the `else` of a let-else did not return")
+            }
             Stmt::Store {
                 base,
                 offset,
@@ -513,6 +502,26 @@ impl<'a> Interp<'a> {
                 Ok(())
             }
             Base::Param => malformed(span, "store into a parameter"),
+        }
+    }
+
+    /// `let x = slot else ...`: copies the slot into the frame at `offset`;
+    /// `false` when the slot is empty (the `else` runs).
+    pub(super) fn bind_slot(&mut self, slot: SlotId, offset: usize, span: Span) -> R<bool> {
+        let Some(r) = self.s.slots.range(slot) else {
+            return malformed(span, "unknown slot");
+        };
+        if self.s.slots.set.get(slot.0 as usize) != Some(&true) {
+            return Ok(false);
+        }
+        let base = self.fp + offset;
+        let Scratch { slots, locals, .. } = &mut *self.s;
+        match (locals.get_mut(base..base + r.len()), slots.values.get(r)) {
+            (Some(dst), Some(src)) => {
+                dst.copy_from_slice(src);
+                Ok(true)
+            }
+            _ => malformed(span, "let-else target out of the frame"),
         }
     }
 
