@@ -15,11 +15,13 @@
 //! [`attach`]); `Interp` runs the code when present, else walks the tree.
 
 use super::interp::{
-    bool_f, check_index, division_by_zero, int_div, is_wide, malformed, Interp, Scratch, Unwind, R,
+    bool_f, check_index, division_by_zero, int_div, is_wide, malformed, Fault, Interp, Scratch,
+    Unwind, R,
 };
 use crate::check::ir::{
     Base, BinOp, Block, Builtin, Expr, ExprKind, Program, SkillImpl, Stmt, UnOp,
 };
+use crate::diag::Code as ErrCode;
 use crate::source::Span;
 use rand::Rng as _;
 use std::sync::Arc;
@@ -60,15 +62,15 @@ pub(super) fn value(it: &mut Interp<'_>, f: &Val) -> R<f64> {
     f(it).map_err(|Stop| taken(it))
 }
 
+/// The reason of the last early stop (a fault if, against every closure's
+/// contract, none was set).
 fn taken(it: &mut Interp<'_>) -> Unwind {
     it.unwound.take().unwrap_or_else(|| {
-        match malformed::<()>(
+        Unwind::Fault(Box::new(Fault::new(
+            ErrCode::MalformedIr,
             Span::DETACHED,
-            "a compiled closure stopped without a reason",
-        ) {
-            Err(u) => u,
-            Ok(()) => Unwind::Return,
-        }
+            "internal error: a compiled closure stopped without a reason",
+        )))
     })
 }
 
