@@ -277,7 +277,8 @@ fn leaf_val<A: Get>(a: A) -> Val {
     val_fn(move |it| a.get(it))
 }
 
-/// Calls `$f::<operand type>(value, $args...)` for an `Operand`.
+/// Binds `$a` to the operand as its own type, so that `$body` is built once
+/// per operand kind (constants and loads read in place, the rest called).
 macro_rules! with_operand {
     ($op:expr, $span:expr, |$a:ident| $body:expr) => {
         match $op {
@@ -572,6 +573,10 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
             return lift!(it, malformed(span, "unknown function"));
         };
         if args.len() != f.params_width {
+            // Malformed IR: the tree walk evaluates the arguments first.
+            for a in &args {
+                a(it)?;
+            }
             return lift!(
                 it,
                 malformed(span, "call with arguments of the wrong width")
