@@ -9,7 +9,7 @@ use fsac::source::Loader;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::support::{normalise, DirLoader};
+use crate::support::{codes, normalise, rendered, DirLoader};
 
 /// Files given in the test itself.
 struct MapLoader(BTreeMap<&'static str, &'static str>);
@@ -38,28 +38,6 @@ fn check_path(root: &Path, name: &str) -> Checked {
             root: root.to_path_buf(),
         },
     )
-}
-
-fn rendered(checked: &Checked) -> String {
-    if checked.diagnostics.is_empty() {
-        return "(none)".into();
-    }
-    render_all(
-        &checked.diagnostics,
-        &checked.sources,
-        RenderOptions {
-            color: false,
-            width: 100,
-        },
-    )
-}
-
-fn codes(checked: &Checked) -> Vec<&'static str> {
-    checked
-        .diagnostics
-        .iter()
-        .map(|d| d.code.as_str())
-        .collect()
 }
 
 /// The codes named on a bad input's first line: `// expect: E0101 W0101`.

@@ -7,7 +7,6 @@
 //! tables are snapshots in `tests/data/reuse/snapshots/`.
 
 use fsac::check::{check, render_table, Checked};
-use fsac::diag::render::{render_all, RenderOptions};
 use fsac::evolve::{Problem, Search, Settings};
 use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
 use fsac::fsa::exec::{run_trial, RunOptions, Trace, TrialResult};
@@ -16,7 +15,7 @@ use fsac::sim::Simulation;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use crate::support::DirLoader;
+use crate::support::{codes, rendered, DirLoader};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reuse")
@@ -27,25 +26,6 @@ fn check_in(dir: &str, name: &str) -> Checked {
     let dir = root().join(dir);
     let text = std::fs::read_to_string(dir.join(name)).expect("test input is readable");
     check(name, &text, &DirLoader { root: dir })
-}
-
-fn rendered(checked: &Checked) -> String {
-    render_all(
-        &checked.diagnostics,
-        &checked.sources,
-        RenderOptions {
-            color: false,
-            width: 100,
-        },
-    )
-}
-
-fn codes(checked: &Checked) -> Vec<&'static str> {
-    checked
-        .diagnostics
-        .iter()
-        .map(|d| d.code.as_str())
-        .collect()
 }
 
 fn snapshot(name: &str, value: &str) {

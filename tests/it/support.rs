@@ -1,5 +1,8 @@
-//! Helpers shared by the test modules: a `Loader` over a directory.
+//! Helpers shared by the test modules: a `Loader` over a directory, and
+//! diagnostics as text and as codes.
 
+use fsac::check::Checked;
+use fsac::diag::render::{render_all, RenderOptions};
 use fsac::source::Loader;
 use std::path::{Component, Path, PathBuf};
 
@@ -38,4 +41,28 @@ pub fn examples_loader() -> DirLoader {
     DirLoader {
         root: Path::new(env!("CARGO_MANIFEST_DIR")).join("examples"),
     }
+}
+
+/// The diagnostics as the terminal shows them, without colour ("(none)" if none).
+pub fn rendered(checked: &Checked) -> String {
+    if checked.diagnostics.is_empty() {
+        return "(none)".into();
+    }
+    render_all(
+        &checked.diagnostics,
+        &checked.sources,
+        RenderOptions {
+            color: false,
+            width: 100,
+        },
+    )
+}
+
+/// The diagnostics' codes, in order.
+pub fn codes(checked: &Checked) -> Vec<&'static str> {
+    checked
+        .diagnostics
+        .iter()
+        .map(|d| d.code.as_str())
+        .collect()
 }
