@@ -8,7 +8,7 @@
 #[path = "native/explore.rs"]
 mod explore;
 
-use fsac::evolve::{Genome, GenomeData, Problem, Shape};
+use fsac::evolve::Problem;
 use fsac::fsa::Fsa;
 use std::time::Instant;
 
@@ -51,15 +51,7 @@ fn main() {
         "native explore, Figure-2 shape, random genes: {rate:.0} trials/s (median of {samples} x {trials}), success {success:.3}, {tr:.1} transitions/trial"
     );
     if let Ok(path) = std::env::var("FSAC_BENCH_GENOME") {
-        let text = std::fs::read_to_string(&path).expect("genome file");
-        // A bare genome, or the research runner's `{"result": ..., "genome": ...}`.
-        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
-        let data: GenomeData =
-            serde_json::from_value(v.get("genome").cloned().unwrap_or(v)).expect("genome json");
-        let genome = Genome::from_data(&data).expect("genome");
-        genome
-            .check(&Shape::from_skills(problem.skills()), true)
-            .expect("genome fits the explore skills");
+        let genome = explore::read_genome(&path, &problem);
         let fsa = genome.to_fsa("Evolved", problem.exits());
         let (rate, success, tr) = measure(&problem, &fsa, samples, trials);
         println!(

@@ -12,7 +12,7 @@
 #[path = "native/explore.rs"]
 mod explore;
 
-use fsac::evolve::{evaluate, tag, Genome, GenomeData, Problem, Search, Settings, Shape};
+use fsac::evolve::{evaluate, tag, Genome, Problem, Search, Settings};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -93,14 +93,7 @@ fn main() {
         evaluate(&problem, &fsa, args.test_seed, &[tag::TEST], args.test)
     };
     if let Some(path) = &args.eval {
-        let text = std::fs::read_to_string(path).expect("genome file");
-        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
-        let data: GenomeData =
-            serde_json::from_value(v.get("genome").cloned().unwrap_or(v)).expect("genome json");
-        let genome = Genome::from_data(&data).expect("genome");
-        genome
-            .check(&Shape::from_skills(problem.skills()), true)
-            .expect("genome fits");
+        let genome = explore::read_genome(path, &problem);
         let ev = test(&genome);
         println!(
             "{}",

@@ -395,3 +395,18 @@ pub fn figure2(rng: &mut Rng) -> Fsa {
         ],
     }
 }
+
+/// A genome saved as JSON, bare or as the research runner's
+/// `{"result": ..., "genome": ...}`, checked against the explore skills.
+pub fn read_genome(path: &str, problem: &Explore) -> fsac::evolve::Genome {
+    use fsac::evolve::{Genome, GenomeData, Shape};
+    let text = std::fs::read_to_string(path).expect("genome file");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let data: GenomeData =
+        serde_json::from_value(v.get("genome").cloned().unwrap_or(v)).expect("genome json");
+    let genome = Genome::from_data(&data).expect("genome");
+    genome
+        .check(&Shape::from_skills(problem.skills()), true)
+        .expect("genome fits the explore skills");
+    genome
+}
