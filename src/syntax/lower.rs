@@ -226,6 +226,12 @@ impl<'t> Lower<'t> {
     }
 
     fn field_decl(&mut self, p: P) -> FieldDecl {
+        let (name, ty, span) = self.named_type(p);
+        FieldDecl { name, ty, span }
+    }
+
+    /// `name: type` (a record field, a slot).
+    fn named_type(&mut self, p: P) -> (Ident, TypeExpr, Span) {
         let span = self.span(&p);
         let (mut name, mut ty) = (None, None);
         for c in p.into_inner() {
@@ -235,11 +241,11 @@ impl<'t> Lower<'t> {
                 _ => {}
             }
         }
-        FieldDecl {
-            name: name.unwrap_or_else(|| missing(span)),
-            ty: ty.unwrap_or(TypeExpr::Real(span)),
+        (
+            name.unwrap_or_else(|| missing(span)),
+            ty.unwrap_or(TypeExpr::Real(span)),
             span,
-        }
+        )
     }
 
     fn type_expr(&mut self, p: P) -> TypeExpr {
@@ -338,20 +344,8 @@ impl<'t> Lower<'t> {
     }
 
     fn slot_item(&mut self, p: P) -> SlotItem {
-        let span = self.span(&p);
-        let (mut name, mut ty) = (None, None);
-        for c in p.into_inner() {
-            match c.as_rule() {
-                Rule::ident => name = Some(self.ident(c)),
-                Rule::type_expr => ty = Some(self.type_expr(c)),
-                _ => {}
-            }
-        }
-        SlotItem {
-            name: name.unwrap_or_else(|| missing(span)),
-            ty: ty.unwrap_or(TypeExpr::Real(span)),
-            span,
-        }
+        let (name, ty, span) = self.named_type(p);
+        SlotItem { name, ty, span }
     }
 
     fn skill_item(&mut self, p: P) -> R<SkillItem> {
