@@ -84,6 +84,23 @@ pub struct SkillTable {
 }
 
 impl SkillTable {
+    /// The skill shapes by `SkillId`, for emitting and drawing automata.
+    pub fn shapes(&self) -> Vec<crate::fsa::emit::SkillShape> {
+        self.skills
+            .iter()
+            .map(|row| crate::fsa::emit::SkillShape {
+                name: row.name.clone(),
+                params: row
+                    .params
+                    .iter()
+                    .map(|p| (p.name.clone(), p.genes))
+                    .collect(),
+                wired: row.wired.clone(),
+                exits: row.exits.clone(),
+            })
+            .collect()
+    }
+
     pub fn find(&self, name: &str) -> Option<(crate::fsa::SkillId, &SkillRow)> {
         self.skills
             .iter()

@@ -1,7 +1,7 @@
 //! `fsac dot` (an automaton as a Graphviz graph) and `fsac plot` (fitness curves as SVG).
 
 use super::fs::write_atomic;
-use super::load::{checked_fsa, shapes};
+use super::load::checked_fsa;
 use super::Status;
 use crate::export::dot::{to_dot, Drawing};
 use crate::export::plot::{fitness_svg, PlotRow};
@@ -33,7 +33,7 @@ pub fn dot(args: DotArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
-    let shapes = shapes(&checked);
+    let shapes = checked.table.shapes();
     let nested = if args.expand {
         nested_drawings(&checked, &item.fsa, &shapes, 0)
     } else {

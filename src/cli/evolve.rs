@@ -2,7 +2,7 @@
 //! with per-generation statistics and resumable checkpoints.
 
 use super::fs::{write_atomic, FsLoader};
-use super::load::{checked, shapes};
+use super::load::checked;
 use super::Status;
 use crate::check::Checked;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, RunResult, Search};
@@ -257,7 +257,7 @@ fn emit(
     spec: &Path,
     uses: Vec<UseLine>,
 ) -> String {
-    let table_shapes = shapes(checked);
+    let table_shapes = checked.table.shapes();
     // The genome numbers skills by the evolve item's list; emit by table row.
     let shapes: Vec<_> = item
         .skills

@@ -4,7 +4,6 @@ use super::fs::FsLoader;
 use super::{render_options, Status};
 use crate::check::{Checked, CheckedFsa};
 use crate::diag;
-use crate::fsa::emit::SkillShape;
 use std::path::Path;
 
 /// Reads a file as text; says why not (and returns the exit status) when it cannot.
@@ -47,25 +46,6 @@ pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
         return Err(Status::Problems);
     }
     Ok(res)
-}
-
-/// The skill shapes of the table, by `SkillId`, for emitting and drawing.
-pub fn shapes(checked: &Checked) -> Vec<SkillShape> {
-    checked
-        .table
-        .skills
-        .iter()
-        .map(|row| SkillShape {
-            name: row.name.clone(),
-            params: row
-                .params
-                .iter()
-                .map(|p| (p.name.clone(), p.genes))
-                .collect(),
-            wired: row.wired.clone(),
-            exits: row.exits.clone(),
-        })
-        .collect()
 }
 
 /// Reads and checks a file that declares an automaton to run; returns the

@@ -545,7 +545,7 @@ fn by_number(fsa: &fsac::fsa::Fsa) -> BTreeMap<u32, (u32, Vec<f64>, Vec<String>)
 /// Emitting a checked automaton as source and checking that source gives the same automaton.
 #[test]
 fn emitted_automata_check_back_to_the_same() {
-    use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+    use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
     let checked = check_path(&examples(), "figure2.fsa");
     assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
     let original = &checked
@@ -554,17 +554,7 @@ fn emitted_automata_check_back_to_the_same() {
         .find(|f| f.fsa.name == "Figure2")
         .expect("checked")
         .fsa;
-    let shapes: Vec<SkillShape> = checked
-        .table
-        .skills
-        .iter()
-        .map(|s| SkillShape {
-            name: s.name.clone(),
-            params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
-            wired: s.wired.clone(),
-            exits: s.exits.clone(),
-        })
-        .collect();
+    let shapes = checked.table.shapes();
     let options = EmitOptions {
         uses: vec![UseLine {
             module: vec!["pr2".into(), "skills".into()],
@@ -601,19 +591,10 @@ proptest::proptest! {
         ),
         start in 0usize..8,
     ) {
-        use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
+        use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
         use fsac::fsa::{Fsa, SkillId, State, Target};
         let table = check_path(&examples(), "pr2/skills.fsa").table;
-        let shapes: Vec<SkillShape> = table
-            .skills
-            .iter()
-            .map(|s| SkillShape {
-                name: s.name.clone(),
-                params: s.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
-                wired: s.wired.clone(),
-                exits: s.exits.clone(),
-            })
-            .collect();
+        let shapes = table.shapes();
         let n = states.len() as u32;
         let fsa = Fsa {
             name: "Random".into(),
