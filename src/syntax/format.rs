@@ -107,27 +107,22 @@ fn fill_list(items: Vec<Doc>) -> Vec<Doc> {
 
 /// `open items close` on one line, or one item per line with a trailing comma.
 fn bracketed(open: &'static str, items: Vec<Doc>, close: &'static str) -> Doc {
-    if items.is_empty() {
-        return text(format!("{open}{close}"));
-    }
-    let mut inner = vec![softline()];
-    inner.extend(sep_list(items));
-    inner.push(if_break(","));
-    group(concat(vec![
-        text(open),
-        nest(INDENT, concat(inner)),
-        softline(),
-        text(close),
-    ]))
+    around(open, sep_list(items), close)
 }
 
 /// Like [`bracketed`], but broken lists are filled: as many items per line as fit.
 fn filled(open: &'static str, items: Vec<Doc>, close: &'static str) -> Doc {
-    if items.is_empty() {
+    around(open, fill_list(items), close)
+}
+
+/// A separated list between brackets: on one line, or broken inside them
+/// with a trailing comma.
+fn around(open: &'static str, list: Vec<Doc>, close: &'static str) -> Doc {
+    if list.is_empty() {
         return text(format!("{open}{close}"));
     }
     let mut inner = vec![softline()];
-    inner.extend(fill_list(items));
+    inner.extend(list);
     inner.push(if_break(","));
     group(concat(vec![
         text(open),
