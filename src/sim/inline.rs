@@ -367,6 +367,7 @@ fn extract_of(inner: Expr, d: u32, width: u32, span: Span) -> Expr {
     if d == 0 && width == inner.width {
         return inner;
     }
+    let inner_shape = (inner.width, inner.span);
     match inner.kind {
         ExprKind::Load { base, offset } => Expr {
             kind: ExprKind::Load {
@@ -400,38 +401,26 @@ fn extract_of(inner: Expr, d: u32, width: u32, span: Span) -> Expr {
                         .unwrap_or_else(|| unreachable_item(span));
                     extract_of(item, d - s, width, span)
                 }
-                None => {
-                    let inner = Expr {
-                        kind: ExprKind::Pack(items),
-                        width: inner.width,
-                        span: inner.span,
-                    };
-                    Expr {
-                        kind: ExprKind::Extract {
-                            expr: Box::new(inner),
-                            offset: d,
-                        },
-                        width,
-                        span,
-                    }
-                }
+                None => extract_node(ExprKind::Pack(items), inner_shape, d, width, span),
             }
         }
-        kind => {
-            let inner = Expr {
+        kind => extract_node(kind, inner_shape, d, width, span),
+    }
+}
+
+/// `width` values at `d` inside a value of `kind` and the given (width, span).
+fn extract_node(kind: ExprKind, (iw, ispan): (u32, Span), d: u32, width: u32, span: Span) -> Expr {
+    Expr {
+        kind: ExprKind::Extract {
+            expr: Box::new(Expr {
                 kind,
-                width: inner.width,
-                span: inner.span,
-            };
-            Expr {
-                kind: ExprKind::Extract {
-                    expr: Box::new(inner),
-                    offset: d,
-                },
-                width,
-                span,
-            }
-        }
+                width: iw,
+                span: ispan,
+            }),
+            offset: d,
+        },
+        width,
+        span,
     }
 }
 
