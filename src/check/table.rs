@@ -161,14 +161,18 @@ pub fn render_table(table: &SkillTable) -> String {
             slots(&s.writes),
         ]);
     }
-    let mut widths = [0usize; 7];
-    for r in &rows {
-        for (w, c) in widths.iter_mut().zip(r) {
-            *w = (*w).max(c.chars().count());
+    let widths = column_widths(&rows);
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        push_aligned(&mut out, r, &widths);
+        // Below each skill row (not the header): its doc comment.
+        if let Some(doc) = i.checked_sub(1).and_then(|k| table.skills[k].doc.as_ref()) {
+            for l in doc.lines() {
+                out.push_str(format!("    /// {l}").trim_end());
+                out.push('\n');
+            }
         }
     }
-    let mut out = String::new();
-    push_aligned(&mut out, &rows, &widths, table);
     if !table.models.is_empty() {
         out.push('\n');
         out.push_str(&render_models(&table.models));
@@ -202,42 +206,32 @@ fn render_models(models: &[ModelRow]) -> String {
             ),
         ]);
     }
-    let mut widths = [0usize; 7];
-    for r in &rows {
-        for (w, c) in widths.iter_mut().zip(r) {
-            *w = (*w).max(c.chars().count());
-        }
-    }
+    let widths = column_widths(&rows);
     let mut out = String::new();
     for r in &rows {
-        let line: Vec<String> = r
-            .iter()
-            .zip(widths)
-            .map(|(c, w)| format!("{c:<w$}"))
-            .collect();
-        out.push_str(line.join("  ").trim_end());
-        out.push('\n');
+        push_aligned(&mut out, r, &widths);
     }
     out
 }
 
-fn push_aligned(out: &mut String, rows: &[[String; 7]], widths: &[usize; 7], table: &SkillTable) {
-    let widths = *widths;
-    for (i, r) in rows.iter().enumerate() {
-        let line: Vec<String> = r
-            .iter()
-            .zip(widths)
-            .map(|(c, w)| format!("{c:<w$}"))
-            .collect();
-        out.push_str(line.join("  ").trim_end());
-        out.push('\n');
-        if i > 0 {
-            if let Some(doc) = &table.skills[i - 1].doc {
-                for l in doc.lines() {
-                    out.push_str(format!("    /// {l}").trim_end());
-                    out.push('\n');
-                }
-            }
+/// The widest cell of each column, in characters.
+fn column_widths(rows: &[[String; 7]]) -> [usize; 7] {
+    let mut widths = [0usize; 7];
+    for r in rows {
+        for (w, c) in widths.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
         }
     }
+    widths
+}
+
+/// One row, its cells padded to the column widths, two spaces apart.
+fn push_aligned(out: &mut String, row: &[String; 7], widths: &[usize; 7]) {
+    let line: Vec<String> = row
+        .iter()
+        .zip(widths)
+        .map(|(c, &w)| format!("{c:<w$}"))
+        .collect();
+    out.push_str(line.join("  ").trim_end());
+    out.push('\n');
 }
