@@ -226,6 +226,17 @@ pub struct OutcomeDecl {
     pub span: Span,
 }
 
+impl OutcomeDecl {
+    /// As written: `success`, or `exit success`.
+    pub fn label(&self) -> String {
+        if self.exit {
+            format!("exit {}", self.name.name)
+        } else {
+            self.name.name.clone()
+        }
+    }
+}
+
 /// `model reachable = rbf_classifier(data: "data/reachability.csv", ...)`
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelItem {

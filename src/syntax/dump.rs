@@ -139,13 +139,7 @@ fn item_(out: &mut String, item: &Item) {
             let outcomes = s
                 .outcomes
                 .iter()
-                .map(|o| {
-                    if o.exit {
-                        format!("exit {}", o.name.name)
-                    } else {
-                        o.name.name.clone()
-                    }
-                })
+                .map(|o| o.label())
                 .collect::<Vec<_>>()
                 .join(" | ");
             line(

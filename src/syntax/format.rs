@@ -532,17 +532,7 @@ impl<'a> Fmt<'a> {
             clauses.push(line());
             clauses.push(concat(vec![text("writes "), names(&s.writes, ", ")]));
         }
-        let outcomes: Vec<String> = s
-            .outcomes
-            .iter()
-            .map(|o| {
-                if o.exit {
-                    format!("exit {}", o.name.name)
-                } else {
-                    o.name.name.clone()
-                }
-            })
-            .collect();
+        let outcomes: Vec<String> = s.outcomes.iter().map(|o| o.label()).collect();
         clauses.push(line());
         clauses.push(text(format!("-> {}", outcomes.join(" | "))));
         head.push(nest(INDENT, concat(clauses)));
