@@ -415,17 +415,13 @@ mod tests {
     fn trains_near_the_label_noise_ceiling_on_the_reach_data() {
         let text = reachability_csv(872, 1, &ReachModel::default());
         let data = parse_csv(&text, 5, 3).expect("generated data parses");
-        let model = train(
-            &data,
-            3,
-            RbfConfig {
-                centers: 40,
-                train: 500,
-                validate: 372,
-                seed: 1,
-            },
-        )
-        .expect("trains");
+        let config = RbfConfig {
+            centers: 40,
+            train: 500,
+            validate: 372,
+            seed: 1,
+        };
+        let model = train(&data, 3, config).expect("trains");
         assert!(
             model.validation_accuracy > 0.8,
             "validation accuracy {}",
@@ -435,17 +431,7 @@ mod tests {
             model.validation_accuracy < 0.99,
             "label noise must keep it below 100%"
         );
-        let again = train(
-            &data,
-            3,
-            RbfConfig {
-                centers: 40,
-                train: 500,
-                validate: 372,
-                seed: 1,
-            },
-        )
-        .expect("trains");
+        let again = train(&data, 3, config).expect("trains");
         assert_eq!(model.validation_accuracy, again.validation_accuracy);
     }
 
