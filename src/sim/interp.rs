@@ -110,10 +110,10 @@ pub(super) fn malformed<T>(span: Span, what: &str) -> R<T> {
 /// The slots of one trial: flat values plus a set/empty flag per slot.
 #[derive(Clone, Debug, Default)]
 pub struct Slots {
-    pub(super) values: Vec<f64>,
+    values: Vec<f64>,
     offsets: Vec<u32>,
     widths: Vec<u32>,
-    pub(super) set: Vec<bool>,
+    set: Vec<bool>,
 }
 
 impl Slots {
@@ -150,7 +150,7 @@ impl Slots {
         self.values.get(o..o + *self.widths.get(i)? as usize)
     }
 
-    pub(super) fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
+    fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
         let i = slot.0 as usize;
         let o = *self.offsets.get(i)? as usize;
         Some(o..o + *self.widths.get(i)? as usize)
@@ -241,7 +241,7 @@ impl<'a> Interp<'a> {
         self
     }
 
-    pub(super) fn enter_top_frame(&mut self, n_locals: u32) {
+    fn enter_top_frame(&mut self, n_locals: u32) {
         self.s.stack.clear();
         self.s.locals.clear();
         self.s.locals.resize(n_locals as usize, 0.0);
