@@ -149,9 +149,17 @@ fn main() {
         median(ratios)
     );
 
-    // The same IR walked as a tree (the interpreter before closure
-    // compilation; still the reference), against the compiled closures.
-    let tree = sim.clone().walking_the_tree();
+    // The same IR walked as a tree (the reference executor, on the program
+    // as checked, not inlined), against the compiled closures.
+    let ids: Vec<_> = sim.skills().iter().map(|s| s.id).collect();
+    let options = sim.options();
+    let tree = Simulation::on(
+        fsac::sim::Executable::walking_the_tree(sim.program().clone()),
+        &ids,
+        options.reward,
+        options.limit,
+    )
+    .expect("simulation");
     let mut gains = Vec::new();
     for s in 0..15 {
         let t = trials_per_second(&tree, &fsas, trials, s);

@@ -52,7 +52,7 @@ fn main() {
     );
     if let Ok(path) = std::env::var("FSAC_BENCH_GENOME") {
         let genome = explore::read_genome(&path, &problem);
-        let fsa = genome.to_fsa("Evolved", problem.exits());
+        let fsa = fsac::evolve::automaton(&problem, &genome, "Evolved");
         let (rate, success, tr) = measure(&problem, &fsa, samples, trials);
         println!(
             "native explore, {path}: {rate:.0} trials/s, success {success:.3}, {tr:.1} transitions/trial"

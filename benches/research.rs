@@ -89,8 +89,11 @@ fn main() {
     }
     let problem = explore::Explore::new(args.settings.max_transitions);
     let test = |genome: &Genome| {
-        let fsa = genome.to_fsa("Explorer", problem.exits());
-        evaluate(&problem, &fsa, args.test_seed, &[tag::TEST], args.test)
+        let fsa = fsac::evolve::automaton(&problem, genome, "Explorer");
+        let prepared = problem.prepare(&fsa);
+        evaluate(&problem, &prepared, args.test as u64, |t| {
+            fsac::rng::stream(args.test_seed, &[tag::TEST, t])
+        })
     };
     if let Some(path) = &args.eval {
         let genome = explore::read_genome(path, &problem);
@@ -98,7 +101,7 @@ fn main() {
         println!(
             "{}",
             serde_json::json!({"eval": path, "max_transitions": args.settings.max_transitions,
-                "test": ev.mean, "trials": ev.trials, "mean_transitions": ev.mean_transitions,
+                "test": ev.mean_reward, "trials": ev.trials, "mean_transitions": ev.mean_transitions,
                 "states": genome.len()})
         );
         return;
@@ -110,7 +113,7 @@ fn main() {
         let r = search.finish().expect("result");
         let ev = test(&r.best);
         // The plain best of the current generation, to measure what the re-test adds.
-        let plain = search.best().map(|b| test(&b.genome).mean);
+        let plain = search.best().map(|b| test(&b.genome).mean_reward);
         let line = serde_json::json!({
             "plain_best_test": plain,
             "overrides": args.overrides.join(" "),
@@ -120,7 +123,7 @@ fn main() {
             "train_fitness": r.fitness,
             "validation": r.validation,
             "candidates": r.candidates,
-            "test": ev.mean,
+            "test": ev.mean_reward,
             "test_trials": ev.trials,
             "mean_transitions": ev.mean_transitions,
             "states": r.best.len(),

@@ -32,8 +32,8 @@
 // Each bench and test that includes this file uses a different part of it.
 #![allow(dead_code, unused_assignments)]
 
-use fsac::evolve::{Ending, Problem, SkillSig, TrialOutcome};
-use fsac::fsa::{Fsa, Target};
+use fsac::evolve::{Ending, Problem, TrialOutcome};
+use fsac::fsa::{Fsa, SkillId, SkillSig, Target};
 use fsac::rng::{uniform, Rng};
 use rand::Rng as _;
 use std::f64::consts::PI;
@@ -59,22 +59,25 @@ impl Explore {
     pub fn new(max_transitions: u32) -> Explore {
         let skills = vec![
             SkillSig {
+                id: SkillId(0),
                 name: "NeuralNetwork".into(),
+                params: vec![("brain".into(), NN_GENES)],
                 wired: names(&["success"]),
                 exits: vec![],
-                n_genes: NN_GENES,
             },
             SkillSig {
+                id: SkillId(1),
                 name: "RobotMove".into(),
+                params: vec![],
                 wired: names(&["success", "failure"]),
                 exits: vec![],
-                n_genes: 0,
             },
             SkillSig {
+                id: SkillId(2),
                 name: "ExitSuccess".into(),
+                params: vec![],
                 wired: names(&["failure"]),
                 exits: names(&["success"]),
-                n_genes: 0,
             },
         ];
         Explore {

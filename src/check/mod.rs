@@ -207,7 +207,6 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             })
             .collect(),
         outcomes: c.outcomes.clone(),
-        code: None,
     });
     Checked {
         sources: loaded.sources,

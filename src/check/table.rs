@@ -2,6 +2,7 @@
 //! people (`fsac check --table`) and for every later phase (JSON via serde).
 
 use crate::check::ir::ParamKind;
+use crate::fsa::{SkillId, SkillSig};
 use serde::Serialize;
 
 /// Where a skill's behaviour comes from.
@@ -84,11 +85,13 @@ pub struct SkillTable {
 }
 
 impl SkillTable {
-    /// The skill shapes by `SkillId`, for emitting and drawing automata.
-    pub fn shapes(&self) -> Vec<crate::fsa::emit::SkillShape> {
+    /// The skill signatures by `SkillId`, for emitting and drawing automata.
+    pub fn signatures(&self) -> Vec<SkillSig> {
         self.skills
             .iter()
-            .map(|row| crate::fsa::emit::SkillShape {
+            .enumerate()
+            .map(|(i, row)| SkillSig {
+                id: SkillId(i as u32),
                 name: row.name.clone(),
                 params: row
                     .params
@@ -101,12 +104,12 @@ impl SkillTable {
             .collect()
     }
 
-    pub fn find(&self, name: &str) -> Option<(crate::fsa::SkillId, &SkillRow)> {
+    pub fn find(&self, name: &str) -> Option<(SkillId, &SkillRow)> {
         self.skills
             .iter()
             .enumerate()
             .find(|(_, r)| r.name == name)
-            .map(|(i, r)| (crate::fsa::SkillId(i as u32), r))
+            .map(|(i, r)| (SkillId(i as u32), r))
     }
 }
 

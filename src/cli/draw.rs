@@ -33,7 +33,7 @@ pub fn dot(args: DotArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
-    let shapes = checked.table.shapes();
+    let shapes = checked.table.signatures();
     let nested = if args.expand {
         nested_drawings(&checked, &item.fsa, &shapes, 0)
     } else {
@@ -59,7 +59,7 @@ pub fn dot(args: DotArgs, color: bool) -> Status {
 fn nested_drawings<'a>(
     checked: &'a crate::check::Checked,
     fsa: &crate::fsa::Fsa,
-    shapes: &'a [crate::fsa::emit::SkillShape],
+    shapes: &'a [crate::fsa::SkillSig],
     depth: usize,
 ) -> Vec<(u32, Drawing<'a>)> {
     if depth > 16 {

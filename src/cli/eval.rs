@@ -3,14 +3,12 @@
 
 use super::load::{checked_fsa, set_threads};
 use super::{Format, Status};
-use crate::evolve::search::tag;
-use crate::fsa::exec::{PreparedFsa, RunOptions, Trace};
-use crate::fsa::stats::StatsBuilder;
-use crate::rng;
-use crate::sim::Scratch;
-use crate::sim::Simulation;
+use crate::check::Checked;
+use crate::evolve::{Evaluation, Problem};
+use crate::fsa::SkillId;
+use crate::sim::{Fault, Simulation, Trace};
 use clap::Args;
-use rayon::prelude::*;
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// The limit when neither the command line nor the automaton gives one (the paper's).
@@ -52,32 +50,20 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         return s;
     }
     let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
-    let all: Vec<usize> = (0..checked.table.skills.len()).collect();
-    let sim = match Simulation::new(program, all, item.reward, limit) {
+    let sim = match simulation(&checked, program, item.reward, limit) {
         Ok(s) => s,
-        Err(d) => {
-            eprintln!("error: {}", d.message);
-            return Status::Failed;
-        }
+        Err(s) => return s,
     };
-    let prepared = crate::fsa::exec::PreparedFsa::new(sim.program(), &item.fsa, sim.options())
-        .with_automata(sim.program(), &checked.fsas);
-    let results: Vec<_> = (0..args.trials)
-        .into_par_iter()
-        .map(|t| {
-            let mut r = rng::stream(args.seed, &[tag::TEST, u64::from(t)]);
-            sim.trial_result(&prepared, &mut r)
-        })
-        .collect();
-    let mut builder = StatsBuilder::new(prepared.exits());
-    for r in &results {
-        builder.add(&r.outcome, r.fault.as_ref());
-    }
-    let stats = builder.finish();
+    let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
+    let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
     match args.format {
         Format::Json => println!(
             "{}",
-            serde_json::to_string_pretty(&stats).unwrap_or_default()
+            serde_json::to_string_pretty(&Report {
+                stats: &stats,
+                first_fault: first_fault.as_ref(),
+            })
+            .unwrap_or_default()
         ),
         Format::Text => {
             let pct = |n: u64| 100.0 * n as f64 / stats.trials.max(1) as f64;
@@ -104,7 +90,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats.faults,
                 pct(stats.faults)
             );
-            if let Some(f) = &stats.first_fault {
+            if let Some(f) = &first_fault {
                 let d = f.to_diagnostic();
                 eprintln!(
                     "first fault:\n{}",
@@ -145,18 +131,18 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
-    let Some(program) = checked.program.as_ref() else {
+    let Some(program) = checked.program.clone() else {
         return Status::Problems;
     };
-    let options = RunOptions {
-        limit: args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT),
-        reward: item.reward,
+    let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
+    let sim = match simulation(&checked, program, item.reward, limit) {
+        Ok(s) => s,
+        Err(s) => return s,
     };
-    let mut r = rng::stream(args.seed, &[tag::TEST, args.trial]);
     let mut trace = Trace::default();
-    let prepared =
-        PreparedFsa::new(program, &item.fsa, options).with_automata(program, &checked.fsas);
-    let result = prepared.run_trial(program, &mut r, &mut Scratch::new(), Some(&mut trace));
+    let mut stream = Simulation::test_stream(args.seed, args.trial);
+    let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
+    let program = sim.program();
     if args.format == Format::Json {
         println!(
             "{}",
@@ -221,6 +207,31 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         );
     }
     Status::Ok
+}
+
+/// `fsac eval --format json`: the evaluation and the first fault, if any.
+#[derive(Serialize)]
+struct Report<'a> {
+    #[serde(flatten)]
+    stats: &'a Evaluation,
+    first_fault: Option<&'a Fault>,
+}
+
+/// The simulation `eval` and `run` use: every skill of the table, the
+/// automaton's reward and the limit.
+fn simulation(
+    checked: &Checked,
+    program: crate::check::ir::Program,
+    reward: Option<usize>,
+    limit: u32,
+) -> Result<Simulation, Status> {
+    let all: Vec<SkillId> = (0..checked.table.skills.len())
+        .map(|i| SkillId(i as u32))
+        .collect();
+    Simulation::new(program, &all, reward, limit).map_err(|d| {
+        eprintln!("error: {}", d.message);
+        Status::Failed
+    })
 }
 
 fn values(v: &[f64]) -> String {

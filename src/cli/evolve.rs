@@ -6,9 +6,9 @@ use super::load::checked;
 use super::Status;
 use crate::check::Checked;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, RunResult, Search};
-use crate::evolve::{Problem, Settings};
+use crate::evolve::Settings;
 use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
-use crate::fsa::Fsa;
+use crate::fsa::{Fsa, SkillId};
 use crate::sim::Simulation;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -120,8 +120,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     super::load::set_threads(args.threads)?;
 
     let program = checked.program.clone().ok_or(Status::Problems)?;
-    let skill_map: Vec<usize> = item.skills.iter().map(|s| s.0 as usize).collect();
-    let problem = Simulation::new(program, skill_map, item.reward, settings.max_transitions)
+    let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
         .map_err(|d| fail(d.message))?;
 
     let mut search = match &args.resume {
@@ -208,8 +207,8 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     let result = search
         .finish()
         .ok_or_else(|| fail("the search produced no automaton"))?;
-    let fsa = result.best.to_fsa(&item.name, problem.exits());
-    let used: Vec<usize> = fsa.states.iter().map(|s| s.skill.0 as usize).collect();
+    let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
+    let used: Vec<SkillId> = fsa.states.iter().map(|s| s.skill).collect();
     let uses = use_lines(&checked, item, &output, Some(&used)).map_err(fail)?;
     let text = emit(&checked, item, &fsa, &result, &settings, &args.spec, uses);
 
@@ -257,13 +256,7 @@ fn emit(
     spec: &Path,
     uses: Vec<UseLine>,
 ) -> String {
-    let table_shapes = checked.table.shapes();
-    // The genome numbers skills by the evolve item's list; emit by table row.
-    let shapes: Vec<_> = item
-        .skills
-        .iter()
-        .map(|s| table_shapes[s.0 as usize].clone())
-        .collect();
+    let shapes = checked.table.signatures();
     let reward = item
         .reward
         .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));
@@ -314,13 +307,13 @@ fn short(v: f64) -> String {
 }
 
 /// The `use` lines the emitted file needs, with module paths relative to where it is written.
-/// `used` (indices into the item's skills) limits the imports to the skills
-/// the automaton has states of; `None` imports all of them.
+/// `used` limits the imports to the skills the automaton has states of;
+/// `None` imports all of the item's skills.
 fn use_lines(
     checked: &Checked,
     item: &crate::check::CheckedEvolve,
     output: &Path,
-    used: Option<&[usize]>,
+    used: Option<&[SkillId]>,
 ) -> Result<Vec<UseLine>, String> {
     let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
     let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
@@ -331,8 +324,8 @@ fn use_lines(
         }
         None => by_file.push((file.to_string(), vec![name.to_string()])),
     };
-    for (k, skill) in item.skills.iter().enumerate() {
-        if used.is_some_and(|u| !u.contains(&k)) {
+    for skill in &item.skills {
+        if used.is_some_and(|u| !u.contains(skill)) {
             continue;
         }
         let row = &checked.table.skills[skill.0 as usize];

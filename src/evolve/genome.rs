@@ -15,29 +15,52 @@
 //! So a genome rebuilt from its serialised form behaves exactly like the
 //! original, which is what makes checkpoints resume to the same result.
 
-use crate::evolve::problem::SkillSig;
-use crate::fsa::{Fsa, SkillId, State, Target};
+use crate::fsa::{Fsa, SkillId, SkillSig, State, Target};
 use petgraph::stable_graph::{NodeIndex, StableDiGraph};
 use petgraph::visit::EdgeRef;
 use petgraph::Direction;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
-/// What the operators need to know of the skill table.
+/// A skill as the genome knows it: its place in the problem's list of
+/// skills (`Problem::skills`), not its `SkillId`. [`Shape`] maps one to the
+/// other, when a genome becomes an automaton and back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Pick(pub u32);
+
+/// What the operators need to know of the problem's skills, by [`Pick`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Shape {
     /// Wired outcomes per skill (out-degree of a state of that skill).
     pub degrees: Vec<usize>,
     /// Genes per skill.
     pub genes: Vec<usize>,
+    /// The skill table row of each pick.
+    pub ids: Vec<SkillId>,
 }
 
 impl Shape {
     pub fn from_skills(skills: &[SkillSig]) -> Shape {
         Shape {
             degrees: skills.iter().map(|s| s.wired.len()).collect(),
-            genes: skills.iter().map(|s| s.n_genes).collect(),
+            genes: skills.iter().map(SkillSig::n_genes).collect(),
+            ids: skills.iter().map(|s| s.id).collect(),
         }
+    }
+
+    /// The skill table row of `pick` (the boundary between the genome's
+    /// numbering and the automaton's).
+    pub fn id(&self, pick: Pick) -> Option<SkillId> {
+        self.ids.get(pick.0 as usize).copied()
+    }
+
+    /// The pick of the skill with table row `id`.
+    pub fn pick(&self, id: SkillId) -> Option<Pick> {
+        self.ids
+            .iter()
+            .position(|&i| i == id)
+            .map(|k| Pick(k as u32))
     }
 
     pub fn n_skills(&self) -> usize {
@@ -48,7 +71,7 @@ impl Shape {
 /// The content of a node: what crossover swaps between two genomes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Content {
-    pub skill: u32,
+    pub skill: Pick,
     pub genes: Vec<f64>,
 }
 
@@ -77,7 +100,7 @@ impl PartialEq for Genome {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StateData {
     pub number: u32,
-    pub skill: u32,
+    pub skill: Pick,
     pub genes: Vec<f64>,
     /// Target state number of each wired outcome, by outcome index.
     pub next: Vec<u32>,
@@ -301,7 +324,7 @@ impl Genome {
             if n >= self.next_number {
                 return Err(format!("state {n} is not below the number counter"));
             }
-            let skill = node.content.skill as usize;
+            let skill = node.content.skill.0 as usize;
             if skill >= shape.n_skills() {
                 return Err(format!("state {n} has unknown skill {skill}"));
             }
@@ -393,8 +416,9 @@ impl Genome {
         Ok(g)
     }
 
-    /// The automaton: states by ascending number, transitions by outcome index.
-    pub fn to_fsa(&self, name: &str, exits: &[String]) -> Fsa {
+    /// The automaton: states by ascending number, transitions by outcome
+    /// index, skills by their table row (`shape` maps each pick to it).
+    pub fn to_fsa(&self, name: &str, shape: &Shape, exits: &[String]) -> Fsa {
         let index: BTreeMap<u32, u32> = self
             .by_number
             .keys()
@@ -406,7 +430,9 @@ impl Genome {
             .iter()
             .map(|(&n, &i)| State {
                 number: n,
-                skill: SkillId(self.graph[i].content.skill),
+                skill: shape
+                    .id(self.graph[i].content.skill)
+                    .unwrap_or(SkillId(u32::MAX)),
                 genes: self.graph[i].content.genes.clone(),
                 next: self
                     .out_edges(n)
@@ -447,9 +473,15 @@ impl Genome {
                     }
                 }
             }
+            let skill = shape.pick(s.skill).ok_or_else(|| {
+                format!(
+                    "state {} uses skill {}, which the search does not use",
+                    s.number, s.skill.0
+                )
+            })?;
             states.push(StateData {
                 number: s.number,
-                skill: s.skill.0,
+                skill,
                 genes: s.genes.clone(),
                 next,
             });

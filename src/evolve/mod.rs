@@ -1,20 +1,23 @@
-//! Evolutionary search over automata: genome, operators, selection, the generational loop, checkpoints.
+//! Evolutionary search over automata: genome, operators, selection, the
+//! generational loop, checkpoints, and the evaluation of automata over trials.
 //!
 //! The search sees a simulator only through [`Problem`]; it hands out random
 //! streams derived from the run seed (see [`search`]) so that a run depends
 //! on nothing but its settings. Design choices and measurements are in
 //! docs/search.md.
 
+pub mod evaluation;
 pub mod genome;
 pub mod operators;
 pub mod problem;
 pub mod search;
 pub mod settings;
 
-pub use genome::{Genome, GenomeData, Shape, StateData};
-pub use problem::{Ending, Problem, SkillSig, TrialOutcome};
+pub use evaluation::{evaluate, run_trials, wilson, Evaluation, ExitCount, Tally, Z95};
+pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
+pub use problem::{Ending, Problem, TrialOutcome};
 pub use search::{
-    evaluate, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, Evaluation,
-    GenerationStats, Individual, RunResult, RunState, Search,
+    automaton, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, GenerationStats,
+    Individual, RunResult, RunState, Search,
 };
 pub use settings::{SettingValue, Settings, SETTINGS};

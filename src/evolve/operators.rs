@@ -6,7 +6,7 @@
 //! After every public operator the invariants of [`Genome::check`] hold
 //! (with `prune: always`).
 
-use crate::evolve::genome::{Content, Genome, Shape};
+use crate::evolve::genome::{Content, Genome, Pick, Shape};
 use crate::evolve::settings::{GeneMutation, Pairing, Prune, Settings};
 use crate::rng::Rng;
 use rand::Rng as _;
@@ -32,14 +32,14 @@ fn fresh_content(shape: &Shape, rng: &mut Rng) -> Content {
         .map(|_| rng.random::<f64>())
         .collect();
     Content {
-        skill: skill as u32,
+        skill: Pick(skill as u32),
         genes,
     }
 }
 
 fn degree(g: &Genome, shape: &Shape, n: u32) -> u32 {
     g.content(n)
-        .map(|c| shape.degrees[c.skill as usize] as u32)
+        .map(|c| shape.degrees[c.skill.0 as usize] as u32)
         .unwrap_or(0)
 }
 

@@ -1,25 +1,13 @@
 //! The interface between the search and whatever simulates a trial: skill signatures and trials.
 //!
-//! The search knows skills only by their signature (wired outcomes, gene
-//! count); a [`Problem`] turns an automaton into something runnable once per
+//! The search knows skills only by their signature (`fsa::SkillSig`: wired
+//! outcomes, genes); a [`Problem`] turns an automaton into something runnable once per
 //! evaluation ([`Problem::prepare`]) and then plays trials on it, drawing
 //! every random number from the stream it is given.
 
-use crate::fsa::Fsa;
+use crate::fsa::{Fsa, SkillSig};
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
-
-/// What evolution needs to know of a skill.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct SkillSig {
-    pub name: String,
-    /// Outcomes that lead to another state; a state has one transition per wired outcome.
-    pub wired: Vec<String>,
-    /// Outcomes that end the automaton with the exit of the same name.
-    pub exits: Vec<String>,
-    /// Parameter genes of a state of this skill (each in [0, 1]).
-    pub n_genes: usize,
-}
 
 /// How a trial ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -49,10 +37,17 @@ pub struct TrialOutcome {
 pub trait Problem: Sync {
     /// Whatever `prepare` builds from an automaton (for example weight matrices).
     type Prepared: Send + Sync;
-    /// The skill table; `SkillId(i)` is `skills()[i]`.
+    /// The skills the search may use, in the order the genome numbers them
+    /// ([`crate::evolve::genome::Pick`]); each carries its `SkillId`, which is
+    /// what the automata handed to `prepare` use.
     fn skills(&self) -> &[SkillSig];
-    /// The automaton's exit outcomes.
+    /// The exit outcomes of the automata the search builds.
     fn exits(&self) -> &[String];
+    /// The names `Ending::Exit(i)` of a prepared automaton's trials refer to
+    /// (those of [`Problem::exits`] unless it was prepared with others).
+    fn endings<'a>(&'a self, _prepared: &'a Self::Prepared) -> &'a [String] {
+        self.exits()
+    }
     /// Called once per evaluation of an automaton, before its trials.
     fn prepare(&self, fsa: &Fsa) -> Self::Prepared;
     /// Plays one trial.

@@ -8,11 +8,12 @@
 //! pure function of its settings and problem, whatever the thread count, and
 //! a checkpoint (the population after a generation) resumes to the same end.
 
+use crate::evolve::evaluation::{evaluate, run_trials};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::operators;
-use crate::evolve::problem::{Ending, Problem, SkillSig};
+use crate::evolve::problem::Problem;
 use crate::evolve::settings::{ElitismMode, Selection, Settings};
-use crate::fsa::Fsa;
+use crate::fsa::{Fsa, SkillSig};
 use crate::rng::{self, Rng};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -35,8 +36,9 @@ pub mod tag {
     pub const TEST: u64 = 5;
 }
 
-/// Version of the checkpoint format.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+/// Version of the checkpoint format (2: skills carry their table row and
+/// parameter names).
+pub const CHECKPOINT_FORMAT: u32 = 2;
 
 /// A genome and its score in the generation it was last evaluated in.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -100,19 +102,6 @@ pub struct RunState {
     pub elapsed: f64,
     /// The best of each of the last `final_candidates` generations, oldest first.
     pub recent_best: VecDeque<Individual>,
-}
-
-/// How an automaton did over a set of trials.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Evaluation {
-    pub trials: usize,
-    /// Mean reward, summed in trial order.
-    pub mean: f64,
-    /// Trials that ended in each exit, by index into `Problem::exits`.
-    pub exits: Vec<usize>,
-    pub timeouts: usize,
-    pub faults: usize,
-    pub mean_transitions: f64,
 }
 
 /// The outcome of a run.
@@ -255,53 +244,9 @@ fn trial_rng(s: &Settings, generation: u64, individual: usize, trial: usize) -> 
     }
 }
 
-/// Mean reward of `fsa` over trials `0..trials` with streams `stream(seed, path ++ [t])`.
-/// Trials run in parallel; the sum is taken in trial order.
-pub fn evaluate<P: Problem>(
-    problem: &P,
-    fsa: &Fsa,
-    seed: u64,
-    path: &[u64],
-    trials: usize,
-) -> Evaluation {
-    let prepared = problem.prepare(fsa);
-    let outcomes: Vec<_> = (0..trials)
-        .into_par_iter()
-        .map(|t| {
-            let mut p = path.to_vec();
-            p.push(t as u64);
-            let mut r = rng::stream(seed, &p);
-            problem.trial(&prepared, &mut r)
-        })
-        .collect();
-    let mut ev = Evaluation {
-        trials,
-        mean: 0.0,
-        exits: vec![0; problem.exits().len()],
-        timeouts: 0,
-        faults: 0,
-        mean_transitions: 0.0,
-    };
-    let mut sum = 0.0;
-    let mut transitions = 0u64;
-    for o in &outcomes {
-        sum += o.reward;
-        transitions += u64::from(o.transitions);
-        match o.ending {
-            Ending::Exit(i) => {
-                if let Some(c) = ev.exits.get_mut(i as usize) {
-                    *c += 1;
-                }
-            }
-            Ending::Timeout => ev.timeouts += 1,
-            Ending::Fault => ev.faults += 1,
-        }
-    }
-    if trials > 0 {
-        ev.mean = sum / trials as f64;
-        ev.mean_transitions = transitions as f64 / trials as f64;
-    }
-    ev
+/// The automaton of `genome` for `problem` (its skills by table row).
+pub fn automaton<P: Problem>(problem: &P, genome: &Genome, name: &str) -> Fsa {
+    genome.to_fsa(name, &Shape::from_skills(problem.skills()), problem.exits())
 }
 
 /// Checks what the settings table's bounds cannot express.
@@ -427,13 +372,12 @@ impl<'p, P: Problem> Search<'p, P> {
             .par_iter()
             .zip(slots.par_iter())
             .map(|(g, &slot)| {
-                let prepared = problem.prepare(&g.to_fsa("candidate", exits));
-                let mut sum = 0.0;
-                for t in 0..s.trials.max(1) {
-                    let mut r = trial_rng(s, generation, slot, t);
-                    sum += problem.trial(&prepared, &mut r).reward;
-                }
-                sum / s.trials.max(1) as f64
+                let prepared = problem.prepare(&g.to_fsa("candidate", &self.shape, exits));
+                let trials = s.trials.max(1) as u64;
+                run_trials(problem, &prepared, trials, |t| {
+                    trial_rng(s, generation, slot, t as usize)
+                })
+                .mean_reward
             })
             .collect()
     }
@@ -689,14 +633,12 @@ impl<'p, P: Problem> Search<'p, P> {
         let scores: Vec<f64> = candidates
             .iter()
             .map(|c| {
-                evaluate(
-                    self.problem,
-                    &c.genome.to_fsa("candidate", exits),
-                    s.seed,
-                    &[tag::VALIDATE],
-                    s.final_trials,
-                )
-                .mean
+                let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
+                let prepared = self.problem.prepare(&fsa);
+                evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
+                    rng::stream(s.seed, &[tag::VALIDATE, t])
+                })
+                .mean_reward
             })
             .collect();
         let mut pick = 0;

@@ -3,7 +3,8 @@
 //! exits as terminal nodes, edges labelled with outcomes; nested automata
 //! optionally drawn as clusters inside the states that run them.
 
-use crate::fsa::emit::{state_name, SkillShape};
+use crate::fsa::emit::state_name;
+use crate::fsa::SkillSig;
 use crate::fsa::{Fsa, Target};
 use std::fmt::Write;
 
@@ -12,7 +13,7 @@ use std::fmt::Write;
 #[derive(Clone, Debug)]
 pub struct Drawing<'a> {
     pub fsa: &'a Fsa,
-    pub skills: &'a [SkillShape],
+    pub skills: &'a [SkillSig],
     /// `(SkillId, automaton)` for skills that are automata and should be expanded.
     pub nested: Vec<(u32, Drawing<'a>)>,
 }

@@ -5,24 +5,12 @@
 //! automaton is a small diff. Genes print in the shortest form that reads back
 //! to the same `f64`.
 
-use super::model::{Fsa, Target};
+use super::model::{Fsa, SkillSig, Target};
 use crate::source::Span;
 use crate::syntax::ast::{
     Arg, Expr, ExprId, ExprKind, FsaItem, Ident, Item, Num, StateDecl, Transition, UseItem,
 };
 use crate::syntax::ast::{File, Target as AstTarget};
-
-/// What emitting needs to know of a skill.
-#[derive(Clone, Debug)]
-pub struct SkillShape {
-    pub name: String,
-    /// Parameter names and their gene counts, in declaration order.
-    pub params: Vec<(String, usize)>,
-    /// Wired outcome names in declaration order (`Fsa` `next[k]`).
-    pub wired: Vec<String>,
-    /// Exit outcome names: each ends the automaton with the exit of the same name.
-    pub exits: Vec<String>,
-}
 
 /// One `use` line: a module path (`pr2.skills`) and the names it imports.
 #[derive(Clone, Debug)]
@@ -40,7 +28,7 @@ pub struct EmitOptions {
 }
 
 /// The name a state is written with.
-pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillShape]) -> String {
+pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillSig]) -> String {
     let state = &fsa.states[state_idx];
     match &state.name {
         Some(name) => name.clone(),
@@ -48,8 +36,9 @@ pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillShape]) -> String 
     }
 }
 
-/// Builds the tree of a file holding `fsa`. `skills` is indexed by `SkillId`.
-pub fn to_syntax(fsa: &Fsa, skills: &[SkillShape], options: &EmitOptions) -> File {
+/// Builds the tree of a file holding `fsa`. `skills` is the skill table's
+/// signatures, indexed by `SkillId`.
+pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File {
     let mut items: Vec<Item> = options
         .uses
         .iter()

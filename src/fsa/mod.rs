@@ -1,9 +1,7 @@
-//! Automata: the model, its executor, and conversion to and from the syntax tree.
+//! Automata: the model (states, transitions, skill signatures) and its emission as syntax.
 
-pub mod exec;
 pub mod from_syntax;
 pub mod model;
-pub mod stats;
 
-pub use model::{Fsa, SkillId, State, Target};
+pub use model::{Fsa, SkillId, SkillSig, State, Target};
 pub mod emit;

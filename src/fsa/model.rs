@@ -6,9 +6,33 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Index of a skill in the skill table.
+/// Index of a skill in the skill table (and in the program's skills): the
+/// one meaning of a `SkillId` everywhere.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct SkillId(pub u32);
+
+/// A skill as automata see it: what states of it hold (genes per parameter)
+/// and where they can lead (outcomes). The search, the emitter and the
+/// drawings all use this one description.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SkillSig {
+    /// Its row in the skill table.
+    pub id: SkillId,
+    pub name: String,
+    /// Parameter names and their gene counts, in declaration order.
+    pub params: Vec<(String, usize)>,
+    /// Outcomes that lead to another state, in declaration order (`State::next[k]`).
+    pub wired: Vec<String>,
+    /// Outcomes that end the automaton with the exit of the same name.
+    pub exits: Vec<String>,
+}
+
+impl SkillSig {
+    /// Genes of a state of this skill (each in [0, 1]).
+    pub fn n_genes(&self) -> usize {
+        self.params.iter().map(|(_, n)| n).sum()
+    }
+}
 
 /// Where a wired outcome leads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

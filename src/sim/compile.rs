@@ -11,20 +11,19 @@
 //! models) are the interpreter's own. `tests/it/sim.rs` runs programs both
 //! ways and compares trial by trial.
 //!
-//! A program carries its code in `Program::code` (set by
-//! [`attach`]); `Interp` runs the code when present, else walks the tree.
+//! [`compile`] builds the code of a program once; `Executable` keeps it
+//! beside the program (the IR itself holds no code) and every trial runs it.
 
-use super::interp::{
-    bool_f, check_index, division_by_zero, int_div, is_wide, malformed, Fault, Interp, Scratch,
-    Unwind, R,
+use super::runtime::{
+    check_index, division_by_zero, is_wide, malformed, Engine, Fault, Interp, Scratch, Unwind, R,
 };
+use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{
     Base, BinOp, Block, Builtin, Expr, ExprKind, Program, SkillImpl, Stmt, UnOp,
 };
 use crate::diag::Code as ErrCode;
 use crate::source::Span;
 use rand::Rng as _;
-use std::sync::Arc;
 
 /// A compiled closure stopped early: the reason (a `return` or a fault) is
 /// in `Interp::unwound`. Keeping the reason out of the result lets
@@ -94,7 +93,7 @@ pub(super) struct CompiledFn {
 }
 
 /// The compiled program; indices as in `Program`.
-pub struct Code {
+pub(crate) struct Code {
     pub(super) world_init: Run,
     pub(super) rejects: Vec<Val>,
     /// `None` for skills that are automata.
@@ -126,15 +125,9 @@ pub(super) fn skill(it: &mut Interp<'_>, code: &SkillCode) -> R<Option<f64>> {
     }
 }
 
-/// Compiles `program` and stores the code in it. Call it last: a program
-/// changed afterwards would run stale code.
-pub fn attach(program: &mut Program) {
-    program.code = None;
-    let code = compile(program);
-    program.code = Some(Arc::new(code));
-}
-
-fn compile(p: &Program) -> Code {
+/// The code of `p`: the closures of its world, skills, rewards and
+/// functions. It runs only with this program (indices are shared).
+pub(crate) fn compile(p: &Program) -> Code {
     Code {
         world_init: block_run(&p.world.init),
         rejects: p.world.rejects.iter().map(val).collect(),
@@ -358,40 +351,36 @@ fn logic_chain(op: BinOp, parts: Vec<&Expr>) -> Val {
     }
 }
 
+/// One closure per operator, so that the operator is fixed when the
+/// closure is built and `ops::binary` folds to one instruction in it.
 macro_rules! op2 {
-    ($a:ident, $b:ident, |$x:ident, $y:ident| $body:expr) => {
+    ($a:ident, $b:ident, $op:expr, $span:ident) => {
         val_fn(move |it| {
-            let $x = $a.get(it)?;
-            let $y = $b.get(it)?;
-            Ok($body)
+            let x = $a.get(it)?;
+            let y = $b.get(it)?;
+            match ops::binary($op, x, y) {
+                Some(v) => Ok(v),
+                None => lift!(it, division_by_zero($op, $span)),
+            }
         })
     };
 }
 
 fn binary_op<A: Get, B: Get>(op: BinOp, a: A, b: B, span: Span) -> Val {
     match op {
-        BinOp::Add => op2!(a, b, |x, y| x + y),
-        BinOp::Sub => op2!(a, b, |x, y| x - y),
-        BinOp::Mul => op2!(a, b, |x, y| x * y),
-        BinOp::Div => op2!(a, b, |x, y| x / y),
-        BinOp::Lt => op2!(a, b, |x, y| bool_f(x < y)),
-        BinOp::Le => op2!(a, b, |x, y| bool_f(x <= y)),
-        BinOp::Gt => op2!(a, b, |x, y| bool_f(x > y)),
-        BinOp::Ge => op2!(a, b, |x, y| bool_f(x >= y)),
-        BinOp::Eq => op2!(a, b, |x, y| bool_f(x == y)),
-        BinOp::Ne => op2!(a, b, |x, y| bool_f(x != y)),
-        BinOp::IntDiv | BinOp::Rem => val_fn(move |it| {
-            let x = a.get(it)?;
-            let y = b.get(it)?;
-            if y == 0.0 {
-                return lift!(it, division_by_zero(op, span));
-            }
-            Ok(if op == BinOp::Rem {
-                x % y
-            } else {
-                int_div(x, y)
-            })
-        }),
+        BinOp::Add => op2!(a, b, BinOp::Add, span),
+        BinOp::Sub => op2!(a, b, BinOp::Sub, span),
+        BinOp::Mul => op2!(a, b, BinOp::Mul, span),
+        BinOp::Div => op2!(a, b, BinOp::Div, span),
+        BinOp::Lt => op2!(a, b, BinOp::Lt, span),
+        BinOp::Le => op2!(a, b, BinOp::Le, span),
+        BinOp::Gt => op2!(a, b, BinOp::Gt, span),
+        BinOp::Ge => op2!(a, b, BinOp::Ge, span),
+        BinOp::Eq => op2!(a, b, BinOp::Eq, span),
+        BinOp::Ne => op2!(a, b, BinOp::Ne, span),
+        BinOp::IntDiv => op2!(a, b, BinOp::IntDiv, span),
+        BinOp::Rem => op2!(a, b, BinOp::Rem, span),
+        // Short-circuit: the right side runs only when it decides.
         BinOp::And => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 && b.get(it)? != 0.0))),
         BinOp::Or => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 || b.get(it)? != 0.0))),
     }
@@ -403,58 +392,58 @@ fn unary(op: UnOp, x: &Expr) -> Val {
 
 fn unary_op<A: Get>(op: UnOp, a: A) -> Val {
     match op {
-        UnOp::Neg => val_fn(move |it| Ok(-a.get(it)?)),
-        UnOp::Not => val_fn(move |it| Ok(bool_f(a.get(it)? == 0.0))),
+        UnOp::Neg => val_fn(move |it| Ok(ops::unary(UnOp::Neg, a.get(it)?))),
+        UnOp::Not => val_fn(move |it| Ok(ops::unary(UnOp::Not, a.get(it)?))),
     }
 }
 
 fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
-    macro_rules! f1 {
-        (|$x:ident| $body:expr) => {{
+    /// One closure per function, so `ops::math` folds to the one call.
+    macro_rules! pure {
+        ($f:expr, 1) => {{
             let a = val(&args[0]);
             val_fn(move |it: &mut Interp<'_>| {
-                let $x = a(it)?;
-                Ok($body)
+                let x = a(it)?;
+                math(it, $f, [x, 0.0, 0.0], span)
             })
         }};
-    }
-    macro_rules! f2 {
-        (|$x:ident, $y:ident| $body:expr) => {{
+        ($f:expr, 2) => {{
             let (a, b) = (val(&args[0]), val(&args[1]));
             val_fn(move |it: &mut Interp<'_>| {
-                let $x = a(it)?;
-                let $y = b(it)?;
-                Ok($body)
+                let x = a(it)?;
+                let y = b(it)?;
+                math(it, $f, [x, y, 0.0], span)
             })
         }};
     }
-    if func.arity() != Some(args.len()) {
-        // The interpreter reports these; keep its message.
-        let e = Expr {
-            kind: ExprKind::Builtin {
-                func,
-                args: args.to_vec(),
-            },
-            width: 1,
-            span,
-        };
-        return val_fn(move |it| lift!(it, it.scalar(&e)));
+    match func.arity() {
+        Some(n) if n == args.len() => {}
+        // Malformed IR: the same faults as the tree walk, before any argument runs.
+        Some(_) => {
+            return val_fn(move |it| {
+                lift!(
+                    it,
+                    malformed(span, "builtin called with the wrong number of arguments")
+                )
+            })
+        }
+        None => return val_fn(move |it| lift!(it, malformed(span, "random_unit as a number"))),
     }
     match func {
-        Builtin::Sqrt => f1!(|x| x.sqrt()),
-        Builtin::Abs => f1!(|x| x.abs()),
-        Builtin::Sin => f1!(|x| x.sin()),
-        Builtin::Cos => f1!(|x| x.cos()),
-        Builtin::Tan => f1!(|x| x.tan()),
-        Builtin::Exp => f1!(|x| x.exp()),
-        Builtin::Ln => f1!(|x| x.ln()),
-        Builtin::Floor => f1!(|x| x.floor()),
-        Builtin::Ceil => f1!(|x| x.ceil()),
-        Builtin::Atan2 => f2!(|x, y| x.atan2(y)),
-        Builtin::Pow => f2!(|x, y| x.powf(y)),
-        Builtin::Hypot => f2!(|x, y| x.hypot(y)),
-        Builtin::Min => f2!(|x, y| x.min(y)),
-        Builtin::Max => f2!(|x, y| x.max(y)),
+        Builtin::Sqrt => pure!(Builtin::Sqrt, 1),
+        Builtin::Abs => pure!(Builtin::Abs, 1),
+        Builtin::Sin => pure!(Builtin::Sin, 1),
+        Builtin::Cos => pure!(Builtin::Cos, 1),
+        Builtin::Tan => pure!(Builtin::Tan, 1),
+        Builtin::Exp => pure!(Builtin::Exp, 1),
+        Builtin::Ln => pure!(Builtin::Ln, 1),
+        Builtin::Floor => pure!(Builtin::Floor, 1),
+        Builtin::Ceil => pure!(Builtin::Ceil, 1),
+        Builtin::Atan2 => pure!(Builtin::Atan2, 2),
+        Builtin::Pow => pure!(Builtin::Pow, 2),
+        Builtin::Hypot => pure!(Builtin::Hypot, 2),
+        Builtin::Min => pure!(Builtin::Min, 2),
+        Builtin::Max => pure!(Builtin::Max, 2),
         // The hot draw of world generators; bad arguments take the
         // interpreter's path, which reports them.
         Builtin::Uniform => {
@@ -464,7 +453,7 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
                 let x = a(it)?;
                 let y = b(it)?;
                 if x.is_finite() && y.is_finite() {
-                    Ok(super::rng::uniform(it.rng, x, y))
+                    Ok(crate::rng::uniform(it.rng, x, y))
                 } else {
                     lift!(it, it.builtin_values(func, [x, y, 0.0], &spans, span))
                 }
@@ -485,6 +474,27 @@ fn builtin(func: Builtin, args: &[Expr], span: Span) -> Val {
                 lift!(it, it.builtin_values(func, a, &spans, span))
             })
         }
+    }
+}
+
+/// A deterministic builtin's value (a random one here is malformed IR).
+#[inline(always)]
+fn math(it: &mut Interp<'_>, func: Builtin, a: [f64; 3], span: Span) -> C<f64> {
+    match ops::math(func, a) {
+        Some(v) => Ok(v),
+        None => lift!(
+            it,
+            malformed(span, "a random draw compiled as a pure builtin")
+        ),
+    }
+}
+
+/// The code of function `func` of the program being run.
+fn compiled_fn<'a>(it: &Interp<'a>, func: usize) -> Option<&'a CompiledFn> {
+    match it.engine {
+        Engine::Compiled(code) => code.fns.get(func),
+        #[cfg(feature = "reference")]
+        Engine::Walk => None,
     }
 }
 
@@ -568,8 +578,7 @@ fn val(e: &Expr) -> Val {
 fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
     let args: Vec<Val> = args.iter().map(val).collect();
     val_fn(move |it| {
-        let program = it.program;
-        let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
+        let Some(f) = compiled_fn(it, func) else {
             return lift!(it, malformed(span, "unknown function"));
         };
         if args.len() != f.params_width {
@@ -777,8 +786,7 @@ fn push(e: &Expr) -> Run {
 fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
     let args: Vec<Run> = args.iter().map(push).collect();
     run_fn(move |it| {
-        let program = it.program;
-        let Some(f) = program.code.as_deref().and_then(|c| c.fns.get(func)) else {
+        let Some(f) = compiled_fn(it, func) else {
             return lift!(it, malformed(span, "unknown function"));
         };
         let start = it.s.stack.len();

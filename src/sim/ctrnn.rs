@@ -9,7 +9,7 @@
 //! summation order is fixed (no fused multiply-add) so a native baseline
 //! written the same way is bit-identical.
 
-use super::rng::Rng;
+use crate::rng::Rng;
 use nalgebra::DMatrix;
 use rand::Rng as _;
 

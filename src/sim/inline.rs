@@ -17,6 +17,7 @@
 //! calls. Arithmetic on two constants is then folded (same bits as at run
 //! time).
 
+use crate::check::ir::ops;
 use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt, UnOp};
 use crate::source::Span;
 
@@ -173,15 +174,11 @@ fn fold(e: &mut Expr) {
         ExprKind::Unary {
             op: UnOp::Neg,
             expr,
-        } => c(expr).map(|a| -a),
-        ExprKind::Binary { op, lhs, rhs } if e.width == 1 => match (c(lhs), c(rhs)) {
-            (Some(a), Some(b)) => match op {
-                BinOp::Add => Some(a + b),
-                BinOp::Sub => Some(a - b),
-                BinOp::Mul => Some(a * b),
-                BinOp::Div => Some(a / b),
-                _ => None,
-            },
+        } => c(expr).map(|a| ops::unary(UnOp::Neg, a)),
+        ExprKind::Binary { op, lhs, rhs } if e.width == 1 => match (op, c(lhs), c(rhs)) {
+            (BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div, Some(a), Some(b)) => {
+                ops::binary(*op, a, b)
+            }
             _ => None,
         },
         _ => None,

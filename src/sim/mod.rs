@@ -1,23 +1,31 @@
-//! The interpreter of IR: world draws, skill bodies, rewards, builtins, the
-//! recurrent network, and the search's `Problem` over interpreted programs.
+//! Running checked programs: the runtime of a trial, the compiled executor,
+//! the automaton executor, and `Simulation`, the search's `Problem`.
 //!
-//! Layout: `interp` evaluates IR over flat `f64` buffers; `compile` turns
-//! IR into closures with the same meaning (what trials run); `ctrnn` is the
-//! paper's recurrent network; `inline` replaces calls of one-expression
-//! functions by their bodies; `problem` wraps a program as a `Problem`. The
-//! automaton executor that drives them lives in `crate::fsa::exec`.
+//! Layout: `runtime` holds a trial's buffers, faults and the evaluation
+//! context both executors share; `compile` turns the IR into closures (what
+//! every command runs); `walk` is the reference tree walk (feature
+//! `reference`: the tests' oracle); `inline` replaces calls of
+//! one-expression functions by their bodies; `ctrnn` is the paper's
+//! recurrent network; `exec` runs automata (`Executable`, `PreparedFsa`,
+//! traces); `problem` is `Simulation`.
 
-pub mod compile;
+mod compile;
 pub mod ctrnn;
-pub mod inline;
-pub mod interp;
-pub mod problem;
-
-// The random streams and the search contract, under the names `sim` and
-// `fsa` use for them (`crate::rng`, and `crate::evolve`'s `Problem` types).
-pub use crate::evolve as api;
-pub use crate::rng;
+mod exec;
+mod inline;
+mod problem;
+mod runtime;
+#[cfg(feature = "reference")]
+mod walk;
 
 pub use ctrnn::Ctrnn;
-pub use interp::{Fault, Scratch, Slots};
+pub use exec::{
+    Executable, FieldChange, FieldValue, PreparedFsa, RunOptions, SlotValue, Trace, TraceStep,
+    TrialResult, MAX_NESTING,
+};
+#[cfg(feature = "reference")]
+pub use inline::inline_calls;
 pub use problem::Simulation;
+pub use runtime::{
+    Fault, Interp, Scratch, Slots, StateParams, MAX_SETTLE_STEPS, MAX_WORLD_ATTEMPTS,
+};

@@ -1,22 +1,21 @@
-//! `Simulation`: an interpreted program as the search's `Problem`.
+//! `Simulation`: a checked program as the search's `Problem`, and the one
+//! way every command runs automata on it (`evolve`, `eval`, `run`, benches).
 //!
-//! An `evolve` item names the skills the search may use. The search numbers
-//! them 0..n in that order: **`SkillId(k)` in an `Fsa` given to
-//! `Simulation::prepare` means `program.skills[skills[k]]`**, where `skills`
-//! is the subset passed to [`Simulation::new`], and `Problem::skills()[k]` is
-//! that skill's signature. `Ending::Exit(i)` indexes `Problem::exits()`: the
-//! union of the chosen skills' exit outcomes, in first-seen order.
+//! An `evolve` item names the skills the search may use; their signatures
+//! (`Problem::skills`, in that order) carry their `SkillId`s, so the
+//! automata the search hands to `prepare` name skills by table row like any
+//! other. `Ending::Exit(i)` indexes the automaton's own exits; for the
+//! search's automata those are `Problem::exits()`: the union of the chosen
+//! skills' exit outcomes, in first-seen order.
 
-use super::api::{Problem, SkillSig, TrialOutcome};
-use super::interp::Scratch;
-use super::rng::Rng;
-use crate::check::ir::Program;
-use crate::check::{CheckedEvolve, CheckedFsa};
+use super::exec::{Executable, PreparedFsa, RunOptions, Trace, TrialResult};
+use super::runtime::{Fault, Scratch};
+use crate::check::ir::{OutcomeId, Program};
+use crate::check::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::{SettingValue, Settings};
-use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
-use crate::fsa::stats::{EvalStats, StatsBuilder};
-use crate::fsa::Fsa;
+use crate::evolve::{evaluate, tag, Evaluation, Problem, TrialOutcome};
+use crate::fsa::{Fsa, SkillId, SkillSig};
+use crate::rng::{self, Rng};
 use std::cell::RefCell;
 use std::sync::Arc;
 
@@ -25,133 +24,78 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::new());
 }
 
-/// A program, a skill subset, a reward and a transition limit.
+/// A program ready to run, a skill subset, a reward and a transition limit.
 #[derive(Clone, Debug)]
 pub struct Simulation {
-    program: Program,
-    skills: Vec<usize>,
+    exe: Arc<Executable>,
     sigs: Vec<SkillSig>,
     exits: Vec<String>,
     options: RunOptions,
-    /// Automata that states may run as skills (`with_automata`).
-    automata: Arc<Vec<PreparedFsa>>,
 }
 
 impl Simulation {
-    /// `skills`: indices into `program.skills` the search may use (the
-    /// `SkillId` mapping above); `reward`: index into `program.rewards`, or
-    /// `None` for 1.0 on the exit `success` and 0.0 otherwise; `limit`: the
-    /// transition limit L. Small function calls are inlined here, once
-    /// (`sim::inline`), and the program is compiled to closures
-    /// (`sim::compile`); neither changes any result.
+    /// `skills`: the table rows the search may use (its `Problem::skills`,
+    /// in this order); `reward`: index into `program.rewards`, or `None` for
+    /// 1.0 on the exit `success` and 0.0 otherwise; `limit`: the transition
+    /// limit L. The program is made executable here, once ([`Executable::new`]).
     pub fn new(
         program: Program,
-        skills: Vec<usize>,
+        skills: &[SkillId],
         reward: Option<usize>,
         limit: u32,
     ) -> Result<Simulation, Diagnostic> {
+        Simulation::on(Executable::new(program), skills, reward, limit)
+    }
+
+    /// The same simulation over an executable already built (for example one
+    /// walking the tree, in the tests and the engine bench).
+    pub fn on(
+        exe: Executable,
+        skills: &[SkillId],
+        reward: Option<usize>,
+        limit: u32,
+    ) -> Result<Simulation, Diagnostic> {
+        let program = exe.program();
         let mut sigs = Vec::with_capacity(skills.len());
         let mut exits: Vec<String> = Vec::new();
-        let name = |id: crate::check::ir::OutcomeId| program.outcomes.get(id.0 as usize).cloned();
-        for &k in &skills {
-            let Some(skill) = program.skills.get(k) else {
-                return Err(Diagnostic::new(
-                    Code::MalformedIr,
-                    format!("internal error: skill index {k} out of range"),
-                ));
-            };
-            let names = |ids: &[crate::check::ir::OutcomeId]| -> Result<Vec<String>, Diagnostic> {
-                ids.iter()
-                    .map(|&o| {
-                        name(o).ok_or_else(|| {
-                            Diagnostic::new(
-                                Code::MalformedIr,
-                                format!("internal error: outcome {} out of range", o.0),
-                            )
-                        })
-                    })
-                    .collect()
-            };
-            let wired = names(&skill.wired)?;
-            let skill_exits = names(&skill.exits)?;
-            for e in &skill_exits {
+        for &id in skills {
+            let sig = signature(program, id)?;
+            for e in &sig.exits {
                 if !exits.contains(e) {
                     exits.push(e.clone());
                 }
             }
-            sigs.push(SkillSig {
-                name: skill.name.clone(),
-                wired,
-                exits: skill_exits,
-                n_genes: skill.params.iter().map(|p| p.kind.n_genes()).sum(),
-            });
+            sigs.push(sig);
         }
         if let Some(r) = reward {
             if r >= program.rewards.len() {
-                return Err(Diagnostic::new(
-                    Code::MalformedIr,
-                    format!("internal error: reward index {r} out of range"),
-                ));
+                return Err(internal(format!("reward index {r} out of range")));
             }
         }
-        let mut program = program;
-        super::inline::inline_calls(&mut program);
-        super::compile::attach(&mut program);
         Ok(Simulation {
-            skills,
+            exe: Arc::new(exe),
             sigs,
             exits,
             options: RunOptions { limit, reward },
-            // The program's own automata; `with_automata` may replace them.
-            automata: PreparedFsa::automata_of(&program),
-            program,
         })
     }
 
-    /// The simulation an `evolve` item describes: its skills (table rows are
-    /// `program.skills` indices), its reward, and its `max_transitions`
-    /// setting (the search's default when absent).
+    /// The simulation an `evolve` item describes: its skills, its reward and
+    /// its `max_transitions` setting.
     pub fn from_evolve(program: Program, item: &CheckedEvolve) -> Result<Simulation, Diagnostic> {
         let limit = match item.settings.get("max_transitions") {
-            Some(SettingValue::Int(n)) => u32::try_from(*n).unwrap_or(u32::MAX),
-            _ => Settings::default().max_transitions,
+            Some(crate::evolve::SettingValue::Int(n)) => u32::try_from(*n).unwrap_or(u32::MAX),
+            _ => crate::evolve::Settings::default().max_transitions,
         };
-        let skills = item.skills.iter().map(|s| s.0 as usize).collect();
-        Simulation::new(program, skills, item.reward, limit)
-    }
-
-    /// Lets states run automata as skills: `automata` is the checker's
-    /// `Checked::fsas` (`SkillImpl::Automaton(i)` is `automata[i]`); they are
-    /// prepared once here (see `PreparedFsa::with_automata`).
-    pub fn with_automata(mut self, automata: &[CheckedFsa]) -> Simulation {
-        let prepared = automata
-            .iter()
-            .map(|c| {
-                let options = RunOptions {
-                    limit: c.limit.unwrap_or(u32::MAX),
-                    reward: None,
-                };
-                PreparedFsa::new(&self.program, &c.fsa, options)
-            })
-            .collect();
-        self.automata = Arc::new(prepared);
-        self
+        Simulation::new(program, &item.skills, item.reward, limit)
     }
 
     pub fn program(&self) -> &Program {
-        &self.program
+        self.exe.program()
     }
 
-    /// The same simulation run by walking the IR tree instead of the
-    /// compiled closures: the same trials, slower (benchmarks and tests).
-    pub fn walking_the_tree(mut self) -> Simulation {
-        self.program.code = None;
-        self
-    }
-
-    /// Indices into `program.skills`, in `SkillId` order.
-    pub fn skill_map(&self) -> &[usize] {
-        &self.skills
+    pub fn executable(&self) -> &Executable {
+        &self.exe
     }
 
     pub fn options(&self) -> RunOptions {
@@ -161,28 +105,71 @@ impl Simulation {
     /// One trial with its fault, for reports (`trial` drops the fault).
     pub fn trial_result(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialResult {
         SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => prepared.run_trial(&self.program, rng, &mut scratch, None),
+            Ok(mut scratch) => prepared.run_trial(&self.exe, rng, &mut scratch, None),
             // Only if a trial re-entered this thread's scratch: use a fresh one.
-            Err(_) => prepared.run_trial(&self.program, rng, &mut Scratch::new(), None),
+            Err(_) => prepared.run_trial(&self.exe, rng, &mut Scratch::new(), None),
         })
     }
 
-    /// Runs `trials` trials of `fsa` one after another on one stream.
-    pub fn evaluate_on(&self, fsa: &Fsa, trials: u32, rng: &mut Rng) -> EvalStats {
-        let prepared = self.prepare(fsa);
-        let mut stats = StatsBuilder::new(&self.exits);
-        for _ in 0..trials {
-            let r = self.trial_result(&prepared, rng);
-            stats.add(&r.outcome, r.fault.as_ref());
-        }
-        stats.finish()
+    /// One trial recorded step by step (`fsac run`).
+    pub fn trace(&self, prepared: &PreparedFsa, rng: &mut Rng, trace: &mut Trace) -> TrialResult {
+        prepared.run_trial(&self.exe, rng, &mut Scratch::new(), Some(trace))
     }
 
-    /// Runs `trials` trials of `fsa` in parallel on the held-out streams
-    /// `[tag::TEST, t]` of `seed` (see `fsa::exec::evaluate`).
-    pub fn evaluate(&self, fsa: &Fsa, trials: u32, seed: u64) -> EvalStats {
-        crate::fsa::exec::evaluate(&self.program, &self.prepare(fsa), trials, seed)
+    /// The held-out test stream of trial `t` for `seed` (`fsac eval`, `fsac
+    /// run`, research): never one the search trains on.
+    pub fn test_stream(seed: u64, t: u64) -> Rng {
+        rng::stream(seed, &[tag::TEST, t])
     }
+
+    /// Runs `trials` held-out trials of `fsa` in parallel (trial `t` on
+    /// [`Simulation::test_stream`]).
+    pub fn evaluate(&self, fsa: &Fsa, trials: u64, seed: u64) -> Evaluation {
+        evaluate(self, &self.prepare(fsa), trials, |t| {
+            Simulation::test_stream(seed, t)
+        })
+    }
+
+    /// The fault of the first faulting trial of an evaluation of `fsa` made
+    /// by [`Simulation::evaluate`] (that trial, run again).
+    pub fn first_fault(&self, fsa: &Fsa, ev: &Evaluation, seed: u64) -> Option<Fault> {
+        let t = ev.first_fault_trial?;
+        self.trial_result(&self.prepare(fsa), &mut Simulation::test_stream(seed, t))
+            .fault
+    }
+}
+
+/// What the search knows of skill `id` of `program`.
+fn signature(program: &Program, id: SkillId) -> Result<SkillSig, Diagnostic> {
+    let Some(skill) = program.skills.get(id.0 as usize) else {
+        return Err(internal(format!("skill index {} out of range", id.0)));
+    };
+    let names = |ids: &[OutcomeId]| -> Result<Vec<String>, Diagnostic> {
+        ids.iter()
+            .map(|&o| {
+                program
+                    .outcomes
+                    .get(o.0 as usize)
+                    .cloned()
+                    .ok_or_else(|| internal(format!("outcome {} out of range", o.0)))
+            })
+            .collect()
+    };
+    Ok(SkillSig {
+        id,
+        name: skill.name.clone(),
+        params: skill
+            .params
+            .iter()
+            .map(|p| (p.name.clone(), p.kind.n_genes()))
+            .collect(),
+        wired: names(&skill.wired)?,
+        exits: names(&skill.exits)?,
+    })
+}
+
+fn internal(what: String) -> Diagnostic {
+    Diagnostic::new(Code::MalformedIr, format!("internal error: {what}"))
 }
 
 impl Problem for Simulation {
@@ -196,9 +183,12 @@ impl Problem for Simulation {
         &self.exits
     }
 
+    fn endings<'a>(&'a self, prepared: &'a PreparedFsa) -> &'a [String] {
+        prepared.exits()
+    }
+
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
-        PreparedFsa::with_skill_map(&self.program, fsa, &self.skills, &self.exits, self.options)
-            .with_prepared_automata(self.automata.clone())
+        PreparedFsa::new(&self.exe, fsa, self.options)
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {

@@ -502,17 +502,14 @@ proptest::proptest! {
         // Whatever the mutation made of the program, its automata run the
         // same walking the tree and as compiled closures (faults included).
         if let Some(program) = &checked.program {
-            use fsac::fsa::exec::{PreparedFsa, RunOptions};
-            let mut walked = program.clone();
-            fsac::sim::inline::inline_calls(&mut walked);
-            let mut compiled = walked.clone();
-            fsac::sim::compile::attach(&mut compiled);
+            use fsac::sim::{Executable, PreparedFsa, RunOptions};
+            let walked = Executable::walking_the_tree(program.clone());
+            let compiled = Executable::new(program.clone());
             for f in &checked.fsas {
                 let options = RunOptions { limit: f.limit.unwrap_or(30).min(60), reward: f.reward };
-                let run = |p: &fsac::check::ir::Program, t: u64| {
-                    PreparedFsa::new(p, &f.fsa, options)
-                        .with_automata(p, &checked.fsas)
-                        .run_trial(p, &mut fsac::rng::stream(t, &[]), &mut fsac::sim::Scratch::new(), None)
+                let run = |exe: &Executable, t: u64| {
+                    PreparedFsa::new(exe, &f.fsa, options)
+                        .run_trial(exe, &mut fsac::rng::stream(t, &[]), &mut fsac::sim::Scratch::new(), None)
                 };
                 for t in 0..3 {
                     proptest::prop_assert_eq!(run(&walked, t), run(&compiled, t));
@@ -554,7 +551,7 @@ fn emitted_automata_check_back_to_the_same() {
         .find(|f| f.fsa.name == "Figure2")
         .expect("checked")
         .fsa;
-    let shapes = checked.table.shapes();
+    let shapes = checked.table.signatures();
     let options = EmitOptions {
         uses: vec![UseLine {
             module: vec!["pr2".into(), "skills".into()],
@@ -594,7 +591,7 @@ proptest::proptest! {
         use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
         use fsac::fsa::{Fsa, SkillId, State, Target};
         let table = check_path(&examples(), "pr2/skills.fsa").table;
-        let shapes = table.shapes();
+        let shapes = table.signatures();
         let n = states.len() as u32;
         let fsa = Fsa {
             name: "Random".into(),

@@ -13,6 +13,7 @@ use fsac::evolve::{
     evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, RunState, Search,
     Settings,
 };
+use fsac::fsa::SkillId;
 use fsac::rng;
 use proptest::prelude::*;
 use rand::Rng as _;
@@ -23,6 +24,7 @@ fn toy_shape() -> Shape {
     Shape {
         degrees: vec![1, 2, 1, 3, 0],
         genes: vec![21, 0, 0, 2, 1],
+        ids: (0..5).map(SkillId).collect(),
     }
 }
 
@@ -61,7 +63,7 @@ fn check_all(g: &Genome, shape: &Shape, issued: &mut u32) {
     *issued = g.next_number();
     let back = Genome::from_data(&g.to_data()).unwrap();
     assert_eq!(&back, g);
-    let fsa = g.to_fsa("t", &["success".to_string()]);
+    let fsa = g.to_fsa("t", shape, &["success".to_string()]);
     assert!(fsa.states.windows(2).all(|w| w[0].number < w[1].number));
     assert_eq!(fsa.states[fsa.start as usize].number, g.start());
     assert_eq!(
@@ -239,7 +241,7 @@ fn resume_refuses_another_skill_table() {
     let problem = explore::Explore::new(s.max_transitions);
     let stop = AtomicBool::new(false);
     let (_, mut state) = fsac::evolve::evolve(&problem, s, &stop, |_| {}).unwrap();
-    state.skills[0].n_genes = 3;
+    state.skills[0].params = vec![("brain".into(), 3)];
     assert!(Search::resume(&problem, state).is_err());
 }
 
@@ -277,14 +279,11 @@ fn a_small_evolution_beats_its_first_generation() {
     search.run(&stop, |_| {});
     let last = search.finish().unwrap().best;
     let score = |g: &Genome| {
-        evaluate(
-            &problem,
-            &g.to_fsa("x", problem.exits()),
-            99,
-            &[tag::TEST],
-            400,
-        )
-        .mean
+        let prepared = problem.prepare(&fsac::evolve::automaton(&problem, g, "x"));
+        evaluate(&problem, &prepared, 400, |t| {
+            rng::stream(99, &[tag::TEST, t])
+        })
+        .mean_reward
     };
     let (a, b) = (score(&first), score(&last));
     assert!(b > a + 0.05, "first {a}, last {b}");

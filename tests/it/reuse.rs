@@ -7,15 +7,14 @@
 //! tables are snapshots in `tests/data/reuse/snapshots/`.
 
 use fsac::check::{check, render_table, Checked};
+use fsac::evolve::Ending;
 use fsac::evolve::{Problem, Search, Settings};
-use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
-use fsac::fsa::exec::{run_trial, RunOptions, Trace, TrialResult};
-use fsac::sim::api::Ending;
-use fsac::sim::Simulation;
+use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
+use fsac::sim::{RunOptions, Simulation, Trace, TrialResult};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use crate::support::{codes, rendered, DirLoader};
+use crate::support::{codes, rendered, run_trial, DirLoader};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reuse")
@@ -174,7 +173,7 @@ fn the_search_sees_a_nested_automaton_as_a_skill_without_genes() {
     let problem = Simulation::from_evolve(program, item).expect("simulation");
     let two = &problem.skills()[0];
     assert_eq!(
-        (two.name.as_str(), two.wired.as_slice(), two.n_genes),
+        (two.name.as_str(), two.wired.as_slice(), two.n_genes()),
         ("Two", ["success".to_string()].as_slice(), 0)
     );
     assert!(two.exits.is_empty());
@@ -207,17 +206,8 @@ fn evolve_with_an_automaton_among_the_skills() {
     let result = search.finish().expect("a result");
     // The best can reach at most a = b = 2 within 10 transitions ... and does reach something.
     assert!(result.fitness > 0.0, "fitness {}", result.fitness);
-    let fsa = result.best.to_fsa("Evolved", problem.exits());
-    let shapes: Vec<SkillShape> = problem
-        .skills()
-        .iter()
-        .map(|s| SkillShape {
-            name: s.name.clone(),
-            params: Vec::new(),
-            wired: s.wired.clone(),
-            exits: s.exits.clone(),
-        })
-        .collect();
+    let fsa = fsac::evolve::automaton(&problem, &result.best, "Evolved");
+    let shapes = checked.table.signatures();
     let options = EmitOptions {
         uses: vec![
             UseLine {

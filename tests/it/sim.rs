@@ -5,17 +5,16 @@
 //! hand-computed outputs, faulting bodies, and the exploration world of the
 //! paper (the shape of `examples/pr2/*.fsa`) with the Figure 2 automaton.
 //! Every trial run through `run_trial` here runs twice, walking the IR tree
-//! and as compiled closures (`sim::compile`), and the two must agree exactly.
+//! (the reference executor) and as the compiled closures users run (after
+//! inlining), and the two must agree exactly.
 
 use fsac::check::ir::*;
 use fsac::diag::Code;
-use fsac::fsa::exec::{PreparedFsa, RunOptions, Trace, TrialResult};
-use fsac::fsa::stats::{wilson, StatsBuilder, Z95};
+use fsac::evolve::{wilson, Ending, Problem, Tally, Z95};
 use fsac::fsa::{Fsa, SkillId, State, Target};
-use fsac::sim::api::{Ending, Problem};
+use fsac::rng::Rng;
 use fsac::sim::ctrnn::{sigmoid, Ctrnn};
-use fsac::sim::rng::Rng;
-use fsac::sim::{Scratch, Simulation};
+use fsac::sim::{Executable, PreparedFsa, RunOptions, Scratch, Simulation, Trace, TrialResult};
 use fsac::source::{SourceId, Span};
 use rand::{Rng as _, SeedableRng};
 use std::f64::consts::PI;
@@ -30,20 +29,22 @@ fn run_trial(
     rng: &mut Rng,
     trace: Option<&mut Trace>,
 ) -> TrialResult {
-    let mut tree_program = program.clone();
-    tree_program.code = None;
-    let mut compiled = program.clone();
-    fsac::sim::compile::attach(&mut compiled);
+    let tree = Executable::walking_the_tree(program.clone());
+    let compiled = Executable::new(program.clone());
     let mut rng2 = rng.clone();
     let mut trace = trace;
     let mut trace2 = Trace::default();
     let traced = trace.is_some();
-    let a = fsac::fsa::exec::run_trial(&tree_program, fsa, options, rng, trace.as_deref_mut());
-    let b = fsac::fsa::exec::run_trial(
+    let a = PreparedFsa::new(&tree, fsa, options).run_trial(
+        &tree,
+        rng,
+        &mut Scratch::new(),
+        trace.as_deref_mut(),
+    );
+    let b = PreparedFsa::new(&compiled, fsa, options).run_trial(
         &compiled,
-        fsa,
-        options,
         &mut rng2,
+        &mut Scratch::new(),
         traced.then_some(&mut trace2),
     );
     assert_eq!(a, b, "tree walk and compiled closures differ");
@@ -228,7 +229,6 @@ fn program(world: World, skills: Vec<Skill>) -> Program {
         models: vec![],
         automata: vec![],
         outcomes: outcomes(),
-        code: None,
     }
 }
 
@@ -285,7 +285,7 @@ fn coin_program() -> Program {
 fn coin_success_rate_is_the_chance() {
     let p = coin_program();
     let exits = vec!["success".to_string(), "failure".to_string()];
-    let sim = Simulation::new(p, vec![0], None, 10).unwrap();
+    let sim = Simulation::new(p, &[SkillId(0)], None, 10).unwrap();
     assert_eq!(sim.exits(), &exits[..]);
     assert_eq!(sim.skills()[0].exits, exits);
     let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
@@ -325,8 +325,8 @@ fn a_loop_times_out_at_the_limit() {
         assert_eq!(r.outcome.transitions, limit);
         assert_eq!(r.outcome.reward, 0.0);
     }
-    let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate_on(&fsa, 10, &mut rng(3));
+    let sim = Simulation::new(p, &[SkillId(0)], None, 5).unwrap();
+    let stats = sim.evaluate(&fsa, 10, 3);
     assert_eq!(stats.timeouts, 10);
     assert_eq!(stats.mean_transitions, 5.0);
 }
@@ -494,12 +494,14 @@ fn fault_of(body: Block, n_locals: u32) -> fsac::sim::Fault {
         vec![skill("F", &[], &[0], n_locals, vec![], body)],
     );
     let fsa = one_state_fsa(0, vec![], &["success"]);
-    let walked = run_trial(&p, &fsa, opts(5), &mut rng(0), None);
-    let sim = Simulation::new(p, vec![0], None, 5).unwrap();
-    let stats = sim.evaluate_on(&fsa, 3, &mut rng(0));
+    let walked = run_trial(&p, &fsa, opts(5), &mut Simulation::test_stream(1, 0), None);
+    let sim = Simulation::new(p, &[SkillId(0)], None, 5).unwrap();
+    let stats = sim.evaluate(&fsa, 3, 1);
     assert_eq!(stats.faults, 3);
-    assert_eq!(walked.fault, stats.first_fault);
-    stats.first_fault.unwrap()
+    assert_eq!(stats.first_fault_trial, Some(0));
+    let first = sim.first_fault(&fsa, &stats, 1);
+    assert_eq!(walked.fault, first);
+    first.unwrap()
 }
 
 #[test]
@@ -573,7 +575,8 @@ fn integer_division_truncates_and_remainder_keeps_the_sign() {
     let mut s = Scratch::new();
     s.reset(&p);
     let mut r = rng(0);
-    let mut it = fsac::sim::interp::Interp::new(&p, &mut s, &mut r);
+    let exe = Executable::walking_the_tree(p.clone());
+    let mut it = exe.interp(&mut s, &mut r);
     let e = ex(
         ExprKind::Pack(vec![
             bin(BinOp::IntDiv, num(-7.0), num(2.0)),
@@ -621,32 +624,33 @@ fn an_automaton_that_does_not_fit_faults_every_trial() {
     let p = coin_program();
     let mut fsa = one_state_fsa(0, vec![], &["success", "failure"]);
     fsa.states[0].genes = vec![0.5]; // Coin takes no genes
-    let prepared = PreparedFsa::new(&p, &fsa, opts(3));
+    let exe = Executable::new(p);
+    let prepared = PreparedFsa::new(&exe, &fsa, opts(3));
     assert_eq!(prepared.invalid().unwrap().code, Code::AutomatonMismatch);
-    let r = prepared.run_trial(&p, &mut rng(0), &mut Scratch::new(), None);
+    let r = prepared.run_trial(&exe, &mut rng(0), &mut Scratch::new(), None);
     assert_eq!(r.outcome.ending, Ending::Fault);
     fsa.states[0].genes.clear();
     fsa.states[0].skill = SkillId(5);
-    assert!(PreparedFsa::new(&p, &fsa, opts(3)).invalid().is_some());
+    assert!(PreparedFsa::new(&exe, &fsa, opts(3)).invalid().is_some());
 }
 
 #[test]
 fn an_exit_outside_the_ending_list_is_a_fault_and_faulting_steps_are_traced() {
-    // Coin exits with success or failure; the search's list has only success.
-    let p = coin_program();
-    let fsa = one_state_fsa(0, vec![], &["success", "failure"]);
+    // Coin exits with success or failure; the automaton's exits are only success.
+    let exe = Executable::new(coin_program());
+    let fsa = one_state_fsa(0, vec![], &["success"]);
     let exits = vec!["success".to_string()];
-    let prepared = PreparedFsa::with_skill_map(&p, &fsa, &[0], &exits, opts(3));
+    let prepared = PreparedFsa::new(&exe, &fsa, opts(3));
     let mut scratch = Scratch::new();
-    let mut stats = StatsBuilder::new(&exits);
+    let mut stats = Tally::new(&exits);
     for t in 0..200 {
-        let r = prepared.run_trial(&p, &mut rng(t), &mut scratch, None);
+        let r = prepared.run_trial(&exe, &mut rng(t), &mut scratch, None);
         match r.outcome.ending {
             Ending::Exit(0) => assert!(r.fault.is_none()),
             Ending::Fault => assert_eq!(r.fault.as_ref().unwrap().code, Code::AutomatonMismatch),
             e => panic!("unexpected {e:?}"),
         }
-        stats.add(&r.outcome, r.fault.as_ref());
+        stats.add(&r.outcome);
     }
     let s = stats.finish();
     assert_eq!(s.successes + s.failures + s.timeouts + s.faults, 200);
@@ -673,7 +677,7 @@ fn wilson_interval_known_values() {
     let (lo, hi) = wilson(0, 10, Z95);
     assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-4, "{lo} {hi}");
     assert_eq!(wilson(0, 0, Z95), (0.0, 1.0));
-    let stats = StatsBuilder::new(&["success".to_string()]).finish();
+    let stats = Tally::new(&["success".to_string()]).finish();
     assert_eq!(stats.trials, 0);
     assert!(serde_json::to_string(&stats)
         .unwrap()
@@ -1024,7 +1028,6 @@ fn explore_program() -> Program {
             .iter()
             .map(|s| s.to_string())
             .collect(),
-        code: None,
     }
 }
 
@@ -1064,7 +1067,8 @@ fn figure2() -> Fsa {
 }
 
 fn explore_sim() -> Simulation {
-    Simulation::new(explore_program(), vec![0, 1, 2], Some(0), 30).unwrap()
+    let skills = [SkillId(0), SkillId(1), SkillId(2)];
+    Simulation::new(explore_program(), &skills, Some(0), 30).unwrap()
 }
 
 #[test]
@@ -1073,7 +1077,7 @@ fn explore_signatures_follow_the_ir() {
     let sigs = sim.skills();
     assert_eq!(sigs.len(), 3);
     assert_eq!(
-        (sigs[0].name.as_str(), sigs[0].n_genes),
+        (sigs[0].name.as_str(), sigs[0].n_genes()),
         ("NeuralNetwork", 21)
     );
     assert_eq!(
@@ -1087,13 +1091,12 @@ fn explore_signatures_follow_the_ir() {
 #[test]
 fn explore_worlds_are_valid_and_never_start_in_view() {
     let p = explore_program();
+    let exe = Executable::walking_the_tree(p.clone());
     let mut s = Scratch::new();
     let mut r = rng(5);
     for _ in 0..500 {
         s.reset(&p);
-        fsac::sim::interp::Interp::new(&p, &mut s, &mut r)
-            .draw_world()
-            .unwrap();
+        exe.interp(&mut s, &mut r).draw_world().unwrap();
         let wd = &s.world;
         assert!((3.3..5.0).contains(&wd[0]) && (3.3..5.0).contains(&wd[1]));
         assert!((wd[2] - wd[8]).abs() <= wd[5] / 2.0 + 1e-12);
@@ -1126,7 +1129,7 @@ fn figure2_runs_with_consistent_stats_and_is_deterministic() {
         stats.successes + stats.failures + stats.timeouts + stats.faults,
         2000
     );
-    assert_eq!(stats.faults, 0, "{:?}", stats.first_fault);
+    assert_eq!(stats.faults, 0, "{:?}", sim.first_fault(&fsa, &stats, 77));
     assert_eq!(stats.failures, 0); // the only exit is success
     assert_eq!(stats.mean_reward, stats.success_rate);
     assert!(stats.mean_transitions > 3.0 && stats.mean_transitions <= 30.0);
@@ -1310,17 +1313,20 @@ fn figure2_fsa_runs_through_the_executor() {
     };
     assert_eq!(options.limit, 30);
     assert!(options.reward.is_some());
-    let prepared = PreparedFsa::new(program, &cf.fsa, options);
+    let exe = Executable::new(program.clone());
+    let prepared = PreparedFsa::new(&exe, &cf.fsa, options);
     assert!(prepared.invalid().is_none(), "{:?}", prepared.invalid());
-    let mut stats = StatsBuilder::new(prepared.exits());
+    let mut stats = Tally::new(prepared.exits());
     let mut scratch = Scratch::new();
+    let mut first_fault = None;
     for t in 0..500u64 {
-        let r = prepared.run_trial(program, &mut fsac::rng::stream(3, &[t]), &mut scratch, None);
-        stats.add(&r.outcome, r.fault.as_ref());
+        let r = prepared.run_trial(&exe, &mut fsac::rng::stream(3, &[t]), &mut scratch, None);
+        stats.add(&r.outcome);
+        first_fault = first_fault.or(r.fault);
     }
     let stats = stats.finish();
     assert_eq!(stats.trials, 500);
-    assert_eq!(stats.faults, 0, "{:?}", stats.first_fault);
+    assert_eq!(stats.faults, 0, "{first_fault:?}");
     assert_eq!(stats.mean_reward, stats.success_rate);
 
     let mut trace = Trace::default();
@@ -1379,7 +1385,7 @@ fn inlining_changes_no_result() {
     let checked = check_example("figure2.fsa");
     let program = checked.program.clone().unwrap();
     let mut inlined = program.clone();
-    fsac::sim::inline::inline_calls(&mut inlined);
+    fsac::sim::inline_calls(&mut inlined);
     let body = |p: &Program| match &p.skills[1].body {
         SkillImpl::Body(b) => ex(ExprKind::Block(b.clone()), 1),
         _ => unreachable!(),
@@ -1396,18 +1402,17 @@ fn inlining_changes_no_result() {
         limit: 30,
         reward: cf.reward,
     };
+    let (plain, inlined) = (
+        Executable::walking_the_tree(program),
+        Executable::walking_the_tree(inlined),
+    );
     let (a, b) = (
-        PreparedFsa::new(&program, &cf.fsa, options),
+        PreparedFsa::new(&plain, &cf.fsa, options),
         PreparedFsa::new(&inlined, &cf.fsa, options),
     );
     let mut scratch = Scratch::new();
     for t in 0..300u64 {
-        let x = a.run_trial(
-            &program,
-            &mut fsac::rng::stream(8, &[t]),
-            &mut scratch,
-            None,
-        );
+        let x = a.run_trial(&plain, &mut fsac::rng::stream(8, &[t]), &mut scratch, None);
         let y = b.run_trial(
             &inlined,
             &mut fsac::rng::stream(8, &[t]),
@@ -1471,11 +1476,11 @@ fn a_nested_automaton_runs_as_a_skill() {
     let program = checked.program.clone().unwrap();
     let outer = checked.fsas.iter().find(|f| f.fsa.name == "Outer").unwrap();
     // Outer: Inner (1) + Inc, Inc (2) → n = 2; Check again; Inner (1 + 2) → n = 4; Check → success.
+    let exe = Executable::new(program.clone());
     let run = |limit: u32| {
-        let p = PreparedFsa::new(&program, &outer.fsa, opts(limit))
-            .with_automata(&program, &checked.fsas);
+        let p = PreparedFsa::new(&exe, &outer.fsa, opts(limit));
         let mut trace = Trace::default();
-        let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), Some(&mut trace));
+        let r = p.run_trial(&exe, &mut rng(0), &mut Scratch::new(), Some(&mut trace));
         (r, trace)
     };
     let (r, trace) = run(30);
@@ -1492,17 +1497,23 @@ fn a_nested_automaton_runs_as_a_skill() {
         (r.outcome.ending, r.outcome.transitions),
         (Ending::Timeout, 6)
     );
-    // Without the automata the state faults, with a message that says why.
-    let p = PreparedFsa::new(&program, &outer.fsa, opts(30));
-    let r = p.run_trial(&program, &mut rng(0), &mut Scratch::new(), None);
+    // A program that lacks the automaton faults, with a message that says why.
+    let mut lacking = program.clone();
+    lacking.automata.clear();
+    let lacking = Executable::new(lacking);
+    let p = PreparedFsa::new(&lacking, &outer.fsa, opts(30));
+    let r = p.run_trial(&lacking, &mut rng(0), &mut Scratch::new(), None);
     assert_eq!(r.fault.unwrap().code, Code::NotRunnable);
     // Through a Simulation: the skill subset is all rows; exits are the skills' own.
-    let all: Vec<usize> = (0..program.skills.len()).collect();
-    let sim = Simulation::new(program.clone(), all, None, 30)
-        .unwrap()
-        .with_automata(&checked.fsas);
+    let all: Vec<SkillId> = (0..program.skills.len() as u32).map(SkillId).collect();
+    let sim = Simulation::new(program.clone(), &all, None, 30).unwrap();
     let stats = sim.evaluate(&outer.fsa, 10, 1);
-    assert_eq!(stats.successes, 10, "{:?}", stats.first_fault);
+    assert_eq!(
+        stats.successes,
+        10,
+        "{:?}",
+        sim.first_fault(&outer.fsa, &stats, 1)
+    );
     assert_eq!(stats.mean_transitions, 8.0);
 }
 
@@ -1518,17 +1529,19 @@ fn compiled_closures_run_the_examples_exactly_as_the_tree_walk() {
     ] {
         let checked = check_example(file);
         let item = checked.fsas.iter().find(|f| f.fsa.name == name).unwrap();
-        let all: Vec<usize> = (0..checked.table.skills.len()).collect();
+        let all: Vec<SkillId> = (0..checked.table.skills.len() as u32)
+            .map(SkillId)
+            .collect();
         let program = checked.program.clone().unwrap();
-        let sim = Simulation::new(program, all, item.reward, item.limit.unwrap_or(30)).unwrap();
-        let compiled = sim.program();
-        assert!(compiled.code.is_some(), "a Simulation runs compiled code");
-        let mut walked = compiled.clone();
-        walked.code = None;
-        let prepare = |p: &Program| {
-            PreparedFsa::new(p, &item.fsa, sim.options()).with_automata(p, &checked.fsas)
-        };
-        let (a, b) = (prepare(compiled), prepare(&walked));
+        let sim =
+            Simulation::new(program.clone(), &all, item.reward, item.limit.unwrap_or(30)).unwrap();
+        // What users run (the Simulation's executable) against the walk of the checked IR.
+        let compiled = sim.executable();
+        let walked = Executable::walking_the_tree(program);
+        let (a, b) = (
+            sim.prepare(&item.fsa),
+            PreparedFsa::new(&walked, &item.fsa, sim.options()),
+        );
         let mut scratch = Scratch::new();
         let mut successes = 0;
         for t in 0..trials {

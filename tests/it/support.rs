@@ -1,8 +1,12 @@
-//! Helpers shared by the test modules: a `Loader` over a directory, and
-//! diagnostics as text and as codes.
+//! Helpers shared by the test modules: a `Loader` over a directory,
+//! diagnostics as text and as codes, and one trial of an automaton.
 
+use fsac::check::ir::Program;
 use fsac::check::Checked;
 use fsac::diag::render::{render_all, RenderOptions};
+use fsac::fsa::Fsa;
+use fsac::rng::Rng;
+use fsac::sim::{Executable, PreparedFsa, RunOptions, Scratch, Trace, TrialResult};
 use fsac::source::Loader;
 use std::path::{Component, Path, PathBuf};
 
@@ -65,4 +69,16 @@ pub fn codes(checked: &Checked) -> Vec<&'static str> {
         .iter()
         .map(|d| d.code.as_str())
         .collect()
+}
+
+/// One trial of `fsa` on `program` as users run it (compiled), traced when asked.
+pub fn run_trial(
+    program: &Program,
+    fsa: &Fsa,
+    options: RunOptions,
+    rng: &mut Rng,
+    trace: Option<&mut Trace>,
+) -> TrialResult {
+    let exe = Executable::new(program.clone());
+    PreparedFsa::new(&exe, fsa, options).run_trial(&exe, rng, &mut Scratch::new(), trace)
 }

@@ -7,6 +7,8 @@
 //! slots and outcomes are indices. There are no names or maps in the hot path;
 //! spans are kept only for run-time fault messages.
 
+pub mod ops;
+
 use crate::source::Span;
 use serde::Serialize;
 
@@ -39,9 +41,6 @@ pub struct Program {
     pub automata: Vec<Automaton>,
     /// Every outcome name used by any skill, plus `timeout` and `fault`, in first-seen order.
     pub outcomes: Vec<String>,
-    /// The program compiled to closures (`sim::compile::attach`), run instead
-    /// of walking the tree when present. `None` from the checker.
-    pub code: Option<std::sync::Arc<crate::sim::compile::Code>>,
 }
 
 /// One named piece of a flat buffer, for traces and for `fsac run`.

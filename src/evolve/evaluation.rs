@@ -1,16 +1,21 @@
-//! Evaluation statistics over many trials (`fsac eval`): endings, success
-//! rate with a 95% Wilson interval, mean reward and transitions, first fault.
+//! Running an automaton over many trials and summarising them: the one
+//! [`Evaluation`] the search, `fsac eval`, `fsac run` and the benchmarks use.
+//!
+//! Trials may run in parallel, but their outcomes are always added in trial
+//! order, so the summary (and every float sum in it) is the same for any
+//! thread count.
 
-use crate::sim::api::{Ending, TrialOutcome};
-use crate::sim::interp::Fault;
-use serde::Serialize;
+use crate::evolve::problem::{Ending, Problem, TrialOutcome};
+use crate::rng::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// z for a two-sided 95% interval.
 pub const Z95: f64 = 1.959_963_984_540_054;
 
-/// The summary of an evaluation.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct EvalStats {
+/// How an automaton did over a set of trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
     pub trials: u64,
     /// Trials that ended with the exit named `success`.
     pub successes: u64,
@@ -24,21 +29,24 @@ pub struct EvalStats {
     pub success_rate: f64,
     /// 95% Wilson score interval of the success rate, `[low, high]`.
     pub success_ci95: [f64; 2],
+    /// Mean reward, summed in trial order.
     pub mean_reward: f64,
     pub mean_transitions: f64,
-    /// The first fault seen, to show the user where it happened.
-    pub first_fault: Option<Fault>,
+    /// The first trial (in trial order) that ended in a fault, to show the
+    /// user where: running that trial again reproduces it.
+    #[serde(skip)]
+    pub first_fault_trial: Option<u64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ExitCount {
     pub name: String,
     pub count: u64,
 }
 
-/// Accumulates trial outcomes; `finish` gives the summary.
+/// Adds trial outcomes in order; [`Tally::finish`] gives the summary.
 #[derive(Clone, Debug)]
-pub struct StatsBuilder {
+pub struct Tally {
     exits: Vec<ExitCount>,
     success: Option<usize>,
     trials: u64,
@@ -46,13 +54,13 @@ pub struct StatsBuilder {
     faults: u64,
     reward_sum: f64,
     transitions_sum: f64,
-    first_fault: Option<Fault>,
+    first_fault_trial: Option<u64>,
 }
 
-impl StatsBuilder {
+impl Tally {
     /// `exits`: the names `Ending::Exit(i)` refers to.
-    pub fn new(exits: &[String]) -> StatsBuilder {
-        StatsBuilder {
+    pub fn new(exits: &[String]) -> Tally {
+        Tally {
             exits: exits
                 .iter()
                 .map(|n| ExitCount {
@@ -66,12 +74,13 @@ impl StatsBuilder {
             faults: 0,
             reward_sum: 0.0,
             transitions_sum: 0.0,
-            first_fault: None,
+            first_fault_trial: None,
         }
     }
 
-    /// Adds one trial; `fault` is its fault when the executor reported one.
-    pub fn add(&mut self, outcome: &TrialOutcome, fault: Option<&Fault>) {
+    /// Adds the next trial.
+    pub fn add(&mut self, outcome: &TrialOutcome) {
+        let trial = self.trials;
         self.trials += 1;
         self.reward_sum += outcome.reward;
         self.transitions_sum += f64::from(outcome.transitions);
@@ -82,14 +91,14 @@ impl StatsBuilder {
                 }
             }
             Ending::Timeout => self.timeouts += 1,
-            Ending::Fault => self.faults += 1,
-        }
-        if self.first_fault.is_none() {
-            self.first_fault = fault.cloned();
+            Ending::Fault => {
+                self.faults += 1;
+                self.first_fault_trial.get_or_insert(trial);
+            }
         }
     }
 
-    pub fn finish(&self) -> EvalStats {
+    pub fn finish(&self) -> Evaluation {
         let successes = self.success.map_or(0, |i| self.exits[i].count);
         // Every exit but `success` is a failure (an exit index outside the
         // list too, so the four counts always add up to the trials).
@@ -97,7 +106,7 @@ impl StatsBuilder {
         let n = self.trials;
         let mean = |sum: f64| if n == 0 { 0.0 } else { sum / n as f64 };
         let (lo, hi) = wilson(successes, n, Z95);
-        EvalStats {
+        Evaluation {
             trials: n,
             successes,
             failures: exited - successes,
@@ -112,23 +121,53 @@ impl StatsBuilder {
             success_ci95: [lo, hi],
             mean_reward: mean(self.reward_sum),
             mean_transitions: mean(self.transitions_sum),
-            first_fault: self.first_fault.clone(),
+            first_fault_trial: self.first_fault_trial,
         }
     }
 }
 
-impl EvalStats {
-    /// Summarises outcomes (with their faults, if known).
-    pub fn from_outcomes<'a>(
-        exits: &[String],
-        outcomes: impl IntoIterator<Item = (&'a TrialOutcome, Option<&'a Fault>)>,
-    ) -> EvalStats {
-        let mut b = StatsBuilder::new(exits);
-        for (o, f) in outcomes {
-            b.add(o, f);
-        }
-        b.finish()
+/// Runs trials `0..trials` of a prepared automaton, trial `t` on the stream
+/// `stream(t)`, one after another on this thread (the search's way: it runs
+/// many automata in parallel instead).
+pub fn run_trials<P: Problem>(
+    problem: &P,
+    prepared: &P::Prepared,
+    trials: u64,
+    stream: impl Fn(u64) -> Rng,
+) -> Evaluation {
+    let mut tally = Tally::new(problem.endings(prepared));
+    for t in 0..trials {
+        tally.add(&problem.trial(prepared, &mut stream(t)));
     }
+    tally.finish()
+}
+
+/// Trials run in parallel at a time by [`evaluate`]: enough for every
+/// thread, few enough that memory stays small for any number of trials.
+const CHUNK: u64 = 1 << 14;
+
+/// The same as [`run_trials`], with the trials spread over the thread pool
+/// (chunk by chunk, each added in trial order).
+pub fn evaluate<P: Problem>(
+    problem: &P,
+    prepared: &P::Prepared,
+    trials: u64,
+    stream: impl Fn(u64) -> Rng + Sync,
+) -> Evaluation {
+    let mut tally = Tally::new(problem.endings(prepared));
+    let mut start = 0;
+    while start < trials {
+        let end = trials.min(start + CHUNK);
+        let outcomes: Vec<TrialOutcome> = (start..end)
+            .into_par_iter()
+            .map(|t| problem.trial(prepared, &mut stream(t)))
+            .collect();
+        for o in &outcomes {
+            tally.add(o);
+        }
+        start = end;
+    }
+    tally.finish()
 }
 
 /// Wilson score interval for `successes` out of `n` at normal quantile `z`;

@@ -1,10 +1,12 @@
-//! The IR interpreter: expressions, statements and blocks over flat `f64` buffers.
+//! The runtime both executors share: a trial's buffers (`Scratch`, `Slots`),
+//! faults, and `Interp`, the evaluation context with the entry points (draw a
+//! world, run a skill body, score a reward) and every helper whose meaning
+//! must not differ between the executors (stores, slot writes, loads, random
+//! draws, network settles, classification).
 //!
-//! Values are evaluated onto one value stack (`Scratch::stack`): an
-//! expression of width w pushes exactly w numbers. Width-1 expressions take a
-//! scalar fast path that never touches the stack. Locals live in one frame
-//! stack (`Scratch::locals`) with a frame base; a call pushes a frame. No
-//! names, maps or allocations in the hot path once the scratch is warm.
+//! The executor itself is chosen by [`Engine`]: the compiled closures
+//! (`compile`, what every user-facing command runs) or, with the `reference`
+//! feature, the tree walk (`walk`) the differential tests compare them with.
 //!
 //! `return` unwinds through `Err(Unwind::Return)` (its value in
 //! `Scratch::ret`) to the enclosing function or skill; a run-time fault
@@ -15,14 +17,14 @@
 //! items and operands left to right; `a[i] = v` evaluates `i` then `v`;
 //! `reject if` clauses in order, stopping at the first true one.
 
-use super::compile;
+use super::compile::{self, Code};
 use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
-use super::rng::{self, Rng};
+use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{
-    Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, Model, ModelId, OutcomeId, Program,
-    SkillImpl, SlotId, Stmt, UnOp,
+    Base, BinOp, Builtin, Expr, ExprKind, Model, ModelId, OutcomeId, Program, SkillImpl, SlotId,
 };
-use crate::diag::{Code, Diagnostic};
+use crate::diag::{Code as ErrCode, Diagnostic};
+use crate::rng::{self, Rng};
 use crate::source::Span;
 use rand::Rng as _;
 use serde::Serialize;
@@ -38,17 +40,17 @@ pub const MAX_SETTLE_STEPS: f64 = 1_000_000.0;
 pub struct Fault {
     /// Always one of the E06xx codes.
     #[serde(serialize_with = "ser_code")]
-    pub code: Code,
+    pub code: ErrCode,
     pub span: Span,
     pub message: String,
 }
 
-fn ser_code<S: serde::Serializer>(code: &Code, s: S) -> Result<S::Ok, S::Error> {
+fn ser_code<S: serde::Serializer>(code: &ErrCode, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(code.as_str())
 }
 
 impl Fault {
-    pub fn new(code: Code, span: Span, message: impl Into<String>) -> Fault {
+    pub fn new(code: ErrCode, span: Span, message: impl Into<String>) -> Fault {
         Fault {
             code,
             span,
@@ -90,18 +92,18 @@ pub(super) fn division_by_zero<T>(op: BinOp, span: Span) -> R<T> {
     } else {
         "integer division by zero"
     };
-    fault(Code::DivisionByZero, span, what)
+    fault(ErrCode::DivisionByZero, span, what)
 }
 
 #[cold]
-pub(super) fn fault<T>(code: Code, span: Span, message: impl Into<String>) -> R<T> {
+pub(super) fn fault<T>(code: ErrCode, span: Span, message: impl Into<String>) -> R<T> {
     Err(Unwind::Fault(Box::new(Fault::new(code, span, message))))
 }
 
 #[cold]
 pub(super) fn malformed<T>(span: Span, what: &str) -> R<T> {
     fault(
-        Code::MalformedIr,
+        ErrCode::MalformedIr,
         span,
         format!("internal error: malformed IR: {what}"),
     )
@@ -206,9 +208,20 @@ impl StateParams<'_> {
     };
 }
 
-/// One evaluation context: the program, the trial's buffers and stream.
+/// The executor of a program's bodies.
+#[derive(Clone, Copy)]
+pub(crate) enum Engine<'a> {
+    /// The closures `compile` built from the program (every user-facing run).
+    Compiled(&'a Code),
+    /// The reference tree walk (`walk`), which the tests compare the closures with.
+    #[cfg(feature = "reference")]
+    Walk,
+}
+
+/// One evaluation context: the program, its executor, the trial's buffers and stream.
 pub struct Interp<'a> {
     pub(super) program: &'a Program,
+    pub(super) engine: Engine<'a>,
     pub(super) params: StateParams<'a>,
     pub(super) rng: &'a mut Rng,
     pub(super) s: &'a mut Scratch,
@@ -222,9 +235,15 @@ pub struct Interp<'a> {
 }
 
 impl<'a> Interp<'a> {
-    pub fn new(program: &'a Program, scratch: &'a mut Scratch, rng: &'a mut Rng) -> Interp<'a> {
+    pub(crate) fn new(
+        program: &'a Program,
+        engine: Engine<'a>,
+        scratch: &'a mut Scratch,
+        rng: &'a mut Rng,
+    ) -> Interp<'a> {
         Interp {
             program,
+            engine,
             params: StateParams::NONE,
             rng,
             s: scratch,
@@ -241,7 +260,7 @@ impl<'a> Interp<'a> {
         self
     }
 
-    fn enter_top_frame(&mut self, n_locals: u32) {
+    pub(super) fn enter_top_frame(&mut self, n_locals: u32) {
         self.s.stack.clear();
         self.s.locals.clear();
         self.s.locals.resize(n_locals as usize, 0.0);
@@ -254,21 +273,21 @@ impl<'a> Interp<'a> {
     pub fn draw_world(&mut self) -> Result<(), Fault> {
         let program = self.program;
         let world = &program.world;
-        let code = program.code.as_deref();
         let mut last = 0usize;
         for _ in 0..MAX_WORLD_ATTEMPTS {
             self.enter_top_frame(world.n_locals);
             self.s.world.clear();
             self.s.world.resize(world.width as usize, 0.0);
-            let drawn = match code {
-                Some(c) => compile::run(self, &c.world_init),
-                None => self.block(&world.init),
+            let drawn = match self.engine {
+                Engine::Compiled(c) => compile::run(self, &c.world_init),
+                #[cfg(feature = "reference")]
+                Engine::Walk => self.block(&world.init),
             };
             match drawn {
                 Ok(()) => {}
                 Err(Unwind::Return) => {
                     return Err(Fault::new(
-                        Code::MalformedIr,
+                        ErrCode::MalformedIr,
                         world.span,
                         "`return` in a world",
                     ))
@@ -277,9 +296,13 @@ impl<'a> Interp<'a> {
             }
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
-                let v = match code.and_then(|c| c.rejects.get(k)) {
-                    Some(f) => compile::value(self, f),
-                    None => self.scalar(r),
+                let v = match self.engine {
+                    Engine::Compiled(c) => match c.rejects.get(k) {
+                        Some(f) => compile::value(self, f),
+                        None => malformed(r.span, "a reject without code"),
+                    },
+                    #[cfg(feature = "reference")]
+                    Engine::Walk => self.scalar(r),
                 };
                 match v {
                     Ok(v) if v != 0.0 => {
@@ -297,7 +320,7 @@ impl<'a> Interp<'a> {
         }
         let span = world.rejects.get(last).map_or(world.span, |r| r.span);
         Err(Fault::new(
-            Code::RejectExhausted,
+            ErrCode::RejectExhausted,
             span,
             format!(
                 "all {MAX_WORLD_ATTEMPTS} draws of world `{}` were rejected (this `reject if` rejected the last one)",
@@ -313,16 +336,11 @@ impl<'a> Interp<'a> {
         let Some(skill) = program.skills.get(index) else {
             return Err(missing("skill", index));
         };
-        let compiled = program
-            .code
-            .as_deref()
-            .and_then(|c| c.skills.get(index))
-            .and_then(Option::as_ref);
         let body = match &skill.body {
             SkillImpl::Body(b) => b,
             SkillImpl::Automaton(_) => {
                 return Err(Fault::new(
-                    Code::NotRunnable,
+                    ErrCode::NotRunnable,
                     skill.span,
                     format!(
                         "skill `{}` is an automaton; it runs only as a state of another automaton",
@@ -332,9 +350,13 @@ impl<'a> Interp<'a> {
             }
         };
         self.enter_top_frame(skill.n_locals);
-        let ran = match compiled {
-            Some(code) => compile::skill(self, code),
-            None => self.block(body).map(|()| self.s.stack.first().copied()),
+        let ran = match self.engine {
+            Engine::Compiled(c) => match c.skills.get(index).and_then(Option::as_ref) {
+                Some(code) => compile::skill(self, code),
+                None => malformed(body.span, "a skill body without code"),
+            },
+            #[cfg(feature = "reference")]
+            Engine::Walk => self.block(body).map(|()| self.s.stack.first().copied()),
         };
         let value = match ran {
             Ok(v) => v,
@@ -346,7 +368,7 @@ impl<'a> Interp<'a> {
                 Ok(OutcomeId(v as u32))
             }
             _ => Err(Fault::new(
-                Code::MalformedIr,
+                ErrCode::MalformedIr,
                 body.span,
                 format!(
                     "internal error: skill `{}` did not end with an outcome",
@@ -371,10 +393,13 @@ impl<'a> Interp<'a> {
         self.ending = ending.0 as f64;
         self.transitions = transitions as f64;
         self.enter_top_frame(reward.n_locals);
-        let compiled = program.code.as_deref().and_then(|c| c.rewards.get(index));
-        let v = match compiled {
-            Some(f) => compile::value(self, f),
-            None => self.scalar(&reward.body),
+        let v = match self.engine {
+            Engine::Compiled(c) => match c.rewards.get(index) {
+                Some(f) => compile::value(self, f),
+                None => malformed(reward.span, "a reward without code"),
+            },
+            #[cfg(feature = "reference")]
+            Engine::Walk => self.scalar(&reward.body),
         };
         let v = match v {
             Ok(v) => v,
@@ -382,92 +407,12 @@ impl<'a> Interp<'a> {
         };
         if !v.is_finite() {
             return Err(Fault::new(
-                Code::NonFiniteValue,
+                ErrCode::NonFiniteValue,
                 reward.span,
                 format!("reward `{}` is {v}, not a finite number", reward.name),
             ));
         }
         Ok(v)
-    }
-
-    /// Evaluates one expression with an empty top frame of `n_locals` and
-    /// returns its values (tests and tools).
-    pub fn eval_expr(&mut self, e: &Expr, n_locals: u32) -> Result<Vec<f64>, Fault> {
-        self.enter_top_frame(n_locals);
-        match self.eval(e) {
-            Ok(()) => Ok(self.s.stack.clone()),
-            Err(u) => Err(unwrap_fault(u, e.span)),
-        }
-    }
-
-    // ---- blocks and statements ----
-
-    fn block(&mut self, b: &Block) -> R<()> {
-        for s in &b.stmts {
-            self.stmt(s)?;
-        }
-        if let Some(t) = &b.tail {
-            self.eval(t)?;
-        }
-        Ok(())
-    }
-
-    fn stmt(&mut self, s: &Stmt) -> R<()> {
-        match s {
-            Stmt::Let { offset, value } => {
-                let start = self.s.stack.len();
-                self.eval(value)?;
-                self.store_local(*offset as usize, start, value.span)
-            }
-            Stmt::LetElse {
-                offset,
-                slot,
-                else_block,
-            } => {
-                if self.bind_slot(*slot, *offset as usize, else_block.span)? {
-                    return Ok(());
-                }
-                self.block(else_block)?;
-                malformed(else_block.span, "the `else` of a let-else did not return")
-            }
-            Stmt::Store {
-                base,
-                offset,
-                index,
-                value,
-                span,
-            } => {
-                let mut dst = *offset as usize;
-                if let Some((ie, len)) = index {
-                    let i = self.scalar(ie)?;
-                    let k = check_index(i, *len as usize, ie.span)?;
-                    dst += k * value.width as usize;
-                }
-                let start = self.s.stack.len();
-                self.eval(value)?;
-                self.store_pushed(*base, dst, start, *span)
-            }
-            Stmt::WriteSlot { slot, value } => {
-                let start = self.s.stack.len();
-                self.eval(value)?;
-                self.write_slot_pushed(*slot, start, value.span)
-            }
-            Stmt::Return(e) => {
-                let start = self.s.stack.len();
-                self.eval(e)?;
-                let Scratch { stack, ret, .. } = &mut *self.s;
-                ret.clear();
-                ret.extend_from_slice(stack.get(start..).unwrap_or(&[]));
-                stack.truncate(start);
-                Err(Unwind::Return)
-            }
-            Stmt::Expr(e) => {
-                let start = self.s.stack.len();
-                self.eval(e)?;
-                self.s.stack.truncate(start);
-                Ok(())
-            }
-        }
     }
 
     /// Moves the values pushed since `start` into `base` at flat offset
@@ -487,7 +432,7 @@ impl<'a> Interp<'a> {
                 if let Some(bad) = src.iter().find(|v| !v.is_finite()) {
                     let field = field_name(self.program, dst);
                     return fault(
-                        Code::NonFiniteValue,
+                        ErrCode::NonFiniteValue,
                         span,
                         format!(
                             "stored {bad} into world field `{field}`; world fields must be finite"
@@ -539,7 +484,7 @@ impl<'a> Interp<'a> {
                 .get(slot.0 as usize)
                 .map_or("?", |s| s.name.as_str());
             return fault(
-                Code::NonFiniteValue,
+                ErrCode::NonFiniteValue,
                 span,
                 format!("wrote {bad} into slot `{name}`; slot values must be finite"),
             );
@@ -566,19 +511,6 @@ impl<'a> Interp<'a> {
         Ok(())
     }
 
-    // ---- expressions ----
-
-    /// Pushes the value of `e` (its `width` numbers) onto the stack.
-    fn eval(&mut self, e: &Expr) -> R<()> {
-        if is_wide(e) {
-            self.eval_wide(e)
-        } else {
-            let v = self.scalar(e)?;
-            self.s.stack.push(v);
-            Ok(())
-        }
-    }
-
     pub(super) fn load(&mut self, base: Base, offset: usize, width: usize, span: Span) -> R<()> {
         let Scratch {
             stack,
@@ -600,206 +532,6 @@ impl<'a> Interp<'a> {
         }
     }
 
-    fn load1(&self, base: Base, offset: usize, span: Span) -> R<f64> {
-        let v = match base {
-            Base::World => self.s.world.get(offset),
-            Base::Local => self.s.locals.get(self.fp + offset),
-            Base::Param => self.params.values.get(offset),
-        };
-        match v {
-            Some(&v) => Ok(v),
-            None => malformed(span, "load out of bounds"),
-        }
-    }
-
-    /// The expressions that may be wider than one number (or need the stack).
-    fn eval_wide(&mut self, e: &Expr) -> R<()> {
-        let w = e.width as usize;
-        match &e.kind {
-            ExprKind::Const(v) => self.s.stack.extend_from_slice(v),
-            ExprKind::Load { base, offset } => self.load(*base, *offset as usize, w, e.span)?,
-            ExprKind::Pack(items) => {
-                for it in items {
-                    self.eval(it)?;
-                }
-            }
-            ExprKind::Extract { expr, offset } => {
-                if let ExprKind::Load { base, offset: o } = &expr.kind {
-                    // Field of a stored record: load only the field.
-                    self.load(*base, (*o + *offset) as usize, w, e.span)?;
-                } else {
-                    let start = self.s.stack.len();
-                    self.eval(expr)?;
-                    let from = start + *offset as usize;
-                    if from + w > self.s.stack.len() {
-                        return malformed(e.span, "extract out of the value");
-                    }
-                    self.s.stack.copy_within(from..from + w, start);
-                    self.s.stack.truncate(start + w);
-                }
-            }
-            ExprKind::Index { expr, index } => {
-                let start = self.s.stack.len();
-                self.eval(expr)?;
-                let i = self.scalar(index)?;
-                let n = (expr.width as usize).checked_div(w).unwrap_or(0);
-                let k = check_index(i, n, index.span)?;
-                let from = start + k * w;
-                if from + w > self.s.stack.len() {
-                    return malformed(e.span, "index out of the value");
-                }
-                self.s.stack.copy_within(from..from + w, start);
-                self.s.stack.truncate(start + w);
-            }
-            ExprKind::Binary { op, lhs, rhs } if matches!(op, BinOp::Eq | BinOp::Ne) => {
-                let start = self.s.stack.len();
-                self.eval(lhs)?;
-                let mid = self.s.stack.len();
-                self.eval(rhs)?;
-                let (a, b) = self.s.stack[start..].split_at(mid - start);
-                let eq = a == b;
-                self.s.stack.truncate(start);
-                self.s.stack.push(bool_f(eq == (*op == BinOp::Eq)));
-            }
-            ExprKind::Call { func, args } => self.call(*func, args, e.span)?,
-            ExprKind::Builtin {
-                func: Builtin::RandomUnit,
-                ..
-            } => {
-                for _ in 0..w {
-                    let v = self.rng.random::<f64>();
-                    self.s.stack.push(v);
-                }
-            }
-            ExprKind::Settle {
-                param,
-                input,
-                steps,
-            } => self.settle(*param, input, steps, e.span)?,
-            ExprKind::Coalesce { slot, default } => {
-                let Scratch { stack, slots, .. } = &mut *self.s;
-                match slots.get(*slot) {
-                    Some(v) => stack.extend_from_slice(v),
-                    None => self.eval(default)?,
-                }
-            }
-            ExprKind::If {
-                cond,
-                then_block,
-                else_block,
-            } => {
-                if self.scalar(cond)? != 0.0 {
-                    self.block(then_block)?;
-                } else if let Some(b) = else_block {
-                    self.block(b)?;
-                }
-            }
-            ExprKind::Block(b) => self.block(b)?,
-            _ => return malformed(e.span, "scalar expression on the wide path"),
-        }
-        Ok(())
-    }
-
-    /// The value of a width-1 expression, without touching the stack when possible.
-    pub(super) fn scalar(&mut self, e: &Expr) -> R<f64> {
-        // The hot kinds only, so this stays a small function (few saved
-        // registers per node); everything else is in `scalar_slow`.
-        match &e.kind {
-            ExprKind::Const(v) if v.len() == 1 => Ok(v[0]),
-            ExprKind::Load { base, offset } => self.load1(*base, *offset as usize, e.span),
-            ExprKind::Extract { expr, offset } => match &expr.kind {
-                ExprKind::Load { base, offset: o } => {
-                    self.load1(*base, (*o + *offset) as usize, e.span)
-                }
-                _ => self.scalar_slow(e),
-            },
-            ExprKind::Unary { op, expr } => {
-                let x = self.scalar(expr)?;
-                Ok(match op {
-                    UnOp::Neg => -x,
-                    UnOp::Not => bool_f(x == 0.0),
-                })
-            }
-            ExprKind::Binary { op, lhs, rhs } => {
-                // Short-circuit operators evaluate the right side only when
-                // needed; `==` on wide values goes through the stack.
-                match op {
-                    BinOp::And => {
-                        return Ok(bool_f(self.scalar(lhs)? != 0.0 && self.scalar(rhs)? != 0.0))
-                    }
-                    BinOp::Or => {
-                        return Ok(bool_f(self.scalar(lhs)? != 0.0 || self.scalar(rhs)? != 0.0))
-                    }
-                    BinOp::Eq | BinOp::Ne if lhs.width != 1 => return self.scalar_slow(e),
-                    _ => {}
-                }
-                let a = self.scalar(lhs)?;
-                let b = self.scalar(rhs)?;
-                Ok(match op {
-                    BinOp::Add => a + b,
-                    BinOp::Sub => a - b,
-                    BinOp::Mul => a * b,
-                    BinOp::Div => a / b,
-                    BinOp::IntDiv if b != 0.0 => int_div(a, b),
-                    BinOp::Rem if b != 0.0 => a % b,
-                    BinOp::IntDiv | BinOp::Rem => return division_by_zero(*op, e.span),
-                    BinOp::Lt => bool_f(a < b),
-                    BinOp::Le => bool_f(a <= b),
-                    BinOp::Gt => bool_f(a > b),
-                    BinOp::Ge => bool_f(a >= b),
-                    BinOp::Eq => bool_f(a == b),
-                    BinOp::Ne => bool_f(a != b),
-                    // Returned above.
-                    BinOp::And | BinOp::Or => 0.0,
-                })
-            }
-            ExprKind::Outcome(id) => Ok(id.0 as f64),
-            _ => self.scalar_slow(e),
-        }
-    }
-
-    #[inline(never)]
-    fn scalar_slow(&mut self, e: &Expr) -> R<f64> {
-        match &e.kind {
-            ExprKind::Const(v) => match v.first() {
-                Some(&v) => Ok(v),
-                None => malformed(e.span, "empty constant used as a number"),
-            },
-            ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
-                self.builtin(*func, args, e.span)
-            }
-            ExprKind::Classify { model, input } => self.classify(*model, input, e.span),
-            ExprKind::Ending => Ok(self.ending),
-            ExprKind::Transitions => Ok(self.transitions),
-            _ => {
-                let start = self.s.stack.len();
-                self.eval_wide(e)?;
-                let v = self.s.stack.get(start).copied();
-                self.s.stack.truncate(start);
-                match v {
-                    Some(v) => Ok(v),
-                    None => malformed(e.span, "expression without a value used as a number"),
-                }
-            }
-        }
-    }
-
-    fn builtin(&mut self, func: Builtin, args: &[Expr], span: Span) -> R<f64> {
-        let Some(want) = func.arity() else {
-            return malformed(span, "random_unit as a number");
-        };
-        if args.len() != want {
-            return malformed(span, "builtin called with the wrong number of arguments");
-        }
-        let mut a = [0.0f64; 3];
-        let mut spans = [span; 3];
-        for ((slot, sp), arg) in a.iter_mut().zip(&mut spans).zip(args) {
-            *slot = self.scalar(arg)?;
-            *sp = arg.span;
-        }
-        self.builtin_values(func, a, &spans, span)
-    }
-
     /// A builtin on its evaluated arguments (`spans`: where each argument is written).
     pub(super) fn builtin_values(
         &mut self,
@@ -808,32 +540,11 @@ impl<'a> Interp<'a> {
         spans: &[Span; 3],
         span: Span,
     ) -> R<f64> {
-        let [x, y, z] = a;
+        if let Some(v) = ops::math(func, a) {
+            return Ok(v);
+        }
+        let [x, y, _] = a;
         Ok(match func {
-            Builtin::Sqrt => x.sqrt(),
-            Builtin::Abs => x.abs(),
-            Builtin::Sin => x.sin(),
-            Builtin::Cos => x.cos(),
-            Builtin::Tan => x.tan(),
-            Builtin::Exp => x.exp(),
-            Builtin::Ln => x.ln(),
-            Builtin::Floor => x.floor(),
-            Builtin::Ceil => x.ceil(),
-            Builtin::Atan2 => x.atan2(y),
-            Builtin::Pow => x.powf(y),
-            Builtin::Hypot => x.hypot(y),
-            Builtin::Min => x.min(y),
-            Builtin::Max => x.max(y),
-            // Not `f64::clamp`, which panics when lo > hi.
-            Builtin::Clamp => {
-                if x < y {
-                    y
-                } else if x > z {
-                    z
-                } else {
-                    x
-                }
-            }
             Builtin::Uniform => {
                 finite_args(&a[..2], spans, "uniform")?;
                 rng::uniform(self.rng, x, y)
@@ -842,7 +553,7 @@ impl<'a> Interp<'a> {
                 finite_args(&a[..2], spans, "normal")?;
                 if y < 0.0 {
                     return fault(
-                        Code::InvalidArgument,
+                        ErrCode::InvalidArgument,
                         spans[1],
                         format!("`normal` needs a standard deviation >= 0, got {y}"),
                     );
@@ -854,56 +565,8 @@ impl<'a> Interp<'a> {
                 finite_args(&a[..1], spans, "chance")?;
                 bool_f(self.rng.random::<f64>() < x)
             }
-            Builtin::RandomUnit => return malformed(span, "random_unit as a number"),
+            _ => return malformed(span, "random_unit as a number"),
         })
-    }
-
-    fn call(&mut self, func: FnId, args: &[Expr], span: Span) -> R<()> {
-        let program = self.program;
-        let Some(f) = program.fns.get(func.0 as usize) else {
-            return malformed(span, "unknown function");
-        };
-        let start = self.s.stack.len();
-        for a in args {
-            self.eval(a)?;
-        }
-        let pw = f.params_width as usize;
-        if self.s.stack.len() - start != pw {
-            return malformed(span, "call with arguments of the wrong width");
-        }
-        let base = self.s.locals.len();
-        let size = (f.n_locals as usize).max(pw);
-        {
-            let Scratch { stack, locals, .. } = &mut *self.s;
-            locals.resize(base + size, 0.0);
-            locals[base..base + pw].copy_from_slice(&stack[start..]);
-            stack.truncate(start);
-        }
-        let saved = self.fp;
-        self.fp = base;
-        let r = self.block(&f.body);
-        self.fp = saved;
-        self.s.locals.truncate(base);
-        match r {
-            Ok(()) => Ok(()),
-            Err(Unwind::Return) => {
-                let Scratch { stack, ret, .. } = &mut *self.s;
-                stack.truncate(start);
-                stack.extend_from_slice(ret);
-                Ok(())
-            }
-            Err(f) => Err(f),
-        }
-    }
-
-    /// `model.classify(input)`: the class index; the input must be finite and as wide as the model's.
-    fn classify(&mut self, model: ModelId, input: &Expr, span: Span) -> R<f64> {
-        if self.program.models.get(model.0 as usize).is_none() {
-            return malformed(span, "unknown model");
-        }
-        let start = self.s.stack.len();
-        self.eval(input)?;
-        self.classify_pushed(model, start, span)
     }
 
     /// `classify` on the input values pushed since `start`.
@@ -917,7 +580,7 @@ impl<'a> Interp<'a> {
         }
         if let Some(v) = x.iter().find(|v| !v.is_finite()) {
             return fault(
-                Code::NonFiniteValue,
+                ErrCode::NonFiniteValue,
                 span,
                 format!("a `classify` input is {v}, not a finite number"),
             );
@@ -925,17 +588,6 @@ impl<'a> Interp<'a> {
         let class = m.classify(x);
         self.s.stack.truncate(start);
         Ok(class as f64)
-    }
-
-    fn settle(&mut self, param: u32, input: &Expr, steps: &Expr, span: Span) -> R<()> {
-        let nets = self.params.nets;
-        let Some(Some(net)) = nets.get(param as usize) else {
-            return malformed(span, "settle on a parameter that is not a network");
-        };
-        let start = self.s.stack.len();
-        self.eval(input)?;
-        let n = self.scalar(steps)?;
-        self.settle_pushed(net, start, n, input.span, steps.span)
     }
 
     /// Settles `net` on the input pushed since `start` for `n` steps and
@@ -950,7 +602,7 @@ impl<'a> Interp<'a> {
     ) -> R<()> {
         if !(n <= MAX_SETTLE_STEPS && is_whole_below(n, MAX_SETTLE_STEPS + 1.0)) {
             return fault(
-                Code::InvalidArgument,
+                ErrCode::InvalidArgument,
                 steps_span,
                 format!(
                     "`settle` needs a whole number of steps in 0..={MAX_SETTLE_STEPS}, got {n}"
@@ -964,7 +616,7 @@ impl<'a> Interp<'a> {
             Ok(()) => {}
             Err(SettleError::InputOutOfRange { index, value }) => {
                 return fault(
-                    Code::NetworkInputOutOfRange,
+                    ErrCode::NetworkInputOutOfRange,
                     input_span,
                     format!("network input {index} is {value}; inputs must be numbers in [0, 1]"),
                 )
@@ -1011,20 +663,11 @@ fn is_wide_eq(op: BinOp, lhs: &Expr) -> bool {
     matches!(op, BinOp::Eq | BinOp::Ne) && lhs.width != 1
 }
 
-#[inline]
-pub(super) fn bool_f(b: bool) -> f64 {
-    if b {
-        1.0
-    } else {
-        0.0
-    }
-}
-
 /// A skill or reward index the program does not have (malformed IR).
 #[cold]
 fn missing(what: &str, index: usize) -> Fault {
     Fault::new(
-        Code::MalformedIr,
+        ErrCode::MalformedIr,
         Span::DETACHED,
         format!("internal error: {what} {index} does not exist"),
     )
@@ -1038,22 +681,12 @@ pub(super) fn is_whole_below(v: f64, limit: f64) -> bool {
     v >= 0.0 && v < limit && (v as i64) as f64 == v
 }
 
-/// Truncating division of two ints; exact through i64 where they fit.
-pub(super) fn int_div(a: f64, b: f64) -> f64 {
-    const LIM: f64 = 9.0e18;
-    if a.fract() == 0.0 && b.fract() == 0.0 && a.abs() < LIM && b.abs() < LIM {
-        ((a as i64) / (b as i64)) as f64
-    } else {
-        (a / b).trunc()
-    }
-}
-
 pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
     if is_whole_below(i, len as f64) {
         Ok(i as usize)
     } else {
         fault(
-            Code::IndexOutOfRange,
+            ErrCode::IndexOutOfRange,
             span,
             format!("index {i} is out of range for a vector of {len}"),
         )
@@ -1064,7 +697,7 @@ fn finite_args(values: &[f64], spans: &[Span; 3], name: &str) -> R<()> {
     for (v, &span) in values.iter().zip(spans) {
         if !v.is_finite() {
             return fault(
-                Code::NonFiniteValue,
+                ErrCode::NonFiniteValue,
                 span,
                 format!("`{name}` needs finite arguments, got {v}"),
             );
@@ -1087,7 +720,7 @@ pub(super) fn unwrap_fault(u: Unwind, span: Span) -> Fault {
     match u {
         Unwind::Fault(f) => *f,
         Unwind::Return => Fault::new(
-            Code::MalformedIr,
+            ErrCode::MalformedIr,
             span,
             "internal error: malformed IR: `return` outside a body",
         ),

@@ -13,29 +13,104 @@
 //! a trial then only touches the caller's [`Scratch`].
 //!
 //! A state whose skill is an automaton (`SkillImpl::Automaton(i)`) runs
-//! automaton `i` (`Program::automata[i]`, prepared once; see
-//! [`PreparedFsa::with_automata`]) from its start state, on the same world and
+//! automaton `i` (`Program::automata[i]`, prepared once by
+//! [`Executable::new`]) from its start state, on the same world and
 //! slots, until one of its exits, which is the state's outcome. The trial's
 //! one counter counts every skill execution at any depth, the automaton's
 //! own entry included; a nested automaton's `limit` bounds the executions
 //! of its own states within one entry. Running out of either, or a fault at
 //! any depth, ends the whole trial (see `docs/reuse.md`).
 
+use super::compile::{compile, Code as Compiled};
+use super::ctrnn::Ctrnn;
+use super::runtime::{Engine, Fault, Interp, Scratch, StateParams};
 use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl};
-use crate::check::CheckedFsa;
 use crate::diag::Code;
-use crate::fsa::model::{Fsa, Target};
-use crate::fsa::stats::{EvalStats, StatsBuilder};
-use crate::sim::api::{Ending, TrialOutcome};
-use crate::sim::ctrnn::Ctrnn;
-use crate::sim::interp::{Fault, Interp, Scratch, StateParams};
-use crate::sim::rng::Rng;
+use crate::evolve::{Ending, TrialOutcome};
+use crate::fsa::{Fsa, Target};
+use crate::rng::Rng;
 use crate::source::Span;
 use serde::Serialize;
-use std::sync::Arc;
 
 /// Automata run by automata, at most this deep (the checker rejects cycles).
 pub const MAX_NESTING: u32 = 16;
+
+/// A checked program made ready to run: small calls inlined, compiled to
+/// closures once, and the automata it uses as skills prepared once. Every
+/// run of an automaton over the program goes through one of these.
+pub struct Executable {
+    program: Program,
+    engine: EngineCode,
+    /// `SkillImpl::Automaton(i)` runs `automata[i]`.
+    automata: Vec<PreparedFsa>,
+}
+
+enum EngineCode {
+    Compiled(Compiled),
+    #[cfg(feature = "reference")]
+    Walk,
+}
+
+impl std::fmt::Debug for Executable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Executable")
+            .field("skills", &self.program.skills.len())
+            .field("automata", &self.automata.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Executable {
+    /// Inlines small calls (`sim::inline`), compiles the program
+    /// (`sim::compile`) and prepares its nested automata; none of it changes
+    /// any result.
+    pub fn new(mut program: Program) -> Executable {
+        super::inline::inline_calls(&mut program);
+        let code = compile(&program);
+        Executable::with_engine(program, EngineCode::Compiled(code))
+    }
+
+    /// The same program run by the reference tree walk, exactly as given (not
+    /// inlined): the oracle the tests and the engine bench compare with.
+    #[cfg(feature = "reference")]
+    pub fn walking_the_tree(program: Program) -> Executable {
+        Executable::with_engine(program, EngineCode::Walk)
+    }
+
+    fn with_engine(program: Program, engine: EngineCode) -> Executable {
+        let automata = program
+            .automata
+            .iter()
+            .map(|a| {
+                let options = RunOptions {
+                    limit: a.limit.unwrap_or(u32::MAX),
+                    reward: None,
+                };
+                PreparedFsa::bind(&program, &a.fsa, options)
+            })
+            .collect();
+        Executable {
+            program,
+            engine,
+            automata,
+        }
+    }
+
+    pub fn program(&self) -> &Program {
+        &self.program
+    }
+
+    /// An evaluation context on this program's executor (tests and tools:
+    /// draw a world, run one skill).
+    pub fn interp<'a>(&'a self, scratch: &'a mut Scratch, rng: &'a mut Rng) -> Interp<'a> {
+        let engine = match &self.engine {
+            EngineCode::Compiled(c) => Engine::Compiled(c),
+            #[cfg(feature = "reference")]
+            EngineCode::Walk => Engine::Walk,
+        };
+        Interp::new(&self.program, engine, scratch, rng)
+    }
+}
 
 /// How a trial is run, independent of the automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -146,39 +221,18 @@ pub struct PreparedFsa {
     broken: Vec<Fault>,
     /// Set when the automaton does not fit the program: every trial faults.
     invalid: Option<Fault>,
-    /// The automata that states may run as skills (see `with_automata`).
-    automata: Arc<Vec<PreparedFsa>>,
     name: String,
 }
 
 impl PreparedFsa {
-    /// Binds `fsa` to `program`: `SkillId(k)` is `program.skills[k]` and the
+    /// Binds `fsa` to the program: `SkillId(k)` is `program.skills[k]` and the
     /// endings are `fsa.exits`.
-    pub fn new(program: &Program, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
-        PreparedFsa::build(program, fsa, None, &fsa.exits, options)
+    pub fn new(exe: &Executable, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
+        PreparedFsa::bind(&exe.program, fsa, options)
     }
 
-    /// Binds `fsa` to `program` through a skill subset: `SkillId(k)` is
-    /// `program.skills[skill_map[k]]`, and `Ending::Exit(i)` names `exits[i]`
-    /// (every exit the automaton can reach must be in `exits`, or reaching it
-    /// is a fault).
-    pub fn with_skill_map(
-        program: &Program,
-        fsa: &Fsa,
-        skill_map: &[usize],
-        exits: &[String],
-        options: RunOptions,
-    ) -> PreparedFsa {
-        PreparedFsa::build(program, fsa, Some(skill_map), exits, options)
-    }
-
-    fn build(
-        program: &Program,
-        fsa: &Fsa,
-        skill_map: Option<&[usize]>,
-        exits: &[String],
-        options: RunOptions,
-    ) -> PreparedFsa {
+    fn bind(program: &Program, fsa: &Fsa, options: RunOptions) -> PreparedFsa {
+        let exits = &fsa.exits;
         let outcome_id = |name: &str| {
             program
                 .outcomes
@@ -198,21 +252,15 @@ impl PreparedFsa {
             fault_id: outcome_id("fault"),
             broken: Vec::new(),
             invalid: None,
-            automata: Arc::new(Vec::new()),
             name: fsa.name.clone(),
         };
-        if let Err(message) = p.bind_states(program, fsa, skill_map) {
+        if let Err(message) = p.bind_states(program, fsa) {
             p.invalid = Some(Fault::new(Code::AutomatonMismatch, Span::DETACHED, message));
         }
         p
     }
 
-    fn bind_states(
-        &mut self,
-        program: &Program,
-        fsa: &Fsa,
-        skill_map: Option<&[usize]>,
-    ) -> Result<(), String> {
+    fn bind_states(&mut self, program: &Program, fsa: &Fsa) -> Result<(), String> {
         if self.start >= fsa.states.len() {
             return Err(format!(
                 "automaton `{}`: start state {} does not exist",
@@ -221,11 +269,7 @@ impl PreparedFsa {
         }
         for (si, st) in fsa.states.iter().enumerate() {
             let k = st.skill.0 as usize;
-            let index = match skill_map {
-                Some(map) => map.get(k).copied(),
-                None => Some(k),
-            };
-            let Some(skill) = index.and_then(|i| program.skills.get(i).map(|s| (i, s))) else {
+            let Some(skill) = program.skills.get(k).map(|s| (k, s)) else {
                 return Err(format!(
                     "automaton `{}`: state {si} uses skill {k}, which does not exist",
                     fsa.name
@@ -378,11 +422,12 @@ impl PreparedFsa {
     /// step into `trace` when given.
     pub fn run_trial(
         &self,
-        program: &Program,
+        exe: &Executable,
         rng: &mut Rng,
         scratch: &mut Scratch,
         mut trace: Option<&mut Trace>,
     ) -> TrialResult {
+        let program = &exe.program;
         scratch.reset(program);
         if let Some(t) = trace.as_deref_mut() {
             *t = Trace::default();
@@ -390,7 +435,7 @@ impl PreparedFsa {
         if let Some(f) = &self.invalid {
             return self.finish(Ending::Fault, 0, 0.0, Some(f.clone()), trace);
         }
-        if let Err(f) = Interp::new(program, scratch, rng).draw_world() {
+        if let Err(f) = exe.interp(scratch, rng).draw_world() {
             return self.finish(Ending::Fault, 0, 0.0, Some(f), trace);
         }
         if let Some(t) = trace.as_deref_mut() {
@@ -407,10 +452,8 @@ impl PreparedFsa {
         let mut transitions = 0u32;
         // Borrowed, not cloned: a reference count touched by every trial on
         // every thread would bounce one cache line between the cores.
-        let table: &[PreparedFsa] = &self.automata;
         let (ending, fault) = self.run_steps(
-            table,
-            program,
+            exe,
             rng,
             scratch,
             &mut trace,
@@ -438,7 +481,7 @@ impl PreparedFsa {
                 },
                 fault,
             ),
-            Some(r) => match Interp::new(program, scratch, rng).reward(r, ending_id, transitions) {
+            Some(r) => match exe.interp(scratch, rng).reward(r, ending_id, transitions) {
                 Ok(v) => (ending, v, fault),
                 // The first fault is the one to report.
                 Err(f) => (Ending::Fault, 0.0, fault.or(Some(f))),
@@ -455,8 +498,7 @@ impl PreparedFsa {
     #[allow(clippy::too_many_arguments)]
     fn run_steps(
         &self,
-        table: &[PreparedFsa],
-        program: &Program,
+        exe: &Executable,
         rng: &mut Rng,
         scratch: &mut Scratch,
         trace: &mut Option<&mut Trace>,
@@ -468,6 +510,7 @@ impl PreparedFsa {
         if let Some(f) = &self.invalid {
             return (Ending::Fault, Some(f.clone()));
         }
+        let program = &exe.program;
         let mut before = Vec::new();
         let mut cur = self.start;
         let mut own = 0u32;
@@ -489,7 +532,7 @@ impl PreparedFsa {
             own += 1;
             let step = *count;
             let r = match &skill.body {
-                SkillImpl::Automaton(i) => match table.get(*i as usize) {
+                SkillImpl::Automaton(i) => match exe.automata.get(*i as usize) {
                     Some(_) if depth >= MAX_NESTING => Err(Fault::new(
                         Code::NotRunnable,
                         skill.span,
@@ -504,10 +547,21 @@ impl PreparedFsa {
                             ),
                             None => String::new(),
                         };
-                        match inner.run_steps(table, program, rng, scratch, trace, count, top_limit, depth + 1, &path) {
-                            (Ending::Exit(e), _) => {
-                                Ok(inner.exit_ids.get(e as usize).copied().unwrap_or(OutcomeId(u32::MAX)))
-                            }
+                        match inner.run_steps(
+                            exe,
+                            rng,
+                            scratch,
+                            trace,
+                            count,
+                            top_limit,
+                            depth + 1,
+                            &path,
+                        ) {
+                            (Ending::Exit(e), _) => Ok(inner
+                                .exit_ids
+                                .get(e as usize)
+                                .copied()
+                                .unwrap_or(OutcomeId(u32::MAX))),
                             // The whole trial ends as the nested run did.
                             (end, f) => return (end, f),
                         }
@@ -516,15 +570,19 @@ impl PreparedFsa {
                         Code::NotRunnable,
                         skill.span,
                         format!(
-                            "skill `{}` is an automaton, and this run was prepared without automata \
-                             (`PreparedFsa::with_automata`)",
+                            "skill `{}` is an automaton the program does not hold",
                             skill.name
                         ),
                     )),
                 },
                 SkillImpl::Body(_) => {
-                    let params = StateParams { values: &st.values, nets: &st.nets };
-                    Interp::new(program, scratch, rng).with_params(params).run_skill(st.skill)
+                    let params = StateParams {
+                        values: &st.values,
+                        nets: &st.nets,
+                    };
+                    exe.interp(scratch, rng)
+                        .with_params(params)
+                        .run_skill(st.skill)
                 }
             };
             let (next, outcome) = match r {
@@ -565,29 +623,6 @@ impl PreparedFsa {
                 Err(end) => return end,
             }
         }
-    }
-
-    /// Lets states whose skill is an automaton run it: `automata[i]` is the
-    /// automaton of `SkillImpl::Automaton(i)` (the checker's `Checked::fsas`).
-    /// Each runs from its start on the trial's world and slots; its exit is
-    /// the outcome of the state that ran it; a timeout or fault inside ends
-    /// the whole trial the same way.
-    pub fn with_automata(mut self, program: &Program, automata: &[CheckedFsa]) -> PreparedFsa {
-        self.automata = prepare_automata(program, automata.iter().map(|c| (&c.fsa, c.limit)));
-        self
-    }
-
-    /// Every automaton of `program` that states may run (`Program::automata`,
-    /// the same list as `Checked::fsas`), prepared once, to share with
-    /// [`PreparedFsa::with_prepared_automata`].
-    pub fn automata_of(program: &Program) -> Arc<Vec<PreparedFsa>> {
-        prepare_automata(program, program.automata.iter().map(|a| (&a.fsa, a.limit)))
-    }
-
-    /// Shares automata already prepared for the same program (see `with_automata`).
-    pub fn with_prepared_automata(mut self, automata: Arc<Vec<PreparedFsa>>) -> PreparedFsa {
-        self.automata = automata;
-        self
     }
 
     fn outcome_name(&self, program: &Program, o: Option<OutcomeId>) -> String {
@@ -678,56 +713,6 @@ impl PreparedFsa {
             fault,
         }
     }
-}
-
-/// Prepares and runs one trial with fresh buffers (`fsac run`; the search
-/// reuses a `PreparedFsa` and a per-thread `Scratch` instead).
-pub fn run_trial(
-    program: &Program,
-    fsa: &Fsa,
-    options: RunOptions,
-    rng: &mut Rng,
-    trace: Option<&mut Trace>,
-) -> TrialResult {
-    let prepared = PreparedFsa::new(program, fsa, options)
-        .with_prepared_automata(PreparedFsa::automata_of(program));
-    prepared.run_trial(program, rng, &mut Scratch::new(), trace)
-}
-
-/// Nested automata: each bound to the program with its own `limit` (none: unbounded per entry).
-fn prepare_automata<'a>(
-    program: &Program,
-    automata: impl Iterator<Item = (&'a Fsa, Option<u32>)>,
-) -> Arc<Vec<PreparedFsa>> {
-    let prepared = automata
-        .map(|(fsa, limit)| {
-            let options = RunOptions {
-                limit: limit.unwrap_or(u32::MAX),
-                reward: None,
-            };
-            PreparedFsa::new(program, fsa, options)
-        })
-        .collect();
-    Arc::new(prepared)
-}
-
-/// Runs `trials` trials in parallel, trial `t` on the stream
-/// `rng::stream(seed, &[tag::TEST, t])` (the held-out tests of `fsac eval`),
-/// and summarises them in trial order: the same result for any thread count.
-pub fn evaluate(program: &Program, prepared: &PreparedFsa, trials: u32, seed: u64) -> EvalStats {
-    use rayon::prelude::*;
-    let results: Vec<TrialResult> = (0..trials)
-        .into_par_iter()
-        .map_init(Scratch::new, |scratch, t| {
-            let mut rng = crate::rng::stream(seed, &[crate::evolve::tag::TEST, u64::from(t)]);
-            prepared.run_trial(program, &mut rng, scratch, None)
-        })
-        .collect();
-    let mut stats = StatsBuilder::new(prepared.exits());
-    for r in &results {
-        stats.add(&r.outcome, r.fault.as_ref());
-    }
-    stats.finish()
 }
 
 fn field(buf: &[f64], offset: u32, width: u32) -> Vec<f64> {
