@@ -12,6 +12,7 @@ pub mod cli;
 pub mod datagen;
 pub mod diag;
 pub mod evolve;
+pub mod evolved;
 pub mod export;
 pub mod fsa;
 pub mod rbf;

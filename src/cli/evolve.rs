@@ -4,15 +4,12 @@
 use super::fs::{write_atomic, FsLoader};
 use super::load::checked;
 use super::Status;
-use crate::check::Checked;
-use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, RunResult, Search};
+use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
 use crate::evolve::Settings;
-use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
-use crate::fsa::{Fsa, SkillId};
+use crate::evolved::{self, Place};
 use crate::sim::Simulation;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -115,7 +112,20 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     };
     let stats_path = output.with_extension("stats.csv");
     // Check now that the automaton can be written where asked, not after an hour of search.
-    use_lines(&checked, item, &output, None).map_err(fail)?;
+    let out_dir = absolute(
+        output
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    )
+    .map_err(fail)?;
+    let locate =
+        |file: &str| std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"));
+    let place = Place {
+        dir: out_dir,
+        locate: &locate,
+    };
+    evolved::use_lines(&checked, item, &place, None).map_err(fail)?;
 
     super::load::set_threads(args.threads)?;
 
@@ -208,16 +218,17 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         .finish()
         .ok_or_else(|| fail("the search produced no automaton"))?;
     let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
-    let used: Vec<SkillId> = fsa.states.iter().map(|s| s.skill).collect();
-    let uses = use_lines(&checked, item, &output, Some(&used)).map_err(fail)?;
-    let text = emit(&checked, item, &fsa, &result, &settings, &args.spec, uses);
-
-    // What we write must be ordinary source: check it as a user would.
     let name = output.to_string_lossy().into_owned();
-    let rechecked = crate::check::check(&name, &text, &FsLoader);
-    if rechecked.has_errors() {
+    let written = evolved::assemble(
+        &checked, item, &fsa, &result, &settings, &args.spec, &place, &name, &FsLoader,
+    )
+    .map_err(fail)?;
+    // What we write must be ordinary source: it was checked as a user would.
+    let broken = written.recheck.has_errors();
+    if broken {
         eprintln!("internal error: the emitted automaton does not check; writing it anyway for a bug report");
     }
+    let text = written.text;
     write_atomic(&output, text.as_bytes())
         .map_err(|e| fail(format!("cannot write `{}`: {e}", output.display())))?;
     write_stats(&stats_path, &search.state().history).map_err(fail)?;
@@ -239,123 +250,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     }
     eprintln!("wrote {} and {}", output.display(), stats_path.display());
     eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
-    Ok(if rechecked.has_errors() {
-        Status::Failed
-    } else {
-        Status::Ok
-    })
-}
-
-/// The source of the evolved automaton, with its provenance in a header comment.
-fn emit(
-    checked: &Checked,
-    item: &crate::check::CheckedEvolve,
-    fsa: &Fsa,
-    result: &RunResult,
-    settings: &Settings,
-    spec: &Path,
-    uses: Vec<UseLine>,
-) -> String {
-    let shapes = checked.table.signatures();
-    let reward = item
-        .reward
-        .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));
-    let options = EmitOptions {
-        uses,
-        limit: Some(settings.max_transitions),
-        reward,
-    };
-    let file = to_syntax(fsa, &shapes, &options);
-
-    let mut hasher = Sha256::new();
-    for (_, source) in checked.sources.iter() {
-        hasher.update(source.name.as_bytes());
-        hasher.update([0]);
-        hasher.update(source.text.as_bytes());
-        hasher.update([0]);
-    }
-    let digest = hasher.finalize();
-    let hash: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
-    let spec_name = spec.to_string_lossy().replace('\\', "/");
-    let mut header = format!(
-        "// Evolved by fsac from {spec_name} (sources sha256 {hash}), seed {}, generation {} of {}{}.\n",
-        settings.seed,
-        result.generation,
-        settings.generations,
-        if result.stopped { ", stopped early" } else { "" }
-    );
-    header.push_str(&format!(
-        "// Fitness {} over {} trials",
-        short(result.fitness),
-        settings.trials
-    ));
-    match result.validation {
-        Some(v) => header.push_str(&format!(
-            "; {} on a re-test of {} trials (best of {} candidates).\n",
-            short(v),
-            settings.final_trials,
-            result.candidates
-        )),
-        None => header.push_str(".\n"),
-    }
-    header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
-    format!("{header}{}", crate::syntax::print(&file))
-}
-
-fn short(v: f64) -> String {
-    format!("{:.4}", v)
-}
-
-/// The `use` lines the emitted file needs, with module paths relative to where it is written.
-/// `used` limits the imports to the skills the automaton has states of;
-/// `None` imports all of the item's skills.
-fn use_lines(
-    checked: &Checked,
-    item: &crate::check::CheckedEvolve,
-    output: &Path,
-    used: Option<&[SkillId]>,
-) -> Result<Vec<UseLine>, String> {
-    let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
-    let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
-        Some((_, names)) => {
-            if !names.iter().any(|n| n == name) {
-                names.push(name.to_string())
-            }
-        }
-        None => by_file.push((file.to_string(), vec![name.to_string()])),
-    };
-    for skill in &item.skills {
-        if used.is_some_and(|u| !u.contains(skill)) {
-            continue;
-        }
-        let row = &checked.table.skills[skill.0 as usize];
-        add(&row.file, &row.name);
-    }
-    if let (Some(r), Some(program)) = (item.reward, &checked.program) {
-        // Rewards are looked up where the spec is: it declares or imports them.
-        let spec = checked
-            .sources
-            .iter()
-            .next()
-            .map(|(_, s)| s.name.clone())
-            .unwrap_or_default();
-        add(&spec, &program.rewards[r].name);
-    }
-    let out_dir = absolute(
-        output
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new(".")),
-    )?;
-    by_file
-        .into_iter()
-        .map(|(file, names)| {
-            Ok(UseLine {
-                module: module_path(&file, &out_dir)?,
-                names,
-            })
-        })
-        .collect()
+    Ok(if broken { Status::Failed } else { Status::Ok })
 }
 
 fn absolute(path: &Path) -> Result<PathBuf, String> {
@@ -367,53 +262,11 @@ fn absolute(path: &Path) -> Result<PathBuf, String> {
     })
 }
 
-/// `examples/pr2/skills.fsa` seen from `examples/` is `pr2.skills`.
-fn module_path(file: &str, out_dir: &Path) -> Result<Vec<String>, String> {
-    if let Some(rest) = file.strip_prefix("std/") {
-        return Ok(std::iter::once("std".to_string())
-            .chain(rest.trim_end_matches(".fsa").split('/').map(String::from))
-            .collect());
-    }
-    let full = std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"))?;
-    let rel = full.strip_prefix(out_dir).map_err(|_| {
-        format!(
-            "the output must be in a directory that contains `{file}` (or beside it), so that it can `use` the skills; write it next to the spec"
-        )
-    })?;
-    let mut parts: Vec<String> = rel
-        .iter()
-        .map(|c| c.to_string_lossy().into_owned())
-        .collect();
-    if let Some(last) = parts.last_mut() {
-        *last = last.trim_end_matches(".fsa").to_string();
-    }
-    let ident = |s: &str| {
-        s.chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-    };
-    if let Some(bad) = parts.iter().find(|p| !ident(p)) {
-        return Err(format!("`{bad}` (in the path of `{file}`) is not a name a `use` can spell; rename it or write the output elsewhere"));
-    }
-    Ok(parts)
-}
-
 fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
-    let mut out =
-        String::from("generation,best,mean,worst,best_states,mean_states,evaluations,elapsed\n");
+    let mut out = format!("{}\n", GenerationStats::CSV_HEADER);
     for s in history {
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.3}\n",
-            s.generation,
-            s.best,
-            s.mean,
-            s.worst,
-            s.best_states,
-            s.mean_states,
-            s.evaluations,
-            s.elapsed
-        ));
+        out.push_str(&s.csv_row());
+        out.push('\n');
     }
     write_atomic(path, out.as_bytes())
         .map_err(|e| format!("cannot write `{}`: {e}", path.display()))

@@ -69,10 +69,11 @@ impl GenerationStats {
     pub const CSV_HEADER: &'static str =
         "generation,best,mean,worst,best_states,mean_states,evaluations,elapsed";
 
-    /// One CSV line (no newline); floats in their shortest exact form.
+    /// One CSV line (no newline): floats in their shortest exact form,
+    /// `elapsed` to the millisecond.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.3}",
             self.generation,
             self.best,
             self.mean,

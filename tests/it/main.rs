@@ -6,6 +6,7 @@
 mod check;
 mod cli;
 mod evolve;
+mod evolved;
 mod fmt;
 mod reuse;
 mod sim;

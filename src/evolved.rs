@@ -1,0 +1,194 @@
+//! The evolved file: the automaton a search found, written as ordinary
+//! `.fsa` source with its provenance header and the `use` lines it needs
+//! where it is written, then checked again as a user would check it.
+//!
+//! Nothing here touches the file system: the caller says where the file
+//! goes ([`Place`]: the output folder and how to find a source file) and
+//! hands a `Loader` for the re-check, so tests reach all of it in memory.
+
+use crate::check::{Checked, CheckedEvolve};
+use crate::evolve::RunResult;
+use crate::evolve::Settings;
+use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
+use crate::fsa::{Fsa, SkillId};
+use crate::source::Loader;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// Where the evolved file goes, as far as its `use` lines care.
+pub struct Place<'a> {
+    /// The folder the file is written in, absolute.
+    pub dir: PathBuf,
+    /// The absolute path of a source file by its name in the check (the
+    /// caller resolves it, usually with the file system).
+    pub locate: &'a dyn Fn(&str) -> Result<PathBuf, String>,
+}
+
+/// What to write: the source, and whether it checked.
+#[derive(Debug)]
+pub struct Evolved {
+    pub text: String,
+    /// The re-check of `text` from where it is written (errors here are fsac's bugs).
+    pub recheck: Checked,
+}
+
+/// The `use` lines the file needs, with module paths relative to its folder.
+/// `used` limits the imports to the skills the automaton has states of;
+/// `None` imports all of the item's skills (to find out, before a run,
+/// whether the output can be written there at all).
+pub fn use_lines(
+    checked: &Checked,
+    item: &CheckedEvolve,
+    place: &Place<'_>,
+    used: Option<&[SkillId]>,
+) -> Result<Vec<UseLine>, String> {
+    let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
+    let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
+        Some((_, names)) => {
+            if !names.iter().any(|n| n == name) {
+                names.push(name.to_string())
+            }
+        }
+        None => by_file.push((file.to_string(), vec![name.to_string()])),
+    };
+    for skill in &item.skills {
+        if used.is_some_and(|u| !u.contains(skill)) {
+            continue;
+        }
+        let row = &checked.table.skills[skill.0 as usize];
+        add(&row.file, &row.name);
+    }
+    if let (Some(r), Some(program)) = (item.reward, &checked.program) {
+        // Rewards are looked up where the spec is: it declares or imports them.
+        let spec = checked
+            .sources
+            .iter()
+            .next()
+            .map(|(_, s)| s.name.clone())
+            .unwrap_or_default();
+        add(&spec, &program.rewards[r].name);
+    }
+    by_file
+        .into_iter()
+        .map(|(file, names)| {
+            Ok(UseLine {
+                module: module_path(&file, place)?,
+                names,
+            })
+        })
+        .collect()
+}
+
+/// `examples/pr2/skills.fsa` seen from `examples/` is `pr2.skills`.
+fn module_path(file: &str, place: &Place<'_>) -> Result<Vec<String>, String> {
+    if let Some(rest) = file.strip_prefix("std/") {
+        return Ok(std::iter::once("std".to_string())
+            .chain(rest.trim_end_matches(".fsa").split('/').map(String::from))
+            .collect());
+    }
+    let full = (place.locate)(file)?;
+    let rel = full.strip_prefix(&place.dir).map_err(|_| {
+        format!(
+            "the output must be in a directory that contains `{file}` (or beside it), so that it can `use` the skills; write it next to the spec"
+        )
+    })?;
+    let mut parts: Vec<String> = rel
+        .iter()
+        .map(|c| c.to_string_lossy().into_owned())
+        .collect();
+    if let Some(last) = parts.last_mut() {
+        *last = last.trim_end_matches(".fsa").to_string();
+    }
+    let ident = |s: &str| {
+        s.chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    if let Some(bad) = parts.iter().find(|p| !ident(p)) {
+        return Err(format!("`{bad}` (in the path of `{file}`) is not a name a `use` can spell; rename it or write the output elsewhere"));
+    }
+    Ok(parts)
+}
+
+/// The evolved file for `fsa` (the search's best, skills by table row):
+/// provenance header, `use` lines for the skills it has states of, the
+/// automaton with the run's limit and reward; then checked again, as
+/// `name` in `place`, through `loader`.
+#[allow(clippy::too_many_arguments)]
+pub fn assemble(
+    checked: &Checked,
+    item: &CheckedEvolve,
+    fsa: &Fsa,
+    run: &RunResult,
+    settings: &Settings,
+    spec: &Path,
+    place: &Place<'_>,
+    name: &str,
+    loader: &dyn Loader,
+) -> Result<Evolved, String> {
+    let used: Vec<SkillId> = fsa.states.iter().map(|s| s.skill).collect();
+    let uses = use_lines(checked, item, place, Some(&used))?;
+    let text = source(checked, item, fsa, run, settings, spec, uses);
+    let recheck = crate::check::check(name, &text, loader);
+    Ok(Evolved { text, recheck })
+}
+
+/// The source of the evolved automaton, with its provenance in a header comment.
+fn source(
+    checked: &Checked,
+    item: &CheckedEvolve,
+    fsa: &Fsa,
+    run: &RunResult,
+    settings: &Settings,
+    spec: &Path,
+    uses: Vec<UseLine>,
+) -> String {
+    let reward = item
+        .reward
+        .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));
+    let options = EmitOptions {
+        uses,
+        limit: Some(settings.max_transitions),
+        reward,
+    };
+    let file = to_syntax(fsa, &checked.table.signatures(), &options);
+
+    let mut hasher = Sha256::new();
+    for (_, source) in checked.sources.iter() {
+        hasher.update(source.name.as_bytes());
+        hasher.update([0]);
+        hasher.update(source.text.as_bytes());
+        hasher.update([0]);
+    }
+    let digest = hasher.finalize();
+    let hash: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
+    let spec_name = spec.to_string_lossy().replace('\\', "/");
+    let mut header = format!(
+        "// Evolved by fsac from {spec_name} (sources sha256 {hash}), seed {}, generation {} of {}{}.\n",
+        settings.seed,
+        run.generation,
+        settings.generations,
+        if run.stopped { ", stopped early" } else { "" }
+    );
+    header.push_str(&format!(
+        "// Fitness {} over {} trials",
+        short(run.fitness),
+        settings.trials
+    ));
+    match run.validation {
+        Some(v) => header.push_str(&format!(
+            "; {} on a re-test of {} trials (best of {} candidates).\n",
+            short(v),
+            settings.final_trials,
+            run.candidates
+        )),
+        None => header.push_str(".\n"),
+    }
+    header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
+    format!("{header}{}", crate::syntax::print(&file))
+}
+
+fn short(v: f64) -> String {
+    format!("{:.4}", v)
+}

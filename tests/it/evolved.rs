@@ -1,0 +1,95 @@
+//! The evolved file, assembled in memory: provenance header, `use` lines
+//! from where it is written, and a re-check that must pass.
+
+use crate::support::{examples_loader, rendered};
+use fsac::evolve::{Search, Settings};
+use fsac::evolved::{assemble, use_lines, Place};
+use fsac::sim::Simulation;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
+}
+
+#[test]
+fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
+    let text = std::fs::read_to_string(examples().join("explore.fsa")).unwrap();
+    let checked = fsac::check::check("explore.fsa", &text, &examples_loader());
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let item = &checked.evolve[0];
+    let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
+    let settings = Settings {
+        population: 10,
+        generations: 2,
+        trials: 10,
+        initial_states: 8,
+        ..Settings::default()
+    };
+    let mut search = Search::new(&problem, settings.clone()).unwrap();
+    search.run(&AtomicBool::new(false), |_| {});
+    let run = search.finish().unwrap();
+    let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
+
+    let locate = |file: &str| Ok(examples().join(file));
+    let here = Place {
+        dir: examples(),
+        locate: &locate,
+    };
+    let out = assemble(
+        &checked,
+        item,
+        &fsa,
+        &run,
+        &settings,
+        Path::new("explore.fsa"),
+        &here,
+        "explorer-test.fsa",
+        &examples_loader(),
+    )
+    .unwrap();
+    assert!(
+        out.text
+            .starts_with("// Evolved by fsac from explore.fsa (sources sha256 "),
+        "{}",
+        out.text
+    );
+    assert!(out.text.contains("use pr2.skills"), "{}", out.text);
+    assert!(out.text.contains("use explore.found"), "{}", out.text);
+    assert!(!out.recheck.has_errors(), "{}", rendered(&out.recheck));
+    let back = out
+        .recheck
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == item.name)
+        .expect("the evolved automaton");
+    // The same automaton, read back (skill ids are rows of each check's own table).
+    let named = |f: &fsac::fsa::Fsa, table: &fsac::check::SkillTable| {
+        let skills: Vec<String> = f
+            .states
+            .iter()
+            .map(|s| table.skills[s.skill.0 as usize].name.clone())
+            .collect();
+        let shape: Vec<_> = f
+            .states
+            .iter()
+            .map(|s| (s.number, s.genes.clone(), s.next.clone()))
+            .collect();
+        (f.start, f.exits.clone(), skills, shape)
+    };
+    assert_eq!(
+        named(&back.fsa, &out.recheck.table),
+        named(&fsa, &checked.table)
+    );
+
+    // A folder that does not hold the skills' files cannot `use` them: said before any search.
+    let elsewhere = Place {
+        dir: examples().join("pr2").join("nowhere"),
+        locate: &locate,
+    };
+    let err = use_lines(&checked, item, &elsewhere, None).unwrap_err();
+    assert!(
+        err.contains("the output must be in a directory that contains"),
+        "{err}"
+    );
+}
