@@ -1,7 +1,7 @@
 //! Scopes and signatures: what every name of every file refers to, and the
 //! types of records, functions, slots, worlds, skills and models.
 //!
-//! Bodies are not looked at here (see `lower.rs`); this pass only needs the
+//! Bodies are not looked at here (see `lower/`); this pass only needs the
 //! declarations, so a body can use an item declared after it.
 
 use super::modules::LoadedFile;
@@ -408,6 +408,25 @@ impl<'f> Checker<'f> {
         });
         scope.names.insert(name.name.clone(), (r, Some(index)));
         scope.order.push(name.name.clone());
+    }
+
+    pub(super) fn warn_unused_imports(&mut self) {
+        let mut out = Vec::new();
+        for (file, scope) in self.scopes.iter().enumerate() {
+            for (i, imp) in scope.imports.iter().enumerate() {
+                if !self.used_imports.contains(&(file, i)) {
+                    out.push(
+                        Diagnostic::new(
+                            Code::UnusedImport,
+                            format!("unused import `{}`", imp.name),
+                        )
+                        .at(imp.span, "never used in this file")
+                        .with_help("remove it from the `use`"),
+                    );
+                }
+            }
+        }
+        self.diags.extend(out);
     }
 
     /// Resolves a written type in `file`.
