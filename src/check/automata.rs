@@ -1,11 +1,16 @@
-//! Automata as a checker pass: an `fsa` item checked and turned into its
-//! automaton, and cycles of automata running each other.
+//! Automata: an `fsa` item turned into the automaton model with every
+//! automaton check (`check_fsa`, `from_syntax`), and cycles of automata running each other.
+//!
+//! Skills are found through the skill table (the caller resolves names in the
+//! item's file); states keep their source order, and a state's name is kept
+//! only when it does not read back as `{Skill}_{number}`.
 
 use super::resolve::{self, Checker, ItemRef};
 use super::CheckedFsa;
+use crate::check::suggest;
 use crate::check::table::SkillTable;
 use crate::diag::{Code, Diagnostic};
-use crate::fsa::SkillId;
+use crate::fsa::{Fsa, SkillId, State, Target};
 use crate::source::Span;
 use crate::syntax::ast;
 use std::collections::HashMap;
@@ -37,7 +42,7 @@ impl<'f> Checker<'f> {
             }
             index.get(&t).copied()
         };
-        let (fsa, diags) = crate::fsa::from_syntax::from_syntax(item, table, &mut resolve);
+        let (fsa, diags) = from_syntax(item, table, &mut resolve);
         self.diags.extend(diags);
         let limit = item
             .limit
@@ -117,4 +122,462 @@ impl<'f> Checker<'f> {
             }
         }
     }
+}
+
+/// The number in a state name `{skill}_{number}`, written canonically (no leading zeros).
+fn numbered(state: &str, skill: &str) -> Option<u32> {
+    let digits = state.strip_prefix(skill)?.strip_prefix('_')?;
+    let n: u32 = digits.parse().ok()?;
+    (n.to_string() == digits).then_some(n)
+}
+
+fn list(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Genes of one state argument: a vector literal of numbers in [0, 1].
+fn genes(
+    arg: &ast::Arg,
+    want: usize,
+    param: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Vec<f64>> {
+    let ast::ExprKind::Vector(elems) = &arg.value.kind else {
+        diags.push(
+            Diagnostic::new(
+                Code::NotAGeneList,
+                format!("the genes of `{param}` must be a list of numbers"),
+            )
+            .at(arg.value.span, "not a list")
+            .with_help(format!(
+                "write {want} numbers in [0, 1] in brackets, as in `{param}: [0.5]`"
+            )),
+        );
+        return None;
+    };
+    let mut out = Vec::new();
+    let mut ok = true;
+    for e in elems {
+        let value = crate::check::signed_number(e).map(|(_, v)| v);
+        match value {
+            Some(v) if (0.0..=1.0).contains(&v) => out.push(v),
+            Some(v) => {
+                diags.push(
+                    Diagnostic::new(Code::GeneOutOfRange, format!("gene {v} is outside [0, 1]"))
+                        .at(e.span, "not a gene")
+                        .with_help(
+                            "genes are in [0, 1]; the skill maps them onto the parameter's range",
+                        ),
+                );
+                ok = false;
+            }
+            None => {
+                diags.push(
+                    Diagnostic::new(
+                        Code::NotAGeneList,
+                        format!("the genes of `{param}` must be plain numbers"),
+                    )
+                    .at(e.span, "not a number"),
+                );
+                ok = false;
+            }
+        }
+    }
+    if ok && out.len() != want {
+        diags.push(
+            Diagnostic::new(
+                Code::GeneCount,
+                format!("`{param}` takes {want} genes, found {}", out.len()),
+            )
+            .at(arg.value.span, format!("expected {want} genes")),
+        );
+        ok = false;
+    }
+    ok.then_some(out)
+}
+
+/// Builds the automaton of an `fsa` item. `resolve` maps a state's skill name
+/// to its row in `table`, reporting unknown names itself (it returns `None`).
+/// The automaton is `None` when any error was found.
+pub fn from_syntax(
+    item: &ast::FsaItem,
+    table: &SkillTable,
+    resolve: &mut dyn FnMut(&ast::Ident) -> Option<SkillId>,
+) -> (Option<Fsa>, Vec<Diagnostic>) {
+    let mut diags = Vec::new();
+    let exits: Vec<String> = item.outcomes.iter().map(|o| o.name.clone()).collect();
+    for (i, o) in item.outcomes.iter().enumerate() {
+        if item.outcomes[..i].iter().any(|p| p.name == o.name) {
+            diags.push(
+                Diagnostic::new(
+                    Code::DuplicateOutcome,
+                    format!("outcome `{}` is declared twice", o.name),
+                )
+                .at(o.span, "declared again here"),
+            );
+        }
+    }
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    for (i, s) in item.states.iter().enumerate() {
+        if let Some(&first) = index.get(s.name.name.as_str()) {
+            diags.push(
+                Diagnostic::new(
+                    Code::DuplicateDefinition,
+                    format!("state `{}` is declared twice", s.name.name),
+                )
+                .at(s.name.span, "declared again here")
+                .with_label(item.states[first].name.span, "first declared here")
+                .with_help("give each state its own name"),
+            );
+        } else {
+            index.insert(&s.name.name, i);
+        }
+    }
+    let state_names: Vec<&str> = item.states.iter().map(|s| s.name.name.as_str()).collect();
+    let unknown_state = |name: &ast::Ident, what: &str| {
+        let mut d = Diagnostic::new(
+            Code::UnknownState,
+            format!("no state `{}` in automaton `{}`", name.name, item.name.name),
+        )
+        .at(name.span, what.to_string());
+        if let Some(h) = suggest::did_you_mean(&name.name, state_names.iter().copied()) {
+            d = d.with_help(h);
+        }
+        d
+    };
+    let start = index.get(item.start.name.as_str()).copied();
+    if start.is_none() {
+        diags.push(unknown_state(&item.start, "the start state"));
+    }
+    if let Some(limit) = &item.limit {
+        if !limit.text.parse::<u32>().is_ok_and(|n| n >= 1) {
+            diags.push(
+                Diagnostic::new(
+                    Code::BadLimit,
+                    format!(
+                        "the transition limit must be a whole number from 1 to {}, found `{}`",
+                        u32::MAX,
+                        limit.text
+                    ),
+                )
+                .at(limit.span, "not a limit")
+                .with_help("write `limit 30`, or leave it out to use the evolve setting"),
+            );
+        }
+    }
+    let mut states = Vec::new();
+    let mut edges: Vec<Vec<usize>> = Vec::new();
+    let mut reported_exits: Vec<(SkillId, String)> = Vec::new();
+    for s in &item.states {
+        let skill = resolve(&s.skill);
+        let mut next_edges = Vec::new();
+        let Some(skill) = skill else {
+            // Still follow the transitions so reachability is not misreported.
+            for t in &s.transitions {
+                if let ast::Target::State(n) = &t.target {
+                    next_edges.extend(index.get(n.name.as_str()));
+                }
+            }
+            edges.push(next_edges);
+            continue;
+        };
+        let Some(row) = table.skills.get(skill.0 as usize) else {
+            edges.push(next_edges);
+            continue;
+        };
+        // Genes, one argument per parameter, by name.
+        let mut given: Vec<Option<Vec<f64>>> = vec![None; row.params.len()];
+        let mut seen: Vec<Option<&ast::Arg>> = vec![None; row.params.len()];
+        for a in &s.args {
+            let Some(name) = &a.name else {
+                diags.push(
+                    Diagnostic::new(
+                        Code::NotAGeneList,
+                        "state arguments name the parameter they set",
+                    )
+                    .at(a.span, "unnamed argument")
+                    .with_help(format!(
+                        "write `param: [genes]`; `{}` has {}",
+                        row.name,
+                        if row.params.is_empty() {
+                            "no parameters".into()
+                        } else {
+                            list(
+                                &row.params
+                                    .iter()
+                                    .map(|p| p.name.clone())
+                                    .collect::<Vec<_>>(),
+                            )
+                        }
+                    )),
+                );
+                continue;
+            };
+            let Some(p) = row.params.iter().position(|p| p.name == name.name) else {
+                let mut d = Diagnostic::new(
+                    Code::UnknownGeneParam,
+                    format!("skill `{}` has no parameter `{}`", row.name, name.name),
+                )
+                .at(name.span, "unknown parameter");
+                d = match suggest::did_you_mean(
+                    &name.name,
+                    row.params.iter().map(|p| p.name.as_str()),
+                ) {
+                    Some(h) => d.with_help(h),
+                    None if row.params.is_empty() => {
+                        d.with_help(format!("`{}` takes no genes; drop the argument", row.name))
+                    }
+                    None => d.with_note(format!(
+                        "its parameters are {}",
+                        list(
+                            &row.params
+                                .iter()
+                                .map(|p| p.name.clone())
+                                .collect::<Vec<_>>()
+                        )
+                    )),
+                };
+                diags.push(d);
+                continue;
+            };
+            if seen[p].is_some() {
+                diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateArg,
+                        format!("parameter `{}` is given twice", name.name),
+                    )
+                    .at(name.span, "given again here"),
+                );
+                continue;
+            }
+            seen[p] = Some(a);
+            given[p] = genes(a, row.params[p].genes, &name.name, &mut diags);
+        }
+        let missing: Vec<String> = row
+            .params
+            .iter()
+            .zip(&seen)
+            .filter(|(p, s)| s.is_none() && p.genes > 0)
+            .map(|(p, _)| p.name.clone())
+            .collect();
+        if !missing.is_empty() {
+            let example = row
+                .params
+                .iter()
+                .find(|p| missing.contains(&p.name))
+                .map_or(0, |p| p.genes);
+            diags.push(
+                Diagnostic::new(
+                    Code::MissingGenes,
+                    format!(
+                        "state `{}` gives no genes for {}",
+                        s.name.name,
+                        list(&missing)
+                    ),
+                )
+                .at(s.skill.span, format!("`{}` needs them", row.name))
+                .with_help(format!(
+                    "add `{}: [...]` with {example} numbers in [0, 1]",
+                    missing[0]
+                )),
+            );
+        }
+        // Exits of the skill end the automaton: it must declare them.
+        for e in &row.exits {
+            if !exits.contains(e) && !reported_exits.contains(&(skill, e.clone())) {
+                reported_exits.push((skill, e.clone()));
+                diags.push(
+                    Diagnostic::new(
+                        Code::UndeclaredSkillExit,
+                        format!(
+                            "skill `{}` can exit with `{e}`, which automaton `{}` does not declare",
+                            row.name, item.name.name
+                        ),
+                    )
+                    .at(s.skill.span, format!("may end the automaton with `{e}`"))
+                    .with_label(item.name.span, "the automaton's outcomes are declared here")
+                    .with_help(format!(
+                        "add `{e}` to the outcomes: `fsa {} -> ... | {e}`",
+                        item.name.name
+                    )),
+                );
+            }
+        }
+        // Transitions: exactly one per wired outcome.
+        let mut next: Vec<Option<Target>> = vec![None; row.wired.len()];
+        let mut first: Vec<Option<&ast::Transition>> = vec![None; row.wired.len()];
+        for t in &s.transitions {
+            let Some(k) = row.wired.iter().position(|w| *w == t.outcome.name) else {
+                let d = if row.exits.contains(&t.outcome.name) {
+                    Diagnostic::new(
+                        Code::UnknownTransitionOutcome,
+                        format!("`{}` is an exit outcome of `{}`", t.outcome.name, row.name),
+                    )
+                    .at(t.outcome.span, "this outcome ends the automaton by itself")
+                    .with_help("remove the transition")
+                } else {
+                    let mut d = Diagnostic::new(
+                        Code::UnknownTransitionOutcome,
+                        format!("skill `{}` has no outcome `{}`", row.name, t.outcome.name),
+                    )
+                    .at(t.outcome.span, "unknown outcome");
+                    d = match suggest::did_you_mean(
+                        &t.outcome.name,
+                        row.wired.iter().map(String::as_str),
+                    ) {
+                        Some(h) => d.with_help(h),
+                        None => d.with_note(format!("its wired outcomes are {}", list(&row.wired))),
+                    };
+                    d
+                };
+                diags.push(d);
+                continue;
+            };
+            if let Some(prev) = first[k] {
+                diags.push(
+                    Diagnostic::new(
+                        Code::DuplicateTransition,
+                        format!(
+                            "outcome `{}` of state `{}` has two transitions",
+                            t.outcome.name, s.name.name
+                        ),
+                    )
+                    .at(t.span, "second transition")
+                    .with_label(prev.span, "first transition")
+                    .with_help("keep one of them"),
+                );
+                continue;
+            }
+            first[k] = Some(t);
+            match &t.target {
+                ast::Target::State(n) => match index.get(n.name.as_str()) {
+                    Some(&i) => {
+                        next[k] = Some(Target::State(i as u32));
+                        next_edges.push(i);
+                    }
+                    None => diags.push(unknown_state(n, "no such state")),
+                },
+                ast::Target::Exit(n) => match exits.iter().position(|e| *e == n.name) {
+                    Some(i) => next[k] = Some(Target::Exit(i as u32)),
+                    None => {
+                        let mut d = Diagnostic::new(
+                            Code::UnknownExit,
+                            format!("automaton `{}` has no outcome `{}`", item.name.name, n.name),
+                        )
+                        .at(n.span, "not declared by the automaton")
+                        .with_label(item.name.span, "outcomes are declared here");
+                        d = match suggest::did_you_mean(&n.name, exits.iter().map(String::as_str)) {
+                            Some(h) => d.with_help(h),
+                            None => d.with_help(format!(
+                                "add it: `fsa {} -> ... | {}`",
+                                item.name.name, n.name
+                            )),
+                        };
+                        diags.push(d);
+                    }
+                },
+            }
+        }
+        let missing: Vec<String> = row
+            .wired
+            .iter()
+            .zip(&first)
+            .filter(|(_, f)| f.is_none())
+            .map(|(w, _)| w.clone())
+            .collect();
+        if !missing.is_empty() {
+            let lines = missing
+                .iter()
+                .map(|m| format!("`{m} -> STATE`"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            diags.push(
+                Diagnostic::new(
+                    Code::MissingTransition,
+                    format!(
+                        "state `{}` has no transition for {}",
+                        s.name.name,
+                        list(&missing)
+                    ),
+                )
+                .at(
+                    s.name.span,
+                    format!("`{}` can end with {}", row.name, list(&missing)),
+                )
+                .with_help(format!("add {lines} (or `-> exit NAME`)")),
+            );
+        }
+        edges.push(next_edges);
+        let number = numbered(&s.name.name, &row.name);
+        let genes: Vec<f64> = given.into_iter().flatten().flatten().collect();
+        states.push(State {
+            number: number.unwrap_or(0),
+            skill,
+            genes,
+            next: next
+                .into_iter()
+                .map(|t| t.unwrap_or(Target::Exit(0)))
+                .collect(),
+            name: if number.is_some() {
+                None
+            } else {
+                Some(s.name.name.clone())
+            },
+        });
+    }
+    // Unreachable states, walking from the start.
+    if let Some(start) = start {
+        let mut seen = vec![false; item.states.len()];
+        let mut todo = vec![start];
+        while let Some(i) = todo.pop() {
+            if std::mem::replace(&mut seen[i], true) {
+                continue;
+            }
+            todo.extend(edges.get(i).into_iter().flatten().copied());
+        }
+        for (i, s) in item.states.iter().enumerate() {
+            if !seen[i] && index.get(s.name.name.as_str()) == Some(&i) {
+                diags.push(
+                    Diagnostic::new(
+                        Code::UnreachableState,
+                        format!("state `{}` cannot be reached from the start", s.name.name),
+                    )
+                    .at(s.name.span, "unreachable")
+                    .with_help(format!(
+                        "remove it, or add a transition to it; the automaton starts at `{}`",
+                        item.start.name
+                    )),
+                );
+            }
+        }
+    }
+    let failed = crate::diag::has_errors(&diags) || states.len() != item.states.len();
+    // Names that do not read back as `Skill_N` keep their spelling; give them unused numbers.
+    let mut taken: Vec<u32> = states
+        .iter()
+        .filter(|s| s.name.is_none())
+        .map(|s| s.number)
+        .collect();
+    let mut free = 0u32;
+    for s in states.iter_mut().filter(|s| s.name.is_some()) {
+        while taken.contains(&free) {
+            free += 1;
+        }
+        s.number = free;
+        taken.push(free);
+    }
+    let fsa = match (failed, start) {
+        (false, Some(start)) => Some(Fsa {
+            name: item.name.name.clone(),
+            exits,
+            start: start as u32,
+            states,
+        }),
+        _ => None,
+    };
+    (fsa, diags)
 }

@@ -1,7 +1,6 @@
 //! Automata: the model, its executor, and conversion to and from the syntax tree.
 
 pub mod exec;
-pub mod from_syntax;
 pub mod model;
 pub mod stats;
 
