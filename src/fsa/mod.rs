@@ -1,7 +1,6 @@
 //! Automata: the model (states, transitions, skill signatures) and its emission as syntax.
 
-pub mod from_syntax;
+pub mod emit;
 pub mod model;
 
 pub use model::{Fsa, SkillId, SkillSig, State, Target};
-pub mod emit;
