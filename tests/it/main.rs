@@ -11,3 +11,4 @@ mod reuse;
 mod sim;
 mod support;
 mod syntax;
+mod tidy;
