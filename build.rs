@@ -1,6 +1,9 @@
 //! Embeds `docs/errors/*.md` (the pages `fsac explain CODE` prints) and the
 //! stdlib sources, so the binary needs no files at run time.
 
+// A build script reads docs/ and talks to cargo on stdout: IO is its job.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 use std::fmt::Write;
 use std::path::Path;
 

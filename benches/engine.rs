@@ -7,6 +7,9 @@
 //! shared machine's noise hits both alike, and reports medians and the ratio;
 //! and the compiled closures against the same IR walked as a tree.
 
+// Benchmarks read their inputs, the environment, and print their results.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 #[path = "native/explore.rs"]
 mod native;
 

@@ -5,6 +5,9 @@
 //! close to the worst case per trial) and, if `FSAC_BENCH_GENOME` names a
 //! genome JSON file written by the research binary, that automaton too.
 
+// Benchmarks read their inputs, the environment, and print their results.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 #[path = "native/explore.rs"]
 mod explore;
 

@@ -4,6 +4,9 @@
 //! Run: `cargo bench --bench frontend`. Prints medians of repeated runs; the
 //! machines are shared and noisy, so medians, not means.
 
+// Benchmarks read their inputs, the environment, and print their results.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 use fsac::source::{Loader, SourceId};
 use std::time::{Duration, Instant};
 

@@ -9,6 +9,9 @@
 //! re-test of candidates) is also held-out tested at those generations.
 //! Prints progress to stderr and one JSON line per test to stdout.
 
+// Benchmarks read their inputs, the environment, and print their results.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 #[path = "native/explore.rs"]
 mod explore;
 

@@ -5,7 +5,7 @@
 //! 2 fsac could not do its job (unreadable files, bad arguments).
 
 // The CLI is the one layer allowed to print and to touch the file system.
-#![allow(clippy::print_stdout, clippy::print_stderr)]
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
 mod check;
 mod data;

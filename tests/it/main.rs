@@ -3,6 +3,9 @@
 //! Data-driven tests read `tests/data/<kind>/` and keep their snapshots
 //! beside the inputs (`tests/data/<kind>/snapshots/`).
 
+// Tests read data files and the environment, and print what they compare.
+#![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
+
 mod check;
 mod cli;
 mod evolve;
