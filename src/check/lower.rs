@@ -688,6 +688,8 @@ impl<'f> Checker<'f> {
         };
         match b.mode {
             Mode::World { world, .. } => has(&world),
+            // TODO(layers): HashMap::values (order-free: any); use a BTreeMap or say why here.
+            #[allow(clippy::disallowed_methods)]
             Mode::Skill(_) | Mode::Reward => self.scopes[b.file]
                 .names
                 .values()
@@ -987,6 +989,8 @@ impl<'f> Checker<'f> {
                 return error(span);
             }
         }
+        // TODO(layers): HashMap::iter (order-free: min); use a BTreeMap or say why here.
+        #[allow(clippy::disallowed_methods)]
         let owner = self
             .worlds
             .iter()

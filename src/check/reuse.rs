@@ -143,6 +143,8 @@ impl<'f> Checker<'f> {
                 all
             })
         };
+        // TODO(layers): HashMap::iter (order-free: into a map); use a BTreeMap or say why here.
+        #[allow(clippy::disallowed_methods)]
         let decl: HashMap<SlotId, ItemRef> = self.slot_ids.iter().map(|(r, s)| (*s, *r)).collect();
         let mut reported: Vec<(SlotId, SlotId)> = Vec::new();
         for u in self.reuses(list) {
