@@ -143,6 +143,8 @@ impl<'f> Checker<'f> {
                 all
             })
         };
+        // Collected into another map: the order of the iteration cannot show.
+        #[allow(clippy::disallowed_methods)]
         let decl: HashMap<SlotId, ItemRef> = self.slot_ids.iter().map(|(r, s)| (*s, *r)).collect();
         let mut reported: Vec<(SlotId, SlotId)> = Vec::new();
         for u in self.reuses(list) {

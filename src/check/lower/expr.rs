@@ -1,8 +1,9 @@
 //! Expressions: literals, names, unary and binary operators, `??`, fields,
 //! indexing and `if`, each checked and lowered in one step.
 
-use super::fold::{b2f, fold, konst, scalar};
+use super::fold::{fold, konst, scalar};
 use super::{error, mk, unparen, Body, FieldLookup, Mode};
+use crate::check::ir::ops::bool_f;
 use crate::check::ir::{self, Base, BinOp, ParamKind, UnOp};
 use crate::check::resolve::{item_kind, Checker};
 use crate::check::suggest;
@@ -42,7 +43,7 @@ impl<'f> Checker<'f> {
                 };
                 (ty, konst(vec![v], span))
             }
-            ExprKind::Bool(v) => (Ty::Bool, konst(vec![b2f(*v)], span)),
+            ExprKind::Bool(v) => (Ty::Bool, konst(vec![bool_f(*v)], span)),
             ExprKind::Str(_) => (Ty::Str, konst(Vec::new(), span)),
             ExprKind::Name(id) => self.name(b, id),
             ExprKind::Paren(inner) => self.expr(b, inner),
@@ -562,6 +563,8 @@ impl<'f> Checker<'f> {
                 return error(span);
             }
         }
+        // The least item that declares the field: `min` makes the map's order irrelevant.
+        #[allow(clippy::disallowed_methods)]
         let owner = self
             .worlds
             .iter()

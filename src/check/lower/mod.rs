@@ -177,6 +177,8 @@ impl<'f> Checker<'f> {
         };
         match b.mode {
             Mode::World { world, .. } => has(&world),
+            // `any` gives the same answer in every order.
+            #[allow(clippy::disallowed_methods)]
             Mode::Skill(_) | Mode::Reward => self.scopes[b.file]
                 .names
                 .values()
