@@ -11,8 +11,9 @@
 mod native;
 
 use fsac::evolve::search::Search;
-use fsac::evolve::{Problem, Settings};
+use fsac::evolve::Problem;
 use fsac::fsa::Fsa;
+use fsac::settings::Settings;
 use fsac::sim::Simulation;
 use fsac::source::Loader;
 use std::path::Path;

@@ -12,7 +12,8 @@
 #[path = "native/explore.rs"]
 mod explore;
 
-use fsac::evolve::{evaluate, tag, Genome, Problem, Search, Settings};
+use fsac::evolve::{evaluate, tag, Genome, Problem, Search};
+use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 

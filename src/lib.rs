@@ -16,6 +16,7 @@ pub mod export;
 pub mod fsa;
 pub mod rbf;
 pub mod rng;
+pub mod settings;
 pub mod sim;
 pub mod source;
 pub mod stdlib;

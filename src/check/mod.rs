@@ -19,8 +19,8 @@ mod ty;
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::settings::SettingValue;
 use crate::fsa::{Fsa, SkillId};
+use crate::settings::SettingValue;
 use crate::source::{Loader, SourceMap, Span};
 use crate::syntax::ast;
 use resolve::{Checker, ItemRef};
@@ -48,7 +48,7 @@ pub struct CheckedEvolve {
     pub skills: Vec<SkillId>,
     /// Index into `Program::rewards`.
     pub reward: Option<usize>,
-    /// Every numeric or named setting given, checked against `evolve::settings::SETTINGS`.
+    /// Every numeric or named setting given, checked against `settings::SETTINGS`.
     pub settings: BTreeMap<String, SettingValue>,
     pub span: Span,
 }

@@ -1,12 +1,12 @@
 //! `evolve` items: the world, skills and reward of a search, and its settings
-//! checked against `evolve::settings::SETTINGS`.
+//! checked against `settings::SETTINGS`.
 
 use super::resolve::Checker;
 use super::suggest;
 use super::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::settings::{check_value, setting_info, SettingKind, SettingValue, SETTINGS};
 use crate::fsa::SkillId;
+use crate::settings::{check_value, setting_info, SettingKind, SettingValue, SETTINGS};
 use crate::syntax::ast::{self, ExprKind};
 use std::collections::{BTreeMap, HashMap};
 

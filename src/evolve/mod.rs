@@ -9,7 +9,6 @@ pub mod genome;
 pub mod operators;
 pub mod problem;
 pub mod search;
-pub mod settings;
 
 pub use genome::{Genome, GenomeData, Shape, StateData};
 pub use problem::{Ending, Problem, SkillSig, TrialOutcome};
@@ -17,4 +16,3 @@ pub use search::{
     evaluate, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, Evaluation,
     GenerationStats, Individual, RunResult, RunState, Search,
 };
-pub use settings::{SettingValue, Settings, SETTINGS};

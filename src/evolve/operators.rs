@@ -7,8 +7,8 @@
 //! (with `prune: always`).
 
 use crate::evolve::genome::{Content, Genome, Shape};
-use crate::evolve::settings::{GeneMutation, Pairing, Prune, Settings};
 use crate::rng::Rng;
+use crate::settings::{GeneMutation, Pairing, Prune, Settings};
 use rand::Rng as _;
 use rand_distr::StandardNormal;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};

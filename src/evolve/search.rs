@@ -11,9 +11,9 @@
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::operators;
 use crate::evolve::problem::{Ending, Problem, SkillSig};
-use crate::evolve::settings::{ElitismMode, Selection, Settings};
 use crate::fsa::Fsa;
 use crate::rng::{self, Rng};
+use crate::settings::{ElitismMode, Selection, Settings};
 use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

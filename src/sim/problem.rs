@@ -13,10 +13,10 @@ use super::rng::Rng;
 use crate::check::ir::Program;
 use crate::check::{CheckedEvolve, CheckedFsa};
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::{SettingValue, Settings};
 use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
 use crate::fsa::Fsa;
+use crate::settings::{SettingValue, Settings};
 use std::cell::RefCell;
 use std::sync::Arc;
 

@@ -313,7 +313,7 @@ fn exploration_program() {
     assert_eq!(evolve.world.as_deref(), Some("Room"));
     assert_eq!(
         evolve.settings["population"],
-        fsac::evolve::settings::SettingValue::Int(200)
+        fsac::settings::SettingValue::Int(200)
     );
 }
 

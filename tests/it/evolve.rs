@@ -8,12 +8,11 @@ mod explore;
 
 use fsac::evolve::genome::{Genome, Shape};
 use fsac::evolve::operators;
-use fsac::evolve::settings::{GeneMutation, Pairing, Selection};
 use fsac::evolve::{
     evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, RunState, Search,
-    Settings,
 };
 use fsac::rng;
+use fsac::settings::{GeneMutation, Pairing, Selection, Settings};
 use proptest::prelude::*;
 use rand::Rng as _;
 use std::sync::atomic::AtomicBool;
@@ -204,7 +203,7 @@ fn same_seed_same_result_whatever_the_thread_count() {
     assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
     let mut s = small_settings();
     s.common_random_numbers = false;
-    s.elitism_mode = fsac::evolve::settings::ElitismMode::Original;
+    s.elitism_mode = fsac::settings::ElitismMode::Original;
     assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
 }
 

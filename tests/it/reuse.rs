@@ -7,9 +7,10 @@
 //! tables are snapshots in `tests/data/reuse/snapshots/`.
 
 use fsac::check::{check, render_table, Checked};
-use fsac::evolve::{Problem, Search, Settings};
+use fsac::evolve::{Problem, Search};
 use fsac::fsa::emit::{to_syntax, EmitOptions, SkillShape, UseLine};
 use fsac::fsa::exec::{run_trial, RunOptions, Trace, TrialResult};
+use fsac::settings::Settings;
 use fsac::sim::api::Ending;
 use fsac::sim::Simulation;
 use std::path::{Path, PathBuf};
