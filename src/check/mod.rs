@@ -20,11 +20,10 @@ pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, 
 
 use crate::diag::{Code, Diagnostic};
 use crate::fsa::{Fsa, SkillId};
-use crate::settings::SettingValue;
 use crate::source::{Loader, SourceMap, Span};
 use crate::syntax::ast;
 use resolve::{Checker, ItemRef};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// An `fsa` item turned into the automaton model.
 #[derive(Clone, Debug)]
@@ -48,8 +47,11 @@ pub struct CheckedEvolve {
     pub skills: Vec<SkillId>,
     /// Index into `Program::rewards`.
     pub reward: Option<usize>,
-    /// Every numeric or named setting given, checked against `settings::SETTINGS`.
-    pub settings: BTreeMap<String, SettingValue>,
+    /// The search's settings: the defaults, then every setting the item gives
+    /// (checked against `settings::SETTINGS`).
+    pub settings: crate::settings::Settings,
+    /// The settings keys the item gives (with a valid value), in order.
+    pub given: Vec<String>,
     pub span: Span,
 }
 

@@ -1,14 +1,14 @@
 //! `evolve` items: the world, skills and reward of a search, and its settings
-//! checked against `settings::SETTINGS`.
+//! checked against `settings::SETTINGS` and applied over the defaults.
 
 use super::resolve::Checker;
 use super::suggest;
 use super::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
 use crate::fsa::SkillId;
-use crate::settings::{check_value, setting_info, SettingKind, SettingValue, SETTINGS};
+use crate::settings::{check_value, setting_info, SettingKind, SettingValue, Settings, SETTINGS};
 use crate::syntax::ast::{self, ExprKind};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// The keys the checker handles itself, before the table's.
 const ITEM_KEYS: [&str; 3] = ["world", "skills", "reward"];
@@ -43,7 +43,8 @@ impl Checker<'_> {
             world: None,
             skills: Vec::new(),
             reward: None,
-            settings: BTreeMap::new(),
+            settings: Settings::default(),
+            given: Vec::new(),
             span: e.span,
         };
         let mut seen: HashMap<&str, &ast::Setting> = HashMap::new();
@@ -116,7 +117,10 @@ impl Checker<'_> {
                 }
                 _ => {
                     if let Some(v) = self.setting_value(s) {
-                        res.settings.insert(key.to_string(), v);
+                        // `setting_value` checked it against the table, so it fits.
+                        if res.settings.set(key, &v).is_ok() {
+                            res.given.push(key.to_string());
+                        }
                     }
                 }
             }

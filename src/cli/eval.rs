@@ -7,14 +7,16 @@ use crate::evolve::search::tag;
 use crate::fsa::exec::{PreparedFsa, RunOptions, Trace};
 use crate::fsa::stats::StatsBuilder;
 use crate::rng;
+use crate::settings::Settings;
 use crate::sim::Scratch;
 use crate::sim::Simulation;
 use clap::Args;
 use rayon::prelude::*;
 use std::path::PathBuf;
 
-/// The limit when neither the command line nor the automaton gives one (the paper's).
-const DEFAULT_LIMIT: u32 = 30;
+/// The limit when neither the command line nor the automaton gives one
+/// (the search's default, which is the paper's).
+const DEFAULT_LIMIT: u32 = Settings::DEFAULT.max_transitions;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {

@@ -89,10 +89,8 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
             .ok_or_else(|| fail(format!("no `evolve {n}` in the spec")))?,
     };
 
-    let mut settings = Settings::default();
-    for (key, value) in &item.settings {
-        settings.set(key, value).map_err(fail)?;
-    }
+    // The item's settings (defaults applied by the checker), then the command line.
+    let mut settings = item.settings.clone();
     if let Some(seed) = args.seed {
         settings.seed = seed;
     }

@@ -16,7 +16,6 @@ use crate::diag::{Code, Diagnostic};
 use crate::fsa::exec::{PreparedFsa, RunOptions, TrialResult};
 use crate::fsa::stats::{EvalStats, StatsBuilder};
 use crate::fsa::Fsa;
-use crate::settings::{SettingValue, Settings};
 use std::cell::RefCell;
 use std::sync::Arc;
 
@@ -112,12 +111,8 @@ impl Simulation {
     /// `program.skills` indices), its reward, and its `max_transitions`
     /// setting (the search's default when absent).
     pub fn from_evolve(program: Program, item: &CheckedEvolve) -> Result<Simulation, Diagnostic> {
-        let limit = match item.settings.get("max_transitions") {
-            Some(SettingValue::Int(n)) => u32::try_from(*n).unwrap_or(u32::MAX),
-            _ => Settings::default().max_transitions,
-        };
         let skills = item.skills.iter().map(|s| s.0 as usize).collect();
-        Simulation::new(program, skills, item.reward, limit)
+        Simulation::new(program, skills, item.reward, item.settings.max_transitions)
     }
 
     /// Lets states run automata as skills: `automata` is the checker's

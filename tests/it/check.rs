@@ -311,10 +311,8 @@ fn exploration_program() {
     let evolve = &checked.evolve[0];
     assert_eq!(evolve.skills.len(), 3);
     assert_eq!(evolve.world.as_deref(), Some("Room"));
-    assert_eq!(
-        evolve.settings["population"],
-        fsac::settings::SettingValue::Int(200)
-    );
+    assert_eq!(evolve.settings.population, 200);
+    assert!(evolve.given.iter().any(|k| k == "population"));
 }
 
 /// Input at the parser's nesting limits is checked without exhausting the stack.
