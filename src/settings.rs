@@ -5,7 +5,8 @@
 //! A leaf module (it uses nothing of the crate), so that everything that
 //! knows the settings reads this one table: the checker validates `evolve`
 //! items against [`SETTINGS`], the search reads the typed [`Settings`], the
-//! CLI applies `--set` through [`Settings::set_text`].
+//! CLI applies `--set` through [`Settings::set_text`] and prints [`text`],
+//! and docs/settings.md is [`markdown`].
 
 use serde::{Deserialize, Serialize};
 
@@ -417,6 +418,108 @@ impl Settings {
     }
 }
 
+impl SettingKind {
+    /// The values a setting takes, for people: `whole number in 2..1000000`,
+    /// `roulette or tournament`; `quote` wraps names and numbers (`` ` `` in markdown).
+    pub fn describe(&self, quote: &str) -> String {
+        let q = |s: &dyn std::fmt::Display| format!("{quote}{s}{quote}");
+        match *self {
+            SettingKind::Int { min, max: i64::MAX } => format!("whole number ≥ {}", q(&min)),
+            SettingKind::Int { min, max } => {
+                format!("whole number in {}", q(&format!("{min}..{max}")))
+            }
+            SettingKind::Real { min, max } => format!("number in {}", q(&format!("{min}..{max}"))),
+            SettingKind::Bool => format!("{} or {}", q(&"true"), q(&"false")),
+            SettingKind::Choice(names) => {
+                let names: Vec<String> = names.iter().map(|n| q(n)).collect();
+                names.join(" or ")
+            }
+        }
+    }
+}
+
+/// The settings as an aligned text table (`fsac evolve --list-settings`).
+pub fn text() -> String {
+    let header = ["key", "values", "default", "meaning"];
+    let rows: Vec<[String; 4]> = SETTINGS
+        .iter()
+        .map(|s| {
+            let kind = s.kind.describe("");
+            [s.key.into(), kind, s.default.into(), s.doc.into()]
+        })
+        .collect();
+    let mut widths = header.map(str::len);
+    for row in &rows {
+        for (w, cell) in widths.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for row in std::iter::once(header.map(String::from)).chain(rows) {
+        let mut line = String::new();
+        for (k, (cell, w)) in row.iter().zip(widths).enumerate() {
+            if k + 1 == row.len() {
+                line.push_str(cell);
+            } else {
+                let pad = w - cell.chars().count();
+                line.push_str(&format!("{cell}{}  ", " ".repeat(pad)));
+            }
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out.push_str("\nWhere each default comes from: docs/settings.md (`--format markdown`).\n");
+    out
+}
+
+/// The page docs/settings.md: how to set the settings, and the table
+/// (a test keeps the committed page equal to this).
+pub fn markdown() -> String {
+    let mut out = String::from(MARKDOWN_INTRO);
+    out.push_str("| key | values | default | meaning | default from |\n");
+    out.push_str("|---|---|---|---|---|\n");
+    let cell = |s: &str| s.replace('|', "\\|");
+    for s in SETTINGS {
+        out.push_str(&format!(
+            "| `{}` | {} | `{}` | {} | {} |\n",
+            s.key,
+            cell(&s.kind.describe("`")),
+            s.default,
+            cell(s.doc),
+            cell(s.source)
+        ));
+    }
+    out
+}
+
+const MARKDOWN_INTRO: &str = "\
+<!-- Generated from src/settings.rs; do not edit. Regenerate with: \
+cargo run -q -- evolve --list-settings --format markdown > docs/settings.md -->
+
+# `evolve` settings
+
+Every key an `evolve` item may set besides `world`, `skills` and `reward`,
+one per line; a key not written takes its default:
+
+```fsa
+evolve Explorer {
+    world: Room
+    skills: NeuralNetwork, RobotMove, ExitSuccess
+    reward: found
+    population: 100
+    selection: tournament
+}
+```
+
+`fsac evolve SPEC --set KEY=VALUE` (repeatable) overrides a setting for one
+run, on top of the item (`--seed N` and `--generations N` are shortcuts):
+`fsac evolve examples/explore.fsa --set population=100 --set mutation_rate=0.2`.
+Bounds `a..b` include both ends. `fsac evolve --list-settings` prints this
+table; `fsac check` rejects an unknown key or a value out of bounds.
+docs/search.md explains the choices behind the defaults.
+
+";
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -480,6 +583,23 @@ mod tests {
                 );
                 assert_eq!(serde_json::to_value(&s).unwrap()[info.key], *name);
             }
+        }
+    }
+
+    #[test]
+    fn the_docs_list_every_setting() {
+        let (text, page) = (text(), markdown());
+        for info in SETTINGS {
+            assert!(
+                text.lines().any(|l| l.starts_with(info.key)),
+                "{}",
+                info.key
+            );
+            assert!(
+                page.contains(&format!("| `{}` |", info.key)),
+                "{}",
+                info.key
+            );
         }
     }
 }

@@ -9,9 +9,9 @@ use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, R
 use crate::evolve::Problem;
 use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
 use crate::fsa::Fsa;
-use crate::settings::Settings;
+use crate::settings::{self, Settings};
 use crate::sim::Simulation;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -22,7 +22,8 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
     /// The spec: a .fsa file with an `evolve` item.
-    spec: PathBuf,
+    #[arg(required_unless_present = "list_settings")]
+    spec: Option<PathBuf>,
     /// Where to write the best automaton (default: the spec's directory, `<evolve name, lower case>.evolved.fsa`).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -38,6 +39,12 @@ pub struct EvolveArgs {
     /// Any other setting, as KEY=VALUE (e.g. `--set population=100`); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// Print every setting (key, values, default, meaning) and exit; no spec needed.
+    #[arg(long)]
+    list_settings: bool,
+    /// How --list-settings prints: an aligned table, or the page docs/settings.md.
+    #[arg(long, value_enum, default_value_t = ListFormat::Text, requires = "list_settings")]
+    format: ListFormat,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -55,7 +62,23 @@ pub struct EvolveArgs {
     quiet: bool,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum ListFormat {
+    Text,
+    Markdown,
+}
+
 pub fn run(args: EvolveArgs, color: bool) -> Status {
+    if args.list_settings {
+        print!(
+            "{}",
+            match args.format {
+                ListFormat::Text => settings::text(),
+                ListFormat::Markdown => settings::markdown(),
+            }
+        );
+        return Status::Ok;
+    }
     match evolve(args, color) {
         Ok(status) => status,
         Err(status) => status,
@@ -68,13 +91,15 @@ fn fail(message: impl std::fmt::Display) -> Status {
 }
 
 fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
-    let checked = checked(&args.spec, color)?;
+    // clap requires a spec unless --list-settings, which `run` handled.
+    let spec = args.spec.clone().ok_or(Status::Failed)?;
+    let checked = checked(&spec, color)?;
     let item = match (&args.name, checked.evolve.len()) {
         (None, 1) => &checked.evolve[0],
         (None, 0) => {
             return Err(fail(format!(
                 "`{}` has no `evolve` item; add one naming the world, skills and reward",
-                args.spec.display()
+                spec.display()
             )))
         }
         (None, _) => {
@@ -108,9 +133,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
 
     let output = match &args.output {
         Some(o) => o.clone(),
-        None => args
-            .spec
-            .with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
+        None => spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
     };
     let stats_path = output.with_extension("stats.csv");
     // Check now that the automaton can be written where asked, not after an hour of search.
@@ -210,7 +233,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     let fsa = result.best.to_fsa(&item.name, problem.exits());
     let used: Vec<usize> = fsa.states.iter().map(|s| s.skill.0 as usize).collect();
     let uses = use_lines(&checked, item, &output, Some(&used)).map_err(fail)?;
-    let text = emit(&checked, item, &fsa, &result, &settings, &args.spec, uses);
+    let text = emit(&checked, item, &fsa, &result, &settings, &spec, uses);
 
     // What we write must be ordinary source: check it as a user would.
     let name = output.to_string_lossy().into_owned();

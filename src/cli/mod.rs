@@ -56,9 +56,10 @@ enum Format {
 enum Command {
     /// Check .fsa files: names, types, skills, slots, automata, settings.
     Check(check::CheckArgs),
-    /// Print the explanation of a diagnostic code (e.g. `fsac explain E0101`).
+    /// Print the explanation of a diagnostic code (e.g. `fsac explain E0101`),
+    /// or with `settings` the page of `evolve` settings.
     Explain {
-        /// The code, as shown in a diagnostic.
+        /// The code, as shown in a diagnostic, or `settings`.
         code: String,
     },
     /// Rewrite .fsa files in the canonical style (comments are kept).
@@ -96,6 +97,10 @@ pub fn main() -> ExitCode {
     };
     let status = match cli.command {
         Command::Check(args) => check::run(args, color),
+        Command::Explain { code } if code == "settings" => {
+            print!("{}", crate::settings::markdown());
+            Status::Ok
+        }
         Command::Explain { code } => check::explain(&code),
         Command::Fmt(args) => fmt::run(args, color),
         Command::Evolve(args) => evolve::run(args, color),

@@ -216,6 +216,31 @@ fn fmt_in_place_check_and_stdin() {
     assert_eq!(std::fs::read_to_string(&path).expect("read"), "fn (");
 }
 
+/// The settings are listed without a spec, as text or as the docs page.
+#[test]
+fn settings_are_listed() {
+    let out = fsac(&["evolve", "--list-settings"], &root());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.starts_with("key "), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("mutation_rate ") && l.contains("0.1")),
+        "{text}"
+    );
+    let out = fsac(
+        &["evolve", "--list-settings", "--format", "markdown"],
+        &root(),
+    );
+    assert_eq!(stdout(&out), fsac::settings::markdown());
+    let out = fsac(&["explain", "settings"], &root());
+    assert_eq!(code(&out), 0);
+    assert_eq!(stdout(&out), fsac::settings::markdown());
+    // Without --list-settings the spec is required.
+    let out = fsac(&["evolve"], &root());
+    assert_eq!(code(&out), 2);
+}
+
 const TINY: [&str; 6] = [
     "--set",
     "population=16",

@@ -8,6 +8,7 @@ mod cli;
 mod evolve;
 mod fmt;
 mod reuse;
+mod settings;
 mod sim;
 mod support;
 mod syntax;
