@@ -188,7 +188,9 @@ impl Checker<'_> {
                 .at(s.key.span, "not a setting");
             d = match suggest::did_you_mean(key, candidates) {
                 Some(h) => d.with_help(h),
-                None => d.with_note("`fsac check --explain E0501` lists the settings"),
+                None => d.with_note(
+                    "`fsac evolve --list-settings` lists the settings (docs/settings.md)",
+                ),
             };
             self.report(d);
             return None;

@@ -4,12 +4,13 @@
 use super::fs::{write_atomic, FsLoader};
 use super::load::checked;
 use super::Status;
+use crate::check::suggest::did_you_mean;
 use crate::check::Checked;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, RunResult, Search};
 use crate::evolve::Problem;
 use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
 use crate::fsa::Fsa;
-use crate::settings::{self, Settings};
+use crate::settings::{self, setting_info, Settings, SETTINGS};
 use crate::sim::Simulation;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -126,9 +127,18 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         let (key, value) = set
             .split_once('=')
             .ok_or_else(|| fail(format!("`--set {set}`: expected KEY=VALUE")))?;
-        settings
-            .set_text(key.trim(), value.trim())
-            .map_err(|e| fail(format!("`--set {set}`: {e}")))?;
+        let key = key.trim();
+        settings.set_text(key, value.trim()).map_err(|e| {
+            let help = match setting_info(key) {
+                Some(_) => String::new(),
+                None => {
+                    let hint = did_you_mean(key, SETTINGS.iter().map(|s| s.key));
+                    let hint = hint.unwrap_or("`fsac evolve --list-settings` lists them".into());
+                    format!("\nhelp: {hint}")
+                }
+            };
+            fail(format!("`--set {set}`: {e}{help}"))
+        })?;
     }
 
     let output = match &args.output {

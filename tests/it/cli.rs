@@ -241,6 +241,29 @@ fn settings_are_listed() {
     assert_eq!(code(&out), 2);
 }
 
+#[test]
+fn a_misspelt_set_key_gets_a_suggestion() {
+    let out = fsac(
+        &[
+            "evolve",
+            "examples/explore.fsa",
+            "--set",
+            "mutaton_rate=0.1",
+        ],
+        &root(),
+    );
+    assert_eq!(code(&out), 2);
+    let err = stderr(&out);
+    assert!(err.contains("unknown setting `mutaton_rate`"), "{err}");
+    assert!(err.contains("did you mean `mutation_rate`?"), "{err}");
+    let out = fsac(
+        &["evolve", "examples/explore.fsa", "--set", "population=1"],
+        &root(),
+    );
+    assert_eq!(code(&out), 2);
+    assert!(!stderr(&out).contains("did you mean"), "{}", stderr(&out));
+}
+
 const TINY: [&str; 6] = [
     "--set",
     "population=16",
