@@ -8,9 +8,9 @@
 
 use crate::check::{Checked, CheckedEvolve};
 use crate::evolve::RunResult;
-use crate::evolve::Settings;
 use crate::fsa::emit::{to_syntax, EmitOptions, UseLine};
 use crate::fsa::{Fsa, SkillId};
+use crate::settings::Settings;
 use crate::source::Loader;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};

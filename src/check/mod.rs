@@ -27,12 +27,11 @@ mod world;
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
 use crate::diag::Diagnostic;
-use crate::evolve::settings::SettingValue;
 use crate::fsa::{Fsa, SkillId};
 use crate::source::{Loader, SourceMap, Span};
 use crate::syntax::ast;
 use resolve::{Checker, ItemRef};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// An `fsa` item turned into the automaton model.
 #[derive(Clone, Debug)]
@@ -56,8 +55,11 @@ pub struct CheckedEvolve {
     pub skills: Vec<SkillId>,
     /// Index into `Program::rewards`.
     pub reward: Option<usize>,
-    /// Every numeric or named setting given, checked against `evolve::settings::SETTINGS`.
-    pub settings: BTreeMap<String, SettingValue>,
+    /// The search's settings: the defaults, then every setting the item gives
+    /// (checked against `settings::SETTINGS`).
+    pub settings: crate::settings::Settings,
+    /// The settings keys the item gives (with a valid value), in order.
+    pub given: Vec<String>,
     pub span: Span,
 }
 

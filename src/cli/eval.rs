@@ -6,13 +6,15 @@ use super::{Format, Status};
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::SkillId;
+use crate::settings::Settings;
 use crate::sim::{Fault, Simulation, Trace};
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
 
-/// The limit when neither the command line nor the automaton gives one (the paper's).
-const DEFAULT_LIMIT: u32 = 30;
+/// The limit when neither the command line nor the automaton gives one
+/// (the search's default, which is the paper's).
+const DEFAULT_LIMIT: u32 = Settings::DEFAULT.max_transitions;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {

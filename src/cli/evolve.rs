@@ -4,11 +4,12 @@
 use super::fs::{write_atomic, FsLoader};
 use super::load::checked;
 use super::Status;
+use crate::check::suggest::did_you_mean;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
-use crate::evolve::Settings;
 use crate::evolved::{self, Place};
+use crate::settings::{self, setting_info, SETTINGS};
 use crate::sim::Simulation;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,7 +19,8 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
     /// The spec: a .fsa file with an `evolve` item.
-    spec: PathBuf,
+    #[arg(required_unless_present = "list_settings")]
+    spec: Option<PathBuf>,
     /// Where to write the best automaton (default: the spec's directory, `<evolve name, lower case>.evolved.fsa`).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -34,6 +36,12 @@ pub struct EvolveArgs {
     /// Any other setting, as KEY=VALUE (e.g. `--set population=100`); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// Print every setting (key, values, default, meaning) and exit; no spec needed.
+    #[arg(long)]
+    list_settings: bool,
+    /// How --list-settings prints: an aligned table, or the page docs/settings.md.
+    #[arg(long, value_enum, default_value_t = ListFormat::Text, requires = "list_settings")]
+    format: ListFormat,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -51,7 +59,23 @@ pub struct EvolveArgs {
     quiet: bool,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum ListFormat {
+    Text,
+    Markdown,
+}
+
 pub fn run(args: EvolveArgs, color: bool) -> Status {
+    if args.list_settings {
+        print!(
+            "{}",
+            match args.format {
+                ListFormat::Text => settings::text(),
+                ListFormat::Markdown => settings::markdown(),
+            }
+        );
+        return Status::Ok;
+    }
     match evolve(args, color) {
         Ok(status) => status,
         Err(status) => status,
@@ -64,13 +88,15 @@ fn fail(message: impl std::fmt::Display) -> Status {
 }
 
 fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
-    let checked = checked(&args.spec, color)?;
+    // clap requires a spec unless --list-settings, which `run` handled.
+    let spec = args.spec.clone().ok_or(Status::Failed)?;
+    let checked = checked(&spec, color)?;
     let item = match (&args.name, checked.evolve.len()) {
         (None, 1) => &checked.evolve[0],
         (None, 0) => {
             return Err(fail(format!(
                 "`{}` has no `evolve` item; add one naming the world, skills and reward",
-                args.spec.display()
+                spec.display()
             )))
         }
         (None, _) => {
@@ -85,10 +111,8 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
             .ok_or_else(|| fail(format!("no `evolve {n}` in the spec")))?,
     };
 
-    let mut settings = Settings::default();
-    for (key, value) in &item.settings {
-        settings.set(key, value).map_err(fail)?;
-    }
+    // The item's settings (defaults applied by the checker), then the command line.
+    let mut settings = item.settings.clone();
     if let Some(seed) = args.seed {
         settings.seed = seed;
     }
@@ -99,16 +123,23 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         let (key, value) = set
             .split_once('=')
             .ok_or_else(|| fail(format!("`--set {set}`: expected KEY=VALUE")))?;
-        settings
-            .set_text(key.trim(), value.trim())
-            .map_err(|e| fail(format!("`--set {set}`: {e}")))?;
+        let key = key.trim();
+        settings.set_text(key, value.trim()).map_err(|e| {
+            let help = match setting_info(key) {
+                Some(_) => String::new(),
+                None => {
+                    let hint = did_you_mean(key, SETTINGS.iter().map(|s| s.key));
+                    let hint = hint.unwrap_or("`fsac evolve --list-settings` lists them".into());
+                    format!("\nhelp: {hint}")
+                }
+            };
+            fail(format!("`--set {set}`: {e}{help}"))
+        })?;
     }
 
     let output = match &args.output {
         Some(o) => o.clone(),
-        None => args
-            .spec
-            .with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
+        None => spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
     };
     let stats_path = output.with_extension("stats.csv");
     // Check now that the automaton can be written where asked, not after an hour of search.
@@ -220,7 +251,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
     let name = output.to_string_lossy().into_owned();
     let written = evolved::assemble(
-        &checked, item, &fsa, &result, &settings, &args.spec, &place, &name, &FsLoader,
+        &checked, item, &fsa, &result, &settings, &spec, &place, &name, &FsLoader,
     )
     .map_err(fail)?;
     // What we write must be ordinary source: it was checked as a user would.

@@ -11,7 +11,6 @@ pub mod genome;
 pub mod operators;
 pub mod problem;
 pub mod search;
-pub mod settings;
 
 pub use evaluation::{evaluate, run_trials, wilson, Evaluation, ExitCount, Tally, Z95};
 pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
@@ -20,4 +19,3 @@ pub use search::{
     automaton, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, GenerationStats,
     Individual, RunResult, RunState, Search,
 };
-pub use settings::{SettingValue, Settings, SETTINGS};

@@ -83,11 +83,12 @@ impl Simulation {
     /// The simulation an `evolve` item describes: its skills, its reward and
     /// its `max_transitions` setting.
     pub fn from_evolve(program: Program, item: &CheckedEvolve) -> Result<Simulation, Diagnostic> {
-        let limit = match item.settings.get("max_transitions") {
-            Some(crate::evolve::SettingValue::Int(n)) => u32::try_from(*n).unwrap_or(u32::MAX),
-            _ => crate::evolve::Settings::default().max_transitions,
-        };
-        Simulation::new(program, &item.skills, item.reward, limit)
+        Simulation::new(
+            program,
+            &item.skills,
+            item.reward,
+            item.settings.max_transitions,
+        )
     }
 
     pub fn program(&self) -> &Program {

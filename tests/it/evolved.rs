@@ -2,8 +2,9 @@
 //! from where it is written, and a re-check that must pass.
 
 use crate::support::{examples_loader, rendered};
-use fsac::evolve::{Search, Settings};
+use fsac::evolve::Search;
 use fsac::evolved::{assemble, use_lines, Place};
+use fsac::settings::Settings;
 use fsac::sim::Simulation;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

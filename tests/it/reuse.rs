@@ -8,8 +8,9 @@
 
 use fsac::check::{check, render_table, Checked};
 use fsac::evolve::Ending;
-use fsac::evolve::{Problem, Search, Settings};
+use fsac::evolve::{Problem, Search};
 use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
+use fsac::settings::Settings;
 use fsac::sim::{RunOptions, Simulation, Trace, TrialResult};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
