@@ -24,6 +24,16 @@ pub struct Place<'a> {
     pub locate: &'a dyn Fn(&str) -> Result<PathBuf, String>,
 }
 
+/// What a run found, and how it ran: everything the header and the item say.
+pub struct Found<'a> {
+    /// The search's best, skills by table row.
+    pub fsa: &'a Fsa,
+    pub run: &'a RunResult,
+    pub settings: &'a Settings,
+    /// The spec as named in the header.
+    pub spec: &'a Path,
+}
+
 /// What to write: the source, and whether it checked.
 #[derive(Debug)]
 pub struct Evolved {
@@ -111,25 +121,20 @@ fn module_path(file: &str, place: &Place<'_>) -> Result<Vec<String>, String> {
     Ok(parts)
 }
 
-/// The evolved file for `fsa` (the search's best, skills by table row):
-/// provenance header, `use` lines for the skills it has states of, the
-/// automaton with the run's limit and reward; then checked again, as
-/// `name` in `place`, through `loader`.
-#[allow(clippy::too_many_arguments)]
+/// The evolved file of what a run found: provenance header, `use` lines
+/// for the skills it has states of, the automaton with the run's limit and
+/// reward; then checked again, as `name` in `place`, through `loader`.
 pub fn assemble(
     checked: &Checked,
     item: &CheckedEvolve,
-    fsa: &Fsa,
-    run: &RunResult,
-    settings: &Settings,
-    spec: &Path,
+    found: &Found<'_>,
     place: &Place<'_>,
     name: &str,
     loader: &dyn Loader,
 ) -> Result<Evolved, String> {
-    let used: Vec<SkillId> = fsa.states.iter().map(|s| s.skill).collect();
+    let used: Vec<SkillId> = found.fsa.states.iter().map(|s| s.skill).collect();
     let uses = use_lines(checked, item, place, Some(&used))?;
-    let text = source(checked, item, fsa, run, settings, spec, uses);
+    let text = source(checked, item, found, uses);
     let recheck = crate::check::check(name, &text, loader);
     Ok(Evolved { text, recheck })
 }
@@ -138,12 +143,15 @@ pub fn assemble(
 fn source(
     checked: &Checked,
     item: &CheckedEvolve,
-    fsa: &Fsa,
-    run: &RunResult,
-    settings: &Settings,
-    spec: &Path,
+    found: &Found<'_>,
     uses: Vec<UseLine>,
 ) -> String {
+    let Found {
+        fsa,
+        run,
+        settings,
+        spec,
+    } = *found;
     let reward = item
         .reward
         .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));

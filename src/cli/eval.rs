@@ -40,22 +40,15 @@ pub struct EvalArgs {
 }
 
 pub fn eval(args: EvalArgs, color: bool) -> Status {
-    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
+    let (checked, idx, sim) = match simulation(&args.fsa, args.name.as_deref(), args.limit, color) {
         Ok(c) => c,
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
-    let Some(program) = checked.program.clone() else {
-        return Status::Problems;
-    };
+    let limit = sim.options().limit;
     if let Err(s) = set_threads(args.threads) {
         return s;
     }
-    let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
-    let sim = match simulation(&checked, program, item.reward, limit) {
-        Ok(s) => s,
-        Err(s) => return s,
-    };
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
     match args.format {
@@ -128,19 +121,11 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs, color: bool) -> Status {
-    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
+    let (checked, idx, sim) = match simulation(&args.fsa, args.name.as_deref(), args.limit, color) {
         Ok(c) => c,
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
-    let Some(program) = checked.program.clone() else {
-        return Status::Problems;
-    };
-    let limit = args.limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
-    let sim = match simulation(&checked, program, item.reward, limit) {
-        Ok(s) => s,
-        Err(s) => return s,
-    };
     let mut trace = Trace::default();
     let mut stream = Simulation::test_stream(args.seed, args.trial);
     let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
@@ -219,21 +204,28 @@ struct Report<'a> {
     first_fault: Option<&'a Fault>,
 }
 
-/// The simulation `eval` and `run` use: every skill of the table, the
-/// automaton's reward and the limit.
+/// Checks `path` and builds the simulation `eval` and `run` use: every
+/// skill of the table, the automaton's reward, and the limit (`limit`, else
+/// the automaton's, else the default). Also the index of the automaton in
+/// `Checked::fsas`.
 fn simulation(
-    checked: &Checked,
-    program: crate::check::ir::Program,
-    reward: Option<usize>,
-    limit: u32,
-) -> Result<Simulation, Status> {
+    path: &std::path::Path,
+    name: Option<&str>,
+    limit: Option<u32>,
+    color: bool,
+) -> Result<(Checked, usize, Simulation), Status> {
+    let (checked, idx) = checked_fsa(path, name, color)?;
+    let item = &checked.fsas[idx];
+    let program = checked.program.clone().ok_or(Status::Problems)?;
+    let limit = limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
     let all: Vec<SkillId> = (0..checked.table.skills.len())
         .map(|i| SkillId(i as u32))
         .collect();
-    Simulation::new(program, &all, reward, limit).map_err(|d| {
+    let sim = Simulation::new(program, &all, item.reward, limit).map_err(|d| {
         eprintln!("error: {}", d.message);
         Status::Failed
-    })
+    })?;
+    Ok((checked, idx, sim))
 }
 
 fn values(v: &[f64]) -> String {

@@ -6,7 +6,7 @@ use super::load::checked;
 use super::Status;
 use crate::check::suggest::did_you_mean;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
-use crate::evolved::{self, Place};
+use crate::evolved::{self, Found, Place};
 use crate::settings::{self, setting_info, SETTINGS};
 use crate::sim::Simulation;
 use clap::{Args, ValueEnum};
@@ -250,10 +250,14 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         .ok_or_else(|| fail("the search produced no automaton"))?;
     let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
     let name = output.to_string_lossy().into_owned();
-    let written = evolved::assemble(
-        &checked, item, &fsa, &result, &settings, &spec, &place, &name, &FsLoader,
-    )
-    .map_err(fail)?;
+    let found = Found {
+        fsa: &fsa,
+        run: &result,
+        settings: &settings,
+        spec: &spec,
+    };
+    let written =
+        evolved::assemble(&checked, item, &found, &place, &name, &FsLoader).map_err(fail)?;
     // What we write must be ordinary source: it was checked as a user would.
     let broken = written.recheck.has_errors();
     if broken {

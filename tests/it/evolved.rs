@@ -3,7 +3,7 @@
 
 use crate::support::{examples_loader, rendered};
 use fsac::evolve::Search;
-use fsac::evolved::{assemble, use_lines, Place};
+use fsac::evolved::{assemble, use_lines, Found, Place};
 use fsac::settings::Settings;
 use fsac::sim::Simulation;
 use std::path::{Path, PathBuf};
@@ -37,13 +37,16 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
         dir: examples(),
         locate: &locate,
     };
+    let found = Found {
+        fsa: &fsa,
+        run: &run,
+        settings: &settings,
+        spec: Path::new("explore.fsa"),
+    };
     let out = assemble(
         &checked,
         item,
-        &fsa,
-        &run,
-        &settings,
-        Path::new("explore.fsa"),
+        &found,
         &here,
         "explorer-test.fsa",
         &examples_loader(),

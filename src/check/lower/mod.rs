@@ -77,6 +77,17 @@ impl Body {
         offset
     }
 
+    /// Declares a local whose value is broken (already reported), so later
+    /// uses of the name are not reported again.
+    fn declare_broken(&mut self, name: &str) {
+        let offset = self.alloc(0);
+        self.locals.push(Local {
+            name: name.to_string(),
+            offset,
+            ty: Ty::Error,
+        });
+    }
+
     fn local(&self, name: &str) -> Option<&Local> {
         self.locals.iter().rev().find(|l| l.name == name)
     }

@@ -105,12 +105,7 @@ impl<'f> Checker<'f> {
                         );
                         self.report(d);
                     }
-                    let offset = b.alloc(0);
-                    b.locals.push(Local {
-                        name: name.name.clone(),
-                        offset,
-                        ty: Ty::Error,
-                    });
+                    b.declare_broken(&name.name);
                     return (None, false);
                 };
                 let read = self.read_slot(b, id, r);
@@ -125,12 +120,7 @@ impl<'f> Checker<'f> {
                     self.report(d);
                 }
                 let Some((slot, ty)) = read else {
-                    let offset = b.alloc(0);
-                    b.locals.push(Local {
-                        name: name.name.clone(),
-                        offset,
-                        ty: Ty::Error,
-                    });
+                    b.declare_broken(&name.name);
                     return (None, false);
                 };
                 let offset = b.alloc(self.width(&ty));
