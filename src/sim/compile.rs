@@ -351,35 +351,43 @@ fn logic_chain(op: BinOp, parts: Vec<&Expr>) -> Val {
     }
 }
 
-/// One closure per operator, so that the operator is fixed when the
-/// closure is built and `ops::binary` folds to one instruction in it.
 macro_rules! op2 {
-    ($a:ident, $b:ident, $op:expr, $span:ident) => {
+    ($a:ident, $b:ident, $f:path) => {
         val_fn(move |it| {
             let x = $a.get(it)?;
             let y = $b.get(it)?;
-            match ops::binary($op, x, y) {
-                Some(v) => Ok(v),
-                None => lift!(it, division_by_zero($op, $span)),
-            }
+            Ok($f(x, y))
         })
     };
 }
 
+/// One closure per operator: the operator is fixed when the closure is
+/// built, and its meaning is `ops`'.
 fn binary_op<A: Get, B: Get>(op: BinOp, a: A, b: B, span: Span) -> Val {
     match op {
-        BinOp::Add => op2!(a, b, BinOp::Add, span),
-        BinOp::Sub => op2!(a, b, BinOp::Sub, span),
-        BinOp::Mul => op2!(a, b, BinOp::Mul, span),
-        BinOp::Div => op2!(a, b, BinOp::Div, span),
-        BinOp::Lt => op2!(a, b, BinOp::Lt, span),
-        BinOp::Le => op2!(a, b, BinOp::Le, span),
-        BinOp::Gt => op2!(a, b, BinOp::Gt, span),
-        BinOp::Ge => op2!(a, b, BinOp::Ge, span),
-        BinOp::Eq => op2!(a, b, BinOp::Eq, span),
-        BinOp::Ne => op2!(a, b, BinOp::Ne, span),
-        BinOp::IntDiv => op2!(a, b, BinOp::IntDiv, span),
-        BinOp::Rem => op2!(a, b, BinOp::Rem, span),
+        BinOp::Add => op2!(a, b, ops::add),
+        BinOp::Sub => op2!(a, b, ops::sub),
+        BinOp::Mul => op2!(a, b, ops::mul),
+        BinOp::Div => op2!(a, b, ops::div),
+        BinOp::Lt => op2!(a, b, ops::lt),
+        BinOp::Le => op2!(a, b, ops::le),
+        BinOp::Gt => op2!(a, b, ops::gt),
+        BinOp::Ge => op2!(a, b, ops::ge),
+        BinOp::Eq => op2!(a, b, ops::eq),
+        BinOp::Ne => op2!(a, b, ops::ne),
+        BinOp::IntDiv | BinOp::Rem => val_fn(move |it| {
+            let x = a.get(it)?;
+            let y = b.get(it)?;
+            let v = if op == BinOp::Rem {
+                ops::rem(x, y)
+            } else {
+                ops::int_div(x, y)
+            };
+            match v {
+                Some(v) => Ok(v),
+                None => lift!(it, division_by_zero(op, span)),
+            }
+        }),
         // Short-circuit: the right side runs only when it decides.
         BinOp::And => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 && b.get(it)? != 0.0))),
         BinOp::Or => val_fn(move |it| Ok(bool_f(a.get(it)? != 0.0 || b.get(it)? != 0.0))),

@@ -18,37 +18,80 @@ pub fn bool_f(b: bool) -> f64 {
 }
 
 /// Truncating division of two ints; exact through i64 where they fit.
-pub fn int_div(a: f64, b: f64) -> f64 {
+/// `None` when dividing by zero, which is a run-time fault.
+#[inline(always)]
+pub fn int_div(a: f64, b: f64) -> Option<f64> {
     const LIM: f64 = 9.0e18;
-    if a.fract() == 0.0 && b.fract() == 0.0 && a.abs() < LIM && b.abs() < LIM {
-        ((a as i64) / (b as i64)) as f64
+    if b == 0.0 {
+        None
+    } else if a.fract() == 0.0 && b.fract() == 0.0 && a.abs() < LIM && b.abs() < LIM {
+        Some(((a as i64) / (b as i64)) as f64)
     } else {
-        (a / b).trunc()
+        Some((a / b).trunc())
     }
+}
+
+/// The remainder with the sign of the dividend (as Rust's `%`); `None` by zero.
+#[inline(always)]
+pub fn rem(a: f64, b: f64) -> Option<f64> {
+    if b == 0.0 {
+        None
+    } else {
+        Some(a % b)
+    }
+}
+
+/// One function per operator that cannot fail, so that an executor that
+/// fixes the operator when it builds its code calls exactly one of them.
+macro_rules! infallible {
+    ($($(#[$doc:meta])* $name:ident($a:ident, $b:ident) = $body:expr;)*) => {
+        $(
+            $(#[$doc])*
+            #[inline(always)]
+            pub fn $name($a: f64, $b: f64) -> f64 {
+                $body
+            }
+        )*
+    };
+}
+
+infallible! {
+    add(a, b) = a + b;
+    sub(a, b) = a - b;
+    mul(a, b) = a * b;
+    /// Real division (IEEE: by zero gives an infinity or NaN).
+    div(a, b) = a / b;
+    lt(a, b) = bool_f(a < b);
+    le(a, b) = bool_f(a <= b);
+    gt(a, b) = bool_f(a > b);
+    ge(a, b) = bool_f(a >= b);
+    eq(a, b) = bool_f(a == b);
+    ne(a, b) = bool_f(a != b);
+    /// `&&` on two evaluated operands (the executors short-circuit).
+    and(a, b) = bool_f(a != 0.0 && b != 0.0);
+    /// `||` on two evaluated operands (the executors short-circuit).
+    or(a, b) = bool_f(a != 0.0 || b != 0.0);
 }
 
 /// `op` on two one-number operands. `None`: an integer division or
 /// remainder by zero, which is a run-time fault (the caller reports it).
-/// `&&` and `||` give the value of both operands evaluated; their
-/// short-circuit order is the executors' business.
 #[inline(always)]
 pub fn binary(op: BinOp, a: f64, b: f64) -> Option<f64> {
     Some(match op {
-        BinOp::Add => a + b,
-        BinOp::Sub => a - b,
-        BinOp::Mul => a * b,
-        BinOp::Div => a / b,
-        BinOp::IntDiv | BinOp::Rem if b == 0.0 => return None,
-        BinOp::IntDiv => int_div(a, b),
-        BinOp::Rem => a % b,
-        BinOp::Lt => bool_f(a < b),
-        BinOp::Le => bool_f(a <= b),
-        BinOp::Gt => bool_f(a > b),
-        BinOp::Ge => bool_f(a >= b),
-        BinOp::Eq => bool_f(a == b),
-        BinOp::Ne => bool_f(a != b),
-        BinOp::And => bool_f(a != 0.0 && b != 0.0),
-        BinOp::Or => bool_f(a != 0.0 || b != 0.0),
+        BinOp::Add => add(a, b),
+        BinOp::Sub => sub(a, b),
+        BinOp::Mul => mul(a, b),
+        BinOp::Div => div(a, b),
+        BinOp::IntDiv => return int_div(a, b),
+        BinOp::Rem => return rem(a, b),
+        BinOp::Lt => lt(a, b),
+        BinOp::Le => le(a, b),
+        BinOp::Gt => gt(a, b),
+        BinOp::Ge => ge(a, b),
+        BinOp::Eq => eq(a, b),
+        BinOp::Ne => ne(a, b),
+        BinOp::And => and(a, b),
+        BinOp::Or => or(a, b),
     })
 }
 
