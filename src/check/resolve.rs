@@ -90,7 +90,9 @@ pub(crate) struct ParamSig {
     pub span: Span,
 }
 
-pub(crate) struct SkillSig {
+/// A skill declaration as the checker resolved it (its signature, before
+/// lowering); `fsa::SkillSig` is what later phases see of a skill.
+pub(crate) struct SkillDecl {
     pub name: String,
     pub params: Vec<ParamSig>,
     pub reads: Vec<SlotId>,
@@ -99,7 +101,7 @@ pub(crate) struct SkillSig {
     pub exits: Vec<String>,
 }
 
-impl SkillSig {
+impl SkillDecl {
     pub fn has_outcome(&self, name: &str) -> bool {
         self.wired.iter().chain(&self.exits).any(|o| o == name)
     }
@@ -127,7 +129,7 @@ pub(crate) struct Checker<'f> {
     pub reward_ids: HashMap<ItemRef, usize>,
     pub consts: HashMap<ItemRef, ConstState>,
     pub worlds: HashMap<ItemRef, WorldSig>,
-    pub skills: HashMap<ItemRef, SkillSig>,
+    pub skills: HashMap<ItemRef, SkillDecl>,
     pub outcomes: Vec<String>,
     pub outcome_ids: HashMap<String, OutcomeId>,
     /// The world the program runs on (`None`: no world anywhere).
@@ -612,7 +614,7 @@ impl<'f> Checker<'f> {
                     self.worlds.insert(r, sig);
                 }
                 ast::Item::Skill(s) => {
-                    let sig = self.skill_sig(r.file, s);
+                    let sig = self.skill_decl(r.file, s);
                     self.skills.insert(r, sig);
                 }
                 ast::Item::Model(m) => {
@@ -680,7 +682,7 @@ impl<'f> Checker<'f> {
         Some((lo, hi))
     }
 
-    fn skill_sig(&mut self, file: usize, s: &ast::SkillItem) -> SkillSig {
+    fn skill_decl(&mut self, file: usize, s: &ast::SkillItem) -> SkillDecl {
         let mut params: Vec<ParamSig> = Vec::new();
         let mut offset = 0;
         for p in &s.params {
@@ -727,7 +729,7 @@ impl<'f> Checker<'f> {
             seen.insert(&o.name.name, o.name.span);
             if o.exit { &mut exits } else { &mut wired }.push(o.name.name.clone());
         }
-        SkillSig {
+        SkillDecl {
             name: s.name.name.clone(),
             params,
             reads,

@@ -351,9 +351,9 @@ impl<'a> Interp<'a> {
         };
         self.enter_top_frame(skill.n_locals);
         let ran = match self.engine {
-            Engine::Compiled(c) => match c.skills.get(index).and_then(Option::as_ref) {
-                Some(code) => compile::skill(self, code),
-                None => malformed(body.span, "a skill body without code"),
+            Engine::Compiled(c) => match c.skills.get(index) {
+                Some(Some(code)) => compile::skill(self, code),
+                _ => malformed(body.span, "a skill body without code"),
             },
             #[cfg(feature = "reference")]
             Engine::Walk => self.block(body).map(|()| self.s.stack.first().copied()),
