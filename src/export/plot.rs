@@ -1,5 +1,10 @@
 //! SVG charts of a search: best and mean fitness, and the size of the best
 //! automaton, per generation. Plain SVG text, no external program.
+//!
+//! Rows with a value that is not a finite number of a plottable size are
+//! left out (and counted under the title); a long run is thinned to at most
+//! `MAX_POINTS` points a curve; the fitness axis covers the data, negative
+//! rewards included.
 
 use std::fmt::Write;
 
@@ -18,6 +23,10 @@ const LEFT: f64 = 60.0;
 const RIGHT: f64 = 20.0;
 const TOP: f64 = 40.0;
 const GAP: f64 = 60.0;
+/// Points a curve at most: more cannot be told apart at this width.
+const MAX_POINTS: usize = 1500;
+/// Larger magnitudes are not plotted (their arithmetic overflows the scale).
+const LARGEST: f64 = 1e150;
 
 /// Renders the chart. `title` goes on top (e.g. the spec's name).
 pub fn fitness_svg(rows: &[PlotRow], title: &str) -> String {
@@ -35,6 +44,26 @@ pub fn fitness_svg(rows: &[PlotRow], title: &str) -> String {
         escape(title)
     );
 
+    let plottable = |v: f64| v.is_finite() && v.abs() <= LARGEST;
+    let kept: Vec<PlotRow> = rows
+        .iter()
+        .filter(|r| {
+            [r.generation, r.best, r.mean, r.size]
+                .into_iter()
+                .all(plottable)
+        })
+        .copied()
+        .collect();
+    let skipped = rows.len() - kept.len();
+    if skipped > 0 {
+        let _ = writeln!(
+            out,
+            r##"<text x="{}" y="36" text-anchor="middle" fill="#c0392b">{skipped} row(s) not plotted: a value is not a finite number</text>"##,
+            WIDTH / 2.0
+        );
+    }
+    let rows = &thin(&kept);
+
     let g_max = rows.iter().map(|r| r.generation).fold(1.0_f64, f64::max);
     let fit_hi = rows
         .iter()
@@ -45,17 +74,29 @@ pub fn fitness_svg(rows: &[PlotRow], title: &str) -> String {
     } else {
         nice_ceiling(fit_hi)
     };
+    // Shaped rewards may be negative: the axis goes down to the data.
+    let fit_lo = rows
+        .iter()
+        .flat_map(|r| [r.best, r.mean])
+        .fold(0.0_f64, f64::min);
+    let fit_lo = if fit_lo < 0.0 {
+        -nice_ceiling(-fit_lo)
+    } else {
+        0.0
+    };
+    let fit = (fit_lo, fit_hi);
     let size_hi = nice_ceiling(rows.iter().map(|r| r.size).fold(1.0_f64, f64::max));
+    let size = (0.0, size_hi);
 
     let top1 = TOP;
-    panel(&mut out, top1, g_max, fit_hi, "fitness");
+    panel(&mut out, top1, g_max, fit, "fitness");
     series(
         &mut out,
         rows,
         |r| r.mean,
         top1,
         g_max,
-        fit_hi,
+        fit,
         "#7f9fbf",
         "mean",
     );
@@ -65,21 +106,21 @@ pub fn fitness_svg(rows: &[PlotRow], title: &str) -> String {
         |r| r.best,
         top1,
         g_max,
-        fit_hi,
+        fit,
         "#c0392b",
         "best",
     );
     legend(&mut out, top1, &[("#c0392b", "best"), ("#7f9fbf", "mean")]);
 
     let top2 = TOP + PANEL_H + GAP;
-    panel(&mut out, top2, g_max, size_hi, "states in best");
+    panel(&mut out, top2, g_max, size, "states in best");
     series(
         &mut out,
         rows,
         |r| r.size,
         top2,
         g_max,
-        size_hi,
+        size,
         "#2c3e50",
         "size",
     );
@@ -97,20 +138,33 @@ fn x_of(generation: f64, g_max: f64) -> f64 {
     LEFT + generation / g_max * (WIDTH - LEFT - RIGHT)
 }
 
-fn y_of(value: f64, top: f64, hi: f64) -> f64 {
-    top + PANEL_H - value.clamp(0.0, hi) / hi * PANEL_H
+/// At most `MAX_POINTS` rows, evenly spaced, always with the first and the last.
+fn thin(rows: &[PlotRow]) -> Vec<PlotRow> {
+    if rows.len() <= MAX_POINTS {
+        return rows.to_vec();
+    }
+    let last = rows.len() - 1;
+    (0..MAX_POINTS)
+        .map(|k| rows[k * last / (MAX_POINTS - 1)])
+        .collect()
 }
 
-fn panel(out: &mut String, top: f64, g_max: f64, hi: f64, label: &str) {
+/// `range`: the axis' (low, high), low < high.
+fn y_of(value: f64, top: f64, (lo, hi): (f64, f64)) -> f64 {
+    top + PANEL_H - (value.clamp(lo, hi) - lo) / (hi - lo) * PANEL_H
+}
+
+fn panel(out: &mut String, top: f64, g_max: f64, range: (f64, f64), label: &str) {
     let right = WIDTH - RIGHT;
     let _ = writeln!(
         out,
         r##"<rect x="{LEFT}" y="{top}" width="{}" height="{PANEL_H}" fill="none" stroke="#888"/>"##,
         right - LEFT
     );
+    let (lo, hi) = range;
     for i in 0..=4 {
-        let v = hi * i as f64 / 4.0;
-        let y = y_of(v, top, hi);
+        let v = lo + (hi - lo) * i as f64 / 4.0;
+        let y = y_of(v, top, range);
         let _ = writeln!(
             out,
             r##"<line x1="{LEFT}" y1="{y:.1}" x2="{right}" y2="{y:.1}" stroke="#eee"/>"##
@@ -149,7 +203,7 @@ fn series(
     value: impl Fn(&PlotRow) -> f64,
     top: f64,
     g_max: f64,
-    hi: f64,
+    range: (f64, f64),
     color: &str,
     name: &str,
 ) {
@@ -162,7 +216,7 @@ fn series(
             points,
             "{:.1},{:.1} ",
             x_of(r.generation, g_max),
-            y_of(value(r), top, hi)
+            y_of(value(r), top, range)
         );
     }
     let _ = writeln!(
@@ -242,6 +296,53 @@ mod tests {
             .unwrap_or_default();
         assert_eq!(best.matches(',').count(), 10);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+
+    fn row(generation: f64, best: f64) -> PlotRow {
+        PlotRow {
+            generation,
+            best,
+            mean: best / 2.0,
+            size: 3.0,
+        }
+    }
+
+    #[test]
+    fn non_finite_and_huge_values_are_left_out_and_said() {
+        let rows = vec![
+            row(0.0, 0.1),
+            row(1.0, f64::NAN),
+            row(2.0, f64::INFINITY),
+            row(3.0, 1e308),
+            row(4.0, 0.4),
+        ];
+        let svg = fitness_svg(&rows, "t");
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
+        assert!(svg.contains("3 row(s) not plotted"), "{svg}");
+        let best = svg
+            .lines()
+            .find(|l| l.contains("<title>best</title>"))
+            .unwrap_or_default();
+        assert_eq!(best.matches(',').count(), 2);
+    }
+
+    #[test]
+    fn a_long_run_is_thinned() {
+        let rows: Vec<PlotRow> = (0..1_000_000).map(|g| row(g as f64, 0.5)).collect();
+        let svg = fitness_svg(&rows, "t");
+        assert!(svg.len() < 200_000, "{} bytes", svg.len());
+        assert!(svg.contains("999999"), "the last generation is on the axis");
+    }
+
+    #[test]
+    fn negative_fitness_is_below_the_zero_line() {
+        let rows = vec![row(0.0, -3.0), row(1.0, -1.0), row(2.0, 0.5)];
+        let svg = fitness_svg(&rows, "t");
+        assert!(svg.contains(">-5<"), "an axis tick below zero: {svg}");
+        let zero = y_of(0.0, TOP, (-5.0, 1.0));
+        let first = y_of(-3.0, TOP, (-5.0, 1.0));
+        assert!(first > zero + 1.0);
+        assert!(svg.contains(&format!("{:.1}", first)), "{svg}");
     }
 
     #[test]
