@@ -35,6 +35,10 @@ pub struct EvalArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Also count how the trials use the automaton: visits per state, and
+    /// the states and edges no trial reached.
+    #[arg(long)]
+    states: bool,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
 }
@@ -51,12 +55,20 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     }
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
+    let usage = args.states.then(|| {
+        StatesReport::new(
+            &item.fsa,
+            &checked,
+            &sim.usage(&item.fsa, u64::from(args.trials), args.seed),
+        )
+    });
     match args.format {
         Format::Json => println!(
             "{}",
             serde_json::to_string_pretty(&Report {
                 stats: &stats,
                 first_fault: first_fault.as_ref(),
+                states: usage.as_ref(),
             })
             .unwrap_or_default()
         ),
@@ -74,17 +86,18 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
             );
             println!("mean reward   {:.4}", stats.mean_reward);
             println!("mean transitions {:.2}", stats.mean_transitions);
-            println!(
-                "endings       success {} ({:.2}%), failure {} ({:.2}%), timeout {} ({:.2}%), fault {} ({:.2}%)",
-                stats.successes,
-                pct(stats.successes),
-                stats.failures,
-                pct(stats.failures),
-                stats.timeouts,
-                pct(stats.timeouts),
-                stats.faults,
-                pct(stats.faults)
-            );
+            // Every exit by its own name, then the two endings that are not exits.
+            let endings: Vec<String> = stats
+                .exits
+                .iter()
+                .map(|e| (e.name.as_str(), e.count))
+                .chain([("timeout", stats.timeouts), ("fault", stats.faults)])
+                .map(|(name, n)| format!("{name} {n} ({:.2}%)", pct(n)))
+                .collect();
+            println!("endings       {}", endings.join(", "));
+            if let Some(u) = &usage {
+                u.print(stats.trials);
+            }
             if let Some(f) = &first_fault {
                 let d = f.to_diagnostic();
                 eprintln!(
@@ -202,6 +215,85 @@ struct Report<'a> {
     #[serde(flatten)]
     stats: &'a Evaluation,
     first_fault: Option<&'a Fault>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    states: Option<&'a StatesReport>,
+}
+
+/// `--states`: each state's visits, and the edges no trial took.
+#[derive(Serialize)]
+struct StatesReport {
+    states: Vec<StateVisits>,
+    unused_edges: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct StateVisits {
+    name: String,
+    visits: u64,
+}
+
+impl StatesReport {
+    fn new(fsa: &crate::fsa::Fsa, checked: &Checked, usage: &crate::sim::Usage) -> StatesReport {
+        let sigs = checked.table.signatures();
+        let name = |i: usize| crate::fsa::emit::state_name(fsa, i, &sigs);
+        let mut unused_edges = Vec::new();
+        for (i, st) in fsa.states.iter().enumerate() {
+            let Some(sig) = sigs.get(st.skill.0 as usize) else {
+                continue;
+            };
+            for (k, target) in st.next.iter().enumerate() {
+                if usage.edges[i][k] == 0 {
+                    let to = match *target {
+                        crate::fsa::Target::State(t) => name(t as usize),
+                        crate::fsa::Target::Exit(e) => format!(
+                            "exit {}",
+                            fsa.exits.get(e as usize).map_or("?", String::as_str)
+                        ),
+                    };
+                    let outcome = sig.wired.get(k).map_or("?", String::as_str);
+                    unused_edges.push(format!("{}: {outcome} -> {to}", name(i)));
+                }
+            }
+        }
+        StatesReport {
+            states: (0..fsa.states.len())
+                .map(|i| StateVisits {
+                    name: name(i),
+                    visits: usage.visits[i],
+                })
+                .collect(),
+            unused_edges,
+        }
+    }
+
+    fn print(&self, trials: u64) {
+        let used = self.states.iter().filter(|s| s.visits > 0).count();
+        println!(
+            "states        {used} of {} visited (visits per trial):",
+            self.states.len()
+        );
+        let width = self.states.iter().map(|s| s.name.len()).max().unwrap_or(0);
+        for s in &self.states {
+            println!(
+                "    {:<width$}  {:.3}{}",
+                s.name,
+                s.visits as f64 / trials.max(1) as f64,
+                if s.visits == 0 {
+                    "  (never visited)"
+                } else {
+                    ""
+                }
+            );
+        }
+        if self.unused_edges.is_empty() {
+            println!("edges         every edge was taken");
+        } else {
+            println!("edges never taken:");
+            for e in &self.unused_edges {
+                println!("    {e}");
+            }
+        }
+    }
 }
 
 /// Checks `path` and builds the simulation `eval` and `run` use: every

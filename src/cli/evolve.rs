@@ -194,20 +194,32 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         });
     }
 
+    // A world that cannot be drawn, or a reward that is never finite, makes
+    // every trial fault whatever the automaton: say so now, not after the run.
+    if let Some(f) = problem.world_and_reward_fault(20, settings.seed) {
+        return Err(all_faulted(
+            &checked,
+            &f,
+            color,
+            "before the search, 20 of 20 worlds",
+        ));
+    }
+
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
-        let bar = ProgressBar::new(settings.generations + 1);
+        // Generations as the spec counts them: 0 (the random start) to `generations`.
+        let bar = ProgressBar::new(settings.generations);
         bar.set_style(
             ProgressStyle::with_template(
-                "{spinner} gen {pos}/{len} [{bar:30}] {msg} | {elapsed} elapsed, {eta} left",
+                "{spinner} gen {pos}/{len} [{bar:30}] {msg} | {elapsed} elapsed, {prefix} left",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
         bar
     };
-    bar.set_position(search.state().generation.min(settings.generations + 1));
+    bar.set_position(search.state().generation.min(settings.generations));
     let started = Instant::now();
     let evals_at_start = search.state().evaluations;
     if let Some(dir) = &args.checkpoint {
@@ -218,12 +230,41 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         let stats = search.step();
         let rate =
             (stats.evaluations - evals_at_start) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-        bar.set_position(stats.generation + 1);
+        bar.set_position(stats.generation);
+        let faults = if stats.faults > 0 {
+            format!(
+                " | {:.1}% of trials faulted",
+                100.0 * stats.faults as f64 / stats.trials.max(1) as f64
+            )
+        } else {
+            String::new()
+        };
         bar.set_message(format!(
-            "best {:.4} mean {:.4} | {} states | {:.0} trials/s",
+            "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}",
             stats.best, stats.mean, stats.best_states, rate
         ));
+        bar.set_prefix(time_left(&search.state().history, settings.generations));
         write_stats(&stats_path, &search.state().history).map_err(fail)?;
+        if stats.trials > 0 && stats.faults == stats.trials {
+            bar.finish_and_clear();
+            let best = search
+                .best()
+                .map(|b| crate::evolve::automaton(&problem, &b.genome, &item.name));
+            let fault = best.and_then(|fsa| {
+                let ev = problem.evaluate(&fsa, 20, settings.seed);
+                problem.first_fault(&fsa, &ev, settings.seed)
+            });
+            let what = format!(
+                "in generation {}, {} of {} trials",
+                stats.generation, stats.faults, stats.trials
+            );
+            return Err(match fault {
+                Some(f) => all_faulted(&checked, &f, color, &what),
+                None => fail(format!(
+                    "{what} ended in a fault; the search cannot learn from them"
+                )),
+            });
+        }
         if let Some(dir) = &args.checkpoint {
             if stats.generation % args.checkpoint_every.max(1) == 0 || search.is_done() {
                 let text = save_checkpoint(search.state()).map_err(fail)?;
@@ -297,6 +338,47 @@ fn absolute(path: &Path) -> Result<PathBuf, String> {
     })
 }
 
+/// Every trial faulted: the fault as a diagnostic, and why the run stops.
+fn all_faulted(
+    checked: &crate::check::Checked,
+    fault: &crate::sim::Fault,
+    color: bool,
+    what: &str,
+) -> Status {
+    eprintln!(
+        "{}",
+        crate::diag::render::render(
+            &fault.to_diagnostic(),
+            &checked.sources,
+            super::render_options(color)
+        )
+    );
+    fail(format!(
+        "{what} ended in a fault (the first is shown above); a faulted trial scores nothing, so the search cannot learn: fix it and run again"
+    ))
+}
+
+/// Time left from the last generations' pace (automata shrink as a run
+/// goes on, so the first generations are slower than the rest).
+fn time_left(history: &[GenerationStats], generations: u64) -> String {
+    const RECENT: usize = 10;
+    let (Some(last), true) = (history.last(), history.len() >= 2) else {
+        return "?".into();
+    };
+    let from = &history[history.len().saturating_sub(RECENT + 1)];
+    let steps = (last.generation - from.generation).max(1) as f64;
+    let per = (last.elapsed - from.elapsed) / steps;
+    let left = per * generations.saturating_sub(last.generation) as f64;
+    let secs = left.round() as u64;
+    if secs >= 3600 {
+        format!("{}h{:02}m", secs / 3600, secs % 3600 / 60)
+    } else if secs >= 60 {
+        format!("{}m{:02}s", secs / 60, secs % 60)
+    } else {
+        format!("{secs}s")
+    }
+}
+
 fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
     let mut out = format!("{}\n", GenerationStats::CSV_HEADER);
     for s in history {
@@ -305,4 +387,35 @@ fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
     }
     write_atomic(path, out.as_bytes())
         .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gen(generation: u64, elapsed: f64) -> GenerationStats {
+        GenerationStats {
+            generation,
+            best: 0.0,
+            mean: 0.0,
+            worst: 0.0,
+            best_states: 1,
+            mean_states: 1.0,
+            evaluations: 0,
+            trials: 0,
+            faults: 0,
+            elapsed,
+        }
+    }
+
+    #[test]
+    fn time_left_follows_the_recent_pace() {
+        // Early generations took 10 s each, the last ten 1 s each: 90 left at 1 s.
+        let mut history: Vec<GenerationStats> = (0..=5).map(|g| gen(g, 10.0 * g as f64)).collect();
+        for g in 6..=15 {
+            history.push(gen(g, 50.0 + (g - 5) as f64));
+        }
+        assert_eq!(time_left(&history, 105), "1m30s");
+        assert_eq!(time_left(&history[..1], 105), "?");
+    }
 }

@@ -19,7 +19,7 @@ use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// First path entries of the search's random streams.
@@ -60,6 +60,13 @@ pub struct GenerationStats {
     pub mean_states: f64,
     /// Trials played so far in the run (all generations).
     pub evaluations: u64,
+    /// Trials played for this generation.
+    #[serde(default)]
+    pub trials: u64,
+    /// Of those, the trials that ended in a fault (a fault scores 0, so a
+    /// search whose every trial faults learns nothing: the CLI stops it).
+    #[serde(default)]
+    pub faults: u64,
     /// Wall time of the run so far, in seconds (the only field that varies between equal runs).
     pub elapsed: f64,
 }
@@ -67,13 +74,13 @@ pub struct GenerationStats {
 impl GenerationStats {
     /// Column names of [`GenerationStats::csv_row`].
     pub const CSV_HEADER: &'static str =
-        "generation,best,mean,worst,best_states,mean_states,evaluations,elapsed";
+        "generation,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
 
     /// One CSV line (no newline): floats in their shortest exact form,
     /// `elapsed` to the millisecond.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{},{:.3}",
             self.generation,
             self.best,
             self.mean,
@@ -81,6 +88,7 @@ impl GenerationStats {
             self.best_states,
             self.mean_states,
             self.evaluations,
+            self.faults,
             self.elapsed
         )
     }
@@ -272,6 +280,8 @@ pub struct Search<'p, P: Problem> {
     problem: &'p P,
     shape: Shape,
     state: RunState,
+    /// Faulted trials of the generation being scored.
+    faults: AtomicU64,
 }
 
 impl<'p, P: Problem> Search<'p, P> {
@@ -297,6 +307,7 @@ impl<'p, P: Problem> Search<'p, P> {
             problem,
             shape: Shape::from_skills(problem.skills()),
             state,
+            faults: AtomicU64::new(0),
         })
     }
 
@@ -333,6 +344,7 @@ impl<'p, P: Problem> Search<'p, P> {
             problem,
             shape,
             state,
+            faults: AtomicU64::new(0),
         })
     }
 
@@ -369,18 +381,21 @@ impl<'p, P: Problem> Search<'p, P> {
         let s = &self.state.settings;
         let problem = self.problem;
         let exits = problem.exits();
-        genomes
+        let scored: Vec<(f64, u64)> = genomes
             .par_iter()
             .zip(slots.par_iter())
             .map(|(g, &slot)| {
                 let prepared = problem.prepare(&g.to_fsa("candidate", &self.shape, exits));
                 let trials = s.trials.max(1) as u64;
-                run_trials(problem, &prepared, trials, |t| {
+                let ev = run_trials(problem, &prepared, trials, |t| {
                     trial_rng(s, generation, slot, t as usize)
-                })
-                .mean_reward
+                });
+                (ev.mean_reward, ev.faults)
             })
-            .collect()
+            .collect();
+        let faults: u64 = scored.iter().map(|&(_, f)| f).sum();
+        self.faults.fetch_add(faults, Ordering::Relaxed);
+        scored.into_iter().map(|(m, _)| m).collect()
     }
 
     fn initial_population(&self) -> Vec<Genome> {
@@ -543,6 +558,8 @@ impl<'p, P: Problem> Search<'p, P> {
         s.islands = s.islands.max(1);
         s.trials = s.trials.max(1);
         let trials = s.trials as u64;
+        let evaluations_before = self.state.evaluations;
+        self.faults.store(0, Ordering::Relaxed);
         if self.state.population.is_empty() {
             let genomes = self.initial_population();
             let refs: Vec<&Genome> = genomes.iter().collect();
@@ -562,7 +579,9 @@ impl<'p, P: Problem> Search<'p, P> {
             self.state.generation = g;
         }
         self.state.elapsed += started.elapsed().as_secs_f64();
-        let stats = self.stats();
+        let mut stats = self.stats();
+        stats.trials = self.state.evaluations - evaluations_before;
+        stats.faults = self.faults.load(Ordering::Relaxed);
         if s.final_candidates > 0 {
             if let Some(best) = self.best().cloned() {
                 self.state.recent_best.push_back(best);
@@ -588,6 +607,8 @@ impl<'p, P: Problem> Search<'p, P> {
             best_states: best.map(|b| b.genome.len()).unwrap_or(0),
             mean_states: pop.iter().map(|i| i.genome.len() as f64).sum::<f64>() / n,
             evaluations: self.state.evaluations,
+            trials: 0,
+            faults: 0,
             elapsed: self.state.elapsed,
         }
     }

@@ -25,7 +25,7 @@ pub use exec::{
 };
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;
-pub use problem::Simulation;
+pub use problem::{Simulation, Usage};
 pub use runtime::{
     Fault, Interp, Scratch, Slots, StateParams, MAX_SETTLE_STEPS, MAX_WORLD_ATTEMPTS,
 };

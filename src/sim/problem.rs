@@ -131,12 +131,133 @@ impl Simulation {
         })
     }
 
+    /// Draws `trials` worlds (trial `t` on [`Simulation::test_stream`]) and
+    /// scores the reward on each as if the trial timed out at once: when
+    /// every one of them faults, no automaton can score anything, and the
+    /// fault says why (a `reject if` that always holds, a reward that is
+    /// never finite). `None` when any of them runs.
+    pub fn world_and_reward_fault(&self, trials: u64, seed: u64) -> Option<Fault> {
+        let program = self.exe.program();
+        let timeout = program
+            .outcomes
+            .iter()
+            .position(|o| o == "timeout")
+            .map_or(OutcomeId(u32::MAX), |i| OutcomeId(i as u32));
+        let mut scratch = Scratch::new();
+        let mut first = None;
+        for t in 0..trials {
+            let mut rng = Simulation::test_stream(seed, t);
+            scratch.reset(program);
+            let mut it = self.exe.interp(&mut scratch, &mut rng);
+            let ran = it.draw_world().and_then(|()| match self.options.reward {
+                Some(r) => it.reward(r, timeout, 0).map(|_| ()),
+                None => Ok(()),
+            });
+            match ran {
+                Ok(()) => return None,
+                Err(f) => {
+                    first.get_or_insert(f);
+                }
+            }
+        }
+        first
+    }
+
+    /// Runs the held-out trials of [`Simulation::evaluate`] again, traced,
+    /// and counts the visits of `fsa`'s own states (not those of automata
+    /// it runs as skills) and the edges they take. Integer sums: the same
+    /// for any thread count.
+    pub fn usage(&self, fsa: &Fsa, trials: u64, seed: u64) -> Usage {
+        use rayon::prelude::*;
+        let prepared = self.prepare(fsa);
+        let program = self.exe.program();
+        let wired: Vec<Vec<&str>> = fsa
+            .states
+            .iter()
+            .map(|st| {
+                program
+                    .skills
+                    .get(st.skill.0 as usize)
+                    .map_or_else(Vec::new, |s| {
+                        s.wired
+                            .iter()
+                            .map(|o| {
+                                program
+                                    .outcomes
+                                    .get(o.0 as usize)
+                                    .map_or("", String::as_str)
+                            })
+                            .collect()
+                    })
+            })
+            .collect();
+        (0..trials)
+            .into_par_iter()
+            .fold(
+                || Usage::zero(fsa),
+                |mut u, t| {
+                    let mut trace = Trace::default();
+                    self.trace(&prepared, &mut Simulation::test_stream(seed, t), &mut trace);
+                    u.trials += 1;
+                    // Steps of nested automata carry a `Parent/Child` path.
+                    for step in trace.steps.iter().filter(|s| !s.state_name.contains('/')) {
+                        let i = step.state as usize;
+                        if let Some(v) = u.visits.get_mut(i) {
+                            *v += 1;
+                        }
+                        let k = wired
+                            .get(i)
+                            .and_then(|w| w.iter().position(|o| *o == step.outcome));
+                        if let (Some(k), Some(e)) = (k, u.edges.get_mut(i)) {
+                            e[k] += 1;
+                        }
+                    }
+                    u
+                },
+            )
+            .reduce(|| Usage::zero(fsa), Usage::add)
+    }
+
     /// The fault of the first faulting trial of an evaluation of `fsa` made
     /// by [`Simulation::evaluate`] (that trial, run again).
     pub fn first_fault(&self, fsa: &Fsa, ev: &Evaluation, seed: u64) -> Option<Fault> {
         let t = ev.first_fault_trial?;
         self.trial_result(&self.prepare(fsa), &mut Simulation::test_stream(seed, t))
             .fault
+    }
+}
+
+/// How trials used an automaton: visits per state and, per state, how often
+/// each wired outcome was followed (`fsac eval --states`).
+#[derive(Clone, Debug, PartialEq, Eq, Default, serde::Serialize)]
+pub struct Usage {
+    pub trials: u64,
+    /// By index into `Fsa::states`: skill executions of that state.
+    pub visits: Vec<u64>,
+    /// `edges[s][k]`: times state `s` ended with its skill's k-th wired outcome.
+    pub edges: Vec<Vec<u64>>,
+}
+
+impl Usage {
+    fn zero(fsa: &Fsa) -> Usage {
+        Usage {
+            trials: 0,
+            visits: vec![0; fsa.states.len()],
+            edges: fsa.states.iter().map(|s| vec![0; s.next.len()]).collect(),
+        }
+    }
+
+    fn add(mut self, other: Usage) -> Usage {
+        self.trials += other.trials;
+        for (a, b) in self.visits.iter_mut().zip(other.visits) {
+            *a += b;
+        }
+        for (a, b) in self.edges.iter_mut().zip(other.edges) {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+        }
+        self
     }
 }
 

@@ -12,6 +12,7 @@ mod evolve;
 mod evolved;
 mod fmt;
 mod reuse;
+mod runs;
 mod settings;
 mod sim;
 mod support;

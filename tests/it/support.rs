@@ -82,3 +82,13 @@ pub fn run_trial(
     let exe = Executable::new(program.clone());
     PreparedFsa::new(&exe, fsa, options).run_trial(&exe, rng, &mut Scratch::new(), trace)
 }
+
+/// Runs the `fsac` binary in `dir` without colour.
+pub fn fsac_bin(args: &[&str], dir: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("the fsac binary runs")
+}
