@@ -327,3 +327,20 @@ fn native_trials_are_repeatable_and_bounded() {
         assert!(a.transitions <= 30);
     }
 }
+
+/// `evaluate` adds trials chunk by chunk (memory does not grow with the
+/// trials) and gives exactly what the one-by-one `run_trials` gives.
+#[test]
+fn parallel_evaluation_in_chunks_equals_the_sequential_one() {
+    let problem = explore::Explore::new(30);
+    let fsa = explore::figure2(&mut rng::stream(4, &[0]));
+    let prepared = problem.prepare(&fsa);
+    let stream = |t: u64| rng::stream(9, &[tag::TEST, t]);
+    // More than one chunk (16,384 trials), and a partial last one.
+    let trials = 20_000;
+    let a = evaluate(&problem, &prepared, trials, stream);
+    let b = fsac::evolve::run_trials(&problem, &prepared, trials, stream);
+    assert_eq!(a, b);
+    assert_eq!(a.trials, trials);
+    assert_eq!(a.successes + a.failures + a.timeouts + a.faults, trials);
+}
