@@ -10,6 +10,7 @@ mod check;
 mod cli;
 mod evolve;
 mod evolved;
+mod files;
 mod fmt;
 mod reuse;
 mod settings;
