@@ -30,7 +30,8 @@ pub struct Found<'a> {
     pub fsa: &'a Fsa,
     pub run: &'a RunResult,
     pub settings: &'a Settings,
-    /// The spec as named in the header.
+    /// The spec as named in the header: as the output's folder sees it (the CLI
+    /// passes its path relative to that folder), so not the working directory.
     pub spec: &'a Path,
 }
 
@@ -162,9 +163,19 @@ fn source(
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
 
+    // Names relative to the spec's folder: the hash is the same from any working directory.
+    let entry = checked.sources.iter().next().map(|(_, s)| s.name.as_str());
+    let folder = entry
+        .and_then(|e| Path::new(e).parent())
+        .unwrap_or(Path::new(""));
     let mut hasher = Sha256::new();
     for (_, source) in checked.sources.iter() {
-        hasher.update(source.name.as_bytes());
+        let name = Path::new(&source.name)
+            .strip_prefix(folder)
+            .map_or(source.name.clone(), |rel| {
+                rel.to_string_lossy().replace('\\', "/")
+            });
+        hasher.update(name.as_bytes());
         hasher.update([0]);
         hasher.update(source.text.as_bytes());
         hasher.update([0]);

@@ -34,7 +34,7 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
             status = Status::Failed;
             continue;
         };
-        let checked = crate::check::check(&name, &text, &FsLoader);
+        let checked = crate::check::check(&name, &text, &FsLoader::for_entry(path));
         match args.format {
             Format::Text => {
                 if !checked.diagnostics.is_empty() {
@@ -51,15 +51,15 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
             Format::Json => {
                 for d in &checked.diagnostics {
                     let json = diag::render::to_json(d, &checked.sources);
-                    println!("{}", serde_json::to_string(&json).unwrap_or_default());
+                    outln!("{}", serde_json::to_string(&json).unwrap_or_default());
                 }
             }
         }
         let has_errors = diag::has_errors(&checked.diagnostics);
         if args.table && !has_errors {
             match args.format {
-                Format::Text => println!("{}", crate::check::table::render_table(&checked.table)),
-                Format::Json => println!(
+                Format::Text => outln!("{}", crate::check::table::render_table(&checked.table)),
+                Format::Json => outln!(
                     "{}",
                     serde_json::to_string_pretty(&checked.table).unwrap_or_default()
                 ),
@@ -101,11 +101,11 @@ pub fn explain(code: &str) -> Status {
     };
     match ERROR_PAGES.iter().find(|(c, _)| *c == known.as_str()) {
         Some((_, page)) => {
-            println!("{}", page.trim_end());
+            outln!("{}", page.trim_end());
             Status::Ok
         }
         None => {
-            println!("{}: {}", known.as_str(), known.title());
+            outln!("{}: {}", known.as_str(), known.title());
             Status::Ok
         }
     }

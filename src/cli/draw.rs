@@ -129,7 +129,7 @@ fn output(path: Option<&Path>, bytes: &[u8]) -> Status {
             }
         },
         None => {
-            let _ = std::io::stdout().lock().write_all(bytes);
+            super::out::bytes(bytes);
             Status::Ok
         }
     }

@@ -52,7 +52,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
     match args.format {
-        Format::Json => println!(
+        Format::Json => outln!(
             "{}",
             serde_json::to_string_pretty(&Report {
                 stats: &stats,
@@ -62,19 +62,21 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         ),
         Format::Text => {
             let pct = |n: u64| 100.0 * n as f64 / stats.trials.max(1) as f64;
-            println!(
+            outln!(
                 "{} on {} fresh worlds (seed {}, limit {limit})",
-                item.fsa.name, stats.trials, args.seed
+                item.fsa.name,
+                stats.trials,
+                args.seed
             );
-            println!(
+            outln!(
                 "success rate  {:.2}%  (95% interval {:.2}% to {:.2}%)",
                 100.0 * stats.success_rate,
                 100.0 * stats.success_ci95[0],
                 100.0 * stats.success_ci95[1]
             );
-            println!("mean reward   {:.4}", stats.mean_reward);
-            println!("mean transitions {:.2}", stats.mean_transitions);
-            println!(
+            outln!("mean reward   {:.4}", stats.mean_reward);
+            outln!("mean transitions {:.2}", stats.mean_transitions);
+            outln!(
                 "endings       success {} ({:.2}%), failure {} ({:.2}%), timeout {} ({:.2}%), fault {} ({:.2}%)",
                 stats.successes,
                 pct(stats.successes),
@@ -131,7 +133,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
     let program = sim.program();
     if args.format == Format::Json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&trace).unwrap_or_default()
         );
@@ -152,25 +154,27 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             values(v)
         }
     };
-    println!("world:");
+    outln!("world:");
     for f in &trace.world {
-        println!("    {} = {}", f.name, shown(&f.name, &f.value));
+        outln!("    {} = {}", f.name, shown(&f.name, &f.value));
     }
     for step in &trace.steps {
-        println!(
+        outln!(
             "{:>3}. {:<24} -> {}",
-            step.step, step.state_name, step.outcome
+            step.step,
+            step.state_name,
+            step.outcome
         );
         if args.trace {
             for s in &step.slots {
-                println!(
+                outln!(
                     "       slot {} = {}",
                     s.name,
                     s.value.as_deref().map_or("(empty)".to_string(), values)
                 );
             }
             for c in &step.changed {
-                println!(
+                outln!(
                     "       {}: {} -> {}",
                     c.name,
                     shown(&c.name, &c.before),
@@ -179,9 +183,11 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             }
         }
     }
-    println!(
+    outln!(
         "ended: {} after {} transitions, reward {}",
-        trace.ending, trace.transitions, trace.reward
+        trace.ending,
+        trace.transitions,
+        trace.reward
     );
     if let Some(f) = &result.fault {
         eprintln!(

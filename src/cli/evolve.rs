@@ -1,8 +1,8 @@
 //! `fsac evolve`: search for an automaton, show progress, write it back as source,
 //! with per-generation statistics and resumable checkpoints.
 
-use super::fs::{write_atomic, FsLoader};
-use super::load::checked;
+use super::fs::{parent_dir, resolve_links, write_atomic, FsLoader};
+use super::load::checked_reading;
 use super::Status;
 use crate::check::suggest::did_you_mean;
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
@@ -67,7 +67,7 @@ enum ListFormat {
 
 pub fn run(args: EvolveArgs, color: bool) -> Status {
     if args.list_settings {
-        print!(
+        out!(
             "{}",
             match args.format {
                 ListFormat::Text => settings::text(),
@@ -90,7 +90,7 @@ fn fail(message: impl std::fmt::Display) -> Status {
 fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     // clap requires a spec unless --list-settings, which `run` handled.
     let spec = args.spec.clone().ok_or(Status::Failed)?;
-    let checked = checked(&spec, color)?;
+    let (checked, inputs) = checked_reading(&spec, color)?;
     let item = match (&args.name, checked.evolve.len()) {
         (None, 1) => &checked.evolve[0],
         (None, 0) => {
@@ -137,11 +137,17 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         })?;
     }
 
-    let output = match &args.output {
-        Some(o) => o.clone(),
-        None => spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase())),
+    let default = spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase()));
+    let output = args.output.clone().unwrap_or_else(|| default.clone());
+    // `-o -`: the automaton goes to stdout, the statistics beside the default output.
+    let to_stdout = output.as_os_str() == "-";
+    let stats_path = if to_stdout { &default } else { &output }.with_extension("stats.csv");
+    let written: &[&Path] = if to_stdout {
+        &[&stats_path]
+    } else {
+        &[&output, &stats_path]
     };
-    let stats_path = output.with_extension("stats.csv");
+    refuse_inputs(written, &inputs, &default)?;
     // Check now that the automaton can be written where asked, not after an hour of search.
     let out_dir = absolute(
         output
@@ -250,14 +256,21 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         .ok_or_else(|| fail("the search produced no automaton"))?;
     let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
     let name = output.to_string_lossy().into_owned();
+    // The header names the spec as the output's folder sees it, whatever the working directory.
+    let shown = std::fs::canonicalize(&spec)
+        .ok()
+        .and_then(|s| s.strip_prefix(&place.dir).ok().map(Path::to_path_buf))
+        .or_else(|| spec.file_name().map(PathBuf::from))
+        .unwrap_or_else(|| spec.clone());
     let found = Found {
         fsa: &fsa,
         run: &result,
         settings: &settings,
-        spec: &spec,
+        spec: &shown,
     };
+    let loader = FsLoader::for_entry(&output);
     let written =
-        evolved::assemble(&checked, item, &found, &place, &name, &FsLoader).map_err(fail)?;
+        evolved::assemble(&checked, item, &found, &place, &name, &loader).map_err(fail)?;
     // What we write must be ordinary source: it was checked as a user would.
     let broken = written.recheck.has_errors();
     if broken {
@@ -283,9 +296,40 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     if let Some(last) = last {
         eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
     }
-    eprintln!("wrote {} and {}", output.display(), stats_path.display());
-    eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
+    if to_stdout {
+        eprintln!("wrote the automaton to stdout and {}", stats_path.display());
+    } else {
+        eprintln!("wrote {} and {}", output.display(), stats_path.display());
+        eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
+    }
     Ok(if broken { Status::Failed } else { Status::Ok })
+}
+
+/// Refuses, before the search, an output that would replace a file the run
+/// reads (canonical paths, links followed): the spec, a module, model data.
+fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf], default: &Path) -> Result<(), Status> {
+    for out in outputs {
+        let Some(at) = landing(out) else { continue };
+        if inputs.contains(&at) {
+            return Err(fail(format!(
+                "writing `{}` would replace `{}`, which this run reads (the spec, a module it uses, or model data); choose another output with -o (the default is `{}`)",
+                out.display(),
+                at.display(),
+                default.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The canonical path a write to `path` replaces, if its folder exists.
+fn landing(path: &Path) -> Option<PathBuf> {
+    let target = resolve_links(path).ok()?;
+    if let Ok(c) = std::fs::canonicalize(&target) {
+        return Some(c);
+    }
+    let dir = std::fs::canonicalize(parent_dir(&target)).ok()?;
+    Some(dir.join(target.file_name()?))
 }
 
 fn absolute(path: &Path) -> Result<PathBuf, String> {

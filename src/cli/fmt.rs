@@ -5,7 +5,7 @@ use super::{render_options, Status};
 use crate::diag;
 use crate::source::SourceMap;
 use clap::Args;
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -47,7 +47,7 @@ pub fn run(args: FmtArgs, color: bool) -> Status {
         }
         n_changed += 1;
         if args.check {
-            println!("{name}");
+            outln!("{name}");
             if status == Status::Ok {
                 status = Status::Problems;
             }
@@ -81,10 +81,7 @@ fn stdin(color: bool, check: bool) -> Status {
             Status::Problems
         };
     }
-    let mut out = std::io::stdout().lock();
-    if out.write_all(formatted.as_bytes()).is_err() {
-        return Status::Failed;
-    }
+    super::out::bytes(formatted.as_bytes());
     Status::Ok
 }
 

@@ -1,33 +1,159 @@
-//! File access for the CLI: the file-system `Loader`, atomic writes, and collecting `.fsa` paths.
+//! File access for the CLI: the file-system `Loader` (confined to the
+//! project folder, regular files under a size cap), writes (atomic where the
+//! target is a file, through where it is a device or a pipe, `-` for
+//! stdout), and collecting `.fsa` paths.
 
 use crate::source::Loader;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use std::io::{Read, Write};
+use std::path::{Component, Path, PathBuf};
+use std::time::Duration;
 
-/// Loads `use`d files and model data relative to the importing file.
-#[derive(Debug, Default)]
-pub struct FsLoader;
+/// Largest spec or module read: a hand-written spec is kilobytes; a bigger
+/// `.fsa` file is a mistake, and reading it would only fill memory.
+pub const MAX_MODULE_BYTES: u64 = 8 << 20;
+/// Largest model data file: the shipped data is 40 KiB; this leaves room for
+/// real recordings while a wrong path cannot fill memory.
+pub const MAX_DATA_BYTES: u64 = 64 << 20;
+/// The marker of a project's top folder (its content is not read).
+pub const PROJECT_MARKER: &str = "fsa.toml";
+/// A temporary file this much older than now is stale even if its writer's
+/// pid is alive again (pids are reused); a write takes far less.
+const STALE_AFTER: Duration = Duration::from_secs(10 * 60);
+
+/// Reads a regular file of at most `limit` bytes as text; `what` names it in
+/// the reason. The metadata is checked before opening: opening a FIFO would
+/// block, and a device may never end. The reason does not quote the file.
+pub fn read_regular(path: &Path, limit: u64, what: &str) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    check_regular(&meta, limit, what)?;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    // The file may have changed since: check what was opened, read no more than the limit.
+    check_regular(&file.metadata().map_err(|e| e.to_string())?, limit, what)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(over_limit(bytes.len() as u64, limit, what));
+    }
+    String::from_utf8(bytes).map_err(|_| "it is not UTF-8 text".to_string())
+}
+
+fn check_regular(meta: &std::fs::Metadata, limit: u64, what: &str) -> Result<(), String> {
+    if !meta.is_file() {
+        return Err(format!(
+            "it is not a regular file (it is {}); {what} must be a plain file",
+            kind(&meta.file_type())
+        ));
+    }
+    if meta.len() > limit {
+        return Err(over_limit(meta.len(), limit, what));
+    }
+    Ok(())
+}
+
+fn over_limit(len: u64, limit: u64, what: &str) -> String {
+    format!(
+        "it is {len} bytes, over the limit of {} MiB for {what}",
+        limit >> 20
+    )
+}
+
+fn kind(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
+}
+
+/// Loads `use`d files and model data relative to the importing file, only
+/// from inside the project folder: the nearest folder holding `fsa.toml`
+/// above the entry spec, else the entry spec's folder. Records what it read
+/// (canonical paths), so `evolve` can refuse to write over an input.
+#[derive(Debug)]
+pub struct FsLoader {
+    /// Canonical.
+    root: PathBuf,
+    read: RefCell<BTreeSet<PathBuf>>,
+}
+
+impl FsLoader {
+    /// The loader of a compilation whose entry file is `entry`.
+    pub fn for_entry(entry: &Path) -> FsLoader {
+        let dir = parent_dir(entry);
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        let root = dir
+            .ancestors()
+            .find(|d| d.join(PROJECT_MARKER).is_file())
+            .unwrap_or(&dir)
+            .to_path_buf();
+        FsLoader {
+            root,
+            read: RefCell::default(),
+        }
+    }
+
+    /// The canonical paths of every file loaded so far.
+    pub fn files_read(&self) -> Vec<PathBuf> {
+        self.read.borrow().iter().cloned().collect()
+    }
+}
 
 impl Loader for FsLoader {
     fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let base = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let full = base.join(path);
+        let full = parent_dir(Path::new(relative_to)).join(path);
         let name = normalize(&full);
-        std::fs::read_to_string(&full)
-            .map(|text| (name, text))
-            .map_err(|e| format!("cannot read `{}`: {}", full.display(), e))
+        let rule = format!(
+            "a spec reads only files inside its project folder `{}` (the entry spec's folder, or the nearest folder above it holding `{PROJECT_MARKER}`); move the file there, or mark the project's top folder with an empty `{PROJECT_MARKER}`",
+            self.root.display()
+        );
+        if Path::new(path).is_absolute() {
+            return Err(format!("`{path}` is an absolute path; {rule}"));
+        }
+        let canonical = std::fs::canonicalize(&full)
+            .map_err(|e| format!("cannot read `{}`: {e}", full.display()))?;
+        if !canonical.starts_with(&self.root) {
+            return Err(format!("`{path}` is outside the project folder; {rule}"));
+        }
+        let (limit, what) = if full.extension().is_some_and(|e| e == "fsa") {
+            (MAX_MODULE_BYTES, "a module")
+        } else {
+            (MAX_DATA_BYTES, "model data")
+        };
+        let text = read_regular(&canonical, limit, what)
+            .map_err(|why| format!("cannot read `{}`: {why}", full.display()))?;
+        self.read.borrow_mut().insert(canonical);
+        Ok((name, text))
+    }
+}
+
+/// The folder of `path`; `.` for a bare file name.
+pub fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
     }
 }
 
 /// `a/./b/../c` → `a/c`, keeping the path relative so diagnostics show what the user typed.
 fn normalize(path: &Path) -> String {
-    let mut parts: Vec<std::path::Component> = Vec::new();
+    let mut parts: Vec<Component> = Vec::new();
     for c in path.components() {
         match c {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir
-                if matches!(parts.last(), Some(std::path::Component::Normal(_))) =>
-            {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(parts.last(), Some(Component::Normal(_))) => {
                 parts.pop();
             }
             other => parts.push(other),
@@ -37,28 +163,66 @@ fn normalize(path: &Path) -> String {
     res.to_string_lossy().into_owned()
 }
 
-/// Writes `contents` to `path` through a temporary file in the same directory
-/// and a rename, so an interrupted write never leaves a half-written file.
+/// Where a write to `path` lands: `path` with every symlink followed (a
+/// link is kept; the file it names is replaced). A dangling link gives the
+/// path it names, which the write creates.
+pub fn resolve_links(path: &Path) -> std::io::Result<PathBuf> {
+    let mut at = path.to_path_buf();
+    // Linux gives up after 40 links too.
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&at) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let next = std::fs::read_link(&at)?;
+                at = parent_dir(&at).join(next);
+            }
+            Ok(_) => return Ok(at),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(at),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// Writes `contents` to `path`: `-` is stdout; a device or a pipe (after
+/// links) is written through, since there is nothing to replace; a file is
+/// replaced through a temporary file in its folder and a rename (keeping
+/// its permissions), so an interrupted write never leaves half a file.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
+    if path.as_os_str() == "-" {
+        super::out::bytes(contents);
+        return Ok(());
+    }
+    let target = resolve_links(path)?;
+    let permissions = match std::fs::metadata(&target) {
+        Ok(meta) if meta.is_dir() => {
+            return Err(std::io::Error::other("it is a directory"));
+        }
+        Ok(meta) if !meta.is_file() => {
+            let mut file = std::fs::OpenOptions::new().write(true).open(&target)?;
+            file.write_all(contents)?;
+            return file.flush();
+        }
+        Ok(meta) => Some(meta.permissions()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(e),
     };
-    let file_name = path
+    let dir = parent_dir(&target).to_path_buf();
+    let file_name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{}.fsac-tmp-{}", file_name, std::process::id()));
+    let prefix = format!(".{file_name}.fsac-tmp-");
+    remove_stale_temporaries(&dir, &prefix);
+    let tmp = dir.join(format!("{prefix}{}", std::process::id()));
     let res = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(contents)?;
         file.sync_all()?;
         drop(file);
-        // Keep the permissions of the file being replaced.
-        if let Ok(meta) = std::fs::metadata(path) {
-            std::fs::set_permissions(&tmp, meta.permissions())?;
+        if let Some(p) = permissions {
+            std::fs::set_permissions(&tmp, p)?;
         }
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     })();
     if res.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -66,17 +230,60 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     res
 }
 
-/// Expands directories into the `.fsa` files under them (sorted), keeps files as given.
+/// Removes the temporaries (`<prefix><pid>`) that a killed writer of the same
+/// target left: those whose pid is not running (on Linux, no `/proc/PID`),
+/// or older than `STALE_AFTER`. Best effort: a failure here never stops the write.
+fn remove_stale_temporaries(dir: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let own = std::process::id();
+    let proc_known = Path::new("/proc/self").exists();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(prefix))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid == own {
+            continue;
+        }
+        let dead = proc_known && !Path::new("/proc").join(pid.to_string()).exists();
+        let old = entry
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > STALE_AFTER);
+        if dead || old {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Expands directories into the `.fsa` files under them (sorted), keeps files
+/// as given; each file once (by canonical path). Symlinked directories inside
+/// a tree are not entered (a link may lead out of the tree or into a loop);
+/// a symlinked `.fsa` file is kept, and written through its link.
 pub fn collect_fsa_files(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
     let mut res = Vec::new();
+    let mut seen = BTreeSet::new();
     for path in paths {
+        let mut found = Vec::new();
         if path.is_dir() {
-            let mut found = Vec::new();
             walk(path, &mut found)?;
             found.sort();
-            res.extend(found);
         } else {
-            res.push(path.clone());
+            found.push(path.clone());
+        }
+        for file in found {
+            let key = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
+            if seen.insert(key) {
+                res.push(file);
+            }
         }
     }
     Ok(res)
@@ -84,10 +291,14 @@ pub fn collect_fsa_files(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.is_dir() {
+        let entry = entry?;
+        let path = entry.path();
+        // The entry's own type: a link is not followed here.
+        let kind = entry.file_type()?;
+        let fsa = path.extension().is_some_and(|e| e == "fsa");
+        if kind.is_dir() {
             walk(&path, out)?;
-        } else if path.extension().is_some_and(|e| e == "fsa") {
+        } else if fsa && (kind.is_file() || (kind.is_symlink() && path.is_file())) {
             out.push(path);
         }
     }

@@ -1,15 +1,16 @@
 //! Reading and checking a spec for the commands that run it (`evolve`, `eval`, `run`, `dot`).
 
-use super::fs::FsLoader;
+use super::fs::{read_regular, FsLoader, MAX_MODULE_BYTES};
 use super::{render_options, Status};
 use crate::check::{Checked, CheckedFsa};
 use crate::diag;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Reads a file as text; says why not (and returns the exit status) when it cannot.
+/// Reads a spec as text (a regular file, at most `MAX_MODULE_BYTES`); says
+/// why not (and returns the exit status) when it cannot.
 pub fn read_source(path: &Path) -> Result<(String, String), Status> {
     let name = path.to_string_lossy().into_owned();
-    match std::fs::read_to_string(path) {
+    match read_regular(path, MAX_MODULE_BYTES, "a spec") {
         Ok(text) => Ok((name, text)),
         Err(e) => {
             eprintln!("error: cannot read `{name}`: {e}");
@@ -33,8 +34,17 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), Status> {
 /// Reads and checks `path`; prints its diagnostics (warnings too). On errors
 /// the status to exit with.
 pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
+    checked_reading(path, color).map(|(checked, _)| checked)
+}
+
+/// [`checked`], and the canonical paths of every file the check read (the
+/// spec, its modules, model data).
+pub fn checked_reading(path: &Path, color: bool) -> Result<(Checked, Vec<PathBuf>), Status> {
     let (name, text) = read_source(path)?;
-    let res = crate::check::check(&name, &text, &FsLoader);
+    let loader = FsLoader::for_entry(path);
+    let res = crate::check::check(&name, &text, &loader);
+    let mut read = loader.files_read();
+    read.extend(std::fs::canonicalize(path).ok());
     if !res.diagnostics.is_empty() {
         eprintln!(
             "{}\n",
@@ -45,7 +55,7 @@ pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
         eprintln!("{name}: cannot run a spec with errors; `fsac check {name}` lists them");
         return Err(Status::Problems);
     }
-    Ok(res)
+    Ok((res, read))
 }
 
 /// Reads and checks a file that declares an automaton to run; returns the

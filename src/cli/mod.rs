@@ -7,6 +7,10 @@
 // The CLI is the one layer allowed to print and to touch the file system.
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
+// First, so that its macros (`outln!`, `out!`) are seen by the commands.
+#[macro_use]
+mod out;
+
 mod check;
 mod data;
 mod draw;
@@ -98,7 +102,7 @@ pub fn main() -> ExitCode {
     let status = match cli.command {
         Command::Check(args) => check::run(args, color),
         Command::Explain { code } if code == "settings" => {
-            print!("{}", crate::settings::markdown());
+            out!("{}", crate::settings::markdown());
             Status::Ok
         }
         Command::Explain { code } => check::explain(&code),

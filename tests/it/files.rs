@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 
 fn bin() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fsac"));
-    cmd.env("NO_COLOR", "1");
+    // Wide, so that messages are not wrapped inside the words the tests look for.
+    cmd.env("NO_COLOR", "1").env("COLUMNS", "1000");
     cmd
 }
 
@@ -352,13 +353,13 @@ fn model_data_outside_the_project_is_refused_without_quoting_it() {
     let dir = tempfile::tempdir().expect("temp dir");
     let proj = dir.path().join("proj");
     std::fs::create_dir_all(&proj).expect("mkdir");
-    let up = "../".repeat(30);
+    let up = "../".repeat(12);
     for data in [format!("{up}etc/passwd"), "/etc/passwd".to_string()] {
         std::fs::write(proj.join("spec.fsa"), model_spec(&data)).expect("write");
         let out = fsac(&["check", "spec.fsa"], &proj);
         assert_eq!(code(&out), 1, "{}", stderr(&out));
         let err = stderr(&out);
-        assert!(err.contains("outside the project folder"), "{data}: {err}");
+        assert!(err.contains("inside its project folder"), "{data}: {err}");
         assert!(
             !err.contains("root:"),
             "the file's content was quoted: {err}"
