@@ -63,7 +63,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         )
     });
     match args.format {
-        Format::Json => println!(
+        Format::Json => outln!(
             "{}",
             serde_json::to_string_pretty(&Report {
                 stats: &stats,
@@ -74,18 +74,20 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         ),
         Format::Text => {
             let pct = |n: u64| 100.0 * n as f64 / stats.trials.max(1) as f64;
-            println!(
+            outln!(
                 "{} on {} fresh worlds (seed {}, limit {limit})",
-                item.fsa.name, stats.trials, args.seed
+                item.fsa.name,
+                stats.trials,
+                args.seed
             );
-            println!(
+            outln!(
                 "success rate  {:.2}%  (95% interval {:.2}% to {:.2}%)",
                 100.0 * stats.success_rate,
                 100.0 * stats.success_ci95[0],
                 100.0 * stats.success_ci95[1]
             );
-            println!("mean reward   {:.4}", stats.mean_reward);
-            println!("mean transitions {:.2}", stats.mean_transitions);
+            outln!("mean reward   {:.4}", stats.mean_reward);
+            outln!("mean transitions {:.2}", stats.mean_transitions);
             // Every exit by its own name, then the two endings that are not exits.
             let endings: Vec<String> = stats
                 .exits
@@ -94,7 +96,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 .chain([("timeout", stats.timeouts), ("fault", stats.faults)])
                 .map(|(name, n)| format!("{name} {n} ({:.2}%)", pct(n)))
                 .collect();
-            println!("endings       {}", endings.join(", "));
+            outln!("endings       {}", endings.join(", "));
             if let Some(u) = &usage {
                 u.print(stats.trials);
             }
@@ -144,7 +146,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
     let program = sim.program();
     if args.format == Format::Json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&trace).unwrap_or_default()
         );
@@ -165,25 +167,27 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             values(v)
         }
     };
-    println!("world:");
+    outln!("world:");
     for f in &trace.world {
-        println!("    {} = {}", f.name, shown(&f.name, &f.value));
+        outln!("    {} = {}", f.name, shown(&f.name, &f.value));
     }
     for step in &trace.steps {
-        println!(
+        outln!(
             "{:>3}. {:<24} -> {}",
-            step.step, step.state_name, step.outcome
+            step.step,
+            step.state_name,
+            step.outcome
         );
         if args.trace {
             for s in &step.slots {
-                println!(
+                outln!(
                     "       slot {} = {}",
                     s.name,
                     s.value.as_deref().map_or("(empty)".to_string(), values)
                 );
             }
             for c in &step.changed {
-                println!(
+                outln!(
                     "       {}: {} -> {}",
                     c.name,
                     shown(&c.name, &c.before),
@@ -192,9 +196,11 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             }
         }
     }
-    println!(
+    outln!(
         "ended: {} after {} transitions, reward {}",
-        trace.ending, trace.transitions, trace.reward
+        trace.ending,
+        trace.transitions,
+        trace.reward
     );
     if let Some(f) = &result.fault {
         eprintln!(
@@ -268,13 +274,13 @@ impl StatesReport {
 
     fn print(&self, trials: u64) {
         let used = self.states.iter().filter(|s| s.visits > 0).count();
-        println!(
+        outln!(
             "states        {used} of {} visited (visits per trial):",
             self.states.len()
         );
         let width = self.states.iter().map(|s| s.name.len()).max().unwrap_or(0);
         for s in &self.states {
-            println!(
+            outln!(
                 "    {:<width$}  {:.3}{}",
                 s.name,
                 s.visits as f64 / trials.max(1) as f64,
@@ -286,11 +292,11 @@ impl StatesReport {
             );
         }
         if self.unused_edges.is_empty() {
-            println!("edges         every edge was taken");
+            outln!("edges         every edge was taken");
         } else {
-            println!("edges never taken:");
+            outln!("edges never taken:");
             for e in &self.unused_edges {
-                println!("    {e}");
+                outln!("    {e}");
             }
         }
     }
