@@ -5,6 +5,7 @@
 //! item's file); states keep their source order, and a state's name is kept
 //! only when it does not read back as `{Skill}_{number}`.
 
+use super::limits::{self, MAX_NESTING};
 use super::resolve::{self, Checker, ItemRef};
 use super::CheckedFsa;
 use crate::check::suggest;
@@ -13,7 +14,7 @@ use crate::diag::{Code, Diagnostic};
 use crate::fsa::{Fsa, SkillId, State, Target};
 use crate::source::Span;
 use crate::syntax::ast;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 impl<'f> Checker<'f> {
     pub(super) fn check_fsa(
@@ -44,11 +45,7 @@ impl<'f> Checker<'f> {
         };
         let (fsa, diags) = from_syntax(item, table, &mut resolve);
         self.diags.extend(diags);
-        let limit = item
-            .limit
-            .as_ref()
-            .and_then(|n| n.text.parse::<u32>().ok())
-            .filter(|n| *n >= 1);
+        let limit = item.limit.as_ref().and_then(parse_limit);
         let reward = match &item.reward {
             Some(name) => {
                 let rr =
@@ -66,24 +63,27 @@ impl<'f> Checker<'f> {
         })
     }
 
+    /// The automata that the states of automaton `r` run (itself excluded),
+    /// with the span of the state's skill name.
+    fn fsa_uses(&self, r: ItemRef) -> Vec<(ItemRef, Span)> {
+        let ast::Item::Fsa(f) = self.item(r) else {
+            return Vec::new();
+        };
+        f.states
+            .iter()
+            .filter_map(|s| {
+                self.scopes[r.file]
+                    .names
+                    .get(&s.skill.name)
+                    .map(|(t, _)| (*t, s.skill.span))
+            })
+            .filter(|(t, _)| *t != r && matches!(self.item(*t), ast::Item::Fsa(_)))
+            .collect()
+    }
+
     /// Automata that run each other in a cycle would never end (an automaton
     /// using itself is reported by `check_fsa`).
     pub(super) fn check_nesting(&mut self, list: &[ItemRef]) {
-        let uses = |c: &Self, r: ItemRef| -> Vec<(ItemRef, Span)> {
-            let ast::Item::Fsa(f) = c.item(r) else {
-                return Vec::new();
-            };
-            f.states
-                .iter()
-                .filter_map(|s| {
-                    c.scopes[r.file]
-                        .names
-                        .get(&s.skill.name)
-                        .map(|(t, _)| (*t, s.skill.span))
-                })
-                .filter(|(t, _)| *t != r && matches!(c.item(*t), ast::Item::Fsa(_)))
-                .collect()
-        };
         // Depth-first search from every automaton, in list order; a path back to the start is a cycle.
         let mut reported: Vec<ItemRef> = Vec::new();
         for &start in list {
@@ -93,7 +93,7 @@ impl<'f> Checker<'f> {
             let mut stack: Vec<(ItemRef, Vec<ItemRef>)> = vec![(start, vec![start])];
             let mut seen: Vec<ItemRef> = Vec::new();
             while let Some((at, path)) = stack.pop() {
-                for (next, span) in uses(self, at) {
+                for (next, span) in self.fsa_uses(at) {
                     if next == start {
                         let mut names: Vec<String> = path
                             .iter()
@@ -121,7 +121,82 @@ impl<'f> Checker<'f> {
                 }
             }
         }
+        self.check_depth(list);
     }
+
+    /// The interpreter runs automata at most `MAX_NESTING` levels below the
+    /// top one, and how deep an automaton nests is known here: report it
+    /// now rather than as a fault in every trial. Each automaton's depth is
+    /// kept in `fsa_depths` (for `evolve`, whose automaton adds a level).
+    fn check_depth(&mut self, list: &[ItemRef]) {
+        // Depth, and the state through which it is reached, for each automaton;
+        // post-order without recursion, so a long chain cannot overflow the stack.
+        let mut depth: HashMap<ItemRef, (u32, Option<(ItemRef, Span)>)> = HashMap::new();
+        let mut open: HashSet<ItemRef> = HashSet::new();
+        for &start in list {
+            if !matches!(self.item(start), ast::Item::Fsa(_)) {
+                continue;
+            }
+            let mut stack = vec![(start, false)];
+            while let Some((at, done)) = stack.pop() {
+                if done {
+                    // A child without a depth closes a cycle (reported above): it adds nothing.
+                    let deepest = self
+                        .fsa_uses(at)
+                        .into_iter()
+                        .filter_map(|(next, span)| depth.get(&next).map(|d| (d.0 + 1, next, span)))
+                        .max_by_key(|(d, ..)| *d);
+                    let entry =
+                        deepest.map_or((0, None), |(d, next, span)| (d, Some((next, span))));
+                    depth.insert(at, entry);
+                    open.remove(&at);
+                    continue;
+                }
+                if depth.contains_key(&at) || !open.insert(at) {
+                    continue;
+                }
+                stack.push((at, true));
+                for (next, _) in self.fsa_uses(at) {
+                    if !depth.contains_key(&next) && !open.contains(&next) {
+                        stack.push((next, false));
+                    }
+                }
+            }
+        }
+        // Every automaton too deep contains one exactly one level too deep:
+        // that one is reported, those around it depend on it.
+        for &r in list {
+            let Some(&(d, Some((next, span)))) = depth.get(&r) else {
+                continue;
+            };
+            if d != MAX_NESTING + 1 {
+                continue;
+            }
+            let name = |c: &Self, r: ItemRef| {
+                resolve::item_name(c.item(r)).map_or_else(String::new, |n| n.name.clone())
+            };
+            let (this, inner) = (name(self, r), name(self, next));
+            let diag = Diagnostic::new(
+                Code::AutomataTooDeep,
+                format!(
+                    "automaton `{this}` runs automata nested {d} deep, more than {MAX_NESTING}"
+                ),
+            )
+            .at(span, format!("`{inner}` runs automata {} deep", d - 1))
+            .with_help("run the innermost automaton's states directly in the one above it");
+            self.report(diag);
+        }
+        // Into another map: the order cannot matter.
+        self.fsa_depths = depth.into_iter().map(|(r, (d, _))| (r, d)).collect();
+    }
+}
+
+/// `limit N`: a whole number from 1 to the `max_transitions` setting's bound.
+fn parse_limit(n: &ast::Num) -> Option<u32> {
+    n.text
+        .parse::<u32>()
+        .ok()
+        .filter(|n| (1..=limits::max_limit()).contains(n))
 }
 
 /// The number in a state name `{skill}_{number}`, written canonically (no leading zeros).
@@ -254,18 +329,21 @@ pub fn from_syntax(
         diags.push(unknown_state(&item.start, "the start state"));
     }
     if let Some(limit) = &item.limit {
-        if !limit.text.parse::<u32>().is_ok_and(|n| n >= 1) {
+        if parse_limit(limit).is_none() {
             diags.push(
                 Diagnostic::new(
                     Code::BadLimit,
                     format!(
                         "the transition limit must be a whole number from 1 to {}, found `{}`",
-                        u32::MAX,
+                        limits::max_limit(),
                         limit.text
                     ),
                 )
                 .at(limit.span, "not a limit")
-                .with_help("write `limit 30`, or leave it out to use the evolve setting"),
+                .with_help("write `limit 30`, or leave it out to use the evolve setting")
+                .with_note(
+                    "the bound is the one of the `max_transitions` setting: a run keeps every step",
+                ),
             );
         }
     }

@@ -11,6 +11,7 @@
 
 mod automata;
 pub mod ir;
+pub mod limits;
 mod lower;
 mod models;
 mod modules;

@@ -1,6 +1,7 @@
 //! Models at check time: their data is read through the loader and they are
 //! trained, so a missing file or a failed training is reported where the model is declared.
 
+use super::limits::{MAX_TRAIN_ROWS, MAX_TRAIN_WORK};
 use super::resolve::{Checker, ItemRef};
 use crate::diag::{Code, Diagnostic};
 use crate::source::Loader;
@@ -24,7 +25,8 @@ impl<'f> Checker<'f> {
     pub(super) fn check_model_data(&mut self, loader: &dyn Loader) {
         for r in self.model_items() {
             let sig = &self.models[self.model_ids[&r].0 as usize];
-            let (Some((path, span)), inputs, classes) = (sig.data.clone(), sig.inputs, sig.classes)
+            let (Some((path, span)), inputs, classes, false) =
+                (sig.data.clone(), sig.inputs, sig.classes, sig.oversized)
             else {
                 continue;
             };
@@ -80,6 +82,22 @@ impl<'f> Checker<'f> {
             validate,
             seed: sig.seed.unwrap_or(1),
         };
+        // The arguments are bounded already; the rows the data gives are not.
+        let work = (train as u64).saturating_mul((config.centers as u64).pow(2));
+        if train > MAX_TRAIN_ROWS as usize || work > MAX_TRAIN_WORK {
+            return Err(Diagnostic::new(
+                Code::BadModel,
+                format!(
+                    "model `{}` would train on {train} rows with {} centres, too many to train at check time",
+                    sig.name, config.centers
+                ),
+            )
+            .at(sig.span, "this model")
+            .with_note(format!(
+                "training runs on every check and costs about rows × centres²; at most {MAX_TRAIN_ROWS} rows and {MAX_TRAIN_WORK} for rows × centres²"
+            ))
+            .with_help("give `train: N` to use fewer rows, or fewer `centers`"));
+        }
         match crate::rbf::train(data, sig.classes as usize, config) {
             Ok(model) => {
                 let id = self.model_ids[&r].0 as usize;

@@ -4,6 +4,9 @@
 //! Bodies are not looked at here (see `lower/`); this pass only needs the
 //! declarations, so a body can use an item declared after it.
 
+use super::limits::{
+    MAX_CENTERS, MAX_FRAME_WIDTH, MAX_NEURONS, MAX_SKILL_GENES, MAX_TRAIN_ROWS, MAX_VALUE_WIDTH,
+};
 use super::modules::LoadedFile;
 use super::suggest;
 use super::ty::{Record, RecordId, Ty};
@@ -63,6 +66,8 @@ pub(crate) struct ModelSig {
     pub span: Span,
     /// Trained by `check_model_data` when the data reads and the sizes fit.
     pub trained: Option<crate::rbf::RbfClassifier>,
+    /// A size argument above its bound was reported: the model is not trained.
+    pub oversized: bool,
 }
 
 pub(crate) struct WorldField {
@@ -120,6 +125,8 @@ pub(crate) struct Checker<'f> {
     pub used_imports: HashSet<(usize, usize)>,
     pub records: Vec<Record>,
     pub record_ids: HashMap<ItemRef, Option<RecordId>>,
+    /// Records reported as too wide (E0217): what uses them is skipped.
+    pub wide_records: HashSet<ItemRef>,
     pub fn_ids: HashMap<ItemRef, FnId>,
     pub fns: Vec<FnSig>,
     pub slot_ids: HashMap<ItemRef, SlotId>,
@@ -134,6 +141,8 @@ pub(crate) struct Checker<'f> {
     pub outcome_ids: HashMap<String, OutcomeId>,
     /// The world the program runs on (`None`: no world anywhere).
     pub program_world: Option<ItemRef>,
+    /// How many levels of automata each automaton runs below itself (`check_depth`).
+    pub fsa_depths: HashMap<ItemRef, u32>,
     /// E0315 found in skill bodies, reported by `check::reuse` with the place of reuse.
     pub world_mismatches: Vec<(ItemRef, Diagnostic)>,
 }
@@ -193,6 +202,7 @@ impl<'f> Checker<'f> {
             used_imports: HashSet::new(),
             records: Vec::new(),
             record_ids: HashMap::new(),
+            wide_records: HashSet::new(),
             fn_ids: HashMap::new(),
             fns: Vec::new(),
             slot_ids: HashMap::new(),
@@ -207,6 +217,7 @@ impl<'f> Checker<'f> {
             outcome_ids: HashMap::new(),
             program_world: None,
             world_mismatches: Vec::new(),
+            fsa_depths: HashMap::new(),
         }
     }
 
@@ -478,6 +489,9 @@ impl<'f> Checker<'f> {
 
     /// The record type an item declares, resolved on first use.
     pub fn record_of(&mut self, r: ItemRef, used_at: Span) -> Option<RecordId> {
+        if self.wide_records.contains(&r) {
+            return None;
+        }
         match self.record_ids.get(&r) {
             Some(Some(id)) => return Some(*id),
             Some(None) => {
@@ -519,16 +533,57 @@ impl<'f> Checker<'f> {
             ok &= ty != Ty::Error;
             fields.push((f.name.name.clone(), ty));
         }
+        // A record holding one too wide is too wide itself; it was reported once.
+        let holds_wide = t.fields.iter().any(|f| match &f.ty {
+            ast::TypeExpr::Named(n) => self.scopes[r.file]
+                .names
+                .get(&n.name)
+                .is_some_and(|(inner, _)| self.wide_records.contains(inner)),
+            _ => false,
+        });
+        if holds_wide {
+            self.wide_records.insert(r);
+            return None;
+        }
         if !ok {
             // Keep the record usable with its good fields; errors were reported.
             fields.retain(|(_, t)| *t != Ty::Error);
         }
-        let width = fields.iter().map(|(_, t)| t.width(&self.records)).sum();
+        // Sizes from the fields' own (each already bounded), in u64: nothing
+        // is laid out, so 30 records doubling each other cost 30 additions.
+        let mut size = 0u64;
+        let mut width = 0u64;
+        for (i, (_, fty)) in fields.iter().enumerate() {
+            size += u64::from(fty.size(&self.records).max(1));
+            width += u64::from(fty.width(&self.records));
+            if size > u64::from(MAX_VALUE_WIDTH) {
+                let field = t.fields.iter().find(|f| f.name.name == fields[i].0);
+                let mut d = Diagnostic::new(
+                    Code::ValueTooWide,
+                    format!(
+                        "record `{}` is wider than {MAX_VALUE_WIDTH} numbers",
+                        t.name.name
+                    ),
+                )
+                .at(t.name.span, "this record");
+                if let Some(f) = field {
+                    d = d.with_label(f.span, format!("its fields reach {size} numbers here"));
+                }
+                d = d.with_help(
+                    "a value is copied whole at every step; use fewer or smaller fields",
+                );
+                self.report(d);
+                // Types using it are not reported again (`record_of` returns `None`).
+                self.wide_records.insert(r);
+                return None;
+            }
+        }
         let id = RecordId(self.records.len() as u32);
         self.records.push(Record {
             name: t.name.name.clone(),
             fields,
-            width,
+            width: width as u32,
+            size: size as u32,
         });
         self.record_ids.insert(r, Some(id));
         Some(id)
@@ -630,7 +685,8 @@ impl<'f> Checker<'f> {
         let mut fields: Vec<WorldField> = Vec::new();
         let mut spans: HashMap<&str, Span> = HashMap::new();
         let mut layout = Vec::new();
-        let mut offset = 0;
+        let mut offset = 0u32;
+        let mut too_wide = false;
         for m in &w.members {
             let ast::WorldMember::Field { name, ty, .. } = m else {
                 continue;
@@ -647,14 +703,34 @@ impl<'f> Checker<'f> {
             }
             spans.insert(&name.name, name.span);
             let ty = self.resolve_type(file, ty);
-            self.layout(&name.name, &ty, offset, &mut layout);
             let width = ty.width(&self.records);
+            let end = u64::from(offset) + u64::from(ty.size(&self.records));
+            if !too_wide && end > u64::from(MAX_FRAME_WIDTH) {
+                // Checked before laying out: the layout has one entry per number.
+                too_wide = true;
+                let d = Diagnostic::new(
+                    Code::FrameTooWide,
+                    format!(
+                        "world `{}` is wider than {MAX_FRAME_WIDTH} numbers",
+                        w.name.name
+                    ),
+                )
+                .at(name.span, format!("its fields reach {end} numbers here"))
+                .with_label(w.name.span, "this world")
+                .with_help(
+                    "every trial draws and holds the whole world; use fewer or smaller fields",
+                );
+                self.report(d);
+            }
+            if !too_wide {
+                self.layout(&name.name, &ty, offset, &mut layout);
+            }
             fields.push(WorldField {
                 name: name.name.clone(),
                 ty,
                 offset,
             });
-            offset += width;
+            offset = offset.saturating_add(width);
         }
         WorldSig {
             name: w.name.name.clone(),
@@ -684,7 +760,9 @@ impl<'f> Checker<'f> {
 
     fn skill_decl(&mut self, file: usize, s: &ast::SkillItem) -> SkillDecl {
         let mut params: Vec<ParamSig> = Vec::new();
-        let mut offset = 0;
+        let mut offset = 0u32;
+        let mut genes = 0u64;
+        let mut reported_genes = false;
         for p in &s.params {
             if params.iter().any(|q| q.name == p.name.name) {
                 let d = Diagnostic::new(
@@ -697,7 +775,25 @@ impl<'f> Checker<'f> {
             let (kind, text) = self.param_kind(&p.ty);
             let this_offset = offset;
             if let Some(ParamKind::Real { len, .. }) = kind {
-                offset += len;
+                // Saturating: too many genes is reported just below.
+                offset = offset.saturating_add(len);
+            }
+            // Each kind is bounded, so a sum in u64 cannot overflow.
+            genes += kind.as_ref().map_or(0, |k| k.n_genes() as u64);
+            if genes > u64::from(MAX_SKILL_GENES) && !reported_genes {
+                reported_genes = true;
+                let d = Diagnostic::new(
+                    Code::TooManyGenes,
+                    format!(
+                        "skill `{}` takes more than {MAX_SKILL_GENES} genes",
+                        s.name.name
+                    ),
+                )
+                .at(p.span, format!("its parameters reach {genes} genes here"))
+                .with_help(
+                    "every state of every automaton holds them; use fewer or smaller parameters",
+                );
+                self.report(d);
             }
             let vector = matches!(p.ty, ast::ParamTy::Vector { .. });
             params.push(ParamSig {
@@ -870,23 +966,23 @@ impl<'f> Checker<'f> {
             }
             seen.push(key);
             match (&a.value, pos) {
-                (ast::KindValue::Num(n), 0..=2) => {
-                    match parse_int(n) {
-                        Some(v) if (if pos == 2 { 0 } else { 1 }..=10_000).contains(&v) => {
-                            counts[pos] = Some(v as u32)
-                        }
-                        _ => {
-                            let least = if pos == 2 { "0" } else { "1" };
-                            let d = Diagnostic::new(
+                (ast::KindValue::Num(n), 0..=2) => match parse_int(n) {
+                    Some(v)
+                        if (if pos == 2 { 0 } else { 1 }..=i64::from(MAX_NEURONS)).contains(&v) =>
+                    {
+                        counts[pos] = Some(v as u32)
+                    }
+                    _ => {
+                        let least = if pos == 2 { "0" } else { "1" };
+                        let d = Diagnostic::new(
                             Code::BadCtrnn,
-                            format!("`{key}` must be a whole number from {least} to 10000, found `{}`", n.text),
+                            format!("`{key}` must be a whole number from {least} to {MAX_NEURONS}, found `{}`", n.text),
                         )
                         .at(n.span, "not a neuron count");
-                            self.report(d);
-                            ok = false;
-                        }
+                        self.report(d);
+                        ok = false;
                     }
-                }
+                },
                 (ast::KindValue::Range(r), 3) => match self.range(r) {
                     Some(w) => weights = Some(w),
                     None => ok = false,
@@ -924,6 +1020,20 @@ impl<'f> Checker<'f> {
         else {
             return None;
         };
+        // Genes grow with the square of the neurons: bound them together.
+        let neurons = inputs + outputs + hidden;
+        if neurons > MAX_NEURONS {
+            let d = Diagnostic::new(
+                Code::BadCtrnn,
+                format!("the network has {neurons} neurons, more than {MAX_NEURONS}"),
+            )
+            .at(span, format!("{inputs} + {outputs} + {hidden} neurons"))
+            .with_help(format!(
+                "`inputs`, `outputs` and `hidden` together may be at most {MAX_NEURONS}"
+            ));
+            self.report(d);
+            return None;
+        }
         Some(ParamKind::Ctrnn {
             inputs,
             outputs,
@@ -945,6 +1055,7 @@ impl<'f> Checker<'f> {
             seed: None,
             span: m.span,
             trained: None,
+            oversized: false,
         };
         let ast::ExprKind::Call { callee, args } = &m.value.kind else {
             let d = Diagnostic::new(Code::BadModel, "a model is made by a model kind")
@@ -1010,6 +1121,24 @@ impl<'f> Checker<'f> {
                     if k != "data" && parse_int(n).is_some_and(|v| v >= 1) =>
                 {
                     let v = parse_int(n).unwrap_or(0).min(u32::MAX as i64) as u32;
+                    // Training runs on every check: its sizes are bounded (`limits`).
+                    let most = match k {
+                        "inputs" => Some((MAX_VALUE_WIDTH, "a model input is one vector")),
+                        "centers" => Some((MAX_CENTERS, "training costs rows × centres²")),
+                        "train" => Some((MAX_TRAIN_ROWS, "training runs on every check")),
+                        _ => None,
+                    };
+                    if let Some((most, why)) = most.filter(|(most, _)| v > *most) {
+                        let d = Diagnostic::new(
+                            Code::BadModel,
+                            format!("`{k}` may be at most {most}, found `{}`", n.text),
+                        )
+                        .at(a.value.span, "too large")
+                        .with_note(why.to_string());
+                        self.report(d);
+                        sig.oversized = true;
+                        continue;
+                    }
                     match k {
                         "inputs" => sig.inputs = v,
                         "classes" => sig.classes = v,
@@ -1053,4 +1182,4 @@ impl<'f> Checker<'f> {
 /// The longest vector a type may declare. Every value is a run of `f64`s
 /// copied by the interpreter, so a typo such as `real[3000000000]` must be a
 /// diagnostic rather than gigabytes allocated per trial.
-pub const MAX_VECTOR_LEN: u32 = 65_536;
+pub const MAX_VECTOR_LEN: u32 = MAX_VALUE_WIDTH;

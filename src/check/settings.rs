@@ -1,6 +1,7 @@
 //! `evolve` items: the world, skills and reward of a search, and its settings
 //! checked against `settings::SETTINGS` and applied over the defaults.
 
+use super::limits::MAX_NESTING;
 use super::resolve::Checker;
 use super::suggest;
 use super::CheckedEvolve;
@@ -110,7 +111,25 @@ impl Checker<'_> {
                                 .at(n.span, "listed again here");
                                 self.report(d);
                             }
-                            Some(id) => res.skills.push(*id),
+                            Some(id) => {
+                                // The evolved automaton runs this one a level below itself.
+                                if self.fsa_depths.get(&r) == Some(&MAX_NESTING) {
+                                    let d = Diagnostic::new(
+                                        Code::AutomataTooDeep,
+                                        format!(
+                                            "automaton `{}` runs automata {MAX_NESTING} deep; an automaton evolved from it would nest {} deep",
+                                            n.name,
+                                            MAX_NESTING + 1
+                                        ),
+                                    )
+                                    .at(n.span, "used as a skill of the search")
+                                    .with_help(format!(
+                                        "automata may nest at most {MAX_NESTING} deep: search with an automaton one level shallower"
+                                    ));
+                                    self.report(d);
+                                }
+                                res.skills.push(*id)
+                            }
                             None => {}
                         }
                     }

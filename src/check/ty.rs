@@ -28,6 +28,10 @@ pub struct Record {
     pub name: String,
     pub fields: Vec<(String, Ty)>,
     pub width: u32,
+    /// The flattened size: its width, with each nested record counting at
+    /// least 1 (an empty record is no `f64` but still work to lay out).
+    /// At most `limits::MAX_VALUE_WIDTH`, so `width` cannot overflow either.
+    pub size: u32,
 }
 
 impl Ty {
@@ -47,6 +51,14 @@ impl Ty {
             Ty::Vector(n) => *n,
             Ty::Record(r) => records.get(r.0 as usize).map_or(0, |r| r.width),
             Ty::Str | Ty::Unit | Ty::Never | Ty::Error => 0,
+        }
+    }
+
+    /// The flattened size (see `Record::size`), without laying anything out.
+    pub fn size(&self, records: &[Record]) -> u32 {
+        match self {
+            Ty::Record(r) => records.get(r.0 as usize).map_or(0, |r| r.size),
+            _ => self.width(records),
         }
     }
 

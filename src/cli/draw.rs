@@ -62,7 +62,7 @@ fn nested_drawings<'a>(
     shapes: &'a [crate::fsa::SkillSig],
     depth: usize,
 ) -> Vec<(u32, Drawing<'a>)> {
-    if depth > 16 {
+    if depth > crate::check::limits::MAX_NESTING as usize {
         return Vec::new();
     }
     let mut res = Vec::new();

@@ -83,6 +83,8 @@ codes! {
     RecursiveType = "E0214", Error, "a record type that contains itself";
     NotAssignable = "E0215", Error, "an assignment to something that cannot be assigned";
     IncompatibleBranches = "E0216", Error, "`if` and `else` branches of different types";
+    ValueTooWide = "E0217", Error, "a type or value wider than the largest value fsac runs";
+    FrameTooWide = "E0218", Error, "a world or body whose fields or locals together are too wide";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
@@ -102,6 +104,7 @@ codes! {
     WorldMismatch = "E0315", Error, "a skill or reward acting on another world than the program's";
     NotASlot = "E0316", Error, "`reads` or `writes` naming something that is not a slot";
     SlotTypeMismatch = "E0317", Error, "a reused automaton and the skills beside it using slots of one name but different types";
+    TooManyGenes = "E0318", Error, "a skill whose parameters take too many genes";
 
     // ---- E04xx: automata (owned by src/check) ----
     MissingTransition = "E0401", Error, "a wired outcome of a state with no transition";
@@ -117,6 +120,7 @@ codes! {
     UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";
     BadLimit = "E0412", Error, "a transition limit below 1 or too large";
     RecursiveAutomaton = "E0413", Error, "an automaton that runs itself, directly or through others";
+    AutomataTooDeep = "E0414", Error, "automata that run automata nested deeper than fsac runs";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";

@@ -32,8 +32,8 @@ use crate::rng::Rng;
 use crate::source::Span;
 use serde::Serialize;
 
-/// Automata run by automata, at most this deep (the checker rejects cycles).
-pub const MAX_NESTING: u32 = 16;
+/// Automata run by automata, at most this deep (the checker rejects cycles and deeper nesting).
+pub use crate::check::limits::MAX_NESTING;
 
 /// A checked program made ready to run: small calls inlined, compiled to
 /// closures once, and the automata it uses as skills prepared once. Every

@@ -716,3 +716,125 @@ evolve PreGrasp {
     );
     assert!(checked.program.is_some());
 }
+
+/// Issue 13: records that each hold two of the previous one. Before the
+/// bound, N = 20 took 6.7 s and 628 MB and N = 30 ran out of memory (the
+/// world's layout was built with one entry per number); now the sizes are
+/// added up from the types and N = 30 is reported at once, on T17.
+#[test]
+fn doubling_records_are_bounded_fast() {
+    let doubling = |n: usize| {
+        let mut text = String::from("type T0 { x: real }\n");
+        for i in 1..=n {
+            text.push_str(&format!("type T{i} {{ a: T{}, b: T{} }}\n", i - 1, i - 1));
+        }
+        text.push_str(&format!(
+            "fn make(t: T{n}) -> T{n} {{ t }}\nworld W {{\n    big: real = 0\n}}\nslot s: T{n}\n"
+        ));
+        text
+    };
+    let loader = MapLoader(BTreeMap::new());
+    let start = std::time::Instant::now();
+    let checked = check("wide.fsa", &doubling(30), &loader);
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(1),
+        "took {:?}",
+        start.elapsed()
+    );
+    let wide: Vec<_> = checked
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == Code::ValueTooWide)
+        .collect();
+    assert_eq!(wide.len(), 1, "{}", rendered(&checked));
+    assert!(wide[0].message.contains("`T17`"), "{}", rendered(&checked));
+    assert_eq!(
+        codes(&checked),
+        vec!["E0217"],
+        "what uses T17 is not reported again"
+    );
+    // T16 is 2^16 = 65,536 numbers: exactly the largest value.
+    let at_limit = check("wide.fsa", &doubling(16), &loader);
+    assert!(!at_limit.has_errors(), "{}", rendered(&at_limit));
+    let slot = &at_limit.program.as_ref().unwrap().slots[0];
+    assert_eq!(slot.width, fsac::check::limits::MAX_VALUE_WIDTH);
+}
+
+/// A vector literal is a value too: at most `MAX_VALUE_WIDTH` elements.
+#[test]
+fn vector_literal_is_bounded() {
+    let max = fsac::check::limits::MAX_VALUE_WIDTH as usize;
+    let literal = |n: usize| format!("const V = [{}]\n", vec!["0"; n].join(", "));
+    let loader = MapLoader(BTreeMap::new());
+    let ok = check("v.fsa", &literal(max), &loader);
+    assert!(!ok.has_errors(), "{}", rendered(&ok));
+    let over = check("v.fsa", &literal(max + 1), &loader);
+    assert_eq!(codes(&over), vec!["E0217"], "{}", rendered(&over));
+}
+
+/// `limit N` stops where the `max_transitions` setting does (read from the
+/// settings table, not written twice).
+#[test]
+fn limit_bound_is_the_max_transitions_bound() {
+    let Some(fsac::settings::SettingKind::Int { max, .. }) =
+        fsac::settings::setting_info("max_transitions").map(|s| s.kind)
+    else {
+        panic!("max_transitions is a whole-number setting");
+    };
+    assert_eq!(i64::from(fsac::check::limits::max_limit()), max);
+    let spec = |n: i64| {
+        format!(
+            "skill Stop -> exit done {{\n    done\n}}\nfsa Walk -> done {{\n    start Stop_1\n    limit {n}\n    state Stop_1 = Stop {{}}\n}}\n"
+        )
+    };
+    let loader = MapLoader(BTreeMap::new());
+    let ok = check("l.fsa", &spec(max), &loader);
+    assert!(!ok.has_errors(), "{}", rendered(&ok));
+    assert_eq!(ok.fsas[0].limit, Some(max as u32));
+    let over = check("l.fsa", &spec(max + 1), &loader);
+    assert_eq!(codes(&over), vec!["E0412"], "{}", rendered(&over));
+}
+
+/// The depth the checker accepts is the one the interpreter runs: an
+/// automaton `MAX_NESTING` deep runs to its end, one level more is E0414
+/// (before, it checked and then faulted with E0608 in every trial).
+#[test]
+fn nesting_bound_is_the_interpreters() {
+    assert_eq!(fsac::sim::MAX_NESTING, fsac::check::limits::MAX_NESTING);
+    let chain = |n: u32| {
+        let mut text = String::from(
+            "skill Stop -> exit done {\n    done\n}\nfsa A0 -> done {\n    start Stop_1\n    state Stop_1 = Stop {}\n}\n",
+        );
+        for i in 1..=n {
+            text.push_str(&format!(
+                "fsa A{i} -> done {{\n    start A{p}_1\n    state A{p}_1 = A{p} {{\n        done -> exit done\n    }}\n}}\n",
+                p = i - 1
+            ));
+        }
+        text
+    };
+    let loader = MapLoader(BTreeMap::new());
+    let deepest = fsac::check::limits::MAX_NESTING;
+    let ok = check("n.fsa", &chain(deepest), &loader);
+    assert!(!ok.has_errors(), "{}", rendered(&ok));
+    let program = ok.program.clone().unwrap();
+    let top = ok
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == format!("A{deepest}"))
+        .unwrap();
+    let options = fsac::sim::RunOptions {
+        limit: 100,
+        reward: None,
+    };
+    let r = crate::support::run_trial(
+        &program,
+        &top.fsa,
+        options,
+        &mut fsac::rng::stream(1, &[]),
+        None,
+    );
+    assert!(r.fault.is_none(), "{:?}", r.fault);
+    let over = check("n.fsa", &chain(50), &loader);
+    assert_eq!(codes(&over), vec!["E0414"], "{}", rendered(&over));
+}

@@ -5,6 +5,7 @@ use super::fold::{fold, konst, scalar};
 use super::{error, mk, unparen, Body, FieldLookup, Mode};
 use crate::check::ir::ops::bool_f;
 use crate::check::ir::{self, Base, BinOp, ParamKind, UnOp};
+use crate::check::limits::MAX_VALUE_WIDTH;
 use crate::check::resolve::{item_kind, Checker};
 use crate::check::suggest;
 use crate::check::ty::Ty;
@@ -64,6 +65,19 @@ impl<'f> Checker<'f> {
                 }
                 if !ok {
                     // One wrong element is one mistake; the vector itself is not reported again.
+                    return error(span);
+                }
+                if parts.len() > MAX_VALUE_WIDTH as usize {
+                    let d = Diagnostic::new(
+                        Code::ValueTooWide,
+                        format!(
+                            "a vector of {} elements, more than {MAX_VALUE_WIDTH}",
+                            parts.len()
+                        ),
+                    )
+                    .at(span, "too many elements")
+                    .with_help("a value is copied whole at every step; use a shorter vector");
+                    self.report(d);
                     return error(span);
                 }
                 let n = parts.len() as u32;

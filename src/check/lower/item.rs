@@ -97,6 +97,7 @@ impl<'f> Checker<'f> {
         } else if let Some(tail) = &f.body.tail {
             self.expect(&ret, &t, tail.span, "the function's result");
         }
+        self.check_frame(&b, "function", &f.name);
         let func = ir::Function {
             name,
             params_width,
@@ -153,6 +154,7 @@ impl<'f> Checker<'f> {
                 }
             }
         }
+        self.check_frame(&b, "the initialiser of world", &w.name);
         let sig = &self.worlds[&r];
         ir::World {
             name: sig.name.clone(),
@@ -201,6 +203,7 @@ impl<'f> Checker<'f> {
                 span: s.span,
             },
         };
+        self.check_frame(&b, "skill", &s.name);
         let sig = &self.skills[&r];
         let params = sig
             .params
@@ -236,6 +239,7 @@ impl<'f> Checker<'f> {
         let mut b = Body::new(r.file, Mode::Reward);
         let (t, x) = self.expr(&mut b, &w.value);
         self.expect(&Ty::Real, &t, w.value.span, "a reward is a `real`");
+        self.check_frame(&b, "reward", &w.name);
         ir::Reward {
             name: w.name.name.clone(),
             n_locals: b.n_locals,

@@ -21,6 +21,7 @@ mod fold;
 mod item;
 mod stmt;
 
+use super::limits::MAX_FRAME_WIDTH;
 use super::resolve::{Checker, ItemRef};
 use super::ty::Ty;
 use crate::check::ir::{self, FnId, SlotId};
@@ -73,7 +74,8 @@ impl Body {
 
     fn alloc(&mut self, width: u32) -> u32 {
         let offset = self.n_locals;
-        self.n_locals += width;
+        // Saturating: a frame past `MAX_FRAME_WIDTH` is reported by `check_frame`.
+        self.n_locals = self.n_locals.saturating_add(width);
         offset
     }
 
@@ -131,6 +133,27 @@ fn end_span(span: Span) -> Span {
 }
 
 impl<'f> Checker<'f> {
+    /// Reports a body whose locals together are wider than a run allocates
+    /// for one frame (`what` and `name` say whose).
+    fn check_frame(&mut self, b: &Body, what: &str, name: &ast::Ident) {
+        if b.n_locals <= MAX_FRAME_WIDTH {
+            return;
+        }
+        let d = Diagnostic::new(
+            Code::FrameTooWide,
+            format!(
+                "the locals of {what} `{}` are wider than {MAX_FRAME_WIDTH} numbers",
+                name.name
+            ),
+        )
+        .at(
+            name.span,
+            format!("its parameters and `let`s take {} numbers", b.n_locals),
+        )
+        .with_help("every call allocates them; use fewer or smaller locals, or split the body");
+        self.report(d);
+    }
+
     fn ty_name(&self, t: &Ty) -> String {
         t.name(&self.records)
     }

@@ -1,0 +1,54 @@
+//! The sizes the checker accepts, each written once.
+//!
+//! A spec that checks must run: every value, world, frame, network, limit and
+//! model is bounded here so that a run neither allocates without bound nor
+//! faults on a size known before it starts. `docs/language.md` ("Limits")
+//! lists them with their reasons.
+
+/// The most `f64`s one value may take: a vector's length, a record's
+/// flattened size (nested records and vectors included), a skill's genes.
+/// Values are copied whole by the interpreter, so this keeps one copy at 512 KiB.
+pub const MAX_VALUE_WIDTH: u32 = 65_536;
+
+/// The most `f64`s a world (all its fields), or the locals of one function,
+/// skill, reward or initialiser, may take: 16 values of the largest width,
+/// 8 MiB, allocated per trial and per thread.
+pub const MAX_FRAME_WIDTH: u32 = 1_048_576;
+
+/// How deep automata may run automata: the top automaton's states may run
+/// automata down to this many levels below it. The interpreter (`sim::exec`)
+/// and `fsac dot --expand` use this same number.
+pub const MAX_NESTING: u32 = 16;
+
+/// The most neurons (inputs, outputs and hidden together) of one `ctrnn`:
+/// its genes grow with the square, and 256 neurons are at most 65,535 genes.
+pub const MAX_NEURONS: u32 = 256;
+
+/// The most genes one skill's parameters may take together (every state of
+/// every automaton in a search holds them): the same bound as one value.
+pub const MAX_SKILL_GENES: u32 = MAX_VALUE_WIDTH;
+
+/// The most centres of an `rbf_classifier`: training, done on every check,
+/// costs about rows × centres², and 400 centres on 2,000 rows take seconds.
+pub const MAX_CENTERS: u32 = 400;
+
+/// The most rows an `rbf_classifier` trains on, for the same reason.
+pub const MAX_TRAIN_ROWS: u32 = 100_000;
+
+/// The most rows × centres² a training may cost (its fits and its k-means
+/// start each take about that many steps): measured, 2,000 rows with 400
+/// centres train in about 2 s and 10,000 rows with 400 centres in 12 s.
+/// 100,000 rows with 40 centres (the default) fit too.
+pub const MAX_TRAIN_WORK: u64 = 320_000_000;
+
+/// The largest `limit N` of an `fsa` item: the one of the `max_transitions`
+/// setting, read from the settings table so that the number is written once.
+pub fn max_limit() -> u32 {
+    match crate::settings::setting_info("max_transitions").map(|s| s.kind) {
+        Some(crate::settings::SettingKind::Int { max, .. }) => {
+            u32::try_from(max).unwrap_or(u32::MAX)
+        }
+        // The table always has it; a fallback keeps this total.
+        _ => 1_000_000,
+    }
+}
