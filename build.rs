@@ -22,9 +22,11 @@ fn main() {
     names.sort();
     for name in &names {
         let code = name.trim_end_matches(".md");
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("docs/errors")
-            .join(name);
+        // Read when the script runs, not when it was compiled: a build
+        // directory copied from another checkout must still embed this
+        // checkout's pages.
+        let root = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+        let path = Path::new(&root).join("docs/errors").join(name);
         println!("cargo:rerun-if-changed={}", path.display());
         writeln!(
             pages,
