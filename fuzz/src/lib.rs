@@ -51,10 +51,7 @@ pub fn files_below(dir: &Path, exts: &[&str]) -> Vec<PathBuf> {
             let p = e.path();
             if p.is_dir() {
                 todo.push(p);
-            } else if p
-                .extension()
-                .is_some_and(|x| exts.iter().any(|e| x == *e))
-            {
+            } else if p.extension().is_some_and(|x| exts.iter().any(|e| x == *e)) {
                 out.push(p);
             }
         }
@@ -140,7 +137,11 @@ pub fn parse_format(text: &str) -> Result<bool, String> {
     if !after.diagnostics.is_empty() {
         return Err(format!(
             "the formatted text does not parse: {:?}\n--- formatted ---\n{once}",
-            after.diagnostics.iter().map(|d| &d.message).collect::<Vec<_>>()
+            after
+                .diagnostics
+                .iter()
+                .map(|d| &d.message)
+                .collect::<Vec<_>>()
         ));
     }
     let (d0, d1) = (syntax::dump(&before.file), syntax::dump(&after.file));
@@ -170,7 +171,8 @@ pub fn parse_format(text: &str) -> Result<bool, String> {
 
 /// `check`: every label of every diagnostic names a source of the map and
 /// lies inside its text, on char boundaries; rendering (terminal and JSON)
-/// does not panic. Returns the checker's result for the next properties.
+/// does not panic, and the uncoloured terminal text has no control
+/// characters but line feeds. Returns the checker's result for the next properties.
 pub fn check_spans(text: &str) -> Result<Checked, String> {
     let checked = check_text(text);
     for d in &checked.diagnostics {
@@ -211,7 +213,19 @@ pub fn check_spans(text: &str) -> Result<Checked, String> {
         color: false,
         width: 100,
     };
-    let _ = render_all(&checked.diagnostics, &checked.sources, options);
+    let rendered = render_all(&checked.diagnostics, &checked.sources, options);
+    // Without colour the terminal text is plain: a control character from
+    // the source (ESC, a lone CR, BEL) would act on the user's terminal
+    // (a tab only moves the cursor on).
+    if let Some(c) = rendered
+        .chars()
+        .find(|&c| c.is_control() && c != '\n' && c != '\t')
+    {
+        return Err(format!(
+            "rendered diagnostics contain the control character {c:?}\n--- rendered ---\n{}",
+            rendered.escape_debug()
+        ));
+    }
     for d in &checked.diagnostics {
         let json = to_json(d, &checked.sources);
         serde_json::to_string(&json).map_err(|e| format!("JSON diagnostic: {e}"))?;
@@ -323,7 +337,11 @@ pub fn all_properties(text: &str) -> Result<Counts, String> {
     };
     let checked = check_spans(text)?;
     c.errors = checked.has_errors();
-    c.codes = checked.diagnostics.iter().map(|d| d.code.as_str()).collect();
+    c.codes = checked
+        .diagnostics
+        .iter()
+        .map(|d| d.code.as_str())
+        .collect();
     c.codes.sort_unstable();
     c.codes.dedup();
     if c.parsed {

@@ -11,6 +11,7 @@ mod cli;
 mod evolve;
 mod evolved;
 mod fmt;
+mod fuzz;
 mod reuse;
 mod settings;
 mod sim;

@@ -16,23 +16,91 @@ use std::time::{Duration, Instant};
 
 /// (family, what it builds, sizes to try in order).
 pub const FAMILIES: &[(&str, &str, &[u64])] = &[
-    ("records", "type T_k { a: T_k-1, b: T_k-1 }, a slot of T_k (2^(k+1) reals)", &[4, 8, 12, 16, 20, 24, 28, 31, 32]),
-    ("limit", "limit N on a two-state loop, run to the limit", &[1_000, 100_000, 10_000_000, 1_000_000_000, 4_294_967_295]),
-    ("vector", "slot real[N] and a world field random_unit(N)", &[1_000, 65_536, 65_537, 1_000_000, 4_294_967_295]),
-    ("ctrnn", "ctrnn(hidden: N) with its full gene list in a state", &[10, 100, 300, 1_000]),
-    ("ctrnn_decl", "ctrnn(hidden: N) declared in a skill, no state uses it", &[1_000, 100_000, 10_000_000, 4_294_967_295]),
-    ("rbf", "rbf_classifier(centers: N) on the 872-row reachability data", &[10, 100, 500, 872, 10_000, 4_294_967_295]),
-    ("nest_fsa", "k automata, each a state of the next", &[4, 16, 17, 100, 1_000]),
-    ("double_fsa", "k automata, each running the one below twice", &[4, 10, 16, 17, 24]),
-    ("paren", "const X = ((...1...)) k deep", &[100, 255, 256, 1_000, 100_000]),
-    ("binary", "const X = 1 + 1 + ... (k terms)", &[1_000, 10_000, 100_000, 1_000_000]),
-    ("unary", "const X = - - ... 1 (k signs)", &[100, 1_000, 10_000, 100_000]),
-    ("else_if", "if .. else if .. (k branches) in a function", &[100, 255, 1_000, 10_000]),
-    ("field_chain", "x.a.a.a... (k fields) on a record chain k deep", &[10, 100, 300, 1_000]),
-    ("double_const", "const C_k = C_k-1 + C_k-1 (k consts)", &[10, 20, 30, 40, 64]),
-    ("double_fn", "fn f_k(x) = f_k-1(x) + f_k-1(x), used in a skill", &[5, 10, 15, 20, 25]),
-    ("states", "one automaton with N chained states", &[100, 1_000, 10_000, 100_000]),
-    ("items", "N functions, each calling the previous", &[100, 1_000, 10_000, 50_000]),
+    (
+        "records",
+        "type T_k { a: T_k-1, b: T_k-1 }, a slot of T_k (2^(k+1) reals)",
+        &[4, 8, 12, 16, 20, 24, 28, 31, 32],
+    ),
+    (
+        "limit",
+        "limit N on a two-state loop, run to the limit",
+        &[1_000, 100_000, 10_000_000, 1_000_000_000, 4_294_967_295],
+    ),
+    (
+        "vector",
+        "slot real[N] and a world field random_unit(N)",
+        &[1_000, 65_536, 65_537, 1_000_000, 4_294_967_295],
+    ),
+    (
+        "ctrnn",
+        "ctrnn(hidden: N) with its full gene list in a state",
+        &[10, 100, 300, 1_000],
+    ),
+    (
+        "ctrnn_decl",
+        "ctrnn(hidden: N) declared in a skill, no state uses it",
+        &[1_000, 100_000, 10_000_000, 4_294_967_295],
+    ),
+    (
+        "rbf",
+        "rbf_classifier(centers: N) on the 872-row reachability data",
+        &[10, 100, 500, 872, 10_000, 4_294_967_295],
+    ),
+    (
+        "nest_fsa",
+        "k automata, each a state of the next",
+        &[4, 16, 17, 100, 1_000],
+    ),
+    (
+        "double_fsa",
+        "k automata, each running the one below twice",
+        &[4, 10, 16, 17, 24],
+    ),
+    (
+        "paren",
+        "const X = ((...1...)) k deep",
+        &[100, 255, 256, 1_000, 100_000],
+    ),
+    (
+        "binary",
+        "const X = 1 + 1 + ... (k terms)",
+        &[1_000, 10_000, 100_000, 1_000_000],
+    ),
+    (
+        "unary",
+        "const X = - - ... 1 (k signs)",
+        &[100, 1_000, 10_000, 100_000],
+    ),
+    (
+        "else_if",
+        "if .. else if .. (k branches) in a function",
+        &[100, 255, 1_000, 10_000],
+    ),
+    (
+        "field_chain",
+        "x.a.a.a... (k fields) on a record chain k deep",
+        &[10, 100, 300, 1_000],
+    ),
+    (
+        "double_const",
+        "const C_k = C_k-1 + C_k-1 (k consts)",
+        &[10, 20, 30, 40, 64],
+    ),
+    (
+        "double_fn",
+        "fn f_k(x) = f_k-1(x) + f_k-1(x), used in a skill",
+        &[5, 10, 15, 20, 25],
+    ),
+    (
+        "states",
+        "one automaton with N chained states",
+        &[100, 1_000, 10_000, 100_000],
+    ),
+    (
+        "items",
+        "N functions, each calling the previous",
+        &[100, 1_000, 10_000, 50_000],
+    ),
 ];
 
 const PRELUDE: &str = "world W { x: real = uniform(0, 1) }\nskill S -> ok | again { if x > 0.5 { ok } else { again } }\n";
@@ -59,7 +127,9 @@ pub fn text(family: &str, k: u64) -> Option<String> {
             let _ = write!(t, "slot net: real[3]\n{PRELUDE}skill Net(brain: ctrnn(inputs: 3, outputs: 3, hidden: {k}, weights: -3..3)) reads net writes net -> success {{\n    net = brain.settle(net ?? random_unit(3), steps: 30)\n    success\n}}\n");
             if family == "ctrnn" {
                 let genes = Ctrnn::n_genes(3, 3, n);
-                t.push_str("fsa F -> done {\n    start A\n    limit 10\n    state A = Net(brain: [");
+                t.push_str(
+                    "fsa F -> done {\n    start A\n    limit 10\n    state A = Net(brain: [",
+                );
                 for g in 0..genes {
                     t.push_str(if g == 0 { "0.5" } else { ", 0.5" });
                 }
@@ -112,15 +182,30 @@ pub fn text(family: &str, k: u64) -> Option<String> {
         "double_fn" => {
             t.push_str("fn f0(x: real) -> real { x + 1 }\n");
             for i in 1..=k {
-                let _ = writeln!(t, "fn f{i}(x: real) -> real {{ f{}(x) + f{}(x) }}", i - 1, i - 1);
+                let _ = writeln!(
+                    t,
+                    "fn f{i}(x: real) -> real {{ f{}(x) + f{}(x) }}",
+                    i - 1,
+                    i - 1
+                );
             }
             let _ = write!(t, "world W {{ x: real = uniform(0, 1) }}\nskill S -> ok | again {{ if f{k}(x) > 0.5 {{ ok }} else {{ again }} }}\nfsa F -> done {{\n    start A\n    limit 10\n    state A = S {{\n        ok -> A\n        again -> A\n    }}\n}}\n");
         }
         "states" => {
-            let _ = write!(t, "{PRELUDE}fsa F -> done {{\n    start A0\n    limit 1000\n");
+            let _ = write!(
+                t,
+                "{PRELUDE}fsa F -> done {{\n    start A0\n    limit 1000\n"
+            );
             for i in 0..n {
-                let next = if i + 1 == n { "exit done".to_string() } else { format!("A{}", i + 1) };
-                let _ = writeln!(t, "    state A{i} = S {{\n        ok -> {next}\n        again -> {next}\n    }}");
+                let next = if i + 1 == n {
+                    "exit done".to_string()
+                } else {
+                    format!("A{}", i + 1)
+                };
+                let _ = writeln!(
+                    t,
+                    "    state A{i} = S {{\n        ok -> {next}\n        again -> {next}\n    }}"
+                );
             }
             t.push_str("}\n");
         }
@@ -176,7 +261,13 @@ pub fn one(o: &Opts) -> ExitCode {
         .diagnostics
         .iter()
         .take(2)
-        .map(|d| format!("{} {}", d.code.as_str(), d.message.chars().take(70).collect::<String>()))
+        .map(|d| {
+            format!(
+                "{} {}",
+                d.code.as_str(),
+                d.message.chars().take(70).collect::<String>()
+            )
+        })
         .collect();
     let t = Instant::now();
     let mut run = String::from("-");
@@ -207,7 +298,11 @@ pub fn one(o: &Opts) -> ExitCode {
         ms(check),
         ms(trial),
         peak / 1024,
-        if first.is_empty() { "clean".into() } else { first.join("; ").replace('|', "/") }
+        if first.is_empty() {
+            "clean".into()
+        } else {
+            first.join("; ").replace('|', "/")
+        }
     );
     ExitCode::SUCCESS
 }
@@ -259,7 +354,12 @@ pub fn table(o: &Opts) -> ExitCode {
             };
             let out = child
                 .wait_with_output()
-                .map(|o| (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned()))
+                .map(|o| {
+                    (
+                        String::from_utf8_lossy(&o.stdout).into_owned(),
+                        String::from_utf8_lossy(&o.stderr).into_owned(),
+                    )
+                })
                 .unwrap_or_default();
             match status {
                 Some(s) if s.success() => print!("{}", out.0),

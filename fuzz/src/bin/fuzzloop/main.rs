@@ -341,7 +341,11 @@ fn worker(o: &Opts) -> ExitCode {
 /// One finding's de-duplication key: its kind and first line without digits.
 fn finding_key(kind: &str, why: &str) -> String {
     let first = why.lines().next().unwrap_or("");
-    let shape: String = first.chars().filter(|c| !c.is_ascii_digit()).take(120).collect();
+    let shape: String = first
+        .chars()
+        .filter(|c| !c.is_ascii_digit())
+        .take(120)
+        .collect();
     format!("{kind}:{shape}")
 }
 
@@ -383,11 +387,18 @@ fn mutation_loop(o: &Opts, progress: &Progress, epoch: Instant, current: &Path) 
         i += 1;
         // Seeds three times in four; otherwise an input that showed a new
         // combination of diagnostics (a crude stand-in for coverage).
-        let base = if pool.is_empty() || rng.random_bool(0.75) {
-            &seeds[rng.random_range(0..seeds.len())]
+        let from = if pool.is_empty() || rng.random_bool(0.75) {
+            &seeds
         } else {
-            &pool[rng.random_range(0..pool.len())]
+            &pool
         };
+        // The shorter of two picks: a big example costs 100-300 ms to check
+        // (its model is trained each time), a small file well under 1 ms.
+        let (a, b) = (
+            &from[rng.random_range(0..from.len())],
+            &from[rng.random_range(0..from.len())],
+        );
+        let base = if a.len() <= b.len() { a } else { b };
         let input = mutate::mutate(base, &seeds, &dict, &mut rng);
         if let Some(f) = cur.as_mut() {
             let _ = f.seek(SeekFrom::Start(0));
