@@ -12,6 +12,7 @@ mod evolve;
 mod evolved;
 mod files;
 mod fmt;
+mod fuzz;
 mod reuse;
 mod runs;
 mod settings;
