@@ -47,8 +47,8 @@ fn reproducers_do_not_panic() {
     }
 }
 
+/// Fixed by the value-width bound (E0217, `check/limits.rs`).
 #[test]
-#[ignore = "fuzz finding: a record of 2^32 reals wraps its u32 width to 0 and checks clean; fixed by issue 13 work"]
 fn record_wider_than_u32_is_rejected() {
     let name = "record_width_wraps.fsa";
     let checked = fsac::check(name, &input(name), &NoFiles);
