@@ -113,7 +113,12 @@ fn expr(e: &mut Expr, fns: &[Function]) {
     if let ExprKind::Call { func, args } = &e.kind {
         if let Some(f) = fns.get(func.0 as usize) {
             if let Some(new) = try_inline(f, args, e.width) {
+                // The expression keeps the call's span: a fault reported at
+                // the expression (a `reject if` that always holds, a reward)
+                // points where it did before inlining, into the caller's file.
+                let span = e.span;
                 *e = new;
+                e.span = span;
                 // The substituted body may now hold constant operations.
                 fold_all(e);
             }
