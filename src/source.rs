@@ -4,6 +4,7 @@
 //! `Span`; line and column are computed only when something is rendered.
 
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// Index of one source text inside a [`SourceMap`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize)]
@@ -68,8 +69,13 @@ pub struct Source {
 }
 
 impl Source {
+    /// A lone CR is stored as LF (see [`lone_cr_as_lf`]), so lines here are
+    /// the lines a terminal or an editor shows.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Source {
-        let text = text.into();
+        let mut text: String = text.into();
+        if let Cow::Owned(fixed) = lone_cr_as_lf(&text) {
+            text = fixed;
+        }
         let mut line_starts = vec![0u32];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i as u32 + 1));
         Source {
@@ -93,6 +99,24 @@ impl Source {
             .map_or(end - start, |s| s.chars().count());
         (line + 1, col + 1)
     }
+}
+
+/// The text with every CR that is not followed by LF replaced by LF.
+///
+/// Terminals and editors break lines at a lone CR; if fsac did not, a comment
+/// could hide code that the reader sees (`// c\rconst B = 1`). One byte for
+/// one byte, so every offset into the original text stays valid.
+pub fn lone_cr_as_lf(text: &str) -> Cow<'_, str> {
+    let bytes = text.as_bytes();
+    let lone = |i: usize| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n');
+    if !(0..bytes.len()).any(lone) {
+        return Cow::Borrowed(text);
+    }
+    let fixed: String = text
+        .char_indices()
+        .map(|(i, c)| if c == '\r' && lone(i) { '\n' } else { c })
+        .collect();
+    Cow::Owned(fixed)
 }
 
 /// All sources of one compilation, in load order.

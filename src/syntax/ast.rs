@@ -517,6 +517,8 @@ impl Trivia {
         while i > 0 {
             let c = &self.comments[i - 1];
             let between = text.get(c.span.end as usize..next).unwrap_or("x");
+            // A lone CR is a line break here too (the caller may pass the raw text).
+            let between = crate::source::lone_cr_as_lf(between);
             if !c.doc || !between.trim().is_empty() || between.matches('\n').count() > 1 {
                 break;
             }

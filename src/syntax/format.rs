@@ -29,8 +29,10 @@ const INDENT: usize = 4;
 /// Formats a parsed file with its comments. `text` is the source the tree and
 /// trivia were parsed from (used to tell trailing comments from leading ones).
 pub fn format(parsed_file: &File, trivia: &Trivia, text: &str) -> String {
+    // The text as `parse` saw it: a lone CR is a line break (and comes out as `\n`).
+    let text = crate::source::lone_cr_as_lf(text);
     let mut f = Fmt {
-        text,
+        text: &text,
         trivia,
         next: 0,
     };

@@ -46,6 +46,9 @@ impl Parsed {
 /// too, up to [`MAX_SYNTAX_ERRORS`] (E0002 for nesting beyond [`MAX_NESTING`]).
 pub fn parse(source: SourceId, text: &str) -> Parsed {
     limits();
+    // A lone CR ends a line for the grammar, the trivia scan and the restarts
+    // alike: they all see it as LF (offsets do not move).
+    let text = &*crate::source::lone_cr_as_lf(text);
     let whole = Span::new(source, 0, text.len().min(u32::MAX as usize));
     let empty = ast::File {
         items: Vec::new(),

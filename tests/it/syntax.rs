@@ -459,3 +459,47 @@ fn doc_comments_of_an_item() {
         .collect();
     assert_eq!(docs, ["/// first", "/// second"]);
 }
+
+/// A lone CR breaks the line for terminals and editors, so it does for fsac:
+/// a `//` comment must not hide the code after it.
+#[test]
+fn lone_cr_ends_a_comment() {
+    let text = "const A = 1 // c\rconst B = A\r";
+    let parsed = syntax::parse(SourceId(0), text);
+    assert!(parsed.diagnostics.is_empty(), "{:?}", parsed.diagnostics);
+    let names: Vec<&str> = parsed
+        .file
+        .items
+        .iter()
+        .map(|i| match i {
+            ast::Item::Const(c) => c.name.name.as_str(),
+            _ => "?",
+        })
+        .collect();
+    assert_eq!(names, ["A", "B"]);
+    assert_eq!(parsed.trivia.comments[0].text, "// c");
+    let formatted = syntax::format_source(SourceId(0), text).expect("formats");
+    let lf = syntax::format_source(SourceId(0), &text.replace('\r', "\n")).expect("formats");
+    assert_eq!(formatted, lf);
+    assert!(
+        !formatted.contains('\r') && formatted.contains("const B"),
+        "{formatted:?}"
+    );
+    // CRLF stays one line break.
+    let crlf = syntax::parse(SourceId(0), "const A = 1 // c\r\nconst B = A\r\n");
+    assert_eq!(crlf.file.items.len(), 2);
+}
+
+/// Lines and columns of a diagnostic after a lone CR count it as a line break,
+/// in the text rendering and in JSON.
+#[test]
+fn lone_cr_line_and_column() {
+    let (map, parsed) = parse_in_map("cr.fsa", "const A = 1\rconst B = = 2\r");
+    let d = &parsed.diagnostics[0];
+    let json = fsac::diag::render::to_json(d, &map);
+    assert_eq!((json.line, json.column), (Some(2), Some(11)), "{json:?}");
+    let text = rendered(&map, &parsed);
+    assert!(text.contains("[cr.fsa:2:11]"), "{text}");
+    assert!(text.contains(" 2 │ const B = = 2"), "{text}");
+    assert!(!text.contains('\r'), "{text:?}");
+}
