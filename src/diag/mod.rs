@@ -4,6 +4,7 @@
 //! labelled spans, and an optional `help:` that says how to fix it.
 
 pub mod code;
+pub mod escape;
 pub mod render;
 
 pub use code::Code;

@@ -2,7 +2,11 @@
 //!
 //! Labels that point into another source than the primary label are rendered
 //! as related reports, so a diagnostic can show spans in two files.
+//!
+//! Control characters in sources, names and messages are made visible
+//! (`escape.rs`) in both forms, so a diagnostic cannot drive the terminal.
 
+use super::escape::{escape, Escaped};
 use super::{Diagnostic, Severity};
 use crate::source::{SourceId, SourceMap, Span};
 use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceSpan};
@@ -43,7 +47,7 @@ pub fn render(diagnostic: &Diagnostic, sources: &SourceMap, options: RenderOptio
             "{}[{}]: {}",
             severity_word(diagnostic.severity),
             diagnostic.code.as_str(),
-            diagnostic.message
+            escape(&diagnostic.message)
         );
     }
     out.trim_end().to_string()
@@ -92,8 +96,8 @@ pub fn to_json(diagnostic: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         end_column: None,
         severity: diagnostic.severity,
         code: diagnostic.code.as_str(),
-        message: diagnostic.message.clone(),
-        help: diagnostic.help.clone(),
+        message: escape(&diagnostic.message).into_owned(),
+        help: diagnostic.help.as_deref().map(|h| escape(h).into_owned()),
     };
     if let Some(span) = diagnostic.primary_span() {
         if let Some(source) = sources.try_get(span.source) {
@@ -116,7 +120,7 @@ struct Report {
     code: Option<String>,
     severity: miette::Severity,
     help: Option<String>,
-    source: Option<NamedSource<String>>,
+    source: Option<NamedSource<CharColumns>>,
     labels: Vec<LabeledSpan>,
     related: Vec<Report>,
 }
@@ -138,12 +142,13 @@ impl Report {
                 None => format!("note: {note}"),
             });
         }
+        let home_text = home.map(|id| Escaped::source(&sources.get(id).text));
         let mut res = Report {
-            message: diagnostic.message.clone(),
+            message: escape(&diagnostic.message).into_owned(),
             code: Some(diagnostic.code.as_str().to_string()),
             severity,
-            help,
-            source: home.map(|id| named(sources, id)),
+            help: help.map(|h| escape(&h).into_owned()),
+            source: None,
             labels: Vec::new(),
             related: Vec::new(),
         };
@@ -151,37 +156,77 @@ impl Report {
             if label.span.is_detached() || sources.try_get(label.span.source).is_none() {
                 continue;
             }
-            if Some(label.span.source) == home {
-                res.labels
-                    .push(labeled(label.span, &label.message, label.primary));
-            } else {
-                res.related.push(Report {
-                    message: label.message.clone(),
-                    code: None,
-                    severity: miette::Severity::Advice,
-                    help: None,
-                    source: Some(named(sources, label.span.source)),
-                    labels: vec![labeled(label.span, &label.message, true)],
-                    related: Vec::new(),
-                });
+            match &home_text {
+                Some(escaped) if Some(label.span.source) == home => {
+                    res.labels
+                        .push(labeled(escaped, label.span, &label.message, label.primary));
+                }
+                _ => {
+                    let escaped = Escaped::source(&sources.get(label.span.source).text);
+                    res.related.push(Report {
+                        message: escape(&label.message).into_owned(),
+                        code: None,
+                        severity: miette::Severity::Advice,
+                        help: None,
+                        labels: vec![labeled(&escaped, label.span, &label.message, true)],
+                        source: Some(named(sources, label.span.source, escaped)),
+                        related: Vec::new(),
+                    });
+                }
             }
         }
+        res.source = home
+            .zip(home_text)
+            .map(|(id, escaped)| named(sources, id, escaped));
         res
     }
 }
 
-fn named(sources: &SourceMap, id: SourceId) -> NamedSource<String> {
-    let source = sources.get(id);
-    NamedSource::new(source.name.clone(), source.text.clone())
+fn named(sources: &SourceMap, id: SourceId, escaped: Escaped) -> NamedSource<CharColumns> {
+    let name = escape(&sources.get(id).name).into_owned();
+    NamedSource::new(name, CharColumns(escaped.text))
 }
 
-fn labeled(span: Span, message: &str, primary: bool) -> LabeledSpan {
+/// A source text whose columns count characters, not bytes (miette counts
+/// bytes), so the `file:line:col` of a report is the one JSON gives.
+#[derive(Debug)]
+struct CharColumns(String);
+
+impl miette::SourceCode for CharColumns {
+    fn read_span<'a>(
+        &'a self,
+        span: &SourceSpan,
+        context_lines_before: usize,
+        context_lines_after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'a> + 'a>, miette::MietteError> {
+        let inner = self
+            .0
+            .read_span(span, context_lines_before, context_lines_after)?;
+        let at = span.offset().min(self.0.len());
+        let line = self.0.get(..at).unwrap_or("");
+        let line = &line[line.rfind('\n').map_or(0, |i| i + 1)..];
+        Ok(Box::new(miette::MietteSpanContents::new(
+            inner.data(),
+            *inner.span(),
+            inner.line(),
+            line.chars().count(),
+            inner.line_count(),
+        )))
+    }
+}
+
+/// A label on the escaped text: its span moved by what escaping added before it.
+fn labeled(escaped: &Escaped, span: Span, message: &str, primary: bool) -> LabeledSpan {
     let text = if message.is_empty() {
         None
     } else {
-        Some(message.to_string())
+        Some(escape(message).into_owned())
     };
-    let span = SourceSpan::new((span.start as usize).into(), span.len());
+    let (start, end) = (
+        escaped.map(span.start as usize),
+        escaped.map(span.end as usize),
+    );
+    let span = SourceSpan::new(start.into(), end - start);
     if primary {
         LabeledSpan::new_primary_with_span(text, span)
     } else {

@@ -716,3 +716,42 @@ evolve PreGrasp {
     );
     assert!(checked.program.is_some());
 }
+
+/// True if `text` holds a character a terminal could act on (C0 but tab and
+/// line feed, DEL, C1).
+fn has_control(text: &str) -> bool {
+    text.chars()
+        .any(|c| (c.is_control() && c != '\n' && c != '\t') || c == '\u{7f}')
+}
+
+/// ANSI colour, an OSC title sequence and a C1 CSI in a source must reach
+/// neither the terminal nor a JSON consumer raw; labels after them on the
+/// same line still point at their code.
+#[test]
+fn control_characters_are_escaped() {
+    let text = "const T = \"\u{1b}[31m\u{1b}]0;pwned\u{7}\u{9b}2J\" + nope\nmodel m = rbf_classifier(inputs: 1, classes: 2, data: \"a\u{1b}[2Jb.csv\")\n";
+    let checked = check("esc.fsa", text, &MapLoader(BTreeMap::new()));
+    let out = rendered(&checked);
+    assert!(!has_control(&out), "{out:?}");
+    assert!(out.contains("[esc.fsa:1:34]"), "{out}");
+    // Messages and notes quote the source too.
+    assert!(out.contains("cannot read model data `a␛[2Jb.csv`"), "{out}");
+    assert!(out.contains("␛[31m␛]0;pwned␇\u{fffd}2J"), "{out}");
+    // `nope` is in column 31 (characters) and the underline starts below it.
+    let lines: Vec<&str> = out.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| l.contains("not defined here"))
+        .expect("the unknown name is labelled");
+    let (line, under) = (lines[at - 2], lines[at - 1]);
+    let col = |s: &str, pat: &str| s.find(pat).map(|b| s[..b].chars().count());
+    assert_eq!(col(line, "nope"), col(under, "──"), "{out}");
+    for d in &checked.diagnostics {
+        let json = fsac::diag::render::to_json(d, &checked.sources);
+        let line = serde_json::to_string(&json).expect("serialises");
+        assert!(!has_control(&line), "{line:?}");
+        assert!(!line.contains("\\u001b"), "{line}");
+    }
+    let json = fsac::diag::render::to_json(&checked.diagnostics[2], &checked.sources);
+    assert_eq!(json.message, "cannot read model data `a␛[2Jb.csv`");
+}
