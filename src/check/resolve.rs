@@ -34,6 +34,9 @@ pub(crate) struct Scope {
     /// Names in declaration order, for deterministic suggestions.
     pub order: Vec<String>,
     pub imports: Vec<Import>,
+    /// Names a `use` asked for from a file that did not load or did not
+    /// parse: that file's error is the one report, so their uses are not unknown.
+    pub lost: HashSet<String>,
 }
 
 pub(crate) struct FnSig {
@@ -254,6 +257,17 @@ impl<'f> Checker<'f> {
         Some(r)
     }
 
+    /// True if `name` would have come from a broken or unreadable import of `file`.
+    pub fn is_lost(&self, file: usize, name: &str) -> bool {
+        self.scopes[file].lost.contains(name)
+    }
+
+    /// True if a value name of `file` may be unknown only because an import
+    /// broke: it may be a lost name or a field of a lost world.
+    pub fn may_be_lost(&self, file: usize, name: &str) -> bool {
+        self.is_lost(file, name) || !self.scopes[file].lost.is_empty()
+    }
+
     /// Names in scope of `file` whose item satisfies `pred`, for suggestions.
     pub fn scope_names(&self, file: usize, pred: impl Fn(&ast::Item) -> bool) -> Vec<String> {
         let scope = &self.scopes[file];
@@ -303,7 +317,9 @@ impl<'f> Checker<'f> {
                 {
                     d = d.with_help(help);
                 }
-                self.report(d);
+                if !self.is_lost(file, &ident.name) {
+                    self.report(d);
+                }
                 None
             }
         }
@@ -342,6 +358,9 @@ impl<'f> Checker<'f> {
             for (r, item) in self.items_of(file) {
                 let ast::Item::Use(u) = item else { continue };
                 let Some(&target) = self.files[file].use_targets.get(&r.item) else {
+                    // The file could not be read (reported); its names are lost.
+                    let names = u.names.iter().map(|n| n.name.clone());
+                    self.scopes[file].lost.extend(names);
                     continue;
                 };
                 for name in &u.names {
@@ -354,6 +373,7 @@ impl<'f> Checker<'f> {
     fn import(&mut self, file: usize, target: usize, name: &ast::Ident) {
         if self.files[target].broken && !self.scopes[target].names.contains_key(&name.name) {
             // The item may be in the part the parser could not read; its error says enough.
+            self.scopes[file].lost.insert(name.name.clone());
             return;
         }
         let found = self.scopes[target]
@@ -767,7 +787,9 @@ impl<'f> Checker<'f> {
                             n.name
                         )),
                     };
-                    self.report(d);
+                    if !self.is_lost(file, &n.name) {
+                        self.report(d);
+                    }
                     continue;
                 }
             };

@@ -230,7 +230,9 @@ impl<'f> Checker<'f> {
             if let Some(help) = suggest::did_you_mean(name, candidates.iter().map(String::as_str)) {
                 d = d.with_help(help);
             }
-            self.report(d);
+            if !self.is_lost(b.file, name) {
+                self.report(d);
+            }
             for a in args {
                 self.expr(b, &a.value);
             }

@@ -617,7 +617,9 @@ impl<'f> Checker<'f> {
         if let Some(help) = suggest::did_you_mean(n, candidates.iter().map(String::as_str)) {
             d = d.with_help(help);
         }
-        self.report(d);
+        if !self.may_be_lost(b.file, n) {
+            self.report(d);
+        }
         error(span)
     }
 
