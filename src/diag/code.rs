@@ -83,6 +83,7 @@ codes! {
     RecursiveType = "E0214", Error, "a record type that contains itself";
     NotAssignable = "E0215", Error, "an assignment to something that cannot be assigned";
     IncompatibleBranches = "E0216", Error, "`if` and `else` branches of different types";
+    IntOutOfRange = "E0217", Error, "an `int` constant outside ±2^53, where it would not be exact";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
@@ -139,6 +140,7 @@ codes! {
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";
+    IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";
     SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
 }

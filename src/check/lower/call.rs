@@ -159,6 +159,7 @@ impl<'f> Checker<'f> {
         for (s, want) in slots.iter().zip(types) {
             if let Some(e) = s {
                 let (t, x) = self.expr(b, e);
+                self.warn_int_division(want, &t, e);
                 let label = format!("expected `{}`", self.ty_name(want));
                 self.expect(want, &t, e.span, &label);
                 out.push(x);

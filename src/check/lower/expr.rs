@@ -37,6 +37,10 @@ impl<'f> Checker<'f> {
             ExprKind::Num(n) => {
                 let v = n.text.parse::<f64>().unwrap_or(f64::NAN);
                 let ty = if crate::check::resolve::is_int_literal(n) {
+                    if let Some(d) = super::exact::literal(n, span) {
+                        self.report(d);
+                        return error(span);
+                    }
                     Ty::Int
                 } else {
                     Ty::Real
@@ -324,6 +328,15 @@ impl<'f> Checker<'f> {
                 }
             }
         };
+        if ty == Ty::Int {
+            if let Some(d) = super::exact::folded(bop, &l, &r, span) {
+                self.report(d);
+                return error(span);
+            }
+        }
+        // An `int / int` beside a `real` is truncated before it meets it.
+        self.warn_int_division(&rt, &lt, lhs);
+        self.warn_int_division(&lt, &rt, rhs);
         (
             ty,
             fold(mk(

@@ -34,6 +34,7 @@ impl<'f> Checker<'f> {
         let (mut t, x) = self.expr(&mut b, &c.value);
         if let Some(te) = &c.ty {
             let want = self.resolve_type(r.file, te);
+            self.warn_int_division(&want, &t, &c.value);
             if self.expect(&want, &t, c.value.span, "the declared type") && !t.is_quiet() {
                 t = want;
             }
@@ -95,6 +96,7 @@ impl<'f> Checker<'f> {
             .with_help("end the body with the value to return");
             self.report(d);
         } else if let Some(tail) = &f.body.tail {
+            self.warn_int_division(&ret, &t, tail);
             self.expect(&ret, &t, tail.span, "the function's result");
         }
         let func = ir::Function {
@@ -133,6 +135,7 @@ impl<'f> Checker<'f> {
                     let Some((offset, ty)) = field else { continue };
                     next += 1;
                     let label = format!("field `{}` is a `{}`", name.name, self.ty_name(&ty));
+                    self.warn_int_division(&ty, &t, init);
                     self.expect(&ty, &t, init.span, &label);
                     stmts.push(ir::Stmt::Store {
                         base: Base::World,
@@ -235,6 +238,7 @@ impl<'f> Checker<'f> {
     pub(crate) fn lower_reward(&mut self, r: ItemRef, w: &'f ast::RewardItem) -> ir::Reward {
         let mut b = Body::new(r.file, Mode::Reward);
         let (t, x) = self.expr(&mut b, &w.value);
+        self.warn_int_division(&Ty::Real, &t, &w.value);
         self.expect(&Ty::Real, &t, w.value.span, "a reward is a `real`");
         ir::Reward {
             name: w.name.name.clone(),

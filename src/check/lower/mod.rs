@@ -11,11 +11,13 @@
 //! - `stmt.rs`: blocks, statements and assignment targets (places).
 //! - `item.rs`: the entry points, one per item: constants, functions, worlds, skills, rewards.
 //! - `fold.rs`: constant folding of the IR as it is built.
+//! - `exact.rs`: `int`s within ±2^53, and integer division used as a real.
 //!
 //! This file holds the body being lowered (`Body`, `Mode`), the type helpers, and
 //! what a name in a body refers to (slot, world field), for reading and assigning alike.
 
 mod call;
+mod exact;
 mod expr;
 mod fold;
 mod item;

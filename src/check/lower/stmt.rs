@@ -199,6 +199,7 @@ impl<'f> Checker<'f> {
         let place = self.place(b, target);
         let (vt, vx) = self.expr(b, value);
         let place = place?;
+        self.warn_int_division(&place.ty, &vt, value);
         let label = format!("assigned to a `{}`", self.ty_name(&place.ty));
         if !self.expect(&place.ty, &vt, value.span, &label) {
             return None;
