@@ -85,6 +85,7 @@ codes! {
     IncompatibleBranches = "E0216", Error, "`if` and `else` branches of different types";
     ValueTooWide = "E0217", Error, "a type or value wider than the largest value fsac runs";
     FrameTooWide = "E0218", Error, "a world or body whose fields or locals together are too wide";
+    IntOutOfRange = "E0219", Error, "an `int` constant outside ±2^53, where it would not be exact";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
@@ -143,6 +144,7 @@ codes! {
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";
+    IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";
     SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
 }

@@ -1,6 +1,5 @@
 //! Regression tests for the fuzzing findings (docs/fuzzing.md): the minimised
-//! reproducers in `tests/data/fuzz/`. The ignored ones fail today and name
-//! the defect; run them with `cargo test --release fuzz -- --ignored`.
+//! reproducers in `tests/data/fuzz/`, each found open and now fixed.
 
 use fsac::diag::render::{render_all, RenderOptions};
 use fsac::source::Loader;
@@ -55,15 +54,15 @@ fn record_wider_than_u32_is_rejected() {
     assert!(checked.has_errors(), "a slot of 2^32 reals checked clean");
 }
 
+/// Fixed by `diag/escape.rs`.
 #[test]
-#[ignore = "fuzz finding: an ESC from a string literal reaches the uncoloured terminal rendering; fixed by issue 13 work"]
 fn rendering_escapes_control_characters() {
     let out = rendered("render_escape.fsa");
     assert!(!out.contains('\u{1b}'), "{out:?}");
 }
 
+/// Fixed by `source::lone_cr_as_lf`.
 #[test]
-#[ignore = "fuzz finding: lone CRs reach the rendered snippet and its line number is 0; fixed by issue 13 work"]
 fn rendering_handles_lone_cr() {
     let out = rendered("render_lone_cr.fsa");
     assert!(!out.contains('\r'), "{out:?}");

@@ -1555,3 +1555,31 @@ fn compiled_closures_run_the_examples_exactly_as_the_tree_walk() {
         assert!(successes > 0, "{file}: no trial succeeded");
     }
 }
+
+/// A `reject if` that always holds, through a one-expression function of
+/// another file: the walk (not inlined) and the compiled closures (inlined)
+/// report the same fault at the same span, the reject's own in the world's
+/// file (found by the checker's mutation property test).
+#[test]
+fn an_inlined_call_keeps_its_span_in_faults() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("helpers.fsa"),
+        "fn always(x: real) -> bool {\n    x > -1.0\n}\n",
+    )
+    .unwrap();
+    let main = "use helpers.always\n\nworld W {\n    x: real = uniform(0, 1)\n    reject if always(x)\n}\n\nskill S -> exit success {\n    success\n}\n\nfsa F -> success {\n    start S_1\n    state S_1 = S {}\n}\n";
+    std::fs::write(dir.path().join("main.fsa"), main).unwrap();
+    let loader = crate::support::DirLoader {
+        root: dir.path().to_path_buf(),
+    };
+    let checked = fsac::check::check("main.fsa", main, &loader);
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    let program = checked.program.clone().unwrap();
+    let f = &checked.fsas[0];
+    // `run_trial` runs both ways and asserts they agree, fault span included.
+    let r = run_trial(&program, &f.fsa, opts(5), &mut rng(0), None);
+    let fault = r.fault.expect("every draw is rejected");
+    assert_eq!(fault.code, Code::RejectExhausted);
+    assert_eq!(fault.span.source, SourceId(0), "the reject is in main.fsa");
+}

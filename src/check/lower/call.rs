@@ -159,6 +159,7 @@ impl<'f> Checker<'f> {
         for (s, want) in slots.iter().zip(types) {
             if let Some(e) = s {
                 let (t, x) = self.expr(b, e);
+                self.warn_int_division(want, &t, e);
                 let label = format!("expected `{}`", self.ty_name(want));
                 self.expect(want, &t, e.span, &label);
                 out.push(x);
@@ -230,7 +231,9 @@ impl<'f> Checker<'f> {
             if let Some(help) = suggest::did_you_mean(name, candidates.iter().map(String::as_str)) {
                 d = d.with_help(help);
             }
-            self.report(d);
+            if !self.is_lost(b.file, name) {
+                self.report(d);
+            }
             for a in args {
                 self.expr(b, &a.value);
             }
