@@ -3,6 +3,7 @@
 //! symlinked trees, closed pipes, model and module paths that leave the
 //! project, and provenance that does not depend on the working directory.
 
+use crate::support::copy_dir;
 use std::io::{BufRead, Read};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
@@ -56,19 +57,6 @@ fn stderr(out: &Output) -> String {
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read dir") {
-        let path = entry.expect("entry").path();
-        let target = to.join(path.file_name().expect("name"));
-        if path.is_dir() {
-            copy_dir(&path, &target);
-        } else {
-            std::fs::copy(&path, &target).expect("copy");
-        }
-    }
 }
 
 fn examples_copy() -> tempfile::TempDir {

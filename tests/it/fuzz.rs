@@ -1,7 +1,6 @@
 //! Regression tests for the fuzzing findings (docs/fuzzing.md): the minimised
 //! reproducers in `tests/data/fuzz/`, each found open and now fixed.
 
-use fsac::diag::render::{render_all, RenderOptions};
 use fsac::source::Loader;
 use std::path::Path;
 
@@ -22,15 +21,7 @@ fn input(name: &str) -> String {
 }
 
 fn rendered(name: &str) -> String {
-    let checked = fsac::check(name, &input(name), &NoFiles);
-    render_all(
-        &checked.diagnostics,
-        &checked.sources,
-        RenderOptions {
-            color: false,
-            width: 100,
-        },
-    )
+    crate::support::rendered(&fsac::check(name, &input(name), &NoFiles))
 }
 
 /// Every reproducer checks, renders and formats without panicking.

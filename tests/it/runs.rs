@@ -51,21 +51,19 @@ fn a_reward_that_is_never_finite_is_refused_before_the_search() {
     assert!(!out.exists());
 }
 
+/// `fsac eval named_exits.fsa --name NAME` with `extra` flags: its stdout,
+/// after asserting it succeeded.
+fn eval(name: &str, extra: &[&str]) -> String {
+    let mut args = vec!["eval", "named_exits.fsa", "--name", name];
+    args.extend(extra);
+    let o = fsac_bin(&args, &data());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    text(&o.stdout)
+}
+
 #[test]
 fn eval_names_every_exit() {
-    let o = fsac_bin(
-        &[
-            "eval",
-            "named_exits.fsa",
-            "--name",
-            "Toss",
-            "--trials",
-            "400",
-        ],
-        &data(),
-    );
-    let out = text(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = eval("Toss", &["--trials", "400"]);
     let endings = out.lines().find(|l| l.starts_with("endings")).unwrap();
     assert!(
         endings.contains("success ") && endings.contains("flat "),
@@ -76,38 +74,12 @@ fn eval_names_every_exit() {
 
 #[test]
 fn eval_states_shows_unvisited_states_and_untaken_edges() {
-    let o = fsac_bin(
-        &[
-            "eval",
-            "named_exits.fsa",
-            "--name",
-            "Walk",
-            "--trials",
-            "50",
-            "--states",
-        ],
-        &data(),
-    );
-    let out = text(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = eval("Walk", &["--trials", "50", "--states"]);
     assert!(out.contains("2 of 3 visited"), "{out}");
     assert!(out.contains("Done_3  0.000  (never visited)"), "{out}");
     assert!(out.contains("Step_1: stay -> Done_3"), "{out}");
-    let json = fsac_bin(
-        &[
-            "eval",
-            "named_exits.fsa",
-            "--name",
-            "Walk",
-            "--trials",
-            "50",
-            "--states",
-            "--format",
-            "json",
-        ],
-        &data(),
-    );
-    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let json = eval("Walk", &["--trials", "50", "--states", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["states"]["states"][0]["visits"], 50);
     assert_eq!(v["states"]["unused_edges"][0], "Step_1: stay -> Done_3");
 }
