@@ -2,41 +2,9 @@
 //! place, evolution output that is ordinary source, determinism across thread
 //! counts, checkpoints, and inputs that must never crash it.
 
-use crate::support::copy_dir;
-use std::path::{Path, PathBuf};
+use crate::support::{code, examples_copy, fsac_bin as fsac, root, stderr, stdout};
+use std::path::Path;
 use std::process::{Command, Output};
-
-fn fsac(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fsac"))
-        .args(args)
-        .current_dir(dir)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("the fsac binary runs")
-}
-
-fn code(out: &Output) -> i32 {
-    out.status.code().unwrap_or(-1)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A temporary copy of `examples/`, so evolved output can `use` the skills beside it.
-fn examples_copy() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().expect("temp dir");
-    copy_dir(&root().join("examples"), dir.path());
-    dir
-}
 
 #[test]
 fn check_exit_codes() {

@@ -3,7 +3,7 @@
 //! symlinked trees, closed pipes, model and module paths that leave the
 //! project, and provenance that does not depend on the working directory.
 
-use crate::support::copy_dir;
+use crate::support::{code, examples_copy, root, stderr};
 use std::io::{BufRead, Read};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
@@ -45,24 +45,6 @@ fn fsac_within(args: &[&str], dir: &Path, secs: u64) -> Output {
         std::thread::sleep(Duration::from_millis(20));
     }
     child.wait_with_output().expect("output")
-}
-
-fn code(out: &Output) -> i32 {
-    out.status.code().unwrap_or(-1)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn examples_copy() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().expect("temp dir");
-    copy_dir(&root().join("examples"), dir.path());
-    dir
 }
 
 fn shipped_csv() -> Vec<u8> {
