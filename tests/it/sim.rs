@@ -30,7 +30,6 @@ fn run_trial(
     trace: Option<&mut Trace>,
 ) -> TrialResult {
     let tree = Executable::walking_the_tree(program.clone());
-    let compiled = Executable::new(program.clone());
     let mut rng2 = rng.clone();
     let mut trace = trace;
     let mut trace2 = Trace::default();
@@ -41,10 +40,12 @@ fn run_trial(
         &mut Scratch::new(),
         trace.as_deref_mut(),
     );
-    let b = PreparedFsa::new(&compiled, fsa, options).run_trial(
-        &compiled,
+    // As users run it: inlined and compiled.
+    let b = crate::support::run_trial(
+        program,
+        fsa,
+        options,
         &mut rng2,
-        &mut Scratch::new(),
         traced.then_some(&mut trace2),
     );
     assert_eq!(a, b, "tree walk and compiled closures differ");
