@@ -70,14 +70,17 @@ pub fn use_lines(
         add(&row.file, &row.name);
     }
     if let (Some(r), Some(program)) = (item.reward, &checked.program) {
-        // Rewards are looked up where the spec is: it declares or imports them.
-        let spec = checked
+        // From the file that declares the reward (a `use` does not pass on
+        // what its file imported).
+        let reward = &program.rewards[r];
+        let file = checked
             .sources
             .iter()
-            .next()
+            .find(|(id, _)| *id == reward.span.source)
+            .or_else(|| checked.sources.iter().next())
             .map(|(_, s)| s.name.clone())
             .unwrap_or_default();
-        add(&spec, &program.rewards[r].name);
+        add(&file, &reward.name);
     }
     by_file
         .into_iter()

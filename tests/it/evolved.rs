@@ -97,3 +97,59 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
         "{err}"
     );
 }
+
+/// A reward declared in another file than the spec is imported from that
+/// file: `use rewards.got`, not `use spec.got` (which does not check, since
+/// a `use` does not pass on its file's imports).
+#[test]
+fn a_reward_from_another_file_is_imported_from_it() {
+    let dir = tempfile::tempdir().unwrap();
+    crate::support::copy_dir(&examples(), dir.path());
+    std::fs::write(
+        dir.path().join("rewards.fsa"),
+        "reward got = if exit == success { 1.0 } else { 0.0 }\n",
+    )
+    .unwrap();
+    let explore = std::fs::read_to_string(examples().join("explore.fsa")).unwrap();
+    let spec = explore
+        .replace(
+            "reward found = if exit == success { 1.0 } else { 0.0 }",
+            "use rewards.got",
+        )
+        .replace("    reward: found", "    reward: got");
+    let loader = crate::support::DirLoader {
+        root: dir.path().to_path_buf(),
+    };
+    let checked = fsac::check::check("spec.fsa", &spec, &loader);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let item = &checked.evolve[0];
+    let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
+    let settings = Settings {
+        population: 6,
+        generations: 1,
+        trials: 4,
+        initial_states: 4,
+        elitism: 1,
+        final_candidates: 0,
+        ..Settings::default()
+    };
+    let mut search = Search::new(&problem, settings.clone()).unwrap();
+    search.run(&AtomicBool::new(false), |_| {});
+    let run = search.finish().unwrap();
+    let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
+    let root = dir.path().to_path_buf();
+    let locate = |file: &str| Ok(root.join(file));
+    let place = Place {
+        dir: root.clone(),
+        locate: &locate,
+    };
+    let found = Found {
+        fsa: &fsa,
+        run: &run,
+        settings: &settings,
+        spec: Path::new("spec.fsa"),
+    };
+    let out = assemble(&checked, item, &found, &place, "out.fsa", &loader).unwrap();
+    assert!(out.text.contains("use rewards.got"), "{}", out.text);
+    assert!(!out.recheck.has_errors(), "{}", rendered(&out.recheck));
+}
