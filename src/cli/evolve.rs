@@ -210,6 +210,48 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
             "before the search, 20 of 20 worlds",
         ));
     }
+    // The file the run will write must check where it goes: try it now with
+    // an automaton of every skill, not after the search.
+    if let Some((fsa, run)) = probe(&problem, &item.name) {
+        let found = Found {
+            fsa: &fsa,
+            run: &run,
+            settings: &settings,
+            spec: &spec,
+        };
+        let name = output.to_string_lossy().into_owned();
+        let written = evolved::assemble(
+            &checked,
+            item,
+            &found,
+            &place,
+            &name,
+            &FsLoader::for_entry(&output),
+        )
+        .map_err(fail)?;
+        if written.recheck.has_errors() {
+            // Only the errors: the trial automaton's own warnings (states it
+            // cannot reach) say nothing about the spec.
+            let errors: Vec<_> = written
+                .recheck
+                .diagnostics
+                .iter()
+                .filter(|d| d.is_error())
+                .cloned()
+                .collect();
+            eprintln!(
+                "{}",
+                crate::diag::render::render_all(
+                    &errors,
+                    &written.recheck.sources,
+                    super::render_options(color)
+                )
+            );
+            return Err(fail(format!(
+                "the evolved automaton would not check as `{name}` (a trial file shows why above); change the output, the `evolve` item's name or the spec, then run again"
+            )));
+        }
+    }
 
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -380,6 +422,43 @@ fn absolute(path: &Path) -> Result<PathBuf, String> {
             path.display()
         )
     })
+}
+
+/// An automaton with one state of each skill the search may use (every
+/// outcome back to the first state) and a run result for it: what `evolve`
+/// will write at most, made before the search to see that it checks.
+fn probe(problem: &Simulation, name: &str) -> Option<(crate::fsa::Fsa, crate::evolve::RunResult)> {
+    use crate::evolve::Problem;
+    use crate::fsa::{Fsa, State, Target};
+    let states = problem
+        .skills()
+        .iter()
+        .zip(1..)
+        .map(|(sig, number)| State {
+            number,
+            skill: sig.id,
+            genes: vec![0.5; sig.n_genes()],
+            next: vec![Target::State(0); sig.wired.len()],
+            name: None,
+        })
+        .collect();
+    let fsa = Fsa {
+        name: name.to_string(),
+        exits: problem.exits().to_vec(),
+        start: 0,
+        states,
+    };
+    let shape = crate::evolve::Shape::from_skills(problem.skills());
+    let best = crate::evolve::Genome::from_fsa(&fsa, &shape).ok()?;
+    let run = crate::evolve::RunResult {
+        best,
+        fitness: 0.0,
+        validation: None,
+        candidates: 1,
+        generation: 0,
+        stopped: false,
+    };
+    Some((fsa, run))
 }
 
 /// Every trial faulted: the fault as a diagnostic, and why the run stops.

@@ -83,3 +83,27 @@ fn eval_states_shows_unvisited_states_and_untaken_edges() {
     assert_eq!(v["states"]["states"][0]["visits"], 50);
     assert_eq!(v["states"]["unused_edges"][0], "Step_1: stay -> Done_3");
 }
+
+/// An output that could not check (here the `evolve` item is named like a
+/// skill it imports) is refused before generation 0, with the reason.
+#[test]
+fn an_output_that_would_not_check_is_refused_before_the_search() {
+    let dir = crate::support::examples_copy();
+    let spec = std::fs::read_to_string(dir.path().join("explore.fsa"))
+        .unwrap()
+        .replace("evolve Explorer {", "evolve RobotMove {");
+    std::fs::write(dir.path().join("clash.fsa"), spec).unwrap();
+    let o = fsac_bin(&["evolve", "clash.fsa", "-q", "-o", "out.fsa"], dir.path());
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("E0102") && err.contains("would not check"),
+        "{err}"
+    );
+    assert!(!err.contains("W0401"), "only the errors are shown: {err}");
+    assert!(!dir.path().join("out.fsa").exists());
+    assert!(
+        !dir.path().join("out.stats.csv").exists(),
+        "no generation ran"
+    );
+}
