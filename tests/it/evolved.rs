@@ -13,13 +13,32 @@ fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
 }
 
-#[test]
-fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
-    let text = std::fs::read_to_string(examples().join("explore.fsa")).unwrap();
-    let checked = fsac::check::check("explore.fsa", &text, &examples_loader());
+/// Checks `text` as `name`, runs a small search of its first `evolve` item
+/// with `settings`, and gives the check, the run and the best automaton.
+fn small_run(
+    name: &str,
+    text: &str,
+    loader: &dyn fsac::source::Loader,
+    settings: &Settings,
+) -> (
+    fsac::check::Checked,
+    fsac::evolve::RunResult,
+    fsac::fsa::Fsa,
+) {
+    let checked = fsac::check::check(name, text, loader);
     assert!(!checked.has_errors(), "{}", rendered(&checked));
     let item = &checked.evolve[0];
     let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
+    let mut search = Search::new(&problem, settings.clone()).unwrap();
+    search.run(&AtomicBool::new(false), |_| {});
+    let run = search.finish().unwrap();
+    let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
+    (checked, run, fsa)
+}
+
+#[test]
+fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
+    let text = std::fs::read_to_string(examples().join("explore.fsa")).unwrap();
     let settings = Settings {
         population: 10,
         generations: 2,
@@ -27,10 +46,8 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
         initial_states: 8,
         ..Settings::default()
     };
-    let mut search = Search::new(&problem, settings.clone()).unwrap();
-    search.run(&AtomicBool::new(false), |_| {});
-    let run = search.finish().unwrap();
-    let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
+    let (checked, run, fsa) = small_run("explore.fsa", &text, &examples_loader(), &settings);
+    let item = &checked.evolve[0];
 
     let locate = |file: &str| Ok(examples().join(file));
     let here = Place {
@@ -120,10 +137,6 @@ fn a_reward_from_another_file_is_imported_from_it() {
     let loader = crate::support::DirLoader {
         root: dir.path().to_path_buf(),
     };
-    let checked = fsac::check::check("spec.fsa", &spec, &loader);
-    assert!(!checked.has_errors(), "{}", rendered(&checked));
-    let item = &checked.evolve[0];
-    let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
     let settings = Settings {
         population: 6,
         generations: 1,
@@ -133,10 +146,8 @@ fn a_reward_from_another_file_is_imported_from_it() {
         final_candidates: 0,
         ..Settings::default()
     };
-    let mut search = Search::new(&problem, settings.clone()).unwrap();
-    search.run(&AtomicBool::new(false), |_| {});
-    let run = search.finish().unwrap();
-    let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
+    let (checked, run, fsa) = small_run("spec.fsa", &spec, &loader, &settings);
+    let item = &checked.evolve[0];
     let root = dir.path().to_path_buf();
     let locate = |file: &str| Ok(root.join(file));
     let place = Place {
