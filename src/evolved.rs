@@ -19,6 +19,12 @@ use std::path::{Path, PathBuf};
 pub struct Place<'a> {
     /// The folder the file is written in, absolute.
     pub dir: PathBuf,
+    /// The project folder the file would have without a `project` line (the
+    /// nearest folder above `dir` holding `fsa.toml`, else `dir`), absolute.
+    pub root: PathBuf,
+    /// The spec's project folder, absolute: where the file's `project` line
+    /// points when the modules are under neither `dir` nor `root`.
+    pub spec_root: PathBuf,
     /// The absolute path of a source file by its name in the check (the
     /// caller resolves it, usually with the file system).
     pub locate: &'a dyn Fn(&str) -> Result<PathBuf, String>,
@@ -43,7 +49,19 @@ pub struct Evolved {
     pub recheck: Checked,
 }
 
-/// The `use` lines the file needs, with module paths relative to its folder.
+/// How the evolved file reaches the modules it uses.
+#[derive(Clone, Debug, Default)]
+pub struct Imports {
+    /// The `project` line's folder, relative to the file's folder (`/`
+    /// separators), when neither the folder beside nor the file's own project
+    /// folder holds the modules.
+    pub project: Option<String>,
+    pub uses: Vec<UseLine>,
+}
+
+/// The `use` lines the file needs: module paths beside its folder when the
+/// module is below it, else from its project folder (adding a `project` line
+/// pointing at the spec's when the file's own does not hold the module).
 /// `used` limits the imports to the skills the automaton has states of;
 /// `None` imports all of the item's skills (to find out, before a run,
 /// whether the output can be written there at all).
@@ -52,7 +70,7 @@ pub fn use_lines(
     item: &CheckedEvolve,
     place: &Place<'_>,
     used: Option<&[SkillId]>,
-) -> Result<Vec<UseLine>, String> {
+) -> Result<Imports, String> {
     let mut by_file: Vec<(String, Vec<String>)> = Vec::new();
     let mut add = |file: &str, name: &str| match by_file.iter_mut().find(|(f, _)| f == file) {
         Some((_, names)) => {
@@ -82,30 +100,80 @@ pub fn use_lines(
             .unwrap_or_default();
         add(&file, &reward.name);
     }
-    by_file
+    let mut located = Vec::with_capacity(by_file.len());
+    for (file, names) in by_file {
+        let full = match file.strip_prefix("std/") {
+            Some(_) => None,
+            None => Some((place.locate)(&file)?),
+        };
+        located.push((file, full, names));
+    }
+    // A module below neither the file's folder nor its project folder is
+    // reached through a `project` line naming the spec's project folder.
+    let away = |full: &PathBuf| !full.starts_with(&place.dir) && !full.starts_with(&place.root);
+    let project = located
+        .iter()
+        .any(|(_, full, _)| full.as_ref().is_some_and(away))
+        .then(|| relative(&place.dir, &place.spec_root));
+    let root = if project.is_some() {
+        &place.spec_root
+    } else {
+        &place.root
+    };
+    let uses = located
         .into_iter()
-        .map(|(file, names)| {
-            Ok(UseLine {
-                module: module_path(&file, place)?,
-                names,
-            })
+        .map(|(file, full, names)| {
+            let module = match full {
+                None => std_path(&file),
+                Some(full) => {
+                    let rel = full
+                        .strip_prefix(&place.dir)
+                        .or_else(|_| full.strip_prefix(root))
+                        .map_err(|_| {
+                            format!(
+                                "`{file}` is outside the spec's project folder `{}`",
+                                place.spec_root.display()
+                            )
+                        })?;
+                    module_path(&file, rel)?
+                }
+            };
+            Ok(UseLine { module, names })
         })
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(Imports { project, uses })
+}
+
+/// `std/geometry.fsa` is `std.geometry`.
+fn std_path(file: &str) -> Vec<String> {
+    let rest = file.strip_prefix("std/").unwrap_or(file);
+    std::iter::once("std".to_string())
+        .chain(rest.trim_end_matches(".fsa").split('/').map(String::from))
         .collect()
 }
 
-/// `examples/pr2/skills.fsa` seen from `examples/` is `pr2.skills`.
-fn module_path(file: &str, place: &Place<'_>) -> Result<Vec<String>, String> {
-    if let Some(rest) = file.strip_prefix("std/") {
-        return Ok(std::iter::once("std".to_string())
-            .chain(rest.trim_end_matches(".fsa").split('/').map(String::from))
-            .collect());
-    }
-    let full = (place.locate)(file)?;
-    let rel = full.strip_prefix(&place.dir).map_err(|_| {
-        format!(
-            "the output must be in a directory that contains `{file}` (or beside it), so that it can `use` the skills; write it next to the spec"
+/// The path from folder `from` to `to` (both absolute), `/`-separated:
+/// `..` up to their common folder, then down.
+pub fn relative(from: &Path, to: &Path) -> String {
+    let a: Vec<_> = from.components().collect();
+    let b: Vec<_> = to.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let parts: Vec<String> = std::iter::repeat_n("..".to_string(), a.len() - common)
+        .chain(
+            b[common..]
+                .iter()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned()),
         )
-    })?;
+        .collect();
+    if parts.is_empty() {
+        ".".to_string()
+    } else {
+        parts.join("/")
+    }
+}
+
+/// `pr2/skills.fsa` (below the folder a `use` resolves from) is `pr2.skills`.
+fn module_path(file: &str, rel: &Path) -> Result<Vec<String>, String> {
     let mut parts: Vec<String> = rel
         .iter()
         .map(|c| c.to_string_lossy().into_owned())
@@ -113,14 +181,8 @@ fn module_path(file: &str, place: &Place<'_>) -> Result<Vec<String>, String> {
     if let Some(last) = parts.last_mut() {
         *last = last.trim_end_matches(".fsa").to_string();
     }
-    let ident = |s: &str| {
-        s.chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-    };
-    if let Some(bad) = parts.iter().find(|p| !ident(p)) {
-        return Err(format!("`{bad}` (in the path of `{file}`) is not a name a `use` can spell; rename it or write the output elsewhere"));
+    if let Some(bad) = parts.iter().find(|p| !crate::syntax::is_module_name(p)) {
+        return Err(format!("`{bad}` (in the path of `{file}`) is not a name a `use` can spell (letters, digits, `_`, and `-` between them, not first a digit); rename it"));
     }
     Ok(parts)
 }
@@ -137,19 +199,14 @@ pub fn assemble(
     loader: &dyn Loader,
 ) -> Result<Evolved, String> {
     let used: Vec<SkillId> = found.fsa.states.iter().map(|s| s.skill).collect();
-    let uses = use_lines(checked, item, place, Some(&used))?;
-    let text = source(checked, item, found, uses);
+    let imports = use_lines(checked, item, place, Some(&used))?;
+    let text = source(checked, item, found, imports);
     let recheck = crate::check::check(name, &text, loader);
     Ok(Evolved { text, recheck })
 }
 
 /// The source of the evolved automaton, with its provenance in a header comment.
-fn source(
-    checked: &Checked,
-    item: &CheckedEvolve,
-    found: &Found<'_>,
-    uses: Vec<UseLine>,
-) -> String {
+fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: Imports) -> String {
     let Found {
         fsa,
         run,
@@ -160,7 +217,8 @@ fn source(
         .reward
         .and_then(|r| checked.program.as_ref().map(|p| p.rewards[r].name.clone()));
     let options = EmitOptions {
-        uses,
+        project: imports.project,
+        uses: imports.uses,
         limit: Some(settings.max_transitions),
         reward,
     };

@@ -166,4 +166,30 @@ pub trait Loader {
     /// Read a file named relative to the directory of `relative_to` (a source
     /// name), returning its canonical name and text, or an I/O error message.
     fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String>;
+
+    /// A module the folder beside the importer does not hold, read from the
+    /// project's module root instead (`path` relative to that root). `None`:
+    /// this loader has no root, so only the folder beside counts.
+    fn load_from_root(&self, path: &str) -> Option<Result<(String, String), String>> {
+        let _ = path;
+        None
+    }
+
+    /// The file `from` declares `project DIR` (relative to its folder): the
+    /// entry's sets the module root; another file's must name the same one.
+    fn set_project(&self, from: &str, dir: &str) -> Result<(), ProjectError> {
+        let _ = from;
+        Err(ProjectError::Unusable(format!(
+            "`project \"{dir}\"` is read only when fsac checks files on disk"
+        )))
+    }
+}
+
+/// Why a `project` line was refused.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ProjectError {
+    /// Not a folder that can be read (the reason).
+    Unusable(String),
+    /// A folder other than the one the checked files already resolve from.
+    Mismatch(String),
 }

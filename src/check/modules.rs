@@ -6,7 +6,7 @@
 
 use super::suggest;
 use crate::diag::{Code, Diagnostic};
-use crate::source::{Loader, SourceId, SourceMap};
+use crate::source::{Loader, ProjectError, SourceId, SourceMap};
 use crate::stdlib;
 use crate::syntax::ast;
 use std::collections::HashMap;
@@ -85,6 +85,7 @@ impl ModuleLoader<'_> {
             broken,
             use_targets: HashMap::new(),
         });
+        self.project_lines(&name, index);
         self.stack.push(index);
         for (item_index, u) in uses {
             if let Some(target) = self.load_use(&name, &u) {
@@ -93,6 +94,41 @@ impl ModuleLoader<'_> {
         }
         self.stack.pop();
         index
+    }
+
+    /// Hands the file's `project` line (at most one) to the loader, which
+    /// resolves its later `use` items from there.
+    fn project_lines(&mut self, name: &str, index: usize) {
+        let mut first: Option<crate::source::Span> = None;
+        let mut diags = Vec::new();
+        for item in &self.out.files[index].ast.items {
+            let ast::Item::Project(p) = item else {
+                continue;
+            };
+            if let Some(before) = first {
+                diags.push(
+                    Diagnostic::new(Code::DuplicateProject, "a second `project` line")
+                        .at(p.span, "the module root is already set")
+                        .with_label(before, "set by this line")
+                        .with_help("keep one `project` line per file"),
+                );
+                continue;
+            }
+            first = Some(p.span);
+            if let Err(e) = self.loader.set_project(name, &p.path) {
+                let (code, why) = match e {
+                    ProjectError::Unusable(why) => (Code::ProjectNotFound, why),
+                    ProjectError::Mismatch(why) => (Code::ProjectMismatch, why),
+                };
+                diags.push(
+                    Diagnostic::new(code, format!("cannot use `{}` as the project folder", p.path))
+                        .at(p.path_span, "here")
+                        .with_note(why)
+                        .with_help("a `project` path is a folder, relative to this file's folder, holding the modules its `use` lines name"),
+                );
+            }
+        }
+        self.out.diagnostics.extend(diags);
     }
 
     /// Loads the module a `use` names (if not yet loaded) and returns its index.
@@ -123,18 +159,25 @@ impl ModuleLoader<'_> {
             }
         } else {
             let rel = format!("{}.fsa", dotted.join("/"));
+            // Beside the importer first, then from the project's root.
             match self.loader.load(importer, &rel) {
                 Ok(found) => found,
-                Err(message) => {
-                    let d = Diagnostic::new(
-                        Code::ModuleNotFound,
-                        format!("cannot read module `{}`", dotted.join(".")),
-                    )
-                    .at(path_span, format!("looked for `{rel}` beside this file"))
-                    .with_note(message);
-                    self.out.diagnostics.push(d);
-                    return None;
-                }
+                Err(message) => match self.loader.load_from_root(&rel) {
+                    Some(Ok(found)) => found,
+                    root => {
+                        let mut d = Diagnostic::new(
+                            Code::ModuleNotFound,
+                            format!("cannot read module `{}`", dotted.join(".")),
+                        )
+                        .at(path_span, format!("looked for `{rel}` beside this file"))
+                        .with_note(message);
+                        if let Some(Err(from_root)) = root {
+                            d = d.with_note(from_root);
+                        }
+                        self.out.diagnostics.push(d);
+                        return None;
+                    }
+                },
             }
         };
         if let Some(&known) = self.by_name.get(&name) {

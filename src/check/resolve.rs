@@ -152,7 +152,7 @@ pub(crate) struct Checker<'f> {
 
 pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
     Some(match item {
-        ast::Item::Use(_) => return None,
+        ast::Item::Project(_) | ast::Item::Use(_) => return None,
         ast::Item::Const(i) => &i.name,
         ast::Item::Type(i) => &i.name,
         ast::Item::Fn(i) => &i.name,
@@ -169,6 +169,7 @@ pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
 /// How an item kind is called in messages ("`Room` is a world, not a skill").
 pub(crate) fn item_kind(item: &ast::Item) -> &'static str {
     match item {
+        ast::Item::Project(_) => "project line",
         ast::Item::Use(_) => "import",
         ast::Item::Const(_) => "constant",
         ast::Item::Type(_) => "record type",

@@ -90,7 +90,7 @@ fn fail(message: impl std::fmt::Display) -> Status {
 fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     // clap requires a spec unless --list-settings, which `run` handled.
     let spec = args.spec.clone().ok_or(Status::Failed)?;
-    let (checked, inputs) = checked_reading(&spec, color)?;
+    let (checked, inputs, spec_root) = checked_reading(&spec, color)?;
     let item = match (&args.name, checked.evolve.len()) {
         (None, 1) => &checked.evolve[0],
         (None, 0) => {
@@ -149,17 +149,25 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     };
     refuse_inputs(written, &inputs, &default)?;
     // Check now that the automaton can be written where asked, not after an hour of search.
-    let out_dir = absolute(
-        output
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new(".")),
-    )
-    .map_err(fail)?;
+    let out_parent = output
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !to_stdout && !out_parent.exists() {
+        std::fs::create_dir_all(out_parent).map_err(|e| {
+            fail(format!(
+                "cannot create the output folder `{}`: {e}",
+                out_parent.display()
+            ))
+        })?;
+    }
+    let out_dir = absolute(out_parent).map_err(fail)?;
     let locate =
         |file: &str| std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"));
     let place = Place {
+        root: super::fs::project_root(&out_dir.join("x.fsa")),
         dir: out_dir,
+        spec_root,
         locate: &locate,
     };
     evolved::use_lines(&checked, item, &place, None).map_err(fail)?;
@@ -341,10 +349,8 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     let name = output.to_string_lossy().into_owned();
     // The header names the spec as the output's folder sees it, whatever the working directory.
     let shown = std::fs::canonicalize(&spec)
-        .ok()
-        .and_then(|s| s.strip_prefix(&place.dir).ok().map(Path::to_path_buf))
-        .or_else(|| spec.file_name().map(PathBuf::from))
-        .unwrap_or_else(|| spec.clone());
+        .map(|s| PathBuf::from(evolved::relative(&place.dir, &s)))
+        .unwrap_or_else(|_| spec.clone());
     let found = Found {
         fsa: &fsa,
         run: &result,

@@ -3,7 +3,7 @@
 //! target is a file, through where it is a device or a pipe, `-` for
 //! stdout), and collecting `.fsa` paths.
 
-use crate::source::Loader;
+use crate::source::{Loader, ProjectError};
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::io::{Read, Write};
@@ -78,29 +78,48 @@ fn kind(t: &std::fs::FileType) -> &'static str {
     }
 }
 
-/// Loads `use`d files and model data relative to the importing file, only
-/// from inside the project folder: the nearest folder holding `fsa.toml`
-/// above the entry spec, else the entry spec's folder. Records what it read
-/// (canonical paths), so `evolve` can refuse to write over an input.
+/// Loads `use`d files and model data relative to the importing file (a
+/// module not found there, from the project folder), only from inside the
+/// project folder: the entry's `project` line if it has one, else the
+/// nearest folder holding `fsa.toml` above the entry spec, else the entry
+/// spec's folder. Records what it read (canonical paths), so `evolve` can
+/// refuse to write over an input.
 #[derive(Debug)]
 pub struct FsLoader {
-    /// Canonical.
-    root: PathBuf,
+    /// The entry as the check names it (`normalize`d), so its `project`
+    /// line is told from an imported file's.
+    entry: String,
+    /// Canonical; where modules not beside their importer are looked for.
+    root: RefCell<PathBuf>,
+    /// The root as a path from the entry's name (`examples/runs/..`), so a
+    /// module read from the root has the name it has when read beside: one
+    /// file, one module.
+    root_name: RefCell<PathBuf>,
+    /// Canonical; the folders reads stay inside: the root, and the entry's
+    /// own folder when a `project` line moved the root away from it.
+    allowed: RefCell<Vec<PathBuf>>,
+    /// A `project` line set the root.
+    declared: RefCell<bool>,
     read: RefCell<BTreeSet<PathBuf>>,
 }
 
 impl FsLoader {
     /// The loader of a compilation whose entry file is `entry`.
     pub fn for_entry(entry: &Path) -> FsLoader {
+        let root = project_root(entry);
         let dir = parent_dir(entry);
-        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        let root = dir
-            .ancestors()
-            .find(|d| d.join(PROJECT_MARKER).is_file())
-            .unwrap_or(&dir)
-            .to_path_buf();
+        let depth = std::fs::canonicalize(dir)
+            .ok()
+            .and_then(|d| d.strip_prefix(&root).ok().map(|r| r.components().count()))
+            .unwrap_or(0);
+        let mut root_name = dir.to_path_buf();
+        root_name.extend(std::iter::repeat_n("..", depth));
         FsLoader {
-            root,
+            entry: normalize(entry),
+            root: RefCell::new(root.clone()),
+            root_name: RefCell::new(root_name),
+            allowed: RefCell::new(vec![root]),
+            declared: RefCell::new(false),
             read: RefCell::default(),
         }
     }
@@ -109,23 +128,36 @@ impl FsLoader {
     pub fn files_read(&self) -> Vec<PathBuf> {
         self.read.borrow().iter().cloned().collect()
     }
-}
 
-impl Loader for FsLoader {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let full = parent_dir(Path::new(relative_to)).join(path);
-        let name = normalize(&full);
-        let rule = format!(
-            "a spec reads only files inside its project folder `{}` (the entry spec's folder, or the nearest folder above it holding `{PROJECT_MARKER}`); move the file there, or mark the project's top folder with an empty `{PROJECT_MARKER}`",
-            self.root.display()
-        );
+    /// The folder modules resolve from (after the folder beside the importer).
+    pub fn root(&self) -> PathBuf {
+        self.root.borrow().clone()
+    }
+
+    fn rule(&self) -> String {
+        format!(
+            "a spec reads only files inside its project folder `{}` (its `project` line, or the nearest folder above the entry spec holding `{PROJECT_MARKER}`, or the entry spec's folder); move the file there, or mark the project's top folder with an empty `{PROJECT_MARKER}`",
+            self.root.borrow().display()
+        )
+    }
+
+    fn read_inside(&self, full: &Path, path: &str) -> Result<(String, String), String> {
+        let name = normalize(full);
         if Path::new(path).is_absolute() {
-            return Err(format!("`{path}` is an absolute path; {rule}"));
+            return Err(format!("`{path}` is an absolute path; {}", self.rule()));
         }
-        let canonical = std::fs::canonicalize(&full)
+        let canonical = std::fs::canonicalize(full)
             .map_err(|e| format!("cannot read `{}`: {e}", full.display()))?;
-        if !canonical.starts_with(&self.root) {
-            return Err(format!("`{path}` is outside the project folder; {rule}"));
+        if !self
+            .allowed
+            .borrow()
+            .iter()
+            .any(|a| canonical.starts_with(a))
+        {
+            return Err(format!(
+                "`{path}` is outside the project folder; {}",
+                self.rule()
+            ));
         }
         let (limit, what) = if full.extension().is_some_and(|e| e == "fsa") {
             (MAX_MODULE_BYTES, "a module")
@@ -136,6 +168,67 @@ impl Loader for FsLoader {
             .map_err(|why| format!("cannot read `{}`: {why}", full.display()))?;
         self.read.borrow_mut().insert(canonical);
         Ok((name, text))
+    }
+}
+
+/// The project folder of a spec that has no `project` line, canonical: the
+/// nearest folder holding `fsa.toml` above it, else its own folder.
+pub fn project_root(spec: &Path) -> PathBuf {
+    let dir = parent_dir(spec);
+    let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    dir.ancestors()
+        .find(|d| d.join(PROJECT_MARKER).is_file())
+        .unwrap_or(&dir)
+        .to_path_buf()
+}
+
+impl Loader for FsLoader {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let full = parent_dir(Path::new(relative_to)).join(path);
+        self.read_inside(&full, path)
+    }
+
+    fn load_from_root(&self, path: &str) -> Option<Result<(String, String), String>> {
+        let root = self.root();
+        if !root.join(path).exists() {
+            return Some(Err(format!(
+                "nor `{path}` in the project folder `{}`",
+                root.display()
+            )));
+        }
+        let full = self.root_name.borrow().join(path);
+        Some(self.read_inside(&full, path))
+    }
+
+    fn set_project(&self, from: &str, dir: &str) -> Result<(), ProjectError> {
+        let folder = parent_dir(Path::new(from));
+        let full = folder.join(dir);
+        let canonical = std::fs::canonicalize(&full)
+            .map_err(|e| ProjectError::Unusable(format!("`{}`: {e}", full.display())))?;
+        if !canonical.is_dir() {
+            return Err(ProjectError::Unusable(format!(
+                "`{}` is not a folder",
+                full.display()
+            )));
+        }
+        if normalize(Path::new(from)) == self.entry && !*self.declared.borrow() {
+            let own = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
+            *self.root.borrow_mut() = canonical.clone();
+            *self.root_name.borrow_mut() = folder.join(dir);
+            *self.allowed.borrow_mut() = vec![canonical, own];
+            *self.declared.borrow_mut() = true;
+            return Ok(());
+        }
+        let root = self.root();
+        if canonical == root {
+            Ok(())
+        } else {
+            Err(ProjectError::Mismatch(format!(
+                "`{from}` resolves its modules from `{}`, but this check's project folder is `{}`; files checked together share one project folder",
+                canonical.display(),
+                root.display()
+            )))
+        }
     }
 }
 

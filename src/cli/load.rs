@@ -34,12 +34,15 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), Status> {
 /// Reads and checks `path`; prints its diagnostics (warnings too). On errors
 /// the status to exit with.
 pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
-    checked_reading(path, color).map(|(checked, _)| checked)
+    checked_reading(path, color).map(|(checked, _, _)| checked)
 }
 
-/// [`checked`], and the canonical paths of every file the check read (the
-/// spec, its modules, model data).
-pub fn checked_reading(path: &Path, color: bool) -> Result<(Checked, Vec<PathBuf>), Status> {
+/// [`checked`], the canonical paths of every file the check read (the
+/// spec, its modules, model data), and the spec's project folder.
+pub fn checked_reading(
+    path: &Path,
+    color: bool,
+) -> Result<(Checked, Vec<PathBuf>, PathBuf), Status> {
     let (name, text) = read_source(path)?;
     let loader = FsLoader::for_entry(path);
     let res = crate::check::check(&name, &text, &loader);
@@ -55,7 +58,7 @@ pub fn checked_reading(path: &Path, color: bool) -> Result<(Checked, Vec<PathBuf
         eprintln!("{name}: cannot run a spec with errors; `fsac check {name}` lists them");
         return Err(Status::Problems);
     }
-    Ok((res, read))
+    Ok((res, read, loader.root()))
 }
 
 /// Reads and checks a file that declares an automaton to run; returns the

@@ -65,6 +65,9 @@ codes! {
     FieldNotYetDrawn = "E0109", Error, "a world initialiser that uses a field drawn after it";
     ExitOutsideReward = "E0110", Error, "`exit` used outside a reward";
     WrongKindOfItem = "E0111", Error, "a name that refers to the wrong kind of item";
+    ProjectNotFound = "E0120", Error, "a `project` line naming a folder that cannot be used";
+    ProjectMismatch = "E0121", Error, "files checked together that name different project folders";
+    DuplicateProject = "E0122", Error, "a file with more than one `project` line";
 
     // ---- E02xx: types (owned by src/check) ----
     TypeMismatch = "E0201", Error, "a value of the wrong type";

@@ -8,7 +8,8 @@
 use super::model::{Fsa, SkillSig, Target};
 use crate::source::Span;
 use crate::syntax::ast::{
-    Arg, Expr, ExprId, ExprKind, FsaItem, Ident, Item, Num, StateDecl, Transition, UseItem,
+    Arg, Expr, ExprId, ExprKind, FsaItem, Ident, Item, Num, ProjectItem, StateDecl, Transition,
+    UseItem,
 };
 use crate::syntax::ast::{File, Target as AstTarget};
 
@@ -22,6 +23,8 @@ pub struct UseLine {
 /// Everything besides the automaton that goes into the emitted item.
 #[derive(Clone, Debug, Default)]
 pub struct EmitOptions {
+    /// The `project` line's folder, if the `use` lines need one.
+    pub project: Option<String>,
     pub uses: Vec<UseLine>,
     pub limit: Option<u32>,
     pub reward: Option<String>,
@@ -39,18 +42,22 @@ pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillSig]) -> String {
 /// Builds the tree of a file holding `fsa`. `skills` is the skill table's
 /// signatures, indexed by `SkillId`.
 pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File {
-    let mut items: Vec<Item> = options
-        .uses
-        .iter()
-        .map(|u| {
-            Item::Use(UseItem {
-                path: u.module.iter().map(|m| ident(m)).collect(),
-                names: u.names.iter().map(|n| ident(n)).collect(),
-                braced: u.names.len() != 1,
-                span: Span::DETACHED,
-            })
+    let project = options.project.iter().map(|p| {
+        Item::Project(ProjectItem {
+            path: p.clone(),
+            path_span: Span::DETACHED,
+            span: Span::DETACHED,
         })
-        .collect();
+    });
+    let uses = options.uses.iter().map(|u| {
+        Item::Use(UseItem {
+            path: u.module.iter().map(|m| ident(m)).collect(),
+            names: u.names.iter().map(|n| ident(n)).collect(),
+            braced: u.names.len() != 1,
+            span: Span::DETACHED,
+        })
+    });
+    let mut items: Vec<Item> = project.chain(uses).collect();
 
     let mut order: Vec<usize> = (0..fsa.states.len()).collect();
     order.sort_by_key(|&i| (fsa.states[i].number, i));

@@ -32,6 +32,7 @@ pub struct File {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Item {
+    Project(ProjectItem),
     Use(UseItem),
     Const(ConstItem),
     Type(TypeItem),
@@ -43,6 +44,17 @@ pub enum Item {
     Reward(RewardItem),
     Evolve(EvolveItem),
     Fsa(FsaItem),
+}
+
+/// `project "../examples"`: the folder this file's modules resolve from
+/// (after the folder beside it) and its reads stay inside, when it is the
+/// file fsac was given. `path` is as written, relative to the file's folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectItem {
+    pub path: String,
+    /// The string literal, quotes included.
+    pub path_span: Span,
+    pub span: Span,
 }
 
 /// `use pr2.world.Room` or `use std.geometry.{Pose, sees}`.

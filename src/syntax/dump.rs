@@ -54,6 +54,7 @@ fn range(r: &RangeLit) -> String {
 
 fn item_(out: &mut String, item: &Item) {
     match item {
+        Item::Project(p) => line(out, 0, &format!("project {:?}", p.path)),
         Item::Use(u) => {
             let path = names(&u.path).replace(", ", ".");
             let ns = if u.braced {

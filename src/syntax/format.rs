@@ -369,8 +369,10 @@ impl<'a> Fmt<'a> {
         let mut units = Vec::with_capacity(file.items.len());
         for (k, item) in file.items.iter().enumerate() {
             let span = item_span(item);
-            let both_use =
-                k > 0 && matches!(item, Item::Use(_)) && matches!(file.items[k - 1], Item::Use(_));
+            // `use` lines (and the `project` line above them) stay together.
+            let both_use = k > 0
+                && matches!(item, Item::Use(_))
+                && matches!(file.items[k - 1], Item::Use(_) | Item::Project(_));
             units.push(Unit {
                 start: span.start,
                 end: span.end,
@@ -383,6 +385,7 @@ impl<'a> Fmt<'a> {
 
     fn item(&mut self, item: &Item) -> Doc {
         match item {
+            Item::Project(p) => concat(vec![text("project "), text(quote(&p.path))]),
             Item::Use(u) => {
                 let path = names(&u.path, ".");
                 let tail = if u.braced {
@@ -898,6 +901,7 @@ fn param(p: &SkillParam) -> Doc {
 
 fn item_span(item: &Item) -> crate::source::Span {
     match item {
+        Item::Project(i) => i.span,
         Item::Use(i) => i.span,
         Item::Const(i) => i.span,
         Item::Type(i) => i.span,
@@ -916,6 +920,7 @@ fn item_span(item: &Item) -> crate::source::Span {
 /// container (body, members) takes the rest.
 fn item_hoist(item: &Item) -> u32 {
     match item {
+        Item::Project(i) => i.span.end,
         Item::Use(i) => i.span.end,
         Item::Const(i) => first_block(&i.value).unwrap_or(i.span.end),
         Item::Type(i) => i.name.span.end,

@@ -24,6 +24,8 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::integer => "an integer",
         Rule::string | Rule::string_body => "a string",
         Rule::kw_use
+        | Rule::kw_project
+        | Rule::project_item
         | Rule::use_item
         | Rule::const_item
         | Rule::type_item
@@ -63,6 +65,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::arrow => "`->`",
         Rule::assign_eq => "`=`",
         Rule::use_path => "a module path",
+        Rule::module_word => "a module name",
         Rule::use_names => "`{`",
         Rule::field_decl => "a field (`name: type`)",
         Rule::type_expr | Rule::vector_type => "a type",

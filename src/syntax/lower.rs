@@ -125,6 +125,7 @@ impl<'t> Lower<'t> {
         let mut items = Vec::new();
         for c in p.into_inner() {
             let item = match c.as_rule() {
+                Rule::project_item => Item::Project(self.project_item(c)),
                 Rule::use_item => Item::Use(self.use_item(c)),
                 Rule::const_item => Item::Const(self.const_item(c)?),
                 Rule::type_item => Item::Type(self.type_item(c)),
@@ -147,6 +148,23 @@ impl<'t> Lower<'t> {
             items.push(item);
         }
         Ok(File { items, span })
+    }
+
+    fn project_item(&mut self, p: P) -> ProjectItem {
+        let span = self.span(&p);
+        let mut item = ProjectItem {
+            path: String::new(),
+            path_span: span,
+            span,
+        };
+        for c in p.into_inner() {
+            if c.as_rule() == Rule::string {
+                item.path_span = self.span(&c);
+                let body = c.into_inner().next().map_or("", |b| b.as_str());
+                item.path = unescape(body);
+            }
+        }
+        item
     }
 
     fn use_item(&mut self, p: P) -> UseItem {
@@ -1175,7 +1193,7 @@ pub(crate) fn number_exprs(file: &mut File) {
     let mut next = 0u32;
     for item in &mut file.items {
         match item {
-            Item::Use(_) | Item::Type(_) | Item::Slot(_) => {}
+            Item::Project(_) | Item::Use(_) | Item::Type(_) | Item::Slot(_) => {}
             Item::Const(c) => number(&mut c.value, &mut next),
             Item::Fn(f) => number_block(&mut f.body, &mut next),
             Item::World(w) => {

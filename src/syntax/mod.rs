@@ -44,6 +44,19 @@ impl Parsed {
 /// Parses one source. Never panics; on a syntax error `file` has no items and
 /// `diagnostics` holds an E0001 for it and for each later item that has one
 /// too, up to [`MAX_SYNTAX_ERRORS`] (E0002 for nesting beyond [`MAX_NESTING`]).
+/// A file or folder name a `use` path can spell (the grammar's
+/// `module_word`): a letter or `_` first, then letters, digits, `_`, and `-`
+/// between them.
+pub fn is_module_name(s: &str) -> bool {
+    let b = s.as_bytes();
+    let word = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    b.first()
+        .is_some_and(|&c| c.is_ascii_alphabetic() || c == b'_')
+        && b.iter()
+            .enumerate()
+            .all(|(i, &c)| word(c) || (c == b'-' && b.get(i + 1).is_some_and(|&n| word(n))))
+}
+
 pub fn parse(source: SourceId, text: &str) -> Parsed {
     limits();
     // A lone CR ends a line for the grammar, the trivia scan and the restarts

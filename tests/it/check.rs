@@ -551,6 +551,7 @@ fn emitted_automata_check_back_to_the_same() {
         .fsa;
     let shapes = checked.table.signatures();
     let options = EmitOptions {
+        project: None,
         uses: vec![UseLine {
             module: vec!["pr2".into(), "skills".into()],
             names: vec![
@@ -614,6 +615,7 @@ proptest::proptest! {
                 .collect(),
         };
         let options = EmitOptions {
+            project: None,
             uses: vec![UseLine { module: vec!["pr2".into(), "skills".into()], names: table.skills.iter().map(|s| s.name.clone()).collect() }],
             limit: None,
             reward: None,

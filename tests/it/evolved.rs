@@ -52,6 +52,8 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
     let locate = |file: &str| Ok(examples().join(file));
     let here = Place {
         dir: examples(),
+        root: examples(),
+        spec_root: examples(),
         locate: &locate,
     };
     let found = Found {
@@ -103,16 +105,31 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
         named(&fsa, &checked.table)
     );
 
-    // A folder that does not hold the skills' files cannot `use` them: said before any search.
-    let elsewhere = Place {
+    // A folder below the project that does not hold the modules reaches
+    // them from the project folder (the nearest holding `fsa.toml`).
+    let below = Place {
         dir: examples().join("pr2").join("nowhere"),
+        root: examples(),
+        spec_root: examples(),
         locate: &locate,
     };
-    let err = use_lines(&checked, item, &elsewhere, None).unwrap_err();
-    assert!(
-        err.contains("the output must be in a directory that contains"),
-        "{err}"
-    );
+    let imports = use_lines(&checked, item, &below, None).unwrap();
+    assert_eq!(imports.project, None);
+    let modules: Vec<String> = imports.uses.iter().map(|u| u.module.join(".")).collect();
+    assert_eq!(modules, ["pr2.skills", "explore"]);
+
+    // A folder outside the project gets a `project` line back to it.
+    let outside = Place {
+        dir: PathBuf::from("/elsewhere/runs"),
+        root: PathBuf::from("/elsewhere/runs"),
+        spec_root: examples(),
+        locate: &locate,
+    };
+    let imports = use_lines(&checked, item, &outside, None).unwrap();
+    let project = imports.project.expect("a project line");
+    assert_eq!(project, format!("../..{}", examples().display()));
+    let modules: Vec<String> = imports.uses.iter().map(|u| u.module.join(".")).collect();
+    assert_eq!(modules, ["pr2.skills", "explore"]);
 }
 
 /// A reward declared in another file than the spec is imported from that
@@ -152,6 +169,8 @@ fn a_reward_from_another_file_is_imported_from_it() {
     let locate = |file: &str| Ok(root.join(file));
     let place = Place {
         dir: root.clone(),
+        root: root.clone(),
+        spec_root: root.clone(),
         locate: &locate,
     };
     let found = Found {

@@ -213,6 +213,14 @@ mod roundtrip {
         ]
     }
 
+    /// A module path segment: a word, keywords included, or one with `-`s.
+    fn module_word() -> impl Strategy<Value = Ident> {
+        prop_oneof![
+            word(),
+            "[a-z][a-z0-9]{0,3}(-[a-z0-9]{1,3}){1,2}".prop_map(id)
+        ]
+    }
+
     fn num_text() -> impl Strategy<Value = String> {
         "[0-9]{1,3}(\\.[0-9]{1,3})?([eE][+-]?[0-9])?"
     }
@@ -455,7 +463,12 @@ mod roundtrip {
     fn item() -> impl Strategy<Value = Item> {
         let x = expr();
         prop_oneof![
-            (vec(word(), 1..3), vec(ident(), 1..3), any::<bool>()).prop_map(
+            "[a-z./ -]{0,12}".prop_map(|path| Item::Project(ProjectItem {
+                path,
+                path_span: D,
+                span: D,
+            })),
+            (vec(module_word(), 1..3), vec(ident(), 1..3), any::<bool>()).prop_map(
                 |(path, mut names, braced)| {
                     if !braced {
                         names.truncate(1);

@@ -210,6 +210,7 @@ fn evolve_with_an_automaton_among_the_skills() {
     let fsa = fsac::evolve::automaton(&problem, &result.best, "Evolved");
     let shapes = checked.table.signatures();
     let options = EmitOptions {
+        project: None,
         uses: vec![
             UseLine {
                 module: vec!["two".into()],

@@ -7,7 +7,7 @@ use fsac::diag::render::{render_all, RenderOptions};
 use fsac::fsa::Fsa;
 use fsac::rng::Rng;
 use fsac::sim::{Executable, PreparedFsa, RunOptions, Scratch, Trace, TrialResult};
-use fsac::source::Loader;
+use fsac::source::{Loader, ProjectError};
 use std::path::{Component, Path, PathBuf};
 
 /// Reads files below `root`; names are paths relative to it with `/` separators.
@@ -37,6 +37,18 @@ impl Loader for DirLoader {
         std::fs::read_to_string(self.root.join(&name))
             .map(|text| (name.clone(), text))
             .map_err(|e| format!("{name}: {e}"))
+    }
+
+    /// A `project` line naming a folder under the root is accepted (it
+    /// changes nothing here: every path is from the root already).
+    fn set_project(&self, from: &str, dir: &str) -> Result<(), ProjectError> {
+        let folder = Path::new(from).parent().unwrap_or(Path::new(""));
+        let name = normalise(&folder.join(dir));
+        if self.root.join(&name).is_dir() {
+            Ok(())
+        } else {
+            Err(ProjectError::Unusable(format!("{name}: not a folder")))
+        }
     }
 }
 

@@ -151,7 +151,8 @@ fn walk(file: &ast::File) -> Vec<&ast::Expr> {
     let mut out = Vec::new();
     for item in &file.items {
         match item {
-            ast::Item::Use(_) | ast::Item::Type(_) | ast::Item::Slot(_) => {}
+            ast::Item::Project(_) | ast::Item::Use(_) | ast::Item::Type(_) | ast::Item::Slot(_) => {
+            }
             ast::Item::Const(c) => expr(&c.value, &mut out),
             ast::Item::Fn(f) => block(&f.body, &mut out),
             ast::Item::World(w) => {
@@ -211,6 +212,7 @@ fn check_ids_and_spans(text: &str, parsed: &Parsed) {
     }
     for item in &parsed.file.items {
         let span = match item {
+            ast::Item::Project(i) => i.span,
             ast::Item::Use(i) => i.span,
             ast::Item::Const(i) => i.span,
             ast::Item::Type(i) => i.span,

@@ -1,0 +1,150 @@
+//! Modules anywhere (issue 9 item 5): `use` resolves beside the importer,
+//! then from the project folder; `project` lines; `-` in module names; and
+//! `fsac evolve -o` into any folder writes a file that checks there.
+
+use crate::support::{code, copy_dir, examples_copy, fsac_bin, root, stderr, stdout};
+use std::path::Path;
+
+const TINY: [&str; 11] = [
+    "--generations",
+    "1",
+    "--set",
+    "population=4",
+    "--set",
+    "elitism=1",
+    "--set",
+    "trials=2",
+    "--set",
+    "initial_states=3",
+    "-q",
+];
+
+fn evolve(spec: &Path, output: &Path, cwd: &Path) {
+    let mut args = vec![
+        "evolve",
+        spec.to_str().expect("utf-8"),
+        "-o",
+        output.to_str().expect("utf-8"),
+    ];
+    args.extend(TINY);
+    let out = fsac_bin(&args, cwd);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+fn checks(file: &Path, cwd: &Path) {
+    let out = fsac_bin(&["check", file.to_str().expect("utf-8")], cwd);
+    assert_eq!(code(&out), 0, "{}{}", stdout(&out), stderr(&out));
+}
+
+#[test]
+fn evolve_writes_outside_the_project_with_a_project_line_that_checks() {
+    let project = examples_copy();
+    let away = tempfile::tempdir().expect("temp dir");
+    // A folder that does not exist yet is created.
+    let output = away.path().join("runs/explorer.fsa");
+    evolve(&project.path().join("explore.fsa"), &output, away.path());
+    let text = std::fs::read_to_string(&output).expect("written");
+    assert!(text.contains("\nproject \"../../"), "{text}");
+    assert!(text.contains("use pr2.skills."), "{text}");
+    // The header names the spec as seen from the output's folder.
+    assert!(text.starts_with("// Evolved by fsac from ../../"), "{text}");
+    // It checks and runs from any working directory, and can be reused
+    // beside it by another file.
+    checks(&output, Path::new("/"));
+    checks(Path::new("explorer.fsa"), &away.path().join("runs"));
+    let out = fsac_bin(
+        &["eval", output.to_str().expect("utf-8"), "--trials", "20"],
+        Path::new("/"),
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    // fmt keeps the line.
+    let out = fsac_bin(
+        &["fmt", "--check", output.to_str().expect("utf-8")],
+        Path::new("/"),
+    );
+    assert_eq!(code(&out), 0, "{}{}", stdout(&out), stderr(&out));
+}
+
+#[test]
+fn evolve_writes_below_the_project_and_resolves_from_its_root() {
+    let project = examples_copy();
+    let output = project.path().join("runs/today/explorer.fsa");
+    evolve(&project.path().join("explore.fsa"), &output, project.path());
+    let text = std::fs::read_to_string(&output).expect("written");
+    assert!(!text.contains("project \""), "{text}");
+    assert!(text.contains("use pr2.skills."), "{text}");
+    assert!(text.contains("use explore.found"), "{text}");
+    checks(&output, project.path());
+    checks(
+        Path::new("explorer.fsa"),
+        &project.path().join("runs/today"),
+    );
+}
+
+#[test]
+fn a_file_name_with_a_dash_is_importable_and_evolve_uses_it() {
+    let project = examples_copy();
+    let spec = project.path().join("my-task.fsa");
+    std::fs::copy(project.path().join("explore.fsa"), &spec).expect("copy");
+    let output = project.path().join("out/my-explorer.fsa");
+    evolve(&spec, &output, project.path());
+    let text = std::fs::read_to_string(&output).expect("written");
+    assert!(text.contains("use my-task.found"), "{text}");
+    checks(&output, project.path());
+    // And a hand-written `use` with a dash reads the file beside.
+    std::fs::write(
+        project.path().join("out/user.fsa"),
+        "use my-explorer.Explorer\n",
+    )
+    .expect("w");
+    let out = fsac_bin(&["check", "out/user.fsa"], project.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+#[test]
+fn a_use_not_beside_its_file_is_read_from_the_project_folder_once() {
+    let project = examples_copy();
+    std::fs::create_dir_all(project.path().join("tasks")).expect("dir");
+    // `pr2.world` is not beside `tasks/t.fsa`: it comes from the project
+    // folder; `pr2/skills.fsa` reads `world.fsa` beside itself: the same
+    // module, so `Room` is one type.
+    std::fs::write(
+        project.path().join("tasks/t.fsa"),
+        "use pr2.world.Room\nuse pr2.skills.RobotMove\nevolve E {\n    world: Room\n    skills: RobotMove\n    reward: r\n}\nreward r = 1.0\n",
+    )
+    .expect("write");
+    let out = fsac_bin(&["check", "tasks/t.fsa"], project.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    // The same from inside `tasks/`: the project folder is found upwards.
+    let out = fsac_bin(&["check", "t.fsa"], &project.path().join("tasks"));
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+#[test]
+fn project_lines_that_cannot_be_used_are_diagnostics() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    copy_dir(&root().join("examples"), &dir.path().join("examples"));
+    std::fs::create_dir_all(dir.path().join("runs")).expect("dir");
+    let write = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).expect("w");
+    write("runs/missing.fsa", "project \"../nowhere\"\n");
+    let out = fsac_bin(&["check", "runs/missing.fsa"], dir.path());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert!(stderr(&out).contains("E0120"), "{}", stderr(&out));
+
+    write(
+        "runs/a.fsa",
+        "project \"../examples\"\nuse b.B\nuse pr2.world.Room\n",
+    );
+    write("runs/b.fsa", "project \"..\"\nconst B: real = 1.0\n");
+    let out = fsac_bin(&["check", "runs/a.fsa"], dir.path());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert!(stderr(&out).contains("E0121"), "{}", stderr(&out));
+
+    // The same folder named again is fine.
+    write(
+        "runs/b.fsa",
+        "project \"../examples\"\nconst B: real = 1.0\n",
+    );
+    let out = fsac_bin(&["check", "runs/a.fsa"], dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
