@@ -50,6 +50,12 @@ pub fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * rng.random::<f64>()
 }
 
+/// A uniform whole number from `lo` to `hi`, both included (`lo <= hi`):
+/// rand's unbiased integer sampling on this stream.
+pub fn uniform_int(rng: &mut Rng, lo: i64, hi: i64) -> i64 {
+    rng.random_range(lo..=hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

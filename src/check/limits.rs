@@ -15,6 +15,11 @@ pub const MAX_VALUE_WIDTH: u32 = 65_536;
 /// 8 MiB, allocated per trial and per thread.
 pub const MAX_FRAME_WIDTH: u32 = 1_048_576;
 
+/// The most iterations one `for` loop may run, each time it is entered: a
+/// range longer than this is a run-time fault (E0610), so every trial ends.
+/// An array has at most `MAX_VALUE_WIDTH` elements, so a loop over one fits.
+pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
+
 /// How deep automata may run automata: the top automaton's states may run
 /// automata down to this many levels below it. The interpreter (`sim::exec`)
 /// and `fsac dot --expand` use this same number.

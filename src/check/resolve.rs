@@ -478,7 +478,121 @@ impl<'f> Checker<'f> {
                     None => Ty::Error,
                 }
             }
+            ast::TypeExpr::Array { elem, dims, span } => {
+                let mut ty = self.resolve_type(file, elem);
+                let lens: Vec<Option<u32>> = dims.iter().map(|d| self.array_len(file, d)).collect();
+                // Innermost first: `int[3][2]` is 3 arrays of `int[2]`.
+                for n in lens.into_iter().rev() {
+                    ty = match (ty, n) {
+                        (Ty::Error, _) | (_, None) => Ty::Error,
+                        (t, Some(n)) => {
+                            let size = u64::from(t.size(&self.records).max(1)) * u64::from(n);
+                            if size > u64::from(MAX_VALUE_WIDTH) {
+                                let d = Diagnostic::new(
+                                    Code::ValueTooWide,
+                                    format!("this array is wider than {MAX_VALUE_WIDTH} numbers"),
+                                )
+                                .at(*span, format!("its elements take {size} numbers"))
+                                .with_help(
+                                    "a value is copied whole at every step; use a shorter array",
+                                );
+                                self.report(d);
+                                Ty::Error
+                            } else {
+                                Ty::array(t, n)
+                            }
+                        }
+                    };
+                }
+                ty
+            }
         }
+    }
+
+    /// Whether a world declared in `file` has a field called `name` (read
+    /// from the syntax: array lengths are resolved before worlds are).
+    fn is_world_field_name(&self, file: usize, name: &str) -> bool {
+        self.items_of(file).any(|(_, item)| match item {
+            ast::Item::World(w) => w
+                .members
+                .iter()
+                .any(|m| matches!(m, ast::WorldMember::Field { name: n, .. } if n.name == name)),
+            _ => false,
+        })
+    }
+
+    /// The length of an array type: a whole number or an `int` constant, from 1 to
+    /// `MAX_VECTOR_LEN`.
+    fn array_len(&mut self, file: usize, len: &ast::ArrayLen) -> Option<u32> {
+        let (value, span, text) = match len {
+            ast::ArrayLen::Num(n) => return self.vector_len(n, n.span),
+            ast::ArrayLen::Const(id) => {
+                let found = match self.lookup(file, &id.name) {
+                    Some(r) if !matches!(self.item(r), ast::Item::Const(_)) => {
+                        let kind = item_kind(self.item(r));
+                        let d = Diagnostic::new(
+                            Code::ArrayLenNotConstant,
+                            format!(
+                                "an array length must be a constant, but `{}` is a {kind}",
+                                id.name
+                            ),
+                        )
+                        .at(id.span, "not known before the run")
+                        .with_help(
+                            "write a number, or the name of an `int` constant (`const N = 3`)",
+                        );
+                        self.report(d);
+                        return None;
+                    }
+                    None if self.is_world_field_name(file, &id.name) => {
+                        let d = Diagnostic::new(
+                            Code::ArrayLenNotConstant,
+                            format!(
+                                "an array length must be a constant, but `{}` is a world field",
+                                id.name
+                            ),
+                        )
+                        .at(id.span, "drawn at run time")
+                        .with_help(
+                            "write a number, or the name of an `int` constant (`const N = 3`)",
+                        );
+                        self.report(d);
+                        return None;
+                    }
+                    _ => self
+                        .expect_item(file, id, "constant", |i| matches!(i, ast::Item::Const(_)))?,
+                };
+                match self.const_value(found) {
+                    Some((Ty::Int, v)) if v.len() == 1 => (v[0], id.span, id.name.clone()),
+                    Some((t, _)) => {
+                        let d = Diagnostic::new(
+                            Code::ArrayLenNotConstant,
+                            format!(
+                                "an array length must be an `int`, but `{}` is a `{}`",
+                                id.name,
+                                t.name(&self.records)
+                            ),
+                        )
+                        .at(id.span, "not a whole number")
+                        .with_help("declare the constant as a whole number, as in `const N = 3`");
+                        self.report(d);
+                        return None;
+                    }
+                    None => return None,
+                }
+            }
+        };
+        if value >= 1.0 && value <= f64::from(MAX_VECTOR_LEN) {
+            return Some(value as u32);
+        }
+        let d = Diagnostic::new(
+            Code::ArrayLenNotConstant,
+            format!("an array length must be from 1 to {MAX_VECTOR_LEN}, but `{text}` is {value}"),
+        )
+        .at(span, "not a valid length")
+        .with_help("give the array at least one element");
+        self.report(d);
+        None
     }
 
     /// The length of `real[N]`, a whole number from 1 to `MAX_VECTOR_LEN`.

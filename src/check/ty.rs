@@ -10,7 +10,12 @@ pub enum Ty {
     Real,
     Int,
     Bool,
+    /// `real[N]`: the one array kind the paper's specs use (kept apart so
+    /// their checks and messages stay exactly as they were).
     Vector(u32),
+    /// `T[N]` for any other element type (`Ty::array` builds it, and gives
+    /// `Vector` for `real[N]`). Elements are laid out one after the other.
+    Array(Box<Ty>, u32),
     Record(RecordId),
     Outcome,
     Str,
@@ -35,6 +40,23 @@ pub struct Record {
 }
 
 impl Ty {
+    /// The type `elem[n]`: `real[n]` is a `Vector`, every other element type an `Array`.
+    pub fn array(elem: Ty, n: u32) -> Ty {
+        match elem {
+            Ty::Real => Ty::Vector(n),
+            t => Ty::Array(Box::new(t), n),
+        }
+    }
+
+    /// The element type and length of an array type (`real[N]` included).
+    pub fn elements(&self) -> Option<(Ty, u32)> {
+        match self {
+            Ty::Vector(n) => Some((Ty::Real, *n)),
+            Ty::Array(t, n) => Some(((**t).clone(), *n)),
+            _ => None,
+        }
+    }
+
     pub fn is_numeric(&self) -> bool {
         matches!(self, Ty::Real | Ty::Int)
     }
@@ -49,6 +71,8 @@ impl Ty {
         match self {
             Ty::Real | Ty::Int | Ty::Bool | Ty::Outcome => 1,
             Ty::Vector(n) => *n,
+            // Bounded by `limits::MAX_VALUE_WIDTH` when the type is resolved.
+            Ty::Array(t, n) => t.width(records).saturating_mul(*n),
             Ty::Record(r) => records.get(r.0 as usize).map_or(0, |r| r.width),
             Ty::Str | Ty::Unit | Ty::Never | Ty::Error => 0,
         }
@@ -58,6 +82,7 @@ impl Ty {
     pub fn size(&self, records: &[Record]) -> u32 {
         match self {
             Ty::Record(r) => records.get(r.0 as usize).map_or(0, |r| r.size),
+            Ty::Array(t, n) => t.size(records).max(1).saturating_mul(*n),
             _ => self.width(records),
         }
     }
@@ -69,6 +94,22 @@ impl Ty {
             Ty::Int => "int".into(),
             Ty::Bool => "bool".into(),
             Ty::Vector(n) => format!("real[{n}]"),
+            Ty::Array(t, n) => {
+                // `int[3][2]`: the lengths in index order, outermost first.
+                let mut lens = vec![*n];
+                let mut elem = &**t;
+                while let Ty::Array(inner, m) = elem {
+                    lens.push(*m);
+                    elem = inner;
+                }
+                let (base, last) = match elem {
+                    Ty::Vector(m) => ("real".to_string(), Some(*m)),
+                    t => (t.name(records), None),
+                };
+                lens.extend(last);
+                let dims: String = lens.iter().map(|n| format!("[{n}]")).collect();
+                format!("{base}{dims}")
+            }
             Ty::Record(r) => records
                 .get(r.0 as usize)
                 .map_or_else(|| "?".into(), |r| r.name.clone()),
@@ -87,6 +128,11 @@ impl Ty {
             || found.is_quiet()
             || self.is_quiet()
             || (*self == Ty::Real && *found == Ty::Int)
+            // Element by element: an `int[3]` is a `real[3]` (the same numbers).
+            || match (self.elements(), found.elements()) {
+                (Some((a, n)), Some((b, m))) => n == m && a.accepts(&b),
+                _ => false,
+            }
     }
 
     /// The common type of two branches, if any.
@@ -96,7 +142,10 @@ impl Ty {
             (Ty::Error, _) | (_, Ty::Error) => Some(Ty::Error),
             (Ty::Int, Ty::Real) | (Ty::Real, Ty::Int) => Some(Ty::Real),
             (a, b) if a == b => Some(a.clone()),
-            _ => None,
+            _ => match (self.elements(), other.elements()) {
+                (Some((a, n)), Some((b, m))) if n == m => a.join(&b).map(|t| Ty::array(t, n)),
+                _ => None,
+            },
         }
     }
 }

@@ -86,6 +86,11 @@ codes! {
     ValueTooWide = "E0217", Error, "a type or value wider than the largest value fsac runs";
     FrameTooWide = "E0218", Error, "a world or body whose fields or locals together are too wide";
     IntOutOfRange = "E0219", Error, "an `int` constant outside ±2^53, where it would not be exact";
+    ArrayLenNotConstant = "E0220", Error, "an array length that is not a whole number or an `int` constant";
+    OutsideLoop = "E0221", Error, "`break` or `continue` outside a `for` loop";
+    NotIterable = "E0222", Error, "a `for` over a value that is not an array";
+    LoopBoundNotInt = "E0223", Error, "a `for` range whose bounds are not `int`s";
+    ArrayLenMismatch = "E0224", Error, "two arrays of different lengths where one length is needed";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
@@ -141,6 +146,7 @@ codes! {
     MalformedIr = "E0607", Error, "a lowered program the interpreter cannot run (an internal error)";
     NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
+    LoopTooLong = "E0610", Error, "a `for` loop asked to run more iterations than a loop may";
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";

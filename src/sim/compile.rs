@@ -15,7 +15,8 @@
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, malformed, Engine, Fault, Interp, Scratch, Unwind, R,
+    check_index, division_by_zero, is_wide, loop_count, malformed, Engine, Fault, Interp, Scratch,
+    Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{
@@ -521,6 +522,20 @@ fn val(e: &Expr) -> Val {
         }
         ExprKind::Unary { op, expr } => unary(*op, expr),
         ExprKind::Binary { op, lhs, rhs } if !is_wide(e) => binary(*op, lhs, rhs, span),
+        ExprKind::Builtin { func, args } if func.over_arrays() => {
+            let (func, args): (Builtin, Vec<Run>) = (*func, args.iter().map(push).collect());
+            val_fn(move |it| {
+                let start = it.s.stack.len();
+                let mut mid = start;
+                for (k, a) in args.iter().enumerate() {
+                    a(it)?;
+                    if k == 0 {
+                        mid = it.s.stack.len();
+                    }
+                }
+                lift!(it, it.reduce_pushed(func, start, mid, span))
+            })
+        }
         ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
             builtin(*func, args, span)
         }
@@ -694,6 +709,19 @@ fn push(e: &Expr) -> Run {
                 Ok(())
             })
         }
+        ExprKind::Index { expr, index } if matches!(expr.kind, ExprKind::Load { .. }) => {
+            // An element of a stored array: load only the element.
+            let n = (expr.width as usize).checked_div(w).unwrap_or(0);
+            let (i, ispan) = (val(index), index.span);
+            let (base, offset) = match expr.kind {
+                ExprKind::Load { base, offset } => (base, offset as usize),
+                _ => (Base::Local, usize::MAX),
+            };
+            run_fn(move |it| {
+                let k = lift!(it, check_index(i(it)?, n, ispan))?;
+                lift!(it, it.load(base, offset.saturating_add(k * w), w, span))
+            })
+        }
         ExprKind::Index { expr, index } => {
             let n = (expr.width as usize).checked_div(w).unwrap_or(0);
             let (inner, i, ispan) = (push(expr), val(index), index.span);
@@ -722,6 +750,17 @@ fn push(e: &Expr) -> Run {
                 it.s.stack.truncate(start);
                 it.s.stack.push(bool_f(eq == want));
                 Ok(())
+            })
+        }
+        ExprKind::Binary { op, lhs, rhs } => {
+            // Element-wise arithmetic on arrays.
+            let (op, a, b) = (*op, push(lhs), push(rhs));
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                a(it)?;
+                let mid = it.s.stack.len();
+                b(it)?;
+                lift!(it, it.elementwise_pushed(op, start, mid, span))
             })
         }
         ExprKind::Call { func, args } => call_push(func.0 as usize, args, span),
@@ -1005,10 +1044,18 @@ fn stmt(s: &Stmt) -> Run {
             span,
         } => {
             let (base, offset, span, vw) = (*base, *offset as usize, *span, value.width as usize);
-            let index = index
-                .as_ref()
-                .map(|(ie, len)| (val(ie), *len as usize, ie.span));
-            if base == Base::World && index.is_none() && vw == 1 {
+            let index: Vec<(Val, usize, usize, Span)> = index
+                .iter()
+                .map(|s| {
+                    (
+                        val(&s.index),
+                        s.len as usize,
+                        s.stride as usize,
+                        s.index.span,
+                    )
+                })
+                .collect();
+            if base == Base::World && index.is_empty() && vw == 1 {
                 // One finite number into the world; anything else takes the
                 // general path, which reports it.
                 let v = val(value);
@@ -1027,7 +1074,7 @@ fn stmt(s: &Stmt) -> Run {
                     }
                 });
             }
-            if base == Base::World && index.is_none() {
+            if base == Base::World && index.is_empty() {
                 if let Some(items) = items_of(value) {
                     return small_store(base, offset, items, span);
                 }
@@ -1035,9 +1082,9 @@ fn stmt(s: &Stmt) -> Run {
             let v = push(value);
             run_fn(move |it| {
                 let mut dst = offset;
-                if let Some((ie, len, ispan)) = &index {
+                for (ie, len, stride, ispan) in &index {
                     let k = lift!(it, check_index(ie(it)?, *len, *ispan))?;
-                    dst += k * vw;
+                    dst += k * stride;
                 }
                 let start = it.s.stack.len();
                 v(it)?;
@@ -1075,6 +1122,53 @@ fn stmt(s: &Stmt) -> Run {
                 Err(Stop)
             })
         }
+        Stmt::For {
+            var,
+            lo,
+            hi,
+            body,
+            span,
+        } => {
+            let (var, span) = (*var as usize, *span);
+            let (lo, hi, body) = (val(lo), val(hi), block_run(body));
+            run_fn(move |it| {
+                let a = lo(it)?;
+                let b = hi(it)?;
+                let n = lift!(it, loop_count(a, b, span))?;
+                let start = it.s.stack.len();
+                for k in 0..n {
+                    match it.s.locals.get_mut(it.fp + var) {
+                        Some(d) => *d = a + k as f64,
+                        None => {
+                            return lift!(it, malformed(span, "loop variable out of the frame"))
+                        }
+                    }
+                    if let Err(Stop) = body(it) {
+                        match it.unwound {
+                            Some(Unwind::Break) => {
+                                it.unwound = None;
+                                it.s.stack.truncate(start);
+                                break;
+                            }
+                            Some(Unwind::Continue) => {
+                                it.unwound = None;
+                                it.s.stack.truncate(start);
+                            }
+                            _ => return Err(Stop),
+                        }
+                    }
+                }
+                Ok(())
+            })
+        }
+        Stmt::Break => run_fn(|it| {
+            it.unwound = Some(Unwind::Break);
+            Err(Stop)
+        }),
+        Stmt::Continue => run_fn(|it| {
+            it.unwound = Some(Unwind::Continue);
+            Err(Stop)
+        }),
         Stmt::Expr(e) => {
             if !is_wide(e) {
                 let v = val(e);

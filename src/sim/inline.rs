@@ -58,11 +58,17 @@ fn block(b: &mut Block, fns: &[Function]) {
             | Stmt::Expr(value) => expr(value, fns),
             Stmt::LetElse { else_block, .. } => block(else_block, fns),
             Stmt::Store { index, value, .. } => {
-                if let Some((i, _)) = index {
-                    expr(i, fns);
+                for step in index {
+                    expr(&mut step.index, fns);
                 }
                 expr(value, fns);
             }
+            Stmt::For { lo, hi, body, .. } => {
+                expr(lo, fns);
+                expr(hi, fns);
+                block(body, fns);
+            }
+            Stmt::Break | Stmt::Continue => {}
         }
     }
     if let Some(t) = &mut b.tail {

@@ -80,6 +80,10 @@ impl std::fmt::Display for Fault {
 pub(crate) enum Unwind {
     /// A `return`; the value is in `Scratch::ret`.
     Return,
+    /// A `break`, to the innermost `for`.
+    Break,
+    /// A `continue`, to the innermost `for`.
+    Continue,
     Fault(Box<Fault>),
 }
 
@@ -292,7 +296,7 @@ impl<'a> Interp<'a> {
                         "`return` in a world",
                     ))
                 }
-                Err(Unwind::Fault(f)) => return Err(*f),
+                Err(u) => return Err(unwrap_fault(u, world.span)),
             }
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
@@ -361,7 +365,7 @@ impl<'a> Interp<'a> {
         let value = match ran {
             Ok(v) => v,
             Err(Unwind::Return) => self.s.ret.first().copied(),
-            Err(Unwind::Fault(f)) => return Err(*f),
+            Err(u) => return Err(unwrap_fault(u, body.span)),
         };
         match value {
             Some(v) if is_whole_below(v, self.program.outcomes.len() as f64) => {
@@ -511,6 +515,42 @@ impl<'a> Interp<'a> {
         Ok(())
     }
 
+    /// A builtin over whole arrays on the operands pushed since `start` (the
+    /// second, for `dot`, from `mid`), which it pops.
+    pub(super) fn reduce_pushed(
+        &mut self,
+        func: Builtin,
+        start: usize,
+        mid: usize,
+        span: Span,
+    ) -> R<f64> {
+        let stack = &mut self.s.stack;
+        let v = match (stack.get(start..mid), stack.get(mid..)) {
+            (Some(a), Some(b)) => ops::reduce(func, a, b),
+            _ => None,
+        };
+        stack.truncate(start);
+        match v {
+            Some(v) => Ok(v),
+            None => malformed(span, "an array builtin on operands it does not take"),
+        }
+    }
+
+    /// Element-wise arithmetic on the operands pushed since `start` and `mid`,
+    /// replaced by the result.
+    pub(super) fn elementwise_pushed(
+        &mut self,
+        op: BinOp,
+        start: usize,
+        mid: usize,
+        span: Span,
+    ) -> R<()> {
+        match ops::elementwise(op, &mut self.s.stack, start, mid) {
+            Some(()) => Ok(()),
+            None => malformed(span, "element-wise operands of different widths"),
+        }
+    }
+
     pub(super) fn load(&mut self, base: Base, offset: usize, width: usize, span: Span) -> R<()> {
         let Scratch {
             stack,
@@ -564,6 +604,27 @@ impl<'a> Interp<'a> {
             Builtin::Chance => {
                 finite_args(&a[..1], spans, "chance")?;
                 bool_f(self.rng.random::<f64>() < x)
+            }
+            Builtin::UniformInt => {
+                finite_args(&a[..2], spans, "uniform_int")?;
+                const EXACT: f64 = 9_007_199_254_740_992.0;
+                for (v, &sp) in [x, y].iter().zip(spans) {
+                    if v.fract() != 0.0 || v.abs() > EXACT {
+                        return fault(
+                            ErrCode::InvalidArgument,
+                            sp,
+                            format!("`uniform_int` needs whole numbers within ±2^53, got {v}"),
+                        );
+                    }
+                }
+                if x > y {
+                    return fault(
+                        ErrCode::InvalidArgument,
+                        span,
+                        format!("`uniform_int` needs lo <= hi, got {x} and {y}"),
+                    );
+                }
+                rng::uniform_int(self.rng, x as i64, y as i64) as f64
             }
             _ => return malformed(span, "random_unit as a number"),
         })
@@ -641,7 +702,7 @@ pub(super) fn is_wide(e: &Expr) -> bool {
         ExprKind::Extract { expr, .. } => {
             e.width != 1 || !matches!(expr.kind, ExprKind::Load { .. })
         }
-        ExprKind::Binary { op, lhs, .. } => is_wide_eq(*op, lhs),
+        ExprKind::Binary { op, lhs, .. } => e.width != 1 || is_wide_eq(*op, lhs),
         ExprKind::Builtin { func, .. } => *func == Builtin::RandomUnit,
         ExprKind::Unary { .. }
         | ExprKind::Classify { .. }
@@ -681,6 +742,30 @@ pub(super) fn is_whole_below(v: f64, limit: f64) -> bool {
     v >= 0.0 && v < limit && (v as i64) as f64 == v
 }
 
+/// The number of iterations of `for _ in lo..hi` (none when `hi <= lo`);
+/// more than `MAX_LOOP_ITERATIONS`, or bounds that are not finite, is a fault.
+pub(super) fn loop_count(lo: f64, hi: f64, span: Span) -> R<usize> {
+    use crate::check::limits::MAX_LOOP_ITERATIONS;
+    if !(lo.is_finite() && hi.is_finite()) {
+        return fault(
+            ErrCode::NonFiniteValue,
+            span,
+            format!("a `for` range from {lo} to {hi}: its bounds must be finite"),
+        );
+    }
+    let n = (hi - lo).max(0.0).ceil();
+    if n > f64::from(MAX_LOOP_ITERATIONS) {
+        return fault(
+            ErrCode::LoopTooLong,
+            span,
+            format!(
+                "a `for` range from {lo} to {hi} runs {n} times, more than the {MAX_LOOP_ITERATIONS} a loop may"
+            ),
+        );
+    }
+    Ok(n as usize)
+}
+
 pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
     if is_whole_below(i, len as f64) {
         Ok(i as usize)
@@ -688,7 +773,7 @@ pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {
         fault(
             ErrCode::IndexOutOfRange,
             span,
-            format!("index {i} is out of range for a vector of {len}"),
+            format!("index {i} is out of range for an array of {len}"),
         )
     }
 }
@@ -723,6 +808,11 @@ pub(super) fn unwrap_fault(u: Unwind, span: Span) -> Fault {
             ErrCode::MalformedIr,
             span,
             "internal error: malformed IR: `return` outside a body",
+        ),
+        Unwind::Break | Unwind::Continue => Fault::new(
+            ErrCode::MalformedIr,
+            span,
+            "internal error: malformed IR: `break` or `continue` outside a loop",
         ),
     }
 }

@@ -5,8 +5,8 @@
 //! helpers and `ir::ops`, the same as the closures use.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, malformed, unwrap_fault, Fault, Interp, Scratch,
-    Unwind, R,
+    check_index, division_by_zero, is_wide, loop_count, malformed, unwrap_fault, Fault, Interp,
+    Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, ModelId, Stmt};
@@ -62,10 +62,10 @@ impl Interp<'_> {
                 span,
             } => {
                 let mut dst = *offset as usize;
-                if let Some((ie, len)) = index {
-                    let i = self.scalar(ie)?;
-                    let k = check_index(i, *len as usize, ie.span)?;
-                    dst += k * value.width as usize;
+                for step in index {
+                    let i = self.scalar(&step.index)?;
+                    let k = check_index(i, step.len as usize, step.index.span)?;
+                    dst += k * step.stride as usize;
                 }
                 let start = self.s.stack.len();
                 self.eval(value)?;
@@ -91,6 +91,36 @@ impl Interp<'_> {
                 self.s.stack.truncate(start);
                 Ok(())
             }
+            Stmt::For {
+                var,
+                lo,
+                hi,
+                body,
+                span,
+            } => {
+                let a = self.scalar(lo)?;
+                let b = self.scalar(hi)?;
+                let n = loop_count(a, b, *span)?;
+                let start = self.s.stack.len();
+                for k in 0..n {
+                    match self.s.locals.get_mut(self.fp + *var as usize) {
+                        Some(d) => *d = a + k as f64,
+                        None => return malformed(*span, "loop variable out of the frame"),
+                    }
+                    match self.block(body) {
+                        Ok(()) => {}
+                        Err(Unwind::Break) => {
+                            self.s.stack.truncate(start);
+                            break;
+                        }
+                        Err(Unwind::Continue) => self.s.stack.truncate(start),
+                        Err(u) => return Err(u),
+                    }
+                }
+                Ok(())
+            }
+            Stmt::Break => Err(Unwind::Break),
+            Stmt::Continue => Err(Unwind::Continue),
         }
     }
 
@@ -145,6 +175,16 @@ impl Interp<'_> {
                     self.s.stack.truncate(start + w);
                 }
             }
+            ExprKind::Index { expr, index } if matches!(expr.kind, ExprKind::Load { .. }) => {
+                // An element of a stored array: load only the element.
+                let ExprKind::Load { base, offset } = expr.kind else {
+                    return malformed(e.span, "index of a load");
+                };
+                let i = self.scalar(index)?;
+                let n = (expr.width as usize).checked_div(w).unwrap_or(0);
+                let k = check_index(i, n, index.span)?;
+                self.load(base, offset as usize + k * w, w, e.span)?;
+            }
             ExprKind::Index { expr, index } => {
                 let start = self.s.stack.len();
                 self.eval(expr)?;
@@ -167,6 +207,14 @@ impl Interp<'_> {
                 let eq = a == b;
                 self.s.stack.truncate(start);
                 self.s.stack.push(bool_f(eq == (*op == BinOp::Eq)));
+            }
+            ExprKind::Binary { op, lhs, rhs } => {
+                // Element-wise arithmetic on arrays.
+                let start = self.s.stack.len();
+                self.eval(lhs)?;
+                let mid = self.s.stack.len();
+                self.eval(rhs)?;
+                self.elementwise_pushed(*op, start, mid, e.span)?;
             }
             ExprKind::Call { func, args } => self.call(*func, args, e.span)?,
             ExprKind::Builtin {
@@ -253,6 +301,17 @@ impl Interp<'_> {
                 Some(&v) => Ok(v),
                 None => malformed(e.span, "empty constant used as a number"),
             },
+            ExprKind::Builtin { func, args } if func.over_arrays() => {
+                let start = self.s.stack.len();
+                let mut mid = start;
+                for (k, a) in args.iter().enumerate() {
+                    self.eval(a)?;
+                    if k == 0 {
+                        mid = self.s.stack.len();
+                    }
+                }
+                self.reduce_pushed(*func, start, mid, e.span)
+            }
             ExprKind::Builtin { func, args } if *func != Builtin::RandomUnit => {
                 self.builtin(*func, args, e.span)
             }

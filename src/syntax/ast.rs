@@ -94,13 +94,27 @@ pub enum TypeExpr {
     },
     /// A record type by name.
     Named(Ident),
+    /// `T[N]...` other than `real[3]` (which stays `Vector`): the element
+    /// type (never itself an `Array`) and the lengths as written, outermost first.
+    Array {
+        elem: Box<TypeExpr>,
+        dims: Vec<ArrayLen>,
+        span: Span,
+    },
+}
+
+/// The length of an array type: a number or the name of an `int` constant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArrayLen {
+    Num(Num),
+    Const(Ident),
 }
 
 impl TypeExpr {
     pub fn span(&self) -> Span {
         match self {
             TypeExpr::Real(s) | TypeExpr::Int(s) | TypeExpr::Bool(s) => *s,
-            TypeExpr::Vector { span, .. } => *span,
+            TypeExpr::Vector { span, .. } | TypeExpr::Array { span, .. } => *span,
             TypeExpr::Named(i) => i.span,
         }
     }
@@ -333,9 +347,25 @@ pub enum Stmt {
         span: Span,
     },
     /// `return e` — in a skill body, `e` is an outcome.
-    Return { value: Expr, span: Span },
+    Return {
+        value: Expr,
+        span: Span,
+    },
     /// An expression evaluated for its effect (an `if` without a value, a call).
-    Expr { expr: Expr, span: Span },
+    Expr {
+        expr: Expr,
+        span: Span,
+    },
+    /// `for var in lo..hi { }` (`hi` present) or `for var in array { }`.
+    For {
+        var: Ident,
+        iter: Expr,
+        hi: Option<Expr>,
+        body: Block,
+        span: Span,
+    },
+    Break(Span),
+    Continue(Span),
 }
 
 impl Stmt {
@@ -344,7 +374,9 @@ impl Stmt {
             Stmt::Let { span, .. }
             | Stmt::Assign { span, .. }
             | Stmt::Return { span, .. }
-            | Stmt::Expr { span, .. } => *span,
+            | Stmt::Expr { span, .. }
+            | Stmt::For { span, .. } => *span,
+            Stmt::Break(span) | Stmt::Continue(span) => *span,
         }
     }
 }
@@ -368,6 +400,11 @@ pub enum ExprKind {
     Name(Ident),
     /// `[a, b, c]`
     Vector(Vec<Expr>),
+    /// `[value; count]`
+    Fill {
+        value: Box<Expr>,
+        count: Box<Expr>,
+    },
     /// `(e)`, kept so printing keeps the parentheses as written.
     Paren(Box<Expr>),
     Unary {

@@ -38,6 +38,20 @@ fn ty(t: &TypeExpr) -> String {
         TypeExpr::Bool(_) => "bool".into(),
         TypeExpr::Vector { len, .. } => format!("real[{}]", len.text),
         TypeExpr::Named(i) => i.name.clone(),
+        TypeExpr::Array { elem, dims, .. } => {
+            let mut s = ty(elem);
+            for d in dims {
+                s.push_str(&format!("[{}]", array_len(d)));
+            }
+            s
+        }
+    }
+}
+
+pub(crate) fn array_len(d: &ArrayLen) -> &str {
+    match d {
+        ArrayLen::Num(n) => &n.text,
+        ArrayLen::Const(i) => &i.name,
     }
 }
 
@@ -236,6 +250,22 @@ fn block_lines(out: &mut String, indent: usize, b: &Block) {
             ),
             Stmt::Return { value, .. } => line(out, indent, &format!("return {}", expr(value))),
             Stmt::Expr { expr: e, .. } => line(out, indent, &format!("expr {}", expr(e))),
+            Stmt::For {
+                var,
+                iter,
+                hi,
+                body,
+                ..
+            } => {
+                let over = match hi {
+                    Some(h) => format!("{}..{}", expr(iter), expr(h)),
+                    None => expr(iter),
+                };
+                line(out, indent, &format!("for {} in {over}", var.name));
+                block_lines(out, indent + 1, body);
+            }
+            Stmt::Break(_) => line(out, indent, "break"),
+            Stmt::Continue(_) => line(out, indent, "continue"),
         }
     }
     if let Some(t) = &b.tail {
@@ -274,6 +304,24 @@ fn inline_block(b: &Block) -> String {
             Stmt::Assign { target, value, .. } => format!("{} = {}", expr(target), expr(value)),
             Stmt::Return { value, .. } => format!("return {}", expr(value)),
             Stmt::Expr { expr: e, .. } => format!("expr {}", expr(e)),
+            Stmt::For {
+                var,
+                iter,
+                hi,
+                body,
+                ..
+            } => match hi {
+                Some(h) => format!(
+                    "for {} in {}..{} {}",
+                    var.name,
+                    expr(iter),
+                    expr(h),
+                    inline_block(body)
+                ),
+                None => format!("for {} in {} {}", var.name, expr(iter), inline_block(body)),
+            },
+            Stmt::Break(_) => "break".into(),
+            Stmt::Continue(_) => "continue".into(),
         });
     }
     if let Some(t) = &b.tail {
@@ -299,6 +347,13 @@ fn expr_into(s: &mut String, e: &Expr) {
             let _ = write!(s, "{t:?}");
         }
         ExprKind::Name(i) => s.push_str(&i.name),
+        ExprKind::Fill { value, count } => {
+            s.push('[');
+            expr_into(s, value);
+            s.push_str("; ");
+            expr_into(s, count);
+            s.push(']');
+        }
         ExprKind::Vector(items) => {
             s.push('[');
             for (i, item) in items.iter().enumerate() {

@@ -154,6 +154,13 @@ fn ty(t: &TypeExpr) -> Doc {
         TypeExpr::Bool(_) => text("bool"),
         TypeExpr::Vector { len, .. } => text(format!("real[{}]", len.text)),
         TypeExpr::Named(i) => ident(i),
+        TypeExpr::Array { elem, dims, .. } => {
+            let mut parts = vec![ty(elem)];
+            for d in dims {
+                parts.push(text(format!("[{}]", super::dump::array_len(d))));
+            }
+            concat(parts)
+        }
     }
 }
 
@@ -196,6 +203,7 @@ fn first_block(e: &Expr) -> Option<u32> {
     match &e.kind {
         ExprKind::Num(_) | ExprKind::Bool(_) | ExprKind::Str(_) | ExprKind::Name(_) => None,
         ExprKind::Vector(items) => items.iter().find_map(first_block),
+        ExprKind::Fill { value, count } => first_block(value).or_else(|| first_block(count)),
         ExprKind::Paren(inner)
         | ExprKind::Unary { expr: inner, .. }
         | ExprKind::Field { expr: inner, .. } => first_block(inner),
@@ -220,6 +228,10 @@ fn stmt_unit(s: &Stmt) -> Unit {
         Stmt::Assign { target, value, .. } => first_block(target).or_else(|| first_block(value)),
         Stmt::Return { value, .. } => first_block(value),
         Stmt::Expr { expr, .. } => first_block(expr),
+        Stmt::For { iter, hi, body, .. } => first_block(iter)
+            .or_else(|| hi.as_ref().and_then(first_block))
+            .or(Some(body.span.start)),
+        Stmt::Break(_) | Stmt::Continue(_) => None,
     };
     Unit {
         start: span.start,
@@ -715,6 +727,25 @@ impl<'a> Fmt<'a> {
             }
             Stmt::Return { value, .. } => concat(vec![text("return "), self.expr(value)]),
             Stmt::Expr { expr, .. } => self.expr(expr),
+            Stmt::For {
+                var,
+                iter,
+                hi,
+                body,
+                ..
+            } => {
+                let mut parts = vec![text("for "), ident(var), text(" in "), self.expr(iter)];
+                if let Some(h) = hi {
+                    parts.push(text(".."));
+                    parts.push(self.expr(h));
+                }
+                parts.push(text(" "));
+                let block = self.inline_block(body);
+                parts.push(group(block));
+                concat(parts)
+            }
+            Stmt::Break(_) => text("break"),
+            Stmt::Continue(_) => text("continue"),
         }
     }
 
@@ -726,6 +757,13 @@ impl<'a> Fmt<'a> {
             ExprKind::Bool(b) => text(if *b { "true" } else { "false" }),
             ExprKind::Str(s) => text(quote(s)),
             ExprKind::Name(i) => ident(i),
+            ExprKind::Fill { value, count } => concat(vec![
+                text("["),
+                self.expr(value),
+                text("; "),
+                self.expr(count),
+                text("]"),
+            ]),
             ExprKind::Vector(items) => {
                 let docs: Vec<Doc> = items.iter().map(|i| self.expr(i)).collect();
                 if items.iter().all(is_number) {
@@ -856,7 +894,11 @@ fn stmt_starts_with_minus(s: &Stmt) -> bool {
     match s {
         Stmt::Assign { target, .. } => starts_with_minus(target),
         Stmt::Expr { expr, .. } => starts_with_minus(expr),
-        Stmt::Let { .. } | Stmt::Return { .. } => false,
+        Stmt::Let { .. }
+        | Stmt::Return { .. }
+        | Stmt::For { .. }
+        | Stmt::Break(_)
+        | Stmt::Continue(_) => false,
     }
 }
 

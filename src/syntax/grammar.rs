@@ -60,12 +60,18 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::kw_real => "`real`",
         Rule::kw_int => "`int`",
         Rule::kw_bool => "`bool`",
+        Rule::kw_for | Rule::for_stmt => "`for`",
+        Rule::kw_break | Rule::break_stmt => "`break`",
+        Rule::kw_continue | Rule::continue_stmt => "`continue`",
+        Rule::range_dots => "`..`",
+        Rule::array_len => "`[`",
+        Rule::fill_count => "`;`",
         Rule::arrow => "`->`",
         Rule::assign_eq => "`=`",
         Rule::use_path => "a module path",
         Rule::use_names => "`{`",
         Rule::field_decl => "a field (`name: type`)",
-        Rule::type_expr | Rule::vector_type => "a type",
+        Rule::type_expr => "a type",
         Rule::world_field => "a world field (`name: type = value`)",
         Rule::skill_params => "`(`",
         Rule::skill_param => "a parameter (`name: real in lo..hi`)",
@@ -86,7 +92,8 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         | Rule::postfix
         | Rule::paren
         | Rule::vector
-        | Rule::call => "an expression",
+        | Rule::call
+        | Rule::cast_name => "an expression",
         Rule::binary_op => "an operator",
         Rule::prefix_op => "an expression",
         Rule::member => "`.`",
@@ -165,6 +172,9 @@ pub(crate) fn is_keyword(word: &str) -> bool {
             | "real"
             | "int"
             | "bool"
+            | "for"
+            | "break"
+            | "continue"
     )
 }
 
@@ -376,6 +386,8 @@ const EXPR_STARTS: &[&str] = &[
     "`if`",
     "a number",
     "`true` or `false`",
+    "`int`",
+    "`real`",
 ];
 
 /// What the user should read for a token pest tried (as pest displays it:

@@ -250,26 +250,41 @@ impl<'t> Lower<'t> {
 
     fn type_expr(&mut self, p: P) -> TypeExpr {
         let span = self.span(&p);
-        let Some(c) = p.into_inner().next() else {
+        let mut inner = p.into_inner();
+        let Some(c) = inner.next() else {
             return TypeExpr::Real(span);
         };
-        match c.as_rule() {
-            Rule::vector_type => {
-                let vspan = self.span(&c);
-                let len = c.into_inner().find(|i| i.as_rule() == Rule::integer);
-                let len = match len {
-                    Some(l) => self.num(l),
-                    None => Num {
-                        text: "0".into(),
-                        span: vspan,
-                    },
-                };
-                TypeExpr::Vector { len, span: vspan }
-            }
-            Rule::kw_int => TypeExpr::Int(span),
-            Rule::kw_bool => TypeExpr::Bool(span),
+        let bspan = self.span(&c);
+        let elem = match c.as_rule() {
+            Rule::kw_int => TypeExpr::Int(bspan),
+            Rule::kw_bool => TypeExpr::Bool(bspan),
             Rule::ident => TypeExpr::Named(self.ident(c)),
-            _ => TypeExpr::Real(span),
+            _ => TypeExpr::Real(bspan),
+        };
+        let mut dims = Vec::new();
+        for d in inner.filter(|d| d.as_rule() == Rule::array_len) {
+            let dspan = self.span(&d);
+            dims.push(match d.into_inner().next() {
+                Some(n) if n.as_rule() == Rule::integer => ArrayLen::Num(self.num(n)),
+                Some(n) => ArrayLen::Const(self.ident(n)),
+                None => ArrayLen::Num(Num {
+                    text: "0".into(),
+                    span: dspan,
+                }),
+            });
+        }
+        // `real[3]` is the paper's vector, as before arrays of any type.
+        match (elem, dims.len()) {
+            (elem, 0) => elem,
+            (TypeExpr::Real(_), 1) if matches!(dims[0], ArrayLen::Num(_)) => match dims.pop() {
+                Some(ArrayLen::Num(len)) => TypeExpr::Vector { len, span },
+                _ => TypeExpr::Real(span),
+            },
+            (elem, _) => TypeExpr::Array {
+                elem: Box::new(elem),
+                dims,
+                span,
+            },
         }
     }
 
@@ -707,6 +722,37 @@ impl<'t> Lower<'t> {
                         span: sspan,
                     }
                 }
+                Rule::for_stmt => {
+                    let mut var = missing(sspan);
+                    let mut parts = Vec::with_capacity(2);
+                    let mut body = empty_block(sspan);
+                    for i in c.into_inner() {
+                        match i.as_rule() {
+                            Rule::ident => var = self.ident(i),
+                            Rule::binary => {
+                                let (e, d) = self.binary(i)?;
+                                depth = depth.max(d);
+                                parts.push(e);
+                            }
+                            Rule::block => {
+                                let (b, d) = self.block(i)?;
+                                depth = depth.max(d);
+                                body = b;
+                            }
+                            _ => {}
+                        }
+                    }
+                    let mut parts = parts.into_iter();
+                    Stmt::For {
+                        var,
+                        iter: parts.next().unwrap_or_else(|| hole(sspan)),
+                        hi: parts.next(),
+                        body,
+                        span: sspan,
+                    }
+                }
+                Rule::break_stmt => Stmt::Break(sspan),
+                Rule::continue_stmt => Stmt::Continue(sspan),
                 Rule::return_stmt => {
                     let mut value = hole(sspan);
                     for i in c.into_inner() {
@@ -1039,20 +1085,43 @@ impl<'t> Lower<'t> {
             }
             Rule::vector => {
                 let mut items = Vec::new();
+                let mut count = None;
                 let mut depth = 0;
-                for i in p.into_inner().filter(|i| i.as_rule() == Rule::expr) {
-                    let (e, d) = self.expr(i)?;
-                    depth = depth.max(d);
-                    items.push(e);
+                for i in p.into_inner() {
+                    match i.as_rule() {
+                        Rule::expr => {
+                            let (e, d) = self.expr(i)?;
+                            depth = depth.max(d);
+                            items.push(e);
+                        }
+                        Rule::fill_count => {
+                            if let Some(c) = i.into_inner().find(|c| c.as_rule() == Rule::expr) {
+                                let (e, d) = self.expr(c)?;
+                                depth = depth.max(d);
+                                count = Some(e);
+                            }
+                        }
+                        _ => {}
+                    }
                 }
-                (expr(ExprKind::Vector(items), span), depth + 1)
+                let kind = match (count, items.pop()) {
+                    (Some(count), Some(value)) => ExprKind::Fill {
+                        value: Box::new(value),
+                        count: Box::new(count),
+                    },
+                    (_, last) => {
+                        items.extend(last);
+                        ExprKind::Vector(items)
+                    }
+                };
+                (expr(kind, span), depth + 1)
             }
             Rule::call => {
                 let mut callee = missing(span);
                 let mut args = (Vec::new(), 0);
                 for i in p.into_inner() {
                     match i.as_rule() {
-                        Rule::ident => callee = self.ident(i),
+                        Rule::ident | Rule::cast_name => callee = self.ident(i),
                         Rule::call_args => args = self.call_args(i)?,
                         _ => {}
                     }
@@ -1228,6 +1297,14 @@ fn number_block(b: &mut Block, next: &mut u32) {
             }
             Stmt::Return { value, .. } => number(value, next),
             Stmt::Expr { expr, .. } => number(expr, next),
+            Stmt::For { iter, hi, body, .. } => {
+                number(iter, next);
+                if let Some(h) = hi {
+                    number(h, next);
+                }
+                number_block(body, next);
+            }
+            Stmt::Break(_) | Stmt::Continue(_) => {}
         }
     }
     if let Some(t) = &mut b.tail {
@@ -1241,6 +1318,10 @@ fn number(e: &mut Expr, next: &mut u32) {
     match &mut e.kind {
         ExprKind::Num(_) | ExprKind::Bool(_) | ExprKind::Str(_) | ExprKind::Name(_) => {}
         ExprKind::Vector(items) => items.iter_mut().for_each(|i| number(i, next)),
+        ExprKind::Fill { value, count } => {
+            number(value, next);
+            number(count, next);
+        }
         ExprKind::Paren(inner) => number(inner, next),
         ExprKind::Unary { expr, .. } => number(expr, next),
         ExprKind::Binary { lhs, rhs, .. } => {

@@ -194,7 +194,7 @@ mod roundtrip {
     const KEYWORDS: &[&str] = &[
         "use", "const", "type", "fn", "world", "slot", "skill", "model", "reward", "evolve", "fsa",
         "let", "else", "if", "return", "reject", "reads", "writes", "exit", "start", "state",
-        "limit", "in", "true", "false", "real", "int", "bool",
+        "limit", "in", "true", "false", "real", "int", "bool", "for", "break", "continue",
     ];
 
     fn name() -> impl Strategy<Value = String> {
@@ -289,7 +289,29 @@ mod roundtrip {
             tail: None,
             span: D,
         });
+        let body = vec(
+            prop_oneof![
+                Just(Stmt::Break(D)),
+                Just(Stmt::Continue(D)),
+                inner.clone().prop_map(|expr| Stmt::Expr { expr, span: D }),
+            ],
+            0..3,
+        )
+        .prop_map(|stmts| Block {
+            stmts,
+            tail: None,
+            span: D,
+        });
         prop_oneof![
+            (ident(), inner.clone(), option::of(inner.clone()), body).prop_map(
+                |(var, iter, hi, body)| Stmt::For {
+                    var,
+                    iter,
+                    hi,
+                    body,
+                    span: D
+                }
+            ),
             (ident(), inner.clone(), option::of(else_block)).prop_map(
                 |(name, value, else_block)| Stmt::Let {
                     name,
@@ -332,6 +354,18 @@ mod roundtrip {
                 .boxed();
             prop_oneof![
                 vec(inner.clone(), 0..4).prop_map(|v| e(ExprKind::Vector(v))),
+                (inner.clone(), inner.clone()).prop_map(|(v, c)| e(ExprKind::Fill {
+                    value: Box::new(v),
+                    count: Box::new(c)
+                })),
+                (
+                    proptest::sample::select(vec!["int", "real"]),
+                    vec(arg(inner.clone()), 0..2)
+                )
+                    .prop_map(|(c, args)| e(ExprKind::Call {
+                        callee: id(c.to_string()),
+                        args
+                    })),
                 inner.clone().prop_map(|x| e(ExprKind::Paren(Box::new(x)))),
                 (unary_op(), inner.clone()).prop_map(|(op, x)| e(ExprKind::Unary {
                     op,
@@ -375,12 +409,35 @@ mod roundtrip {
     }
 
     fn type_expr() -> impl Strategy<Value = TypeExpr> {
-        prop_oneof![
+        let base = prop_oneof![
             Just(TypeExpr::Real(D)),
             Just(TypeExpr::Int(D)),
             Just(TypeExpr::Bool(D)),
-            int().prop_map(|len| TypeExpr::Vector { len, span: D }),
             ident().prop_map(TypeExpr::Named),
+        ];
+        let dim = prop_oneof![
+            int().prop_map(ArrayLen::Num),
+            ident().prop_map(ArrayLen::Const)
+        ];
+        prop_oneof![
+            base.clone(),
+            int().prop_map(|len| TypeExpr::Vector { len, span: D }),
+            (base, vec(dim, 1..3)).prop_map(|(elem, mut dims)| {
+                // `real[3]` parses as the vector type.
+                if matches!(elem, TypeExpr::Real(_))
+                    && dims.len() == 1
+                    && matches!(dims[0], ArrayLen::Num(_))
+                {
+                    if let Some(ArrayLen::Num(len)) = dims.pop() {
+                        return TypeExpr::Vector { len, span: D };
+                    }
+                }
+                TypeExpr::Array {
+                    elem: Box::new(elem),
+                    dims,
+                    span: D,
+                }
+            }),
         ]
     }
 
@@ -620,6 +677,10 @@ mod roundtrip {
     fn fix(mut x: Expr, min: u8) -> Expr {
         x.kind = match x.kind {
             ExprKind::Vector(v) => ExprKind::Vector(v.into_iter().map(|i| fix(i, 0)).collect()),
+            ExprKind::Fill { value, count } => ExprKind::Fill {
+                value: Box::new(fix(*value, 0)),
+                count: Box::new(fix(*count, 0)),
+            },
             ExprKind::Paren(i) => ExprKind::Paren(Box::new(fix(*i, 0))),
             ExprKind::Unary { op, expr } => ExprKind::Unary {
                 op,
@@ -748,6 +809,21 @@ mod roundtrip {
                 expr: fix(expr, 0),
                 span,
             },
+            // The range's ends are binary operands: an `if` needs parentheses.
+            Stmt::For {
+                var,
+                iter,
+                hi,
+                body,
+                span,
+            } => Stmt::For {
+                var,
+                iter: fix(iter, 1),
+                hi: hi.map(|h| fix(h, 1)),
+                body: fix_block(body),
+                span,
+            },
+            s @ (Stmt::Break(_) | Stmt::Continue(_)) => s,
         }
     }
 

@@ -173,7 +173,7 @@ fn store_w(offset: u32, value: Expr) -> Stmt {
     Stmt::Store {
         base: Base::World,
         offset,
-        index: None,
+        index: Vec::new(),
         value,
         span: Span::DETACHED,
     }
@@ -523,7 +523,11 @@ fn index_out_of_range_is_a_fault() {
     let store = Stmt::Store {
         base: Base::Local,
         offset: 0,
-        index: Some((at(num(-1.0), 9), 3)),
+        index: vec![fsac::check::ir::IndexStep {
+            index: at(num(-1.0), 9),
+            len: 3,
+            stride: 1,
+        }],
         value: num(0.0),
         span: sp(8),
     };
@@ -547,7 +551,7 @@ fn non_finite_world_store_and_division_by_zero_are_faults() {
         vec![Stmt::Store {
             base: Base::World,
             offset: 0,
-            index: None,
+            index: Vec::new(),
             value: ln0,
             span: sp(11),
         }],
@@ -1354,7 +1358,12 @@ fn count_calls(e: &Expr) -> usize {
                 | Stmt::Return(value)
                 | Stmt::Expr(value) => count_calls(value),
                 Stmt::Store { value, .. } => count_calls(value),
-                Stmt::LetElse { .. } => 0,
+                Stmt::For { lo, hi, body, .. } => {
+                    count_calls(lo)
+                        + count_calls(hi)
+                        + count_calls(&ex(ExprKind::Block(body.clone()), 0))
+                }
+                Stmt::LetElse { .. } | Stmt::Break | Stmt::Continue => 0,
             })
             .sum::<usize>()
             + b.tail.as_deref().map_or(0, count_calls)

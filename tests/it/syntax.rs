@@ -107,6 +107,14 @@ fn walk(file: &ast::File) -> Vec<&ast::Expr> {
                 ast::Stmt::Return { value, .. } | ast::Stmt::Expr { expr: value, .. } => {
                     expr(value, out)
                 }
+                ast::Stmt::For { iter, hi, body, .. } => {
+                    expr(iter, out);
+                    if let Some(h) = hi {
+                        expr(h, out);
+                    }
+                    block(body, out);
+                }
+                ast::Stmt::Break(_) | ast::Stmt::Continue(_) => {}
             }
         }
         if let Some(t) = &b.tail {
@@ -119,6 +127,10 @@ fn walk(file: &ast::File) -> Vec<&ast::Expr> {
         match &e.kind {
             Num(_) | Bool(_) | Str(_) | Name(_) => {}
             Vector(v) => v.iter().for_each(|e| expr(e, out)),
+            Fill { value, count } => {
+                expr(value, out);
+                expr(count, out);
+            }
             Paren(e) | Unary { expr: e, .. } | Field { expr: e, .. } => expr(e, out),
             Binary { lhs, rhs, .. } => {
                 expr(lhs, out);

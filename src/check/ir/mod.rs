@@ -207,7 +207,8 @@ pub enum ExprKind {
         expr: Box<Expr>,
         offset: u32,
     },
-    /// One element of a vector at a computed index; out of range is a fault.
+    /// One element (of `width` numbers) of an array at a computed index; out
+    /// of range is a fault.
     Index {
         expr: Box<Expr>,
         index: Box<Expr>,
@@ -217,6 +218,8 @@ pub enum ExprKind {
         expr: Box<Expr>,
     },
     /// Scalar operators; `And`/`Or` short-circuit. `Eq`/`Ne` compare all values.
+    /// Wider than one number (`Add`, `Sub`, `Mul`, `Div` only): element by
+    /// element, an operand of width 1 applying to every element of the other.
     Binary {
         op: BinOp,
         lhs: Box<Expr>,
@@ -313,6 +316,23 @@ pub enum Builtin {
     RandomUnit,
     /// `chance(p)`: true with probability p.
     Chance,
+    /// `uniform_int(lo, hi)`: a whole number from lo to hi, both included.
+    UniformInt,
+    /// `int(x)`: x truncated toward zero.
+    Trunc,
+    /// `round(x)`: the nearest whole number, halves away from zero.
+    Round,
+    /// The builtins over whole arrays (`Builtin::over_arrays`); the argument is
+    /// an array of numbers (for `Dot`, two of one length).
+    Sum,
+    MinOf,
+    MaxOf,
+    ArgMin,
+    ArgMax,
+    Any,
+    All,
+    Dot,
+    Norm,
 }
 
 impl Builtin {
@@ -328,6 +348,8 @@ impl Builtin {
             | Builtin::Uniform
             | Builtin::Normal => 2,
             Builtin::Clamp => 3,
+            Builtin::UniformInt => 2,
+            Builtin::Trunc | Builtin::Round => 1,
             Builtin::RandomUnit => return None,
             Builtin::Sqrt
             | Builtin::Abs
@@ -339,7 +361,32 @@ impl Builtin {
             | Builtin::Floor
             | Builtin::Ceil
             | Builtin::Chance => 1,
+            Builtin::Sum
+            | Builtin::MinOf
+            | Builtin::MaxOf
+            | Builtin::ArgMin
+            | Builtin::ArgMax
+            | Builtin::Any
+            | Builtin::All
+            | Builtin::Dot
+            | Builtin::Norm => return None,
         })
+    }
+
+    /// Whether its arguments are whole arrays (pushed, then reduced by `ops::reduce`).
+    pub fn over_arrays(self) -> bool {
+        matches!(
+            self,
+            Builtin::Sum
+                | Builtin::MinOf
+                | Builtin::MaxOf
+                | Builtin::ArgMin
+                | Builtin::ArgMax
+                | Builtin::Any
+                | Builtin::All
+                | Builtin::Dot
+                | Builtin::Norm
+        )
     }
 }
 
@@ -364,12 +411,12 @@ pub enum Stmt {
         slot: SlotId,
         else_block: Block,
     },
-    /// Store into a world field or local; `index` selects one element of a vector
-    /// (relative to `offset`, bounds-checked against `len`).
+    /// Store into a world field or local at `offset`, moved by each index
+    /// step in order (`grid[i][j]`, `toys[i].held`).
     Store {
         base: Base,
         offset: u32,
-        index: Option<(Expr, u32)>,
+        index: Vec<IndexStep>,
         value: Expr,
         span: Span,
     },
@@ -381,4 +428,27 @@ pub enum Stmt {
     /// In skills the value is an outcome; in functions, the result.
     Return(Expr),
     Expr(Expr),
+    /// `for`: the int local at `var` takes `lo`, `lo + 1`, ... up to `hi`
+    /// excluded (both evaluated once, `lo` first); more than
+    /// `limits::MAX_LOOP_ITERATIONS` is a fault at `span`. The body has no tail.
+    For {
+        var: u32,
+        lo: Expr,
+        hi: Expr,
+        body: Block,
+        span: Span,
+    },
+    /// Ends the innermost `for`.
+    Break,
+    /// Goes on with the next iteration of the innermost `for`.
+    Continue,
+}
+
+/// One computed index of a store: the element `index` (bounds-checked
+/// against `len`) moves the destination by `index * stride` numbers.
+#[derive(Clone, Debug)]
+pub struct IndexStep {
+    pub index: Expr,
+    pub len: u32,
+    pub stride: u32,
 }

@@ -133,6 +133,103 @@ pub fn math(func: Builtin, a: [f64; 3]) -> Option<f64> {
                 x
             }
         }
-        Builtin::Uniform | Builtin::Normal | Builtin::RandomUnit | Builtin::Chance => return None,
+        Builtin::Trunc => x.trunc(),
+        Builtin::Round => x.round(),
+        Builtin::Uniform
+        | Builtin::Normal
+        | Builtin::RandomUnit
+        | Builtin::Chance
+        | Builtin::UniformInt => return None,
+        // Over whole arrays: `reduce`.
+        Builtin::Sum
+        | Builtin::MinOf
+        | Builtin::MaxOf
+        | Builtin::ArgMin
+        | Builtin::ArgMax
+        | Builtin::Any
+        | Builtin::All
+        | Builtin::Dot
+        | Builtin::Norm => return None,
     })
+}
+
+/// A builtin over whole arrays (`Builtin::over_arrays`) on the array `a`
+/// (and `b`, `Dot`'s second). Left to right, from the first element, so a
+/// sum is the one `a[0] + a[1] + ...` would give; min and max are the
+/// two-argument builtins', the arg forms give the first index of the
+/// extreme. `None`: not such a builtin, an empty array, or arrays of
+/// different lengths (malformed IR: the checker never lowers one).
+pub fn reduce(func: Builtin, a: &[f64], b: &[f64]) -> Option<f64> {
+    let (&first, rest) = a.split_first()?;
+    let arg = |better: fn(f64, f64) -> bool| {
+        let mut best = 0;
+        for (i, &x) in a.iter().enumerate().skip(1) {
+            if better(x, a[best]) {
+                best = i;
+            }
+        }
+        best as f64
+    };
+    Some(match func {
+        Builtin::Sum => rest.iter().fold(first, |s, &x| add(s, x)),
+        Builtin::MinOf => rest.iter().fold(first, |s, &x| s.min(x)),
+        Builtin::MaxOf => rest.iter().fold(first, |s, &x| s.max(x)),
+        Builtin::ArgMin => arg(|x, best| x < best),
+        Builtin::ArgMax => arg(|x, best| x > best),
+        Builtin::Any => bool_f(a.iter().any(|&x| x != 0.0)),
+        Builtin::All => bool_f(a.iter().all(|&x| x != 0.0)),
+        Builtin::Dot => return dot(a, b),
+        Builtin::Norm => dot(a, a)?.sqrt(),
+        _ => return None,
+    })
+}
+
+/// `a[0] * b[0] + a[1] * b[1] + ...`, left to right; `None` for lengths that differ or are 0.
+fn dot(a: &[f64], b: &[f64]) -> Option<f64> {
+    if a.len() != b.len() || a.is_empty() {
+        return None;
+    }
+    let mut s = mul(a[0], b[0]);
+    for (x, y) in a.iter().zip(b).skip(1) {
+        s = add(s, mul(*x, *y));
+    }
+    Some(s)
+}
+
+/// Element-wise `op` (`Add`, `Sub`, `Mul`, `Div`) on two operands pushed
+/// one after the other on `stack` (`stack[start..mid]`, `stack[mid..]`),
+/// replaced by the result: operands of one width, or one of them a single
+/// number applying to every element of the other. `None` (and the stack
+/// untouched) for other widths or operators.
+pub fn elementwise(op: BinOp, stack: &mut Vec<f64>, start: usize, mid: usize) -> Option<()> {
+    let f: fn(f64, f64) -> f64 = match op {
+        BinOp::Add => add,
+        BinOp::Sub => sub,
+        BinOp::Mul => mul,
+        BinOp::Div => div,
+        _ => return None,
+    };
+    let (n, m) = (mid.checked_sub(start)?, stack.len().checked_sub(mid)?);
+    if n == m {
+        for i in 0..n {
+            stack[start + i] = f(stack[start + i], stack[mid + i]);
+        }
+        stack.truncate(mid);
+    } else if n == 1 {
+        let x = stack[start];
+        for v in &mut stack[mid..] {
+            *v = f(x, *v);
+        }
+        stack.copy_within(mid.., start);
+        stack.truncate(start + m);
+    } else if m == 1 {
+        let y = stack[mid];
+        for v in &mut stack[start..mid] {
+            *v = f(*v, y);
+        }
+        stack.truncate(mid);
+    } else {
+        return None;
+    }
+    Some(())
 }

@@ -43,6 +43,26 @@ const BUILTINS: &[(&str, Builtin, &[&str])] = &[
     ("normal", Builtin::Normal, &["mean", "sd"]),
     ("random_unit", Builtin::RandomUnit, &["n"]),
     ("chance", Builtin::Chance, &["p"]),
+    ("uniform_int", Builtin::UniformInt, &["lo", "hi"]),
+    ("round", Builtin::Round, &["x"]),
+];
+
+/// The builtins over whole arrays and the conversions, typed in `array_call`:
+/// name, IR builtin (`None`: no run-time work) and parameter names. `min`
+/// and `max` with one argument are `MinOf` and `MaxOf`.
+const ARRAY_BUILTINS: &[(&str, Option<Builtin>, &[&str])] = &[
+    ("len", None, &["a"]),
+    ("sum", Some(Builtin::Sum), &["a"]),
+    ("min", Some(Builtin::MinOf), &["a"]),
+    ("max", Some(Builtin::MaxOf), &["a"]),
+    ("argmin", Some(Builtin::ArgMin), &["a"]),
+    ("argmax", Some(Builtin::ArgMax), &["a"]),
+    ("any", Some(Builtin::Any), &["a"]),
+    ("all", Some(Builtin::All), &["a"]),
+    ("dot", Some(Builtin::Dot), &["a", "b"]),
+    ("norm", Some(Builtin::Norm), &["v"]),
+    ("int", Some(Builtin::Trunc), &["x"]),
+    ("real", None, &["x"]),
 ];
 
 impl<'f> Checker<'f> {
@@ -221,11 +241,19 @@ impl<'f> Checker<'f> {
                 }
             }
         }
+        let one_arg = args.len() == 1 && args[0].name.is_none();
+        if let Some(&(_, func, params)) = ARRAY_BUILTINS
+            .iter()
+            .find(|(n, _, _)| *n == name && (one_arg || !matches!(*n, "min" | "max")))
+        {
+            return self.array_call(b, name, func, params, args, span);
+        }
         let Some(&(_, func, params)) = BUILTINS.iter().find(|(n, _, _)| *n == name) else {
             let mut candidates = self.scope_names(b.file, |i| {
                 matches!(i, ast::Item::Fn(_) | ast::Item::Type(_))
             });
             candidates.extend(BUILTINS.iter().map(|(n, _, _)| n.to_string()));
+            candidates.extend(ARRAY_BUILTINS.iter().map(|(n, _, _)| n.to_string()));
             let mut d = Diagnostic::new(Code::UnknownName, format!("unknown function `{name}`"))
                 .at(callee.span, "not defined here");
             if let Some(help) = suggest::did_you_mean(name, candidates.iter().map(String::as_str)) {
@@ -240,7 +268,7 @@ impl<'f> Checker<'f> {
             return error(span);
         };
         let (slots, ok) = self.match_args(name, params, args, span);
-        let want = if func == Builtin::RandomUnit {
+        let want = if matches!(func, Builtin::RandomUnit | Builtin::UniformInt) {
             Ty::Int
         } else {
             Ty::Real
@@ -292,12 +320,118 @@ impl<'f> Checker<'f> {
                 }
             },
             Builtin::Chance => (Ty::Bool, 1),
+            Builtin::UniformInt | Builtin::Round => (Ty::Int, 1),
             _ => (Ty::Real, 1),
         };
         (
             ty,
             fold(mk(ir::ExprKind::Builtin { func, args: xs }, width, span)),
         )
+    }
+
+    /// A builtin over arrays (`len`, `sum`, ...) or a conversion (`int`, `real`).
+    fn array_call(
+        &mut self,
+        b: &mut Body,
+        name: &str,
+        func: Option<Builtin>,
+        params: &[&str],
+        args: &'f [ast::Arg],
+        span: Span,
+    ) -> (Ty, ir::Expr) {
+        let (slots, ok) = self.match_args(name, params, args, span);
+        let mut typed = Vec::new();
+        for e in slots.iter().flatten() {
+            let (t, x) = self.expr(b, e);
+            typed.push((t, x, e.span));
+        }
+        if !ok || typed.iter().any(|(t, _, _)| t.is_quiet()) {
+            return error(span);
+        }
+        // The conversions take one number.
+        if matches!(name, "int" | "real") {
+            let (t, x, s) = typed.swap_remove(0);
+            if !t.is_numeric() {
+                self.expect(&Ty::Real, &t, s, &format!("`{name}` converts a number"));
+                return error(span);
+            }
+            return match func {
+                Some(f) => (
+                    Ty::Int,
+                    fold(mk(
+                        ir::ExprKind::Builtin {
+                            func: f,
+                            args: vec![x],
+                        },
+                        1,
+                        span,
+                    )),
+                ),
+                // `real(i)`: the same number, typed `real`.
+                None => (Ty::Real, x),
+            };
+        }
+        let mut elems = Vec::new();
+        for (t, _, s) in &typed {
+            let Some((e, n)) = t.elements() else {
+                let d = Diagnostic::new(
+                    Code::TypeMismatch,
+                    format!("`{name}` takes an array, found `{}`", self.ty_name(t)),
+                )
+                .at(*s, "not an array");
+                self.report(d);
+                return error(span);
+            };
+            elems.push((e, n));
+        }
+        let Some(func) = func else {
+            // `len(a)`: known from the type.
+            return (Ty::Int, konst(vec![f64::from(elems[0].1)], span));
+        };
+        let (elem, n) = elems[0].clone();
+        let want_bool = matches!(func, Builtin::Any | Builtin::All);
+        let fits = if want_bool {
+            elem == Ty::Bool
+        } else {
+            elem.is_numeric()
+        };
+        if !fits {
+            let want = if want_bool { "`bool`s" } else { "numbers" };
+            let d = Diagnostic::new(
+                Code::TypeMismatch,
+                format!(
+                    "`{name}` takes an array of {want}, found `{}`",
+                    self.ty_name(&typed[0].0)
+                ),
+            )
+            .at(typed[0].2, format!("expected an array of {want}"));
+            self.report(d);
+            return error(span);
+        }
+        if func == Builtin::Dot {
+            let (e2, m) = elems[1].clone();
+            if !e2.is_numeric() || m != n {
+                let d = Diagnostic::new(
+                    Code::ArrayLenMismatch,
+                    format!(
+                        "`dot` takes two arrays of numbers of one length, found `{}` and `{}`",
+                        self.ty_name(&typed[0].0),
+                        self.ty_name(&typed[1].0)
+                    ),
+                )
+                .at(typed[1].2, format!("expected `real[{n}]`"));
+                self.report(d);
+                return error(span);
+            }
+        }
+        let ty = match func {
+            Builtin::Any | Builtin::All => Ty::Bool,
+            Builtin::ArgMin | Builtin::ArgMax => Ty::Int,
+            Builtin::Sum | Builtin::MinOf | Builtin::MaxOf if elem == Ty::Int => Ty::Int,
+            _ => Ty::Real,
+        };
+        let xs = typed.into_iter().map(|(_, x, _)| x).collect();
+        (ty, mk(ir::ExprKind::Builtin { func, args: xs }, 1, span))
     }
 
     pub(super) fn method(

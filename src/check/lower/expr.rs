@@ -61,11 +61,37 @@ impl<'f> Checker<'f> {
                 }
                 let mut parts = Vec::new();
                 let mut ok = true;
+                // Numbers make a `real[N]` as before arrays of any type (an
+                // `int[N]` when all are ints); other elements share one type.
+                let mut elem: Option<Ty> = None;
                 for el in elems {
                     let (t, x) = self.expr(b, el);
-                    ok &= self.expect(&Ty::Real, &t, el.span, "vector elements are numbers")
-                        && t != Ty::Error;
+                    ok &= !t.is_quiet();
+                    match elem.as_ref().map(|e| e.join(&t)) {
+                        _ if t.is_quiet() => {}
+                        None => elem = Some(t),
+                        Some(Some(j)) => elem = Some(j),
+                        Some(None) => {
+                            let first = elem.clone().unwrap_or(Ty::Error);
+                            let label = format!(
+                                "array elements share one type: `{}`",
+                                self.ty_name(&first)
+                            );
+                            self.expect(&first, &t, el.span, &label);
+                            ok = false;
+                        }
+                    }
                     parts.push(x);
+                }
+                let elem = elem.unwrap_or(Ty::Error);
+                if ok && matches!(elem, Ty::Unit | Ty::Str | Ty::Outcome) {
+                    let d = Diagnostic::new(
+                        Code::TypeMismatch,
+                        format!("an array of `{}`", self.ty_name(&elem)),
+                    )
+                    .at(span, "arrays hold numbers, `bool`s, records or arrays");
+                    self.report(d);
+                    ok = false;
                 }
                 if !ok {
                     // One wrong element is one mistake; the vector itself is not reported again.
@@ -85,8 +111,15 @@ impl<'f> Checker<'f> {
                     return error(span);
                 }
                 let n = parts.len() as u32;
-                (Ty::Vector(n), fold(mk(ir::ExprKind::Pack(parts), n, span)))
+                let ty = Ty::array(elem, n);
+                if let Some(d) = self.too_wide(&ty, span) {
+                    self.report(d);
+                    return error(span);
+                }
+                let w = self.width(&ty);
+                (ty, fold(mk(ir::ExprKind::Pack(parts), w, span)))
             }
+            ExprKind::Fill { value, count } => self.fill(b, value, count, span),
             ExprKind::Unary { op, expr } => {
                 let (t, x) = self.expr(b, expr);
                 let (ty, op) = match op {
@@ -151,31 +184,32 @@ impl<'f> Checker<'f> {
             ExprKind::Index { expr, index } => {
                 let (t, x) = self.expr(b, expr);
                 let (it, ix) = self.expr(b, index);
-                let Some(len) = self.vector_of(&t, expr.span) else {
+                let Some((elem, len)) = self.array_of(&t, expr.span) else {
                     return error(span);
                 };
                 self.expect(&Ty::Int, &it, index.span, "an index is an `int`");
-                match self.const_index(&ix, len, index.span) {
+                let w = self.width(&elem);
+                match self.const_index(&ix, &t, len, index.span) {
                     Some(Some(i)) => (
-                        Ty::Real,
+                        elem,
                         fold(mk(
                             ir::ExprKind::Extract {
                                 expr: Box::new(x),
-                                offset: i,
+                                offset: i * w,
                             },
-                            1,
+                            w,
                             span,
                         )),
                     ),
                     Some(None) => error(span),
                     None => (
-                        Ty::Real,
+                        elem,
                         mk(
                             ir::ExprKind::Index {
                                 expr: Box::new(x),
                                 index: Box::new(ix),
                             },
-                            1,
+                            w,
                             span,
                         ),
                     ),
@@ -189,22 +223,108 @@ impl<'f> Checker<'f> {
         }
     }
 
-    /// The length of a vector type; reports indexing anything else.
-    pub(super) fn vector_of(&mut self, t: &Ty, span: Span) -> Option<u32> {
-        match t {
-            Ty::Vector(n) => Some(*n),
-            t if t.is_quiet() => None,
-            t => {
+    /// The element type and length of an array type; reports indexing anything else.
+    pub(super) fn array_of(&mut self, t: &Ty, span: Span) -> Option<(Ty, u32)> {
+        match t.elements() {
+            Some(el) => Some(el),
+            None if t.is_quiet() => None,
+            None => {
                 let d = Diagnostic::new(
                     Code::NotIndexable,
                     format!("`{}` cannot be indexed", self.ty_name(t)),
                 )
-                .at(span, "not a vector")
-                .with_help("only `real[N]` values have elements");
+                .at(span, "not an array")
+                .with_help("only arrays (`real[N]`, `int[N]`, `Toy[N]`, ...) have elements");
                 self.report(d);
                 None
             }
         }
+    }
+
+    /// E0217 for a type wider than one value may be (array literals and fills).
+    pub(super) fn too_wide(&self, t: &Ty, span: Span) -> Option<Diagnostic> {
+        let size = t.size(&self.records);
+        (size > MAX_VALUE_WIDTH).then(|| {
+            Diagnostic::new(
+                Code::ValueTooWide,
+                format!("an array of {size} numbers, more than {MAX_VALUE_WIDTH}"),
+            )
+            .at(span, "too many elements")
+            .with_help("a value is copied whole at every step; use a shorter array")
+        })
+    }
+
+    /// `[value; count]`: `count` copies of `value`; `count` is an `int` constant.
+    fn fill(
+        &mut self,
+        b: &mut Body,
+        value: &'f ast::Expr,
+        count: &'f ast::Expr,
+        span: Span,
+    ) -> (Ty, ir::Expr) {
+        let (vt, vx) = self.expr(b, value);
+        let (ct, cx) = self.expr(b, count);
+        if vt.is_quiet() || ct.is_quiet() {
+            return error(span);
+        }
+        if matches!(vt, Ty::Unit | Ty::Str | Ty::Outcome) {
+            let d = Diagnostic::new(
+                Code::TypeMismatch,
+                format!("an array of `{}`", self.ty_name(&vt)),
+            )
+            .at(
+                value.span,
+                "arrays hold numbers, `bool`s, records or arrays",
+            );
+            self.report(d);
+            return error(span);
+        }
+        let n = match scalar(&cx) {
+            Some(n) if ct == Ty::Int && n >= 1.0 && n <= f64::from(MAX_VALUE_WIDTH) => n as u32,
+            found => {
+                let what = match found {
+                    Some(v) if ct == Ty::Int => format!("{v}"),
+                    Some(_) => format!("a `{}`", self.ty_name(&ct)),
+                    None => "computed at run time".into(),
+                };
+                let d = Diagnostic::new(
+                    Code::ArrayLenNotConstant,
+                    format!("the length of `[v; N]` must be an `int` constant from 1 to {MAX_VALUE_WIDTH}"),
+                )
+                .at(count.span, what)
+                .with_help("write a number or an `int` constant, as in `[false; N_TOYS]`");
+                self.report(d);
+                return error(span);
+            }
+        };
+        let ty = Ty::array(vt, n);
+        if let Some(d) = self.too_wide(&ty, span) {
+            self.report(d);
+            return error(span);
+        }
+        let w = self.width(&ty);
+        // The value is computed once, then copied: a draw in it draws once.
+        let (ew, mut parts) = (vx.width, Vec::with_capacity(n as usize));
+        let offset = b.alloc(ew);
+        let load = mk(
+            ir::ExprKind::Load {
+                base: Base::Local,
+                offset,
+            },
+            ew,
+            value.span,
+        );
+        if let ir::ExprKind::Const(_) = vx.kind {
+            parts.resize(n as usize, vx);
+            return (ty, fold(mk(ir::ExprKind::Pack(parts), w, span)));
+        }
+        parts.resize(n as usize, load);
+        let block = ir::Block {
+            stmts: vec![ir::Stmt::Let { offset, value: vx }],
+            tail: Some(Box::new(mk(ir::ExprKind::Pack(parts), w, span))),
+            span,
+        };
+        (ty, mk(ir::ExprKind::Block(block), w, span))
     }
 
     /// `Some(Some(i))` for a valid constant index, `Some(None)` for a reported
@@ -212,6 +332,7 @@ impl<'f> Checker<'f> {
     pub(super) fn const_index(
         &mut self,
         ix: &ir::Expr,
+        t: &Ty,
         len: u32,
         span: Span,
     ) -> Option<Option<u32>> {
@@ -221,7 +342,7 @@ impl<'f> Checker<'f> {
         }
         let d = Diagnostic::new(
             Code::IndexOutOfBounds,
-            format!("index {v} is out of bounds for `real[{len}]`"),
+            format!("index {v} is out of bounds for `{}`", self.ty_name(t)),
         )
         .at(span, "no such element")
         .with_help(format!("indices run from 0 to {}", len.saturating_sub(1)));
@@ -286,6 +407,13 @@ impl<'f> Checker<'f> {
         let (rt, r) = self.expr(b, rhs);
         let sym = op.as_str();
         let mut bop = bin_op(op);
+        let arith = matches!(
+            op,
+            BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div | BinaryOp::Rem
+        );
+        if arith && (lt.elements().is_some() || rt.elements().is_some()) {
+            return self.array_arith(op, (lt, l, lhs.span), (rt, r, rhs.span), span);
+        }
         let ty = match op {
             BinaryOp::And | BinaryOp::Or => {
                 let a = self.expect(&Ty::Bool, &lt, lhs.span, &format!("`{sym}` needs a `bool`"));
@@ -363,6 +491,92 @@ impl<'f> Checker<'f> {
                 span,
             )),
         )
+    }
+
+    /// Arithmetic on arrays of numbers: `a + b` and `a - b` element by
+    /// element (one length), `a * k`, `k * a` and `a / k` by a number.
+    fn array_arith(
+        &mut self,
+        op: BinaryOp,
+        (lt, l, ls): (Ty, ir::Expr, Span),
+        (rt, r, rs): (Ty, ir::Expr, Span),
+        span: Span,
+    ) -> (Ty, ir::Expr) {
+        let sym = op.as_str();
+        // Only one-level arrays of numbers take part.
+        let numeric = |t: &Ty| match t.elements() {
+            Some((e, n)) if e.is_numeric() => Some((e, n)),
+            _ => None,
+        };
+        for (t, s) in [(&lt, ls), (&rt, rs)] {
+            if !t.is_quiet() && !t.is_numeric() && numeric(t).is_none() {
+                let d = Diagnostic::new(
+                    Code::TypeMismatch,
+                    format!(
+                        "expected numbers or an array of numbers, found `{}`",
+                        self.ty_name(t)
+                    ),
+                )
+                .at(s, format!("`{sym}` needs numbers"));
+                self.report(d);
+                return error(span);
+            }
+        }
+        if lt.is_quiet() || rt.is_quiet() {
+            return error(span);
+        }
+        let (le, re) = (numeric(&lt), numeric(&rt));
+        let n = match (op, &le, &re) {
+            (BinaryOp::Add | BinaryOp::Sub, Some((_, n)), Some((_, m))) if n == m => *n,
+            (BinaryOp::Add | BinaryOp::Sub, Some((_, n)), Some((_, m))) => {
+                let d = Diagnostic::new(
+                    Code::ArrayLenMismatch,
+                    format!("`{sym}` on arrays of different lengths, {n} and {m}"),
+                )
+                .at(ls, format!("{n} elements"))
+                .with_label(rs, format!("{m} elements"))
+                .with_help("add and subtract arrays of one length");
+                self.report(d);
+                return error(span);
+            }
+            (BinaryOp::Mul, Some((_, n)), None) | (BinaryOp::Mul, None, Some((_, n))) => *n,
+            (BinaryOp::Div, Some((_, n)), None) => *n,
+            _ => {
+                let d = Diagnostic::new(
+                    Code::TypeMismatch,
+                    format!(
+                        "cannot apply `{sym}` to `{}` and `{}`",
+                        self.ty_name(&lt),
+                        self.ty_name(&rt)
+                    ),
+                )
+                .at(span, "not an array operation")
+                .with_help(
+                    "arrays take `+` and `-` with an array of their length, `*` and `/` by a number; use `dot(a, b)` for the dot product",
+                );
+                self.report(d);
+                return error(span);
+            }
+        };
+        // An `int` result only for ints throughout (and never for `/`, which divides as reals).
+        let all_int = [&lt, &rt]
+            .iter()
+            .all(|t| **t == Ty::Int || numeric(t).is_some_and(|(e, _)| e == Ty::Int));
+        let elem = if all_int && op != BinaryOp::Div {
+            Ty::Int
+        } else {
+            Ty::Real
+        };
+        let x = mk(
+            ir::ExprKind::Binary {
+                op: bin_op(op),
+                lhs: Box::new(l),
+                rhs: Box::new(r),
+            },
+            n,
+            span,
+        );
+        (Ty::array(elem, n), x)
     }
 
     /// `slot ?? default`.

@@ -34,8 +34,14 @@ pub(super) fn fold(e: ir::Expr) -> ir::Expr {
                 BinOp::Eq => Some(vec![bool_f(l == r)]),
                 BinOp::Ne => Some(vec![bool_f(l != r)]),
                 // Division by zero is a run-time fault (`None`): left to the run.
-                _ if l.len() == 1 && r.len() == 1 => ops::binary(*op, l[0], r[0]).map(|v| vec![v]),
-                _ => None,
+                _ if l.len() == 1 && r.len() == 1 && e.width == 1 => {
+                    ops::binary(*op, l[0], r[0]).map(|v| vec![v])
+                }
+                // Element-wise on arrays, as the executors compute it.
+                _ => {
+                    let mut v = [l, r].concat();
+                    ops::elementwise(*op, &mut v, 0, l.len()).map(|()| v)
+                }
             },
             _ => None,
         },
@@ -54,6 +60,13 @@ pub(super) fn fold(e: ir::Expr) -> ir::Expr {
             let start = *offset as usize;
             v.get(start..start + e.width as usize).map(<[f64]>::to_vec)
         }),
+        K::Builtin { func, args } if func.over_arrays() => {
+            let consts: Option<Vec<&[f64]>> = args.iter().map(as_const).collect();
+            consts.and_then(|c| {
+                let (a, b) = (c.first().copied()?, c.get(1).copied().unwrap_or(&[]));
+                ops::reduce(*func, a, b).map(|v| vec![v])
+            })
+        }
         // Random draws are never folded (`ops::math` gives `None`).
         K::Builtin { func, args } if func.arity() == Some(args.len()) => {
             let mut a = [0.0; 3];

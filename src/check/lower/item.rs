@@ -141,7 +141,7 @@ impl<'f> Checker<'f> {
                     stmts.push(ir::Stmt::Store {
                         base: Base::World,
                         offset,
-                        index: None,
+                        index: Vec::new(),
                         value: x,
                         span: *span,
                     });

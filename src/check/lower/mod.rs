@@ -60,6 +60,8 @@ pub(crate) struct Body {
     /// Functions called, for the recursion check.
     pub calls: Vec<(FnId, Span)>,
     world_checked: bool,
+    /// `for` loops around the statement being lowered (`break` needs one).
+    loops: u32,
 }
 
 impl Body {
@@ -71,6 +73,7 @@ impl Body {
             n_locals: 0,
             calls: Vec::new(),
             world_checked: false,
+            loops: 0,
         }
     }
 

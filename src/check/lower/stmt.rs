@@ -1,7 +1,8 @@
 //! Statements: blocks, `let` and `let ... else`, `return`, and assignment
 //! with its target (a place: a local, a world field or a slot, or part of one).
 
-use super::{end_span, unparen, Body, FieldLookup, Local, Mode};
+use super::fold::konst;
+use super::{end_span, mk, unparen, Body, FieldLookup, Local, Mode};
 use crate::check::ir::{self, Base, SlotId};
 use crate::check::resolve::{item_kind, Checker};
 use crate::check::ty::Ty;
@@ -14,7 +15,8 @@ struct Place {
     root: Root,
     offset: u32,
     ty: Ty,
-    index: Option<(ir::Expr, u32)>,
+    /// Computed indices, in order (`grid[i][j]`); constant ones are in `offset`.
+    index: Vec<ir::IndexStep>,
 }
 
 #[derive(Clone, Copy)]
@@ -186,7 +188,185 @@ impl<'f> Checker<'f> {
                 let (t, x) = self.expr(b, expr);
                 (Some(ir::Stmt::Expr(x)), t == Ty::Never)
             }
+            ast::Stmt::For {
+                var,
+                iter,
+                hi,
+                body,
+                span,
+            } => (self.for_loop(b, var, iter, hi.as_ref(), body, *span), false),
+            ast::Stmt::Break(span) | ast::Stmt::Continue(span) => {
+                let brk = matches!(s, ast::Stmt::Break(_));
+                if b.loops == 0 {
+                    let word = if brk { "break" } else { "continue" };
+                    let d = Diagnostic::new(
+                        Code::OutsideLoop,
+                        format!("`{word}` outside a `for` loop"),
+                    )
+                    .at(*span, "no loop to leave here")
+                    .with_help(
+                        if matches!(b.mode, Mode::Skill(_) | Mode::Fn(_)) {
+                            "use it inside `for ... { }`, or `return` to end the body"
+                        } else {
+                            "use it inside `for ... { }`"
+                        },
+                    );
+                    self.report(d);
+                    return (None, true);
+                }
+                (
+                    Some(if brk {
+                        ir::Stmt::Break
+                    } else {
+                        ir::Stmt::Continue
+                    }),
+                    true,
+                )
+            }
         }
+    }
+
+    /// `for var in lo..hi { }` over ints, or `for var in array { }` over
+    /// copies of the elements (of the array as it was when the loop began).
+    fn for_loop(
+        &mut self,
+        b: &mut Body,
+        var: &'f ast::Ident,
+        iter: &'f ast::Expr,
+        hi: Option<&'f ast::Expr>,
+        body: &'f ast::Block,
+        span: Span,
+    ) -> Option<ir::Stmt> {
+        let (it, ix) = self.expr(b, iter);
+        let mark = b.locals.len();
+        let (lo, hi_x, pre, elem) = match hi {
+            Some(h) => {
+                let (ht, hx) = self.expr(b, h);
+                let mut ok = true;
+                for (t, s) in [(&it, iter.span), (&ht, h.span)] {
+                    if *t != Ty::Int && !t.is_quiet() {
+                        let d = Diagnostic::new(
+                            Code::LoopBoundNotInt,
+                            format!(
+                                "a `for` range bound must be an `int`, found `{}`",
+                                self.ty_name(t)
+                            ),
+                        )
+                        .at(s, "not an `int`")
+                        .with_help(
+                            "count with ints, as in `for i in 0..n`; `int(x)` truncates a real",
+                        );
+                        self.report(d);
+                        ok = false;
+                    }
+                }
+                ok &= !it.is_quiet() && !ht.is_quiet();
+                (ix, hx, None, ok.then_some(None))
+            }
+            None => match it.elements() {
+                Some((elem, n)) => {
+                    // The array, copied once; the hidden counter walks it.
+                    let width = self.width(&it);
+                    let copy = b.alloc(width);
+                    let zero = konst(vec![0.0], iter.span);
+                    let len = konst(vec![f64::from(n)], iter.span);
+                    let pre = ir::Stmt::Let {
+                        offset: copy,
+                        value: ix,
+                    };
+                    (zero, len, Some((pre, copy, width)), Some(Some(elem)))
+                }
+                None => {
+                    if !it.is_quiet() {
+                        let d = Diagnostic::new(
+                            Code::NotIterable,
+                            format!(
+                                "`for` runs over an array or a range, found `{}`",
+                                self.ty_name(&it)
+                            ),
+                        )
+                        .at(iter.span, "not an array")
+                        .with_help("write `for i in 0..n` to count, or loop over an array value");
+                        self.report(d);
+                    }
+                    (ix, konst(Vec::new(), span), None, None)
+                }
+            },
+        };
+        let counter = b.alloc(1);
+        let mut stmts = Vec::new();
+        match &elem {
+            Some(Some(et)) => {
+                let (copy, width) = pre.as_ref().map_or((0, 0), |p| (p.1, p.2));
+                let ew = self.width(et);
+                let offset = b.alloc(ew);
+                let load = |offset, width| {
+                    mk(
+                        ir::ExprKind::Load {
+                            base: Base::Local,
+                            offset,
+                        },
+                        width,
+                        iter.span,
+                    )
+                };
+                let value = mk(
+                    ir::ExprKind::Index {
+                        expr: Box::new(load(copy, width)),
+                        index: Box::new(load(counter, 1)),
+                    },
+                    ew,
+                    iter.span,
+                );
+                stmts.push(ir::Stmt::Let { offset, value });
+                b.locals.push(Local {
+                    name: var.name.clone(),
+                    offset,
+                    ty: et.clone(),
+                });
+            }
+            Some(None) => b.locals.push(Local {
+                name: var.name.clone(),
+                offset: counter,
+                ty: Ty::Int,
+            }),
+            // Broken: the name is known, its uses are not reported again.
+            None => b.declare_broken(&var.name),
+        }
+        b.loops += 1;
+        let (_, mut blk) = self.block(b, body);
+        b.loops -= 1;
+        b.locals.truncate(mark);
+        elem.as_ref()?;
+        // The body's value, if any, is dropped each time.
+        if let Some(tail) = blk.tail.take() {
+            blk.stmts.push(ir::Stmt::Expr(*tail));
+        }
+        stmts.append(&mut blk.stmts);
+        let lp = ir::Stmt::For {
+            var: counter,
+            lo,
+            hi: hi_x,
+            body: ir::Block {
+                stmts,
+                tail: None,
+                span: blk.span,
+            },
+            span: hi.map_or(iter.span, |h| iter.span.to(h.span)),
+        };
+        Some(match pre {
+            None => lp,
+            // The copy and the loop, as one statement.
+            Some((copy, _, _)) => ir::Stmt::Expr(mk(
+                ir::ExprKind::Block(ir::Block {
+                    stmts: vec![copy, lp],
+                    tail: None,
+                    span,
+                }),
+                0,
+                span,
+            )),
+        })
     }
 
     fn assign(
@@ -241,7 +421,7 @@ impl<'f> Checker<'f> {
                         root: Root::Local,
                         offset: l.offset,
                         ty: l.ty.clone(),
-                        index: None,
+                        index: Vec::new(),
                     });
                 }
                 if let Mode::Skill(r) = b.mode {
@@ -273,7 +453,7 @@ impl<'f> Checker<'f> {
                         root: Root::World,
                         offset,
                         ty,
-                        index: None,
+                        index: Vec::new(),
                     });
                 }
                 if let Some(r) = self.scopes[b.file].names.get(n).map(|(r, _)| *r) {
@@ -288,7 +468,7 @@ impl<'f> Checker<'f> {
                                         root: Root::Slot(slot),
                                         offset: 0,
                                         ty,
-                                        index: None,
+                                        index: Vec::new(),
                                     })
                                 }
                                 Mode::Skill(s) => {
@@ -341,7 +521,7 @@ impl<'f> Checker<'f> {
                     root: p.root,
                     offset: p.offset + offset,
                     ty,
-                    index: None,
+                    index: p.index,
                 })
             }
             ExprKind::Index { expr, index } => {
@@ -354,23 +534,21 @@ impl<'f> Checker<'f> {
                         "build the whole value in a local, then write the slot",
                     );
                 }
-                let len = self.vector_of(&p.ty, expr.span)?;
+                let (elem, len) = self.array_of(&p.ty, expr.span)?;
                 self.expect(&Ty::Int, &it, index.span, "an index is an `int`");
-                match self.const_index(&ix, len, index.span) {
-                    Some(Some(i)) => Some(Place {
-                        root: p.root,
-                        offset: p.offset + i,
-                        ty: Ty::Real,
-                        index: None,
-                    }),
-                    Some(None) => None,
-                    None => Some(Place {
-                        root: p.root,
-                        offset: p.offset,
-                        ty: Ty::Real,
-                        index: Some((ix, len)),
+                let stride = self.width(&elem);
+                let mut p = p;
+                match self.const_index(&ix, &p.ty, len, index.span) {
+                    Some(Some(i)) => p.offset += i * stride,
+                    Some(None) => return None,
+                    None => p.index.push(ir::IndexStep {
+                        index: ix,
+                        len,
+                        stride,
                     }),
                 }
+                p.ty = elem;
+                Some(p)
             }
             _ => self.not_assignable(
                 e.span,
