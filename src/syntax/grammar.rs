@@ -62,13 +62,19 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::kw_real => "`real`",
         Rule::kw_int => "`int`",
         Rule::kw_bool => "`bool`",
+        Rule::kw_for | Rule::for_stmt => "`for`",
+        Rule::kw_break | Rule::break_stmt => "`break`",
+        Rule::kw_continue | Rule::continue_stmt => "`continue`",
+        Rule::range_dots => "`..`",
+        Rule::array_len => "`[`",
+        Rule::fill_count => "`;`",
         Rule::arrow => "`->`",
         Rule::assign_eq => "`=`",
         Rule::use_path => "a module path",
         Rule::module_word => "a module name",
         Rule::use_names => "`{`",
         Rule::field_decl => "a field (`name: type`)",
-        Rule::type_expr | Rule::vector_type => "a type",
+        Rule::type_expr => "a type",
         Rule::world_field => "a world field (`name: type = value`)",
         Rule::skill_params => "`(`",
         Rule::skill_param => "a parameter (`name: real in lo..hi`)",
@@ -89,7 +95,8 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         | Rule::postfix
         | Rule::paren
         | Rule::vector
-        | Rule::call => "an expression",
+        | Rule::call
+        | Rule::cast_name => "an expression",
         Rule::binary_op => "an operator",
         Rule::prefix_op => "an expression",
         Rule::member => "`.`",
@@ -168,6 +175,9 @@ pub(crate) fn is_keyword(word: &str) -> bool {
             | "real"
             | "int"
             | "bool"
+            | "for"
+            | "break"
+            | "continue"
     )
 }
 
@@ -379,6 +389,8 @@ const EXPR_STARTS: &[&str] = &[
     "`if`",
     "a number",
     "`true` or `false`",
+    "`int`",
+    "`real`",
 ];
 
 /// What the user should read for a token pest tried (as pest displays it:
