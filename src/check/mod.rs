@@ -18,6 +18,7 @@ mod modules;
 mod recursion;
 mod resolve;
 mod reuse;
+mod robot;
 mod settings;
 mod skills;
 pub mod suggest;
@@ -182,6 +183,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         }
     }
     c.check_nesting(&list);
+    c.check_robot_skills();
     let evolve = c.check_evolves(&index);
     c.report_world_mismatches(&list);
     c.check_slot_types(&list, &evolve, &slot_sets);

@@ -178,7 +178,9 @@ impl<'f> Checker<'f> {
                         .collect();
                     rows.push(SkillRow {
                         name: sig.name.clone(),
-                        origin: if s.body.is_some() {
+                        origin: if s.robot {
+                            Origin::Robot
+                        } else if s.body.is_some() {
                             Origin::Body
                         } else {
                             Origin::Builtin

@@ -11,6 +11,8 @@ use serde::Serialize;
 pub enum Origin {
     /// A skill with a body in some `.fsa` file.
     Body,
+    /// A `robot skill`: the robot implements it; its body simulates it.
+    Robot,
     /// A skill declared without a body, implemented natively.
     Builtin,
     /// An `fsa` item used as a skill.
@@ -21,6 +23,7 @@ impl Origin {
     pub fn as_str(self) -> &'static str {
         match self {
             Origin::Body => "body",
+            Origin::Robot => "robot",
             Origin::Builtin => "builtin",
             Origin::Automaton => "automaton",
         }

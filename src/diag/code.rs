@@ -4,6 +4,7 @@
 //! emitted stays here, and its page in `docs/errors/` says so. Ranges:
 //! E00xx syntax, E01xx names and modules, E02xx types, E03xx skills and slots,
 //! E04xx automata, E05xx evolve settings and models, E06xx run time,
+//! E08xx export and the runtime bridge (`fsac export`, `fsac serve`),
 //! W0xxx warnings (same hundreds as the errors they accompany).
 
 use super::Severity;
@@ -106,6 +107,8 @@ codes! {
     NotASlot = "E0316", Error, "`reads` or `writes` naming something that is not a slot";
     SlotTypeMismatch = "E0317", Error, "a reused automaton and the skills beside it using slots of one name but different types";
     TooManyGenes = "E0318", Error, "a skill whose parameters take too many genes";
+    RobotSkillNetwork = "E0340", Error, "a robot skill with a network parameter";
+    RobotSkillWithoutBody = "E0341", Error, "a robot skill without a body to simulate it";
 
     // ---- E04xx: automata (owned by src/check) ----
     MissingTransition = "E0401", Error, "a wired outcome of a state with no transition";

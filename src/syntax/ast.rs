@@ -148,6 +148,9 @@ pub struct SlotItem {
 /// `skill RobotMove(speed: real in 0.1..1) reads net writes goal -> success | exit failure { ... }`
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkillItem {
+    /// `robot skill ...`: the robot implements it; the body only simulates it
+    /// (`docs/language.md`, "Robot skills").
+    pub robot: bool,
     pub name: Ident,
     pub params: Vec<SkillParam>,
     pub reads: Vec<Ident>,

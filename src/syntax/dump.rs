@@ -146,7 +146,8 @@ fn item_(out: &mut String, item: &Item) {
                 out,
                 0,
                 &format!(
-                    "skill {}({params}) reads [{}] writes [{}] -> {outcomes}",
+                    "{}skill {}({params}) reads [{}] writes [{}] -> {outcomes}",
+                    if s.robot { "robot " } else { "" },
                     s.name.name,
                     names(&s.reads),
                     names(&s.writes)

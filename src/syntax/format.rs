@@ -521,7 +521,8 @@ impl<'a> Fmt<'a> {
     }
 
     fn skill(&mut self, s: &SkillItem) -> Doc {
-        let mut head = vec![text("skill "), ident(&s.name)];
+        let kw = if s.robot { "robot skill " } else { "skill " };
+        let mut head = vec![text(kw), ident(&s.name)];
         if !s.params.is_empty() {
             head.push(bracketed("(", s.params.iter().map(param).collect(), ")"));
         }

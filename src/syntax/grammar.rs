@@ -41,6 +41,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::kw_world => "`world`",
         Rule::kw_slot => "`slot`",
         Rule::kw_skill => "`skill`",
+        Rule::kw_robot => "`robot`",
         Rule::kw_model => "`model`",
         Rule::kw_reward | Rule::fsa_reward => "`reward`",
         Rule::kw_evolve => "`evolve`",

@@ -351,6 +351,7 @@ impl<'t> Lower<'t> {
     fn skill_item(&mut self, p: P) -> R<SkillItem> {
         let span = self.span(&p);
         let mut skill = SkillItem {
+            robot: false,
             name: missing(span),
             params: Vec::new(),
             reads: Vec::new(),
@@ -361,6 +362,7 @@ impl<'t> Lower<'t> {
         };
         for c in p.into_inner() {
             match c.as_rule() {
+                Rule::kw_robot => skill.robot = true,
                 Rule::ident => skill.name = self.ident(c),
                 Rule::skill_params => {
                     for sp in c.into_inner().filter(|i| i.as_rule() == Rule::skill_param) {

@@ -532,9 +532,10 @@ mod roundtrip {
                 vec(ident(), 0..2),
                 vec(ident(), 0..2),
                 vec((ident(), any::<bool>()), 1..3),
-                option::of(block(x.clone()))
+                option::of(block(x.clone())),
+                any::<bool>()
             )
-                .prop_map(|(name, params, reads, writes, outcomes, body)| {
+                .prop_map(|(name, params, reads, writes, outcomes, body, robot)| {
                     let outcomes = outcomes
                         .into_iter()
                         .map(|(name, exit)| OutcomeDecl {
@@ -544,6 +545,7 @@ mod roundtrip {
                         })
                         .collect();
                     Item::Skill(SkillItem {
+                        robot,
                         name,
                         params,
                         reads,
