@@ -9,6 +9,7 @@
 //! `evolved` writes the best back as source; `export` draws them. Only `cli`
 //! prints, touches files, or exits.
 
+pub mod bridge;
 pub mod check;
 pub mod cli;
 mod datagen;

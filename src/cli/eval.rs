@@ -115,7 +115,11 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// A .fsa file declaring an automaton.
-    fsa: PathBuf,
+    #[arg(required_unless_present = "replay")]
+    fsa: Option<PathBuf>,
+    /// Show a trial of `fsac serve --log` as a trace instead (with --trial).
+    #[arg(long, value_name = "LOG", conflicts_with = "fsa")]
+    replay: Option<PathBuf>,
     /// Seed of the world.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -136,7 +140,13 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs, color: bool) -> Status {
-    let (checked, idx, sim) = match simulation(&args.fsa, args.name.as_deref(), args.limit, color) {
+    if let Some(log) = &args.replay {
+        return super::replay::replay(log, args.trial, args.trace, args.format == Format::Json);
+    }
+    let Some(path) = args.fsa.as_deref() else {
+        return Status::Failed;
+    };
+    let (checked, idx, sim) = match simulation(path, args.name.as_deref(), args.limit, color) {
         Ok(c) => c,
         Err(s) => return s,
     };
@@ -160,6 +170,22 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             .iter()
             .any(|l| l.name == name && l.ty == "bool")
     };
+    print_trace(&trace, &is_bool, args.trace);
+    if let Some(f) = &result.fault {
+        eprintln!(
+            "{}",
+            crate::diag::render::render(
+                &f.to_diagnostic(),
+                &checked.sources,
+                super::render_options(color)
+            )
+        );
+    }
+    Status::Ok
+}
+
+/// A trial as `fsac run` shows it (also `fsac run --replay`).
+pub(super) fn print_trace(trace: &Trace, is_bool: &dyn Fn(&str) -> bool, detail: bool) {
     let shown = |name: &str, v: &[f64]| {
         if is_bool(name) && v.len() == 1 {
             (v[0] != 0.0).to_string()
@@ -178,7 +204,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             step.state_name,
             step.outcome
         );
-        if args.trace {
+        if detail {
             for s in &step.slots {
                 outln!(
                     "       slot {} = {}",
@@ -202,17 +228,6 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         trace.transitions,
         trace.reward
     );
-    if let Some(f) = &result.fault {
-        eprintln!(
-            "{}",
-            crate::diag::render::render(
-                &f.to_diagnostic(),
-                &checked.sources,
-                super::render_options(color)
-            )
-        );
-    }
-    Status::Ok
 }
 
 /// `fsac eval --format json`: the evaluation and the first fault, if any.
@@ -306,7 +321,7 @@ impl StatesReport {
 /// skill of the table, the automaton's reward, and the limit (`limit`, else
 /// the automaton's, else the default). Also the index of the automaton in
 /// `Checked::fsas`.
-fn simulation(
+pub(super) fn simulation(
     path: &std::path::Path,
     name: Option<&str>,
     limit: Option<u32>,

@@ -19,6 +19,8 @@ mod evolve;
 mod fmt;
 mod fs;
 mod load;
+mod replay;
+mod serve;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -74,6 +76,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Run an automaton on one random world, step by step.
     Run(eval::RunArgs),
+    /// Run an automaton with its robot skills on a robot process speaking
+    /// JSON-RPC 2.0 on stdin/stdout (docs/bridge.md).
+    Serve(serve::ServeArgs),
     /// Draw an automaton as a Graphviz DOT graph (or SVG with --svg).
     Dot(draw::DotArgs),
     /// Chart the fitness and size per generation from `fsac evolve`'s statistics, as SVG.
@@ -110,6 +115,7 @@ pub fn main() -> ExitCode {
         Command::Evolve(args) => evolve::run(args, color),
         Command::Eval(args) => eval::eval(args, color),
         Command::Run(args) => eval::run(args, color),
+        Command::Serve(args) => serve::run(args, color),
         Command::Dot(args) => draw::dot(args, color),
         Command::Plot(args) => draw::plot(args),
         Command::Data(args) => data::run(args),

@@ -30,7 +30,7 @@ use crate::evolve::{Ending, TrialOutcome};
 use crate::fsa::{Fsa, Target};
 use crate::rng::Rng;
 use crate::source::Span;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Automata run by automata, at most this deep (the checker rejects cycles and deeper nesting).
 pub use crate::check::limits::MAX_NESTING;
@@ -100,6 +100,11 @@ impl Executable {
         &self.program
     }
 
+    /// The prepared automaton `SkillImpl::Automaton(i)` runs.
+    pub fn automaton(&self, i: u32) -> Option<&PreparedFsa> {
+        self.automata.get(i as usize)
+    }
+
     /// An evaluation context on this program's executor (tests and tools:
     /// draw a world, run one skill).
     pub fn interp<'a>(&'a self, scratch: &'a mut Scratch, rng: &'a mut Rng) -> Interp<'a> {
@@ -142,14 +147,14 @@ pub struct Trace {
     pub fault: Option<Fault>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FieldValue {
     pub name: String,
     pub value: Vec<f64>,
 }
 
 /// One skill execution.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TraceStep {
     /// 1-based: the number of skills run so far, this one included. Steps
     /// are listed as they finish, so the steps of a nested automaton come
@@ -169,13 +174,13 @@ pub struct TraceStep {
     pub changed: Vec<FieldChange>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlotValue {
     pub name: String,
     pub value: Option<Vec<f64>>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FieldChange {
     pub name: String,
     pub before: Vec<f64>,
@@ -395,6 +400,63 @@ impl PreparedFsa {
         }
     }
 
+    /// The automaton's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The start state (index into `Fsa::states`).
+    pub fn start_state(&self) -> usize {
+        self.start
+    }
+
+    /// State `i` as a driver outside this module runs it (the bridge,
+    /// `src/bridge`): its name, its skill, and its parameters.
+    pub fn state(&self, i: usize) -> Option<(&str, usize, StateParams<'_>)> {
+        let st = self.states.get(i)?;
+        let params = StateParams {
+            values: &st.values,
+            nets: &st.nets,
+        };
+        Some((
+            self.names.get(i).map_or("?", String::as_str),
+            st.skill,
+            params,
+        ))
+    }
+
+    /// Where outcome `o` of state `i` leads, as `run_steps` follows it.
+    pub fn follow(&self, i: usize, o: OutcomeId) -> Result<usize, (Ending, Option<Fault>)> {
+        match self
+            .states
+            .get(i)
+            .and_then(|st| st.dispatch.iter().find(|(id, _)| *id == o.0))
+        {
+            Some((_, Step::Goto(i))) => Ok(*i as usize),
+            Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
+            Some((_, Step::Broken(k))) => {
+                Err((Ending::Fault, self.broken.get(*k as usize).cloned()))
+            }
+            None => Err((
+                Ending::Fault,
+                Some(internal("an outcome the state does not dispatch")),
+            )),
+        }
+    }
+
+    /// The outcome id of an ending, as the reward's `exit` sees it.
+    pub fn ending_id(&self, ending: Ending) -> OutcomeId {
+        match ending {
+            Ending::Exit(i) => self
+                .exit_ids
+                .get(i as usize)
+                .copied()
+                .unwrap_or(OutcomeId(u32::MAX)),
+            Ending::Timeout => self.timeout_id,
+            Ending::Fault => self.fault_id,
+        }
+    }
+
     /// The names `Ending::Exit(i)` refers to.
     pub fn exits(&self) -> &[String] {
         &self.exits
@@ -462,15 +524,7 @@ impl PreparedFsa {
             0,
             "",
         );
-        let ending_id = match ending {
-            Ending::Exit(i) => self
-                .exit_ids
-                .get(i as usize)
-                .copied()
-                .unwrap_or(OutcomeId(u32::MAX)),
-            Ending::Timeout => self.timeout_id,
-            Ending::Fault => self.fault_id,
-        };
+        let ending_id = self.ending_id(ending);
         let (ending, reward, fault) = match self.options.reward {
             None => (
                 ending,
@@ -636,8 +690,9 @@ impl PreparedFsa {
         }
     }
 
+    /// The trace record of one finished step (also the bridge's step log).
     #[allow(clippy::too_many_arguments)]
-    fn trace_step(
+    pub fn trace_step(
         &self,
         program: &Program,
         scratch: &Scratch,

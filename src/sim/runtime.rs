@@ -152,6 +152,26 @@ impl Slots {
         self.values.get(o..o + *self.widths.get(i)? as usize)
     }
 
+    /// Fills a slot with `values` (a robot's slot write, `src/bridge`);
+    /// false, changing nothing, when the slot does not exist or the width differs.
+    pub fn put(&mut self, slot: SlotId, values: &[f64]) -> bool {
+        match self.range(slot) {
+            Some(r) if r.len() == values.len() => {
+                self.values[r].copy_from_slice(values);
+                self.set[slot.0 as usize] = true;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Empties a slot (a robot's `null` slot write).
+    pub fn clear(&mut self, slot: SlotId) {
+        if let Some(s) = self.set.get_mut(slot.0 as usize) {
+            *s = false;
+        }
+    }
+
     fn range(&self, slot: SlotId) -> Option<std::ops::Range<usize>> {
         let i = slot.0 as usize;
         let o = *self.offsets.get(i)? as usize;

@@ -6,6 +6,7 @@
 // Tests read data files and the environment, and print what they compare.
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
+mod bridge;
 mod check;
 mod cli;
 mod evolve;
@@ -14,6 +15,7 @@ mod files;
 mod fmt;
 mod fuzz;
 mod reuse;
+mod robot_py;
 mod runs;
 mod settings;
 mod sim;

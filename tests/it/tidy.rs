@@ -52,6 +52,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "sim", "evolve", "check", "fsa", "syntax", "settings", "source", "diag",
         ],
     ),
+    ("bridge", &["sim", "evolve", "check", "fsa", "rng"]),
     ("export", &["fsa"]),
     ("cli", &[EVERY]),
 ];

@@ -1,0 +1,719 @@
+//! The runtime bridge: fsac as the executive of an automaton whose robot
+//! skills run on a robot (`fsac serve`, `docs/bridge.md`).
+//!
+//! fsac runs the automaton state by state. A robot skill's state is one
+//! `skill/run` request to the robot (parameter values in units, the slots
+//! the skill reads); the reply is the outcome, the slot writes and any world
+//! fields the robot reports. Pure skills run here on fsac's own executor,
+//! exactly as in evaluation. fsac keeps a mirror of the world: drawn from
+//! the spec at the start of each trial (as `fsac eval` draws it), then
+//! overwritten by whatever fields the robot reports; pure skills and the
+//! reward read the mirror.
+//!
+//! Nothing here touches a process or a file: the robot is a [`Transport`]
+//! (lines in, lines out, a receive with a time-out) and the step log a
+//! callback; `src/cli/serve.rs` connects them to stdio and a file. A reply
+//! that breaks the protocol, a time-out, a closed pipe or a cancellation
+//! ends the trial as `fault` and stops the session with a message; it never
+//! panics and never waits longer than the time-out.
+
+pub mod protocol;
+
+use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl, SlotId};
+use crate::check::{Origin, SkillTable};
+use crate::evolve::Ending;
+use crate::fsa::Fsa;
+use crate::sim::{FieldValue, PreparedFsa, Scratch, Simulation, MAX_NESTING};
+use protocol::{Incoming, Record, PROTOCOL};
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// What the robot side of the bridge is to fsac.
+pub trait Transport {
+    /// Sends one line (no line break in it).
+    fn send(&mut self, line: &str) -> Result<(), String>;
+    /// The next line, waiting at most `timeout`.
+    fn recv(&mut self, timeout: Duration) -> Recv;
+}
+
+#[derive(Debug, PartialEq)]
+pub enum Recv {
+    Line(String),
+    Timeout,
+    /// The robot closed its end (or crashed): why, as far as known.
+    Closed(String),
+}
+
+/// How a session runs.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub trials: u64,
+    /// Trial `t` draws fsac's world mirror from `Simulation::test_stream(seed, t)`.
+    pub seed: u64,
+    /// The longest wait for a reply to a `skill/run`, unless the skill has its own.
+    pub timeout: Duration,
+    /// Per-skill time-outs, by skill name.
+    pub skill_timeouts: BTreeMap<String, Duration>,
+    /// The wait for `initialize`, `trial/start` and `shutdown` replies.
+    pub control_timeout: Duration,
+}
+
+/// What a session did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    pub trials_run: u64,
+    pub successes: u64,
+    /// Why the session stopped early (a protocol error, a time-out, a cancel).
+    pub stopped: Option<String>,
+    /// Round trips to the robot (`skill/run` requests answered).
+    pub round_trips: u64,
+    /// Steps run (robot and pure).
+    pub steps: u64,
+    /// Time spent waiting for the robot, and in all.
+    pub waiting: Duration,
+    pub total: Duration,
+}
+
+/// Maps a parameter's genes to the values the robot is sent, in units.
+/// The one place the bridge and the exports turn genes into values.
+pub fn param_units(kind: &ParamKind, genes: &[f64]) -> Vec<f64> {
+    match *kind {
+        ParamKind::Real { lo, hi, .. } => genes.iter().map(|g| lo + g * (hi - lo)).collect(),
+        ParamKind::Ctrnn { .. } => genes.to_vec(),
+    }
+}
+
+/// Ends the session: the message (the trial that met it ends as `fault`).
+struct Stop(String);
+
+/// One session over one transport.
+pub struct Session<'a, T: Transport> {
+    sim: &'a Simulation,
+    table: &'a SkillTable,
+    transport: T,
+    options: Options,
+    cancel: &'a AtomicBool,
+    log: &'a mut dyn FnMut(&Record),
+    next_id: u64,
+    summary: Summary,
+}
+
+impl<'a, T: Transport> Session<'a, T> {
+    pub fn new(
+        sim: &'a Simulation,
+        table: &'a SkillTable,
+        transport: T,
+        options: Options,
+        cancel: &'a AtomicBool,
+        log: &'a mut dyn FnMut(&Record),
+    ) -> Session<'a, T> {
+        Session {
+            sim,
+            table,
+            transport,
+            options,
+            cancel,
+            log,
+            next_id: 0,
+            summary: Summary::default(),
+        }
+    }
+
+    fn program(&self) -> &'a Program {
+        self.sim.program()
+    }
+
+    fn is_robot(&self, skill: usize) -> bool {
+        self.table
+            .skills
+            .get(skill)
+            .is_some_and(|r| r.origin == Origin::Robot)
+    }
+
+    /// Runs `options.trials` trials of `fsa` and ends the session.
+    pub fn run(mut self, fsa: &Fsa) -> Summary {
+        let started = Instant::now();
+        let prepared = PreparedFsa::new(self.sim.executable(), fsa, self.sim.options());
+        let program = self.program();
+        (self.log)(&Record::Start {
+            protocol: PROTOCOL,
+            automaton: fsa.name.clone(),
+            trials: self.options.trials,
+            seed: self.options.seed,
+            world_types: program
+                .world
+                .layout
+                .iter()
+                .map(|f| (f.name.clone(), f.ty.clone()))
+                .collect(),
+        });
+        let stop = self.initialize(fsa).err();
+        self.summary.stopped = stop.map(|s| s.0);
+        let mut scratch = Scratch::new();
+        let mut trial = 0;
+        while self.summary.stopped.is_none() && trial < self.options.trials {
+            if let Err(Stop(why)) = self.trial(fsa, &prepared, trial, &mut scratch) {
+                self.summary.stopped = Some(why);
+            }
+            trial += 1;
+        }
+        if self.summary.stopped.is_none() {
+            let _ = self.call("shutdown", Value::Null, self.options.control_timeout);
+        } else {
+            // A robot that is still there hears why; a closed pipe is no news.
+            let why = self.summary.stopped.clone().unwrap_or_default();
+            let _ = self
+                .transport
+                .send(&protocol::notification("exit", json!({"reason": why})));
+        }
+        self.summary.total = started.elapsed();
+        (self.log)(&Record::Stop {
+            reason: self.summary.stopped.clone(),
+            trials_run: self.summary.trials_run,
+            successes: self.summary.successes,
+        });
+        self.summary
+    }
+
+    fn initialize(&mut self, fsa: &Fsa) -> Result<(), Stop> {
+        let program = self.program();
+        let slot = |id: &SlotId| {
+            let s = &program.slots[id.0 as usize];
+            json!({"name": s.name, "type": s.ty})
+        };
+        let skills: Vec<Value> = program
+            .skills
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| self.is_robot(*i))
+            .map(|(i, s)| {
+                let row = &self.table.skills[i];
+                let params: Vec<Value> = row
+                    .params
+                    .iter()
+                    .map(|p| json!({"name": p.name, "type": p.ty}))
+                    .collect();
+                json!({
+                    "name": s.name,
+                    "wired": row.wired,
+                    "exits": row.exits,
+                    "params": params,
+                    "reads": s.reads.iter().map(slot).collect::<Vec<_>>(),
+                    "writes": s.writes.iter().map(slot).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        let world: Vec<Value> = program
+            .world
+            .layout
+            .iter()
+            .map(|f| json!({"name": f.name, "type": f.ty}))
+            .collect();
+        let params = json!({
+            "protocol": PROTOCOL,
+            "fsac": env!("CARGO_PKG_VERSION"),
+            "automaton": fsa.name,
+            "trials": self.options.trials,
+            "skills": skills,
+            "world": world,
+        });
+        let result = self.call("initialize", params, self.options.control_timeout)?;
+        match result.get("protocol").and_then(Value::as_u64) {
+            Some(PROTOCOL) => Ok(()),
+            Some(v) => Err(Stop(format!(
+                "the robot speaks protocol {v}; this fsac speaks {PROTOCOL}"
+            ))),
+            None => Err(Stop(
+                "the reply to `initialize` has no numeric `protocol`".into(),
+            )),
+        }
+    }
+
+    fn trial(
+        &mut self,
+        fsa: &Fsa,
+        prepared: &PreparedFsa,
+        trial: u64,
+        scratch: &mut Scratch,
+    ) -> Result<(), Stop> {
+        let exe = self.sim.executable();
+        let program = self.program();
+        let mut rng = Simulation::test_stream(self.options.seed, trial);
+        scratch.reset(program);
+        let drawn = exe.interp(scratch, &mut rng).draw_world();
+        let mut state = Trial {
+            number: trial,
+            count: 0,
+            stop: None,
+        };
+        let (ending, fault) = match drawn {
+            Err(f) => (Ending::Fault, Some(f.message)),
+            Ok(()) => {
+                // The world fsac drew, for robots that simulate (a real
+                // robot ignores it and reports what it sees instead).
+                let drawn: Map<String, Value> = program
+                    .world
+                    .layout
+                    .iter()
+                    .map(|f| {
+                        let (o, w) = (f.offset as usize, f.width as usize);
+                        (
+                            f.name.clone(),
+                            protocol::encode(&f.ty, &scratch.world[o..o + w]),
+                        )
+                    })
+                    .collect();
+                let reply = self.call(
+                    "trial/start",
+                    json!({"trial": trial, "world": drawn}),
+                    self.options.control_timeout,
+                );
+                let applied = reply
+                    .and_then(|r| self.apply_world_to(&r, scratch, "the reply to `trial/start`"));
+                match applied {
+                    Err(Stop(why)) => {
+                        state.stop = Some(why.clone());
+                        (Ending::Fault, Some(why))
+                    }
+                    Ok(()) => {
+                        (self.log)(&Record::Trial {
+                            trial,
+                            world: world_values(program, scratch),
+                        });
+                        let limit = prepared.options().limit;
+                        self.steps(fsa, prepared, &mut state, scratch, &mut rng, limit, 0, "")
+                    }
+                }
+            }
+        };
+        let transitions = state.count;
+        let mut fault = fault;
+        let reward = match prepared.options().reward {
+            _ if ending == Ending::Fault => 0.0,
+            None => f64::from(u8::from(prepared.ending_name(ending) == "success")),
+            Some(r) => {
+                let id = prepared.ending_id(ending);
+                match exe.interp(scratch, &mut rng).reward(r, id, transitions) {
+                    Ok(v) => v,
+                    Err(f) => {
+                        fault = Some(f.message);
+                        0.0
+                    }
+                }
+            }
+        };
+        let ending_name = if fault.is_some() {
+            "fault".to_string()
+        } else {
+            prepared.ending_name(ending).to_string()
+        };
+        self.summary.trials_run += 1;
+        if ending_name == "success" {
+            self.summary.successes += 1;
+        }
+        (self.log)(&Record::End {
+            trial,
+            ending: ending_name.clone(),
+            reward,
+            transitions,
+            fault: fault.clone(),
+        });
+        if state.stop.is_none() {
+            let _ = self.transport.send(&protocol::notification(
+                "trial/end",
+                json!({"trial": trial, "ending": ending_name, "reward": reward, "transitions": transitions}),
+            ));
+        }
+        match state.stop {
+            Some(why) => Err(Stop(why)),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs states of `prepared` from its start, as `sim::exec` does; robot
+    /// skills go to the robot.
+    #[allow(clippy::too_many_arguments)]
+    fn steps(
+        &mut self,
+        fsa: &Fsa,
+        prepared: &PreparedFsa,
+        t: &mut Trial,
+        scratch: &mut Scratch,
+        rng: &mut crate::rng::Rng,
+        top_limit: u32,
+        depth: u32,
+        prefix: &str,
+    ) -> (Ending, Option<String>) {
+        let exe = self.sim.executable();
+        let program = self.program();
+        let mut cur = prepared.start_state();
+        let mut own = 0u32;
+        let mut before = Vec::new();
+        loop {
+            if t.count >= top_limit || own >= prepared.options().limit {
+                return (Ending::Timeout, None);
+            }
+            if self.cancel.load(Ordering::Relaxed) {
+                t.stop = Some("cancelled".into());
+                return (Ending::Fault, Some("cancelled".into()));
+            }
+            let Some((name, skill_index, params)) = prepared.state(cur) else {
+                return (Ending::Fault, Some("internal error: no such state".into()));
+            };
+            let Some(skill) = program.skills.get(skill_index) else {
+                return (Ending::Fault, Some("internal error: no such skill".into()));
+            };
+            before.clear();
+            before.extend_from_slice(&scratch.world);
+            t.count += 1;
+            own += 1;
+            let step = t.count;
+            let robot = self.is_robot(skill_index);
+            let started = Instant::now();
+            let mut sent = Value::Null;
+            let outcome: Result<OutcomeId, String> = match &skill.body {
+                SkillImpl::Automaton(i) => {
+                    let (Some(inner), Some(inner_fsa)) = (
+                        exe.automaton(*i),
+                        program.automata.get(*i as usize).map(|a| &a.fsa),
+                    ) else {
+                        return (
+                            Ending::Fault,
+                            Some("internal error: no such automaton".into()),
+                        );
+                    };
+                    if depth >= MAX_NESTING {
+                        return (Ending::Fault, Some("automata nested too deep".into()));
+                    }
+                    let path = format!("{prefix}{name}/");
+                    match self.steps(
+                        inner_fsa,
+                        inner,
+                        t,
+                        scratch,
+                        rng,
+                        top_limit,
+                        depth + 1,
+                        &path,
+                    ) {
+                        (Ending::Exit(e), _) => Ok(inner.ending_id(Ending::Exit(e))),
+                        end => return end,
+                    }
+                }
+                SkillImpl::Body(_) if robot => {
+                    let genes = fsa.states.get(cur).map_or(&[][..], |s| &s.genes[..]);
+                    sent = self.params_json(skill_index, genes);
+                    match self.run_robot(
+                        t,
+                        step,
+                        prepared.name(),
+                        name,
+                        skill_index,
+                        sent.clone(),
+                        scratch,
+                    ) {
+                        Ok(o) => Ok(o),
+                        Err(Stop(why)) => {
+                            t.stop = Some(why.clone());
+                            Err(why)
+                        }
+                    }
+                }
+                SkillImpl::Body(_) => exe
+                    .interp(scratch, rng)
+                    .with_params(params)
+                    .run_skill(skill_index)
+                    .map_err(|f| f.message),
+            };
+            let ms = started.elapsed().as_secs_f64() * 1e3;
+            self.summary.steps += 1;
+            let (next, o) = match outcome {
+                Ok(o) => (
+                    prepared
+                        .follow(cur, o)
+                        .map_err(|(e, f)| (e, f.map(|f| f.message))),
+                    Some(o),
+                ),
+                Err(why) => (Err((Ending::Fault, Some(why))), None),
+            };
+            let outcome_name = o
+                .and_then(|o| program.outcomes.get(o.0 as usize).cloned())
+                .unwrap_or_else(|| "fault".into());
+            let mut traced = prepared.trace_step(
+                program,
+                scratch,
+                &before,
+                cur,
+                step,
+                &skill.name,
+                outcome_name,
+            );
+            traced.state_name.insert_str(0, prefix);
+            (self.log)(&Record::Step {
+                trial: t.number,
+                robot,
+                params: sent,
+                ms,
+                step: traced,
+            });
+            match next {
+                Ok(i) => cur = i,
+                Err(end) => return end,
+            }
+        }
+    }
+
+    /// The parameters of a robot skill's state, by name, in units.
+    fn params_json(&self, skill: usize, genes: &[f64]) -> Value {
+        let program = self.program();
+        let mut out = Map::new();
+        let mut g = 0usize;
+        for (p, row) in program.skills[skill]
+            .params
+            .iter()
+            .zip(&self.table.skills[skill].params)
+        {
+            let n = p.kind.n_genes();
+            let units = param_units(&p.kind, genes.get(g..g + n).unwrap_or(&[]));
+            g += n;
+            let ty = if row.ty.starts_with("real[") {
+                "real[]"
+            } else {
+                "real"
+            };
+            out.insert(p.name.clone(), protocol::encode(ty, &units));
+        }
+        Value::Object(out)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_robot(
+        &mut self,
+        t: &Trial,
+        step: u32,
+        automaton: &str,
+        state: &str,
+        skill_index: usize,
+        params: Value,
+        scratch: &mut Scratch,
+    ) -> Result<OutcomeId, Stop> {
+        let program = self.program();
+        let skill = &program.skills[skill_index];
+        let mut slots = Map::new();
+        for id in &skill.reads {
+            let s = &program.slots[id.0 as usize];
+            let v = scratch
+                .slots
+                .get(*id)
+                .map_or(Value::Null, |xs| protocol::encode(&s.ty, xs));
+            slots.insert(s.name.clone(), v);
+        }
+        let timeout = self
+            .options
+            .skill_timeouts
+            .get(&skill.name)
+            .copied()
+            .unwrap_or(self.options.timeout);
+        let reply = self.call(
+            "skill/run",
+            json!({
+                "trial": t.number,
+                "step": step,
+                "automaton": automaton,
+                "state": state,
+                "skill": skill.name,
+                "params": params,
+                "slots": slots,
+            }),
+            timeout,
+        )?;
+        self.summary.round_trips += 1;
+        let what = format!(
+            "the reply to `skill/run` of state `{state}` (skill `{}`)",
+            skill.name
+        );
+        let outcome = reply
+            .get("outcome")
+            .and_then(Value::as_str)
+            .ok_or_else(|| Stop(format!("{what} has no string `outcome`")))?;
+        let declared = skill
+            .wired
+            .iter()
+            .chain(&skill.exits)
+            .find(|o| program.outcomes.get(o.0 as usize).map(String::as_str) == Some(outcome));
+        let Some(&id) = declared else {
+            let names: Vec<&str> = skill
+                .wired
+                .iter()
+                .chain(&skill.exits)
+                .filter_map(|o| program.outcomes.get(o.0 as usize).map(String::as_str))
+                .collect();
+            return Err(Stop(format!(
+                "{what}: unknown outcome `{outcome}`; `{}` has {}",
+                skill.name,
+                names.join(", ")
+            )));
+        };
+        match reply.get("slots") {
+            None | Some(Value::Null) => {}
+            Some(Value::Object(written)) => {
+                for (name, v) in written {
+                    let found = skill
+                        .writes
+                        .iter()
+                        .find(|id| program.slots[id.0 as usize].name == *name);
+                    let Some(&sid) = found else {
+                        return Err(Stop(format!(
+                            "{what}: slot `{name}` is not one `{}` writes",
+                            skill.name
+                        )));
+                    };
+                    let s = &program.slots[sid.0 as usize];
+                    if v.is_null() {
+                        scratch.slots.clear(sid);
+                        continue;
+                    }
+                    let xs = protocol::decode(&s.ty, s.width as usize, v).map_err(|e| {
+                        Stop(format!(
+                            "{what}: slot `{name}` is `{}`: {e}, found {v}",
+                            s.ty
+                        ))
+                    })?;
+                    scratch.slots.put(sid, &xs);
+                }
+            }
+            Some(other) => return Err(Stop(format!("{what}: `slots` is not an object: {other}"))),
+        }
+        self.apply_world_to(&reply, scratch, &what)?;
+        Ok(id)
+    }
+
+    /// Writes the world fields a reply reports into fsac's mirror.
+    fn apply_world_to(&self, reply: &Value, scratch: &mut Scratch, what: &str) -> Result<(), Stop> {
+        let program = self.program();
+        match reply.get("world") {
+            None | Some(Value::Null) => Ok(()),
+            Some(Value::Object(fields)) => {
+                for (name, v) in fields {
+                    let Some(f) = program.world.layout.iter().find(|f| f.name == *name) else {
+                        return Err(Stop(format!("{what}: `{name}` is not a world field")));
+                    };
+                    let xs = protocol::decode(&f.ty, f.width as usize, v).map_err(|e| {
+                        Stop(format!(
+                            "{what}: world field `{name}` is `{}`: {e}, found {v}",
+                            f.ty
+                        ))
+                    })?;
+                    let o = f.offset as usize;
+                    scratch.world[o..o + xs.len()].copy_from_slice(&xs);
+                }
+                Ok(())
+            }
+            Some(other) => Err(Stop(format!("{what}: `world` is not an object: {other}"))),
+        }
+    }
+
+    /// Sends a request and waits for its reply; stale replies (to requests
+    /// given up on) are skipped. A time-out sends `$/cancelRequest`.
+    fn call(&mut self, method: &str, params: Value, timeout: Duration) -> Result<Value, Stop> {
+        self.next_id += 1;
+        let id = self.next_id;
+        self.transport
+            .send(&protocol::request(id, method, params))
+            .map_err(|e| Stop(format!("cannot write to the robot: {e}")))?;
+        let waited = Instant::now();
+        let deadline = waited + timeout;
+        let result = loop {
+            if self.cancel.load(Ordering::Relaxed) {
+                self.cancel_request(id);
+                break Err(Stop(format!("cancelled while waiting for `{method}`")));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                self.cancel_request(id);
+                break Err(Stop(format!(
+                    "the robot did not answer `{method}` within {:.3} s",
+                    timeout.as_secs_f64()
+                )));
+            }
+            // Short waits, so that a cancel is seen promptly.
+            let slice = (deadline - now).min(Duration::from_millis(100));
+            match self.transport.recv(slice) {
+                Recv::Timeout => continue,
+                Recv::Closed(why) => break Err(Stop(format!("the robot process ended ({why})"))),
+                Recv::Line(line) if line.trim().is_empty() => continue,
+                Recv::Line(line) => match protocol::parse(&line) {
+                    Err(e) => {
+                        break Err(Stop(format!(
+                            "malformed message from the robot: {e}: {}",
+                            clip(&line)
+                        )))
+                    }
+                    Ok(Incoming::Reply { id: got, .. }) if got < id => continue,
+                    Ok(Incoming::Reply { id: got, result }) if got == id => {
+                        break result.map_err(|e| {
+                            Stop(format!("the robot reported an error in `{method}`: {e}"))
+                        });
+                    }
+                    Ok(Incoming::Reply { id: got, .. }) => {
+                        break Err(Stop(format!(
+                            "a reply to request {got}, which fsac never sent"
+                        )))
+                    }
+                    Ok(Incoming::Call { method: m, .. }) if m == "stop" => {
+                        self.cancel_request(id);
+                        break Err(Stop("the robot asked to stop".into()));
+                    }
+                    Ok(Incoming::Call { .. }) => continue,
+                },
+            }
+        };
+        self.summary.waiting += waited.elapsed();
+        result
+    }
+
+    fn cancel_request(&mut self, id: u64) {
+        let _ = self.transport.send(&protocol::notification(
+            "$/cancelRequest",
+            json!({"id": id}),
+        ));
+    }
+}
+
+/// One trial's running state.
+struct Trial {
+    number: u64,
+    /// Skill executions so far, at any depth.
+    count: u32,
+    /// Set when the session must stop after this trial.
+    stop: Option<String>,
+}
+
+fn world_values(program: &Program, scratch: &Scratch) -> Vec<FieldValue> {
+    program
+        .world
+        .layout
+        .iter()
+        .map(|f| {
+            let (o, w) = (f.offset as usize, f.width as usize);
+            FieldValue {
+                name: f.name.clone(),
+                value: scratch
+                    .world
+                    .get(o..o + w)
+                    .map_or_else(Vec::new, <[f64]>::to_vec),
+            }
+        })
+        .collect()
+}
+
+fn clip(line: &str) -> String {
+    let s: String = line.chars().take(120).collect();
+    if s.len() < line.len() {
+        format!("{s}…")
+    } else {
+        s
+    }
+}

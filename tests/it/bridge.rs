@@ -1,0 +1,456 @@
+//! The runtime bridge (`fsac serve`): sessions against scripted robots in
+//! memory (every way a robot can break the protocol ends the trial as
+//! `fault` and stops, with a message), and the binary on real pipes with
+//! its step log shown by `fsac run --replay`.
+
+use crate::support::{code, examples_loader, fsac_bin, root, stderr, stdout};
+use fsac::bridge::protocol::Record;
+use fsac::bridge::{Options, Recv, Session, Summary, Transport};
+use fsac::fsa::SkillId;
+use fsac::Simulation;
+use serde_json::{json, Value};
+use std::collections::{BTreeMap, VecDeque};
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Command, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// A robot in memory: for each request fsac sends, `answer` gives the lines
+/// to receive (`None`: nothing, so the wait times out; `Some(None)`: the pipe closes).
+struct Scripted<F: FnMut(&Value) -> Vec<Option<String>>> {
+    answer: F,
+    queue: VecDeque<Recv>,
+    sent: Vec<Value>,
+}
+
+impl<F: FnMut(&Value) -> Vec<Option<String>>> Transport for &mut Scripted<F> {
+    fn send(&mut self, line: &str) -> Result<(), String> {
+        let msg: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
+        if msg.get("id").is_some() {
+            for l in (self.answer)(&msg) {
+                self.queue.push_back(match l {
+                    Some(l) => Recv::Line(l),
+                    None => Recv::Closed("test".into()),
+                });
+            }
+        }
+        self.sent.push(msg);
+        Ok(())
+    }
+
+    fn recv(&mut self, _timeout: Duration) -> Recv {
+        self.queue.pop_front().unwrap_or(Recv::Timeout)
+    }
+}
+
+fn reply(msg: &Value, result: Value) -> Option<String> {
+    Some(json!({"jsonrpc": "2.0", "id": msg["id"], "result": result}).to_string())
+}
+
+/// Answers the control messages; `skill` answers `skill/run`.
+fn robot(
+    mut skill: impl FnMut(&Value) -> Vec<Option<String>>,
+) -> impl FnMut(&Value) -> Vec<Option<String>> {
+    move |msg| match msg["method"].as_str() {
+        Some("initialize") => vec![reply(msg, json!({"protocol": 1}))],
+        Some("skill/run") => skill(msg),
+        _ => vec![reply(msg, json!({}))],
+    }
+}
+
+fn options(trials: u64) -> Options {
+    Options {
+        trials,
+        seed: 1,
+        timeout: Duration::from_millis(30),
+        skill_timeouts: BTreeMap::new(),
+        control_timeout: Duration::from_millis(30),
+    }
+}
+
+/// Checks `text` (the entry file, beside the examples) and runs its
+/// automaton `name` for `trials` trials against `answer`.
+fn session<F: FnMut(&Value) -> Vec<Option<String>>>(
+    text: &str,
+    name: &str,
+    trials: u64,
+    answer: F,
+) -> (Summary, Vec<Record>, Vec<Value>) {
+    let checked = fsac::check("entry.fsa", text, &examples_loader());
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        crate::support::rendered(&checked)
+    );
+    let item = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == name)
+        .expect("the automaton");
+    let all: Vec<SkillId> = (0..checked.table.skills.len())
+        .map(|i| SkillId(i as u32))
+        .collect();
+    let sim = Simulation::new(
+        checked.program.clone().expect("lowers"),
+        &all,
+        item.reward,
+        item.limit.unwrap_or(30),
+    )
+    .expect("simulation");
+    let mut scripted = Scripted {
+        answer,
+        queue: VecDeque::new(),
+        sent: Vec::new(),
+    };
+    let mut records = Vec::new();
+    let mut log = |r: &Record| records.push(r.clone());
+    let cancel = AtomicBool::new(false);
+    let summary = Session::new(
+        &sim,
+        &checked.table,
+        &mut scripted,
+        options(trials),
+        &cancel,
+        &mut log,
+    )
+    .run(&item.fsa);
+    (summary, records, scripted.sent)
+}
+
+const EXPLORER: &str = "use explorer.Explorer\n";
+
+/// A spec whose robot skill writes a slot and whose pure skill reads it.
+const WRITER: &str = r#"
+slot s: real[2]
+slot flag: bool
+world W { x: real = 0 }
+robot skill Put writes s, flag -> done | exit stop { s = [0.5, 0.5]  flag = true  done }
+skill Look reads s, flag -> done | exit stop {
+    let v = s else { return done }
+    if v[0] > 0.9 { stop } else { done }
+}
+fsa M -> stop {
+    start P
+    limit 10
+    state P = Put { done -> L }
+    state L = Look { done -> P }
+}
+"#;
+
+fn ending(records: &[Record], trial: u64) -> (String, Option<String>) {
+    records
+        .iter()
+        .find_map(|r| match r {
+            Record::End {
+                trial: t,
+                ending,
+                fault,
+                ..
+            } if *t == trial => Some((ending.clone(), fault.clone())),
+            _ => None,
+        })
+        .expect("the trial ended")
+}
+
+#[test]
+fn a_robot_that_always_fails_times_every_trial_out() {
+    let (summary, records, sent) = session(
+        EXPLORER,
+        "Explorer",
+        3,
+        robot(|m| vec![reply(m, json!({"outcome": "failure"}))]),
+    );
+    assert_eq!(summary.stopped, None);
+    assert_eq!(summary.trials_run, 3);
+    assert_eq!(summary.successes, 0);
+    for t in 0..3 {
+        assert_eq!(ending(&records, t).0, "timeout");
+    }
+    // Pure steps ran here, robot steps went out; params and slots in units.
+    let runs: Vec<&Value> = sent.iter().filter(|m| m["method"] == "skill/run").collect();
+    assert!(
+        runs.iter().any(|m| m["params"]["skill"] == "RobotMove"),
+        "{runs:?}"
+    );
+    let mv = runs
+        .iter()
+        .find(|m| m["params"]["skill"] == "RobotMove")
+        .expect("a move");
+    assert_eq!(
+        mv["params"]["slots"]["net"].as_array().map(Vec::len),
+        Some(3)
+    );
+    assert!(records
+        .iter()
+        .any(|r| matches!(r, Record::Step { robot: false, .. })));
+    assert_eq!(
+        sent.last().map(|m| m["method"].clone()),
+        Some(json!("shutdown"))
+    );
+    let init = &sent[0];
+    assert_eq!(init["method"], "initialize");
+    let skills: Vec<&str> = init["params"]["skills"]
+        .as_array()
+        .expect("skills")
+        .iter()
+        .filter_map(|s| s["name"].as_str())
+        .collect();
+    assert_eq!(skills, ["RobotMove", "ExitSuccess"]);
+}
+
+#[test]
+fn a_robot_slot_write_reaches_the_pure_skill() {
+    // The robot writes s = [1, 0]: Look reads it and stops.
+    let (summary, records, _) = session(
+        WRITER,
+        "M",
+        1,
+        robot(|m| {
+            vec![reply(
+                m,
+                json!({"outcome": "done", "slots": {"s": [1.0, 0.0], "flag": true}}),
+            )]
+        }),
+    );
+    assert_eq!(summary.stopped, None, "{records:?}");
+    assert_eq!(ending(&records, 0).0, "stop");
+}
+
+fn stops_with(
+    text: &str,
+    name: &str,
+    answer: impl FnMut(&Value) -> Vec<Option<String>>,
+    want: &str,
+) -> Vec<Value> {
+    let (summary, records, sent) = session(text, name, 5, answer);
+    let why = summary.stopped.clone().unwrap_or_default();
+    assert!(why.contains(want), "stopped: {why:?}, wanted {want:?}");
+    assert_eq!(summary.trials_run, 1, "the session stops after the trial");
+    let (end, fault) = ending(&records, 0);
+    assert_eq!(end, "fault");
+    assert!(fault.unwrap_or_default().contains(want));
+    sent
+}
+
+#[test]
+fn an_unknown_outcome_stops() {
+    stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|m| vec![reply(m, json!({"outcome": "maybe"}))]),
+        "unknown outcome `maybe`",
+    );
+}
+
+#[test]
+fn a_malformed_reply_stops() {
+    stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|_| vec![Some("{not json".into())]),
+        "malformed message",
+    );
+    stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|m| vec![Some(json!({"id": m["id"], "result": {}}).to_string())]),
+        "`jsonrpc`",
+    );
+    stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|m| vec![reply(m, json!({"outcome": 3}))]),
+        "no string `outcome`",
+    );
+}
+
+#[test]
+fn a_slot_of_the_wrong_type_stops() {
+    stops_with(
+        WRITER,
+        "M",
+        robot(|m| vec![reply(m, json!({"outcome": "done", "slots": {"s": [1.0]}}))]),
+        "slot `s` is `real[2]`",
+    );
+    stops_with(
+        WRITER,
+        "M",
+        robot(|m| vec![reply(m, json!({"outcome": "done", "slots": {"flag": 1}}))]),
+        "expected true or false",
+    );
+    stops_with(
+        WRITER,
+        "M",
+        robot(|m| vec![reply(m, json!({"outcome": "done", "slots": {"t": 1}}))]),
+        "slot `t` is not one `Put` writes",
+    );
+    stops_with(
+        WRITER,
+        "M",
+        robot(|m| vec![reply(m, json!({"outcome": "done", "world": {"y": 1}}))]),
+        "`y` is not a world field",
+    );
+}
+
+#[test]
+fn a_crashed_robot_stops() {
+    stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|_| vec![None]),
+        "the robot process ended",
+    );
+}
+
+#[test]
+fn a_robot_error_stops() {
+    let err = |m: &Value| {
+        vec![Some(json!({"jsonrpc": "2.0", "id": m["id"], "error": {"code": -32000, "message": "arm stuck"}}).to_string())]
+    };
+    stops_with(EXPLORER, "Explorer", robot(err), "arm stuck");
+}
+
+#[test]
+fn a_time_out_cancels_the_request_and_stops() {
+    let sent = stops_with(
+        EXPLORER,
+        "Explorer",
+        robot(|_| vec![]),
+        "did not answer `skill/run`",
+    );
+    assert!(
+        sent.iter().any(|m| m["method"] == "$/cancelRequest"),
+        "{sent:?}"
+    );
+}
+
+#[test]
+fn the_robot_can_ask_to_stop() {
+    let ask = |_: &Value| {
+        vec![Some(
+            json!({"jsonrpc": "2.0", "method": "stop"}).to_string(),
+        )]
+    };
+    stops_with(EXPLORER, "Explorer", robot(ask), "the robot asked to stop");
+}
+
+#[test]
+fn a_stale_reply_is_skipped() {
+    let mut first = true;
+    let (summary, _, _) = session(
+        EXPLORER,
+        "Explorer",
+        1,
+        robot(move |m| {
+            let stale =
+                json!({"jsonrpc": "2.0", "id": 1, "result": {"outcome": "nonsense"}}).to_string();
+            let mut v = if first { vec![Some(stale)] } else { vec![] };
+            first = false;
+            v.push(reply(m, json!({"outcome": "failure"})));
+            v
+        }),
+    );
+    assert_eq!(summary.stopped, None);
+}
+
+#[test]
+fn a_protocol_mismatch_stops_before_any_trial() {
+    let answer = |m: &Value| vec![reply(m, json!({"protocol": 2}))];
+    let (summary, _, _) = session(EXPLORER, "Explorer", 2, answer);
+    assert!(summary.stopped.unwrap_or_default().contains("protocol 2"));
+    assert_eq!(summary.trials_run, 0);
+}
+
+/// The binary on pipes, with a robot in this test that answers every
+/// `skill/run` with the first outcome it is told of; the log replays.
+#[test]
+fn serve_on_stdio_and_replay_the_log() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let log = dir.path().join("steps.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args(["serve", "examples/explorer.fsa", "--trials", "2", "--log"])
+        .arg(&log)
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fsac runs");
+    let mut to = child.stdin.take().expect("stdin");
+    let from = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut methods = Vec::new();
+    for line in from.lines() {
+        let msg: Value = serde_json::from_str(&line.expect("a line")).expect("json");
+        let method = msg["method"].as_str().unwrap_or("").to_string();
+        methods.push(method.clone());
+        if msg.get("id").is_none() {
+            continue;
+        }
+        let result = match method.as_str() {
+            "initialize" => json!({"protocol": 1}),
+            "skill/run" if msg["params"]["skill"] == "ExitSuccess" => json!({"outcome": "success"}),
+            "skill/run" => json!({"outcome": "success"}),
+            _ => json!(null),
+        };
+        writeln!(
+            to,
+            "{}",
+            json!({"jsonrpc": "2.0", "id": msg["id"], "result": result})
+        )
+        .expect("write");
+        if method == "shutdown" {
+            break;
+        }
+    }
+    drop(to);
+    let out = child.wait_with_output().expect("fsac ends");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(methods.contains(&"trial/end".to_string()), "{methods:?}");
+    let replay = fsac_bin(
+        &[
+            "run",
+            "--replay",
+            log.to_str().expect("utf-8"),
+            "--trial",
+            "1",
+        ],
+        &root(),
+    );
+    assert_eq!(code(&replay), 0, "{}", stderr(&replay));
+    let shown = stdout(&replay);
+    assert!(
+        shown.contains("ExitSuccess") && shown.contains("ended: success"),
+        "{shown}"
+    );
+    let missing = fsac_bin(
+        &[
+            "run",
+            "--replay",
+            log.to_str().expect("utf-8"),
+            "--trial",
+            "7",
+        ],
+        &root(),
+    );
+    assert_eq!(code(&missing), 2);
+}
+
+/// A robot process that dies: fsac reports it and exits 1, never hangs.
+#[test]
+fn serve_reports_a_robot_that_dies() {
+    let out = Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args(["serve", "examples/explorer.fsa", "--timeout", "5"])
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("fsac runs");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("the robot process ended"));
+}

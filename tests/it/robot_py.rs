@@ -1,0 +1,73 @@
+//! The Python side of issue 11: scripts under `tests/python/` run against
+//! the built `fsac`. `.ci/run` makes a venv with the client installed
+//! (`bindings/python`) and sets `FSAC_PYTHON` to it and `CI_STRICT=1`; a
+//! local run without it uses `python3` with the client on `PYTHONPATH`, and
+//! a missing interpreter or module skips with the reason printed (but fails
+//! under `CI_STRICT`).
+
+use crate::support::root;
+use std::process::Command;
+
+/// The interpreter and whether it is CI's venv (which has the client installed).
+fn python() -> (String, bool) {
+    match std::env::var("FSAC_PYTHON") {
+        Ok(p) if !p.is_empty() => (p, true),
+        _ => ("python3".into(), false),
+    }
+}
+
+fn strict() -> bool {
+    std::env::var("CI_STRICT").is_ok_and(|v| v == "1")
+}
+
+/// A command for `python` running `args`, or `None` (after printing why)
+/// when `python` or one of `modules` is missing and this is not CI.
+pub fn python_command(python: &str, venv: bool, modules: &[&str]) -> Option<Command> {
+    let path = root().join("bindings/python");
+    let mut probe = Command::new(python);
+    let imports = modules
+        .iter()
+        .map(|m| format!("import {m}"))
+        .collect::<Vec<_>>()
+        .join("; ");
+    probe.args(["-c", &imports]);
+    if !venv {
+        probe.env("PYTHONPATH", &path);
+    }
+    let ok = probe.output().map(|o| o.status.success()).unwrap_or(false);
+    if !ok {
+        let why = format!("skipped: `{python}` cannot import {}", modules.join(", "));
+        assert!(!strict(), "CI_STRICT=1 and {why}");
+        eprintln!("{why} (.ci/run installs them)");
+        return None;
+    }
+    let mut cmd = Command::new(python);
+    if !venv {
+        cmd.env("PYTHONPATH", &path);
+    }
+    cmd.current_dir(root());
+    Some(cmd)
+}
+
+/// Item 3: the explorer from Python through `fsac serve`, 500 trials: on
+/// fsac's worlds exactly `fsac eval`'s successes; on the client's own world
+/// code a rate that does not differ from eval's (two-proportion z-test, 95%).
+#[test]
+fn explorer_through_the_bridge_from_python() {
+    let (python, venv) = python();
+    let Some(mut cmd) = python_command(&python, venv, &["fsac_bridge"]) else {
+        return;
+    };
+    let out = cmd
+        .arg("tests/python/explorer_bridge.py")
+        .arg(env!("CARGO_BIN_EXE_fsac"))
+        .arg("500")
+        .output()
+        .expect("python runs");
+    let (o, e) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "stdout:\n{o}\nstderr:\n{e}");
+    eprintln!("{o}");
+}
