@@ -7,6 +7,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
 mod arrays;
+mod bridge;
 mod check;
 mod cli;
 mod evolve;
@@ -16,6 +17,7 @@ mod fmt;
 mod fuzz;
 mod modules;
 mod reuse;
+mod robot_py;
 mod runs;
 mod settings;
 mod sim;
