@@ -1,9 +1,9 @@
 //! `fsac check` and `fsac explain`: run the checker over files and report.
 
 use super::fs::FsLoader;
-use super::{render_options, Format, Status};
+use super::{render_options, Status};
 use crate::diag::{self, Code};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 include!(concat!(env!("OUT_DIR"), "/error_pages.rs"));
@@ -16,18 +16,42 @@ pub struct CheckArgs {
     /// Print the skill table: every skill's outcomes, parameters, genes and slots.
     #[arg(long)]
     table: bool,
-    /// Output format: text, or JSON (one diagnostic per line; the table as one document).
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    format: Format,
+    /// Output format: text; JSON (one diagnostic per line; the table as one
+    /// document); SARIF 2.1.0 (one log for all files); GitHub Actions annotations.
+    #[arg(long, value_enum, default_value_t = CheckFormat::Text)]
+    format: CheckFormat,
     /// Print the explanation of a diagnostic code instead of checking.
     #[arg(long, value_name = "CODE")]
     explain: Option<String>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum CheckFormat {
+    /// Human-readable text on stderr.
+    Text,
+    /// One JSON object per diagnostic and line.
+    Json,
+    /// One SARIF 2.1.0 log (code scanning, review tools).
+    Sarif,
+    /// GitHub Actions workflow commands: annotations on the changed lines.
+    Github,
 }
 
 pub fn run(args: CheckArgs, color: bool) -> Status {
     if let Some(code) = &args.explain {
         return explain(code);
     }
+    if args.table && matches!(args.format, CheckFormat::Sarif | CheckFormat::Github) {
+        eprintln!("error: `--table` prints text or JSON, not `--format sarif` or `github`");
+        return Status::Failed;
+    }
+    let mut sarif = (args.format == CheckFormat::Sarif).then(|| {
+        diag::sarif::Builder::new(
+            env!("CARGO_PKG_VERSION"),
+            ERROR_PAGES,
+            diag::sarif::DEFAULT_HELP_BASE,
+        )
+    });
     let mut status = Status::Ok;
     for path in &args.files {
         let Ok((name, text)) = super::load::read_source(path) else {
@@ -36,7 +60,7 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
         };
         let checked = crate::check::check(&name, &text, &FsLoader::for_entry(path));
         match args.format {
-            Format::Text => {
+            CheckFormat::Text => {
                 if !checked.diagnostics.is_empty() {
                     eprintln!(
                         "{}\n",
@@ -48,27 +72,37 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
                     );
                 }
             }
-            Format::Json => {
+            CheckFormat::Json => {
                 for d in &checked.diagnostics {
                     let json = diag::render::to_json(d, &checked.sources);
                     outln!("{}", serde_json::to_string(&json).unwrap_or_default());
+                }
+            }
+            CheckFormat::Sarif => {
+                if let Some(builder) = &mut sarif {
+                    builder.add(&checked.diagnostics, &checked.sources);
+                }
+            }
+            CheckFormat::Github => {
+                for d in &checked.diagnostics {
+                    outln!("{}", diag::sarif::github(d, &checked.sources));
                 }
             }
         }
         let has_errors = diag::has_errors(&checked.diagnostics);
         if args.table && !has_errors {
             match args.format {
-                Format::Text => outln!("{}", crate::check::table::render_table(&checked.table)),
-                Format::Json => outln!(
+                CheckFormat::Json => outln!(
                     "{}",
                     serde_json::to_string_pretty(&checked.table).unwrap_or_default()
                 ),
+                _ => outln!("{}", crate::check::table::render_table(&checked.table)),
             }
         }
         if has_errors && status == Status::Ok {
             status = Status::Problems;
         }
-        if args.format == Format::Text {
+        if args.format == CheckFormat::Text {
             let n_err = checked.diagnostics.iter().filter(|d| d.is_error()).count();
             let n_warn = checked.diagnostics.len() - n_err;
             if n_err > 0 {
@@ -81,6 +115,10 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
                 eprintln!("{name}: ok, {n_warn} warning{}", plural(n_warn));
             }
         }
+    }
+    if let Some(builder) = sarif {
+        let log = builder.finish();
+        outln!("{}", serde_json::to_string_pretty(&log).unwrap_or_default());
     }
     status
 }

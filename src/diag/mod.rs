@@ -6,6 +6,7 @@
 pub mod code;
 pub mod escape;
 pub mod render;
+pub mod sarif;
 
 pub use code::Code;
 

@@ -131,3 +131,43 @@ pub fn examples_copy() -> tempfile::TempDir {
     copy_dir(&root().join("examples"), dir.path());
     dir
 }
+
+/// A tool the tests need from outside cargo (the venv's Python, an npm
+/// package): `Some` when `probe` finds it; when it does not, `None` with the
+/// reason printed, or a failure under `CI_STRICT=1` (set by `.ci/run`, which
+/// installs the tools), so CI cannot pass by skipping.
+pub fn external_tool<T>(what: &str, probe: impl FnOnce() -> Option<T>) -> Option<T> {
+    if let Some(found) = probe() {
+        return Some(found);
+    }
+    let why = format!("{what} not found (`.ci/run` installs it; see .ci/tools-env.sh)");
+    assert!(std::env::var_os("CI_STRICT").is_none(), "CI_STRICT: {why}");
+    println!("skipped: {why}");
+    None
+}
+
+/// The Python of the tools' venv (`FSAC_PYTHON`, else `target/ci-tools/venv`)
+/// if it imports `module`.
+pub fn venv_python(module: &str) -> Option<PathBuf> {
+    let python = std::env::var_os("FSAC_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/ci-tools/venv/bin/python"));
+    let ok = std::process::Command::new(&python)
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    ok.then_some(python)
+}
+
+/// The npm prefix the tools' packages are installed under (`FSAC_NODE_PREFIX`,
+/// else `target/ci-tools/node`), if it holds `package`.
+pub fn node_package(package: &str) -> Option<PathBuf> {
+    let prefix = std::env::var_os("FSAC_NODE_PREFIX")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/ci-tools/node"));
+    prefix
+        .join("node_modules")
+        .join(package)
+        .is_dir()
+        .then_some(prefix)
+}
