@@ -13,12 +13,14 @@ mod out;
 
 mod check;
 mod data;
+mod diff;
 mod draw;
 mod eval;
 mod evolve;
 mod fmt;
 mod fs;
 mod load;
+mod lsp;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -78,6 +80,11 @@ enum Command {
     Dot(draw::DotArgs),
     /// Chart the fitness and size per generation from `fsac evolve`'s statistics, as SVG.
     Plot(draw::PlotArgs),
+    /// Run the language server on stdin and stdout (for editors; docs/editors.md).
+    Lsp,
+    /// Compare two automata by meaning: states, transitions, parameters, behaviour.
+    /// Also git's external diff driver and textconv (docs/vcs.md).
+    Diff(diff::DiffArgs),
     /// Write the synthetic data sets the examples use (they say where they are stand-ins).
     Data(data::DataArgs),
 }
@@ -113,6 +120,8 @@ pub fn main() -> ExitCode {
         Command::Dot(args) => draw::dot(args, color),
         Command::Plot(args) => draw::plot(args),
         Command::Data(args) => data::run(args),
+        Command::Diff(args) => diff::run(args, color),
+        Command::Lsp => lsp::run(),
     };
     ExitCode::from(status as u8)
 }

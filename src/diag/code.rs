@@ -4,6 +4,7 @@
 //! emitted stays here, and its page in `docs/errors/` says so. Ranges:
 //! E00xx syntax, E01xx names and modules, E02xx types, E03xx skills and slots,
 //! E04xx automata, E05xx evolve settings and models, E06xx run time,
+//! E07xx tools: diff and language server,
 //! W0xxx warnings (same hundreds as the errors they accompany).
 
 use super::Severity;
@@ -141,6 +142,11 @@ codes! {
     MalformedIr = "E0607", Error, "a lowered program the interpreter cannot run (an internal error)";
     NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
+
+    // ---- E07xx: tools: diff and language server (owned by src/diff, src/lsp) ----
+    DiffNotAnAutomaton = "E0700", Error, "`fsac diff` given a file that declares no automaton to compare";
+    DiffSeveralAutomata = "E0701", Error, "`fsac diff` given a file with several automata and no `--name`";
+    DiffDifferentWorlds = "E0702", Error, "`fsac diff` given two automata that run in different worlds";
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";

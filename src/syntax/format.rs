@@ -896,7 +896,8 @@ fn param(p: &SkillParam) -> Doc {
     concat(vec![ident(&p.name), text(": "), t])
 }
 
-fn item_span(item: &Item) -> crate::source::Span {
+/// The span of a whole item (also used by `fsac diff --textconv` and the language server).
+pub fn item_span(item: &Item) -> crate::source::Span {
     match item {
         Item::Use(i) => i.span,
         Item::Const(i) => i.span,

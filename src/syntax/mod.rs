@@ -16,7 +16,7 @@ mod lower;
 mod trivia;
 
 pub use dump::dump;
-pub use format::{format, format_source, print};
+pub use format::{format, format_source, item_span, print};
 
 use crate::diag::{Code, Diagnostic};
 use crate::source::{SourceId, Span};

@@ -9,11 +9,13 @@
 mod check;
 mod ci_formats;
 mod cli;
+mod diff;
 mod evolve;
 mod evolved;
 mod files;
 mod fmt;
 mod fuzz;
+mod lsp;
 mod reuse;
 mod runs;
 mod settings;

@@ -53,6 +53,14 @@ const LAYERS: &[(&str, &[&str])] = &[
         ],
     ),
     ("export", &["fsa"]),
+    (
+        "lsp",
+        &["check", "syntax", "settings", "stdlib", "source", "diag"],
+    ),
+    (
+        "diff",
+        &["check", "fsa", "sim", "evolve", "syntax", "source", "diag"],
+    ),
     ("cli", &[EVERY]),
 ];
 

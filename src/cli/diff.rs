@@ -1,0 +1,255 @@
+//! `fsac diff`: two automata compared by meaning (states matched by name,
+//! then by structure), as text or JSON, optionally by behaviour on the same
+//! worlds; also git's external diff driver and textconv (docs/vcs.md).
+//!
+//! Exit codes as `diff`: 0 the same, 1 different, 2 could not compare. As a
+//! git driver it exits 0 whenever it printed something, since git stops the
+//! whole diff on any other status.
+
+use super::fs::{read_regular, FsLoader, MAX_MODULE_BYTES};
+use super::{render_options, Format, Status};
+use crate::check::Checked;
+use crate::diag::{self, Diagnostic};
+use crate::diff::{self, behaviour, report, Automaton};
+use crate::fsa::SkillId;
+use crate::settings::Settings;
+use crate::sim::Simulation;
+use clap::Args;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct DiffArgs {
+    /// OLD NEW; or git's seven (or nine) external-diff arguments `PATH
+    /// OLD-FILE OLD-HEX OLD-MODE NEW-FILE NEW-HEX NEW-MODE`; or, with
+    /// `--textconv`, one FILE.
+    #[arg(required = true, num_args = 1..=9, value_name = "FILES")]
+    files: Vec<PathBuf>,
+    /// Print FILE as lines for git's own diff (no `use` is resolved).
+    #[arg(long)]
+    textconv: bool,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+    /// Also run both automata on N fresh worlds (the same for both) and compare.
+    #[arg(long, value_name = "N")]
+    eval: Option<u32>,
+    /// Seed of the worlds for `--eval` (as in `fsac eval` and `fsac run`).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Which automaton, when a file declares several.
+    #[arg(long)]
+    name: Option<String>,
+    /// List every change (the text cuts long lists).
+    #[arg(long)]
+    full: bool,
+}
+
+/// `--format json`: the report and the behaviour.
+#[derive(Serialize)]
+struct Json<'a> {
+    old: &'a str,
+    new: &'a str,
+    equal: bool,
+    #[serde(flatten)]
+    report: &'a diff::Report,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    behaviour: Option<&'a behaviour::Behaviour>,
+}
+
+pub fn run(args: DiffArgs, color: bool) -> Status {
+    if args.textconv {
+        return textconv(&args, color);
+    }
+    match args.files.len() {
+        2 => {
+            let (old, new) = (&args.files[0], &args.files[1]);
+            let (a, b) = (display(old), display(new));
+            compare(&args, (&a, old, None), (&b, new, None), color)
+        }
+        7 | 9 => git_driver(&args, color),
+        n => {
+            eprintln!("error: `fsac diff` takes OLD NEW (or git's seven arguments), not {n} files");
+            eprintln!("help: `fsac diff old.fsa new.fsa`; docs/vcs.md sets it up for git");
+            Status::Failed
+        }
+    }
+}
+
+fn display(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
+}
+
+/// One side: the name to show and to check it under (its work-tree path in
+/// git mode), and the file its text is read from.
+type Side<'a> = (&'a str, &'a Path, Option<&'a Path>);
+
+fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status {
+    let Some((ca, ia)) = load(old, args.name.as_deref(), color) else {
+        return Status::Failed;
+    };
+    let Some((cb, ib)) = load(new, args.name.as_deref(), color) else {
+        return Status::Failed;
+    };
+    if let Err(d) = diff::model::same_world(&ca, &cb) {
+        show(&[d], &cb, color);
+        return Status::Failed;
+    }
+    let (a, b) = (
+        Automaton::from_checked(&ca, ia),
+        Automaton::from_checked(&cb, ib),
+    );
+    let rep = diff::diff(&a, &b);
+    let behaviour = match args.eval {
+        Some(n) => match (simulation(&ca, ia), simulation(&cb, ib)) {
+            (Ok(sa), Ok(sb)) => Some(behaviour::compare(
+                &sa,
+                &ca.fsas[ia].fsa,
+                &sb,
+                &cb.fsas[ib].fsa,
+                u64::from(n),
+                args.seed,
+            )),
+            (Err(d), _) | (_, Err(d)) => {
+                eprintln!("error: {}", d.message);
+                return Status::Failed;
+            }
+        },
+        None => None,
+    };
+    let differs = !rep.is_empty() || behaviour.as_ref().is_some_and(|b| b.disagreements > 0);
+    match args.format {
+        Format::Json => outln!(
+            "{}",
+            serde_json::to_string_pretty(&Json {
+                old: old.0,
+                new: new.0,
+                equal: !differs,
+                report: &rep,
+                behaviour: behaviour.as_ref(),
+            })
+            .unwrap_or_default()
+        ),
+        Format::Text => {
+            out!("{}", report::text(&rep, old.0, new.0, args.full));
+            if let Some(bh) = &behaviour {
+                out!("{}", behaviour::text(bh, old.0, new.0));
+            }
+        }
+    }
+    if differs {
+        Status::Problems
+    } else {
+        Status::Ok
+    }
+}
+
+/// Reads and checks one side; prints why not and gives `None` when it cannot.
+fn load(side: Side<'_>, name: Option<&str>, color: bool) -> Option<(Checked, usize)> {
+    let (shown, path, text_from) = side;
+    let from = text_from.unwrap_or(path);
+    let text = match read_regular(from, MAX_MODULE_BYTES, "an automaton") {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", from.display());
+            return None;
+        }
+    };
+    let checked = crate::check::check(shown, &text, &FsLoader::for_entry(path));
+    if checked.has_errors() {
+        show(&checked.diagnostics, &checked, color);
+        eprintln!("{shown}: cannot compare a file with errors; `fsac check {shown}` lists them");
+        return None;
+    }
+    match diff::model::pick(&checked, name) {
+        Ok(i) => Some((checked, i)),
+        Err(d) => {
+            show(&[d], &checked, color);
+            None
+        }
+    }
+}
+
+fn show(diagnostics: &[Diagnostic], checked: &Checked, color: bool) {
+    eprintln!(
+        "{}\n",
+        diag::render::render_all(diagnostics, &checked.sources, render_options(color))
+    );
+}
+
+/// The simulation `fsac eval` would build for `checked.fsas[idx]`.
+fn simulation(checked: &Checked, idx: usize) -> Result<Simulation, Diagnostic> {
+    let item = &checked.fsas[idx];
+    let program = checked
+        .program
+        .clone()
+        .ok_or_else(|| Diagnostic::new(diag::Code::MalformedIr, "no program"))?;
+    let all: Vec<SkillId> = (0..checked.table.skills.len())
+        .map(|i| SkillId(i as u32))
+        .collect();
+    let limit = item.limit.unwrap_or(Settings::DEFAULT.max_transitions);
+    Simulation::new(program, &all, item.reward, limit)
+}
+
+/// git's external diff: `PATH OLD-FILE OLD-HEX OLD-MODE NEW-FILE NEW-HEX
+/// NEW-MODE [NEW-PATH XFRM]`. Both texts are checked under the work-tree
+/// path (the old one arrives as a temporary file elsewhere), so their `use`
+/// lines resolve beside it. Prints a `diff --fsac` header, then the report.
+fn git_driver(args: &DiffArgs, color: bool) -> Status {
+    let f = &args.files;
+    let path = display(&f[0]);
+    let new_path = if f.len() == 9 {
+        display(&f[7])
+    } else {
+        path.clone()
+    };
+    let (old_file, new_file) = (f[1].as_path(), f[4].as_path());
+    outln!("diff --fsac a/{path} b/{new_path}");
+    let null = Path::new("/dev/null");
+    if old_file == null || new_file == null {
+        outln!(
+            "{} file: {}",
+            if old_file == null { "new" } else { "deleted" },
+            if old_file == null { &new_path } else { &path }
+        );
+        return Status::Ok;
+    }
+    let old = (path.as_str(), f[0].as_path(), Some(old_file));
+    let new = (new_path.as_str(), Path::new(&new_path), Some(new_file));
+    let status = compare(args, old, new, color);
+    if status == Status::Failed {
+        outln!("(fsac could not compare the two versions; `git diff --no-ext-diff -- {path}` shows the text)");
+    }
+    Status::Ok
+}
+
+fn textconv(args: &DiffArgs, color: bool) -> Status {
+    let [file] = args.files.as_slice() else {
+        eprintln!("error: `fsac diff --textconv` takes one file");
+        return Status::Failed;
+    };
+    let text = match read_regular(file, MAX_MODULE_BYTES, "a spec") {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", file.display());
+            return Status::Failed;
+        }
+    };
+    match diff::textconv::textconv(&text) {
+        Ok(lines) => {
+            out!("{lines}");
+            Status::Ok
+        }
+        Err(diags) => {
+            // git shows what textconv prints, and stops on a failure: the text
+            // as it is, after the errors on stderr, and status 0.
+            let mut sources = crate::source::SourceMap::new();
+            sources.add(display(file), text.clone());
+            eprintln!(
+                "{}",
+                diag::render::render_all(&diags, &sources, render_options(color))
+            );
+            out!("{text}");
+            Status::Ok
+        }
+    }
+}

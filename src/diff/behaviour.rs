@@ -1,0 +1,159 @@
+//! `fsac diff --eval N`: both automata on the same N fresh worlds.
+//!
+//! Trial `t` of each runs on the same test stream (`Simulation::test_stream`),
+//! so both meet the same world; the paired difference of their successes
+//! has a much narrower interval than two separate evaluations would.
+
+use crate::evolve::{Ending, Problem, TrialOutcome, Z95};
+use crate::fsa::Fsa;
+use crate::sim::Simulation;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// How many disagreeing worlds the report lists.
+const FIRST: usize = 5;
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Disagreement {
+    /// Replay with `fsac run FILE --seed SEED --trial TRIAL`.
+    pub trial: u64,
+    pub old: String,
+    pub new: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Behaviour {
+    pub trials: u64,
+    pub seed: u64,
+    pub old_success_rate: f64,
+    pub new_success_rate: f64,
+    /// new - old, per world, averaged.
+    pub difference: f64,
+    /// 95% interval of the paired difference (normal approximation).
+    pub difference_ci95: [f64; 2],
+    pub old_mean_reward: f64,
+    pub new_mean_reward: f64,
+    /// Worlds on which the two end differently (another exit, a timeout, a fault).
+    pub disagreements: u64,
+    pub first: Vec<Disagreement>,
+}
+
+fn ending(
+    sim: &Simulation,
+    prepared: &<Simulation as Problem>::Prepared,
+    o: &TrialOutcome,
+) -> String {
+    match o.ending {
+        Ending::Exit(i) => sim
+            .endings(prepared)
+            .get(i as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("exit #{i}")),
+        Ending::Timeout => "timeout".to_string(),
+        Ending::Fault => "fault".to_string(),
+    }
+}
+
+/// Runs `old` on `old_sim` and `new` on `new_sim`, trial `t` of both on the
+/// test stream `t` of `seed`, for `t` in `0..trials`.
+pub fn compare(
+    old_sim: &Simulation,
+    old: &Fsa,
+    new_sim: &Simulation,
+    new: &Fsa,
+    trials: u64,
+    seed: u64,
+) -> Behaviour {
+    let (po, pn) = (old_sim.prepare(old), new_sim.prepare(new));
+    let pairs: Vec<(TrialOutcome, TrialOutcome)> = (0..trials)
+        .into_par_iter()
+        .map(|t| {
+            let a = old_sim.trial(&po, &mut Simulation::test_stream(seed, t));
+            let b = new_sim.trial(&pn, &mut Simulation::test_stream(seed, t));
+            (a, b)
+        })
+        .collect();
+    let n = trials.max(1) as f64;
+    let (mut so, mut sn, mut ro, mut rn) = (0.0, 0.0, 0.0, 0.0);
+    let mut diffs = Vec::with_capacity(pairs.len());
+    let mut disagreements = 0;
+    let mut first = Vec::new();
+    for (t, (a, b)) in pairs.iter().enumerate() {
+        let (ea, eb) = (ending(old_sim, &po, a), ending(new_sim, &pn, b));
+        let (xa, xb) = (
+            f64::from(u8::from(ea == "success")),
+            f64::from(u8::from(eb == "success")),
+        );
+        so += xa;
+        sn += xb;
+        ro += a.reward;
+        rn += b.reward;
+        diffs.push(xb - xa);
+        if ea != eb {
+            disagreements += 1;
+            if first.len() < FIRST {
+                first.push(Disagreement {
+                    trial: t as u64,
+                    old: ea,
+                    new: eb,
+                });
+            }
+        }
+    }
+    let mean = diffs.iter().sum::<f64>() / n;
+    let var = if diffs.len() > 1 {
+        diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (diffs.len() - 1) as f64
+    } else {
+        0.0
+    };
+    let half = Z95 * (var / n).sqrt();
+    Behaviour {
+        trials,
+        seed,
+        old_success_rate: so / n,
+        new_success_rate: sn / n,
+        difference: mean,
+        difference_ci95: [mean - half, mean + half],
+        old_mean_reward: ro / n,
+        new_mean_reward: rn / n,
+        disagreements,
+        first,
+    }
+}
+
+/// The behavioural report as text; `old_file`/`new_file` name the files to replay.
+pub fn text(b: &Behaviour, old_file: &str, new_file: &str) -> String {
+    let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+    let pts = |x: f64| format!("{:+.1}", 100.0 * x);
+    let mut out = format!(
+        "behaviour on {} fresh worlds (seed {}, the same worlds for both):\n",
+        b.trials, b.seed
+    );
+    out.push_str(&format!(
+        "    success {} → {}: {} points (95% interval {} to {})\n",
+        pct(b.old_success_rate),
+        pct(b.new_success_rate),
+        pts(b.difference),
+        pts(b.difference_ci95[0]),
+        pts(b.difference_ci95[1])
+    ));
+    out.push_str(&format!(
+        "    mean reward {:.4} → {:.4}\n",
+        b.old_mean_reward, b.new_mean_reward
+    ));
+    if b.disagreements == 0 {
+        out.push_str("    they end the same way on every world\n");
+        return out;
+    }
+    out.push_str(&format!(
+        "    they end differently on {} worlds; the first (replay one with `fsac run {old_file} --seed {} --trial T`, and the same for {new_file}):\n",
+        b.disagreements, b.seed
+    ));
+    for d in &b.first {
+        out.push_str(&format!(
+            "        trial {}: {} → {}\n",
+            d.trial, d.old, d.new
+        ));
+    }
+    out
+}

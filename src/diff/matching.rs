@@ -1,0 +1,312 @@
+//! Which state of the old automaton is which state of the new one.
+//!
+//! By name first (evolved states keep their numbers for life). The states
+//! left over are matched by structure: colour refinement over skill,
+//! outcomes and the colours of neighbours (matched states have their own
+//! colour), pairing colours that are unique on both sides, until nothing
+//! changes; then states of one skill that share a matched neighbour through
+//! the same outcome. When the two shapes agree as wholes but this leaves
+//! states unpaired, petgraph's VF2 isomorphism (states matched on skill,
+//! edges on outcomes) gives the pairing.
+
+use super::model::{Automaton, Dest};
+use petgraph::graph::{DiGraph, NodeIndex};
+use std::collections::hash_map::DefaultHasher;
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+
+/// `old[i]` is the new state matched with old state `i`; `new[j]` the reverse.
+#[derive(Clone, Debug, Default)]
+pub struct Matching {
+    pub old: Vec<Option<usize>>,
+    pub new: Vec<Option<usize>>,
+    /// The two automata have the same shape (VF2 found an isomorphism).
+    pub isomorphic: bool,
+}
+
+impl Matching {
+    fn pair(&mut self, i: usize, j: usize) {
+        self.old[i] = Some(j);
+        self.new[j] = Some(i);
+    }
+
+    /// True if old destination `a` is new destination `b` under the matching.
+    pub fn same_dest(&self, a: &Dest, b: &Dest) -> bool {
+        match (a, b) {
+            (Dest::State(i), Dest::State(j)) => self.old.get(*i).copied().flatten() == Some(*j),
+            (Dest::Exit(x), Dest::Exit(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// States larger than this skip the VF2 search (it can take exponential time
+/// on symmetric shapes; refinement has matched such automata already).
+const MAX_VF2_STATES: usize = 300;
+
+pub fn match_states(old: &Automaton, new: &Automaton) -> Matching {
+    let mut m = Matching {
+        old: vec![None; old.states.len()],
+        new: vec![None; new.states.len()],
+        isomorphic: false,
+    };
+    let by_name: HashMap<&str, usize> = new
+        .states
+        .iter()
+        .enumerate()
+        .map(|(j, s)| (s.name.as_str(), j))
+        .collect();
+    for (i, s) in old.states.iter().enumerate() {
+        if let Some(&j) = by_name.get(s.name.as_str()) {
+            m.pair(i, j);
+        }
+    }
+    refine(old, new, &mut m);
+    neighbours(old, new, &mut m);
+    if !perfect(old, new, &m) && old.states.len() == new.states.len() {
+        if let Some(iso) = vf2(old, new) {
+            m = iso;
+        }
+    }
+    m.isomorphic = m.isomorphic || perfect(old, new, &m);
+    m
+}
+
+/// Every state is paired, with the same skill and the same transitions.
+fn perfect(old: &Automaton, new: &Automaton, m: &Matching) -> bool {
+    old.states.len() == new.states.len()
+        && old.states.iter().enumerate().all(|(i, a)| {
+            m.old[i].is_some_and(|j| {
+                let b = &new.states[j];
+                a.skill == b.skill
+                    && a.next.len() == b.next.len()
+                    && a.next
+                        .iter()
+                        .zip(&b.next)
+                        .all(|((oa, da), (ob, db))| oa == ob && m.same_dest(da, db))
+            })
+        })
+        && m.old.get(old.start).copied().flatten() == Some(new.start)
+}
+
+fn hash_of(x: impl Hash) -> u64 {
+    // SipHash with fixed keys: the same colours in every run.
+    let mut h = DefaultHasher::new();
+    x.hash(&mut h);
+    h.finish()
+}
+
+/// Colours of every state of one side: matched states get the colour of
+/// their pair, the others their skill and outcomes, refined `rounds` times by
+/// the colours of their successors and predecessors.
+fn colours(a: &Automaton, pairs: &[Option<usize>], is_old: bool, rounds: usize) -> Vec<u64> {
+    let fixed = |i: usize| pairs[i].map(|p| hash_of(("matched", if is_old { p } else { i })));
+    let mut col: Vec<u64> = a
+        .states
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            fixed(i).unwrap_or_else(|| {
+                let outs: Vec<&str> = s.next.iter().map(|(o, _)| o.as_str()).collect();
+                hash_of((&s.skill, outs, i == a.start))
+            })
+        })
+        .collect();
+    let mut preds: Vec<Vec<(usize, usize)>> = vec![Vec::new(); a.states.len()];
+    for (i, s) in a.states.iter().enumerate() {
+        for (k, (_, d)) in s.next.iter().enumerate() {
+            if let Dest::State(t) = d {
+                if let Some(p) = preds.get_mut(*t) {
+                    p.push((i, k));
+                }
+            }
+        }
+    }
+    for _ in 0..rounds {
+        let next: Vec<u64> = a
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                if let Some(c) = fixed(i) {
+                    return c;
+                }
+                let outs: Vec<u64> = s
+                    .next
+                    .iter()
+                    .map(|(o, d)| match d {
+                        Dest::State(t) => hash_of((o, col.get(*t).copied().unwrap_or(0))),
+                        Dest::Exit(e) => hash_of((o, "exit", e)),
+                    })
+                    .collect();
+                let mut ins: Vec<u64> = preds[i]
+                    .iter()
+                    .map(|&(p, k)| hash_of((col[p], &a.states[p].next[k].0)))
+                    .collect();
+                ins.sort_unstable();
+                hash_of((col[i], outs, ins))
+            })
+            .collect();
+        col = next;
+    }
+    col
+}
+
+/// Pairs unmatched states whose refined colour is unique on both sides,
+/// until no new pair appears.
+fn refine(old: &Automaton, new: &Automaton, m: &mut Matching) {
+    for _ in 0..64 {
+        if m.old.iter().all(Option::is_some) || m.new.iter().all(Option::is_some) {
+            return;
+        }
+        let mut found = false;
+        for rounds in [1, 3] {
+            let co = colours(old, &m.old, true, rounds);
+            let cn = colours(new, &m.new, false, rounds);
+            let count = |cols: &[u64], pairs: &[Option<usize>]| {
+                let mut c: HashMap<u64, (usize, usize)> = HashMap::new();
+                for (i, &x) in cols.iter().enumerate() {
+                    if pairs[i].is_none() {
+                        let e = c.entry(x).or_insert((0, i));
+                        e.0 += 1;
+                    }
+                }
+                c
+            };
+            let (uo, un) = (count(&co, &m.old), count(&cn, &m.new));
+            // In old-state order, so the pairing does not depend on hash order.
+            for (i, colour) in co.iter().enumerate() {
+                if m.old[i].is_some() {
+                    continue;
+                }
+                let Some(&(1, _)) = uo.get(colour) else {
+                    continue;
+                };
+                if let Some(&(1, j)) = un.get(colour) {
+                    if m.new[j].is_none() && old.states[i].skill == new.states[j].skill {
+                        m.pair(i, j);
+                        found = true;
+                    }
+                }
+            }
+            if found {
+                break;
+            }
+        }
+        if !found {
+            return;
+        }
+    }
+}
+
+/// Pairs unmatched states of one skill that lead, by the same outcome, to
+/// states already paired with each other (the best-supported pairs first).
+fn neighbours(old: &Automaton, new: &Automaton, m: &mut Matching) {
+    let mut preds: Vec<Vec<(usize, &str)>> = vec![Vec::new(); new.states.len()];
+    for (j, s) in new.states.iter().enumerate() {
+        for (o, d) in &s.next {
+            if let Dest::State(t) = d {
+                if let Some(p) = preds.get_mut(*t) {
+                    p.push((j, o.as_str()));
+                }
+            }
+        }
+    }
+    let mut votes: Vec<(usize, usize, usize)> = Vec::new();
+    for (i, s) in old.states.iter().enumerate() {
+        if m.old[i].is_some() {
+            continue;
+        }
+        let mut cands: Vec<usize> = Vec::new();
+        for (o, d) in &s.next {
+            let Dest::State(t) = d else { continue };
+            let Some(tn) = m.old.get(*t).copied().flatten() else {
+                continue;
+            };
+            for &(j, oj) in &preds[tn] {
+                if oj == o && m.new[j].is_none() && new.states[j].skill == s.skill {
+                    cands.push(j);
+                }
+            }
+        }
+        cands.sort_unstable();
+        for chunk in cands.chunk_by(|a, b| a == b) {
+            votes.push((chunk.len(), i, chunk[0]));
+        }
+    }
+    votes.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    for (_, i, j) in votes {
+        if m.old[i].is_none() && m.new[j].is_none() {
+            m.pair(i, j);
+        }
+    }
+}
+
+/// The automaton as a simple graph for VF2: states and exits are nodes
+/// (labelled by skill, or `exit NAME`), one edge per pair of nodes labelled
+/// by the sorted outcomes between them; the start is marked.
+fn graph(a: &Automaton) -> DiGraph<String, Vec<String>> {
+    let mut g = DiGraph::new();
+    let nodes: Vec<_> = a
+        .states
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mark = if i == a.start { " (start)" } else { "" };
+            g.add_node(format!("{}{mark}", s.skill))
+        })
+        .collect();
+    let exits: Vec<_> = a
+        .exits
+        .iter()
+        .map(|e| g.add_node(format!("exit {e}")))
+        .collect();
+    let mut edges: std::collections::BTreeMap<(usize, usize), Vec<String>> = Default::default();
+    for (i, s) in a.states.iter().enumerate() {
+        for (o, d) in &s.next {
+            let to = match d {
+                Dest::State(t) => nodes.get(*t).copied(),
+                Dest::Exit(e) => a.exits.iter().position(|x| x == e).map(|k| exits[k]),
+            };
+            if let Some(to) = to {
+                edges
+                    .entry((nodes[i].index(), to.index()))
+                    .or_default()
+                    .push(o.clone());
+            }
+        }
+    }
+    for ((from, to), mut labels) in edges {
+        labels.sort();
+        g.add_edge(NodeIndex::new(from), NodeIndex::new(to), labels);
+    }
+    g
+}
+
+fn vf2(old: &Automaton, new: &Automaton) -> Option<Matching> {
+    if old.states.len() > MAX_VF2_STATES || old.exits.len() != new.exits.len() {
+        return None;
+    }
+    let (g0, g1) = (graph(old), graph(new));
+    if g0.edge_count() != g1.edge_count() {
+        return None;
+    }
+    let mut nm = |a: &String, b: &String| a == b;
+    let mut em = |a: &Vec<String>, b: &Vec<String>| a == b;
+    if !petgraph::algo::is_isomorphic_matching(&g0, &g1, &mut nm, &mut em) {
+        return None;
+    }
+    let mapping =
+        petgraph::algo::subgraph_isomorphisms_iter(&&g0, &&g1, &mut nm, &mut em)?.next()?;
+    let mut m = Matching {
+        old: vec![None; old.states.len()],
+        new: vec![None; new.states.len()],
+        isomorphic: true,
+    };
+    for (i, &j) in mapping.iter().enumerate().take(old.states.len()) {
+        if j < new.states.len() {
+            m.pair(i, j);
+        }
+    }
+    Some(m)
+}

@@ -1,0 +1,451 @@
+//! The language server's logic (`fsac lsp`): open documents, diagnostics,
+//! and the answers to requests, as functions from text and JSON params to
+//! JSON results. The stdio transport is `cli/lsp.rs`.
+//!
+//! - `text`: byte offsets against LSP positions (UTF-16), edits, URIs;
+//! - `features`: hover, definition, symbols, completion, formatting.
+//!
+//! A document is checked as `fsac check` checks its file, with every open
+//! buffer overriding the file on disk (`Overlay`). A change rechecks the
+//! document and every open document that loaded it. Nothing here touches
+//! the file system: the CLI gives a [`Disk`] that reads files, and the folder
+//! where it wrote the `std` modules (read-only) so definitions can open them.
+
+mod features;
+pub mod text;
+
+use crate::check::Checked;
+use crate::diag::{self, Severity};
+use crate::source::Loader;
+use lsp_types::{
+    DiagnosticRelatedInformation, DiagnosticSeverity, Location, NumberOrString,
+    PublishDiagnosticsParams, Range, Uri,
+};
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+use std::str::FromStr;
+use text::LineIndex;
+
+/// JSON-RPC error codes the server answers with.
+pub mod errors {
+    pub const INVALID_PARAMS: i32 = -32602;
+    pub const METHOD_NOT_FOUND: i32 = -32601;
+    pub const INTERNAL: i32 = -32603;
+    /// LSP's RequestFailed: the request was understood but cannot be answered.
+    pub const REQUEST_FAILED: i32 = -32803;
+}
+
+/// A request that got no result: the JSON-RPC error code and message.
+pub type Failure = (i32, String);
+
+/// Reads files for the checker: the CLI's file-system loader of a compilation.
+pub trait Disk {
+    /// The loader for a compilation whose entry file is `entry` (a path).
+    fn loader(&self, entry: &str) -> Box<dyn Loader + '_>;
+}
+
+/// One open document.
+#[derive(Debug)]
+struct Doc {
+    uri: Uri,
+    text: String,
+    /// The last check of this document as the entry file.
+    checked: Option<Checked>,
+    /// Source names that check read (the document's imports, transitively).
+    deps: BTreeSet<String>,
+    /// The last tree that parsed, for completion while the text does not.
+    last_good: Option<crate::syntax::ast::File>,
+    /// The last skill table that had skills: while a line is half typed the
+    /// file may not parse, and completion still needs the skills.
+    table: Option<crate::check::SkillTable>,
+}
+
+pub struct Server {
+    /// By source name (a file path, or the URI for documents not on disk).
+    docs: BTreeMap<String, Doc>,
+    disk: Box<dyn Disk>,
+    /// Where the `std` modules were written, if anywhere.
+    std_dir: Option<String>,
+    /// `(code, page)` of every `docs/errors` page, for hovers.
+    pages: &'static [(&'static str, &'static str)],
+    help_base: String,
+}
+
+/// A notification for the client (`textDocument/publishDiagnostics`).
+#[derive(Clone, Debug)]
+pub struct Outgoing {
+    pub method: &'static str,
+    pub params: Value,
+}
+
+/// Serves buffers in place of files on disk.
+struct Overlay<'a> {
+    docs: &'a BTreeMap<String, Doc>,
+    disk: Box<dyn Loader + 'a>,
+}
+
+impl Loader for Overlay<'_> {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let guess = normalize(&format!("{}/{path}", parent(relative_to)));
+        if let Some(doc) = self.docs.get(&guess) {
+            return Ok((guess, doc.text.clone()));
+        }
+        let (name, text) = self.disk.load(relative_to, path)?;
+        match self.docs.get(&name) {
+            Some(doc) => Ok((name, doc.text.clone())),
+            None => Ok((name, text)),
+        }
+    }
+}
+
+fn parent(path: &str) -> &str {
+    match path.rfind('/') {
+        Some(0) => "/",
+        Some(i) => &path[..i],
+        None => ".",
+    }
+}
+
+/// `/a/./b/../c` → `/a/c` (the form the CLI's loader names files in).
+fn normalize(path: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for p in path.split('/') {
+        match p {
+            "" | "." => {}
+            ".." if parts.last().is_some_and(|l| *l != "..") => {
+                parts.pop();
+            }
+            other => parts.push(other),
+        }
+    }
+    let joined = parts.join("/");
+    if path.starts_with('/') {
+        format!("/{joined}")
+    } else {
+        joined
+    }
+}
+
+fn params<T: serde::de::DeserializeOwned>(value: Value) -> Result<T, Failure> {
+    serde_json::from_value(value)
+        .map_err(|e| (errors::INVALID_PARAMS, format!("invalid params: {e}")))
+}
+
+impl Server {
+    pub fn new(
+        disk: Box<dyn Disk>,
+        std_dir: Option<String>,
+        pages: &'static [(&'static str, &'static str)],
+    ) -> Server {
+        Server {
+            docs: BTreeMap::new(),
+            disk,
+            std_dir,
+            pages,
+            help_base: diag::sarif::DEFAULT_HELP_BASE.to_string(),
+        }
+    }
+
+    /// What the server can do, for the `initialize` result.
+    pub fn capabilities() -> lsp_types::ServerCapabilities {
+        use lsp_types::*;
+        ServerCapabilities {
+            text_document_sync: Some(TextDocumentSyncCapability::Options(
+                TextDocumentSyncOptions {
+                    open_close: Some(true),
+                    change: Some(TextDocumentSyncKind::INCREMENTAL),
+                    save: Some(TextDocumentSyncSaveOptions::Supported(true)),
+                    ..Default::default()
+                },
+            )),
+            hover_provider: Some(HoverProviderCapability::Simple(true)),
+            definition_provider: Some(OneOf::Left(true)),
+            document_symbol_provider: Some(OneOf::Left(true)),
+            document_formatting_provider: Some(OneOf::Left(true)),
+            completion_provider: Some(CompletionOptions {
+                trigger_characters: Some(vec!["=".into(), ">".into(), " ".into()]),
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
+    }
+
+    /// The source name of a URI: its path for `file:` URIs, else the URI itself.
+    fn name_of(uri: &Uri) -> String {
+        text::uri_to_path(uri.as_str()).unwrap_or_else(|| uri.as_str().to_string())
+    }
+
+    /// The URI of a source name (the `std` folder for `std/NAME.fsa`).
+    fn uri_of(&self, name: &str) -> Option<Uri> {
+        if let Some(doc) = self.docs.get(name) {
+            return Some(doc.uri.clone());
+        }
+        let path = match (name.strip_prefix("std/"), &self.std_dir) {
+            (Some(rest), Some(dir)) => format!("{dir}/{rest}"),
+            (Some(_), None) => return None,
+            (None, _) if name.starts_with('/') => name.to_string(),
+            (None, _) => return None,
+        };
+        Uri::from_str(&text::path_to_uri(&path)).ok()
+    }
+
+    /// Handles a notification; returns the notifications to send back.
+    pub fn notification(&mut self, method: &str, value: Value) -> Vec<Outgoing> {
+        use lsp_types::*;
+        match method {
+            "textDocument/didOpen" => {
+                let Ok(p) = params::<DidOpenTextDocumentParams>(value) else {
+                    return Vec::new();
+                };
+                let name = Server::name_of(&p.text_document.uri);
+                self.docs.insert(
+                    name.clone(),
+                    Doc {
+                        uri: p.text_document.uri,
+                        text: p.text_document.text,
+                        checked: None,
+                        deps: BTreeSet::new(),
+                        last_good: None,
+                        table: None,
+                    },
+                );
+                self.changed(&name)
+            }
+            "textDocument/didChange" => {
+                let Ok(p) = params::<DidChangeTextDocumentParams>(value) else {
+                    return Vec::new();
+                };
+                let name = Server::name_of(&p.text_document.uri);
+                let Some(doc) = self.docs.get_mut(&name) else {
+                    return Vec::new();
+                };
+                for c in &p.content_changes {
+                    text::apply_change(&mut doc.text, c.range, &c.text);
+                }
+                self.changed(&name)
+            }
+            "textDocument/didSave" => {
+                let Ok(p) = params::<DidSaveTextDocumentParams>(value) else {
+                    return Vec::new();
+                };
+                let name = Server::name_of(&p.text_document.uri);
+                if let (Some(doc), Some(t)) = (self.docs.get_mut(&name), p.text) {
+                    doc.text = t;
+                }
+                self.changed(&name)
+            }
+            "textDocument/didClose" => {
+                let Ok(p) = params::<DidCloseTextDocumentParams>(value) else {
+                    return Vec::new();
+                };
+                let name = Server::name_of(&p.text_document.uri);
+                let Some(doc) = self.docs.remove(&name) else {
+                    return Vec::new();
+                };
+                let mut out = vec![publish(doc.uri, Vec::new())];
+                // Documents that loaded the buffer now read the file.
+                out.extend(self.recheck_dependents(&name));
+                out
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Rechecks `name` and every open document that loaded it.
+    fn changed(&mut self, name: &str) -> Vec<Outgoing> {
+        let mut out = Vec::new();
+        if let Some(o) = self.recheck(name) {
+            out.push(o);
+        }
+        out.extend(self.recheck_dependents(name));
+        out
+    }
+
+    fn recheck_dependents(&mut self, name: &str) -> Vec<Outgoing> {
+        let dependents: Vec<String> = self
+            .docs
+            .iter()
+            .filter(|(n, d)| n.as_str() != name && d.deps.contains(name))
+            .map(|(n, _)| n.clone())
+            .collect();
+        dependents.iter().filter_map(|d| self.recheck(d)).collect()
+    }
+
+    fn recheck(&mut self, name: &str) -> Option<Outgoing> {
+        let doc = self.docs.get(name)?;
+        let checked = {
+            let overlay = Overlay {
+                docs: &self.docs,
+                disk: self.disk.loader(name),
+            };
+            crate::check::check(name, &doc.text, &overlay)
+        };
+        let deps = checked
+            .sources
+            .iter()
+            .skip(1)
+            .map(|(_, s)| s.name.clone())
+            .collect();
+        let diagnostics = self.to_lsp(name, &checked);
+        let doc = self.docs.get_mut(name)?;
+        if !checked.table.skills.is_empty() {
+            doc.table = Some(checked.table.clone());
+        }
+        doc.checked = Some(checked);
+        doc.deps = deps;
+        Some(publish(doc.uri.clone(), diagnostics))
+    }
+
+    /// The diagnostics of a check of `name`, as the client shows them on
+    /// that document. One whose place is in another file (an imported
+    /// module) is shown on the document's first line, with the place as
+    /// related information.
+    fn to_lsp(&self, name: &str, checked: &Checked) -> Vec<lsp_types::Diagnostic> {
+        let mut indexes: BTreeMap<u32, LineIndex> = BTreeMap::new();
+        let mut range_in = |id: crate::source::SourceId, start: u32, end: u32| {
+            let source = checked.sources.try_get(id)?;
+            let index = indexes
+                .entry(id.0)
+                .or_insert_with(|| LineIndex::new(&source.text));
+            Some((
+                source.name.clone(),
+                index.range(&source.text, start as usize, end as usize),
+            ))
+        };
+        let mut out = Vec::new();
+        for d in &checked.diagnostics {
+            let primary = d.primary_span();
+            let place = primary.and_then(|s| range_in(s.source, s.start, s.end));
+            let mut message = diag::escape::escape(&d.message).into_owned();
+            if let Some(h) = &d.help {
+                message.push_str("\nhelp: ");
+                message.push_str(&diag::escape::escape(h));
+            }
+            for n in &d.notes {
+                message.push_str("\nnote: ");
+                message.push_str(&diag::escape::escape(n));
+            }
+            let mut related = Vec::new();
+            let range = match &place {
+                Some((file, range)) if file == name => *range,
+                Some((file, range)) => {
+                    if let Some(uri) = self.uri_of(file) {
+                        related.push(DiagnosticRelatedInformation {
+                            location: Location::new(uri, *range),
+                            message: format!("the problem is in `{file}`"),
+                        });
+                    }
+                    message = format!("in `{file}` (line {}): {message}", range.start.line + 1);
+                    Range::default()
+                }
+                None => Range::default(),
+            };
+            for l in &d.labels {
+                if Some(l.span) == primary || l.message.is_empty() {
+                    continue;
+                }
+                let Some((file, r)) = range_in(l.span.source, l.span.start, l.span.end) else {
+                    continue;
+                };
+                if let Some(uri) = self.uri_of(&file) {
+                    related.push(DiagnosticRelatedInformation {
+                        location: Location::new(uri, r),
+                        message: diag::escape::escape(&l.message).into_owned(),
+                    });
+                }
+            }
+            out.push(lsp_types::Diagnostic {
+                range,
+                severity: Some(match d.severity {
+                    Severity::Error => DiagnosticSeverity::ERROR,
+                    Severity::Warning => DiagnosticSeverity::WARNING,
+                }),
+                code: Some(NumberOrString::String(d.code.as_str().to_string())),
+                code_description: Uri::from_str(&format!(
+                    "{}{}.md",
+                    self.help_base,
+                    d.code.as_str()
+                ))
+                .ok()
+                .map(|href| lsp_types::CodeDescription { href }),
+                source: Some("fsac".to_string()),
+                message,
+                related_information: (!related.is_empty()).then_some(related),
+                tags: None,
+                data: None,
+            });
+        }
+        out
+    }
+
+    /// Answers a request (not `initialize` or `shutdown`, which the transport does).
+    pub fn request(&mut self, method: &str, value: Value) -> Result<Value, Failure> {
+        use lsp_types::*;
+        match method {
+            "textDocument/hover" => {
+                let p: HoverParams = params(value)?;
+                let (doc, offset) = self.doc_at(&p.text_document_position_params)?;
+                Ok(serde_json::to_value(features::hover(self, doc, offset)).unwrap_or(Value::Null))
+            }
+            "textDocument/definition" => {
+                let p: GotoDefinitionParams = params(value)?;
+                let (doc, offset) = self.doc_at(&p.text_document_position_params)?;
+                Ok(
+                    serde_json::to_value(features::definition(self, doc, offset))
+                        .unwrap_or(Value::Null),
+                )
+            }
+            "textDocument/documentSymbol" => {
+                let p: DocumentSymbolParams = params(value)?;
+                let doc = self.doc(&p.text_document.uri)?;
+                Ok(serde_json::to_value(features::symbols(doc)).unwrap_or(Value::Null))
+            }
+            "textDocument/completion" => {
+                let p: CompletionParams = params(value)?;
+                let name = Server::name_of(&p.text_document_position.text_document.uri);
+                let (doc, offset) = self.doc_at(&p.text_document_position)?;
+                let (items, good) = features::completion(doc, offset);
+                if let (Some(good), Some(d)) = (good, self.docs.get_mut(&name)) {
+                    d.last_good = Some(good);
+                }
+                Ok(serde_json::to_value(CompletionResponse::Array(items)).unwrap_or(Value::Null))
+            }
+            "textDocument/formatting" => {
+                let p: DocumentFormattingParams = params(value)?;
+                let doc = self.doc(&p.text_document.uri)?;
+                features::formatting(doc).map(|e| serde_json::to_value(e).unwrap_or(Value::Null))
+            }
+            _ => Err((
+                errors::METHOD_NOT_FOUND,
+                format!("fsac lsp does not answer `{method}`"),
+            )),
+        }
+    }
+
+    fn doc(&self, uri: &Uri) -> Result<&Doc, Failure> {
+        self.docs.get(&Server::name_of(uri)).ok_or_else(|| {
+            (
+                errors::REQUEST_FAILED,
+                format!("`{}` is not open", uri.as_str()),
+            )
+        })
+    }
+
+    fn doc_at(&self, p: &lsp_types::TextDocumentPositionParams) -> Result<(&Doc, usize), Failure> {
+        let doc = self.doc(&p.text_document.uri)?;
+        let offset = LineIndex::new(&doc.text).offset(&doc.text, p.position);
+        Ok((doc, offset))
+    }
+}
+
+fn publish(uri: Uri, diagnostics: Vec<lsp_types::Diagnostic>) -> Outgoing {
+    Outgoing {
+        method: "textDocument/publishDiagnostics",
+        params: serde_json::to_value(PublishDiagnosticsParams {
+            uri,
+            diagnostics,
+            version: None,
+        })
+        .unwrap_or(Value::Null),
+    }
+}

@@ -1,0 +1,392 @@
+//! `fsac diff`: the semantic diff of two automata (matching, report, exit
+//! codes, JSON, `--eval`), bad input (E0700–E0702, files that do not check),
+//! and git: a real `git diff` with `fsac diff` as the external driver on two
+//! evolved files of the explorer spec, and the textconv view.
+
+use crate::support::{code, examples_copy, fsac_bin, root, stderr, stdout};
+use fsac::diff::{diff, Automaton};
+
+use std::path::Path;
+
+/// The shipped explorer and, committed beside the tests, the explorer
+/// evolved from the same spec with seed 2.
+const SEED2: &str = "tests/data/diff/explorer2.fsa";
+
+fn automaton(dir: &Path, name: &str, text: &str) -> Automaton {
+    let loader = crate::support::DirLoader {
+        root: dir.to_path_buf(),
+    };
+    let checked = fsac::check(name, text, &loader);
+    assert!(
+        !checked.has_errors(),
+        "{}",
+        crate::support::rendered(&checked)
+    );
+    let idx = fsac::diff::model::pick(&checked, None).expect("one automaton");
+    Automaton::from_checked(&checked, idx)
+}
+
+fn explorer_text() -> String {
+    std::fs::read_to_string(root().join("examples/explorer.fsa")).expect("read")
+}
+
+#[test]
+fn same_file_is_empty_and_exit_0() {
+    let out = fsac_bin(
+        &["diff", "examples/explorer.fsa", "examples/explorer.fsa"],
+        &root(),
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert_eq!(stdout(&out), "");
+    let a = automaton(&root().join("examples"), "explorer.fsa", &explorer_text());
+    assert!(diff(&a, &a).is_empty());
+}
+
+#[test]
+fn rewired_transition_gene_and_limit() {
+    let dir = examples_copy();
+    let changed = explorer_text()
+        .replacen(
+            "failure -> NeuralNetwork_51",
+            "failure -> ExitSuccess_33",
+            1,
+        )
+        .replace("0.960588429667747", "0.5")
+        .replace("limit 30", "limit 40");
+    std::fs::write(dir.path().join("changed.fsa"), &changed).expect("write");
+    let out = fsac_bin(&["diff", "explorer.fsa", "changed.fsa"], dir.path());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.contains("RobotMove_23: failure → ExitSuccess_33 (was NeuralNetwork_51)"),
+        "{text}"
+    );
+    assert!(text.contains("limit: 30 → 40"), "{text}");
+    // brain is `ctrnn(..., weights: -3..3)`: a gene 0.46 lower is 2.76 lower in units.
+    assert!(
+        text.contains("NeuralNetwork_18: brain 1 of 21 values moved, largest 2.764"),
+        "{text}"
+    );
+
+    let out = fsac_bin(
+        &["diff", "explorer.fsa", "changed.fsa", "--format", "json"],
+        dir.path(),
+    );
+    assert_eq!(code(&out), 1);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["equal"], false);
+    assert_eq!(json["limit"]["old"], 30);
+    assert_eq!(json["limit"]["new"], 40);
+    let p = &json["params"][0];
+    assert_eq!(p["state"], "NeuralNetwork_18");
+    assert_eq!(p["moved"], 1);
+    assert_eq!(p["of"], 21);
+    let largest = p["largest"].as_f64().expect("a number");
+    assert!(largest > 0.0, "{p}");
+    assert!(json["rewired"]
+        .as_array()
+        .is_some_and(|r| r.iter().any(|w| w["state"] == "RobotMove_23"
+            && w["outcome"] == "failure"
+            && w["old"] == "NeuralNetwork_51"
+            && w["new"] == "ExitSuccess_33")));
+}
+
+/// A state renumbered (its name changes everywhere) is found by structure:
+/// one rename, nothing rewired, the same shape.
+#[test]
+fn renumbered_state_is_a_rename() {
+    let text = explorer_text();
+    let renamed = text.replace("RobotMove_23", "RobotMove_999");
+    let dir = root().join("examples");
+    let (a, b) = (
+        automaton(&dir, "explorer.fsa", &text),
+        automaton(&dir, "explorer.fsa", &renamed),
+    );
+    let r = diff(&a, &b);
+    assert_eq!(r.renamed.len(), 1, "{r:?}");
+    assert_eq!(r.renamed[0].old, "RobotMove_23");
+    assert_eq!(r.renamed[0].new, "RobotMove_999");
+    assert!(
+        r.rewired.is_empty() && r.added.is_empty() && r.removed.is_empty(),
+        "{r:?}"
+    );
+    assert!(r.same_shape);
+}
+
+/// Every state renumbered: names match nothing, and structure (refinement,
+/// or VF2 on the whole shape) pairs every state.
+#[test]
+fn all_states_renumbered_same_shape() {
+    let text = explorer_text();
+    let mut renamed = text.clone();
+    for skill in ["NeuralNetwork", "RobotMove", "ExitSuccess"] {
+        renamed = renamed.replace(&format!("{skill}_"), &format!("{skill}_10"));
+    }
+    let dir = root().join("examples");
+    let (a, b) = (
+        automaton(&dir, "explorer.fsa", &text),
+        automaton(&dir, "explorer.fsa", &renamed),
+    );
+    let r = diff(&a, &b);
+    assert!(r.same_shape, "{r:?}");
+    assert_eq!(r.renamed.len(), a.states.len(), "{r:?}");
+    assert!(
+        r.rewired.is_empty() && r.params.is_empty() && r.start.is_none(),
+        "{r:?}"
+    );
+}
+
+/// A copy of `examples/` with the seed-2 explorer beside the shipped one.
+fn with_seed2() -> tempfile::TempDir {
+    let dir = examples_copy();
+    std::fs::copy(root().join(SEED2), dir.path().join("explorer2.fsa")).expect("copy");
+    dir
+}
+
+#[test]
+fn another_seed_fits_one_screen() {
+    let dir = with_seed2();
+    let out = fsac_bin(&["diff", "explorer.fsa", "explorer2.fsa"], dir.path());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let text = stdout(&out);
+    println!("{text}");
+    assert!(text.lines().count() <= 40, "more than a screen:\n{text}");
+    assert!(text.lines().all(|l| l.chars().count() <= 100), "{text}");
+}
+
+#[test]
+fn eval_runs_both_on_the_same_worlds() {
+    let dir = examples_copy();
+    let slower = explorer_text().replacen(
+        "failure -> NeuralNetwork_51",
+        "failure -> ExitSuccess_33",
+        1,
+    );
+    std::fs::write(dir.path().join("changed.fsa"), slower).expect("write");
+    let args = [
+        "diff",
+        "explorer.fsa",
+        "changed.fsa",
+        "--eval",
+        "200",
+        "--format",
+        "json",
+    ];
+    let out = fsac_bin(&args, dir.path());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    let b = &json["behaviour"];
+    assert_eq!(b["trials"], 200);
+    let (lo, hi) = (
+        b["difference_ci95"][0].as_f64().unwrap(),
+        b["difference_ci95"][1].as_f64().unwrap(),
+    );
+    let d = b["difference"].as_f64().unwrap();
+    assert!(lo <= d && d <= hi);
+    let diff_rate =
+        b["new_success_rate"].as_f64().unwrap() - b["old_success_rate"].as_f64().unwrap();
+    assert!((d - diff_rate).abs() < 1e-12);
+    // Each listed world really ends as reported: replay it with `fsac run`.
+    let first = &b["first"][0];
+    let trial = first["trial"].as_u64().expect("a disagreement").to_string();
+    for (file, ending) in [
+        ("explorer.fsa", &first["old"]),
+        ("changed.fsa", &first["new"]),
+    ] {
+        let run = fsac_bin(&["run", file, "--seed", "1", "--trial", &trial], dir.path());
+        let last = stdout(&run);
+        assert!(
+            last.contains(&format!("ended: {}", ending.as_str().unwrap())),
+            "{file} trial {trial}: {last}"
+        );
+    }
+    // The same automaton against itself agrees on every world.
+    let same = fsac_bin(
+        &["diff", "explorer.fsa", "explorer.fsa", "--eval", "50"],
+        dir.path(),
+    );
+    assert_eq!(code(&same), 0);
+}
+
+#[test]
+fn bad_input_is_a_diagnostic_and_exit_2() {
+    let d = "tests/data/diff/";
+    let cases: &[(&[&str], &str)] = &[
+        (&["examples/explore.fsa", "examples/explorer.fsa"], "E0700"),
+        (
+            &[&format!("{d}room.fsa"), &format!("{d}table.fsa")],
+            "E0701",
+        ),
+        (
+            &[
+                "--name",
+                "A",
+                &format!("{d}room.fsa"),
+                &format!("{d}table.fsa"),
+            ],
+            "E0702",
+        ),
+        (
+            &[&format!("{d}broken.fsa"), "examples/explorer.fsa"],
+            "E0001",
+        ),
+        (
+            &[
+                "--name",
+                "Z",
+                &format!("{d}room.fsa"),
+                &format!("{d}room.fsa"),
+            ],
+            "E0700",
+        ),
+        (
+            &["examples/explorer.fsa", "no/such/file.fsa"],
+            "cannot read",
+        ),
+    ];
+    for (args, wanted) in cases {
+        let mut all = vec!["diff"];
+        all.extend(args.iter());
+        let out = fsac_bin(&all, &root());
+        assert_eq!(code(&out), 2, "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(wanted), "{args:?}: {}", stderr(&out));
+        assert_eq!(stdout(&out), "", "{args:?}");
+    }
+    let ok = fsac_bin(
+        &[
+            "diff",
+            "--name",
+            "A",
+            &format!("{d}room.fsa"),
+            &format!("{d}room.fsa"),
+        ],
+        &root(),
+    );
+    assert_eq!(code(&ok), 0, "{}", stderr(&ok));
+}
+
+fn git(dir: &Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new("git")
+        .args([
+            "-c",
+            "user.name=t",
+            "-c",
+            "user.email=t@t",
+            "-c",
+            "commit.gpgsign=false",
+        ])
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .env_remove("GIT_EXTERNAL_DIFF")
+        .output()
+        .expect("git runs")
+}
+
+/// A real `git diff` between two commits of `explorer.fsa` (the shipped
+/// one, then the one evolved with seed 2): git hands the driver two
+/// temporary blobs, and both are checked against the work tree's spec.
+#[test]
+fn git_external_driver_and_textconv() {
+    let Some(()) = crate::support::external_tool("git", || {
+        git(Path::new("."), &["--version"])
+            .status
+            .success()
+            .then_some(())
+    }) else {
+        return;
+    };
+    let dir = with_seed2();
+    let p = dir.path();
+    let direct = fsac_bin(&["diff", "explorer.fsa", "explorer2.fsa"], p);
+    std::fs::write(p.join(".gitattributes"), "*.fsa diff=fsa\n").expect("write");
+    assert!(git(p, &["init", "-q"]).status.success());
+    assert!(git(p, &["add", "-A"]).status.success());
+    assert!(git(p, &["commit", "-qm", "one"]).status.success());
+    std::fs::copy(p.join("explorer2.fsa"), p.join("explorer.fsa")).expect("copy");
+    assert!(git(p, &["commit", "-qam", "two"]).status.success());
+
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    let command = format!("diff.fsa.command={fsac} diff");
+    let out = git(
+        p,
+        &[
+            "-c",
+            &command,
+            "diff",
+            "HEAD~1",
+            "HEAD",
+            "--",
+            "explorer.fsa",
+        ],
+    );
+    let text = stdout(&out);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        text.starts_with("diff --fsac a/explorer.fsa b/explorer.fsa\n"),
+        "{text}"
+    );
+    // The same report as `fsac diff` of the two files, after git's header and the report's title.
+    let body = stdout(&direct);
+    let skip = |t: &str, n: usize| t.lines().skip(n).collect::<Vec<_>>().join("\n");
+    assert_eq!(
+        skip(&text, 2),
+        skip(&body, 1),
+        "git:\n{text}\ndirect:\n{body}"
+    );
+    assert!(
+        text.contains("added (11)") && text.contains("removed (19)"),
+        "{text}"
+    );
+    // An edit in the work tree (unstaged): a rewired transition, in git's own terms.
+    let edited = std::fs::read_to_string(p.join("explorer.fsa"))
+        .expect("read")
+        .replacen("failure -> ExitSuccess_14", "failure -> ExitSuccess_81", 1);
+    std::fs::write(p.join("explorer.fsa"), edited).expect("write");
+    let out = git(p, &["-c", &command, "diff", "--", "explorer.fsa"]);
+    let text = stdout(&out);
+    assert!(
+        text.contains(": failure → ExitSuccess_81 (was ExitSuccess_14)"),
+        "{text}"
+    );
+
+    // The textconv view of the same edit: no imports needed, state names in hunk headers.
+    let textconv = format!("diff.fsa.textconv={fsac} diff --textconv");
+    let xfuncname = r"diff.fsa.xfuncname=^[ \t]*((state|fsa|skill|world|evolve|fn|type)[ \t]+[A-Za-z_][A-Za-z0-9_]*.*)$";
+    let out = git(
+        p,
+        &[
+            "-c",
+            &textconv,
+            "-c",
+            xfuncname,
+            "diff",
+            "--",
+            "explorer.fsa",
+        ],
+    );
+    let text = stdout(&out);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("@@ ") && l.contains(" state ") && l.contains(" = ")),
+        "no state in a hunk header:\n{text}"
+    );
+    assert!(text.contains("+    failure -> ExitSuccess_81"), "{text}");
+}
+
+#[test]
+fn textconv_needs_no_imports() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // Alone in a folder: its `use` lines name files that are not there.
+    std::fs::copy(
+        root().join("examples/explorer.fsa"),
+        dir.path().join("x.fsa"),
+    )
+    .expect("copy");
+    let out = fsac_bin(&["diff", "--textconv", "x.fsa"], dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("state RobotMove_23 = RobotMove\n    success -> NeuralNetwork_20\n    failure -> NeuralNetwork_51\n"), "{text}");
+    assert!(text.contains("    brain: 0.9606 0.01931 "), "{text}");
+}
