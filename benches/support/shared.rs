@@ -1,0 +1,93 @@
+//! What the front-end and tools benchmarks share: the generated big spec, a
+//! loader serving the example modules it imports from memory, and medians.
+
+use fsac::source::Loader;
+use std::time::{Duration, Instant};
+
+/// Serves the stdlib-free example modules from memory.
+pub struct MapLoader(pub Vec<(String, String)>);
+
+impl MapLoader {
+    /// The modules the big spec needs, read with `read` (a path under `examples/`).
+    pub fn examples(read: impl Fn(&str) -> String) -> MapLoader {
+        MapLoader(vec![
+            ("pr2/skills.fsa".into(), read("pr2/skills.fsa")),
+            ("pr2/world.fsa".into(), read("pr2/world.fsa")),
+            ("world.fsa".into(), read("pr2/world.fsa")),
+        ])
+    }
+}
+
+impl Loader for MapLoader {
+    fn load(&self, _relative_to: &str, path: &str) -> Result<(String, String), String> {
+        self.0
+            .iter()
+            .find(|(n, _)| n == path)
+            .map(|(n, t)| (n.clone(), t.clone()))
+            .ok_or_else(|| format!("no {path}"))
+    }
+}
+
+/// A spec of one automaton of `n_states` states over the exploration skills
+/// (3,000 states: 20,007 lines), with comments.
+pub fn spec(n_states: usize) -> String {
+    let mut out = String::from("// Generated for the front-end benchmark.\nuse pr2.skills.{NeuralNetwork, RobotMove, ExitSuccess}\n\n");
+    out.push_str("fsa Big -> success {\n    start NeuralNetwork_0\n    limit 30\n\n");
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x % 10_000) as f64 / 10_000.0
+    };
+    for i in 0..n_states {
+        let target = |k: usize| (i * 7 + k * 13 + 1) % n_states;
+        let name = |j: usize| match j % 3 {
+            0 => format!("NeuralNetwork_{j}"),
+            1 => format!("RobotMove_{j}"),
+            _ => format!("ExitSuccess_{j}"),
+        };
+        match i % 3 {
+            0 => {
+                let genes: Vec<String> = (0..21).map(|_| format!("{:.4}", next())).collect();
+                out.push_str(&format!(
+                    "    state {} = NeuralNetwork(\n        brain: [\n            {},\n            {},\n            {},\n        ],\n    ) {{\n        success -> {}\n    }}\n\n",
+                    name(i),
+                    genes[..10].join(", "),
+                    genes[10..20].join(", "),
+                    genes[20],
+                    name(target(0))
+                ));
+            }
+            1 => out.push_str(&format!(
+                "    // moves where the last network points\n    state {} = RobotMove {{\n        success -> {}\n        failure -> {}\n    }}\n\n",
+                name(i),
+                name(target(0)),
+                name(target(1))
+            )),
+            _ => out.push_str(&format!("    state {} = ExitSuccess {{\n        failure -> {}\n    }}\n\n", name(i), name(target(0)))),
+        }
+    }
+    out.truncate(out.trim_end().len());
+    out.push_str("\n}\n");
+    out
+}
+
+pub fn median(mut samples: Vec<Duration>) -> Duration {
+    samples.sort();
+    samples[samples.len() / 2]
+}
+
+/// The median of `runs` timed calls of `f`, after one untimed warm-up.
+pub fn time(runs: usize, mut f: impl FnMut()) -> Duration {
+    f();
+    median(
+        (0..runs)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed()
+            })
+            .collect(),
+    )
+}
