@@ -4,6 +4,7 @@
 //! emitted stays here, and its page in `docs/errors/` says so. Ranges:
 //! E00xx syntax, E01xx names and modules, E02xx types, E03xx skills and slots,
 //! E04xx automata, E05xx evolve settings and models, E06xx run time,
+//! E07xx tools: diff and language server,
 //! E08xx export and the runtime bridge (`fsac export`, `fsac serve`),
 //! W0xxx warnings (same hundreds as the errors they accompany).
 
@@ -153,6 +154,11 @@ codes! {
     NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
     LoopTooLong = "E0610", Error, "a `for` loop asked to run more iterations than a loop may";
+
+    // ---- E07xx: tools: diff and language server (owned by src/diff, src/lsp) ----
+    DiffNotAnAutomaton = "E0700", Error, "`fsac diff` given a file that declares no automaton to compare";
+    DiffSeveralAutomata = "E0701", Error, "`fsac diff` given a file with several automata and no `--name`";
+    DiffDifferentWorlds = "E0702", Error, "`fsac diff` given two automata that run in different worlds";
 
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";

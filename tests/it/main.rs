@@ -9,12 +9,15 @@
 mod arrays;
 mod bridge;
 mod check;
+mod ci_formats;
 mod cli;
+mod diff;
 mod evolve;
 mod evolved;
 mod files;
 mod fmt;
 mod fuzz;
+mod lsp;
 mod modules;
 mod reuse;
 mod robot_py;

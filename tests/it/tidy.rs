@@ -54,6 +54,14 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("bridge", &["sim", "evolve", "check", "fsa", "rng"]),
     ("export", &["fsa"]),
+    (
+        "lsp",
+        &["check", "syntax", "settings", "stdlib", "source", "diag"],
+    ),
+    (
+        "diff",
+        &["check", "fsa", "sim", "evolve", "syntax", "source", "diag"],
+    ),
     ("cli", &[EVERY]),
 ];
 
