@@ -172,8 +172,13 @@ impl<'f> Checker<'f> {
         if want.accepts(found) {
             return true;
         }
+        // Arrays of one element type but two lengths: say so.
+        let code = match (want.elements(), found.elements()) {
+            (Some((a, n)), Some((b, m))) if n != m && a.accepts(&b) => Code::ArrayLenMismatch,
+            _ => Code::TypeMismatch,
+        };
         let d = Diagnostic::new(
-            Code::TypeMismatch,
+            code,
             format!(
                 "expected `{}`, found `{}`",
                 self.ty_name(want),
