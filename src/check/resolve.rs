@@ -733,6 +733,15 @@ impl<'f> Checker<'f> {
                     off += fty.width(&self.records);
                 }
             }
+            // An array of records: each element's leaves (`toys[0].x`).
+            Ty::Array(elem, n)
+                if matches!(**elem, Ty::Record(_) | Ty::Array(..) | Ty::Vector(_)) =>
+            {
+                let w = elem.width(&self.records);
+                for i in 0..*n {
+                    self.layout(&format!("{name}[{i}]"), elem, offset + i * w, out);
+                }
+            }
             _ => out.push(FieldLayout {
                 name: name.to_string(),
                 ty: ty.name(&self.records),

@@ -109,6 +109,19 @@ const WORDS: &[&str] = &[
     "steps",
     "data",
     "classes",
+    "for",
+    "break",
+    "continue",
+    "len",
+    "sum",
+    "argmin",
+    "argmax",
+    "any",
+    "all",
+    "dot",
+    "norm",
+    "round",
+    "uniform_int",
 ];
 
 /// The corpus's tokens, for splices and swaps.
