@@ -9,8 +9,8 @@ use fsac::fsa::SkillId;
 use fsac::sim::{Executable, PreparedFsa, Scratch, Simulation, TrialResult};
 use std::path::Path;
 
-fn spec(name: &str) -> fsac::check::Checked {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/arrays");
+fn spec(dir: &str, name: &str) -> fsac::check::Checked {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     let text = std::fs::read_to_string(root.join(name)).unwrap();
     let checked = fsac::check::check(
         name,
@@ -29,7 +29,11 @@ fn spec(name: &str) -> fsac::check::Checked {
 
 /// Runs `trials` trials of the spec's one automaton both ways; returns the results.
 fn both_ways(name: &str, trials: u64) -> Vec<TrialResult> {
-    let checked = spec(name);
+    both_ways_in("tests/data/arrays", name, trials)
+}
+
+fn both_ways_in(dir: &str, name: &str, trials: u64) -> Vec<TrialResult> {
+    let checked = spec(dir, name);
     let item = &checked.fsas[0];
     let all: Vec<SkillId> = (0..checked.table.skills.len() as u32)
         .map(SkillId)
@@ -99,4 +103,19 @@ fn array_and_loop_faults_are_trial_faults() {
             }
         }
     }
+}
+
+/// The example beyond the paper (`examples/targets*.fsa`): its baseline and
+/// evolved tours run the same both ways, and the evolved one is the better.
+#[test]
+fn the_targets_example_runs_the_same_both_ways() {
+    let rate = |name: &str| {
+        let r = both_ways_in("examples", name, 300);
+        r.iter().filter(|r| r.outcome.reward == 1.0).count()
+    };
+    let (base, evolved) = (rate("targets-baseline.fsa"), rate("targets-evolved.fsa"));
+    assert!(
+        evolved > base && base > 150,
+        "baseline {base}, evolved {evolved} of 300"
+    );
 }
