@@ -132,7 +132,7 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
         Format::Text => {
             out!("{}", report::text(&rep, old.0, new.0, args.full));
             if let Some(bh) = &behaviour {
-                out!("{}", behaviour::text(bh, old.0, new.0));
+                out!("{}", behaviour::text(bh));
             }
         }
     }

@@ -121,8 +121,8 @@ pub fn compare(
     }
 }
 
-/// The behavioural report as text; `old_file`/`new_file` name the files to replay.
-pub fn text(b: &Behaviour, old_file: &str, new_file: &str) -> String {
+/// The behavioural report as text.
+pub fn text(b: &Behaviour) -> String {
     let pct = |x: f64| format!("{:.1}%", 100.0 * x);
     let pts = |x: f64| format!("{:+.1}", 100.0 * x);
     let mut out = format!(
@@ -146,7 +146,7 @@ pub fn text(b: &Behaviour, old_file: &str, new_file: &str) -> String {
         return out;
     }
     out.push_str(&format!(
-        "    they end differently on {} worlds; the first (replay one with `fsac run {old_file} --seed {} --trial T`, and the same for {new_file}):\n",
+        "    they end differently on {} worlds; the first (replay: `fsac run FILE --seed {} --trial T`):\n",
         b.disagreements, b.seed
     ));
     for d in &b.first {

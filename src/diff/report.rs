@@ -68,6 +68,8 @@ pub struct Report {
     pub skill_changed: Vec<Change<StateRef>>,
     pub rewired: Vec<Rewire>,
     pub params: Vec<ParamChange>,
+    /// States per skill, where the counts differ: (skill, old, new).
+    pub skills: Vec<(String, usize, usize)>,
 }
 
 impl Report {
@@ -83,6 +85,7 @@ impl Report {
             && self.skill_changed.is_empty()
             && self.rewired.is_empty()
             && self.params.is_empty()
+            && self.skills.is_empty()
     }
 }
 
@@ -109,7 +112,20 @@ pub fn report(old: &Automaton, new: &Automaton, m: &Matching) -> Report {
         skill_changed: Vec::new(),
         rewired: Vec::new(),
         params: Vec::new(),
+        skills: Vec::new(),
     };
+    let mut counts: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
+    for s in &old.states {
+        counts.entry(&s.skill).or_default().0 += 1;
+    }
+    for s in &new.states {
+        counts.entry(&s.skill).or_default().1 += 1;
+    }
+    r.skills = counts
+        .into_iter()
+        .filter(|(_, (a, b))| a != b)
+        .map(|(k, (a, b))| (k.to_string(), a, b))
+        .collect();
     if m.old.get(old.start).copied().flatten() != Some(new.start) {
         r.start = Some(Change {
             old: old
@@ -245,6 +261,18 @@ pub fn text(r: &Report, old_label: &str, new_label: &str, full: bool) -> String 
     if let Some(c) = &r.reward {
         let show = |l: &Option<String>| l.clone().unwrap_or_else(|| "none".to_string());
         let _ = writeln!(out, "reward: {} → {}", show(&c.old), show(&c.new));
+    }
+    let skills: Vec<String> = r
+        .skills
+        .iter()
+        .map(|(k, a, b)| format!("{k} {a} → {b}"))
+        .collect();
+    inline_list(&mut out, "states per skill", &skills, full);
+    if r.old_states > 0 && r.removed.len() == r.old_states && r.added.len() == r.new_states {
+        let _ = writeln!(
+            out,
+            "no state corresponds: the two share neither state names nor structure"
+        );
     }
     let names = |v: &[StateRef]| v.iter().map(|s| s.name.clone()).collect::<Vec<_>>();
     inline_list(&mut out, "removed", &names(&r.removed), full);
