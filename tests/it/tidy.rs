@@ -55,7 +55,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("export", &["fsa"]),
     (
         "lsp",
-        &["check", "syntax", "settings", "stdlib", "source", "diag"],
+        &["check", "syntax", "settings", "source", "diag"],
     ),
     (
         "diff",
