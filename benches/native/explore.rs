@@ -19,7 +19,8 @@
 //!   (else `Fault`); 30 updates: `x[i] = σ(u[i])` for inputs, then for
 //!   neuron `i` in 3..6, `a = b_i; a += W[i][j]·x[j]` for `j` in 0..6 (old x),
 //!   `x'[i] = 1/(1 + exp(−a))`. Weights: genes 0..18 are rows 3..5 of W
-//!   (row-major, 6 each), genes 18..21 the biases, each `−3 + 6·g`.
+//!   (row-major, 6 each), genes 18..21 the biases, each `−3 + 6·g` (a state
+//!   holds these values in units).
 //! - RobotMove (wired `success`, `failure`): empty slot → failure; target
 //!   `x = 0 + 5·p0`, `y = −2.5 + 5·p1`, `θ = −π + 2π·p2`; failure if the
 //!   centre is outside the room (inclusive) or the 0.5 × 0.5 robot box there
@@ -61,7 +62,16 @@ impl Explore {
             SkillSig {
                 id: SkillId(0),
                 name: "NeuralNetwork".into(),
-                params: vec![("brain".into(), NN_GENES)],
+                params: vec![(
+                    "brain".into(),
+                    fsac::fsa::ParamKind::Ctrnn {
+                        inputs: 3,
+                        outputs: 3,
+                        hidden: 0,
+                        lo: -3.0,
+                        hi: 3.0,
+                    },
+                )],
                 wired: names(&["success"]),
                 exits: vec![],
             },
@@ -215,15 +225,15 @@ struct Net {
 }
 
 impl Net {
-    fn from_genes(genes: &[f64]) -> Net {
-        let map = |g: f64| -3.0 + (3.0 - -3.0) * g;
+    /// From the state's weights in units (an evolved state holds `−3 + 6·g`).
+    fn from_weights(values: &[f64]) -> Net {
         let mut w = [[0.0; 6]; 3];
         let mut b = [0.0; 3];
         for (r, row) in w.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
-                *x = map(genes[r * 6 + j]);
+                *x = values[r * 6 + j];
             }
-            b[r] = map(genes[18 + r]);
+            b[r] = values[18 + r];
         }
         Net { w, b }
     }
@@ -296,8 +306,8 @@ impl Problem for Explore {
             .states
             .iter()
             .map(|s| match (s.skill.0, s.next.as_slice()) {
-                (0, &[next]) if s.genes.len() == NN_GENES => {
-                    Op::Net(Box::new(Net::from_genes(&s.genes)), next)
+                (0, &[next]) if s.values.len() == NN_GENES => {
+                    Op::Net(Box::new(Net::from_weights(&s.values)), next)
                 }
                 (1, &[ok, fail]) => Op::Move { ok, fail },
                 (2, &[fail]) => Op::Exit { fail },
@@ -372,15 +382,16 @@ impl Problem for Explore {
 /// ES_57 failure → NN_52; NN_52 → RM_88. Used by the speed benchmark.
 pub fn figure2(rng: &mut Rng) -> Fsa {
     use fsac::fsa::{SkillId, State};
+    // Weights in units, mapped from U(0,1) genes as the search maps them.
     let mut genes = || {
         (0..NN_GENES)
-            .map(|_| rng.random::<f64>())
+            .map(|_| -3.0 + rng.random::<f64>() * (3.0 - -3.0))
             .collect::<Vec<_>>()
     };
-    let st = |number, skill, genes, next: Vec<u32>| State {
+    let st = |number, skill, values, next: Vec<u32>| State {
         number,
         skill: SkillId(skill),
-        genes,
+        values,
         next: next.into_iter().map(Target::State).collect(),
         name: None,
     };

@@ -9,9 +9,9 @@ use super::limits::{self, MAX_NESTING};
 use super::resolve::{self, Checker, ItemRef};
 use super::CheckedFsa;
 use crate::check::suggest;
-use crate::check::table::SkillTable;
+use crate::check::table::{ParamRow, SkillTable};
 use crate::diag::{Code, Diagnostic};
-use crate::fsa::{Fsa, SkillId, State, Target};
+use crate::fsa::{Fsa, ParamKind, SkillId, State, Target};
 use crate::source::Span;
 use crate::syntax::ast;
 use std::collections::{HashMap, HashSet};
@@ -214,49 +214,108 @@ fn list(names: &[String]) -> String {
         .join(", ")
 }
 
-/// Genes of one state argument: a vector literal of numbers in [0, 1].
-fn genes(
+/// The values of one state argument, in the parameter's units: a number
+/// for `real in lo..hi` (the old one-element list `[x]` too), a list of
+/// numbers for `real[N]` and `ctrnn`, an integer for `int`, `true`/`false`
+/// for `bool`, a variant name for an enum (bare or as `Side.left`). Each
+/// value must lie in the declared range: the range the search maps genes onto.
+fn values(
     arg: &ast::Arg,
-    want: usize,
+    row: &ParamRow,
     param: &str,
     diags: &mut Vec<Diagnostic>,
 ) -> Option<Vec<f64>> {
-    let ast::ExprKind::Vector(elems) = &arg.value.kind else {
-        diags.push(
-            Diagnostic::new(
-                Code::NotAGeneList,
-                format!("the genes of `{param}` must be a list of numbers"),
-            )
-            .at(arg.value.span, "not a list")
-            .with_help(format!(
-                "write {want} numbers in [0, 1] in brackets, as in `{param}: [0.5]`"
-            )),
-        );
-        return None;
+    let (kind, ty) = (&row.kind, row.ty.as_str());
+    let e = &arg.value;
+    let one = |v: Option<f64>, diags: &mut Vec<Diagnostic>| {
+        v.map(|v| vec![v])
+            .filter(|v| in_range(kind, ty, v[0], e.span, diags))
     };
+    match kind {
+        ParamKind::Real { len: 1, .. } => match &e.kind {
+            ast::ExprKind::Vector(elems) if elems.len() == 1 => {
+                reals(&elems[..], kind, ty, 1, param, e.span, diags)
+            }
+            _ => match crate::check::signed_number(e) {
+                Some((_, v)) => one(Some(v), diags),
+                None => one(wrong_kind(e, kind, ty, param, diags), diags),
+            },
+        },
+        ParamKind::Real { len, .. } => match &e.kind {
+            ast::ExprKind::Vector(elems) => {
+                reals(elems, kind, ty, *len as usize, param, e.span, diags)
+            }
+            _ => not_a_list(e, kind, ty, param, diags),
+        },
+        ParamKind::Ctrnn { .. } => match &e.kind {
+            ast::ExprKind::Vector(elems) => {
+                reals(elems, kind, ty, kind.n_genes(), param, e.span, diags)
+            }
+            _ => not_a_list(e, kind, ty, param, diags),
+        },
+        ParamKind::Int { .. } => match crate::check::signed_number(e) {
+            Some((_, v)) if v.fract() == 0.0 || !v.is_finite() => one(Some(v), diags),
+            _ => one(wrong_kind(e, kind, ty, param, diags), diags),
+        },
+        ParamKind::Bool => match &e.kind {
+            ast::ExprKind::Bool(b) => Some(vec![f64::from(u8::from(*b))]),
+            _ => one(wrong_kind(e, kind, ty, param, diags), diags),
+        },
+        ParamKind::Choice { name, variants } => {
+            let variant = match &e.kind {
+                ast::ExprKind::Name(v) => Some(v),
+                ast::ExprKind::Field { expr, name: v } => match &expr.kind {
+                    ast::ExprKind::Name(t) if t.name == *name => Some(v),
+                    _ => None,
+                },
+                _ => None,
+            };
+            let Some(v) = variant else {
+                return one(wrong_kind(e, kind, ty, param, diags), diags);
+            };
+            if let Some(i) = variants.iter().position(|x| *x == v.name) {
+                return Some(vec![i as f64]);
+            }
+            let mut d = Diagnostic::new(
+                Code::UnknownVariant,
+                format!("enum `{name}` has no variant `{}`", v.name),
+            )
+            .at(v.span, "not a variant");
+            d = match suggest::did_you_mean(&v.name, variants.iter().map(String::as_str)) {
+                Some(h) => d.with_help(h),
+                None => d.with_help(format!("`{param}` is one of {}", list(variants))),
+            };
+            diags.push(d);
+            None
+        }
+    }
+}
+
+/// A list of `want` numbers, each in range.
+#[allow(clippy::too_many_arguments)] // the parameter's facts, each used in a message
+fn reals(
+    elems: &[ast::Expr],
+    kind: &ParamKind,
+    ty: &str,
+    want: usize,
+    param: &str,
+    span: Span,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Vec<f64>> {
     let mut out = Vec::new();
     let mut ok = true;
     for e in elems {
-        let value = crate::check::signed_number(e).map(|(_, v)| v);
-        match value {
-            Some(v) if (0.0..=1.0).contains(&v) => out.push(v),
-            Some(v) => {
-                diags.push(
-                    Diagnostic::new(Code::GeneOutOfRange, format!("gene {v} is outside [0, 1]"))
-                        .at(e.span, "not a gene")
-                        .with_help(
-                            "genes are in [0, 1]; the skill maps them onto the parameter's range",
-                        ),
-                );
-                ok = false;
-            }
+        match crate::check::signed_number(e) {
+            Some((_, v)) if in_range(kind, ty, v, e.span, diags) => out.push(v),
+            Some(_) => ok = false,
             None => {
                 diags.push(
                     Diagnostic::new(
                         Code::NotAGeneList,
-                        format!("the genes of `{param}` must be plain numbers"),
+                        format!("the values of `{param}` must be plain numbers"),
                     )
-                    .at(e.span, "not a number"),
+                    .at(e.span, "not a number")
+                    .with_help(format!("`{param}` is `{ty}`")),
                 );
                 ok = false;
             }
@@ -266,13 +325,84 @@ fn genes(
         diags.push(
             Diagnostic::new(
                 Code::GeneCount,
-                format!("`{param}` takes {want} genes, found {}", out.len()),
+                format!("`{param}` takes {want} values, found {}", out.len()),
             )
-            .at(arg.value.span, format!("expected {want} genes")),
+            .at(span, format!("expected {want} values"))
+            .with_help(format!("`{param}` is `{ty}`")),
         );
         ok = false;
     }
     ok.then_some(out)
+}
+
+/// Whether `v` lies in the kind's range; reports it when not.
+fn in_range(kind: &ParamKind, ty: &str, v: f64, span: Span, diags: &mut Vec<Diagnostic>) -> bool {
+    if kind.admits(v) {
+        return true;
+    }
+    let what = match kind {
+        ParamKind::Ctrnn { lo, hi, .. } => format!("the network's `weights: {lo}..{hi}`"),
+        _ => format!("`{ty}`"),
+    };
+    diags.push(
+        Diagnostic::new(
+            Code::ParamValueOutOfRange,
+            format!("value {v} is outside {what}"),
+        )
+        .at(span, "out of range")
+        .with_help(
+            "state arguments are values in the parameter's units, within its declared range \
+             (the range evolution maps its genes onto)",
+        ),
+    );
+    false
+}
+
+/// Reports a value of the wrong kind for the parameter; always `None`.
+fn wrong_kind(
+    e: &ast::Expr,
+    kind: &ParamKind,
+    ty: &str,
+    param: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<f64> {
+    let example = match kind {
+        ParamKind::Int { lo, .. } => format!("an integer such as `{param}: {lo}`"),
+        ParamKind::Bool => format!("`{param}: true` or `{param}: false`"),
+        ParamKind::Choice { variants, .. } => format!(
+            "a variant name such as `{param}: {}`",
+            variants.first().map_or("?", String::as_str)
+        ),
+        _ => format!("a number such as `{param}: 0.5`"),
+    };
+    diags.push(
+        Diagnostic::new(
+            Code::WrongValueKind,
+            format!("`{param}` is `{ty}`; this value is not one"),
+        )
+        .at(e.span, "wrong kind of value")
+        .with_help(format!("write {example}")),
+    );
+    None
+}
+
+fn not_a_list(
+    e: &ast::Expr,
+    kind: &ParamKind,
+    ty: &str,
+    param: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Vec<f64>> {
+    let n = kind.n_genes();
+    diags.push(
+        Diagnostic::new(
+            Code::NotAGeneList,
+            format!("the values of `{param}` must be a list of {n} numbers"),
+        )
+        .at(e.span, "not a list")
+        .with_help(format!("`{param}` is `{ty}`; write its values in brackets")),
+    );
+    None
 }
 
 /// Builds the automaton of an `fsa` item. `resolve` maps a state's skill name
@@ -367,7 +497,7 @@ pub fn from_syntax(
             edges.push(next_edges);
             continue;
         };
-        // Genes, one argument per parameter, by name.
+        // Values, one argument per parameter, by name.
         let mut given: Vec<Option<Vec<f64>>> = vec![None; row.params.len()];
         let mut seen: Vec<Option<&ast::Arg>> = vec![None; row.params.len()];
         for a in &s.args {
@@ -379,7 +509,7 @@ pub fn from_syntax(
                     )
                     .at(a.span, "unnamed argument")
                     .with_help(format!(
-                        "write `param: [genes]`; `{}` has {}",
+                        "write `param: value`; `{}` has {}",
                         row.name,
                         if row.params.is_empty() {
                             "no parameters".into()
@@ -406,9 +536,10 @@ pub fn from_syntax(
                     row.params.iter().map(|p| p.name.as_str()),
                 ) {
                     Some(h) => d.with_help(h),
-                    None if row.params.is_empty() => {
-                        d.with_help(format!("`{}` takes no genes; drop the argument", row.name))
-                    }
+                    None if row.params.is_empty() => d.with_help(format!(
+                        "`{}` takes no parameters; drop the argument",
+                        row.name
+                    )),
                     None => d.with_note(format!(
                         "its parameters are {}",
                         list(
@@ -433,7 +564,7 @@ pub fn from_syntax(
                 continue;
             }
             seen[p] = Some(a);
-            given[p] = genes(a, row.params[p].genes, &name.name, &mut diags);
+            given[p] = values(a, &row.params[p], &name.name, &mut diags);
         }
         let missing: Vec<String> = row
             .params
@@ -447,19 +578,19 @@ pub fn from_syntax(
                 .params
                 .iter()
                 .find(|p| missing.contains(&p.name))
-                .map_or(0, |p| p.genes);
+                .map_or_else(String::new, |p| p.ty.clone());
             diags.push(
                 Diagnostic::new(
                     Code::MissingGenes,
                     format!(
-                        "state `{}` gives no genes for {}",
+                        "state `{}` gives no value for {}",
                         s.name.name,
                         list(&missing)
                     ),
                 )
                 .at(s.skill.span, format!("`{}` needs them", row.name))
                 .with_help(format!(
-                    "add `{}: [...]` with {example} numbers in [0, 1]",
+                    "add `{}: VALUE`, a value of `{example}`",
                     missing[0]
                 )),
             );
@@ -591,11 +722,11 @@ pub fn from_syntax(
         }
         edges.push(next_edges);
         let number = numbered(&s.name.name, &row.name);
-        let genes: Vec<f64> = given.into_iter().flatten().flatten().collect();
+        let values: Vec<f64> = given.into_iter().flatten().flatten().collect();
         states.push(State {
             number: number.unwrap_or(0),
             skill,
-            genes,
+            values,
             next: next
                 .into_iter()
                 .map(|t| t.unwrap_or(Target::Exit(0)))

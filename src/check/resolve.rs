@@ -10,8 +10,9 @@ use super::limits::{
 use super::modules::LoadedFile;
 use super::suggest;
 use super::ty::{Record, RecordId, Ty};
-use crate::check::ir::{FieldLayout, FnId, ModelId, OutcomeId, ParamKind, SlotId};
+use crate::check::ir::{FieldLayout, FnId, ModelId, OutcomeId, SlotId};
 use crate::diag::{Code, Diagnostic};
+use crate::fsa::ParamKind;
 use crate::source::Span;
 use crate::syntax::ast;
 use std::collections::{HashMap, HashSet};
@@ -794,9 +795,12 @@ impl<'f> Checker<'f> {
             }
             let (kind, text) = self.param_kind(&p.ty);
             let this_offset = offset;
-            if let Some(ParamKind::Real { len, .. }) = kind {
+            if let Some(k) = kind
+                .as_ref()
+                .filter(|k| !matches!(k, ParamKind::Ctrnn { .. }))
+            {
                 // Saturating: too many genes is reported just below.
-                offset = offset.saturating_add(len);
+                offset = offset.saturating_add(k.n_genes() as u32);
             }
             // Each kind is bounded, so a sum in u64 cannot overflow.
             genes += kind.as_ref().map_or(0, |k| k.n_genes() as u64);

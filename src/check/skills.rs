@@ -163,7 +163,7 @@ impl<'f> Checker<'f> {
                         .params
                         .iter()
                         .map(|p| {
-                            let kind = p.kind.clone().unwrap_or(ir::ParamKind::Real {
+                            let kind = p.kind.clone().unwrap_or(crate::fsa::ParamKind::Real {
                                 len: 0,
                                 lo: 0.0,
                                 hi: 1.0,

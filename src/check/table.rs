@@ -1,7 +1,7 @@
 //! The skill table: what the checker understood of every skill in scope, for
 //! people (`fsac check --table`) and for every later phase (JSON via serde).
 
-use crate::check::ir::ParamKind;
+use crate::fsa::ParamKind;
 use crate::fsa::{SkillId, SkillSig};
 use serde::Serialize;
 
@@ -96,7 +96,7 @@ impl SkillTable {
                 params: row
                     .params
                     .iter()
-                    .map(|p| (p.name.clone(), p.genes))
+                    .map(|p| (p.name.clone(), p.kind.clone()))
                     .collect(),
                 wired: row.wired.clone(),
                 exits: row.exits.clone(),

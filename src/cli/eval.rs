@@ -167,6 +167,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             values(v)
         }
     };
+    let sigs = checked.table.signatures();
     outln!("world:");
     for f in &trace.world {
         outln!("    {} = {}", f.name, shown(&f.name, &f.value));
@@ -179,6 +180,18 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             step.outcome
         );
         if args.trace {
+            // The state's parameters, in units, as its file writes them.
+            let state = checked
+                .fsas
+                .iter()
+                .find(|f| f.fsa.name == step.automaton)
+                .and_then(|f| f.fsa.states.get(step.state as usize));
+            if let Some(state) = state {
+                let sig = &sigs[state.skill.0 as usize];
+                for (name, _, value) in sig.param_values(&state.values) {
+                    outln!("       param {name} = {value}");
+                }
+            }
             for s in &step.slots {
                 outln!(
                     "       slot {} = {}",

@@ -437,7 +437,7 @@ fn probe(problem: &Simulation, name: &str) -> Option<(crate::fsa::Fsa, crate::ev
         .map(|(sig, number)| State {
             number,
             skill: sig.id,
-            genes: vec![0.5; sig.n_genes()],
+            values: sig.decode(&vec![0.5; sig.n_genes()]),
             next: vec![Target::State(0); sig.wired.len()],
             name: None,
         })

@@ -114,14 +114,17 @@ codes! {
     UnknownState = "E0404", Error, "a transition or `start` naming a state that does not exist";
     UnknownExit = "E0405", Error, "`-> exit` naming an outcome the automaton does not declare";
     UndeclaredSkillExit = "E0406", Error, "a skill exit that the automaton does not declare";
-    GeneCount = "E0407", Error, "a gene list of the wrong length";
-    GeneOutOfRange = "E0408", Error, "a gene outside [0, 1]";
-    NotAGeneList = "E0409", Error, "a state argument that is not a list of numbers";
-    MissingGenes = "E0410", Error, "a state that gives no genes for a parameter";
+    GeneCount = "E0407", Error, "a list of parameter values of the wrong length";
+    GeneOutOfRange = "E0408", Error, "a gene outside [0, 1] (no longer emitted: values are in units, see E0420)";
+    NotAGeneList = "E0409", Error, "a state argument that is not a value, or not the list of numbers its parameter takes";
+    MissingGenes = "E0410", Error, "a state that gives no value for a parameter";
     UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";
     BadLimit = "E0412", Error, "a transition limit below 1 or too large";
     RecursiveAutomaton = "E0413", Error, "an automaton that runs itself, directly or through others";
     AutomataTooDeep = "E0414", Error, "automata that run automata nested deeper than fsac runs";
+    ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
+    WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
+    UnknownVariant = "E0422", Error, "a variant name that the enum does not declare";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";

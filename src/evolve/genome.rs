@@ -30,22 +30,55 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 pub struct Pick(pub u32);
 
 /// What the operators need to know of the problem's skills, by [`Pick`].
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Shape {
     /// Wired outcomes per skill (out-degree of a state of that skill).
     pub degrees: Vec<usize>,
     /// Genes per skill.
     pub genes: Vec<usize>,
+    /// Per skill, per gene: how many values a discrete gene (int, bool,
+    /// choice) takes, 0 for a real gene.
+    pub levels: Vec<Vec<u64>>,
     /// The skill table row of each pick.
     pub ids: Vec<SkillId>,
+    /// The signatures, for the gene → value map of [`Genome::to_fsa`].
+    pub sigs: Vec<SkillSig>,
 }
 
 impl Shape {
     pub fn from_skills(skills: &[SkillSig]) -> Shape {
+        let levels = skills
+            .iter()
+            .map(|s| {
+                s.params
+                    .iter()
+                    .flat_map(|(_, k)| std::iter::repeat_n(k.levels().unwrap_or(0), k.n_genes()))
+                    .collect()
+            })
+            .collect();
         Shape {
             degrees: skills.iter().map(|s| s.wired.len()).collect(),
             genes: skills.iter().map(SkillSig::n_genes).collect(),
+            levels,
             ids: skills.iter().map(|s| s.id).collect(),
+            sigs: skills.to_vec(),
+        }
+    }
+
+    /// Genes → values for a state of `pick` (genes as they are when the
+    /// pick has no signature, as in hand-built shapes of tests).
+    pub fn decode(&self, pick: Pick, genes: &[f64]) -> Vec<f64> {
+        match self.sigs.get(pick.0 as usize) {
+            Some(sig) => sig.decode(genes),
+            None => genes.to_vec(),
+        }
+    }
+
+    /// Values → genes for a state of `pick` (see [`Shape::decode`]).
+    pub fn encode(&self, pick: Pick, values: &[f64]) -> Vec<f64> {
+        match self.sigs.get(pick.0 as usize) {
+            Some(sig) => sig.encode(values),
+            None => values.to_vec(),
         }
     }
 
@@ -417,7 +450,8 @@ impl Genome {
     }
 
     /// The automaton: states by ascending number, transitions by outcome
-    /// index, skills by their table row (`shape` maps each pick to it).
+    /// index, skills by their table row (`shape` maps each pick to it),
+    /// parameter values in units (the one place genes become values).
     pub fn to_fsa(&self, name: &str, shape: &Shape, exits: &[String]) -> Fsa {
         let index: BTreeMap<u32, u32> = self
             .by_number
@@ -433,7 +467,7 @@ impl Genome {
                 skill: shape
                     .id(self.graph[i].content.skill)
                     .unwrap_or(SkillId(u32::MAX)),
-                genes: self.graph[i].content.genes.clone(),
+                values: shape.decode(self.graph[i].content.skill, &self.graph[i].content.genes),
                 next: self
                     .out_edges(n)
                     .into_iter()
@@ -451,7 +485,8 @@ impl Genome {
     }
 
     /// A genome from an automaton (to seed or continue a search). Every
-    /// transition must lead to a state; names are dropped, numbers kept.
+    /// transition must lead to a state; names are dropped, numbers kept;
+    /// values become the genes that map back to them.
     pub fn from_fsa(fsa: &Fsa, shape: &Shape) -> Result<Genome, String> {
         let mut states = Vec::with_capacity(fsa.states.len());
         for s in &fsa.states {
@@ -482,7 +517,7 @@ impl Genome {
             states.push(StateData {
                 number: s.number,
                 skill,
-                genes: s.genes.clone(),
+                genes: shape.encode(skill, &s.values),
                 next,
             });
         }

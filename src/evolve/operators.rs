@@ -1,5 +1,8 @@
 //! Genome operators: initialisation, mutation (add, remove, start, big change, re-route, genes), crossover, pruning.
 //!
+//! Crossover swaps whole states, so a discrete gene always stays at the
+//! centre of one of its bins.
+//!
 //! These follow the paper-time Graph-Evolve operators (original-system.md
 //! §2.2–2.5). Where the original has a quirk, the sound behaviour is the
 //! default and the faithful one a setting; docs/search.md lists each choice.
@@ -7,6 +10,7 @@
 //! (with `prune: always`).
 
 use crate::evolve::genome::{Content, Genome, Pick, Shape};
+use crate::fsa::param::{bin, centre};
 use crate::rng::Rng;
 use crate::settings::{GeneMutation, Pairing, Prune, Settings};
 use rand::Rng as _;
@@ -28,8 +32,11 @@ fn pick<T: Copy>(rng: &mut Rng, items: &[T]) -> Option<T> {
 
 fn fresh_content(shape: &Shape, rng: &mut Rng) -> Content {
     let skill = rng.random_range(0..shape.n_skills());
+    let levels = shape.levels.get(skill).map_or(&[][..], Vec::as_slice);
+    // One U(0,1) draw per gene whatever its kind (a discrete gene takes the
+    // centre of the bin it falls in), so real-only skills draw as before.
     let genes = (0..shape.genes[skill])
-        .map(|_| rng.random::<f64>())
+        .map(|i| snap(rng.random::<f64>(), levels.get(i).copied().unwrap_or(0)))
         .collect();
     Content {
         skill: Pick(skill as u32),
@@ -161,27 +168,57 @@ pub fn remove_state(g: &mut Genome, rng: &mut Rng) {
     }
 }
 
-/// Gaussian gene mutation, clamped to [0, 1] (Pyevolve's two regimes or independent genes).
-pub fn mutate_genes(genes: &mut [f64], rate: f64, sigma: f64, mode: GeneMutation, rng: &mut Rng) {
+/// A gene of a discrete kind with `levels` values (0: a real gene, kept as it is)
+/// moved to the centre of its bin.
+fn snap(g: f64, levels: u64) -> f64 {
+    if levels == 0 {
+        g
+    } else {
+        centre(bin(g, levels), levels)
+    }
+}
+
+/// Gene mutation (Pyevolve's two regimes or independent genes): a real gene
+/// takes a Gaussian step, clamped to [0, 1]; a discrete gene (`levels[i]`
+/// values, 0 for a real gene or past the end) takes another of its values,
+/// uniformly among the others.
+pub fn mutate_genes(
+    genes: &mut [f64],
+    levels: &[u64],
+    rate: f64,
+    sigma: f64,
+    mode: GeneMutation,
+    rng: &mut Rng,
+) {
     let len = genes.len();
     if len == 0 {
         return;
     }
     let expected = rate * len as f64;
-    let bump = |g: &mut f64, rng: &mut Rng| {
-        let z: f64 = rng.sample(StandardNormal);
-        *g = (*g + z * sigma).clamp(0.0, 1.0);
+    let bump = |g: &mut f64, levels: u64, rng: &mut Rng| {
+        if levels == 0 {
+            let z: f64 = rng.sample(StandardNormal);
+            *g = (*g + z * sigma).clamp(0.0, 1.0);
+        } else if levels > 1 {
+            let k = bin(*g, levels);
+            let mut other = rng.random_range(0..levels - 1);
+            if other >= k {
+                other += 1;
+            }
+            *g = centre(other, levels);
+        }
     };
+    let level = |i: usize| levels.get(i).copied().unwrap_or(0);
     if mode == GeneMutation::Independent || expected < 1.0 {
-        for g in genes.iter_mut() {
+        for (i, g) in genes.iter_mut().enumerate() {
             if flip(rng, rate) {
-                bump(g, rng);
+                bump(g, level(i), rng);
             }
         }
     } else {
         for _ in 0..expected.round() as usize {
             let i = rng.random_range(0..len);
-            bump(&mut genes[i], rng);
+            bump(&mut genes[i], level(i), rng);
         }
     }
 }
@@ -211,8 +248,13 @@ pub fn mutate_state(g: &mut Genome, shape: &Shape, n: u32, s: &Settings, rng: &m
             }
         }
         if let Some(c) = g.content_mut(n) {
+            let levels = shape
+                .levels
+                .get(c.skill.0 as usize)
+                .map_or(&[][..], Vec::as_slice);
             mutate_genes(
                 &mut c.genes,
+                levels,
                 s.gene_rate,
                 s.gene_sigma,
                 s.gene_mutation,

@@ -5,7 +5,7 @@
 
 use crate::fsa::emit::state_name;
 use crate::fsa::SkillSig;
-use crate::fsa::{Fsa, Target};
+use crate::fsa::{Fsa, Target, Value};
 use std::fmt::Write;
 
 /// An automaton to draw: its model, the shapes of its skills (by `SkillId`),
@@ -43,12 +43,11 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
     );
     for (i, state) in fsa.states.iter().enumerate() {
         let name = state_name(fsa, i, skills);
-        let n_params = skills[state.skill.0 as usize].params.len();
-        let label = if n_params > 0 {
-            format!("{name}\n{} genes", state.genes.len())
-        } else {
-            name.clone()
-        };
+        let params = skills[state.skill.0 as usize].param_values(&state.values);
+        let mut label = name.clone();
+        for (param, _, value) in params {
+            label.push_str(&format!("\n{param} = {}", short(&value)));
+        }
         match drawing.nested.iter().find(|(id, _)| *id == state.skill.0) {
             Some((_, inner)) => {
                 let inner_prefix = format!("{prefix}{name}/");
@@ -123,4 +122,30 @@ fn quote(text: &str) -> String {
     }
     res.push('"');
     res
+}
+
+/// A value for a picture: reals to 4 significant digits, a long list as its
+/// first values and its length (the file has every value exactly).
+fn short(value: &Value) -> String {
+    let real = |v: f64| {
+        let text = format!("{v:.4e}");
+        text.parse::<f64>().map_or(text, |r| format!("{r}"))
+    };
+    match value {
+        Value::Real(v) => real(*v),
+        Value::Reals(vs) if vs.len() > 3 => format!(
+            "[{}, … {} values]",
+            vs[..3]
+                .iter()
+                .map(|v| real(*v))
+                .collect::<Vec<_>>()
+                .join(", "),
+            vs.len()
+        ),
+        Value::Reals(vs) => format!(
+            "[{}]",
+            vs.iter().map(|v| real(*v)).collect::<Vec<_>>().join(", ")
+        ),
+        other => other.to_string(),
+    }
 }

@@ -2,10 +2,12 @@
 //!
 //! States are written in ascending state number, so a state keeps its place
 //! and its name (`RobotMove_88`) for its whole life and a small change to the
-//! automaton is a small diff. Genes print in the shortest form that reads back
-//! to the same `f64`.
+//! automaton is a small diff. Parameter values are written in their declared
+//! units, reals in the shortest form that reads back to the same `f64`, so the
+//! file holds bit for bit the values the search scored.
 
 use super::model::{Fsa, SkillSig, Target};
+use super::param::{real_text, Value};
 use crate::source::Span;
 use crate::syntax::ast::{
     Arg, Expr, ExprId, ExprKind, FsaItem, Ident, Item, Num, StateDecl, Transition, UseItem,
@@ -63,22 +65,16 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
         .map(|&i| {
             let state = &fsa.states[i];
             let skill = &skills[state.skill.0 as usize];
-            let mut args = Vec::new();
-            let mut at = 0;
-            for (param, n_genes) in &skill.params {
-                let genes =
-                    &state.genes[at.min(state.genes.len())..(at + n_genes).min(state.genes.len())];
-                at += n_genes;
-                let elems = genes
-                    .iter()
-                    .map(|g| expr(ExprKind::Num(num(&gene_text(*g)))))
-                    .collect();
-                args.push(Arg {
+            let args = skill
+                .param_values(&state.values)
+                .into_iter()
+                .filter(|(_, kind, _)| kind.n_genes() > 0)
+                .map(|(param, _, value)| Arg {
                     name: Some(ident(param)),
-                    value: expr(ExprKind::Vector(elems)),
+                    value: value_expr(&value),
                     span: Span::DETACHED,
-                });
-            }
+                })
+                .collect();
             let transitions = state
                 .next
                 .iter()
@@ -117,14 +113,27 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
     }
 }
 
-/// Shortest text that reads back to the same `f64`, always with a decimal point.
-pub fn gene_text(gene: f64) -> String {
-    let text = format!("{gene}");
-    if text.contains('.') || text.contains('e') || text.contains("inf") || text.contains("NaN") {
-        text
-    } else {
-        format!("{text}.0")
+/// A parameter value as the file writes it: reals in the shortest text that
+/// reads back to the same `f64`, ints as integers, bools as `true`/`false`,
+/// a choice as its bare variant name, several reals as a list.
+fn value_expr(value: &Value) -> Expr {
+    match value {
+        Value::Real(v) => real_expr(*v),
+        Value::Reals(vs) => expr(ExprKind::Vector(vs.iter().map(|v| real_expr(*v)).collect())),
+        Value::Int(i) => signed(i.is_negative(), i.unsigned_abs().to_string()),
+        Value::Bool(b) => expr(ExprKind::Bool(*b)),
+        Value::Choice(name) => expr(ExprKind::Name(ident(name))),
     }
+}
+
+fn real_expr(v: f64) -> Expr {
+    signed(v.is_sign_negative(), real_text(v.abs()))
+}
+
+/// A number literal, its `-` in the literal as the parser reads a state's `-x`.
+fn signed(negative: bool, text: String) -> Expr {
+    let text = if negative { format!("-{text}") } else { text };
+    expr(ExprKind::Num(num(&text)))
 }
 
 fn ident(name: &str) -> Ident {
@@ -146,19 +155,5 @@ fn expr(kind: ExprKind) -> Expr {
         id: ExprId::default(),
         kind,
         span: Span::DETACHED,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::gene_text;
-
-    #[test]
-    fn genes_round_trip_and_read_as_reals() {
-        for g in [0.0, 1.0, 0.1, 0.123456789012345, 1e-7, 0.5 + f64::EPSILON] {
-            let text = gene_text(g);
-            assert!(text.contains('.') || text.contains('e'), "{text}");
-            assert_eq!(text.parse::<f64>().ok(), Some(g));
-        }
     }
 }

@@ -2,5 +2,7 @@
 
 pub mod emit;
 pub mod model;
+pub mod param;
 
 pub use model::{Fsa, SkillId, SkillSig, State, Target};
+pub use param::{ParamKind, Value};

@@ -1,9 +1,10 @@
-//! The automaton model: states (a skill and its genes), transitions per wired outcome, exits.
+//! The automaton model: states (a skill and its parameter values in units), transitions per wired outcome, exits.
 //!
 //! This is what evolution produces, the executor runs and the exporters draw.
 //! It refers to skills by `SkillId`, an index into the program's skill table,
 //! and never to syntax.
 
+use super::param::{ParamKind, Value};
 use serde::{Deserialize, Serialize};
 
 /// Index of a skill in the skill table (and in the program's skills): the
@@ -11,16 +12,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct SkillId(pub u32);
 
-/// A skill as automata see it: what states of it hold (genes per parameter)
+/// A skill as automata see it: what states of it hold (values per parameter)
 /// and where they can lead (outcomes). The search, the emitter and the
 /// drawings all use this one description.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SkillSig {
     /// Its row in the skill table.
     pub id: SkillId,
     pub name: String,
-    /// Parameter names and their gene counts, in declaration order.
-    pub params: Vec<(String, usize)>,
+    /// Parameter names and their kinds, in declaration order.
+    pub params: Vec<(String, ParamKind)>,
     /// Outcomes that lead to another state, in declaration order (`State::next[k]`).
     pub wired: Vec<String>,
     /// Outcomes that end the automaton with the exit of the same name.
@@ -28,9 +29,45 @@ pub struct SkillSig {
 }
 
 impl SkillSig {
-    /// Genes of a state of this skill (each in [0, 1]).
+    /// Genes (and values) of a state of this skill.
     pub fn n_genes(&self) -> usize {
-        self.params.iter().map(|(_, n)| n).sum()
+        self.params.iter().map(|(_, k)| k.n_genes()).sum()
+    }
+
+    /// A state's parameters in units, by name, in declaration order: the
+    /// one reading of `State::values` (for the emitter, drawings, traces, diffs).
+    pub fn param_values<'a>(&'a self, values: &[f64]) -> Vec<(&'a str, &'a ParamKind, Value)> {
+        let mut at = 0;
+        self.params
+            .iter()
+            .map(|(name, kind)| {
+                let n = kind.n_genes();
+                let run = &values[at.min(values.len())..(at + n).min(values.len())];
+                at += n;
+                (name.as_str(), kind, kind.value(run))
+            })
+            .collect()
+    }
+
+    /// Genes → values for a whole state (each parameter's run mapped by its kind).
+    pub fn decode(&self, genes: &[f64]) -> Vec<f64> {
+        self.map_runs(genes, ParamKind::decode)
+    }
+
+    /// Values → genes for a whole state (see [`ParamKind::encode`]).
+    pub fn encode(&self, values: &[f64]) -> Vec<f64> {
+        self.map_runs(values, ParamKind::encode)
+    }
+
+    fn map_runs(&self, xs: &[f64], f: fn(&ParamKind, &[f64]) -> Vec<f64>) -> Vec<f64> {
+        let mut out = Vec::with_capacity(xs.len());
+        let mut at = 0;
+        for (_, kind) in &self.params {
+            let n = kind.n_genes();
+            out.extend(f(kind, &xs[at.min(xs.len())..(at + n).min(xs.len())]));
+            at += n;
+        }
+        out
     }
 }
 
@@ -43,16 +80,19 @@ pub enum Target {
     Exit(u32),
 }
 
-/// One state: a skill instance with its parameter genes and one target per wired outcome.
+/// One state: a skill instance with its parameter values and one target per wired outcome.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct State {
     /// The stable number printed in the state's name (`RobotMove_88`); it stays
     /// the same for the state's whole life under evolution.
     pub number: u32,
     pub skill: SkillId,
-    /// Genes in [0, 1], as many as the skill's gene count; mapped onto the
-    /// declared parameter ranges when the skill runs.
-    pub genes: Vec<f64>,
+    /// Parameter values in declared units, one per gene of the skill, in
+    /// parameter order (an int its integer, a bool 0 or 1, a choice its
+    /// variant's index); read them with [`SkillSig::param_values`]. The
+    /// search maps genes to these once ([`SkillSig::decode`]); the simulation
+    /// runs them as they are.
+    pub values: Vec<f64>,
     /// `next[k]` is the target of the skill's k-th wired outcome (table order).
     pub next: Vec<Target>,
     /// The state's name when it came from a hand-written automaton whose names

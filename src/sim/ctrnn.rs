@@ -1,5 +1,5 @@
 //! The paper's recurrent network (`original-system.md` §4): a discrete-time,
-//! synchronously updated sigmoid network, built once per state from its genes.
+//! synchronously updated sigmoid network, built once per state from its weights.
 //!
 //! Neurons are laid out `[inputs | outputs | hidden]`, N = I + O + H. Every
 //! neuron feeds every non-input neuron (self-connections included). One
@@ -13,7 +13,7 @@ use crate::rng::Rng;
 use nalgebra::DMatrix;
 use rand::Rng as _;
 
-/// A network with its weights mapped from genes.
+/// A network with its weights in units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ctrnn {
     inputs: usize,
@@ -49,28 +49,25 @@ impl Ctrnn {
         (n - inputs) * n + outputs + hidden
     }
 
-    /// Maps genes to weights, w = lo + g·(hi − lo), in the layout of §4: rows
-    /// I..N−1 of W row-major, then the biases of neurons I..N−1. `None` when
-    /// the gene count is wrong.
-    pub fn from_genes(
+    /// A network from its weights and biases in units, in the layout of
+    /// §4: rows I..N−1 of W row-major, then the biases of neurons I..N−1
+    /// (an evolved state holds them mapped from genes, w = lo + g·(hi − lo)).
+    /// `None` when the count is wrong.
+    pub fn from_weights(
         inputs: usize,
         outputs: usize,
         hidden: usize,
-        lo: f64,
-        hi: f64,
-        genes: &[f64],
+        values: &[f64],
     ) -> Option<Ctrnn> {
         let n = inputs + outputs + hidden;
         let rows = n - inputs;
-        if genes.len() != Ctrnn::n_genes(inputs, outputs, hidden) {
+        if values.len() != Ctrnn::n_genes(inputs, outputs, hidden) {
             return None;
         }
-        let map = |g: &f64| lo + g * (hi - lo);
-        // Row i of W (genes[(i - I) * n ..]) becomes column i - I: exactly
+        // Row i of W (values[(i - I) * n ..]) becomes column i - I: exactly
         // nalgebra's column-major order.
-        let weights: Vec<f64> = genes[..rows * n].iter().map(map).collect();
-        let w = DMatrix::from_vec(n, rows, weights);
-        let bias = genes[rows * n..].iter().map(map).collect();
+        let w = DMatrix::from_column_slice(n, rows, &values[..rows * n]);
+        let bias = values[rows * n..].to_vec();
         Some(Ctrnn {
             inputs,
             outputs,

@@ -24,9 +24,10 @@
 use super::compile::{compile, Code as Compiled};
 use super::ctrnn::Ctrnn;
 use super::runtime::{Engine, Fault, Interp, Scratch, StateParams};
-use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl};
+use crate::check::ir::{OutcomeId, Program, SkillImpl};
 use crate::diag::Code;
 use crate::evolve::{Ending, TrialOutcome};
+use crate::fsa::ParamKind;
 use crate::fsa::{Fsa, Target};
 use crate::rng::Rng;
 use crate::source::Span;
@@ -280,12 +281,12 @@ impl PreparedFsa {
                 .name
                 .clone()
                 .unwrap_or_else(|| format!("{}_{}", skill.name, st.number));
-            let n_genes: usize = skill.params.iter().map(|p| p.kind.n_genes()).sum();
-            if st.genes.len() != n_genes {
+            let n_values: usize = skill.params.iter().map(|p| p.kind.n_genes()).sum();
+            if st.values.len() != n_values {
                 return Err(format!(
-                    "state `{name}`: skill `{}` takes {n_genes} genes, the state has {}",
+                    "state `{name}`: skill `{}` takes {n_values} values, the state has {}",
                     skill.name,
-                    st.genes.len()
+                    st.values.len()
                 ));
             }
             if st.next.len() != skill.wired.len() {
@@ -296,13 +297,14 @@ impl PreparedFsa {
                     st.next.len()
                 ));
             }
-            // Genes → values: one run of genes per parameter, in order.
+            // The state holds values in units: one run per parameter, in
+            // order; networks are built once here, the rest copied.
             let width = skill
                 .params
                 .iter()
                 .map(|p| match p.kind {
-                    ParamKind::Real { len, .. } => (p.offset + len) as usize,
                     ParamKind::Ctrnn { .. } => 0,
+                    _ => p.offset as usize + p.kind.n_genes(),
                 })
                 .max()
                 .unwrap_or(0);
@@ -311,32 +313,27 @@ impl PreparedFsa {
             let mut g = 0usize;
             for param in &skill.params {
                 let n = param.kind.n_genes();
-                let genes = &st.genes[g..g + n];
+                let run = &st.values[g..g + n];
                 g += n;
                 match param.kind {
-                    ParamKind::Real { lo, hi, .. } => {
-                        let o = param.offset as usize;
-                        for (v, gene) in values[o..o + n].iter_mut().zip(genes) {
-                            *v = lo + gene * (hi - lo);
-                        }
-                        nets.push(None);
-                    }
                     ParamKind::Ctrnn {
                         inputs,
                         outputs,
                         hidden,
-                        lo,
-                        hi,
+                        ..
                     } => {
-                        let net = Ctrnn::from_genes(
+                        let net = Ctrnn::from_weights(
                             inputs as usize,
                             outputs as usize,
                             hidden as usize,
-                            lo,
-                            hi,
-                            genes,
+                            run,
                         );
                         nets.push(net);
+                    }
+                    _ => {
+                        let o = param.offset as usize;
+                        values[o..o + n].copy_from_slice(run);
+                        nets.push(None);
                     }
                 }
             }

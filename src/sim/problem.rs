@@ -283,7 +283,7 @@ fn signature(program: &Program, id: SkillId) -> Result<SkillSig, Diagnostic> {
         params: skill
             .params
             .iter()
-            .map(|p| (p.name.clone(), p.kind.n_genes()))
+            .map(|p| (p.name.clone(), p.kind.clone()))
             .collect(),
         wired: names(&skill.wired)?,
         exits: names(&skill.exits)?,

@@ -652,6 +652,25 @@ impl<'t> Lower<'t> {
                     let nspan = n.span;
                     value = expr(ExprKind::Num(n), nspan);
                 }
+                Rule::bool_lit => {
+                    let bspan = self.span(&c);
+                    value = expr(ExprKind::Bool(c.as_str() == "true"), bspan);
+                }
+                Rule::variant_value => {
+                    let vspan = self.span(&c);
+                    let mut names = c.into_inner().map(|i| self.ident(i));
+                    let first = names.next().unwrap_or_else(|| missing(vspan));
+                    value = match names.next() {
+                        Some(variant) => expr(
+                            ExprKind::Field {
+                                expr: Box::new(expr(ExprKind::Name(first.clone()), first.span)),
+                                name: variant,
+                            },
+                            vspan,
+                        ),
+                        None => expr(ExprKind::Name(first), vspan),
+                    };
+                }
                 Rule::gene_list => {
                     let lspan = self.span(&c);
                     let genes = c

@@ -260,7 +260,8 @@ fn lowered_ir() {
 /// The exploration program: layout, parameters and outcome ids the interpreter relies on.
 #[test]
 fn exploration_program() {
-    use fsac::check::ir::{ExprKind, ParamKind, SkillImpl};
+    use fsac::check::ir::{ExprKind, SkillImpl};
+    use fsac::fsa::ParamKind;
     let checked = check_path(&data_root(), "ok_exploration.fsa");
     assert!(checked.diagnostics.is_empty(), "{}", rendered(&checked));
     let program = checked.program.expect("lowers");
@@ -293,7 +294,7 @@ fn exploration_program() {
     let settles = format!("{body:?}");
     assert!(settles.contains("Settle { param: 0"), "{settles}");
     assert!(matches!(program.rewards[0].body.kind, ExprKind::If { .. }));
-    // The automaton: states in source order, skills by table index, genes as written.
+    // The automaton: states in source order, skills by table index, values as written.
     let fsa = &checked.fsas[0];
     assert_eq!(fsa.limit, Some(30));
     assert_eq!(fsa.reward, Some(0));
@@ -301,7 +302,7 @@ fn exploration_program() {
         .fsa
         .states
         .iter()
-        .map(|s| (s.number, s.skill.0, s.genes.len()))
+        .map(|s| (s.number, s.skill.0, s.values.len()))
         .collect();
     assert_eq!(states, [(17, 0, 21), (88, 1, 0), (57, 2, 0)]);
     assert_eq!(
@@ -518,7 +519,7 @@ proptest::proptest! {
 }
 
 /// An automaton in the shape of its states, independent of their order:
-/// number → (skill, genes, targets by state number or exit name).
+/// number → (skill, values, targets by state number or exit name).
 fn by_number(fsa: &fsac::fsa::Fsa) -> BTreeMap<u32, (u32, Vec<f64>, Vec<String>)> {
     use fsac::fsa::Target;
     fsa.states
@@ -532,7 +533,7 @@ fn by_number(fsa: &fsac::fsa::Fsa) -> BTreeMap<u32, (u32, Vec<f64>, Vec<String>)
                     Target::Exit(i) => format!("exit {}", fsa.exits[*i as usize]),
                 })
                 .collect();
-            (s.number, (s.skill.0, s.genes.clone(), next))
+            (s.number, (s.skill.0, s.values.clone(), next))
         })
         .collect()
 }
@@ -603,7 +604,7 @@ proptest::proptest! {
                     State {
                         number: 3 * i as u32 + 1,
                         skill: SkillId(*skill),
-                        genes: genes[..row.genes].to_vec(),
+                        values: shapes[*skill as usize].decode(&genes[..row.genes]),
                         next: targets[..row.wired.len()]
                             .iter()
                             .map(|t| if *t < n { Target::State(*t) } else { Target::Exit(t % 2) })

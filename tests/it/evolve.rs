@@ -19,11 +19,14 @@ use rand::Rng as _;
 use std::sync::atomic::AtomicBool;
 
 fn toy_shape() -> Shape {
-    // A skill with three outcomes, one with none (exit-only), one with genes.
+    // A skill with three outcomes, one with none (exit-only), one with genes;
+    // skill 3 has a real and a 4-valued gene, skill 4 one 3-valued gene.
     Shape {
         degrees: vec![1, 2, 1, 3, 0],
         genes: vec![21, 0, 0, 2, 1],
+        levels: vec![vec![0; 21], vec![], vec![], vec![0, 4], vec![3]],
         ids: (0..5).map(SkillId).collect(),
+        sigs: Vec::new(),
     }
 }
 
@@ -65,10 +68,17 @@ fn check_all(g: &Genome, shape: &Shape, issued: &mut u32) {
     let fsa = g.to_fsa("t", shape, &["success".to_string()]);
     assert!(fsa.states.windows(2).all(|w| w[0].number < w[1].number));
     assert_eq!(fsa.states[fsa.start as usize].number, g.start());
-    assert_eq!(
-        &Genome::from_fsa(&fsa, shape).unwrap().to_data().states,
-        &g.to_data().states
-    );
+    // Back from the automaton: the same states and edges, and genes that map
+    // to the same values (several genes can map to one value, so the genes
+    // themselves may differ in the last bits).
+    let again = Genome::from_fsa(&fsa, shape).unwrap();
+    let strip = |g: &Genome| {
+        let mut d = g.to_data().states;
+        d.iter_mut().for_each(|s| s.genes.clear());
+        d
+    };
+    assert_eq!(strip(&again), strip(g));
+    assert_eq!(again.to_fsa("t", shape, &["success".to_string()]), fsa);
 }
 
 proptest! {
@@ -125,7 +135,7 @@ fn pyevolve_gene_mutation_perturbs_a_fixed_number_of_genes() {
     for seed in 0..200 {
         let mut r = rng::stream(seed, &[]);
         let mut genes = vec![0.5; 21];
-        operators::mutate_genes(&mut genes, 0.1, 0.05, GeneMutation::Pyevolve, &mut r);
+        operators::mutate_genes(&mut genes, &[], 0.1, 0.05, GeneMutation::Pyevolve, &mut r);
         let changed = genes.iter().filter(|&&g| g != 0.5).count();
         assert!((1..=2).contains(&changed), "{changed}");
         assert!(genes.iter().all(|g| (0.0..=1.0).contains(g)));
@@ -240,7 +250,14 @@ fn resume_refuses_another_skill_table() {
     let problem = explore::Explore::new(s.max_transitions);
     let stop = AtomicBool::new(false);
     let (_, mut state) = fsac::evolve::evolve(&problem, s, &stop, |_| {}).unwrap();
-    state.skills[0].params = vec![("brain".into(), 3)];
+    state.skills[0].params = vec![(
+        "brain".into(),
+        fsac::fsa::ParamKind::Real {
+            len: 3,
+            lo: 0.0,
+            hi: 1.0,
+        },
+    )];
     assert!(Search::resume(&problem, state).is_err());
 }
 

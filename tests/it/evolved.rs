@@ -94,7 +94,7 @@ fn a_small_search_writes_a_file_that_checks_where_it_is_written() {
         let shape: Vec<_> = f
             .states
             .iter()
-            .map(|s| (s.number, s.genes.clone(), s.next.clone()))
+            .map(|s| (s.number, s.values.clone(), s.next.clone()))
             .collect();
         (f.start, f.exits.clone(), skills, shape)
     };

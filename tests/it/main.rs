@@ -20,3 +20,4 @@ mod sim;
 mod support;
 mod syntax;
 mod tidy;
+mod units;

@@ -11,6 +11,7 @@
 use fsac::check::ir::*;
 use fsac::diag::Code;
 use fsac::evolve::{wilson, Ending, Problem, Tally, Z95};
+use fsac::fsa::ParamKind;
 use fsac::fsa::{Fsa, SkillId, State, Target};
 use fsac::rng::Rng;
 use fsac::sim::ctrnn::{sigmoid, Ctrnn};
@@ -233,11 +234,11 @@ fn program(world: World, skills: Vec<Skill>) -> Program {
     }
 }
 
-fn state(skill: u32, genes: Vec<f64>, next: Vec<Target>) -> State {
+fn state(skill: u32, values: Vec<f64>, next: Vec<Target>) -> State {
     State {
         number: skill,
         skill: SkillId(skill),
-        genes,
+        values,
         next,
         name: None,
     }
@@ -353,11 +354,23 @@ fn a_wired_outcome_may_end_the_automaton() {
 
 // ---- the network ----
 
+/// A network from genes mapped onto `lo..hi`, as an evolved state holds it.
+fn net_from_genes(i: usize, o: usize, h: usize, lo: f64, hi: f64, genes: &[f64]) -> Option<Ctrnn> {
+    let kind = fsac::fsa::ParamKind::Ctrnn {
+        inputs: i as u32,
+        outputs: o as u32,
+        hidden: h as u32,
+        lo,
+        hi,
+    };
+    Ctrnn::from_weights(i, o, h, &kind.decode(genes))
+}
+
 #[test]
 fn ctrnn_one_input_one_output_by_hand() {
     // N = 2; genes: W_10, W_11, b_1 mapped onto [-1, 1].
     let genes = [0.75, 0.25, 0.6];
-    let net = Ctrnn::from_genes(1, 1, 0, -1.0, 1.0, &genes).unwrap();
+    let net = net_from_genes(1, 1, 0, -1.0, 1.0, &genes).unwrap();
     assert_eq!(Ctrnn::n_genes(1, 1, 0), 3);
     let (w10, w11, b1) = (0.5, -0.5, -1.0 + 0.6 * 2.0);
     assert_eq!(
@@ -421,7 +434,7 @@ fn ctrnn_matches_the_plain_equations_bit_for_bit() {
                 .map(|_| g.random::<f64>())
                 .collect();
             let u: Vec<f64> = (0..i).map(|_| g.random::<f64>()).collect();
-            let net = Ctrnn::from_genes(i, o, h, -3.0, 3.0, &genes).unwrap();
+            let net = net_from_genes(i, o, h, -3.0, 3.0, &genes).unwrap();
             let seed = g.random::<u64>();
             let got = net.settle_vec(&u, 30, &mut rng(seed)).unwrap();
             let want = reference_settle(i, o, h, &genes, &u, 30, &mut rng(seed));
@@ -433,12 +446,12 @@ fn ctrnn_matches_the_plain_equations_bit_for_bit() {
 
 #[test]
 fn ctrnn_rejects_inputs_outside_the_unit_interval() {
-    let net = Ctrnn::from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 3]).unwrap();
+    let net = net_from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 3]).unwrap();
     for bad in [-0.1, 1.5, f64::NAN, f64::INFINITY] {
         assert!(net.settle_vec(&[bad], 3, &mut rng(0)).is_err());
     }
     assert!(net.settle_vec(&[1.0], 3, &mut rng(0)).is_ok());
-    assert!(Ctrnn::from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 4]).is_none());
+    assert!(net_from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 4]).is_none());
 }
 
 /// A skill with one network parameter that settles on `input` and exits `success`.
@@ -475,7 +488,7 @@ fn net_skill(input: Expr) -> Skill {
 fn network_input_out_of_range_is_a_fault_with_span() {
     let p = program(empty_world(), vec![net_skill(at(consts(&[2.0]), 40))]);
     let mut fsa = one_state_fsa(0, vec![], &["success"]);
-    fsa.states[0].genes = vec![0.5; 3];
+    fsa.states[0].values = vec![0.0; 3];
     let r = run_trial(&p, &fsa, opts(5), &mut rng(0), None);
     assert_eq!(r.outcome.ending, Ending::Fault);
     let f = r.fault.unwrap();
@@ -624,13 +637,13 @@ fn a_reject_that_always_holds_exhausts_the_draws() {
 fn an_automaton_that_does_not_fit_faults_every_trial() {
     let p = coin_program();
     let mut fsa = one_state_fsa(0, vec![], &["success", "failure"]);
-    fsa.states[0].genes = vec![0.5]; // Coin takes no genes
+    fsa.states[0].values = vec![0.5]; // Coin takes no values
     let exe = Executable::new(p);
     let prepared = PreparedFsa::new(&exe, &fsa, opts(3));
     assert_eq!(prepared.invalid().unwrap().code, Code::AutomatonMismatch);
     let r = prepared.run_trial(&exe, &mut rng(0), &mut Scratch::new(), None);
     assert_eq!(r.outcome.ending, Ending::Fault);
-    fsa.states[0].genes.clear();
+    fsa.states[0].values.clear();
     fsa.states[0].skill = SkillId(5);
     assert!(PreparedFsa::new(&exe, &fsa, opts(3)).invalid().is_some());
 }
@@ -659,7 +672,7 @@ fn an_exit_outside_the_ending_list_is_a_fault_and_faulting_steps_are_traced() {
 
     let bad = program(empty_world(), vec![net_skill(consts(&[2.0]))]);
     let mut f = one_state_fsa(0, vec![], &["success"]);
-    f.states[0].genes = vec![0.5; 3];
+    f.states[0].values = vec![0.0; 3];
     let mut trace = Trace::default();
     let r = run_trial(&bad, &f, opts(5), &mut rng(0), Some(&mut trace));
     assert_eq!(trace.steps.len(), 1);
@@ -1046,10 +1059,11 @@ fn figure2() -> Fsa {
         0.4545, 0.9899, 0.9183, 0.6877, 0.6992, 0.2509, 0.1527, 0.4449, 0.1498, 0.4691, 0.0040,
         0.0608, 0.5214, 0.3331, 0.7935, 0.1457, 0.5325, 0.7699, 0.5729, 0.6270, 0.1175,
     ];
+    // Genes mapped onto the weights' range `-3..3`, as the search maps them.
     let st = |number: u32, skill: u32, genes: Vec<f64>, next: Vec<Target>| State {
         number,
         skill: SkillId(skill),
-        genes,
+        values: genes.iter().map(|g| -3.0 + g * (3.0 - -3.0)).collect(),
         next,
         name: None,
     };

@@ -9,6 +9,7 @@
 
 pub mod ops;
 
+use crate::fsa::ParamKind;
 use crate::source::Span;
 use serde::Serialize;
 
@@ -87,44 +88,11 @@ pub struct Function {
     pub span: Span,
 }
 
-/// How a skill parameter turns genes into the values its body reads.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub enum ParamKind {
-    /// `real in lo..hi` (len 1) or `real[len] in lo..hi`: value = lo + gene * (hi - lo).
-    Real { len: u32, lo: f64, hi: f64 },
-    /// The recurrent network of the paper; genes laid out as in
-    /// `original-system.md` §4: rows `inputs..n` of W row-major, then biases.
-    Ctrnn {
-        inputs: u32,
-        outputs: u32,
-        hidden: u32,
-        lo: f64,
-        hi: f64,
-    },
-}
-
-impl ParamKind {
-    pub fn n_genes(&self) -> usize {
-        match *self {
-            ParamKind::Real { len, .. } => len as usize,
-            ParamKind::Ctrnn {
-                inputs,
-                outputs,
-                hidden,
-                ..
-            } => {
-                let n = (inputs + outputs + hidden) as usize;
-                (n - inputs as usize) * n + (outputs + hidden) as usize
-            }
-        }
-    }
-}
-
 #[derive(Clone, Debug)]
 pub struct Param {
     pub name: String,
     pub kind: ParamKind,
-    /// For `Real` kinds: offset of its values in the state's mapped parameter buffer.
+    /// For kinds other than `Ctrnn`: offset of its values in the state's parameter buffer.
     pub offset: u32,
 }
 

@@ -3,11 +3,12 @@
 
 use super::fold::{fold, konst, scalar};
 use super::{error, mk, unparen, Body, Mode};
-use crate::check::ir::{self, Builtin, ParamKind};
+use crate::check::ir::{self, Builtin};
 use crate::check::resolve::{item_kind, Checker};
 use crate::check::suggest;
 use crate::check::ty::Ty;
 use crate::diag::{Code, Diagnostic};
+use crate::fsa::ParamKind;
 use crate::source::Span;
 use crate::syntax::ast::{self, ExprKind};
 

@@ -4,12 +4,13 @@
 use super::fold::{fold, konst, scalar};
 use super::{error, mk, unparen, Body, FieldLookup, Mode};
 use crate::check::ir::ops::bool_f;
-use crate::check::ir::{self, Base, BinOp, ParamKind, UnOp};
+use crate::check::ir::{self, Base, BinOp, UnOp};
 use crate::check::limits::MAX_VALUE_WIDTH;
 use crate::check::resolve::{item_kind, Checker};
 use crate::check::suggest;
 use crate::check::ty::Ty;
 use crate::diag::{Code, Diagnostic};
+use crate::fsa::ParamKind;
 use crate::source::Span;
 use crate::syntax::ast::{self, BinaryOp, ExprKind, UnaryOp};
 
@@ -454,6 +455,19 @@ impl<'f> Checker<'f> {
                             ),
                         )
                     }
+                    Some(k @ (ParamKind::Int { .. } | ParamKind::Bool)) => {
+                        let ty = if matches!(k, ParamKind::Bool) {
+                            Ty::Bool
+                        } else {
+                            Ty::Int
+                        };
+                        let load = ir::ExprKind::Load {
+                            base: Base::Param,
+                            offset: p.offset,
+                        };
+                        (ty, mk(load, 1, span))
+                    }
+                    Some(ParamKind::Choice { .. }) => error(span),
                     Some(ParamKind::Ctrnn { .. }) => {
                         let d = Diagnostic::new(
                             Code::WrongKindOfItem,

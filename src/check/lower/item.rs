@@ -2,10 +2,11 @@
 //! reward body, each in its own `Body`.
 
 use super::{end_span, Body, Local, Mode};
-use crate::check::ir::{self, Base, FnId, ParamKind};
+use crate::check::ir::{self, Base, FnId};
 use crate::check::resolve::{Checker, ItemRef};
 use crate::check::ty::Ty;
 use crate::diag::{Code, Diagnostic};
+use crate::fsa::ParamKind;
 use crate::source::Span;
 use crate::syntax::ast;
 
