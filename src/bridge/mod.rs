@@ -19,10 +19,12 @@
 
 pub mod protocol;
 
-use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl, SlotId};
+use crate::check::ir::{OutcomeId, Program, SkillImpl, SlotId};
 use crate::check::{Origin, SkillTable};
 use crate::evolve::Ending;
+use crate::fsa::param::Value as ParamValue;
 use crate::fsa::Fsa;
+use crate::fsa::ParamKind;
 use crate::sim::{FieldValue, PreparedFsa, Scratch, Simulation, MAX_NESTING};
 use protocol::{Incoming, Record, PROTOCOL};
 use serde_json::{json, Map, Value};
@@ -76,12 +78,16 @@ pub struct Summary {
     pub total: Duration,
 }
 
-/// Maps a parameter's genes to the values the robot is sent, in units.
-/// The one place the bridge and the exports turn genes into values.
-pub fn param_units(kind: &ParamKind, genes: &[f64]) -> Vec<f64> {
-    match *kind {
-        ParamKind::Real { lo, hi, .. } => genes.iter().map(|g| lo + g * (hi - lo)).collect(),
-        ParamKind::Ctrnn { .. } => genes.to_vec(),
+/// A parameter's value as the robot is sent it: reals as numbers (a vector
+/// or a network as an array), ints as integers, bools, choices by name.
+pub fn param_json(kind: &ParamKind, values: &[f64]) -> Value {
+    let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
+    match kind.value(values) {
+        ParamValue::Real(x) => num(x),
+        ParamValue::Reals(xs) => Value::Array(xs.into_iter().map(num).collect()),
+        ParamValue::Int(i) => Value::from(i),
+        ParamValue::Bool(b) => Value::Bool(b),
+        ParamValue::Choice(name) => Value::String(name),
     }
 }
 
@@ -403,8 +409,8 @@ impl<'a, T: Transport> Session<'a, T> {
                     }
                 }
                 SkillImpl::Body(_) if robot => {
-                    let genes = fsa.states.get(cur).map_or(&[][..], |s| &s.genes[..]);
-                    sent = self.params_json(skill_index, genes);
+                    let values = fsa.states.get(cur).map_or(&[][..], |s| &s.values[..]);
+                    sent = self.params_json(skill_index, values);
                     match self.run_robot(
                         t,
                         step,
@@ -466,24 +472,17 @@ impl<'a, T: Transport> Session<'a, T> {
     }
 
     /// The parameters of a robot skill's state, by name, in units.
-    fn params_json(&self, skill: usize, genes: &[f64]) -> Value {
+    fn params_json(&self, skill: usize, values: &[f64]) -> Value {
         let program = self.program();
         let mut out = Map::new();
-        let mut g = 0usize;
-        for (p, row) in program.skills[skill]
-            .params
-            .iter()
-            .zip(&self.table.skills[skill].params)
-        {
+        let mut at = 0usize;
+        for p in &program.skills[skill].params {
             let n = p.kind.n_genes();
-            let units = param_units(&p.kind, genes.get(g..g + n).unwrap_or(&[]));
-            g += n;
-            let ty = if row.ty.starts_with("real[") {
-                "real[]"
-            } else {
-                "real"
-            };
-            out.insert(p.name.clone(), protocol::encode(ty, &units));
+            out.insert(
+                p.name.clone(),
+                param_json(&p.kind, values.get(at..at + n).unwrap_or(&[])),
+            );
+            at += n;
         }
         Value::Object(out)
     }

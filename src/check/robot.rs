@@ -11,9 +11,9 @@
 //! own classifiers) is as for any skill; slot declarations are checked by
 //! the slot rules (`E0303`, `E0304`).
 
-use super::ir::ParamKind;
 use super::resolve::Checker;
 use crate::diag::{Code, Diagnostic};
+use crate::fsa::ParamKind;
 use crate::syntax::ast;
 
 impl<'f> Checker<'f> {

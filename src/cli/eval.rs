@@ -170,7 +170,24 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             .iter()
             .any(|l| l.name == name && l.ty == "bool")
     };
-    print_trace(&trace, &is_bool, args.trace);
+    let sigs = checked.table.signatures();
+    // The state's parameters, in units, as its file writes them.
+    let params = |automaton: &str, state: u32| -> Vec<(String, String)> {
+        checked
+            .fsas
+            .iter()
+            .find(|f| f.fsa.name == automaton)
+            .and_then(|f| f.fsa.states.get(state as usize))
+            .map(|state| {
+                sigs[state.skill.0 as usize]
+                    .param_values(&state.values)
+                    .into_iter()
+                    .map(|(name, _, value)| (name.to_string(), value.to_string()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    print_trace(&trace, &is_bool, args.trace.then_some(&params));
     if let Some(f) = &result.fault {
         eprintln!(
             "{}",
@@ -184,8 +201,12 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     Status::Ok
 }
 
-/// A trial as `fsac run` shows it (also `fsac run --replay`).
-pub(super) fn print_trace(trace: &Trace, is_bool: &dyn Fn(&str) -> bool, detail: bool) {
+/// A state's parameter values to show (name, value in units), by automaton and state index.
+pub(super) type ParamsOf<'a> = &'a dyn Fn(&str, u32) -> Vec<(String, String)>;
+
+/// A trial as `fsac run` shows it (also `fsac run --replay`); `detail`:
+/// with each step's parameters, slots and world changes.
+pub(super) fn print_trace(trace: &Trace, is_bool: &dyn Fn(&str) -> bool, detail: Option<ParamsOf>) {
     let shown = |name: &str, v: &[f64]| {
         if is_bool(name) && v.len() == 1 {
             (v[0] != 0.0).to_string()
@@ -204,7 +225,10 @@ pub(super) fn print_trace(trace: &Trace, is_bool: &dyn Fn(&str) -> bool, detail:
             step.state_name,
             step.outcome
         );
-        if detail {
+        if let Some(params) = detail {
+            for (name, value) in params(&step.automaton, step.state) {
+                outln!("       param {name} = {value}");
+            }
             for s in &step.slots {
                 outln!(
                     "       slot {} = {}",

@@ -72,7 +72,9 @@ pub fn replay(path: &Path, trial: u64, detail: bool, json: bool) -> Status {
         return Status::Ok;
     }
     let is_bool = |name: &str| types.iter().any(|(n, t)| n == name && t == "bool");
-    print_trace(&trace, &is_bool, detail);
+    // The log's steps carry no parameter values: the automaton's file has them.
+    let no_params = |_: &str, _: u32| Vec::new();
+    print_trace(&trace, &is_bool, detail.then_some(&no_params));
     if let Some(f) = fault {
         eprintln!("fault: {f}");
     }

@@ -5,7 +5,6 @@
 //! everything here is by name. The one place that reads a parameter's values
 //! from a state is [`param_values`].
 
-use crate::check::ir::ParamKind;
 use crate::check::Checked;
 use crate::diag::{Code, Diagnostic};
 use crate::fsa::{State, Target};
@@ -41,15 +40,10 @@ pub struct Automaton {
     pub reward: Option<String>,
 }
 
-/// A parameter's values in its units, from a state's genes (`at`: the first
-/// gene of the parameter). While genes are in [0, 1] this maps them onto
-/// the declared range; it is the one place to change when states hold values.
-pub fn param_values(kind: &ParamKind, state: &State, at: usize, n: usize) -> Vec<f64> {
-    let genes = state.genes.get(at..at + n).unwrap_or(&[]);
-    let (lo, hi) = match *kind {
-        ParamKind::Real { lo, hi, .. } | ParamKind::Ctrnn { lo, hi, .. } => (lo, hi),
-    };
-    genes.iter().map(|g| lo + g * (hi - lo)).collect()
+/// A parameter's values in its units (`at`: its first value in the state's
+/// run of values; ints, bools and choices as numbers, a choice its index).
+pub fn param_values(state: &State, at: usize, n: usize) -> Vec<f64> {
+    state.values.get(at..at + n).unwrap_or(&[]).to_vec()
 }
 
 impl Automaton {
@@ -91,7 +85,7 @@ impl Automaton {
                         r.params
                             .iter()
                             .map(|p| {
-                                let v = param_values(&p.kind, st, at, p.genes);
+                                let v = param_values(st, at, p.genes);
                                 at += p.genes;
                                 (p.name.clone(), v)
                             })

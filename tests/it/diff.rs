@@ -51,7 +51,7 @@ fn rewired_transition_gene_and_limit() {
             "failure -> ExitSuccess_33",
             1,
         )
-        .replace("0.960588429667747", "0.5")
+        .replace("2.763530578006482", "0.0")
         .replace("limit 30", "limit 40");
     std::fs::write(dir.path().join("changed.fsa"), &changed).expect("write");
     let out = fsac_bin(&["diff", "explorer.fsa", "changed.fsa"], dir.path());
@@ -62,7 +62,7 @@ fn rewired_transition_gene_and_limit() {
         "{text}"
     );
     assert!(text.contains("limit: 30 → 40"), "{text}");
-    // brain is `ctrnn(..., weights: -3..3)`: a gene 0.46 lower is 2.76 lower in units.
+    // Values are in units: the first weight 2.7635 set to 0.
     assert!(
         text.contains("NeuralNetwork_18: brain 1 of 21 values moved, largest 2.764"),
         "{text}"
@@ -388,5 +388,5 @@ fn textconv_needs_no_imports() {
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let text = stdout(&out);
     assert!(text.contains("state RobotMove_23 = RobotMove\n    success -> NeuralNetwork_20\n    failure -> NeuralNetwork_51\n"), "{text}");
-    assert!(text.contains("    brain: 0.9606 0.01931 "), "{text}");
+    assert!(text.contains("    brain: 2.764 -2.884 "), "{text}");
 }

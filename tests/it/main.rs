@@ -27,3 +27,4 @@ mod sim;
 mod support;
 mod syntax;
 mod tidy;
+mod units;
