@@ -18,6 +18,7 @@
 //! panics and never waits longer than the time-out.
 
 pub mod protocol;
+pub mod pure;
 
 use crate::check::ir::{OutcomeId, ParamKind, Program, SkillImpl, SlotId};
 use crate::check::{Origin, SkillTable};

@@ -16,6 +16,7 @@ mod data;
 mod draw;
 mod eval;
 mod evolve;
+mod export;
 mod fmt;
 mod fs;
 mod load;
@@ -79,6 +80,8 @@ enum Command {
     /// Run an automaton with its robot skills on a robot process speaking
     /// JSON-RPC 2.0 on stdin/stdout (docs/bridge.md).
     Serve(serve::ServeArgs),
+    /// Export an automaton to a robot runtime: SMACH, BehaviorTree.CPP, SCXML or YASMIN.
+    Export(export::ExportArgs),
     /// Draw an automaton as a Graphviz DOT graph (or SVG with --svg).
     Dot(draw::DotArgs),
     /// Chart the fitness and size per generation from `fsac evolve`'s statistics, as SVG.
@@ -116,6 +119,7 @@ pub fn main() -> ExitCode {
         Command::Eval(args) => eval::eval(args, color),
         Command::Run(args) => eval::run(args, color),
         Command::Serve(args) => serve::run(args, color),
+        Command::Export(args) => export::run(args, color),
         Command::Dot(args) => draw::dot(args, color),
         Command::Plot(args) => draw::plot(args),
         Command::Data(args) => data::run(args),

@@ -43,6 +43,10 @@ pub struct ServeArgs {
     /// Write the JSON-lines step log here (`fsac run --replay` shows it).
     #[arg(long)]
     log: Option<PathBuf>,
+    /// Serve the automaton's pure skills to an executive that sends
+    /// `pure/run` requests (the SMACH export) instead of running it.
+    #[arg(long)]
+    pure: bool,
 }
 
 /// The robot on fsac's stdio: lines from a reader thread, so a wait can time out.
@@ -136,6 +140,9 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
         }
     }
     let fsa = &checked.fsas[idx].fsa;
+    if args.pure {
+        return Ok(serve_pure(&sim, &checked.table, fsa, args.seed));
+    }
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = Arc::clone(&cancel);
@@ -194,4 +201,32 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
         }
         None => Ok(Status::Ok),
     }
+}
+
+/// `--pure`: answer one request a line until `shutdown` or the end of stdin.
+fn serve_pure(
+    sim: &crate::sim::Simulation,
+    table: &crate::check::SkillTable,
+    fsa: &crate::fsa::Fsa,
+    seed: u64,
+) -> Status {
+    let mut server = crate::bridge::pure::PureServer::new(sim, table, fsa, seed);
+    let stdout = std::io::stdout();
+    for line in std::io::stdin().lock().lines() {
+        let Ok(line) = line else { break };
+        let (reply, end) = match server.handle(&line) {
+            Ok(r) => (r, false),
+            Err(r) => (r, true),
+        };
+        if let Some(r) = reply {
+            let mut out = stdout.lock();
+            if writeln!(out, "{r}").and_then(|()| out.flush()).is_err() {
+                break;
+            }
+        }
+        if end {
+            break;
+        }
+    }
+    Status::Ok
 }

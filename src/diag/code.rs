@@ -145,6 +145,9 @@ codes! {
     NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
 
+    // ---- E08xx: export and the runtime bridge (owned by src/export, src/bridge) ----
+    ExportUnexpressible = "E0800", Error, "an automaton with a construct the export target cannot express";
+
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";
     IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";

@@ -11,6 +11,7 @@ mod check;
 mod cli;
 mod evolve;
 mod evolved;
+mod export_robot;
 mod files;
 mod fmt;
 mod fuzz;

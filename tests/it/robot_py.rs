@@ -71,3 +71,62 @@ fn explorer_through_the_bridge_from_python() {
     assert!(out.status.success(), "stdout:\n{o}\nstderr:\n{e}");
     eprintln!("{o}");
 }
+
+/// Runs `tests/python/SCRIPT FSAC OUTDIR` with `python` (skipping as
+/// `python_command` says), asserts success and prints its result line.
+fn export_script(python: &str, venv: bool, modules: &[&str], script: &str) {
+    let Some(mut cmd) = python_command(python, venv, modules) else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = cmd
+        .arg(format!("tests/python/{script}"))
+        .arg(env!("CARGO_BIN_EXE_fsac"))
+        .arg(dir.path())
+        .env("QT_QPA_PLATFORM", "offscreen")
+        .output()
+        .expect("python runs");
+    let (o, e) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "stdout:\n{o}\nstderr:\n{e}");
+    eprintln!("{o}");
+}
+
+/// Item 4, SMACH: the explorer exported runs 500 trials in standalone-smach
+/// (exactly eval's trials on fsac's worlds; eval's rate on the robot's own),
+/// `check_consistency()` passes, and the pre-grasp automaton runs.
+#[test]
+fn smach_export_runs_in_smach() {
+    let (python, venv) = python();
+    export_script(&python, venv, &["fsac_bridge", "smach"], "smach_export.py");
+}
+
+/// Item 4, BehaviorTree.CPP: loaded and ticked by behaviortreepy with stub
+/// skills on scripted outcomes; the path, the limit and the nested explorer.
+#[test]
+fn bt_export_ticks_in_behaviortree_cpp() {
+    let (python, venv) = python();
+    export_script(&python, venv, &["behaviortreepy"], "bt_export.py");
+}
+
+/// Item 4, SCXML: Qt's interpreter (Debian's system python3 with
+/// python3-pyside2.qtscxml) on scripted events: path and final states.
+#[test]
+fn scxml_export_runs_in_qt() {
+    let python = std::env::var("FSAC_SYSTEM_PYTHON").unwrap_or_else(|_| "/usr/bin/python3".into());
+    export_script(&python, true, &["PySide2.QtScxml"], "scxml_export.py");
+}
+
+/// Item 4, YASMIN: structural checks of the XML (YASMIN is not installable here).
+#[test]
+fn yasmin_export_is_well_formed() {
+    let (python, venv) = python();
+    export_script(
+        &python,
+        venv,
+        &["xml.etree.ElementTree"],
+        "yasmin_export.py",
+    );
+}
