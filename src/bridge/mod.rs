@@ -254,18 +254,7 @@ impl<'a, T: Transport> Session<'a, T> {
             Ok(()) => {
                 // The world fsac drew, for robots that simulate (a real
                 // robot ignores it and reports what it sees instead).
-                let drawn: Map<String, Value> = program
-                    .world
-                    .layout
-                    .iter()
-                    .map(|f| {
-                        let (o, w) = (f.offset as usize, f.width as usize);
-                        (
-                            f.name.clone(),
-                            protocol::encode(&f.ty, &scratch.world[o..o + w]),
-                        )
-                    })
-                    .collect();
+                let drawn = protocol::world_json(program, &scratch.world);
                 let reply = self.call(
                     "trial/start",
                     json!({"trial": trial, "world": drawn}),

@@ -112,6 +112,25 @@ pub fn decode(ty: &str, width: usize, v: &Value) -> Result<Vec<f64>, String> {
     }
 }
 
+/// The world's fields by leaf name (`robot.x`), as `trial/start` sends them.
+pub fn world_json(
+    program: &crate::check::ir::Program,
+    world: &[f64],
+) -> serde_json::Map<String, Value> {
+    program
+        .world
+        .layout
+        .iter()
+        .map(|f| {
+            let (o, w) = (f.offset as usize, f.width as usize);
+            (
+                f.name.clone(),
+                encode(&f.ty, world.get(o..o + w).unwrap_or(&[])),
+            )
+        })
+        .collect()
+}
+
 /// One record of the step log (`fsac serve --log`), one JSON object a line;
 /// `fsac run --replay` shows a trial of it as a trace.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

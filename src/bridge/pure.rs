@@ -91,19 +91,7 @@ impl<'a> PureServer<'a> {
             .draw_world()
             .map_err(|f| f.message)?;
         // The world drawn, for executives that simulate (as `fsac serve` sends it).
-        let world: Map<String, Value> = self
-            .program()
-            .world
-            .layout
-            .iter()
-            .map(|f| {
-                let (o, w) = (f.offset as usize, f.width as usize);
-                (
-                    f.name.clone(),
-                    protocol::encode(&f.ty, &self.scratch.world[o..o + w]),
-                )
-            })
-            .collect();
+        let world = protocol::world_json(self.program(), &self.scratch.world);
         Ok(json!({"world": world}))
     }
 

@@ -55,13 +55,20 @@ pub fn python_command(python: &str, venv: bool, modules: &[&str]) -> Option<Comm
 #[test]
 fn explorer_through_the_bridge_from_python() {
     let (python, venv) = python();
-    let Some(mut cmd) = python_command(&python, venv, &["fsac_bridge"]) else {
+    run_script(&python, venv, &["fsac_bridge"], "explorer_bridge.py", "500");
+}
+
+/// Runs `tests/python/SCRIPT FSAC ARG` with `python` (skipping as
+/// `python_command` says), asserts success and prints its result line.
+fn run_script(python: &str, venv: bool, modules: &[&str], script: &str, arg: &str) {
+    let Some(mut cmd) = python_command(python, venv, modules) else {
         return;
     };
     let out = cmd
-        .arg("tests/python/explorer_bridge.py")
+        .arg(format!("tests/python/{script}"))
         .arg(env!("CARGO_BIN_EXE_fsac"))
-        .arg("500")
+        .arg(arg)
+        .env("QT_QPA_PLATFORM", "offscreen")
         .output()
         .expect("python runs");
     let (o, e) = (
@@ -72,26 +79,10 @@ fn explorer_through_the_bridge_from_python() {
     eprintln!("{o}");
 }
 
-/// Runs `tests/python/SCRIPT FSAC OUTDIR` with `python` (skipping as
-/// `python_command` says), asserts success and prints its result line.
+/// `run_script` with a temporary output folder as its argument.
 fn export_script(python: &str, venv: bool, modules: &[&str], script: &str) {
-    let Some(mut cmd) = python_command(python, venv, modules) else {
-        return;
-    };
     let dir = tempfile::tempdir().expect("temp dir");
-    let out = cmd
-        .arg(format!("tests/python/{script}"))
-        .arg(env!("CARGO_BIN_EXE_fsac"))
-        .arg(dir.path())
-        .env("QT_QPA_PLATFORM", "offscreen")
-        .output()
-        .expect("python runs");
-    let (o, e) = (
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr),
-    );
-    assert!(out.status.success(), "stdout:\n{o}\nstderr:\n{e}");
-    eprintln!("{o}");
+    run_script(python, venv, modules, script, &dir.path().to_string_lossy());
 }
 
 /// Item 4, SMACH: the explorer exported runs 500 trials in standalone-smach
