@@ -163,6 +163,9 @@ codes! {
     DiffSeveralAutomata = "E0701", Error, "`fsac diff` given a file with several automata and no `--name`";
     DiffDifferentWorlds = "E0702", Error, "`fsac diff` given two automata that run in different worlds";
 
+    // ---- E08xx: export and the runtime bridge (owned by src/export, src/bridge) ----
+    ExportUnexpressible = "E0800", Error, "an automaton with a construct the export target cannot express";
+
     // ---- W0xxx: warnings ----
     UnusedImport = "W0101", Warning, "an imported name that is never used";
     IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";

@@ -14,6 +14,7 @@ mod cli;
 mod diff;
 mod evolve;
 mod evolved;
+mod export_robot;
 mod files;
 mod fmt;
 mod fuzz;

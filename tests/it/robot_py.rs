@@ -55,13 +55,20 @@ pub fn python_command(python: &str, venv: bool, modules: &[&str]) -> Option<Comm
 #[test]
 fn explorer_through_the_bridge_from_python() {
     let (python, venv) = python();
-    let Some(mut cmd) = python_command(&python, venv, &["fsac_bridge"]) else {
+    run_script(&python, venv, &["fsac_bridge"], "explorer_bridge.py", "500");
+}
+
+/// Runs `tests/python/SCRIPT FSAC ARG` with `python` (skipping as
+/// `python_command` says), asserts success and prints its result line.
+fn run_script(python: &str, venv: bool, modules: &[&str], script: &str, arg: &str) {
+    let Some(mut cmd) = python_command(python, venv, modules) else {
         return;
     };
     let out = cmd
-        .arg("tests/python/explorer_bridge.py")
+        .arg(format!("tests/python/{script}"))
         .arg(env!("CARGO_BIN_EXE_fsac"))
-        .arg("500")
+        .arg(arg)
+        .env("QT_QPA_PLATFORM", "offscreen")
         .output()
         .expect("python runs");
     let (o, e) = (
@@ -70,4 +77,47 @@ fn explorer_through_the_bridge_from_python() {
     );
     assert!(out.status.success(), "stdout:\n{o}\nstderr:\n{e}");
     eprintln!("{o}");
+}
+
+/// `run_script` with a temporary output folder as its argument.
+fn export_script(python: &str, venv: bool, modules: &[&str], script: &str) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    run_script(python, venv, modules, script, &dir.path().to_string_lossy());
+}
+
+/// Item 4, SMACH: the explorer exported runs 500 trials in standalone-smach
+/// (exactly eval's trials on fsac's worlds; eval's rate on the robot's own),
+/// `check_consistency()` passes, and the pre-grasp automaton runs.
+#[test]
+fn smach_export_runs_in_smach() {
+    let (python, venv) = python();
+    export_script(&python, venv, &["fsac_bridge", "smach"], "smach_export.py");
+}
+
+/// Item 4, BehaviorTree.CPP: loaded and ticked by behaviortreepy with stub
+/// skills on scripted outcomes; the path, the limit and the nested explorer.
+#[test]
+fn bt_export_ticks_in_behaviortree_cpp() {
+    let (python, venv) = python();
+    export_script(&python, venv, &["behaviortreepy"], "bt_export.py");
+}
+
+/// Item 4, SCXML: Qt's interpreter (Debian's system python3 with
+/// python3-pyside2.qtscxml) on scripted events: path and final states.
+#[test]
+fn scxml_export_runs_in_qt() {
+    let python = std::env::var("FSAC_SYSTEM_PYTHON").unwrap_or_else(|_| "/usr/bin/python3".into());
+    export_script(&python, true, &["PySide2.QtScxml"], "scxml_export.py");
+}
+
+/// Item 4, YASMIN: structural checks of the XML (YASMIN is not installable here).
+#[test]
+fn yasmin_export_is_well_formed() {
+    let (python, venv) = python();
+    export_script(
+        &python,
+        venv,
+        &["xml.etree.ElementTree"],
+        "yasmin_export.py",
+    );
 }
