@@ -46,11 +46,7 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
         return Status::Failed;
     }
     let mut sarif = (args.format == CheckFormat::Sarif).then(|| {
-        diag::sarif::Builder::new(
-            env!("CARGO_PKG_VERSION"),
-            ERROR_PAGES,
-            diag::sarif::DEFAULT_HELP_BASE,
-        )
+        diag::sarif::Builder::new(env!("CARGO_PKG_VERSION"), ERROR_PAGES, &super::help_base())
     });
     let mut status = Status::Ok;
     for path in &args.files {

@@ -65,7 +65,8 @@ fn serve(connection: &Connection) -> Status {
     if connection.initialize_finish(id, result).is_err() {
         return Status::Failed;
     }
-    let mut server = Server::new(Box::new(FsDisk), std_dir(), ERROR_PAGES);
+    let mut server =
+        Server::new(Box::new(FsDisk), std_dir(), ERROR_PAGES).with_help_base(super::help_base());
     let mut shut_down = false;
     for msg in &connection.receiver {
         match msg {

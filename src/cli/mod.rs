@@ -141,3 +141,13 @@ fn render_options(color: bool) -> crate::diag::render::RenderOptions {
         .unwrap_or(100);
     crate::diag::render::RenderOptions { color, width }
 }
+
+/// Where the pages of `docs/errors/` are published, for SARIF rules and the
+/// language server's code links: `FSAC_DOCS_URL` (ending in `/`), else the default.
+fn help_base() -> String {
+    std::env::var("FSAC_DOCS_URL")
+        .ok()
+        .filter(|u| !u.is_empty())
+        .map(|u| if u.ends_with('/') { u } else { format!("{u}/") })
+        .unwrap_or_else(|| crate::diag::sarif::DEFAULT_HELP_BASE.to_string())
+}

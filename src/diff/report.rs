@@ -68,8 +68,15 @@ pub struct Report {
     pub skill_changed: Vec<Change<StateRef>>,
     pub rewired: Vec<Rewire>,
     pub params: Vec<ParamChange>,
-    /// States per skill, where the counts differ: (skill, old, new).
-    pub skills: Vec<(String, usize, usize)>,
+    /// States per skill, where the counts differ.
+    pub skills: Vec<SkillCount>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SkillCount {
+    pub skill: String,
+    pub old: usize,
+    pub new: usize,
 }
 
 impl Report {
@@ -124,7 +131,11 @@ pub fn report(old: &Automaton, new: &Automaton, m: &Matching) -> Report {
     r.skills = counts
         .into_iter()
         .filter(|(_, (a, b))| a != b)
-        .map(|(k, (a, b))| (k.to_string(), a, b))
+        .map(|(k, (a, b))| SkillCount {
+            skill: k.to_string(),
+            old: a,
+            new: b,
+        })
         .collect();
     if m.old.get(old.start).copied().flatten() != Some(new.start) {
         r.start = Some(Change {
@@ -265,7 +276,7 @@ pub fn text(r: &Report, old_label: &str, new_label: &str, full: bool) -> String 
     let skills: Vec<String> = r
         .skills
         .iter()
-        .map(|(k, a, b)| format!("{k} {a} → {b}"))
+        .map(|c| format!("{} {} → {}", c.skill, c.old, c.new))
         .collect();
     inline_list(&mut out, "states per skill", &skills, full);
     if r.old_states > 0 && r.removed.len() == r.old_states && r.added.len() == r.new_states {

@@ -146,6 +146,12 @@ impl Server {
         }
     }
 
+    /// Links diagnostic codes to pages under `base` (ending in `/`).
+    pub fn with_help_base(mut self, base: String) -> Server {
+        self.help_base = base;
+        self
+    }
+
     /// What the server can do, for the `initialize` result.
     pub fn capabilities() -> lsp_types::ServerCapabilities {
         use lsp_types::*;

@@ -101,6 +101,28 @@ fn sarif_matches_json_and_validates() {
 }
 
 #[test]
+fn sarif_help_uris_follow_fsac_docs_url() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args([
+            "check",
+            "--format",
+            "sarif",
+            "tests/data/check/bad_range.fsa",
+        ])
+        .current_dir(root())
+        .env("FSAC_DOCS_URL", "https://example.org/fsac/errors")
+        .output()
+        .expect("runs");
+    let log: Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    let rules = log["runs"][0]["tool"]["driver"]["rules"]
+        .as_array()
+        .expect("rules");
+    assert!(rules
+        .iter()
+        .any(|r| r["helpUri"] == "https://example.org/fsac/errors/E0301.md"));
+}
+
+#[test]
 fn sarif_of_clean_files_has_no_results() {
     let out = fsac_bin(
         &["check", "--format", "sarif", "examples/explorer.fsa"],

@@ -53,10 +53,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         ],
     ),
     ("export", &["fsa"]),
-    (
-        "lsp",
-        &["check", "syntax", "settings", "source", "diag"],
-    ),
+    ("lsp", &["check", "syntax", "settings", "source", "diag"]),
     (
         "diff",
         &["check", "fsa", "sim", "evolve", "syntax", "source", "diag"],
