@@ -46,12 +46,65 @@ fn std_dir() -> Option<String> {
 }
 
 pub fn run() -> Status {
-    let (connection, io) = Connection::stdio();
+    let (connection, reader, writer) = stdio();
     let status = serve(&connection);
     // The writer thread ends once every sender is gone: drop the connection first.
     drop(connection);
-    let _ = io.join();
+    let _ = writer.join();
+    // The reader may wait on stdin for ever; it ends with the process.
+    drop(reader);
     status
+}
+
+/// lsp-server's stdio transport, except that a message whose body is not
+/// JSON-RPC is skipped (with a line on stderr) instead of ending the server:
+/// its frame was read whole, so the next message starts right after it.
+fn stdio() -> (
+    Connection,
+    std::thread::JoinHandle<()>,
+    std::thread::JoinHandle<()>,
+) {
+    use std::io::Write;
+    let (to_server, from_client) = crossbeam_channel::bounded::<Message>(0);
+    let (to_client, from_server) = crossbeam_channel::bounded::<Message>(0);
+    let reader = std::thread::spawn(move || {
+        let mut stdin = std::io::stdin().lock();
+        loop {
+            match Message::read(&mut stdin) {
+                Ok(Some(msg)) => {
+                    let exit = matches!(&msg, Message::Notification(n) if n.method == "exit");
+                    if to_server.send(msg).is_err() || exit {
+                        return;
+                    }
+                }
+                Ok(None) => return,
+                Err(e) if e.to_string().starts_with("malformed LSP payload") => {
+                    eprintln!("fsac lsp: skipped a message that is not JSON-RPC: {e}");
+                }
+                Err(e) => {
+                    eprintln!("fsac lsp: cannot read from the client: {e}");
+                    return;
+                }
+            }
+        }
+    });
+    let writer = std::thread::spawn(move || {
+        let mut stdout = std::io::stdout().lock();
+        for msg in from_server {
+            if msg
+                .write(&mut stdout)
+                .and_then(|()| stdout.flush())
+                .is_err()
+            {
+                return;
+            }
+        }
+    });
+    let connection = Connection {
+        sender: to_client,
+        receiver: from_client,
+    };
+    (connection, reader, writer)
 }
 
 fn serve(connection: &Connection) -> Status {

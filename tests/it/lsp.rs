@@ -187,6 +187,11 @@ fn lifecycle_and_errors() {
     assert!(r["error"]["code"].is_i64(), "{r}");
     let r = c.request("textDocument/hover", json!({"bad": true}));
     assert_eq!(r["error"]["code"], -32602, "{r}");
+    // A frame whose body is not JSON-RPC is skipped; the server goes on.
+    let junk = "{not json";
+    write!(c.stdin, "Content-Length: {}\r\n\r\n{junk}", junk.len()).expect("write");
+    let r = c.request("textDocument/noSuchThing", json!({}));
+    assert_eq!(r["error"]["code"], -32601, "{r}");
     assert_eq!(c.finish(), 0);
 
     // exit without shutdown: status 1.
