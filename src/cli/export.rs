@@ -5,7 +5,6 @@
 
 use super::load::checked_fsa;
 use super::Status;
-use crate::bridge::param_units;
 use crate::check::{Checked, Origin};
 use crate::diag::{Code, Diagnostic};
 use crate::export::runtime::{Automaton, Export, Kind, Skill, Unexpressible};
@@ -139,9 +138,9 @@ fn view(checked: &Checked, top: usize, source: String) -> Export<'_> {
                     row.params
                         .iter()
                         .map(|p| {
-                            let genes = st.genes.get(g..g + p.genes).unwrap_or(&[]);
+                            let values = st.values.get(g..g + p.genes).unwrap_or(&[]);
                             g += p.genes;
-                            (p.name.clone(), param_units(&p.kind, genes))
+                            (p.name.clone(), values.to_vec())
                         })
                         .collect()
                 })
