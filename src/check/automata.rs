@@ -227,6 +227,10 @@ fn values(
 ) -> Option<Vec<f64>> {
     let (kind, ty) = (&row.kind, row.ty.as_str());
     let e = &arg.value;
+    if kind.n_genes() == 0 {
+        // A parameter whose declaration was reported takes nothing here.
+        return Some(Vec::new());
+    }
     let one = |v: Option<f64>, diags: &mut Vec<Diagnostic>| {
         v.map(|v| vec![v])
             .filter(|v| in_range(kind, ty, v[0], e.span, diags))
@@ -277,8 +281,8 @@ fn values(
                 return Some(vec![i as f64]);
             }
             let mut d = Diagnostic::new(
-                Code::UnknownVariant,
-                format!("enum `{name}` has no variant `{}`", v.name),
+                Code::WrongValueKind,
+                format!("`{name}` has no variant `{}`", v.name),
             )
             .at(v.span, "not a variant");
             d = match suggest::did_you_mean(&v.name, variants.iter().map(String::as_str)) {

@@ -779,6 +779,47 @@ impl<'f> Checker<'f> {
         Some((lo, hi))
     }
 
+    /// `int in a..b`: whole-number bounds within ±2^53 (exact as reals), `a <= b`.
+    fn int_range(&mut self, range: &ast::RangeLit) -> Option<(i64, i64)> {
+        const EXACT: i64 = 1 << 53;
+        let bound = |n: &ast::Num| {
+            parse_int(n).filter(|v| is_int_literal(n) && (-EXACT..=EXACT).contains(v))
+        };
+        let (lo, hi) = match (bound(&range.lo), bound(&range.hi)) {
+            (Some(lo), Some(hi)) => (lo, hi),
+            _ => {
+                let d = Diagnostic::new(
+                    Code::BadIntParam,
+                    format!(
+                        "the bounds of `int in {}..{}` must be whole numbers",
+                        range.lo.text, range.hi.text
+                    ),
+                )
+                .at(range.span, "not whole numbers (within ±2^53)")
+                .with_help("write integers, as in `int in 1..4`; for a real, use `real in lo..hi`");
+                self.report(d);
+                return None;
+            }
+        };
+        if lo > hi {
+            let d = Diagnostic::new(
+                Code::BadIntParam,
+                format!(
+                    "the range `int in {}..{}` is empty",
+                    range.lo.text, range.hi.text
+                ),
+            )
+            .at(range.span, "the low end is above the high end")
+            .with_help(format!(
+                "both ends are included: write `int in {}..{}`",
+                range.hi.text, range.lo.text
+            ));
+            self.report(d);
+            return None;
+        }
+        Some((lo, hi))
+    }
+
     fn skill_decl(&mut self, file: usize, s: &ast::SkillItem) -> SkillDecl {
         let mut params: Vec<ParamSig> = Vec::new();
         let mut offset = 0u32;
@@ -793,7 +834,7 @@ impl<'f> Checker<'f> {
                 .at(p.name.span, "declared again here");
                 self.report(d);
             }
-            let (kind, text) = self.param_kind(&p.ty);
+            let (kind, text) = self.param_kind(file, &p.ty);
             let this_offset = offset;
             if let Some(k) = kind
                 .as_ref()
@@ -909,8 +950,38 @@ impl<'f> Checker<'f> {
     }
 
     /// The gene mapping a parameter type declares, and its text for the table.
-    fn param_kind(&mut self, ty: &ast::ParamTy) -> (Option<ParamKind>, String) {
+    fn param_kind(&mut self, file: usize, ty: &ast::ParamTy) -> (Option<ParamKind>, String) {
         match ty {
+            ast::ParamTy::Int { range, .. } => {
+                let text = format!("int in {}..{}", range.lo.text, range.hi.text);
+                (
+                    self.int_range(range)
+                        .map(|(lo, hi)| ParamKind::Int { lo, hi }),
+                    text,
+                )
+            }
+            ast::ParamTy::Bool { .. } => (Some(ParamKind::Bool), "bool".into()),
+            ast::ParamTy::Named { name, .. } => {
+                let what = match self.lookup(file, &name.name) {
+                    Some(r) => format!("`{}` is a {}", name.name, item_kind(self.item(r))),
+                    None => match name.name.as_str() {
+                        "real" => "`real` needs its range".to_string(),
+                        "int" => "`int` needs its range".to_string(),
+                        _ => format!("`{}` is not a parameter kind", name.name),
+                    },
+                };
+                let d = Diagnostic::new(
+                    Code::NotAParamKind,
+                    format!("evolution cannot set a parameter of type `{}`", name.name),
+                )
+                .at(name.span, what)
+                .with_help(
+                    "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool` \
+                     or `ctrnn(...)`",
+                );
+                self.report(d);
+                (None, name.name.clone())
+            }
             ast::ParamTy::Real { range, .. } => {
                 let text = format!("real in {}..{}", range.lo.text, range.hi.text);
                 (
@@ -950,7 +1021,7 @@ impl<'f> Checker<'f> {
                     d = match suggest::did_you_mean(&kind.name, ["ctrnn"]) {
                         Some(help) => d.with_help(help),
                         None => d.with_help(
-                            "parameters are `real in lo..hi`, `real[N] in lo..hi` or `ctrnn(...)`",
+                            "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool` or `ctrnn(...)`",
                         ),
                     };
                     self.report(d);

@@ -106,6 +106,8 @@ codes! {
     NotASlot = "E0316", Error, "`reads` or `writes` naming something that is not a slot";
     SlotTypeMismatch = "E0317", Error, "a reused automaton and the skills beside it using slots of one name but different types";
     TooManyGenes = "E0318", Error, "a skill whose parameters take too many genes";
+    BadIntParam = "E0320", Error, "an `int in a..b` parameter whose bounds are not whole numbers or are reversed";
+    NotAParamKind = "E0321", Error, "a skill parameter whose type is not one evolution can set";
 
     // ---- E04xx: automata (owned by src/check) ----
     MissingTransition = "E0401", Error, "a wired outcome of a state with no transition";
@@ -124,7 +126,6 @@ codes! {
     AutomataTooDeep = "E0414", Error, "automata that run automata nested deeper than fsac runs";
     ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
     WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
-    UnknownVariant = "E0422", Error, "a variant name that the enum does not declare";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";

@@ -124,7 +124,7 @@ fn quote(text: &str) -> String {
     res
 }
 
-/// A value for a picture: reals to 4 significant digits, a long list as its
+/// A value for a picture: reals to 5 significant digits, a long list as its
 /// first values and its length (the file has every value exactly).
 fn short(value: &Value) -> String {
     let real = |v: f64| {

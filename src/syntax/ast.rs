@@ -177,6 +177,12 @@ pub enum ParamTy {
         range: RangeLit,
         span: Span,
     },
+    /// `int in a..b` (both ends included) — one gene.
+    Int { range: RangeLit, span: Span },
+    /// `bool` — one gene.
+    Bool { span: Span },
+    /// A type name (an enum: a choice among its variants) — one gene.
+    Named { name: Ident, span: Span },
     /// `ctrnn(inputs: 3, outputs: 3, hidden: 0, weights: -4..4)`, or another
     /// parameterised kind; the checker validates `kind` and its arguments.
     Kind {
@@ -191,6 +197,9 @@ impl ParamTy {
         match self {
             ParamTy::Real { span, .. }
             | ParamTy::Vector { span, .. }
+            | ParamTy::Int { span, .. }
+            | ParamTy::Bool { span }
+            | ParamTy::Named { span, .. }
             | ParamTy::Kind { span, .. } => *span,
         }
     }

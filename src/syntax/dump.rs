@@ -120,6 +120,9 @@ fn item_(out: &mut String, item: &Item) {
                         ParamTy::Vector { len, range: r, .. } => {
                             format!("real[{}] in {}", len.text, range(r))
                         }
+                        ParamTy::Int { range: r, .. } => format!("int in {}", range(r)),
+                        ParamTy::Bool { .. } => "bool".to_string(),
+                        ParamTy::Named { name, .. } => name.name.clone(),
                         ParamTy::Kind { kind, args, .. } => {
                             let args = args
                                 .iter()

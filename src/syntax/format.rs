@@ -882,6 +882,9 @@ fn param(p: &SkillParam) -> Doc {
         ParamTy::Vector { len, range: r, .. } => {
             text(format!("real[{}] in {}", len.text, range(r)))
         }
+        ParamTy::Int { range: r, .. } => text(format!("int in {}", range(r))),
+        ParamTy::Bool { .. } => text("bool"),
+        ParamTy::Named { name, .. } => ident(name),
         ParamTy::Kind { kind, args, .. } => {
             let args: Vec<Doc> = args
                 .iter()

@@ -69,7 +69,12 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::world_field => "a world field (`name: type = value`)",
         Rule::skill_params => "`(`",
         Rule::skill_param => "a parameter (`name: real in lo..hi`)",
-        Rule::real_param | Rule::vector_param | Rule::kind_param => "a parameter type",
+        Rule::real_param
+        | Rule::vector_param
+        | Rule::int_param
+        | Rule::bool_param
+        | Rule::named_param
+        | Rule::kind_param => "a parameter type",
         Rule::kind_arg => "a kind argument (`name: value`)",
         Rule::range => "a range (`lo..hi`)",
         Rule::outcome_decl => "an outcome",

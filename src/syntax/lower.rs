@@ -438,6 +438,19 @@ impl<'t> Lower<'t> {
                         span: tspan,
                     });
                 }
+                Rule::int_param => {
+                    let range = c.into_inner().find(|i| i.as_rule() == Rule::range);
+                    let range = self.range_opt(range, tspan);
+                    ty = Some(ParamTy::Int { range, span: tspan });
+                }
+                Rule::bool_param => ty = Some(ParamTy::Bool { span: tspan }),
+                Rule::named_param => {
+                    let name = c
+                        .into_inner()
+                        .next()
+                        .map_or_else(|| missing(tspan), |i| self.ident(i));
+                    ty = Some(ParamTy::Named { name, span: tspan });
+                }
                 Rule::kind_param => {
                     let mut kind = missing(tspan);
                     let mut args = Vec::new();

@@ -126,3 +126,118 @@ fn an_evolved_file_replays_the_searched_scores() {
         assert_eq!(score(&back), score(&fsa));
     }
 }
+
+/// A spec with a skill of every parameter kind, for the property below.
+const EVERY_KIND: &str = r#"
+world W {
+    x: real = uniform(0, 1)
+    k: int = 0
+}
+
+reward hit = if exit == success { 1.0 } else { 0.0 }
+
+skill Try(
+    size: real in -0.1..0.8,
+    bias: real[2] in -1..1,
+    count: int in -2..6,
+    flag: bool,
+    brain: ctrnn(inputs: 1, outputs: 1, hidden: 1, weights: -3..3),
+) -> again | exit success | exit failure {
+    k = count
+    let y = brain.settle([x], steps: 3)
+    if flag && y[0] + bias[1] * 0.1 > size { success } else if k > 0 { again } else { failure }
+}
+
+skill Flip(on: bool, level: int in 0..2) -> again | exit failure {
+    if on && level == 2 { failure } else { again }
+}
+
+evolve EveryKind {
+    world: W
+    skills: Try, Flip
+    reward: hit
+}
+"#;
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 24, ..Default::default() })]
+
+    /// Random genomes (and their mutants) over every parameter kind: the
+    /// automaton emitted, printed and checked back holds the same values bit
+    /// for bit and scores the same trials.
+    #[test]
+    fn every_kind_round_trips_through_the_file(seed in 0u64..1_000_000, mutations in 0usize..4) {
+        use fsac::evolve::{operators, run_trials, Problem};
+        let checked = fsac::check::check("kinds.fsa", EVERY_KIND, &examples_loader());
+        proptest::prop_assert!(!checked.has_errors(), "{}", rendered(&checked));
+        let item = &checked.evolve[0];
+        let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
+        let shape = fsac::evolve::genome::Shape::from_skills(problem.skills());
+        let settings = fsac::settings::Settings { mutation_rate: 0.9, gene_rate: 0.5, ..Default::default() };
+        let mut rng = fsac::rng::stream(seed, &[]);
+        let mut genome = operators::random_genome(&shape, 5, &settings, &mut rng);
+        for _ in 0..mutations {
+            operators::mutate(&mut genome, &shape, &settings, &mut rng);
+        }
+        let fsa = genome.to_fsa("EveryKind", &shape, problem.exits());
+        let sigs = checked.table.signatures();
+        for s in &fsa.states {
+            let sig = &sigs[s.skill.0 as usize];
+            let mut at = 0;
+            for (_, kind) in &sig.params {
+                for v in &s.values[at..at + kind.n_genes()] {
+                    proptest::prop_assert!(kind.admits(*v), "{v} for {kind:?}");
+                }
+                at += kind.n_genes();
+            }
+        }
+        let body = fsac::syntax::print(&to_syntax(&fsa, &sigs, &EmitOptions::default()));
+        let text = format!("{EVERY_KIND}\n{body}");
+        let again = fsac::check::check("kinds.fsa", &text, &examples_loader());
+        proptest::prop_assert!(!again.has_errors(), "{text}\n{}", rendered(&again));
+        let back = &again.fsas.last().unwrap().fsa;
+        let bits = |f: &Fsa| -> Vec<Vec<u64>> {
+            f.states.iter().map(|s| s.values.iter().map(|v| v.to_bits()).collect()).collect()
+        };
+        proptest::prop_assert_eq!(bits(back), bits(&fsa));
+        let score = |f: &Fsa| {
+            let e = run_trials(&problem, &problem.prepare(f), 20, |t| fsac::rng::stream(9, &[t]));
+            (e.successes, e.faults, e.mean_reward.to_bits(), e.mean_transitions.to_bits())
+        };
+        proptest::prop_assert_eq!(score(back), score(&fsa));
+        // Seeding a genome from the file gives the same automaton again.
+        let seeded = fsac::evolve::Genome::from_fsa(back, &shape).unwrap();
+        proptest::prop_assert_eq!(bits(&seeded.to_fsa("EveryKind", &shape, problem.exits())), bits(&fsa));
+    }
+}
+
+/// Discrete genes: a mutated int or bool gene always moves to another value,
+/// and stays at the centre of its bin.
+#[test]
+fn discrete_gene_mutation_takes_another_value() {
+    use fsac::evolve::operators::mutate_genes;
+    use fsac::settings::GeneMutation;
+    let levels = [9u64, 2, 0];
+    for seed in 0..200 {
+        let mut r = fsac::rng::stream(seed, &[]);
+        let start = [
+            fsac::fsa::param::centre(4, 9),
+            fsac::fsa::param::centre(1, 2),
+            0.5,
+        ];
+        let mut genes = start;
+        mutate_genes(
+            &mut genes,
+            &levels,
+            1.0,
+            0.05,
+            GeneMutation::Independent,
+            &mut r,
+        );
+        for (i, &n) in levels.iter().enumerate().take(2) {
+            let k = fsac::fsa::param::bin(genes[i], n);
+            assert_ne!(genes[i], start[i], "gene {i} did not move");
+            assert_eq!(genes[i], fsac::fsa::param::centre(k, n));
+        }
+    }
+}
