@@ -241,3 +241,19 @@ fn discrete_gene_mutation_takes_another_value() {
         }
     }
 }
+
+/// `fsac check --table` shows the new kinds, in text and in JSON.
+#[test]
+fn the_table_shows_every_kind() {
+    let file = "tests/data/check/ok_param_kinds.fsa";
+    let text = stdout(&fsac_bin(&["check", "--table", file], &root()));
+    assert!(
+        text.contains("count: int in -2..6 (1 genes)") && text.contains("flag: bool (1 genes)"),
+        "{text}"
+    );
+    let out = fsac_bin(&["check", "--table", "--format", "json", file], &root());
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
+    let params = &json["skills"][0]["params"];
+    assert_eq!(params[2]["kind"]["Int"]["hi"], 6, "{params}");
+    assert_eq!(params[3]["kind"], "Bool", "{params}");
+}
