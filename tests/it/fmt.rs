@@ -417,15 +417,25 @@ mod roundtrip {
                 args,
                 span: D
             }),
+            range().prop_map(|range| ParamTy::Int { range, span: D }),
+            Just(ParamTy::Bool { span: D }),
+            ident().prop_map(|name| ParamTy::Named { name, span: D }),
         ];
         (ident(), ty).prop_map(|(name, ty)| SkillParam { name, ty, span: D })
     }
 
     fn state() -> impl Strategy<Value = StateDecl> {
         let gene = signed().prop_map(|n| e(ExprKind::Num(n))).boxed();
+        // State values: a number, a list, `true`/`false`, a variant (`left`, `Side.left`).
         let value = prop_oneof![
             gene.clone(),
-            vec(gene, 0..12).prop_map(|v| e(ExprKind::Vector(v)))
+            vec(gene, 0..12).prop_map(|v| e(ExprKind::Vector(v))),
+            any::<bool>().prop_map(|b| e(ExprKind::Bool(b))),
+            ident().prop_map(|v| e(ExprKind::Name(v))),
+            (ident(), ident()).prop_map(|(t, v)| e(ExprKind::Field {
+                expr: Box::new(e(ExprKind::Name(t))),
+                name: v
+            })),
         ];
         let arg = (option::of(ident()), value).prop_map(|(name, value)| Arg {
             name,
