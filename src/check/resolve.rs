@@ -527,36 +527,28 @@ impl<'f> Checker<'f> {
         let (value, span, text) = match len {
             ast::ArrayLen::Num(n) => return self.vector_len(n, n.span),
             ast::ArrayLen::Const(id) => {
+                let not_constant = |what: String, label: &str| {
+                    Diagnostic::new(
+                        Code::ArrayLenNotConstant,
+                        format!(
+                            "an array length must be a constant, but `{}` is {what}",
+                            id.name
+                        ),
+                    )
+                    .at(id.span, label)
+                    .with_help("write a number, or the name of an `int` constant (`const N = 3`)")
+                };
                 let found = match self.lookup(file, &id.name) {
                     Some(r) if !matches!(self.item(r), ast::Item::Const(_)) => {
                         let kind = item_kind(self.item(r));
-                        let d = Diagnostic::new(
-                            Code::ArrayLenNotConstant,
-                            format!(
-                                "an array length must be a constant, but `{}` is a {kind}",
-                                id.name
-                            ),
-                        )
-                        .at(id.span, "not known before the run")
-                        .with_help(
-                            "write a number, or the name of an `int` constant (`const N = 3`)",
-                        );
-                        self.report(d);
+                        self.report(not_constant(
+                            format!("a {kind}"),
+                            "not known before the run",
+                        ));
                         return None;
                     }
                     None if self.is_world_field_name(file, &id.name) => {
-                        let d = Diagnostic::new(
-                            Code::ArrayLenNotConstant,
-                            format!(
-                                "an array length must be a constant, but `{}` is a world field",
-                                id.name
-                            ),
-                        )
-                        .at(id.span, "drawn at run time")
-                        .with_help(
-                            "write a number, or the name of an `int` constant (`const N = 3`)",
-                        );
-                        self.report(d);
+                        self.report(not_constant("a world field".into(), "drawn at run time"));
                         return None;
                     }
                     _ => self

@@ -373,20 +373,10 @@ impl Builtin {
         })
     }
 
-    /// Whether its arguments are whole arrays (pushed, then reduced by `ops::reduce`).
+    /// Whether its arguments are whole arrays (pushed, then reduced by
+    /// `ops::reduce`): the builtins without an arity but `random_unit`.
     pub fn over_arrays(self) -> bool {
-        matches!(
-            self,
-            Builtin::Sum
-                | Builtin::MinOf
-                | Builtin::MaxOf
-                | Builtin::ArgMin
-                | Builtin::ArgMax
-                | Builtin::Any
-                | Builtin::All
-                | Builtin::Dot
-                | Builtin::Norm
-        )
+        self.arity().is_none() && self != Builtin::RandomUnit
     }
 }
 

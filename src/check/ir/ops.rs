@@ -140,16 +140,8 @@ pub fn math(func: Builtin, a: [f64; 3]) -> Option<f64> {
         | Builtin::RandomUnit
         | Builtin::Chance
         | Builtin::UniformInt => return None,
-        // Over whole arrays: `reduce`.
-        Builtin::Sum
-        | Builtin::MinOf
-        | Builtin::MaxOf
-        | Builtin::ArgMin
-        | Builtin::ArgMax
-        | Builtin::Any
-        | Builtin::All
-        | Builtin::Dot
-        | Builtin::Norm => return None,
+        // Over whole arrays (`reduce`).
+        _ => return None,
     })
 }
 
