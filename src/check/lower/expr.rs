@@ -122,6 +122,21 @@ impl<'f> Checker<'f> {
             ExprKind::Fill { value, count } => self.fill(b, value, count, span),
             ExprKind::Unary { op, expr } => {
                 let (t, x) = self.expr(b, expr);
+                if let (UnaryOp::Neg, Some((el, n))) = (op, t.elements()) {
+                    if el.is_numeric() {
+                        // `-a` on an array is `a * -1`, element by element (the same bits).
+                        let m = mk(
+                            ir::ExprKind::Binary {
+                                op: BinOp::Mul,
+                                lhs: Box::new(x),
+                                rhs: Box::new(konst(vec![-1.0], span)),
+                            },
+                            n,
+                            span,
+                        );
+                        return (t, fold(m));
+                    }
+                }
                 let (ty, op) = match op {
                     UnaryOp::Neg => {
                         if !t.is_numeric() && !t.is_quiet() {
