@@ -15,8 +15,8 @@
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, loop_count, malformed, Engine, Fault, Interp, Scratch,
-    Unwind, R,
+    check_index, division_by_zero, is_wide, loop_count, malformed, Engine, Fault, Interp, LoopExit,
+    Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{
@@ -1144,31 +1144,35 @@ fn stmt(s: &Stmt) -> Run {
                         }
                     }
                     if let Err(Stop) = body(it) {
-                        match it.unwound {
-                            Some(Unwind::Break) => {
-                                it.unwound = None;
-                                it.s.stack.truncate(start);
-                                break;
-                            }
-                            Some(Unwind::Continue) => {
-                                it.unwound = None;
-                                it.s.stack.truncate(start);
-                            }
-                            _ => return Err(Stop),
+                        let exit = match it.unwound {
+                            Some(Unwind::Return) => it.loop_exit.take(),
+                            _ => None,
+                        };
+                        let Some(exit) = exit else {
+                            return Err(Stop);
+                        };
+                        it.unwound = None;
+                        it.s.stack.truncate(start);
+                        if exit == LoopExit::Break {
+                            break;
                         }
                     }
                 }
                 Ok(())
             })
         }
-        Stmt::Break => run_fn(|it| {
-            it.unwound = Some(Unwind::Break);
-            Err(Stop)
-        }),
-        Stmt::Continue => run_fn(|it| {
-            it.unwound = Some(Unwind::Continue);
-            Err(Stop)
-        }),
+        Stmt::Break | Stmt::Continue => {
+            let exit = if matches!(s, Stmt::Break) {
+                LoopExit::Break
+            } else {
+                LoopExit::Continue
+            };
+            run_fn(move |it| {
+                it.loop_exit = Some(exit);
+                it.unwound = Some(Unwind::Return);
+                Err(Stop)
+            })
+        }
         Stmt::Expr(e) => {
             if !is_wide(e) {
                 let v = val(e);

@@ -78,12 +78,10 @@ impl std::fmt::Display for Fault {
 /// How evaluation leaves an expression early.
 #[derive(Debug)]
 pub(crate) enum Unwind {
-    /// A `return`; the value is in `Scratch::ret`.
+    /// A `return` (the value is in `Scratch::ret`), or, when
+    /// `Interp::loop_exit` is set, a `break` or `continue` to the innermost
+    /// `for`: one unit variant keeps `Unwind` one pointer wide.
     Return,
-    /// A `break`, to the innermost `for`.
-    Break,
-    /// A `continue`, to the innermost `for`.
-    Continue,
     Fault(Box<Fault>),
 }
 
@@ -236,6 +234,15 @@ pub struct Interp<'a> {
     pub(super) transitions: f64,
     /// Why compiled code stopped early (see `compile::Stop`).
     pub(super) unwound: Option<Unwind>,
+    /// Set with `Unwind::Return` by `break` and `continue`.
+    pub(super) loop_exit: Option<LoopExit>,
+}
+
+/// How a loop body was left early.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum LoopExit {
+    Break,
+    Continue,
 }
 
 impl<'a> Interp<'a> {
@@ -255,6 +262,7 @@ impl<'a> Interp<'a> {
             ending: -1.0,
             transitions: 0.0,
             unwound: None,
+            loop_exit: None,
         }
     }
 
@@ -808,11 +816,6 @@ pub(super) fn unwrap_fault(u: Unwind, span: Span) -> Fault {
             ErrCode::MalformedIr,
             span,
             "internal error: malformed IR: `return` outside a body",
-        ),
-        Unwind::Break | Unwind::Continue => Fault::new(
-            ErrCode::MalformedIr,
-            span,
-            "internal error: malformed IR: `break` or `continue` outside a loop",
         ),
     }
 }

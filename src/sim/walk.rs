@@ -6,7 +6,7 @@
 
 use super::runtime::{
     check_index, division_by_zero, is_wide, loop_count, malformed, unwrap_fault, Fault, Interp,
-    Scratch, Unwind, R,
+    LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, ModelId, Stmt};
@@ -109,18 +109,25 @@ impl Interp<'_> {
                     }
                     match self.block(body) {
                         Ok(()) => {}
-                        Err(Unwind::Break) => {
+                        Err(Unwind::Return) if self.loop_exit.is_some() => {
                             self.s.stack.truncate(start);
-                            break;
+                            if self.loop_exit.take() == Some(LoopExit::Break) {
+                                break;
+                            }
                         }
-                        Err(Unwind::Continue) => self.s.stack.truncate(start),
                         Err(u) => return Err(u),
                     }
                 }
                 Ok(())
             }
-            Stmt::Break => Err(Unwind::Break),
-            Stmt::Continue => Err(Unwind::Continue),
+            Stmt::Break => {
+                self.loop_exit = Some(LoopExit::Break);
+                Err(Unwind::Return)
+            }
+            Stmt::Continue => {
+                self.loop_exit = Some(LoopExit::Continue);
+                Err(Unwind::Return)
+            }
         }
     }
 
