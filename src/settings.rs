@@ -379,7 +379,8 @@ settings! {
         "original code (the authors' Pyevolve fork re-evaluates the elite)";
     islands: usize = 1, Int { min: 1, max: 10_000 },
         "sub-populations that breed separately (population is split evenly; elitism and \
-         selection apply per island)",
+         selection apply per island; `fsac evolve --islands` under `mpirun -n K` runs one \
+         per rank, docs/scale.md)",
         "original code (MPI islands, one per process; their number is not recorded)";
     migration_interval: u64 = 1, Int { min: 1, max: 1_000_000 },
         "generations between migrations (with islands > 1)",

@@ -5,6 +5,7 @@ use super::fs::{parent_dir, resolve_links, write_atomic, FsLoader};
 use super::load::checked_reading;
 use super::Status;
 use crate::check::suggest::did_you_mean;
+use crate::evolve::islands::{Exchange, IslandStats};
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
 use crate::evolved::{self, Found, Place};
 use crate::settings::{self, setting_info, SETTINGS};
@@ -57,6 +58,10 @@ pub struct EvolveArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// One island per MPI rank: `mpirun -n K fsac evolve SPEC --islands` (an fsac
+    /// built with `--features mpi`; docs/scale.md). Sets `islands` to K; rank 0 writes every file.
+    #[arg(long)]
+    islands: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -76,10 +81,25 @@ pub fn run(args: EvolveArgs, color: bool) -> Status {
         );
         return Status::Ok;
     }
-    match evolve(args, color) {
+    let world = match args.islands {
+        true => match super::mpi::join() {
+            Ok(world) => Some(world),
+            Err(e) => return fail(e),
+        },
+        false => None,
+    };
+    let exchange = world.as_ref().map(|w| w as &dyn Exchange);
+    let status = match evolve(args, color, exchange) {
         Ok(status) => status,
         Err(status) => status,
+    };
+    if let Some(world) = &world {
+        if status != Status::Ok && world.size() > 1 {
+            // The other ranks may be waiting at a barrier: end them all.
+            world.abort(status as i32);
+        }
     }
+    status
 }
 
 fn fail(message: impl std::fmt::Display) -> Status {
@@ -87,7 +107,13 @@ fn fail(message: impl std::fmt::Display) -> Status {
     Status::Failed
 }
 
-fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
+fn evolve(
+    args: EvolveArgs,
+    color: bool,
+    exchange: Option<&dyn Exchange>,
+) -> Result<Status, Status> {
+    // In a distributed run only rank 0 writes files and shows progress.
+    let lead = exchange.is_none_or(|ex| ex.rank() == 0);
     // clap requires a spec unless --list-settings, which `run` handled.
     let spec = args.spec.clone().ok_or(Status::Failed)?;
     let (checked, inputs, spec_root) = checked_reading(&spec, color)?;
@@ -137,15 +163,27 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         })?;
     }
 
+    if let Some(ex) = exchange {
+        if settings.islands != 1 && settings.islands != ex.size() {
+            return Err(fail(format!(
+                "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
+                ex.size(),
+                settings.islands
+            )));
+        }
+        settings.islands = ex.size();
+    }
+
     let default = spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase()));
     let output = args.output.clone().unwrap_or_else(|| default.clone());
     // `-o -`: the automaton goes to stdout, the statistics beside the default output.
     let to_stdout = output.as_os_str() == "-";
     let stats_path = if to_stdout { &default } else { &output }.with_extension("stats.csv");
+    let islands_path = stats_path.with_extension("").with_extension("islands.csv");
     let written: &[&Path] = if to_stdout {
-        &[&stats_path]
+        &[&stats_path, &islands_path]
     } else {
-        &[&output, &stats_path]
+        &[&output, &stats_path, &islands_path]
     };
     refuse_inputs(written, &inputs, &default)?;
     // Check now that the automaton can be written where asked, not after an hour of search.
@@ -191,6 +229,9 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         }
         None => Search::new(&problem, settings.clone()).map_err(fail)?,
     };
+    if let Some(ex) = exchange {
+        search = search.with_exchange(ex).map_err(fail)?;
+    }
     let settings = search.settings().clone();
 
     let stop = Arc::new(AtomicBool::new(false));
@@ -261,7 +302,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         }
     }
 
-    let bar = if args.quiet {
+    let bar = if args.quiet || !lead {
         ProgressBar::hidden()
     } else {
         // Generations as the spec counts them: 0 (the random start) to `generations`.
@@ -278,11 +319,17 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     bar.set_position(search.state().generation.min(settings.generations));
     let started = Instant::now();
     let evals_at_start = search.state().evaluations;
-    if let Some(dir) = &args.checkpoint {
+    if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
         std::fs::create_dir_all(dir)
             .map_err(|e| fail(format!("cannot create `{}`: {e}", dir.display())))?;
     }
-    while !search.is_done() && !stop.load(Ordering::SeqCst) {
+    // Every rank stops at the same generation when any of them is asked to.
+    let mut halted = false;
+    while !search.is_done() {
+        if search.any_rank(stop.load(Ordering::SeqCst)) {
+            halted = true;
+            break;
+        }
         let stats = search.step();
         let rate =
             (stats.evaluations - evals_at_start) as f64 / started.elapsed().as_secs_f64().max(1e-9);
@@ -300,7 +347,10 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
             stats.best, stats.mean, stats.best_states, rate
         ));
         bar.set_prefix(time_left(&search.state().history, settings.generations));
-        write_stats(&stats_path, &search.state().history).map_err(fail)?;
+        if lead {
+            write_stats(&stats_path, &search.state().history).map_err(fail)?;
+            write_islands(&islands_path, &search.state().island_history).map_err(fail)?;
+        }
         if stats.trials > 0 && stats.faults == stats.trials {
             bar.finish_and_clear();
             let best = search
@@ -321,7 +371,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
                 )),
             });
         }
-        if let Some(dir) = &args.checkpoint {
+        if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
             if stats.generation % args.checkpoint_every.max(1) == 0 || search.is_done() {
                 let text = save_checkpoint(search.state()).map_err(fail)?;
                 write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
@@ -330,10 +380,13 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         }
     }
     bar.finish_and_clear();
-    let stopped = stop.load(Ordering::SeqCst);
+    let stopped = halted || stop.load(Ordering::SeqCst);
     if search.state().population.is_empty() {
         // Stopped before generation 0 was scored: score it so there is an answer.
         search.step();
+    }
+    if !lead {
+        return Ok(Status::Ok);
     }
     if stopped {
         if let Some(dir) = &args.checkpoint {
@@ -369,6 +422,7 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
     write_atomic(&output, text.as_bytes())
         .map_err(|e| fail(format!("cannot write `{}`: {e}", output.display())))?;
     write_stats(&stats_path, &search.state().history).map_err(fail)?;
+    write_islands(&islands_path, &search.state().island_history).map_err(fail)?;
 
     let last = search.state().history.last();
     eprintln!(
@@ -389,6 +443,9 @@ fn evolve(args: EvolveArgs, color: bool) -> Result<Status, Status> {
         eprintln!("wrote the automaton to stdout and {}", stats_path.display());
     } else {
         eprintln!("wrote {} and {}", output.display(), stats_path.display());
+        if !search.state().island_history.is_empty() {
+            eprintln!("per-island statistics: {}", islands_path.display());
+        }
         eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
     }
     Ok(if broken { Status::Failed } else { Status::Ok })
@@ -509,9 +566,29 @@ fn time_left(history: &[GenerationStats], generations: u64) -> String {
 }
 
 fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
-    let mut out = format!("{}\n", GenerationStats::CSV_HEADER);
-    for s in history {
-        out.push_str(&s.csv_row());
+    write_csv(
+        path,
+        GenerationStats::CSV_HEADER,
+        history.iter().map(|s| s.csv_row()),
+    )
+}
+
+/// The per-island statistics, `*.islands.csv`, with more than one island.
+fn write_islands(path: &Path, history: &[IslandStats]) -> Result<(), String> {
+    if history.is_empty() {
+        return Ok(());
+    }
+    write_csv(
+        path,
+        IslandStats::CSV_HEADER,
+        history.iter().map(|s| s.csv_row()),
+    )
+}
+
+fn write_csv(path: &Path, header: &str, rows: impl Iterator<Item = String>) -> Result<(), String> {
+    let mut out = format!("{header}\n");
+    for row in rows {
+        out.push_str(&row);
         out.push('\n');
     }
     write_atomic(path, out.as_bytes())

@@ -19,6 +19,7 @@ mod evolve;
 mod fmt;
 mod fs;
 mod load;
+mod mpi;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;

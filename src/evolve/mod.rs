@@ -8,6 +8,7 @@
 
 pub mod evaluation;
 pub mod genome;
+pub mod islands;
 pub mod operators;
 pub mod problem;
 pub mod search;

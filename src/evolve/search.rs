@@ -10,6 +10,7 @@
 
 use crate::evolve::evaluation::{evaluate, run_trials};
 use crate::evolve::genome::{Genome, Shape};
+use crate::evolve::islands::{Exchange, IslandStats};
 use crate::evolve::operators;
 use crate::evolve::problem::Problem;
 use crate::fsa::{Fsa, SkillSig};
@@ -111,6 +112,10 @@ pub struct RunState {
     pub elapsed: f64,
     /// The best of each of the last `final_candidates` generations, oldest first.
     pub recent_best: VecDeque<Individual>,
+    /// Per island and generation, with `islands > 1` (absent otherwise, so
+    /// one-island checkpoints keep their shape).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub island_history: Vec<IslandStats>,
 }
 
 /// The outcome of a run.
@@ -282,6 +287,8 @@ pub struct Search<'p, P: Problem> {
     state: RunState,
     /// Faulted trials of the generation being scored.
     faults: AtomicU64,
+    /// The other ranks of a distributed run (see [`crate::evolve::islands`]).
+    exchange: Option<&'p dyn Exchange>,
 }
 
 impl<'p, P: Problem> Search<'p, P> {
@@ -302,12 +309,14 @@ impl<'p, P: Problem> Search<'p, P> {
             evaluations: 0,
             elapsed: 0.0,
             recent_best: VecDeque::new(),
+            island_history: Vec::new(),
         };
         Ok(Search {
             problem,
             shape: Shape::from_skills(problem.skills()),
             state,
             faults: AtomicU64::new(0),
+            exchange: None,
         })
     }
 
@@ -345,7 +354,37 @@ impl<'p, P: Problem> Search<'p, P> {
             shape,
             state,
             faults: AtomicU64::new(0),
+            exchange: None,
         })
+    }
+
+    /// Makes this search one rank of a distributed run: it scores only its
+    /// island (island `rank` of `islands`, which must equal the rank count)
+    /// and gets the other scores from `exchange`.
+    pub fn with_exchange(mut self, exchange: &'p dyn Exchange) -> Result<Self, String> {
+        let s = &self.state.settings;
+        let n = island_ranges(s.population, s.islands).len();
+        if s.islands != exchange.size() || n != exchange.size() {
+            return Err(format!(
+                "{} ranks need islands = {} and a population of at least {} (have islands = {}, population = {})",
+                exchange.size(),
+                exchange.size(),
+                2 * exchange.size(),
+                s.islands,
+                s.population
+            ));
+        }
+        self.exchange = Some(exchange);
+        Ok(self)
+    }
+
+    /// Whether any rank says yes (a stop request must stop all of them at
+    /// the same generation); `mine` alone in a single process.
+    pub fn any_rank(&self, mine: bool) -> bool {
+        match self.exchange {
+            Some(ex) => ex.all_gather(&[u64::from(mine)]).iter().any(|w| w[0] != 0),
+            None => mine,
+        }
     }
 
     pub fn state(&self) -> &RunState {
@@ -381,11 +420,13 @@ impl<'p, P: Problem> Search<'p, P> {
         let s = &self.state.settings;
         let problem = self.problem;
         let exits = problem.exits();
+        // Borrowed apart from `self`, whose exchange need not be `Sync`.
+        let shape = &self.shape;
         let scored: Vec<(f64, u64)> = genomes
             .par_iter()
             .zip(slots.par_iter())
             .map(|(g, &slot)| {
-                let prepared = problem.prepare(&g.to_fsa("candidate", &self.shape, exits));
+                let prepared = problem.prepare(&g.to_fsa("candidate", shape, exits));
                 let trials = s.trials.max(1) as u64;
                 let ev = run_trials(problem, &prepared, trials, |t| {
                     trial_rng(s, generation, slot, t as usize)
@@ -398,13 +439,50 @@ impl<'p, P: Problem> Search<'p, P> {
         scored.into_iter().map(|(m, _)| m).collect()
     }
 
+    /// [`Search::score`] over the whole population; in a distributed run
+    /// this rank scores the slots of its island and gathers the rest.
+    fn score_shared(&self, genomes: &[&Genome], slots: &[usize], generation: u64) -> Vec<f64> {
+        let Some(ex) = self.exchange else {
+            return self.score(genomes, slots, generation);
+        };
+        let s = &self.state.settings;
+        let ranges = island_ranges(s.population, s.islands);
+        let owner = |slot: usize| ranges.iter().position(|r| r.contains(&slot));
+        let owned: Vec<Vec<usize>> = (0..ex.size())
+            .map(|r| {
+                (0..slots.len())
+                    .filter(|&i| owner(slots[i]) == Some(r))
+                    .collect()
+            })
+            .collect();
+        let mine = &owned[ex.rank()];
+        let faults_before = self.faults.load(Ordering::Relaxed);
+        let refs: Vec<&Genome> = mine.iter().map(|&i| genomes[i]).collect();
+        let my_slots: Vec<usize> = mine.iter().map(|&i| slots[i]).collect();
+        let scores = self.score(&refs, &my_slots, generation);
+        let my_faults = self.faults.load(Ordering::Relaxed) - faults_before;
+        let mut words: Vec<u64> = scores.iter().map(|f| f.to_bits()).collect();
+        words.push(my_faults);
+        let mut out = vec![0.0; slots.len()];
+        let mut faults = 0;
+        for (r, w) in ex.all_gather(&words).into_iter().enumerate() {
+            for (&i, &bits) in owned[r].iter().zip(&w) {
+                out[i] = f64::from_bits(bits);
+            }
+            faults += w.last().copied().unwrap_or(0);
+        }
+        self.faults.store(faults_before + faults, Ordering::Relaxed);
+        out
+    }
+
     fn initial_population(&self) -> Vec<Genome> {
         let s = &self.state.settings;
+        let shape = &self.shape;
         (0..s.population)
             .into_par_iter()
             .map(|i| {
                 let mut r = rng::stream(s.seed, &[tag::INIT, i as u64]);
-                operators::random_genome(&self.shape, s.initial_states, s, &mut r)
+                operators::random_genome(shape, s.initial_states, s, &mut r)
             })
             .collect()
     }
@@ -420,6 +498,7 @@ impl<'p, P: Problem> Search<'p, P> {
     ) -> Vec<Genome> {
         let s = &self.state.settings;
         let selector = Selector::new(pop, s);
+        let shape = &self.shape;
         let pairs = count.div_ceil(2);
         let children: Vec<(Genome, Genome)> = (0..pairs)
             .into_par_iter()
@@ -429,12 +508,12 @@ impl<'p, P: Problem> Search<'p, P> {
                 let mom = &pop[selector.select(&mut r)].genome;
                 let dad = &pop[selector.select(&mut r)].genome;
                 let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
-                    operators::crossover(mom, dad, &self.shape, s, &mut r)
+                    operators::crossover(mom, dad, shape, s, &mut r)
                 } else {
                     (mom.clone(), dad.clone())
                 };
-                operators::mutate(&mut a, &self.shape, s, &mut r);
-                operators::mutate(&mut b, &self.shape, s, &mut r);
+                operators::mutate(&mut a, shape, s, &mut r);
+                operators::mutate(&mut b, shape, s, &mut r);
                 (a, b)
             })
             .collect();
@@ -480,7 +559,7 @@ impl<'p, P: Problem> Search<'p, P> {
             .filter(|i| !kept.iter().any(|&(k, _)| k == *i))
             .collect();
         let refs: Vec<&Genome> = slots.iter().map(|&i| &genomes[i]).collect();
-        let fitness = self.score(&refs, &slots, g);
+        let fitness = self.score_shared(&refs, &slots, g);
         self.state.evaluations += trials * slots.len() as u64;
         let mut scores = vec![0.0; genomes.len()];
         for (&i, f) in slots.iter().zip(fitness) {
@@ -564,7 +643,7 @@ impl<'p, P: Problem> Search<'p, P> {
             let genomes = self.initial_population();
             let refs: Vec<&Genome> = genomes.iter().collect();
             let slots: Vec<usize> = (0..genomes.len()).collect();
-            let fitness = self.score(&refs, &slots, 0);
+            let fitness = self.score_shared(&refs, &slots, 0);
             self.state.evaluations += trials * genomes.len() as u64;
             self.state.population = genomes
                 .into_iter()
@@ -591,6 +670,16 @@ impl<'p, P: Problem> Search<'p, P> {
             }
         }
         self.state.history.push(stats.clone());
+        if s.islands > 1 {
+            for (j, r) in island_ranges(s.population, s.islands)
+                .into_iter()
+                .enumerate()
+            {
+                let pop = &self.state.population[r];
+                let line = IslandStats::of(self.state.generation, j, pop);
+                self.state.island_history.push(line);
+            }
+        }
         stats
     }
 

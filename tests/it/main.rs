@@ -13,6 +13,7 @@ mod evolved;
 mod files;
 mod fmt;
 mod fuzz;
+mod islands;
 mod modules;
 mod reuse;
 mod runs;
