@@ -219,3 +219,35 @@ fn two_islands_write_per_island_statistics_beside_the_usual_ones() {
     );
     assert!(!dir.path().join("one.islands.csv").exists());
 }
+
+#[test]
+fn a_stop_on_one_rank_stops_every_rank_after_the_same_generation() {
+    let s = &settings(2);
+    let group = LocalGroup::new(2);
+    let handles = group.ranks();
+    let ends: Vec<u64> = std::thread::scope(|scope| {
+        let runs: Vec<_> = handles
+            .iter()
+            .map(|rank| {
+                scope.spawn(move || {
+                    let problem = explore::Explore::new(s.max_transitions);
+                    let mut search = Search::new(&problem, s.clone())
+                        .unwrap()
+                        .with_exchange(rank as &dyn Exchange)
+                        .unwrap();
+                    while !search.is_done() {
+                        // Only rank 1 is asked to stop, after generation 2.
+                        let mine = rank.rank() == 1 && search.state().generation == 2;
+                        if search.any_rank(mine) {
+                            break;
+                        }
+                        search.step();
+                    }
+                    search.state().generation
+                })
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    assert_eq!(ends, vec![2, 2]);
+}
