@@ -22,6 +22,7 @@ mod fmt;
 mod fs;
 mod load;
 mod lsp;
+mod mpi;
 mod replay;
 mod serve;
 

@@ -18,6 +18,7 @@ mod export_robot;
 mod files;
 mod fmt;
 mod fuzz;
+mod islands;
 mod lsp;
 mod modules;
 mod reuse;
