@@ -16,7 +16,7 @@ use fsac::diff::{self, Automaton};
 use fsac::lsp::{Disk, Server};
 use fsac::source::Loader;
 use serde_json::json;
-use shared::{spec, time, MapLoader};
+use shared::{cpu_per_call, spec, time, MapLoader};
 
 struct MemDisk(std::sync::Arc<MapLoader>);
 
@@ -65,7 +65,7 @@ fn main() {
     assert_eq!(opened.len(), 1);
     let mut version = 1;
     let mut typed = false;
-    let edit = time(21, || {
+    let mut one_edit = || {
         version += 1;
         let (range, new) = if typed {
             (
@@ -85,6 +85,12 @@ fn main() {
         );
         assert_eq!(out.len(), 1, "one publishDiagnostics");
         std::hint::black_box(out);
+    };
+    let edit = time(21, &mut one_edit);
+    // CPU time too: on a shared machine wall time measures the others' load.
+    let edit_cpu = cpu_per_call(40, &mut one_edit);
+    let check_cpu = cpu_per_call(40, || {
+        std::hint::black_box(fsac::check::check("big.fsa", &text, &*loader));
     });
 
     // Two 3,000-state automata: 200 genes moved, 30 transitions rewired, one state renumbered.
@@ -127,6 +133,13 @@ fn main() {
         edit.as_secs_f64() * 1e3,
         edit.as_secs_f64() / check.as_secs_f64()
     );
+    if let (Some(e), Some(c)) = (edit_cpu, check_cpu) {
+        println!(
+            "lsp: one-character edit    CPU  {:>8.1} ms   (mean of 40; check alone {:.1} ms CPU)",
+            e.as_secs_f64() * 1e3,
+            c.as_secs_f64() * 1e3
+        );
+    }
     println!(
         "diff: matching + report    median {:>8.1} ms   ({} rewired, {} parameter changes, {} renamed)",
         matching.as_secs_f64() * 1e3,

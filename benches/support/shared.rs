@@ -91,3 +91,29 @@ pub fn time(runs: usize, mut f: impl FnMut()) -> Duration {
             .collect(),
     )
 }
+
+/// This process's CPU time (user + system) from `/proc/self/stat`, in clock
+/// ticks of 10 ms; `None` off Linux. CPU time, unlike wall time, hardly
+/// grows when other processes share the cores, so a figure from a loaded
+/// machine can be compared with a target. (The tools bench uses it, the
+/// front-end bench does not: hence the allow.)
+#[allow(dead_code)]
+pub fn cpu_time() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
+
+/// The mean CPU time of `runs` calls of `f` (after one warm-up), if known.
+#[allow(dead_code)]
+pub fn cpu_per_call(runs: usize, mut f: impl FnMut()) -> Option<Duration> {
+    f();
+    let before = cpu_time()?;
+    for _ in 0..runs {
+        f();
+    }
+    Some((cpu_time()? - before) / runs as u32)
+}
