@@ -8,7 +8,7 @@
 //! automaton is a `SubTree` with `_autoremap`, with its own state variable.
 //! A `TreeNodesModel` lists every skill's action node, so Groot2 opens it.
 
-use super::runtime::{xml, Export, Kind, Unexpressible};
+use super::runtime::{xml, xml_prologue, Export, Kind, Unexpressible};
 use std::fmt::Write;
 
 /// Node IDs BehaviorTree.CPP registers itself; a skill of such a name
@@ -61,14 +61,7 @@ const BUILTIN: &[&str] = &[
 
 pub fn to_bt(ex: &Export<'_>) -> Result<String, Unexpressible> {
     let top = ex.automata[ex.top].fsa;
-    let mut out = String::new();
-    let _ = writeln!(out, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
-    let _ = writeln!(
-        out,
-        "<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->",
-        xml(&top.name),
-        xml(&ex.source)
-    );
+    let mut out = xml_prologue(ex);
     let _ = writeln!(
         out,
         "<root BTCPP_format=\"4\" main_tree_to_execute=\"{}\">",

@@ -110,6 +110,16 @@ impl Export<'_> {
 }
 
 /// Escapes text for an XML attribute.
+/// The XML declaration and the comment naming the automaton and its source
+/// that every XML export opens with.
+pub fn xml_prologue(ex: &Export<'_>) -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->\n",
+        xml(&ex.automata[ex.top].fsa.name),
+        xml(&ex.source)
+    )
+}
+
 pub fn xml(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")

@@ -7,20 +7,13 @@
 //! state. The executive runs each state's skill on entry and submits the
 //! outcome as an event (docs/export.md).
 
-use super::runtime::{xml, Export, Kind, Unexpressible};
+use super::runtime::{xml, xml_prologue, Export, Kind, Unexpressible};
 use crate::fsa::Fsa;
 use std::fmt::Write;
 
 pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
     let top = ex.automata[ex.top].fsa;
-    let mut out = String::new();
-    out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        out,
-        "<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->",
-        xml(&top.name),
-        xml(&ex.source)
-    );
+    let mut out = xml_prologue(ex);
     let _ = writeln!(
         out,
         "<scxml xmlns=\"http://www.w3.org/2005/07/scxml\" version=\"1.0\" name=\"{}\" datamodel=\"ecmascript\" initial=\"{}\">",

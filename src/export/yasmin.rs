@@ -6,7 +6,7 @@
 //! nested `<StateMachine>`s, exits as `<FinalOutcome>`. YASMIN is not
 //! installable here: the tests check the output structurally.
 
-use super::runtime::{num, xml, Export, Kind, Unexpressible};
+use super::runtime::{num, xml, xml_prologue, Export, Kind, Unexpressible};
 use crate::fsa::Fsa;
 use std::fmt::Write;
 
@@ -15,14 +15,7 @@ const MODULE: &str = "fsac_yasmin_states";
 
 pub fn to_yasmin(ex: &Export<'_>) -> Result<String, Unexpressible> {
     let top = ex.automata[ex.top].fsa;
-    let mut out = String::new();
-    out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        out,
-        "<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->",
-        xml(&top.name),
-        xml(&ex.source)
-    );
+    let mut out = xml_prologue(ex);
     write_machine(&mut out, ex, top, "", 0);
     Ok(out)
 }

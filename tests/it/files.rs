@@ -59,19 +59,7 @@ fn mkfifo(path: &Path) {
     assert!(st.success(), "mkfifo {}", path.display());
 }
 
-const TINY: [&str; 11] = [
-    "--generations",
-    "1",
-    "--set",
-    "population=4",
-    "--set",
-    "elitism=1",
-    "--set",
-    "trials=2",
-    "--set",
-    "initial_states=3",
-    "-q",
-];
+use crate::support::TINY_EVOLVE as TINY;
 
 // 1. An output that names an input is refused before the search.
 

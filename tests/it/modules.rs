@@ -5,19 +5,7 @@
 use crate::support::{code, copy_dir, examples_copy, fsac_bin, root, stderr, stdout};
 use std::path::Path;
 
-const TINY: [&str; 11] = [
-    "--generations",
-    "1",
-    "--set",
-    "population=4",
-    "--set",
-    "elitism=1",
-    "--set",
-    "trials=2",
-    "--set",
-    "initial_states=3",
-    "-q",
-];
+use crate::support::TINY_EVOLVE as TINY;
 
 fn evolve(spec: &Path, output: &Path, cwd: &Path) {
     let mut args = vec![

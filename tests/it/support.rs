@@ -183,3 +183,19 @@ pub fn node_package(package: &str) -> Option<PathBuf> {
         .is_dir()
         .then_some(prefix)
 }
+
+/// The smallest search `fsac evolve` accepts, for tests that need a written
+/// automaton, not a good one.
+pub const TINY_EVOLVE: [&str; 11] = [
+    "--generations",
+    "1",
+    "--set",
+    "population=4",
+    "--set",
+    "elitism=1",
+    "--set",
+    "trials=2",
+    "--set",
+    "initial_states=3",
+    "-q",
+];
