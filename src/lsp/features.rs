@@ -24,6 +24,7 @@ fn item_name(item: &Item) -> Option<&Ident> {
         Item::Project(_) | Item::Use(_) => return None,
         Item::Const(i) => &i.name,
         Item::Type(i) => &i.name,
+        Item::Enum(i) => &i.name,
         Item::Fn(i) => &i.name,
         Item::World(i) => &i.name,
         Item::Slot(i) => &i.name,
@@ -235,6 +236,7 @@ pub fn symbols(doc: &Doc) -> DocumentSymbolResponse {
         let (kind, detail) = match item {
             Item::Const(_) => (SymbolKind::CONSTANT, "const"),
             Item::Type(_) => (SymbolKind::STRUCT, "type"),
+            Item::Enum(_) => (SymbolKind::ENUM, "enum"),
             Item::Fn(_) => (SymbolKind::FUNCTION, "fn"),
             Item::World(_) => (SymbolKind::STRUCT, "world"),
             Item::Slot(_) => (SymbolKind::VARIABLE, "slot"),

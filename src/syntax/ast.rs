@@ -36,6 +36,7 @@ pub enum Item {
     Use(UseItem),
     Const(ConstItem),
     Type(TypeItem),
+    Enum(EnumItem),
     Fn(FnItem),
     World(WorldItem),
     Slot(SlotItem),
@@ -83,6 +84,15 @@ pub struct ConstItem {
 pub struct TypeItem {
     pub name: Ident,
     pub fields: Vec<FieldDecl>,
+    pub span: Span,
+}
+
+/// `enum Side { left, right, straight }`: a type whose values are its
+/// variants, stored as the variant's index.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnumItem {
+    pub name: Ident,
+    pub variants: Vec<Ident>,
     pub span: Span,
 }
 

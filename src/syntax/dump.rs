@@ -94,6 +94,19 @@ fn item_(out: &mut String, item: &Item) {
             0,
             &format!("type {} {{{}}}", t.name.name, fields(&t.fields)),
         ),
+        Item::Enum(e) => line(
+            out,
+            0,
+            &format!(
+                "enum {} {{{}}}",
+                e.name.name,
+                e.variants
+                    .iter()
+                    .map(|v| v.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ),
         Item::Fn(f) => {
             line(
                 out,

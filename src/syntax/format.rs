@@ -418,6 +418,7 @@ impl<'a> Fmt<'a> {
                 concat(parts)
             }
             Item::Type(t) => self.type_item(t),
+            Item::Enum(e) => self.enum_item(e),
             Item::Fn(f) => {
                 let params = t_fields(&f.params);
                 let body = self.body(&f.body).into_doc();
@@ -499,6 +500,41 @@ impl<'a> Fmt<'a> {
             }
             Item::Fsa(fsa) => self.fsa(fsa),
         }
+    }
+
+    fn enum_item(&mut self, e: &EnumItem) -> Doc {
+        let head = concat(vec![text("enum "), ident(&e.name), text(" ")]);
+        if self.has_comment_before(e.span.end) {
+            // Comments among the variants: one variant per line, each with its comments.
+            let units: Vec<Unit> = e
+                .variants
+                .iter()
+                .map(|v| simple_unit(v.span.start, v.span.end))
+                .collect();
+            let body = self.container(&units, e.span.end, |_, k| ident(&e.variants[k]));
+            return concat(vec![head, body]);
+        }
+        if e.variants.is_empty() {
+            return concat(vec![head, text("{}")]);
+        }
+        let mut inner = vec![line()];
+        for (i, v) in e.variants.iter().enumerate() {
+            if i > 0 {
+                inner.push(text(","));
+                inner.push(line());
+            }
+            inner.push(ident(v));
+        }
+        concat(vec![
+            head,
+            group(concat(vec![
+                text("{"),
+                nest(INDENT, concat(inner)),
+                if_break(","),
+                line(),
+                text("}"),
+            ])),
+        ])
     }
 
     fn type_item(&mut self, t: &TypeItem) -> Doc {
@@ -952,6 +988,7 @@ pub fn item_span(item: &Item) -> crate::source::Span {
         Item::Use(i) => i.span,
         Item::Const(i) => i.span,
         Item::Type(i) => i.span,
+        Item::Enum(i) => i.span,
         Item::Fn(i) => i.span,
         Item::World(i) => i.span,
         Item::Slot(i) => i.span,
@@ -971,6 +1008,7 @@ fn item_hoist(item: &Item) -> u32 {
         Item::Use(i) => i.span.end,
         Item::Const(i) => first_block(&i.value).unwrap_or(i.span.end),
         Item::Type(i) => i.name.span.end,
+        Item::Enum(i) => i.name.span.end,
         Item::Fn(i) => i.body.span.start,
         Item::World(i) => i.name.span.end,
         Item::Slot(i) => i.span.end,

@@ -29,6 +29,8 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         | Rule::use_item
         | Rule::const_item
         | Rule::type_item
+        | Rule::kw_enum
+        | Rule::enum_item
         | Rule::fn_item
         | Rule::world_item
         | Rule::slot_item

@@ -129,6 +129,7 @@ impl<'t> Lower<'t> {
                 Rule::use_item => Item::Use(self.use_item(c)),
                 Rule::const_item => Item::Const(self.const_item(c)?),
                 Rule::type_item => Item::Type(self.type_item(c)),
+                Rule::enum_item => Item::Enum(self.enum_item(c)),
                 Rule::fn_item => Item::Fn(self.fn_item(c)?),
                 Rule::world_item => Item::World(self.world_item(c)?),
                 Rule::slot_item => Item::Slot(self.slot_item(c)),
@@ -223,6 +224,20 @@ impl<'t> Lower<'t> {
             value.unwrap_or_else(|| hole(span)),
             span,
         ))
+    }
+
+    fn enum_item(&mut self, p: P) -> EnumItem {
+        let span = self.span(&p);
+        let mut idents = p
+            .into_inner()
+            .filter(|c| c.as_rule() == Rule::ident)
+            .map(|c| self.ident(c));
+        let name = idents.next().unwrap_or_else(|| missing(span));
+        EnumItem {
+            name,
+            variants: idents.collect(),
+            span,
+        }
     }
 
     fn type_item(&mut self, p: P) -> TypeItem {
@@ -1296,7 +1311,7 @@ pub(crate) fn number_exprs(file: &mut File) {
     let mut next = 0u32;
     for item in &mut file.items {
         match item {
-            Item::Project(_) | Item::Use(_) | Item::Type(_) | Item::Slot(_) => {}
+            Item::Project(_) | Item::Use(_) | Item::Type(_) | Item::Enum(_) | Item::Slot(_) => {}
             Item::Const(c) => number(&mut c.value, &mut next),
             Item::Fn(f) => number_block(&mut f.body, &mut next),
             Item::World(w) => {

@@ -561,6 +561,11 @@ mod roundtrip {
                 fields,
                 span: D
             })),
+            (ident(), vec(ident(), 0..4)).prop_map(|(name, variants)| Item::Enum(EnumItem {
+                name,
+                variants,
+                span: D
+            })),
             (ident(), vec(field(), 0..3), type_expr(), block(x.clone())).prop_map(
                 |(name, params, ret, body)| {
                     Item::Fn(FnItem {

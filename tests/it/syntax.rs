@@ -163,8 +163,11 @@ fn walk(file: &ast::File) -> Vec<&ast::Expr> {
     let mut out = Vec::new();
     for item in &file.items {
         match item {
-            ast::Item::Project(_) | ast::Item::Use(_) | ast::Item::Type(_) | ast::Item::Slot(_) => {
-            }
+            ast::Item::Project(_)
+            | ast::Item::Use(_)
+            | ast::Item::Type(_)
+            | ast::Item::Enum(_)
+            | ast::Item::Slot(_) => {}
             ast::Item::Const(c) => expr(&c.value, &mut out),
             ast::Item::Fn(f) => block(&f.body, &mut out),
             ast::Item::World(w) => {
@@ -228,6 +231,7 @@ fn check_ids_and_spans(text: &str, parsed: &Parsed) {
             ast::Item::Use(i) => i.span,
             ast::Item::Const(i) => i.span,
             ast::Item::Type(i) => i.span,
+            ast::Item::Enum(i) => i.span,
             ast::Item::Fn(i) => i.span,
             ast::Item::World(i) => i.span,
             ast::Item::Slot(i) => i.span,
