@@ -774,6 +774,7 @@ impl<'f> Checker<'f> {
                 ast::Item::Type(t) => {
                     self.record_of(r, t.name.span);
                 }
+                ast::Item::Enum(e) => self.enum_decl(e),
                 ast::Item::Fn(f) => {
                     let mut params: Vec<(String, Ty)> = Vec::new();
                     for p in &f.params {
@@ -1068,6 +1069,32 @@ impl<'f> Checker<'f> {
     }
 
     /// The gene mapping a parameter type declares, and its text for the table.
+    /// An enum needs at least one variant, each named once (a choice
+    /// parameter is stored as the variant's index).
+    fn enum_decl(&mut self, e: &ast::EnumItem) {
+        if e.variants.is_empty() {
+            let d = Diagnostic::new(
+                Code::EmptyEnum,
+                format!("enum `{}` has no variants", e.name.name),
+            )
+            .at(e.name.span, "declared without variants")
+            .with_help("name its variants: `enum Side { left, right }`");
+            self.report(d);
+        }
+        for (k, v) in e.variants.iter().enumerate() {
+            if let Some(first) = e.variants[..k].iter().find(|w| w.name == v.name) {
+                let d = Diagnostic::new(
+                    Code::DuplicateVariant,
+                    format!("enum `{}` names `{}` twice", e.name.name, v.name),
+                )
+                .at(v.span, "named again here")
+                .at(first.span, "first named here")
+                .with_help("remove one of them, or rename it");
+                self.report(d);
+            }
+        }
+    }
+
     fn param_kind(&mut self, file: usize, ty: &ast::ParamTy) -> (Option<ParamKind>, String) {
         match ty {
             ast::ParamTy::Int { range, .. } => {
@@ -1080,7 +1107,22 @@ impl<'f> Checker<'f> {
             }
             ast::ParamTy::Bool { .. } => (Some(ParamKind::Bool), "bool".into()),
             ast::ParamTy::Named { name, .. } => {
-                let what = match self.lookup(file, &name.name) {
+                let found = self.lookup(file, &name.name);
+                if let Some(ast::Item::Enum(e)) = found.map(|r| self.item(r)) {
+                    // Variants named twice are reported by `enum_decl`; the
+                    // first of each name is the one a state's value picks.
+                    let variants: Vec<String> = e.variants.iter().map(|v| v.name.clone()).collect();
+                    let text = format!("one of {} {{{}}}", e.name.name, variants.join(", "));
+                    if variants.is_empty() {
+                        return (None, text);
+                    }
+                    let kind = ParamKind::Choice {
+                        name: e.name.name.clone(),
+                        variants,
+                    };
+                    return (Some(kind), text);
+                }
+                let what = match found {
                     Some(r) => format!("`{}` is a {}", name.name, item_kind(self.item(r))),
                     None => match name.name.as_str() {
                         "real" => "`real` needs its range".to_string(),
@@ -1094,8 +1136,8 @@ impl<'f> Checker<'f> {
                 )
                 .at(name.span, what)
                 .with_help(
-                    "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool` \
-                     or `ctrnn(...)`",
+                    "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool`, \
+                     an enum's name or `ctrnn(...)`",
                 );
                 self.report(d);
                 (None, name.name.clone())

@@ -96,6 +96,9 @@ codes! {
     NotIterable = "E0222", Error, "a `for` over a value that is not an array";
     LoopBoundNotInt = "E0223", Error, "a `for` range whose bounds are not `int`s";
     ArrayLenMismatch = "E0224", Error, "two arrays of different lengths where one length is needed";
+    DuplicateVariant = "E0225", Error, "an `enum` that names one variant twice";
+    EmptyEnum = "E0226", Error, "an `enum` without variants";
+    ChoiceParamRead = "E0227", Error, "a choice parameter read in a skill body (not supported yet)";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";

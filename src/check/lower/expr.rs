@@ -696,7 +696,22 @@ impl<'f> Checker<'f> {
                         };
                         (ty, mk(load, 1, span))
                     }
-                    Some(ParamKind::Choice { .. }) => error(span),
+                    Some(ParamKind::Choice { name, .. }) => {
+                        // Enum values in expressions (`Ty::Enum`, `Side.left`)
+                        // are not there yet: the value reaches states only.
+                        let d = Diagnostic::new(
+                            Code::ChoiceParamRead,
+                            format!("`{n}` is one of `{name}`; a skill body cannot read it yet"),
+                        )
+                        .at(span, "a choice parameter")
+                        .with_help(
+                            "a choice parameter is evolved and written in states, but enum \
+                             values have no type in expressions yet; use `int in a..b` to \
+                             branch on it",
+                        );
+                        self.report(d);
+                        error(span)
+                    }
                     Some(ParamKind::Ctrnn { .. }) => {
                         let d = Diagnostic::new(
                             Code::WrongKindOfItem,
