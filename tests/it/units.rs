@@ -260,3 +260,23 @@ fn the_table_shows_every_kind() {
     assert_eq!(params[2]["kind"]["Int"]["hi"], 6, "{params}");
     assert_eq!(params[3]["kind"], "Bool", "{params}");
 }
+
+/// A choice parameter in the table: its enum and variants, in text and JSON.
+#[test]
+fn the_table_shows_a_choice() {
+    let file = "tests/data/check/ok_enum_choice_param.fsa";
+    let text = stdout(&fsac_bin(&["check", "--table", file], &root()));
+    assert!(
+        text.contains("side: one of Side {left, right, straight} (1 genes)"),
+        "{text}"
+    );
+    let out = fsac_bin(&["check", "--table", "--format", "json", file], &root());
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
+    let side = &json["skills"][0]["params"][0];
+    assert_eq!(side["ty"], "one of Side {left, right, straight}", "{side}");
+    assert_eq!(
+        side["kind"]["Choice"]["variants"],
+        serde_json::json!(["left", "right", "straight"]),
+        "{side}"
+    );
+}
