@@ -151,6 +151,14 @@ pub(crate) struct Checker<'f> {
     pub world_mismatches: Vec<(ItemRef, Diagnostic)>,
 }
 
+/// The type of an `enum` item (`Ty::Enum`).
+pub(crate) fn enum_ty(e: &ast::EnumItem) -> Ty {
+    Ty::Enum(std::sync::Arc::new(super::ty::EnumTy {
+        name: e.name.name.clone(),
+        variants: e.variants.iter().map(|v| v.name.clone()).collect(),
+    }))
+}
+
 pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
     Some(match item {
         ast::Item::Project(_) | ast::Item::Use(_) => return None,
@@ -477,8 +485,12 @@ impl<'f> Checker<'f> {
                 None => Ty::Error,
             },
             ast::TypeExpr::Named(ident) => {
-                match self.expect_item(file, ident, "type", |i| matches!(i, ast::Item::Type(_))) {
-                    Some(r) => self.record_of(r, ident.span).map_or(Ty::Error, Ty::Record),
+                let is_type = |i: &ast::Item| matches!(i, ast::Item::Type(_) | ast::Item::Enum(_));
+                match self.expect_item(file, ident, "type", is_type) {
+                    Some(r) => match self.item(r) {
+                        ast::Item::Enum(e) => enum_ty(e),
+                        _ => self.record_of(r, ident.span).map_or(Ty::Error, Ty::Record),
+                    },
                     None => Ty::Error,
                 }
             }

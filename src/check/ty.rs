@@ -4,6 +4,13 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RecordId(pub u32);
 
+/// An `enum` type: its name and variants; a value is the variant's index.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct EnumTy {
+    pub name: String,
+    pub variants: Vec<String>,
+}
+
 /// The type of a value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ty {
@@ -17,6 +24,7 @@ pub enum Ty {
     /// `Vector` for `real[N]`). Elements are laid out one after the other.
     Array(Box<Ty>, u32),
     Record(RecordId),
+    Enum(std::sync::Arc<EnumTy>),
     Outcome,
     Str,
     /// What a block without a value has (an `if` without `else`, a statement).
@@ -69,7 +77,7 @@ impl Ty {
     /// Number of `f64`s a value of this type takes.
     pub fn width(&self, records: &[Record]) -> u32 {
         match self {
-            Ty::Real | Ty::Int | Ty::Bool | Ty::Outcome => 1,
+            Ty::Real | Ty::Int | Ty::Bool | Ty::Enum(_) | Ty::Outcome => 1,
             Ty::Vector(n) => *n,
             // Bounded by `limits::MAX_VALUE_WIDTH` when the type is resolved.
             Ty::Array(t, n) => t.width(records).saturating_mul(*n),
@@ -113,6 +121,7 @@ impl Ty {
             Ty::Record(r) => records
                 .get(r.0 as usize)
                 .map_or_else(|| "?".into(), |r| r.name.clone()),
+            Ty::Enum(e) => e.name.clone(),
             Ty::Outcome => "outcome".into(),
             Ty::Str => "string".into(),
             Ty::Unit => "()".into(),

@@ -98,7 +98,7 @@ codes! {
     ArrayLenMismatch = "E0224", Error, "two arrays of different lengths where one length is needed";
     DuplicateVariant = "E0225", Error, "an `enum` that names one variant twice";
     EmptyEnum = "E0226", Error, "an `enum` without variants";
-    ChoiceParamRead = "E0227", Error, "a choice parameter read in a skill body (not supported yet)";
+    UnknownVariant = "E0227", Error, "`Enum.name` where the enum has no variant `name`";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";

@@ -127,8 +127,7 @@ fn an_evolved_file_replays_the_searched_scores() {
     }
 }
 
-/// A spec with a skill of every parameter kind (a choice included: it is
-/// evolved and read back, not read by the body), for the property below.
+/// A spec with a skill of every parameter kind, for the property below.
 const EVERY_KIND: &str = r#"
 world W {
     x: real = uniform(0, 1)
@@ -152,7 +151,7 @@ skill Try(
 enum Side { left, right, straight }
 
 skill Flip(on: bool, level: int in 0..2, side: Side) -> again | exit failure {
-    if on && level == 2 { failure } else { again }
+    if on && level == 2 || side == Side.straight && k > 1 { failure } else { again }
 }
 
 evolve EveryKind {

@@ -178,6 +178,9 @@ impl<'f> Checker<'f> {
                 args,
             } => self.method(b, receiver, name, args, span),
             ExprKind::Field { expr, name } => {
+                if let Some(v) = self.enum_variant(b, expr, name) {
+                    return v;
+                }
                 let (t, x) = self.expr(b, expr);
                 match self.field_of(&t, name) {
                     Some((offset, fty)) => {
@@ -639,6 +642,55 @@ impl<'f> Checker<'f> {
         error(span)
     }
 
+    /// `Side.left`: the variant's index, when `Side` names an enum and no
+    /// value (a local or a world field hides the item).
+    fn enum_variant(
+        &mut self,
+        b: &mut Body,
+        expr: &'f ast::Expr,
+        name: &'f ast::Ident,
+    ) -> Option<(Ty, ir::Expr)> {
+        let ExprKind::Name(n) = &expr.kind else {
+            return None;
+        };
+        if b.local(&n.name).is_some()
+            || !matches!(self.world_field(b, &n.name, n.span), FieldLookup::None)
+        {
+            return None;
+        }
+        let r = self.lookup(b.file, &n.name)?;
+        let ast::Item::Enum(e) = self.item(r) else {
+            return None;
+        };
+        let span = expr.span.to(name.span);
+        let Some(k) = e.variants.iter().position(|v| v.name == name.name) else {
+            let mut d = Diagnostic::new(
+                Code::UnknownVariant,
+                format!("`{}` has no variant `{}`", e.name.name, name.name),
+            )
+            .at(name.span, "not a variant");
+            let names = e.variants.iter().map(|v| v.name.as_str());
+            d = match suggest::did_you_mean(&name.name, names) {
+                Some(h) => d.with_help(h),
+                None => d.with_help(format!(
+                    "`{}` is one of {}",
+                    e.name.name,
+                    e.variants
+                        .iter()
+                        .map(|v| format!("`{}`", v.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
+            };
+            self.report(d);
+            return Some(error(span));
+        };
+        Some((
+            super::super::resolve::enum_ty(e),
+            konst(vec![k as f64], span),
+        ))
+    }
+
     pub(super) fn name(&mut self, b: &mut Body, id: &'f ast::Ident) -> (Ty, ir::Expr) {
         let span = id.span;
         let n = id.name.as_str();
@@ -696,21 +748,16 @@ impl<'f> Checker<'f> {
                         };
                         (ty, mk(load, 1, span))
                     }
-                    Some(ParamKind::Choice { name, .. }) => {
-                        // Enum values in expressions (`Ty::Enum`, `Side.left`)
-                        // are not there yet: the value reaches states only.
-                        let d = Diagnostic::new(
-                            Code::ChoiceParamRead,
-                            format!("`{n}` is one of `{name}`; a skill body cannot read it yet"),
-                        )
-                        .at(span, "a choice parameter")
-                        .with_help(
-                            "a choice parameter is evolved and written in states, but enum \
-                             values have no type in expressions yet; use `int in a..b` to \
-                             branch on it",
-                        );
-                        self.report(d);
-                        error(span)
+                    Some(ParamKind::Choice { name, variants }) => {
+                        let ty = Ty::Enum(std::sync::Arc::new(crate::check::ty::EnumTy {
+                            name: name.clone(),
+                            variants: variants.clone(),
+                        }));
+                        let load = ir::ExprKind::Load {
+                            base: Base::Param,
+                            offset: p.offset,
+                        };
+                        (ty, mk(load, 1, span))
                     }
                     Some(ParamKind::Ctrnn { .. }) => {
                         let d = Diagnostic::new(
