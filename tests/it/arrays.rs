@@ -119,3 +119,18 @@ fn the_targets_example_runs_the_same_both_ways() {
         "baseline {base}, evolved {evolved} of 300"
     );
 }
+
+/// Enum values (fields, arrays, a function, `==`/`!=`) and a choice
+/// parameter given by a bare variant and by `Side.right`: the same both ways,
+/// and the score depends on the drawn width.
+#[test]
+fn enum_values_run_the_same_both_ways() {
+    let results = both_ways("enum_choice.fsa", 50);
+    for (t, r) in results.iter().enumerate() {
+        assert!(r.fault.is_none(), "trial {t}: {:?}", r.fault);
+        assert!(r.outcome.reward > 6.0, "trial {t}: {}", r.outcome.reward);
+    }
+    assert!(results
+        .iter()
+        .any(|r| r.outcome.reward != results[0].outcome.reward));
+}
