@@ -151,11 +151,20 @@ pub(crate) struct Checker<'f> {
     pub world_mismatches: Vec<(ItemRef, Diagnostic)>,
 }
 
+/// The type of an `enum` item (`Ty::Enum`).
+pub(crate) fn enum_ty(e: &ast::EnumItem) -> Ty {
+    Ty::Enum(std::sync::Arc::new(super::ty::EnumTy {
+        name: e.name.name.clone(),
+        variants: e.variants.iter().map(|v| v.name.clone()).collect(),
+    }))
+}
+
 pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
     Some(match item {
         ast::Item::Project(_) | ast::Item::Use(_) => return None,
         ast::Item::Const(i) => &i.name,
         ast::Item::Type(i) => &i.name,
+        ast::Item::Enum(i) => &i.name,
         ast::Item::Fn(i) => &i.name,
         ast::Item::World(i) => &i.name,
         ast::Item::Slot(i) => &i.name,
@@ -174,6 +183,7 @@ pub(crate) fn item_kind(item: &ast::Item) -> &'static str {
         ast::Item::Use(_) => "import",
         ast::Item::Const(_) => "constant",
         ast::Item::Type(_) => "record type",
+        ast::Item::Enum(_) => "enum",
         ast::Item::Fn(_) => "function",
         ast::Item::World(_) => "world",
         ast::Item::Slot(_) => "slot",
@@ -475,8 +485,12 @@ impl<'f> Checker<'f> {
                 None => Ty::Error,
             },
             ast::TypeExpr::Named(ident) => {
-                match self.expect_item(file, ident, "type", |i| matches!(i, ast::Item::Type(_))) {
-                    Some(r) => self.record_of(r, ident.span).map_or(Ty::Error, Ty::Record),
+                let is_type = |i: &ast::Item| matches!(i, ast::Item::Type(_) | ast::Item::Enum(_));
+                match self.expect_item(file, ident, "type", is_type) {
+                    Some(r) => match self.item(r) {
+                        ast::Item::Enum(e) => enum_ty(e),
+                        _ => self.record_of(r, ident.span).map_or(Ty::Error, Ty::Record),
+                    },
                     None => Ty::Error,
                 }
             }
@@ -772,6 +786,7 @@ impl<'f> Checker<'f> {
                 ast::Item::Type(t) => {
                     self.record_of(r, t.name.span);
                 }
+                ast::Item::Enum(e) => self.enum_decl(e),
                 ast::Item::Fn(f) => {
                     let mut params: Vec<(String, Ty)> = Vec::new();
                     for p in &f.params {
@@ -1066,6 +1081,32 @@ impl<'f> Checker<'f> {
     }
 
     /// The gene mapping a parameter type declares, and its text for the table.
+    /// An enum needs at least one variant, each named once (a choice
+    /// parameter is stored as the variant's index).
+    fn enum_decl(&mut self, e: &ast::EnumItem) {
+        if e.variants.is_empty() {
+            let d = Diagnostic::new(
+                Code::EmptyEnum,
+                format!("enum `{}` has no variants", e.name.name),
+            )
+            .at(e.name.span, "declared without variants")
+            .with_help("name its variants: `enum Side { left, right }`");
+            self.report(d);
+        }
+        for (k, v) in e.variants.iter().enumerate() {
+            if let Some(first) = e.variants[..k].iter().find(|w| w.name == v.name) {
+                let d = Diagnostic::new(
+                    Code::DuplicateVariant,
+                    format!("enum `{}` names `{}` twice", e.name.name, v.name),
+                )
+                .at(v.span, "named again here")
+                .at(first.span, "first named here")
+                .with_help("remove one of them, or rename it");
+                self.report(d);
+            }
+        }
+    }
+
     fn param_kind(&mut self, file: usize, ty: &ast::ParamTy) -> (Option<ParamKind>, String) {
         match ty {
             ast::ParamTy::Int { range, .. } => {
@@ -1078,7 +1119,22 @@ impl<'f> Checker<'f> {
             }
             ast::ParamTy::Bool { .. } => (Some(ParamKind::Bool), "bool".into()),
             ast::ParamTy::Named { name, .. } => {
-                let what = match self.lookup(file, &name.name) {
+                let found = self.lookup(file, &name.name);
+                if let Some(ast::Item::Enum(e)) = found.map(|r| self.item(r)) {
+                    // Variants named twice are reported by `enum_decl`; the
+                    // first of each name is the one a state's value picks.
+                    let variants: Vec<String> = e.variants.iter().map(|v| v.name.clone()).collect();
+                    let text = format!("one of {} {{{}}}", e.name.name, variants.join(", "));
+                    if variants.is_empty() {
+                        return (None, text);
+                    }
+                    let kind = ParamKind::Choice {
+                        name: e.name.name.clone(),
+                        variants,
+                    };
+                    return (Some(kind), text);
+                }
+                let what = match found {
                     Some(r) => format!("`{}` is a {}", name.name, item_kind(self.item(r))),
                     None => match name.name.as_str() {
                         "real" => "`real` needs its range".to_string(),
@@ -1092,8 +1148,8 @@ impl<'f> Checker<'f> {
                 )
                 .at(name.span, what)
                 .with_help(
-                    "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool` \
-                     or `ctrnn(...)`",
+                    "parameters are `real in lo..hi`, `real[N] in lo..hi`, `int in a..b`, `bool`, \
+                     an enum's name or `ctrnn(...)`",
                 );
                 self.report(d);
                 (None, name.name.clone())
