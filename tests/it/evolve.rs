@@ -6,10 +6,11 @@
 #[path = "../../benches/native/explore.rs"]
 mod explore;
 
+use crate::support::timeless;
 use fsac::evolve::genome::{Genome, Shape};
 use fsac::evolve::operators;
 use fsac::evolve::{
-    evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, RunState, Search,
+    evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, Search,
 };
 use fsac::fsa::SkillId;
 use fsac::rng;
@@ -174,16 +175,6 @@ fn small_settings() -> Settings {
     s.final_candidates = 3;
     s.final_trials = 40;
     s
-}
-
-/// The run state without wall times (the only thing allowed to differ).
-fn timeless(state: &RunState) -> String {
-    let mut st = state.clone();
-    st.elapsed = 0.0;
-    for h in &mut st.history {
-        h.elapsed = 0.0;
-    }
-    save_checkpoint(&st).unwrap()
 }
 
 fn run_in_pool(threads: usize, s: &Settings) -> (String, String) {

@@ -9,8 +9,9 @@
 #[allow(clippy::duplicate_mod)]
 mod explore;
 
+use crate::support::timeless;
 use fsac::evolve::islands::{Exchange, LocalGroup};
-use fsac::evolve::{save_checkpoint, RunResult, RunState, Search};
+use fsac::evolve::{RunResult, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 
@@ -29,16 +30,6 @@ fn settings(islands: usize) -> Settings {
     s.migration_interval = 2;
     s.migrants = 2;
     s
-}
-
-/// The run state without wall times (the only thing allowed to differ).
-fn timeless(state: &RunState) -> String {
-    let mut st = state.clone();
-    st.elapsed = 0.0;
-    for h in &mut st.history {
-        h.elapsed = 0.0;
-    }
-    save_checkpoint(&st).unwrap()
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {

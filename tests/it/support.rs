@@ -199,3 +199,14 @@ pub const TINY_EVOLVE: [&str; 11] = [
     "initial_states=3",
     "-q",
 ];
+
+/// A search's run state as its checkpoint text, without wall times (the
+/// only thing two runs of one seed may differ in).
+pub fn timeless(state: &fsac::evolve::RunState) -> String {
+    let mut st = state.clone();
+    st.elapsed = 0.0;
+    for h in &mut st.history {
+        h.elapsed = 0.0;
+    }
+    fsac::evolve::save_checkpoint(&st).unwrap()
+}
