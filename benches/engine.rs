@@ -48,18 +48,92 @@ fn interpreted() -> Simulation {
     Simulation::from_evolve(checked.program.clone().expect("program"), item).expect("simulation")
 }
 
+/// A problem run trial by trial: `Problem::trials`' default, the scalar
+/// path, whatever the problem itself does with a batch.
+struct Scalar<'a, P>(&'a P);
+
+impl<P: Problem> Problem for Scalar<'_, P> {
+    type Prepared = P::Prepared;
+    fn skills(&self) -> &[fsac::fsa::SkillSig] {
+        self.0.skills()
+    }
+    fn exits(&self) -> &[String] {
+        self.0.exits()
+    }
+    fn endings<'a>(&'a self, prepared: &'a Self::Prepared) -> &'a [String] {
+        self.0.endings(prepared)
+    }
+    fn prepare(&self, fsa: &Fsa) -> Self::Prepared {
+        self.0.prepare(fsa)
+    }
+    fn trial(
+        &self,
+        prepared: &Self::Prepared,
+        rng: &mut fsac::rng::Rng,
+    ) -> fsac::evolve::TrialOutcome {
+        self.0.trial(prepared, rng)
+    }
+}
+
+/// Trials per second of `fsas` (`trials` each) as the search runs them
+/// (`run_trials`: `Problem::trials` in batches).
 fn trials_per_second<P: Problem>(problem: &P, fsas: &[Fsa], trials: usize, sample: u64) -> f64 {
     let prepared: Vec<_> = fsas.iter().map(|f| problem.prepare(f)).collect();
     let t0 = Instant::now();
     let mut sink = 0.0;
     for (k, p) in prepared.iter().enumerate() {
-        for t in 0..trials {
-            let mut rng = fsac::rng::stream(sample, &[k as u64, t as u64]);
-            sink += problem.trial(p, &mut rng).reward;
-        }
+        let ev = fsac::evolve::run_trials(problem, p, trials as u64, |t| {
+            fsac::rng::stream(sample, &[k as u64, t])
+        });
+        sink += ev.mean_reward;
     }
     std::hint::black_box(sink);
     (fsas.len() * trials) as f64 / t0.elapsed().as_secs_f64()
+}
+
+/// `samples` pairs of rates, `a` and `b` back to back (alternating which
+/// goes first, so that a burst of load hits a pair, not one side): the
+/// medians of `a`, of `b`, and of the pairs' ratios b / a.
+fn paired(
+    samples: u64,
+    mut a: impl FnMut(u64) -> f64,
+    mut b: impl FnMut(u64) -> f64,
+) -> (f64, f64, f64) {
+    let (mut ra, mut rb, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for s in 0..samples {
+        let (x, y) = if s % 2 == 0 {
+            let x = a(s);
+            (x, b(s))
+        } else {
+            let y = b(s);
+            (a(s), y)
+        };
+        ra.push(x);
+        rb.push(y);
+        ratios.push(y / x);
+    }
+    (median(ra), median(rb), median(ratios))
+}
+
+/// The evolved explorer users evaluate (`fsac eval examples/explorer.fsa`).
+fn explorer() -> (Simulation, Fsa) {
+    let (_, text) = Examples
+        .load("explorer.fsa", "explorer.fsa")
+        .expect("examples/explorer.fsa");
+    let checked = fsac::check::check("explorer.fsa", &text, &Examples);
+    assert!(!checked.has_errors(), "examples/explorer.fsa must check");
+    let item = checked
+        .fsas
+        .iter()
+        .find(|f| f.fsa.name == "Explorer")
+        .expect("Explorer");
+    let all: Vec<_> = (0..checked.table.skills.len() as u32)
+        .map(fsac::fsa::SkillId)
+        .collect();
+    let program = checked.program.clone().expect("program");
+    let sim =
+        Simulation::new(program, &all, item.reward, item.limit.unwrap_or(30)).expect("simulation");
+    (sim, item.fsa.clone())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -105,6 +179,19 @@ fn main() {
     let fsas: Vec<Fsa> = (0..8)
         .map(|k| native::figure2(&mut fsac::rng::stream(k, &[0])))
         .collect();
+
+    // 0. `fsac eval examples/explorer.fsa` on one thread: the scalar path
+    // (trial by trial) against the lockstep path (what eval runs).
+    let (ex_sim, ex_fsa) = explorer();
+    let ex = std::slice::from_ref(&ex_fsa);
+    let (scalar, lock, gain) = paired(
+        21,
+        |s| trials_per_second(&Scalar(&ex_sim), ex, 2000, s),
+        |s| trials_per_second(&ex_sim, ex, 2000, s),
+    );
+    println!(
+        "eval examples/explorer.fsa, one thread: scalar {scalar:.0} trials/s, lockstep {lock:.0} trials/s, lockstep / scalar: median ratio {gain:.2} (target >= 3; 21 pairs x 2000 trials)"
+    );
 
     // 1. Same streams, same trials.
     let mut compared = 0;

@@ -13,6 +13,7 @@ pub mod bridge;
 pub mod check;
 pub mod cli;
 mod datagen;
+pub mod detmath;
 pub mod diag;
 pub mod diff;
 pub mod evolve;

@@ -126,9 +126,13 @@ impl Tally {
     }
 }
 
+/// Trials handed to [`Problem::trials`] at a time: enough for its lockstep
+/// lanes to stay busy, few enough to spread over the threads.
+pub const BATCH: u64 = 64;
+
 /// Runs trials `0..trials` of a prepared automaton, trial `t` on the stream
-/// `stream(t)`, one after another on this thread (the search's way: it runs
-/// many automata in parallel instead).
+/// `stream(t)`, on this thread, [`BATCH`] at a time (the search's way: it
+/// runs many automata in parallel instead).
 pub fn run_trials<P: Problem>(
     problem: &P,
     prepared: &P::Prepared,
@@ -136,8 +140,18 @@ pub fn run_trials<P: Problem>(
     stream: impl Fn(u64) -> Rng,
 ) -> Evaluation {
     let mut tally = Tally::new(problem.endings(prepared));
-    for t in 0..trials {
-        tally.add(&problem.trial(prepared, &mut stream(t)));
+    let mut streams = Vec::with_capacity(BATCH.min(trials) as usize);
+    let mut outcomes = Vec::with_capacity(streams.capacity());
+    let mut start = 0;
+    while start < trials {
+        let end = trials.min(start + BATCH);
+        streams.clear();
+        streams.extend((start..end).map(&stream));
+        problem.trials(prepared, &mut streams, &mut outcomes);
+        for o in &outcomes {
+            tally.add(o);
+        }
+        start = end;
     }
     tally.finish()
 }
@@ -146,7 +160,7 @@ pub fn run_trials<P: Problem>(
 /// thread, few enough that memory stays small for any number of trials.
 const CHUNK: u64 = 1 << 14;
 
-/// The same as [`run_trials`], with the trials spread over the thread pool
+/// The same as [`run_trials`], with the batches spread over the thread pool
 /// (chunk by chunk, each added in trial order).
 pub fn evaluate<P: Problem>(
     problem: &P,
@@ -158,11 +172,18 @@ pub fn evaluate<P: Problem>(
     let mut start = 0;
     while start < trials {
         let end = trials.min(start + CHUNK);
-        let outcomes: Vec<TrialOutcome> = (start..end)
+        let batches: Vec<Vec<TrialOutcome>> = (start..end)
+            .step_by(BATCH as usize)
+            .collect::<Vec<u64>>()
             .into_par_iter()
-            .map(|t| problem.trial(prepared, &mut stream(t)))
+            .map(|b| {
+                let mut streams: Vec<Rng> = (b..end.min(b + BATCH)).map(&stream).collect();
+                let mut outcomes = Vec::with_capacity(streams.len());
+                problem.trials(prepared, &mut streams, &mut outcomes);
+                outcomes
+            })
             .collect();
-        for o in &outcomes {
+        for o in batches.iter().flatten() {
             tally.add(o);
         }
         start = end;

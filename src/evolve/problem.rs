@@ -52,4 +52,12 @@ pub trait Problem: Sync {
     fn prepare(&self, fsa: &Fsa) -> Self::Prepared;
     /// Plays one trial.
     fn trial(&self, prepared: &Self::Prepared, rng: &mut Rng) -> TrialOutcome;
+    /// Plays one trial on each stream, in order, into `out` (cleared first):
+    /// the outcomes `trial` gives on the same streams, leaving each stream
+    /// where `trial` would. A problem may run them together (the
+    /// simulation's lockstep path does); this default plays them one by one.
+    fn trials(&self, prepared: &Self::Prepared, streams: &mut [Rng], out: &mut Vec<TrialOutcome>) {
+        out.clear();
+        out.extend(streams.iter_mut().map(|rng| self.trial(prepared, rng)));
+    }
 }

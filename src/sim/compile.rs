@@ -101,6 +101,8 @@ pub(crate) struct Code {
     pub(super) skills: Vec<Option<SkillCode>>,
     pub(super) rewards: Vec<Val>,
     pub(super) fns: Vec<CompiledFn>,
+    /// The skills with top-level settles, cut there for `sim::lockstep`.
+    pub(super) split: Vec<Option<SplitSkill>>,
 }
 
 impl std::fmt::Debug for Code {
@@ -158,7 +160,192 @@ pub(crate) fn compile(p: &Program) -> Code {
                 frame: (f.n_locals as usize).max(f.params_width as usize),
             })
             .collect(),
+        split: p
+            .skills
+            .iter()
+            .map(|s| match &s.body {
+                SkillImpl::Body(b) => split_skill(b),
+                SkillImpl::Automaton(_) => None,
+            })
+            .collect(),
     }
+}
+
+// ---- skill bodies cut at their settles ----
+
+/// A skill body cut before and after each top-level statement that stores
+/// a settle (`net = brain.settle(...)`, `let v = brain.settle(...)`), so that
+/// the lockstep path can run the settles of many trials together. Running
+/// `pieces[0]`, settle 0, `sites[0]`'s store, `pieces[1]`, ..., then `rest`
+/// is running the body: the same closures in the same order, with the
+/// settle's checks and draws where the statement makes them.
+pub(super) struct SplitSkill {
+    /// `pieces[k]`: the statements after site k − 1 (from the start for k = 0) up to site k.
+    pieces: Vec<Run>,
+    sites: Vec<Site>,
+    /// The statements after the last site, and the tail.
+    rest: SkillCode,
+}
+
+/// One settle statement.
+struct Site {
+    param: usize,
+    input: Run,
+    steps: Val,
+    input_span: Span,
+    steps_span: Span,
+    /// The settle expression's span.
+    span: Span,
+    store: SiteStore,
+}
+
+/// Where a site's statement puts the settle's outputs.
+enum SiteStore {
+    Slot(crate::check::ir::SlotId),
+    /// A local of one number (taken as a number) or of several.
+    Local {
+        offset: usize,
+        one: bool,
+    },
+}
+
+/// How far a cut skill body got.
+pub(super) enum Leg {
+    /// Waiting at site `site` for the network of parameter `param` (checked
+    /// to be one) settled `steps` times on the input on the stack from
+    /// `start`; the outputs go back there.
+    Settle {
+        site: usize,
+        param: usize,
+        start: usize,
+        steps: u32,
+    },
+    /// The body ended with this number (its outcome), if any.
+    Done(Option<f64>),
+}
+
+fn split_skill(b: &Block) -> Option<SplitSkill> {
+    let site_of = |s: &Stmt| -> Option<Site> {
+        let (value, store) = match s {
+            Stmt::WriteSlot { slot, value } => (value, SiteStore::Slot(*slot)),
+            Stmt::Let { offset, value } => (
+                value,
+                SiteStore::Local {
+                    offset: *offset as usize,
+                    one: value.width == 1,
+                },
+            ),
+            _ => return None,
+        };
+        let ExprKind::Settle {
+            param,
+            input,
+            steps,
+        } = &value.kind
+        else {
+            return None;
+        };
+        Some(Site {
+            param: *param as usize,
+            input: push(input),
+            steps: val(steps),
+            input_span: input.span,
+            steps_span: steps.span,
+            span: value.span,
+            store,
+        })
+    };
+    let mut pieces = Vec::new();
+    let mut sites = Vec::new();
+    let mut from = 0;
+    for (k, s) in b.stmts.iter().enumerate() {
+        if let Some(site) = site_of(s) {
+            pieces.push(block_run(&Block {
+                stmts: b.stmts[from..k].to_vec(),
+                tail: None,
+                span: b.span,
+            }));
+            sites.push(site);
+            from = k + 1;
+        }
+    }
+    if sites.is_empty() {
+        return None;
+    }
+    let rest = Block {
+        stmts: b.stmts[from..].to_vec(),
+        tail: b.tail.clone(),
+        span: b.span,
+    };
+    Some(SplitSkill {
+        pieces,
+        sites,
+        rest: match &rest.tail {
+            Some(t) if t.width == 1 => SkillCode::Val(block_val(&rest)),
+            _ => SkillCode::Run(block_run(&rest)),
+        },
+    })
+}
+
+/// Runs a cut body from its start (the frame entered) to its first settle.
+pub(super) fn split_start(it: &mut Interp<'_>, sk: &SplitSkill) -> R<Leg> {
+    piece_to_site(it, sk, 0)
+}
+
+/// Goes on after site `site`'s settle, whose outputs are on the stack from
+/// `start`: its store, then on to the next settle or the end.
+pub(super) fn split_resume(
+    it: &mut Interp<'_>,
+    sk: &SplitSkill,
+    site: usize,
+    start: usize,
+) -> R<Leg> {
+    let Some(s) = sk.sites.get(site) else {
+        return malformed(Span::DETACHED, "settle site out of range");
+    };
+    match s.store {
+        SiteStore::Slot(slot) => it.write_slot_pushed(slot, start, s.span)?,
+        SiteStore::Local { offset, one: false } => it.store_local(offset, start, s.span)?,
+        SiteStore::Local { offset, one: true } => {
+            // As a one-number `let` takes a pushed value: its first number.
+            let v = it.s.stack.get(start).copied();
+            it.s.stack.truncate(start);
+            let Some(v) = v else {
+                return malformed(s.span, "expression without a value used as a number");
+            };
+            match it.s.locals.get_mut(it.fp + offset) {
+                Some(d) => *d = v,
+                None => return malformed(s.span, "local store out of the frame"),
+            }
+        }
+    }
+    if site + 1 < sk.sites.len() {
+        piece_to_site(it, sk, site + 1)
+    } else {
+        skill(it, &sk.rest).map(Leg::Done)
+    }
+}
+
+/// Runs `pieces[k]`, then site k's network lookup and arguments and checks.
+fn piece_to_site(it: &mut Interp<'_>, sk: &SplitSkill, k: usize) -> R<Leg> {
+    let (Some(piece), Some(s)) = (sk.pieces.get(k), sk.sites.get(k)) else {
+        return malformed(Span::DETACHED, "settle site out of range");
+    };
+    run(it, piece)?;
+    let nets = it.params.nets;
+    let Some(Some(net)) = nets.get(s.param) else {
+        return malformed(s.span, "settle on a parameter that is not a network");
+    };
+    let start = it.s.stack.len();
+    run(it, &s.input)?;
+    let n = value(it, &s.steps)?;
+    let steps = it.settle_args(net, start, n, s.input_span, s.steps_span)?;
+    Ok(Leg::Settle {
+        site: k,
+        param: s.param,
+        start,
+        steps,
+    })
 }
 
 // ---- operands read in place ----

@@ -7,7 +7,13 @@
 //! computes x'_i = σ(b_i + Σ_j W_ij x_j), j = 0..N−1 ascending, from the x
 //! that already holds the new inputs and the old non-input values. The
 //! summation order is fixed (no fused multiply-add) so a native baseline
-//! written the same way is bit-identical.
+//! written the same way is bit-identical, and σ uses the project's own
+//! `exp` (`detmath`), so no result depends on the platform's libm.
+//!
+//! [`LaneSettle`] runs the settles of up to [`LANES`] networks of one shape
+//! together (`sim::lockstep`): the same operations in the same order per
+//! lane, so every lane gets the bits [`Ctrnn::settle`] gives; the lanes only
+//! let the CPU overlap the otherwise serial chain of `exp`s and divisions.
 
 use crate::rng::Rng;
 use nalgebra::DMatrix;
@@ -36,11 +42,7 @@ pub enum SettleError {
     WrongInputWidth { expected: usize, got: usize },
 }
 
-/// σ(z) = 1 / (1 + e^(−z)).
-#[inline]
-pub fn sigmoid(z: f64) -> f64 {
-    1.0 / (1.0 + (-z).exp())
-}
+pub use crate::detmath::sigmoid;
 
 impl Ctrnn {
     /// Number of genes for the given sizes: (N − I)·N weights + (O + H) biases.
@@ -110,17 +112,8 @@ impl Ctrnn {
         self.bias.get(i - self.inputs).copied().unwrap_or(0.0)
     }
 
-    /// Randomises the state (N draws `rng.random::<f64>()`, entries 0..N−1 in
-    /// order), then applies `steps` updates with input `u`. On success
-    /// [`Ctrnn::output`] gives x[I..I+O] (with `steps == 0`, the random
-    /// state). The scratch is resized here and allocates nothing once warm.
-    pub fn settle(
-        &self,
-        u: &[f64],
-        steps: u32,
-        rng: &mut Rng,
-        s: &mut SettleScratch,
-    ) -> Result<(), SettleError> {
+    /// Whether `settle` takes `u`: its width, then each value in [0, 1], in order.
+    pub fn check_input(&self, u: &[f64]) -> Result<(), SettleError> {
         if u.len() != self.inputs {
             return Err(SettleError::WrongInputWidth {
                 expected: self.inputs,
@@ -132,6 +125,21 @@ impl Ctrnn {
                 return Err(SettleError::InputOutOfRange { index, value });
             }
         }
+        Ok(())
+    }
+
+    /// Randomises the state (N draws `rng.random::<f64>()`, entries 0..N−1 in
+    /// order), then applies `steps` updates with input `u`. On success
+    /// [`Ctrnn::output`] gives x[I..I+O] (with `steps == 0`, the random
+    /// state). The scratch is resized here and allocates nothing once warm.
+    pub fn settle(
+        &self,
+        u: &[f64],
+        steps: u32,
+        rng: &mut Rng,
+        s: &mut SettleScratch,
+    ) -> Result<(), SettleError> {
+        self.check_input(u)?;
         // The paper's shapes run on stack arrays with the sizes known at
         // compile time (fully unrolled, same operations in the same order).
         let fixed = match (self.n, self.inputs) {
@@ -274,5 +282,139 @@ impl SettleScratch {
     /// The whole state x after the last `settle`.
     pub fn state(&self) -> &[f64] {
         &self.x
+    }
+}
+
+/// Networks settled together, at most this many at a time.
+pub const LANES: usize = 16;
+
+type Lanes = [f64; LANES];
+
+/// The settles of up to [`LANES`] networks of one shape (neurons, inputs)
+/// and one step count, run together: [`LaneSettle::load`] each lane (its
+/// network, input and stream), [`LaneSettle::run`], then read each lane's
+/// [`LaneSettle::output`]. Lane `l` ends with the bits `Ctrnn::settle` gives
+/// for the same network, input and stream: the same draws (the lane's own
+/// stream, in the same order), the same sums in the same order. Unloaded
+/// lanes compute on zeros and are never read.
+#[derive(Clone, Debug, Default)]
+pub struct LaneSettle {
+    n: usize,
+    inputs: usize,
+    outputs: usize,
+    /// Column `c` (neuron `inputs + c`), row `j` at `c * n + j`.
+    w: Vec<Lanes>,
+    bias: Vec<Lanes>,
+    /// The inputs u, squashed by `run` when it updates.
+    u: Vec<Lanes>,
+    x: Vec<Lanes>,
+    next: Vec<Lanes>,
+    pre: Vec<Lanes>,
+}
+
+impl LaneSettle {
+    /// Empties every lane for networks of this shape.
+    pub fn begin(&mut self, n: usize, inputs: usize, outputs: usize) {
+        let rows = n.saturating_sub(inputs);
+        self.n = n;
+        self.inputs = inputs;
+        self.outputs = outputs;
+        for (v, len) in [
+            (&mut self.w, rows * n),
+            (&mut self.bias, rows),
+            (&mut self.u, inputs),
+            (&mut self.x, n),
+            (&mut self.next, n),
+            (&mut self.pre, rows),
+        ] {
+            v.clear();
+            v.resize(len, [0.0; LANES]);
+        }
+    }
+
+    /// Loads lane `l` with a network of the shape given to `begin` and an
+    /// input it accepts (`Ctrnn::check_input`), and draws its random state
+    /// from `rng` as `settle` does. `false`, drawing nothing, if the shape
+    /// or the input width does not match or `l` is out of range.
+    pub fn load(&mut self, l: usize, net: &Ctrnn, u: &[f64], rng: &mut Rng) -> bool {
+        let weights = net.w.as_slice();
+        if l >= LANES
+            || net.n != self.n
+            || net.inputs != self.inputs
+            || net.outputs != self.outputs
+            || u.len() != self.inputs
+            || weights.len() != self.w.len()
+            || net.bias.len() != self.bias.len()
+        {
+            return false;
+        }
+        for (dst, &v) in self.w.iter_mut().zip(weights) {
+            dst[l] = v;
+        }
+        for (dst, &v) in self.bias.iter_mut().zip(&net.bias) {
+            dst[l] = v;
+        }
+        for (dst, &v) in self.u.iter_mut().zip(u) {
+            dst[l] = v;
+        }
+        for dst in self.x.iter_mut() {
+            dst[l] = rng.random::<f64>();
+        }
+        true
+    }
+
+    /// Applies `steps` updates to every lane.
+    pub fn run(&mut self, steps: u32) {
+        let (n, i0) = (self.n, self.inputs);
+        if steps == 0 || self.w.is_empty() {
+            return;
+        }
+        for (x, u) in self.x.iter_mut().zip(&self.u) {
+            for l in 0..LANES {
+                x[l] = sigmoid(u[l]);
+            }
+        }
+        // As in `settle`: the input part of each sum, once, in order.
+        for ((p, col), b) in self
+            .pre
+            .iter_mut()
+            .zip(self.w.chunks_exact(n))
+            .zip(&self.bias)
+        {
+            let mut acc = *b;
+            for (w, xj) in col[..i0].iter().zip(&self.x[..i0]) {
+                for l in 0..LANES {
+                    acc[l] += w[l] * xj[l];
+                }
+            }
+            *p = acc;
+        }
+        self.next.copy_from_slice(&self.x);
+        for _ in 0..steps {
+            for ((col, p), out) in self
+                .w
+                .chunks_exact(n)
+                .zip(&self.pre)
+                .zip(self.next[i0..].iter_mut())
+            {
+                let mut acc = *p;
+                for (w, xj) in col[i0..].iter().zip(&self.x[i0..]) {
+                    for l in 0..LANES {
+                        acc[l] += w[l] * xj[l];
+                    }
+                }
+                for l in 0..LANES {
+                    out[l] = sigmoid(acc[l]);
+                }
+            }
+            std::mem::swap(&mut self.x, &mut self.next);
+        }
+    }
+
+    /// Lane `l`'s outputs x[I..I+O] after `run`, in order.
+    pub fn output(&self, l: usize) -> impl Iterator<Item = f64> + '_ {
+        let l = l.min(LANES - 1);
+        let end = (self.inputs + self.outputs).min(self.x.len());
+        self.x[self.inputs.min(end)..end].iter().map(move |v| v[l])
     }
 }

@@ -40,13 +40,13 @@ pub use crate::check::limits::MAX_NESTING;
 /// closures once, and the automata it uses as skills prepared once. Every
 /// run of an automaton over the program goes through one of these.
 pub struct Executable {
-    program: Program,
-    engine: EngineCode,
+    pub(super) program: Program,
+    pub(super) engine: EngineCode,
     /// `SkillImpl::Automaton(i)` runs `automata[i]`.
-    automata: Vec<PreparedFsa>,
+    pub(super) automata: Vec<PreparedFsa>,
 }
 
-enum EngineCode {
+pub(super) enum EngineCode {
     Compiled(Compiled),
     #[cfg(feature = "reference")]
     Walk,
@@ -199,9 +199,9 @@ enum Step {
 }
 
 #[derive(Clone, Debug)]
-struct PreparedState {
+pub(super) struct PreparedState {
     /// Index into `Program::skills`.
-    skill: usize,
+    pub(super) skill: usize,
     values: Vec<f64>,
     nets: Vec<Option<Ctrnn>>,
     /// (outcome id, where it leads) for every wired and exit outcome; a
@@ -209,12 +209,21 @@ struct PreparedState {
     dispatch: Vec<(u32, Step)>,
 }
 
+impl PreparedState {
+    pub(super) fn params(&self) -> StateParams<'_> {
+        StateParams {
+            values: &self.values,
+            nets: &self.nets,
+        }
+    }
+}
+
 /// An automaton bound to a program: ready to run trials.
 #[derive(Clone, Debug)]
 pub struct PreparedFsa {
-    states: Vec<PreparedState>,
+    pub(super) states: Vec<PreparedState>,
     names: Vec<String>,
-    start: usize,
+    pub(super) start: usize,
     options: RunOptions,
     /// The names `Ending::Exit(i)` refers to.
     exits: Vec<String>,
@@ -226,7 +235,7 @@ pub struct PreparedFsa {
     fault_id: OutcomeId,
     broken: Vec<Fault>,
     /// Set when the automaton does not fit the program: every trial faults.
-    invalid: Option<Fault>,
+    pub(super) invalid: Option<Fault>,
     name: String,
 }
 
@@ -521,6 +530,22 @@ impl PreparedFsa {
             0,
             "",
         );
+        self.conclude(exe, rng, scratch, ending, fault, transitions, trace)
+    }
+
+    /// Ends a trial that ended with `ending` (and `fault`) after
+    /// `transitions` skills: scores the reward on the final world.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn conclude(
+        &self,
+        exe: &Executable,
+        rng: &mut Rng,
+        scratch: &mut Scratch,
+        ending: Ending,
+        fault: Option<Fault>,
+        transitions: u32,
+        trace: Option<&mut Trace>,
+    ) -> TrialResult {
         let ending_id = self.ending_id(ending);
         let (ending, reward, fault) = match self.options.reward {
             None => (
@@ -539,6 +564,55 @@ impl PreparedFsa {
             },
         };
         self.finish(ending, transitions, reward, fault, trace)
+    }
+
+    /// A trial that ended before its first state ran.
+    pub(crate) fn ended_early(&self, fault: Fault) -> TrialResult {
+        self.finish(Ending::Fault, 0, 0.0, Some(fault), None)
+    }
+
+    /// Where outcome `r` of state `cur` leads: the next state, or how this
+    /// run of the automaton ends.
+    pub(super) fn next_of(
+        &self,
+        program: &Program,
+        cur: usize,
+        r: Result<OutcomeId, Fault>,
+    ) -> Result<usize, (Ending, Option<Fault>)> {
+        let o = r.map_err(|f| (Ending::Fault, Some(f)))?;
+        let Some(st) = self.states.get(cur) else {
+            return Err((Ending::Fault, Some(internal("state index out of range"))));
+        };
+        match st.dispatch.iter().find(|(id, _)| *id == o.0) {
+            Some((_, Step::Goto(i))) => Ok(*i as usize),
+            Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
+            Some((_, Step::Broken(k))) => {
+                Err((Ending::Fault, self.broken.get(*k as usize).cloned()))
+            }
+            None => {
+                let skill = program.skills.get(st.skill);
+                Err((
+                    Ending::Fault,
+                    Some(Fault::new(
+                        Code::MalformedIr,
+                        skill.map_or(Span::DETACHED, |s| s.span),
+                        format!(
+                            "internal error: skill `{}` returned `{}`, which it does not declare",
+                            skill.map_or("?", |s| s.name.as_str()),
+                            self.outcome_name(program, Some(o))
+                        ),
+                    )),
+                ))
+            }
+        }
+    }
+
+    /// The outcome a nested run's exit `e` is for the state that ran it.
+    pub(super) fn exit_outcome(&self, e: u32) -> OutcomeId {
+        self.exit_ids
+            .get(e as usize)
+            .copied()
+            .unwrap_or(OutcomeId(u32::MAX))
     }
 
     /// Runs states from the start until an exit, the limit or a fault.
@@ -608,11 +682,7 @@ impl PreparedFsa {
                             depth + 1,
                             &path,
                         ) {
-                            (Ending::Exit(e), _) => Ok(inner
-                                .exit_ids
-                                .get(e as usize)
-                                .copied()
-                                .unwrap_or(OutcomeId(u32::MAX))),
+                            (Ending::Exit(e), _) => Ok(inner.exit_outcome(e)),
                             // The whole trial ends as the nested run did.
                             (end, f) => return (end, f),
                         }
@@ -626,39 +696,13 @@ impl PreparedFsa {
                         ),
                     )),
                 },
-                SkillImpl::Body(_) => {
-                    let params = StateParams {
-                        values: &st.values,
-                        nets: &st.nets,
-                    };
-                    exe.interp(scratch, rng)
-                        .with_params(params)
-                        .run_skill(st.skill)
-                }
+                SkillImpl::Body(_) => exe
+                    .interp(scratch, rng)
+                    .with_params(st.params())
+                    .run_skill(st.skill),
             };
-            let (next, outcome) = match r {
-                Err(f) => (Err((Ending::Fault, Some(f))), None),
-                Ok(o) => {
-                    let next = match st.dispatch.iter().find(|(id, _)| *id == o.0) {
-                        Some((_, Step::Goto(i))) => Ok(*i as usize),
-                        Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
-                        Some((_, Step::Broken(k))) => Err((Ending::Fault, self.broken.get(*k as usize).cloned())),
-                        None => Err((
-                            Ending::Fault,
-                            Some(Fault::new(
-                                Code::MalformedIr,
-                                skill.span,
-                                format!(
-                                    "internal error: skill `{}` returned `{}`, which it does not declare",
-                                    skill.name,
-                                    self.outcome_name(program, Some(o))
-                                ),
-                            )),
-                        )),
-                    };
-                    (next, Some(o))
-                }
-            };
+            let outcome = r.as_ref().ok().copied();
+            let next = self.next_of(program, cur, r);
             if let Some(t) = trace.as_deref_mut() {
                 // The outcome's name is built only when tracing.
                 let outcome = self.outcome_name(program, outcome);

@@ -13,6 +13,7 @@ mod compile;
 pub mod ctrnn;
 mod exec;
 mod inline;
+mod lockstep;
 mod problem;
 mod runtime;
 #[cfg(feature = "reference")]

@@ -9,6 +9,7 @@
 //! skills' exit outcomes, in first-seen order.
 
 use super::exec::{Executable, PreparedFsa, RunOptions, Trace, TrialResult};
+use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
 use crate::check::ir::{OutcomeId, Program};
 use crate::check::CheckedEvolve;
@@ -22,6 +23,8 @@ use std::sync::Arc;
 thread_local! {
     // One scratch per worker thread: trials allocate nothing once it is warm.
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::new());
+    static LOCKSTEP: RefCell<(LockstepScratch, Vec<Option<TrialResult>>)> =
+        RefCell::new(Default::default());
 }
 
 /// A program ready to run, a skill subset, a reward and a transition limit.
@@ -110,6 +113,27 @@ impl Simulation {
             // Only if a trial re-entered this thread's scratch: use a fresh one.
             Err(_) => prepared.run_trial(&self.exe, rng, &mut Scratch::new(), None),
         })
+    }
+
+    /// One trial on each stream, run in lockstep (`sim::lockstep`), with
+    /// their faults: the results `trial_result` gives on the same streams,
+    /// each stream left where it leaves it.
+    pub fn trial_results(&self, prepared: &PreparedFsa, rngs: &mut [Rng]) -> Vec<TrialResult> {
+        let mut results = vec![None; rngs.len()];
+        LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut ls) => lockstep::run(&self.exe, prepared, rngs, &mut results, &mut ls.0),
+            Err(_) => lockstep::run(
+                &self.exe,
+                prepared,
+                rngs,
+                &mut results,
+                &mut LockstepScratch::default(),
+            ),
+        });
+        results
+            .into_iter()
+            .map(|r| r.unwrap_or_else(|| missing_result(prepared)))
+            .collect()
     }
 
     /// One trial recorded step by step (`fsac run`).
@@ -316,4 +340,32 @@ impl Problem for Simulation {
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
         self.trial_result(prepared, rng).outcome
     }
+
+    fn trials(&self, prepared: &PreparedFsa, streams: &mut [Rng], out: &mut Vec<TrialOutcome>) {
+        out.clear();
+        LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut ls) => {
+                let (scratch, results) = &mut *ls;
+                results.clear();
+                results.resize(streams.len(), None);
+                lockstep::run(&self.exe, prepared, streams, results, scratch);
+                out.extend(results.iter_mut().map(|r| match r.take() {
+                    Some(r) => r.outcome,
+                    None => missing_result(prepared).outcome,
+                }));
+            }
+            // Only if a trial re-entered this thread's buffers: one by one.
+            Err(_) => out.extend(streams.iter_mut().map(|rng| self.trial(prepared, rng))),
+        });
+    }
+}
+
+/// What a lockstep run that (against its contract) left a trial without a
+/// result reports for it.
+fn missing_result(prepared: &PreparedFsa) -> TrialResult {
+    prepared.ended_early(Fault::new(
+        Code::MalformedIr,
+        crate::source::Span::DETACHED,
+        "internal error: a lockstep trial ended without a result",
+    ))
 }

@@ -390,10 +390,28 @@ impl<'a> Interp<'a> {
             #[cfg(feature = "reference")]
             Engine::Walk => self.block(body).map(|()| self.s.stack.first().copied()),
         };
+        self.skill_outcome(index, ran)
+    }
+
+    /// The outcome of skill `index` whose body ended with `ran`: its value,
+    /// or the value of a `return`; anything else is a fault at the body.
+    pub(super) fn skill_outcome(
+        &self,
+        index: usize,
+        ran: R<Option<f64>>,
+    ) -> Result<OutcomeId, Fault> {
+        let program = self.program;
+        let Some(skill) = program.skills.get(index) else {
+            return Err(missing("skill", index));
+        };
+        let span = match &skill.body {
+            SkillImpl::Body(b) => b.span,
+            SkillImpl::Automaton(_) => skill.span,
+        };
         let value = match ran {
             Ok(v) => v,
             Err(Unwind::Return) => self.s.ret.first().copied(),
-            Err(u) => return Err(unwrap_fault(u, body.span)),
+            Err(u) => return Err(unwrap_fault(u, span)),
         };
         match value {
             Some(v) if is_whole_below(v, self.program.outcomes.len() as f64) => {
@@ -401,7 +419,7 @@ impl<'a> Interp<'a> {
             }
             _ => Err(Fault::new(
                 ErrCode::MalformedIr,
-                body.span,
+                span,
                 format!(
                     "internal error: skill `{}` did not end with an outcome",
                     skill.name
@@ -689,6 +707,34 @@ impl<'a> Interp<'a> {
         input_span: Span,
         steps_span: Span,
     ) -> R<()> {
+        let steps = self.settle_args(net, start, n, input_span, steps_span)?;
+        let Scratch {
+            stack, net: buf, ..
+        } = &mut *self.s;
+        if net
+            .settle(stack.get(start..).unwrap_or(&[]), steps, self.rng, buf)
+            .is_err()
+        {
+            return malformed(input_span, "network input rejected after its check");
+        }
+        stack.truncate(start);
+        for &v in net.output(buf) {
+            stack.push(v);
+        }
+        Ok(())
+    }
+
+    /// The checks of a settle whose input is on the stack from `start` and
+    /// whose step count is `n`, in the order every executor makes them: the
+    /// steps, then the input. The steps as a count when both pass.
+    pub(super) fn settle_args(
+        &self,
+        net: &Ctrnn,
+        start: usize,
+        n: f64,
+        input_span: Span,
+        steps_span: Span,
+    ) -> R<u32> {
         if !(n <= MAX_SETTLE_STEPS && is_whole_below(n, MAX_SETTLE_STEPS + 1.0)) {
             return fault(
                 ErrCode::InvalidArgument,
@@ -698,27 +744,17 @@ impl<'a> Interp<'a> {
                 ),
             );
         }
-        let Scratch {
-            stack, net: buf, ..
-        } = &mut *self.s;
-        match net.settle(&stack[start..], n as u32, self.rng, buf) {
-            Ok(()) => {}
-            Err(SettleError::InputOutOfRange { index, value }) => {
-                return fault(
-                    ErrCode::NetworkInputOutOfRange,
-                    input_span,
-                    format!("network input {index} is {value}; inputs must be numbers in [0, 1]"),
-                )
-            }
+        match net.check_input(self.s.stack.get(start..).unwrap_or(&[])) {
+            Ok(()) => Ok(n as u32),
+            Err(SettleError::InputOutOfRange { index, value }) => fault(
+                ErrCode::NetworkInputOutOfRange,
+                input_span,
+                format!("network input {index} is {value}; inputs must be numbers in [0, 1]"),
+            ),
             Err(SettleError::WrongInputWidth { .. }) => {
-                return malformed(input_span, "network input of the wrong width")
+                malformed(input_span, "network input of the wrong width")
             }
         }
-        stack.truncate(start);
-        for &v in net.output(buf) {
-            stack.push(v);
-        }
-        Ok(())
     }
 }
 

@@ -19,6 +19,7 @@ mod files;
 mod fmt;
 mod fuzz;
 mod islands;
+mod lockstep;
 mod lsp;
 mod modules;
 mod reuse;

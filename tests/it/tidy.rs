@@ -30,20 +30,21 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("rbf", &[]),
     ("datagen", &[]),
     ("stdlib", &[]),
+    ("detmath", &[]),
     ("diag", &["source"]),
     ("syntax", &["source", "diag"]),
     ("fsa", &["syntax", "source"]),
     (
         "check",
         &[
-            "syntax", "fsa", "settings", "rbf", "stdlib", "source", "diag",
+            "syntax", "fsa", "settings", "rbf", "stdlib", "source", "diag", "detmath",
         ],
     ),
     ("evolve", &["fsa", "rng", "settings"]),
     (
         "sim",
         &[
-            "check", "fsa", "evolve", "rng", "rbf", "settings", "source", "diag",
+            "check", "fsa", "evolve", "rng", "rbf", "settings", "source", "diag", "detmath",
         ],
     ),
     (
