@@ -150,7 +150,7 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 
 /// One bred generation in `pool`; the pools live across samples, so that
 /// thread start-up and fresh allocator arenas are not timed.
-fn generation_seconds(problem: &Simulation, pool: &rayon::ThreadPool) -> f64 {
+fn generation_seconds<P: Problem>(problem: &P, pool: &rayon::ThreadPool) -> f64 {
     pool.install(|| {
         let settings = Settings {
             population: 200,
@@ -193,51 +193,54 @@ fn main() {
         "eval examples/explorer.fsa, one thread: scalar {scalar:.0} trials/s, lockstep {lock:.0} trials/s, lockstep / scalar: median ratio {gain:.2} (target >= 3; 21 pairs x 2000 trials)"
     );
 
-    // 1. Same streams, same trials.
+    // 1. Same streams, same trials: scalar against scalar, and each
+    // problem's lockstep path against its scalar one.
     let mut compared = 0;
     for (k, fsa) in fsas.iter().enumerate() {
         let (ps, pn) = (sim.prepare(fsa), nat.prepare(fsa));
+        let stream = |t: u64| fsac::rng::stream(7, &[k as u64, t]);
         for t in 0..500u64 {
-            let a = sim.trial(&ps, &mut fsac::rng::stream(7, &[k as u64, t]));
-            let b = nat.trial(&pn, &mut fsac::rng::stream(7, &[k as u64, t]));
+            let a = sim.trial(&ps, &mut stream(t));
+            let b = nat.trial(&pn, &mut stream(t));
             assert_eq!(
                 a, b,
                 "interpreted and native differ on automaton {k}, trial {t}"
             );
             compared += 1;
         }
+        let (mut rs, mut rn): (Vec<_>, Vec<_>) = (
+            (0..500).map(stream).collect(),
+            (0..500).map(stream).collect(),
+        );
+        let (mut os, mut on) = (Vec::new(), Vec::new());
+        sim.trials(&ps, &mut rs, &mut os);
+        nat.trials(&pn, &mut rn, &mut on);
+        let scalar: Vec<_> = (0..500).map(|t| nat.trial(&pn, &mut stream(t))).collect();
+        assert_eq!(os, scalar, "interpreted lockstep differs on automaton {k}");
+        assert_eq!(on, scalar, "native lockstep differs on automaton {k}");
     }
-    println!("identical: {compared} trials of 8 Figure-2-shaped automata, interpreted == native");
+    println!("identical: {compared} trials of 8 Figure-2-shaped automata, interpreted == native, scalar and lockstep alike");
 
-    // 2. Trials per second, one thread. Many short samples, native and
-    // interpreted back to back (alternating which goes first), so that a
-    // burst of load on the shared machine hits a pair, not one side; the
-    // ratio is the median of the pairs' ratios.
+    // 2. Trials per second, one thread, the search's way (`run_trials`),
+    // interpreted against native, both in lockstep and both scalar.
     let (samples, trials) = (41, 250);
-    let mut rates_i = Vec::new();
-    let mut rates_n = Vec::new();
-    let mut ratios = Vec::new();
-    for s in 0..samples {
-        let (n, i) = if s % 2 == 0 {
-            let n = trials_per_second(&nat, &fsas, trials, s);
-            (n, trials_per_second(&sim, &fsas, trials, s))
-        } else {
-            let i = trials_per_second(&sim, &fsas, trials, s);
-            (trials_per_second(&nat, &fsas, trials, s), i)
-        };
-        rates_n.push(n);
-        rates_i.push(i);
-        ratios.push(i / n);
-    }
-    println!(
-        "one thread, Figure-2 shape, random genes: native {:.0} trials/s, interpreted {:.0} trials/s (medians of {samples} x {} trials)",
-        median(rates_n),
-        median(rates_i),
-        trials * fsas.len()
+    let (n, i, ratio) = paired(
+        samples,
+        |s| trials_per_second(&nat, &fsas, trials, s),
+        |s| trials_per_second(&sim, &fsas, trials, s),
     );
     println!(
-        "interpreted / native: median ratio {:.3} (target >= 0.8)",
-        median(ratios)
+        "one thread, Figure-2 shape, random genes, lockstep: native {n:.0} trials/s, interpreted {i:.0} trials/s (medians of {samples} x {} trials)",
+        trials * fsas.len()
+    );
+    println!("interpreted / native, both lockstep: median ratio {ratio:.3} (target >= 0.8)");
+    let (n, i, ratio) = paired(
+        21,
+        |s| trials_per_second(&Scalar(&nat), &fsas, trials, s),
+        |s| trials_per_second(&Scalar(&sim), &fsas, trials, s),
+    );
+    println!(
+        "the same, both scalar: native {n:.0} trials/s, interpreted {i:.0} trials/s, median ratio {ratio:.3} (21 pairs)"
     );
 
     // The same IR walked as a tree (the reference executor, on the program
@@ -262,25 +265,28 @@ fn main() {
         median(gains)
     );
 
-    // 3. One generation of population 200 x 300 trials.
-    // Pairs of runs back to back; the speed-up is the median of the pairs'.
-    let mut one = Vec::new();
-    let mut two = Vec::new();
-    let mut speedups = Vec::new();
+    // 3. One generation of population 200 x 300 trials: scalar against
+    // lockstep on one thread, then lockstep on two threads against one.
     let (pool1, pool2) = (pool(1), pool(2));
-    for _ in 0..9 {
-        let a = generation_seconds(&sim, &pool1);
-        let b = generation_seconds(&sim, &pool2);
-        one.push(a);
-        two.push(b);
-        speedups.push(a / b);
-    }
-    let best = speedups.iter().copied().fold(0.0, f64::max);
+    let (scalar, lock, gain) = paired(
+        9,
+        |_| 1.0 / generation_seconds(&Scalar(&sim), &pool1),
+        |_| 1.0 / generation_seconds(&sim, &pool1),
+    );
     println!(
-        "one generation (population 200, 300 trials): 1 thread {:.3} s, 2 threads {:.3} s, speed-up {:.2} (target >= 1.8; medians of 9 pairs; best pair {best:.2})",
-        median(one),
-        median(two),
-        median(speedups)
+        "one generation (population 200, 300 trials), 1 thread: scalar {:.3} s, lockstep {:.3} s, lockstep / scalar: median ratio {gain:.2} (target >= 2.5; 9 pairs)",
+        1.0 / scalar,
+        1.0 / lock
+    );
+    let (one, two, speedup) = paired(
+        9,
+        |_| 1.0 / generation_seconds(&sim, &pool1),
+        |_| 1.0 / generation_seconds(&sim, &pool2),
+    );
+    println!(
+        "one generation, lockstep: 1 thread {:.3} s, 2 threads {:.3} s, speed-up {speedup:.2} (target >= 1.8; medians of 9 pairs)",
+        1.0 / one,
+        1.0 / two
     );
 
     // 4. Peak memory of this process, which has run whole generations of the search.

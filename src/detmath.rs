@@ -1,108 +1,131 @@
-//! The project's own `exp`: the same bits on every platform and in every
-//! executor (the networks' sigmoid, the language's `exp`, the scalar and the
-//! lockstep trial paths), whatever the system's libm does.
+//! The project's own `exp` and σ: the same bits on every platform and in
+//! every executor (the networks, the language's `exp`, the classifier's
+//! kernel, the scalar and the lockstep trial paths), whatever the system's
+//! libm does.
 //!
-//! Method: x = k·ln 2 + r with k = round(x / ln 2) and |r| ≤ ln 2 / 2
-//! (ln 2 split in two, the high part with trailing zero bits so that k·hi is
-//! exact); e^r by its Taylor polynomial of degree 12 (the first omitted term
-//! is below 2⁻⁵² relative), evaluated by Estrin's scheme in a fixed order;
-//! then the product with 2^k, built from its bits as two factors so that
-//! results below the normal range round once into subnormals. Plain IEEE
-//! additions and multiplications in round-to-nearest only: Rust never fuses
-//! `a * b + c` on its own, so no step depends on the target's FMA. Within
-//! 2 ulp of e^x (a test compares it with libm over the whole range).
+//! Method (the classic one of fdlibm's `exp`, written anew): x = k·ln 2 + r
+//! with k = round(x / ln 2) and |r| ≤ ln 2 / 2 (ln 2 split in two, the high
+//! part with 21 trailing zero bits, so that k·hi is exact). With t = r², a
+//! minimax polynomial R of degree 5 in t (its coefficients are fdlibm's)
+//! gives c = r − t·R(t) and e^r = N / D with D = 2 − c and N = D + 2r, to
+//! within an ulp. So e^x = 2^k · N / D, and σ(z) = 1 / (1 + e^(−z)) =
+//! D / (D + 2^k·N): one division either way, no table, so the lockstep
+//! path's lanes vectorise. 2^k is built from its bits as two factors, so
+//! that results below the normal range round once into subnormals and those
+//! above overflow to ∞. Plain IEEE additions, multiplications and divisions
+//! in round-to-nearest in a fixed order: Rust never fuses `a * b + c` on its
+//! own, so no step depends on the target's FMA. Tests compare both with
+//! libm over the whole range.
 //!
-//! Below x = −746 the result is 0, above 710 it is +∞, NaN stays NaN.
+//! Below x = −746 `exp` is 0, above 710 it is +∞; NaN stays NaN.
 
 /// ln 2, high part: its 21 low bits are zero, so k·LN2_HI is exact for |k| < 2²¹.
 const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
 /// ln 2 − LN2_HI.
 const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
-/// 1.5·2⁵²: adding it rounds a number below 2⁵¹ to an integer (ties to even).
+/// 1.5·2⁵²: adding it rounds a number below 2⁵¹ to an integer (ties to
+/// even), which its low bits then hold.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
-/// 1/k! for k = 0..=12, each one correctly rounded at compile time.
-const C: [f64; 13] = [
-    1.0,
-    1.0,
-    1.0 / 2.0,
-    1.0 / 6.0,
-    1.0 / 24.0,
-    1.0 / 120.0,
-    1.0 / 720.0,
-    1.0 / 5_040.0,
-    1.0 / 40_320.0,
-    1.0 / 362_880.0,
-    1.0 / 3_628_800.0,
-    1.0 / 39_916_800.0,
-    1.0 / 479_001_600.0,
-];
+/// R(t) ≈ (r·(e^r + 1)/(e^r − 1) − 2) / t on |r| ≤ ln 2 / 2 (fdlibm's
+/// coefficients, as bits).
+const P1: f64 = f64::from_bits(0x3FC5_5555_5555_553E); // 0.16666666666666602
+const P2: f64 = f64::from_bits(0xBF66_C16C_16BE_BD93); // -0.0027777777777015593
+const P3: f64 = f64::from_bits(0x3F11_566A_AF25_DE2C); // 6.613756321437934e-05
+const P4: f64 = f64::from_bits(0xBEBB_BD41_C5D2_6BF1); // -1.6533902205465252e-06
+const P5: f64 = f64::from_bits(0x3E66_3769_72BE_A4D0); // 4.1381367970572385e-08
 
-/// e^x, the same bits everywhere (see the module header).
+/// (N, D, k) with e^x = 2^k · N / D (k a whole number, as a float).
 #[inline(always)]
-pub fn exp(x: f64) -> f64 {
-    // `clamp` keeps NaN; past the ends the result is 0 or ∞ anyway.
-    let x = x.clamp(-746.0, 710.0);
+fn reduced(x: f64) -> (f64, f64, f64) {
     let kf = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    // e^r = 1 + (r + s): the small part first, the 1 added last, so that
-    // the rounding errors of the sum stay below those of the result.
-    let s = r2 * (C[2] + C[3] * r)
-        + r4 * ((C[4] + C[5] * r) + (C[6] + C[7] * r) * r2)
-        + r8 * ((C[8] + C[9] * r) + (C[10] + C[11] * r) * r2 + C[12] * r4);
-    let p = C[0] + (C[1] * r + s);
-    // k in −1076..=1024 as two factors 2^k1 · 2^k2 (k1 = k/2 rounded to
-    // even), each a normal number; integers are read from the bits of
-    // ROUNDER + k (ulp 1 there), so no float-to-int conversion is needed.
-    let k1f = (kf * 0.5 + ROUNDER) - ROUNDER;
-    let k2f = kf - k1f;
-    p * pow2(k1f) * pow2(k2f)
+    let t = r * r;
+    let t2 = t * t;
+    let big_r = (P1 + t * P2) + t2 * (P3 + t * P4) + (t2 * t2) * P5;
+    let c = r - t * big_r;
+    let d = 2.0 - c;
+    (d + 2.0 * r, d, kf)
 }
 
-/// 2^k for a whole k in −1022..=1023, from its bits (NaN for NaN: the
-/// caller's product is NaN then anyway).
+/// 2^k for a whole k in −1022..=1023, from the bits of ROUNDER + k (NaN
+/// in: the caller's result is NaN anyway).
 #[inline(always)]
 fn pow2(k: f64) -> f64 {
     let k = (k + ROUNDER).to_bits().wrapping_sub(ROUNDER.to_bits());
     f64::from_bits(k.wrapping_add(1023) << 52)
 }
 
-/// σ(z) = 1 / (1 + e^(−z)), the networks' squashing function.
+/// e^x, the same bits everywhere (see the module header).
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    // `clamp` keeps NaN; past the ends the result is 0 or ∞ anyway.
+    let (n, d, kf) = reduced(x.clamp(-746.0, 710.0));
+    // k in −1077..=1024 as k1 + k2 (k1 = k/2 rounded to even): each 2^k_i
+    // is a normal number.
+    let k1 = (kf * 0.5 + ROUNDER) - ROUNDER;
+    (n / d) * pow2(k1) * pow2(kf - k1)
+}
+
+/// σ(z) = 1 / (1 + e^(−z)), the networks' squashing function, as
+/// D / (D + 2^k·N). Above z = 40 it is 1 (as the true value rounds), below
+/// z = −709 it is 0 (the true value is below the smallest normal number):
+/// so k stays in −58..=1023 and 2^k is one factor, a few operations fewer
+/// per neuron update than `exp`.
 #[inline(always)]
 pub fn sigmoid(z: f64) -> f64 {
-    1.0 / (1.0 + exp(-z))
+    let x = (-z).clamp(-40.0, 709.0);
+    let (n, d, kf) = reduced(x);
+    let v = d / (d + n * pow2(kf));
+    if -z > 709.0 {
+        0.0
+    } else {
+        v
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Distance in units in the last place (both finite, same sign, or both zero).
+    /// Distance in units in the last place (same sign, or zero).
     fn ulps(a: f64, b: f64) -> u64 {
         (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
     }
 
+    fn points(from: f64, to: f64) -> impl Iterator<Item = f64> {
+        let steps = ((to - from) / 0.0137) as usize;
+        (0..steps).flat_map(move |i| {
+            let x = from + i as f64 * 0.0137;
+            [0.0, 1e-9, 0.123_456_789, 0.5, 0.71, 0.0013, -0.0027].map(|d| x + d)
+        })
+    }
+
     #[test]
-    fn close_to_libm_everywhere() {
+    fn exp_is_close_to_libm_everywhere() {
         let mut worst = 0;
-        let mut x = -745.0f64;
-        while x < 709.7 {
-            for dx in [0.0, 1e-9, 0.123_456_789, 0.5, 0.71] {
-                let v = x + dx;
-                let (ours, libm) = (exp(v), v.exp());
-                if libm > f64::MIN_POSITIVE {
-                    worst = worst.max(ulps(ours, libm));
-                } else {
-                    // Subnormal: absolute error within one subnormal step or two.
-                    assert!((ours - libm).abs() <= 2.0 * 4.9e-324, "exp({v})");
-                }
+        for v in points(-745.0, 709.7) {
+            let (ours, libm) = (exp(v), v.exp());
+            if libm > f64::MIN_POSITIVE {
+                worst = worst.max(ulps(ours, libm));
+            } else {
+                // Subnormal: within a step or two of the smallest ones.
+                assert!((ours - libm).abs() <= 2.0 * 4.9e-324, "exp({v})");
             }
-            x += 0.0137;
         }
-        assert!(worst <= 2, "worst error {worst} ulp");
+        assert!(worst <= 1, "worst error {worst} ulp");
+    }
+
+    #[test]
+    fn sigmoid_is_close_to_libm_everywhere() {
+        let mut worst = 0;
+        for z in points(-709.0, 709.0) {
+            let (ours, libm) = (sigmoid(z), 1.0 / (1.0 + (-z).exp()));
+            if libm > f64::MIN_POSITIVE {
+                worst = worst.max(ulps(ours, libm));
+            }
+        }
+        assert!(worst <= 3, "worst error {worst} ulp");
     }
 
     #[test]
@@ -117,6 +140,10 @@ mod tests {
         assert!(exp(f64::NAN).is_nan());
         assert_eq!(sigmoid(0.0), 0.5);
         assert_eq!(sigmoid(1000.0), 1.0);
+        assert_eq!(sigmoid(40.0), 1.0);
         assert_eq!(sigmoid(-1000.0), 0.0);
+        assert!(sigmoid(f64::NAN).is_nan());
+        assert_eq!(sigmoid(-709.5), 0.0);
+        assert!(sigmoid(-708.0) > 0.0);
     }
 }

@@ -173,7 +173,7 @@ impl RbfClassifier {
         let denom = 2.0 * self.sigma * self.sigma;
         for c in &self.centres {
             let d2: f64 = c.iter().zip(&x).map(|(a, b)| (a - b) * (a - b)).sum();
-            phi.push((-d2 / denom).exp());
+            phi.push(crate::detmath::exp(-d2 / denom));
         }
         phi
     }

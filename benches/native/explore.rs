@@ -212,10 +212,12 @@ impl World {
     }
 }
 
-#[inline]
-fn sigmoid(z: f64) -> f64 {
-    1.0 / (1.0 + (-z).exp())
-}
+/// fsac's own σ (its `exp` is the project's, `fsac::detmath`), so that the
+/// native trials are fsac's to the bit.
+use fsac::detmath::sigmoid;
+
+/// Trials in flight in [`Explore::trials`], and settles run together.
+const IN_FLIGHT: usize = 16;
 
 /// A 3-input, 3-output, no-hidden recurrent net; `w[r]` is the row of neuron `3 + r`.
 #[derive(Clone, Debug)]
@@ -374,6 +376,235 @@ impl Problem for Explore {
                 Target::Exit(e) => return end(Ending::Exit(e), transitions),
             }
         }
+    }
+
+    /// The same trials in lockstep, `IN_FLIGHT` at a time: each lane runs
+    /// until a network state, the waiting settles run together
+    /// (`settle_lanes`), and each lane goes on.
+    fn trials(&self, p: &Prepared, streams: &mut [Rng], out: &mut Vec<TrialOutcome>) {
+        out.clear();
+        out.resize(streams.len(), Self::end(Ending::Fault, 0));
+        let mut lanes: Vec<Option<Lane>> = (0..IN_FLIGHT).map(|_| None).collect();
+        let mut next = 0;
+        for lane in lanes.iter_mut() {
+            self.refill(p, lane, &mut next, streams, out);
+        }
+        let (mut nets, mut inputs, mut states, mut results) = (
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+            vec![[0.0; 3]; IN_FLIGHT],
+        );
+        loop {
+            nets.clear();
+            inputs.clear();
+            states.clear();
+            for lane in lanes.iter().flatten() {
+                if let Some((op, u, x)) = &lane.wait {
+                    if let Op::Net(n, _) = &p.ops[*op] {
+                        nets.push(&**n);
+                        inputs.push(*u);
+                        states.push(*x);
+                    }
+                }
+            }
+            if nets.is_empty() {
+                break;
+            }
+            settle_lanes(&nets, &inputs, &states, &mut results);
+            let mut k = 0;
+            for slot in lanes.iter_mut() {
+                let Some(lane) = slot.as_mut() else { continue };
+                let Some((op, _, _)) = lane.wait.take() else {
+                    continue;
+                };
+                lane.net = Some(results[k]);
+                k += 1;
+                let target = match &p.ops[op] {
+                    Op::Net(_, next) => *next,
+                    _ => Target::Exit(u32::MAX),
+                };
+                let t = lane.trial;
+                let ended = match Self::follow(lane, target) {
+                    Some(end) => Some(end),
+                    None => self.advance(p, lane, &mut streams[t]),
+                };
+                if let Some(end) = ended {
+                    out[t] = end;
+                    self.refill(p, slot, &mut next, streams, out);
+                }
+            }
+        }
+    }
+}
+
+/// The settles of up to `IN_FLIGHT` explorer networks at once, lane by lane
+/// the operations of [`Net::settle`] in its order (the random state is
+/// drawn, and the input checked, by the caller). Index loops over lanes
+/// on purpose: fixed-size lane arrays are what the compiler vectorises.
+#[allow(clippy::needless_range_loop)]
+fn settle_lanes(nets: &[&Net], inputs: &[[f64; 3]], states: &[[f64; 6]], out: &mut [[f64; 3]]) {
+    type L = [f64; IN_FLIGHT];
+    let m = nets.len();
+    let (mut w, mut b) = ([[[0.0; IN_FLIGHT]; 6]; 3], [[0.0; IN_FLIGHT]; 3]);
+    let (mut s, mut x): ([L; 3], [L; 6]) = ([[0.0; IN_FLIGHT]; 3], [[0.0; IN_FLIGHT]; 6]);
+    for l in 0..m {
+        for r in 0..3 {
+            for j in 0..6 {
+                w[r][j][l] = nets[l].w[r][j];
+            }
+            b[r][l] = nets[l].b[r];
+        }
+        for j in 0..3 {
+            s[j][l] = inputs[l][j];
+        }
+        for j in 0..6 {
+            x[j][l] = states[l][j];
+        }
+    }
+    for sj in s.iter_mut() {
+        for v in sj.iter_mut() {
+            *v = sigmoid(*v);
+        }
+    }
+    for _ in 0..SETTLE_STEPS {
+        x[0] = s[0];
+        x[1] = s[1];
+        x[2] = s[2];
+        let mut next = [[0.0f64; IN_FLIGHT]; 3];
+        for (r, n) in next.iter_mut().enumerate() {
+            let mut a = b[r];
+            for j in 0..6 {
+                for l in 0..IN_FLIGHT {
+                    a[l] += w[r][j][l] * x[j][l];
+                }
+            }
+            for l in 0..IN_FLIGHT {
+                n[l] = sigmoid(a[l]);
+            }
+        }
+        x[3] = next[0];
+        x[4] = next[1];
+        x[5] = next[2];
+    }
+    for (l, o) in out.iter_mut().enumerate().take(m) {
+        *o = [x[3][l], x[4][l], x[5][l]];
+    }
+}
+
+/// One native trial in flight.
+struct Lane {
+    trial: usize,
+    world: World,
+    net: Option<[f64; 3]>,
+    state: u32,
+    transitions: u32,
+    /// Waiting at a network state: (op index, input, drawn random state).
+    wait: Option<(usize, [f64; 3], [f64; 6])>,
+}
+
+impl Explore {
+    fn end(ending: Ending, transitions: u32) -> TrialOutcome {
+        TrialOutcome {
+            reward: if ending == Ending::Exit(0) { 1.0 } else { 0.0 },
+            ending,
+            transitions,
+        }
+    }
+
+    /// Runs states until the lane waits at a network or its trial ends.
+    fn advance(&self, p: &Prepared, lane: &mut Lane, rng: &mut Rng) -> Option<TrialOutcome> {
+        loop {
+            if lane.transitions >= self.max_transitions {
+                return Some(Self::end(Ending::Timeout, lane.transitions));
+            }
+            lane.transitions += 1;
+            let Some(op) = p.ops.get(lane.state as usize) else {
+                return Some(Self::end(Ending::Fault, lane.transitions));
+            };
+            let next = match op {
+                Op::Net(_, _) => {
+                    let input = match lane.net {
+                        Some(v) => v,
+                        None => [
+                            rng.random::<f64>(),
+                            rng.random::<f64>(),
+                            rng.random::<f64>(),
+                        ],
+                    };
+                    let mut x = [0.0f64; 6];
+                    for v in x.iter_mut() {
+                        *v = rng.random::<f64>();
+                    }
+                    if input.iter().any(|v| !v.is_finite() || *v < 0.0 || *v > 1.0) {
+                        return Some(Self::end(Ending::Fault, lane.transitions));
+                    }
+                    lane.wait = Some((lane.state as usize, input, x));
+                    return None;
+                }
+                Op::Move { ok, fail } => match lane.net {
+                    Some(v) if lane.world.try_move(&v) => *ok,
+                    _ => *fail,
+                },
+                Op::Exit { fail } => {
+                    if sees(lane.world.robot, lane.world.obj_x, lane.world.obj_y) {
+                        lane.world.seen = true;
+                        return Some(Self::end(Ending::Exit(0), lane.transitions));
+                    }
+                    *fail
+                }
+                Op::Broken => return Some(Self::end(Ending::Fault, lane.transitions)),
+            };
+            if let Some(end) = Self::follow(lane, next) {
+                return Some(end);
+            }
+        }
+    }
+
+    fn follow(lane: &mut Lane, next: Target) -> Option<TrialOutcome> {
+        match next {
+            Target::State(i) => {
+                lane.state = i;
+                None
+            }
+            Target::Exit(e) => Some(Self::end(Ending::Exit(e), lane.transitions)),
+        }
+    }
+
+    /// Starts trials on a lane until one waits at a network (or none is left).
+    fn refill(
+        &self,
+        p: &Prepared,
+        lane: &mut Option<Lane>,
+        next: &mut usize,
+        streams: &mut [Rng],
+        out: &mut [TrialOutcome],
+    ) {
+        while *next < streams.len() {
+            let t = *next;
+            *next += 1;
+            let rng = &mut streams[t];
+            let Some(world) = World::draw(rng) else {
+                out[t] = Self::end(Ending::Fault, 0);
+                continue;
+            };
+            let mut l = Lane {
+                trial: t,
+                world,
+                net: None,
+                state: p.start,
+                transitions: 0,
+                wait: None,
+            };
+            match self.advance(p, &mut l, rng) {
+                Some(end) => out[t] = end,
+                None => {
+                    *lane = Some(l);
+                    return;
+                }
+            }
+        }
+        *lane = None;
     }
 }
 

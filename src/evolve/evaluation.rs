@@ -126,9 +126,14 @@ impl Tally {
     }
 }
 
-/// Trials handed to [`Problem::trials`] at a time: enough for its lockstep
-/// lanes to stay busy, few enough to spread over the threads.
-pub const BATCH: u64 = 64;
+/// Trials handed to [`Problem::trials`] at a time by [`run_trials`]: all of
+/// an individual's usually (so the lockstep lanes stay full to the end),
+/// and a bound on the streams held at once.
+pub const BATCH: u64 = 1024;
+
+/// Trials per parallel task of [`evaluate`]: enough for the lanes, small
+/// enough to spread over the threads.
+const TASK: u64 = 256;
 
 /// Runs trials `0..trials` of a prepared automaton, trial `t` on the stream
 /// `stream(t)`, on this thread, [`BATCH`] at a time (the search's way: it
@@ -173,11 +178,11 @@ pub fn evaluate<P: Problem>(
     while start < trials {
         let end = trials.min(start + CHUNK);
         let batches: Vec<Vec<TrialOutcome>> = (start..end)
-            .step_by(BATCH as usize)
+            .step_by(TASK as usize)
             .collect::<Vec<u64>>()
             .into_par_iter()
             .map(|b| {
-                let mut streams: Vec<Rng> = (b..end.min(b + BATCH)).map(&stream).collect();
+                let mut streams: Vec<Rng> = (b..end.min(b + TASK)).map(&stream).collect();
                 let mut outcomes = Vec::with_capacity(streams.len());
                 problem.trials(prepared, &mut streams, &mut outcomes);
                 outcomes

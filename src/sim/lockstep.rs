@@ -24,7 +24,7 @@ use crate::evolve::Ending;
 use crate::rng::Rng;
 
 /// Trials in flight at once: enough that most batches are full.
-pub const IN_FLIGHT: usize = 2 * LANES;
+pub const IN_FLIGHT: usize = 3 * LANES;
 
 /// The buffers of a lockstep run, reused across runs (one per thread).
 #[derive(Default)]

@@ -27,7 +27,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("source", &[]),
     ("rng", &[]),
     ("settings", &[]),
-    ("rbf", &[]),
+    ("rbf", &["detmath"]),
     ("datagen", &[]),
     ("stdlib", &[]),
     ("detmath", &[]),

@@ -114,7 +114,7 @@ pub fn math(func: Builtin, a: [f64; 3]) -> Option<f64> {
         Builtin::Sin => x.sin(),
         Builtin::Cos => x.cos(),
         Builtin::Tan => x.tan(),
-        Builtin::Exp => x.exp(),
+        Builtin::Exp => crate::detmath::exp(x),
         Builtin::Ln => x.ln(),
         Builtin::Floor => x.floor(),
         Builtin::Ceil => x.ceil(),
