@@ -10,9 +10,10 @@
 //! gives c = r − t·R(t) and e^r = N / D with D = 2 − c and N = D + 2r, to
 //! within an ulp. So e^x = 2^k · N / D, and σ(z) = 1 / (1 + e^(−z)) =
 //! D / (D + 2^k·N): one division either way, no table, so the lockstep
-//! path's lanes vectorise. 2^k is built from its bits as two factors, so
-//! that results below the normal range round once into subnormals and those
-//! above overflow to ∞. Plain IEEE additions, multiplications and divisions
+//! path's lanes vectorise. 2^k is built from its bits; in `exp` as two
+//! factors, so that results below the normal range round once into
+//! subnormals and those above overflow to ∞ (σ clamps instead, see
+//! [`sigmoid`]). Plain IEEE additions, multiplications and divisions
 //! in round-to-nearest in a fixed order: Rust never fuses `a * b + c` on its
 //! own, so no step depends on the target's FMA. Tests compare both with
 //! libm over the whole range.

@@ -54,6 +54,9 @@ fn ending(
     }
 }
 
+/// Trials per parallel task.
+const BATCH: u64 = 256;
+
 /// Runs `old` on `old_sim` and `new` on `new_sim`, trial `t` of both on the
 /// test stream `t` of `seed`, for `t` in `0..trials`.
 pub fn compare(
@@ -65,12 +68,24 @@ pub fn compare(
     seed: u64,
 ) -> Behaviour {
     let (po, pn) = (old_sim.prepare(old), new_sim.prepare(new));
+    // Batches of trials through each simulation's lockstep path (the same
+    // outcomes as one by one), spread over the threads, kept in trial order.
+    let run = |sim: &Simulation, prepared: &crate::sim::PreparedFsa, from: u64| {
+        let mut streams: Vec<_> = (from..trials.min(from + BATCH))
+            .map(|t| Simulation::test_stream(seed, t))
+            .collect();
+        let mut out = Vec::with_capacity(streams.len());
+        sim.trials(prepared, &mut streams, &mut out);
+        out
+    };
     let pairs: Vec<(TrialOutcome, TrialOutcome)> = (0..trials)
+        .step_by(BATCH as usize)
+        .collect::<Vec<u64>>()
         .into_par_iter()
-        .map(|t| {
-            let a = old_sim.trial(&po, &mut Simulation::test_stream(seed, t));
-            let b = new_sim.trial(&pn, &mut Simulation::test_stream(seed, t));
-            (a, b)
+        .flat_map_iter(|from| {
+            run(old_sim, &po, from)
+                .into_iter()
+                .zip(run(new_sim, &pn, from))
         })
         .collect();
     let n = trials.max(1) as f64;
