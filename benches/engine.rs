@@ -255,13 +255,15 @@ fn main() {
     )
     .expect("simulation");
     let mut gains = Vec::new();
+    // Both scalar: the tree walk has no cut bodies, so lockstep would only
+    // batch the compiled side.
     for s in 0..15 {
-        let t = trials_per_second(&tree, &fsas, trials, s);
-        let c = trials_per_second(&sim, &fsas, trials, s);
+        let t = trials_per_second(&Scalar(&tree), &fsas, trials, s);
+        let c = trials_per_second(&Scalar(&sim), &fsas, trials, s);
         gains.push(c / t);
     }
     println!(
-        "compiled closures / tree walk: median ratio {:.3} (15 pairs)",
+        "compiled closures / tree walk, both scalar: median ratio {:.3} (15 pairs)",
         median(gains)
     );
 
