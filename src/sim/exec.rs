@@ -658,11 +658,7 @@ impl PreparedFsa {
             let step = *count;
             let r = match &skill.body {
                 SkillImpl::Automaton(i) => match exe.automata.get(*i as usize) {
-                    Some(_) if depth >= MAX_NESTING => Err(Fault::new(
-                        Code::NotRunnable,
-                        skill.span,
-                        format!("automata nested more than {MAX_NESTING} deep"),
-                    )),
+                    Some(_) if depth >= MAX_NESTING => Err(too_deep(skill)),
                     Some(inner) => {
                         // Trace names of nested steps: `Parent_3/Child_7`.
                         let path = match trace {
@@ -687,14 +683,7 @@ impl PreparedFsa {
                             (end, f) => return (end, f),
                         }
                     }
-                    None => Err(Fault::new(
-                        Code::NotRunnable,
-                        skill.span,
-                        format!(
-                            "skill `{}` is an automaton the program does not hold",
-                            skill.name
-                        ),
-                    )),
+                    None => Err(missing_automaton(skill)),
                 },
                 SkillImpl::Body(_) => exe
                     .interp(scratch, rng)
@@ -816,7 +805,28 @@ fn field(buf: &[f64], offset: u32, width: u32) -> Vec<f64> {
     buf.get(o..o + w).map_or_else(Vec::new, <[f64]>::to_vec)
 }
 
-fn internal(what: &str) -> Fault {
+/// A state whose skill is an automaton nested too deep.
+pub(super) fn too_deep(skill: &crate::check::ir::Skill) -> Fault {
+    Fault::new(
+        Code::NotRunnable,
+        skill.span,
+        format!("automata nested more than {MAX_NESTING} deep"),
+    )
+}
+
+/// A state whose skill is an automaton the program lacks.
+pub(super) fn missing_automaton(skill: &crate::check::ir::Skill) -> Fault {
+    Fault::new(
+        Code::NotRunnable,
+        skill.span,
+        format!(
+            "skill `{}` is an automaton the program does not hold",
+            skill.name
+        ),
+    )
+}
+
+pub(super) fn internal(what: &str) -> Fault {
     Fault::new(
         Code::MalformedIr,
         Span::DETACHED,

@@ -16,10 +16,12 @@
 
 use super::compile::{split_resume, split_start, Leg, SplitSkill};
 use super::ctrnn::{Ctrnn, LaneSettle, LANES};
-use super::exec::{EngineCode, Executable, PreparedFsa, TrialResult, MAX_NESTING};
+use super::exec::{
+    internal, missing_automaton, too_deep, EngineCode, Executable, PreparedFsa, TrialResult,
+    MAX_NESTING,
+};
 use super::runtime::{Fault, Scratch, StateParams};
 use crate::check::ir::{OutcomeId, SkillImpl};
-use crate::diag::Code;
 use crate::evolve::Ending;
 use crate::rng::Rng;
 
@@ -325,11 +327,7 @@ impl<'a> Run<'a> {
             frame.own += 1;
             let r = match &skill.body {
                 SkillImpl::Automaton(i) => match exe.automata.get(*i as usize) {
-                    Some(_) if depth >= MAX_NESTING => Err(Fault::new(
-                        Code::NotRunnable,
-                        skill.span,
-                        format!("automata nested more than {MAX_NESTING} deep"),
-                    )),
+                    Some(_) if depth >= MAX_NESTING => Err(too_deep(skill)),
                     Some(inner) => {
                         if let Some(f) = &inner.invalid {
                             return self.end(lane, rng, Ending::Fault, Some(f.clone()));
@@ -341,14 +339,7 @@ impl<'a> Run<'a> {
                         });
                         continue;
                     }
-                    None => Err(Fault::new(
-                        Code::NotRunnable,
-                        skill.span,
-                        format!(
-                            "skill `{}` is an automaton the program does not hold",
-                            skill.name
-                        ),
-                    )),
+                    None => Err(missing_automaton(skill)),
                 },
                 SkillImpl::Body(_) => {
                     let params = st.params();
@@ -439,12 +430,4 @@ impl<'a> Run<'a> {
 /// The network of parameter `param`.
 fn net_of(params: StateParams<'_>, param: usize) -> Option<&Ctrnn> {
     params.nets.get(param).and_then(Option::as_ref)
-}
-
-fn internal(what: &str) -> Fault {
-    Fault::new(
-        Code::MalformedIr,
-        crate::source::Span::DETACHED,
-        format!("internal error: {what}"),
-    )
 }
