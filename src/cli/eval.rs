@@ -16,6 +16,10 @@ use std::path::PathBuf;
 /// (the search's default, which is the paper's).
 const DEFAULT_LIMIT: u32 = Settings::DEFAULT.max_transitions;
 
+/// Seed of the test worlds when `--seed` is not given (`evolve --target`
+/// re-tests on the same worlds, so `fsac eval` repeats its figure).
+pub(super) const DEFAULT_TEST_SEED: u64 = 1;
+
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// A .fsa file declaring an automaton (hand-written or evolved).
@@ -24,7 +28,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 5000)]
     trials: u32,
     /// Seed of the test worlds; test streams never coincide with the ones evolution trains on.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULT_TEST_SEED)]
     seed: u64,
     /// Transition limit (default: the automaton's `limit`, else 30).
     #[arg(long)]

@@ -7,6 +7,7 @@ use super::Status;
 use crate::check::suggest::did_you_mean;
 use crate::evolve::islands::{Exchange, IslandStats};
 use crate::evolve::search::{load_checkpoint, save_checkpoint, GenerationStats, Search};
+use crate::evolve::{Evaluation, Genome, RunResult};
 use crate::evolved::{self, Found, Place};
 use crate::settings::{self, setting_info, SETTINGS};
 use crate::sim::Simulation;
@@ -62,6 +63,124 @@ pub struct EvolveArgs {
     /// built with `--features mpi`; docs/scale.md). Sets `islands` to K; rank 0 writes every file.
     #[arg(long)]
     islands: bool,
+    /// Stop as soon as the best automaton (the one the run would write)
+    /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`.
+    #[arg(long, value_name = "RATE", value_parser = parse_rate, allow_hyphen_values = true,
+          conflicts_with = "islands")]
+    target: Option<f64>,
+    /// Generations between re-tests with --target (also the last generation).
+    #[arg(long, value_name = "N", default_value_t = 5, requires = "target",
+          value_parser = clap::value_parser!(u64).range(1..))]
+    retest_every: u64,
+    /// Held-out worlds of each re-test with --target (`fsac eval`'s worlds: seed 1).
+    #[arg(long, value_name = "T", default_value_t = 5000, requires = "target",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    retest_trials: u32,
+}
+
+/// A success rate as `93%` or `0.93`, above 0 and at most 1; a bare number
+/// above 1 is refused rather than guessed to be a percentage.
+fn parse_rate(text: &str) -> Result<f64, String> {
+    let text = text.trim();
+    let (number, scale) = match text.strip_suffix('%') {
+        Some(n) => (n.trim(), 100.0),
+        None => (text, 1.0),
+    };
+    let value = number
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| {
+            format!("`{text}` is not a rate: write a percentage like 93% or a fraction like 0.93")
+        })?;
+    let rate = value / scale;
+    if scale == 1.0 && value > 1.0 && value <= 100.0 {
+        return Err(format!(
+            "`{text}` is above 1: write {value}% for a percentage, or a fraction like 0.93"
+        ));
+    }
+    if !(rate > 0.0 && rate <= 1.0) {
+        return Err(format!(
+            "`{text}` is not a rate between 0 (excluded) and 100% (or 1)"
+        ));
+    }
+    Ok(rate)
+}
+
+/// A rate as a percentage without trailing zeros: `93%`, `92.5%`.
+fn percent(rate: f64) -> String {
+    let text = format!("{:.2}", 100.0 * rate);
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    format!("{text}%")
+}
+
+/// `5000` as `5,000`.
+fn grouped(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The answer the run would write at some generation, and how it did on
+/// the held-out worlds of `fsac eval` (its default seed).
+struct Retest {
+    generation: u64,
+    result: RunResult,
+    eval: Evaluation,
+    /// At or above the target.
+    reached: bool,
+}
+
+/// What a re-test computed, for the next one.
+#[derive(Default)]
+struct Memo {
+    validated: Vec<(Genome, f64)>,
+    held_out: Option<(Genome, Evaluation)>,
+}
+
+impl Retest {
+    /// `memo`: the scores of the last re-test, which the next one reuses for
+    /// the genomes it meets again (the same trials give the same scores).
+    fn of(
+        search: &Search<'_, Simulation>,
+        problem: &Simulation,
+        name: &str,
+        (target, trials): (f64, u32),
+        memo: &mut Memo,
+    ) -> Option<Retest> {
+        let result = search.finish_with(&mut memo.validated)?;
+        let eval = match &memo.held_out {
+            Some((genome, eval)) if *genome == result.best => eval.clone(),
+            _ => {
+                let fsa = crate::evolve::automaton(problem, &result.best, name);
+                let seed = super::eval::DEFAULT_TEST_SEED;
+                problem.evaluate(&fsa, u64::from(trials), seed)
+            }
+        };
+        memo.held_out = Some((result.best.clone(), eval.clone()));
+        // Counted in trials, so that 93% of 5,000 is 4,650 exactly.
+        let reached = eval.successes as f64 >= target * eval.trials as f64 - 1e-9;
+        Some(Retest {
+            generation: search.state().generation,
+            result,
+            eval,
+            reached,
+        })
+    }
+
+    fn figure(&self) -> String {
+        format!(
+            "{:.2}% on {} held-out worlds",
+            100.0 * self.eval.success_rate,
+            grouped(self.eval.trials)
+        )
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -112,6 +231,7 @@ fn evolve(
     color: bool,
     exchange: Option<&dyn Exchange>,
 ) -> Result<Status, Status> {
+    let begun = Instant::now();
     // In a distributed run only rank 0 writes files and shows progress.
     let lead = exchange.is_none_or(|ex| ex.rank() == 0);
     // clap requires a spec unless --list-settings, which `run` handled.
@@ -323,9 +443,38 @@ fn evolve(
         std::fs::create_dir_all(dir)
             .map_err(|e| fail(format!("cannot create `{}`: {e}", dir.display())))?;
     }
+    // With --target, the answer is re-tested at every generation that is a
+    // multiple of --retest-every (whatever generation the run started from,
+    // so a resumed run stops where the uninterrupted one did) and at the last.
+    let every = args.retest_every.max(1);
+    let mut retested: Option<Retest> = None;
+    let mut memo = Memo::default();
+    let mut retest = |search: &Search<'_, Simulation>, bar: &ProgressBar| -> Option<Retest> {
+        let goal = (args.target?, args.retest_trials);
+        let r = Retest::of(search, &problem, &item.name, goal, &mut memo)?;
+        let line = format!(
+            "re-test at generation {}: {} ({:.1} s)",
+            r.generation,
+            r.figure(),
+            begun.elapsed().as_secs_f64()
+        );
+        // Above the bar on a terminal; a line each in a log.
+        match (args.quiet, bar.is_hidden()) {
+            (true, _) => {}
+            (false, true) => eprintln!("{line}"),
+            (false, false) => bar.println(line),
+        }
+        Some(r)
+    };
+    let generation = search.state().generation;
+    if !search.state().population.is_empty() && generation > 0 && generation.is_multiple_of(every) {
+        // Resumed at a re-test generation: the uninterrupted run re-tested here too.
+        retested = retest(&search, &bar);
+    }
+    let reached = |r: &Option<Retest>| r.as_ref().is_some_and(|r| r.reached);
     // Every rank stops at the same generation when any of them is asked to.
     let mut halted = false;
-    while !search.is_done() {
+    while !search.is_done() && !reached(&retested) {
         if search.any_rank(stop.load(Ordering::SeqCst)) {
             halted = true;
             break;
@@ -342,8 +491,19 @@ fn evolve(
         } else {
             String::new()
         };
+        if (stats.generation > 0 && stats.generation.is_multiple_of(every)) || search.is_done() {
+            retested = retest(&search, &bar).or(retested);
+        }
+        let shown = match &retested {
+            Some(r) => format!(
+                " | re-test {:.2}% (gen {})",
+                100.0 * r.eval.success_rate,
+                r.generation
+            ),
+            None => String::new(),
+        };
         bar.set_message(format!(
-            "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}",
+            "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}{shown}",
             stats.best, stats.mean, stats.best_states, rate
         ));
         bar.set_prefix(time_left(&search.state().history, settings.generations));
@@ -372,7 +532,10 @@ fn evolve(
             });
         }
         if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
-            if stats.generation % args.checkpoint_every.max(1) == 0 || search.is_done() {
+            if stats.generation % args.checkpoint_every.max(1) == 0
+                || search.is_done()
+                || reached(&retested)
+            {
                 let text = save_checkpoint(search.state()).map_err(fail)?;
                 write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
                     .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
@@ -395,9 +558,18 @@ fn evolve(
                 .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
         }
     }
-    let result = search
-        .finish()
-        .ok_or_else(|| fail("the search produced no automaton"))?;
+    // With --target the answer is re-tested once more if the last re-test
+    // was not of this generation (a Ctrl-C, a resumed run at its end).
+    if args.target.is_some()
+        && retested.as_ref().map(|r| r.generation) != Some(search.state().generation)
+    {
+        retested = retest(&search, &bar).or(retested);
+    }
+    let result = match &retested {
+        Some(r) => Some(r.result.clone()),
+        None => search.finish(),
+    }
+    .ok_or_else(|| fail("the search produced no automaton"))?;
     let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
     let name = output.to_string_lossy().into_owned();
     // The header names the spec as the output's folder sees it, whatever the working directory.
@@ -427,7 +599,11 @@ fn evolve(
     let last = search.state().history.last();
     eprintln!(
         "{} generation {}: best fitness {:.4} ({} states){}",
-        if stopped { "stopped at" } else { "finished" },
+        if stopped || reached(&retested) {
+            "stopped at"
+        } else {
+            "finished"
+        },
         result.generation,
         result.fitness,
         fsa.states.len(),
@@ -448,7 +624,32 @@ fn evolve(
         }
         eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
     }
-    Ok(if broken { Status::Failed } else { Status::Ok })
+    if let (Some(target), Some(r)) = (args.target, &retested) {
+        let secs = begun.elapsed().as_secs_f64();
+        if r.reached {
+            eprintln!(
+                "target {} reached at generation {}: {} after {secs:.1} s",
+                percent(target),
+                r.generation,
+                r.figure()
+            );
+        } else {
+            eprintln!(
+                "target {} not reached by generation {}: the best re-tests at {} after {secs:.1} s",
+                percent(target),
+                r.generation,
+                r.figure()
+            );
+        }
+    }
+    Ok(if broken {
+        Status::Failed
+    } else if args.target.is_some() && !reached(&retested) {
+        // Like a failed check: the run worked, but the automaton is not good enough.
+        Status::Problems
+    } else {
+        Status::Ok
+    })
 }
 
 /// Refuses, before the search, an output that would replace a file the run
@@ -623,5 +824,21 @@ mod tests {
         }
         assert_eq!(time_left(&history, 105), "1m30s");
         assert_eq!(time_left(&history[..1], 105), "?");
+    }
+
+    #[test]
+    fn rates_read_as_percentages_or_fractions() {
+        assert_eq!(parse_rate("93%"), Ok(0.93));
+        assert_eq!(parse_rate("0.93"), Ok(0.93));
+        assert_eq!(parse_rate("100%"), Ok(1.0));
+        assert_eq!(parse_rate("12.5 %"), Ok(0.125));
+        for bad in ["93", "0", "0%", "101%", "-1", "inf", "", "%"] {
+            assert!(parse_rate(bad).is_err(), "{bad}");
+        }
+        assert_eq!(percent(0.93), "93%");
+        assert_eq!(percent(0.925), "92.5%");
+        assert_eq!(grouped(5000), "5,000");
+        assert_eq!(grouped(999), "999");
+        assert_eq!(grouped(1_234_567), "1,234,567");
     }
 }

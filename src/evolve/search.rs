@@ -716,6 +716,15 @@ impl<'p, P: Problem> Search<'p, P> {
     /// generation's top ones and the best of each recent generation) re-tested
     /// on `final_trials` fresh trials (`[VALIDATE, t]`, common to all).
     pub fn finish(&self) -> Option<RunResult> {
+        self.finish_with(&mut Vec::new())
+    }
+
+    /// [`Search::finish`], taking the re-test scores of candidates already
+    /// in `known` from there (the re-test trials are the same whatever the
+    /// generation, so a genome's score cannot change) and leaving in it the
+    /// scores of this call's candidates: for answers asked for again and
+    /// again during a run (`fsac evolve --target`). The result is the same.
+    pub fn finish_with(&self, known: &mut Vec<(Genome, f64)>) -> Option<RunResult> {
         let s = &self.state.settings;
         let stopped = self.state.generation < s.generations;
         let order = ranking(&self.state.population);
@@ -743,14 +752,22 @@ impl<'p, P: Problem> Search<'p, P> {
         let exits = self.problem.exits();
         let scores: Vec<f64> = candidates
             .iter()
-            .map(|c| {
-                let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
-                let prepared = self.problem.prepare(&fsa);
-                evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
-                    rng::stream(s.seed, &[tag::VALIDATE, t])
-                })
-                .mean_reward
+            .map(|c| match known.iter().find(|(g, _)| *g == c.genome) {
+                Some(&(_, score)) => score,
+                None => {
+                    let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
+                    let prepared = self.problem.prepare(&fsa);
+                    evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
+                        rng::stream(s.seed, &[tag::VALIDATE, t])
+                    })
+                    .mean_reward
+                }
             })
+            .collect();
+        *known = candidates
+            .iter()
+            .zip(&scores)
+            .map(|(c, &score)| (c.genome.clone(), score))
             .collect();
         let mut pick = 0;
         for (i, &sc) in scores.iter().enumerate() {

@@ -28,5 +28,6 @@ mod settings;
 mod sim;
 mod support;
 mod syntax;
+mod target;
 mod tidy;
 mod units;
