@@ -9,7 +9,8 @@
 #
 # One command: scripts/time-to-quality.sh
 # Environment: SEEDS (default "1 2 3 4 5"), THREADS (2), TARGET (93%),
-# RETEST_EVERY (5), TRIALS (5000), CHECK_SEED (2), FSAC (a built binary;
+# RETEST_EVERY (5), TRIALS (5000), CHECK_SEED (2), GENERATIONS (the budget;
+# default: the spec's 300), FSAC (a built binary;
 # default: cargo build --release, then target/release/fsac).
 #
 # Why seed-2 worlds are fresh: the search draws its worlds from streams
@@ -48,7 +49,7 @@ for seed in $seeds; do
     status=0
     "$FSAC" evolve "$work/explore.fsa" -q --seed "$seed" --threads "$threads" \
         --target "$target" --retest-every "$every" --retest-trials "$trials" \
-        -o "$out" 2>"$log" || status=$?
+        ${GENERATIONS:+--generations "$GENERATIONS"} -o "$out" 2>"$log" || status=$?
     end=$(date +%s.%N)
     wall=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }')
     line=$(grep -E '^target .* (reached at|not reached by) generation' "$log" || true)
@@ -59,6 +60,8 @@ for seed in $seeds; do
     fi
     generation=$(sed -E 's/.*generation ([0-9]+).*/\1/' <<<"$line")
     retest=$(sed -E 's/.* ([0-9.]+%) on [0-9,]+ held-out worlds.*/\1/' <<<"$line")
+    # The generations alone (`N trials in S s`): the rest is start-up, re-tests and writes.
+    search=$(sed -nE 's/^[0-9]+ trials in ([0-9.]+) s$/\1/p' "$log")
     if [ "$status" -eq 0 ]; then reached=yes; else reached="no (budget)"; fi
     same=$("$FSAC" eval "$out" --trials "$trials" --threads "$threads" | sed -nE 's/^success rate +([0-9.]+%).*/\1/p')
     if [ "$same" != "$retest" ]; then
@@ -67,16 +70,20 @@ for seed in $seeds; do
     fi
     fresh=$("$FSAC" eval "$out" --trials "$trials" --threads "$threads" --seed "$check_seed" |
         sed -nE 's/^success rate +([0-9.]+%  \(95% interval [0-9.]+% to [0-9.]+%\)).*/\1/p')
-    rows+=("| $seed | $wall | $generation | $retest | $fresh | $reached |")
-    walls+=("$wall")
+    rows+=("| $seed | $wall | $search | $generation | $retest | $fresh | $reached |")
+    # A seed that never reached the target counts as slower than any that did.
+    if [ "$status" -eq 0 ]; then walls+=("$wall"); else walls+=(1e9); fi
 done
 load_after=$(uptime)
 
-echo "| seed | wall time (s) | generation | re-test (seed 1, $trials worlds) | fsac eval --seed $check_seed ($trials fresh worlds) | target $target reached |"
-echo "|---|---|---|---|---|---|"
+echo "| seed | wall time (s) | of which generations (s) | generation | re-test (seed 1, $trials worlds) | fsac eval --seed $check_seed ($trials fresh worlds) | target $target reached |"
+echo "|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}"
-median=$(printf '%s\n' "${walls[@]}" | sort -n | awk '{ v[NR] = $1 } END { if (NR % 2) print v[(NR + 1) / 2]; else printf "%.1f\n", (v[NR / 2] + v[NR / 2 + 1]) / 2 }')
+median=$(printf '%s\n' "${walls[@]}" | sort -g | awk '{ v[NR] = $1 }
+    END { m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
+          if (m >= 1e9) print "not reached (half of the seeds or more never reached the target)"
+          else printf "%.1f s\n", m }')
 echo
-echo "median wall time: $median s ($(wc -w <<<"$seeds") seeds, --threads $threads, --retest-every $every; commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown))"
+echo "median wall time: $median ($(wc -w <<<"$seeds") seeds, --threads $threads, --retest-every $every; commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown))"
 echo "load before: $load_before"
 echo "load after:  $load_after"
