@@ -42,16 +42,22 @@ cp -r examples/. "$work/"
 load_before=$(uptime)
 rows=()
 walls=()
+cpus=()
 for seed in $seeds; do
     out="$work/ttq-$seed.fsa"
     log="$work/ttq-$seed.log"
     start=$(date +%s.%N)
     status=0
-    "$FSAC" evolve "$work/explore.fsa" -q --seed "$seed" --threads "$threads" \
+    # CPU time too (user + system, all threads): less sensitive to other load than wall time.
+    timing=()
+    if [ -x /usr/bin/time ]; then timing=(/usr/bin/time -f "%U %S" -o "$work/cpu-$seed"); fi
+    ${timing[@]+"${timing[@]}"} "$FSAC" evolve "$work/explore.fsa" -q --seed "$seed" --threads "$threads" \
         --target "$target" --retest-every "$every" --retest-trials "$trials" \
         ${GENERATIONS:+--generations "$GENERATIONS"} -o "$out" 2>"$log" || status=$?
     end=$(date +%s.%N)
     wall=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }')
+    cpu=n/a
+    if [ -s "$work/cpu-$seed" ]; then cpu=$(awk 'END { printf "%.1f", $1 + $2 }' "$work/cpu-$seed"); fi
     line=$(grep -E '^target .* (reached at|not reached by) generation' "$log" || true)
     if [ -z "$line" ] || [ "$status" -gt 1 ]; then
         cat "$log" >&2
@@ -70,20 +76,24 @@ for seed in $seeds; do
     fi
     fresh=$("$FSAC" eval "$out" --trials "$trials" --threads "$threads" --seed "$check_seed" |
         sed -nE 's/^success rate +([0-9.]+%  \(95% interval [0-9.]+% to [0-9.]+%\)).*/\1/p')
-    rows+=("| $seed | $wall | $search | $generation | $retest | $fresh | $reached |")
+    rows+=("| $seed | $wall | $search | $cpu | $generation | $retest | $fresh | $reached |")
     # A seed that never reached the target counts as slower than any that did.
-    if [ "$status" -eq 0 ]; then walls+=("$wall"); else walls+=(1e9); fi
+    if [ "$status" -eq 0 ]; then walls+=("$wall"); cpus+=("$cpu"); else walls+=(1e9); cpus+=(1e9); fi
 done
 load_after=$(uptime)
 
-echo "| seed | wall time (s) | of which generations (s) | generation | re-test (seed 1, $trials worlds) | fsac eval --seed $check_seed ($trials fresh worlds) | target $target reached |"
-echo "|---|---|---|---|---|---|---|"
+echo "| seed | wall time (s) | of which generations (s) | CPU time (s) | generation | re-test (seed 1, $trials worlds) | fsac eval --seed $check_seed ($trials fresh worlds) | target $target reached |"
+echo "|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}"
-median=$(printf '%s\n' "${walls[@]}" | sort -g | awk '{ v[NR] = $1 }
-    END { m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
-          if (m >= 1e9) print "not reached (half of the seeds or more never reached the target)"
-          else printf "%.1f s\n", m }')
+median() {
+    printf '%s\n' "$@" | sort -g | awk '{ v[NR] = $1 }
+        END { m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
+              if (m >= 1e9) print "not reached (half of the seeds or more never reached the target)"
+              else if (m == "n/a") print m
+              else printf "%.1f s\n", m }'
+}
 echo
-echo "median wall time: $median ($(wc -w <<<"$seeds") seeds, --threads $threads, --retest-every $every; commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown))"
+echo "median wall time: $(median "${walls[@]}") ($(wc -w <<<"$seeds") seeds, --threads $threads, --retest-every $every; commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown))"
+echo "median CPU time: $(median "${cpus[@]}")"
 echo "load before: $load_before"
 echo "load after:  $load_after"
