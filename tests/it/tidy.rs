@@ -27,23 +27,24 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("source", &[]),
     ("rng", &[]),
     ("settings", &[]),
-    ("rbf", &[]),
+    ("rbf", &["detmath"]),
     ("datagen", &[]),
     ("stdlib", &[]),
+    ("detmath", &[]),
     ("diag", &["source"]),
     ("syntax", &["source", "diag"]),
     ("fsa", &["syntax", "source"]),
     (
         "check",
         &[
-            "syntax", "fsa", "settings", "rbf", "stdlib", "source", "diag",
+            "syntax", "fsa", "settings", "rbf", "stdlib", "source", "diag", "detmath",
         ],
     ),
     ("evolve", &["fsa", "rng", "settings"]),
     (
         "sim",
         &[
-            "check", "fsa", "evolve", "rng", "rbf", "settings", "source", "diag",
+            "check", "fsa", "evolve", "rng", "rbf", "settings", "source", "diag", "detmath",
         ],
     ),
     (
