@@ -269,6 +269,37 @@ fn stop_flag_ends_the_run_early() {
 }
 
 #[test]
+fn finish_with_a_memo_answers_as_finish_does() {
+    // `evolve --target` asks for the answer again and again, keeping the
+    // candidates' re-test scores between calls: the answers must not change.
+    let mut s = small_settings();
+    s.generations = 12;
+    s.final_candidates = 4;
+    let problem = explore::Explore::new(s.max_transitions);
+    let mut search = Search::new(&problem, s).unwrap();
+    let mut memo = Vec::new();
+    let mut reused = 0;
+    while !search.is_done() {
+        search.step();
+        let known: Vec<Genome> = memo
+            .iter()
+            .map(|(g, _): &(Genome, f64)| g.clone())
+            .collect();
+        let with = search.finish_with(&mut memo).unwrap();
+        assert_eq!(
+            with,
+            search.finish().unwrap(),
+            "generation {}",
+            search.state().generation
+        );
+        reused += memo.iter().filter(|(g, _)| known.contains(g)).count();
+        // The memo holds exactly this call's candidates.
+        assert_eq!(memo.len(), with.candidates);
+    }
+    assert!(reused > 0, "consecutive generations share candidates");
+}
+
+#[test]
 fn a_small_evolution_beats_its_first_generation() {
     let mut s = Settings::default();
     s.population = 40;
