@@ -29,5 +29,6 @@ mod settings;
 mod sim;
 mod support;
 mod syntax;
+mod target;
 mod tidy;
 mod units;
