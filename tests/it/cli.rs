@@ -220,7 +220,7 @@ fn a_misspelt_set_key_gets_a_suggestion() {
     assert!(!stderr(&out).contains("did you mean"), "{}", stderr(&out));
 }
 
-const TINY: [&str; 6] = [
+pub const TINY: [&str; 6] = [
     "--set",
     "population=16",
     "--set",

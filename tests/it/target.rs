@@ -8,24 +8,13 @@ use std::path::Path;
 use std::process::Output;
 
 /// A small search over explore.fsa: its best re-tests at 0% up to generation
-/// 22, then 37.2% at 24 and about 40% after, on 500 held-out worlds.
-const SMALL: &[&str] = &[
-    "explore.fsa",
-    "-q",
-    "--set",
-    "population=16",
-    "--set",
-    "trials=20",
-    "--set",
-    "initial_states=12",
-    "--retest-every",
-    "2",
-    "--retest-trials",
-    "500",
-];
+/// 22, then 37.2% at 24 and about 40% after, on 500 held-out worlds
+/// (`cli.rs`'s `TINY` budget, re-testing every 2 generations).
+const SMALL: &[&str] = &["--retest-every", "2", "--retest-trials", "500"];
 
 fn evolve(dir: &Path, out: &str, extra: &[&str]) -> Output {
-    let mut args = vec!["evolve", "-o", out];
+    let mut args = vec!["evolve", "-o", out, "explore.fsa", "-q"];
+    args.extend(crate::cli::TINY);
     args.extend(SMALL);
     args.extend(extra);
     fsac_bin(&args, dir)
