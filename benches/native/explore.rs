@@ -442,8 +442,33 @@ impl Problem for Explore {
 /// the operations of [`Net::settle`] in its order (the random state is
 /// drawn, and the input checked, by the caller). Index loops over lanes
 /// on purpose: fixed-size lane arrays are what the compiler vectorises.
-#[allow(clippy::needless_range_loop)]
+/// Compiled for the widest vectors the CPU has, as fsac's own lanes are
+/// (`pulp`), so that the two compare like with like.
 fn settle_lanes(nets: &[&Net], inputs: &[[f64; 3]], states: &[[f64; 6]], out: &mut [[f64; 3]]) {
+    struct Op<'a>(
+        &'a [&'a Net],
+        &'a [[f64; 3]],
+        &'a [[f64; 6]],
+        &'a mut [[f64; 3]],
+    );
+    impl pulp::WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            settle_lanes_here(self.0, self.1, self.2, self.3)
+        }
+    }
+    pulp::Arch::new().dispatch(Op(nets, inputs, states, out));
+}
+
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn settle_lanes_here(
+    nets: &[&Net],
+    inputs: &[[f64; 3]],
+    states: &[[f64; 6]],
+    out: &mut [[f64; 3]],
+) {
     type L = [f64; IN_FLIGHT];
     let m = nets.len();
     let (mut w, mut b) = ([[[0.0; IN_FLIGHT]; 6]; 3], [[0.0; IN_FLIGHT]; 3]);

@@ -285,6 +285,19 @@ impl SettleScratch {
     }
 }
 
+/// `LaneSettle::run` as a `pulp` operation: instantiated, and inlined, once
+/// per instruction set, so the lane loops compile for each.
+struct RunLanes<'a>(&'a mut LaneSettle, u32);
+
+impl pulp::WithSimd for RunLanes<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.0.run_here(self.1)
+    }
+}
+
 /// Networks settled together, at most this many at a time.
 pub const LANES: usize = 16;
 
@@ -363,8 +376,16 @@ impl LaneSettle {
         true
     }
 
-    /// Applies `steps` updates to every lane.
+    /// Applies `steps` updates to every lane, compiled for the widest
+    /// vectors the CPU has (`pulp` picks them at run time, safely): the same
+    /// IEEE operations in the same order at every width (Rust never fuses a
+    /// multiply and an add), so the same bits.
     pub fn run(&mut self, steps: u32) {
+        pulp::Arch::new().dispatch(RunLanes(self, steps));
+    }
+
+    #[inline(always)]
+    fn run_here(&mut self, steps: u32) {
         let (n, i0) = (self.n, self.inputs);
         if steps == 0 || self.w.is_empty() {
             return;
