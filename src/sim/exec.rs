@@ -433,21 +433,24 @@ impl PreparedFsa {
 
     /// Where outcome `o` of state `i` leads, as `run_steps` follows it.
     pub fn follow(&self, i: usize, o: OutcomeId) -> Result<usize, (Ending, Option<Fault>)> {
-        match self
-            .states
-            .get(i)
-            .and_then(|st| st.dispatch.iter().find(|(id, _)| *id == o.0))
-        {
-            Some((_, Step::Goto(i))) => Ok(*i as usize),
-            Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
-            Some((_, Step::Broken(k))) => {
-                Err((Ending::Fault, self.broken.get(*k as usize).cloned()))
-            }
-            None => Err((
+        self.dispatch(i, o).unwrap_or_else(|| {
+            Err((
                 Ending::Fault,
                 Some(internal("an outcome the state does not dispatch")),
-            )),
-        }
+            ))
+        })
+    }
+
+    /// Where outcome `o` of state `i` leads; `None` when the state does not
+    /// exist or does not dispatch `o`.
+    fn dispatch(&self, i: usize, o: OutcomeId) -> Option<Result<usize, (Ending, Option<Fault>)>> {
+        let st = self.states.get(i)?;
+        let (_, step) = st.dispatch.iter().find(|(id, _)| *id == o.0)?;
+        Some(match *step {
+            Step::Goto(i) => Ok(i as usize),
+            Step::Exit(i) => Err((Ending::Exit(i), None)),
+            Step::Broken(k) => Err((Ending::Fault, self.broken.get(k as usize).cloned())),
+        })
     }
 
     /// The outcome id of an ending, as the reward's `exit` sees it.
@@ -583,28 +586,21 @@ impl PreparedFsa {
         let Some(st) = self.states.get(cur) else {
             return Err((Ending::Fault, Some(internal("state index out of range"))));
         };
-        match st.dispatch.iter().find(|(id, _)| *id == o.0) {
-            Some((_, Step::Goto(i))) => Ok(*i as usize),
-            Some((_, Step::Exit(i))) => Err((Ending::Exit(*i), None)),
-            Some((_, Step::Broken(k))) => {
-                Err((Ending::Fault, self.broken.get(*k as usize).cloned()))
-            }
-            None => {
-                let skill = program.skills.get(st.skill);
-                Err((
-                    Ending::Fault,
-                    Some(Fault::new(
-                        Code::MalformedIr,
-                        skill.map_or(Span::DETACHED, |s| s.span),
-                        format!(
-                            "internal error: skill `{}` returned `{}`, which it does not declare",
-                            skill.map_or("?", |s| s.name.as_str()),
-                            self.outcome_name(program, Some(o))
-                        ),
-                    )),
-                ))
-            }
-        }
+        self.dispatch(cur, o).unwrap_or_else(|| {
+            let skill = program.skills.get(st.skill);
+            Err((
+                Ending::Fault,
+                Some(Fault::new(
+                    Code::MalformedIr,
+                    skill.map_or(Span::DETACHED, |s| s.span),
+                    format!(
+                        "internal error: skill `{}` returned `{}`, which it does not declare",
+                        skill.map_or("?", |s| s.name.as_str()),
+                        self.outcome_name(program, Some(o))
+                    ),
+                )),
+            ))
+        })
     }
 
     /// The outcome a nested run's exit `e` is for the state that ran it.

@@ -110,39 +110,14 @@ pub fn run(
             stack.truncate(w.start);
             stack.extend(settle.output(l));
             let rng = &mut rngs[lane.trial];
-            let leg = {
+            let next = {
                 let mut it = exe.interp(lane.scratch, rng).with_params(w.params);
                 let r = split_resume(&mut it, w.split, w.site, w.start);
-                it_leg(&it, w.skill, r)
+                resolve(&it, w.skill, w.split, w.params, r)
             };
-            match leg {
-                Ok(Leg::Settle {
-                    site,
-                    param,
-                    start,
-                    steps,
-                }) => match net_of(w.params, param) {
-                    Some(net) => {
-                        lane.wait = Some(Wait {
-                            site,
-                            net,
-                            start,
-                            steps,
-                            ..w
-                        })
-                    }
-                    None => {
-                        run.end(
-                            lane,
-                            rng,
-                            Ending::Fault,
-                            Some(internal("settle on no network")),
-                        );
-                        run.finish_and_refill(lane, rngs, out);
-                    }
-                },
-                Ok(Leg::Done(v)) => {
-                    let r = outcome_of(exe, lane.scratch, rng, w.skill, v);
+            match next {
+                Next::Wait(w) => lane.wait = Some(w),
+                Next::Outcome(r) => {
                     if run.after(lane, rng, r) {
                         run.advance(lane, rng);
                     }
@@ -150,40 +125,48 @@ pub fn run(
                         run.finish_and_refill(lane, rngs, out);
                     }
                 }
-                Err(f) => {
-                    run.end(lane, rng, Ending::Fault, Some(f));
-                    run.finish_and_refill(lane, rngs, out);
-                }
             }
         }
     }
 }
 
-/// The outcome of a cut skill body that ended with `v`.
-fn outcome_of(
-    exe: &Executable,
-    scratch: &mut Scratch,
-    rng: &mut Rng,
-    skill: usize,
-    v: Option<f64>,
-) -> Result<OutcomeId, Fault> {
-    exe.interp(scratch, rng).skill_outcome(skill, Ok(v))
+/// What a cut body's leg means for its lane.
+enum Next<'a> {
+    /// Wait at this settle.
+    Wait(Wait<'a>),
+    /// The skill ended with this outcome (or fault), as `run_skill` reads it.
+    Outcome(Result<OutcomeId, Fault>),
 }
 
-/// A cut body's leg, or the fault (or `return`'s outcome) it stopped with,
-/// as `run_skill` reads them.
-fn it_leg(
+/// The leg `r` of skill `skill`'s cut body (`split`, run with `params`).
+fn resolve<'a>(
     it: &super::runtime::Interp<'_>,
     skill: usize,
+    split: &'a SplitSkill,
+    params: StateParams<'a>,
     r: super::runtime::R<Leg>,
-) -> Result<Leg, Fault> {
+) -> Next<'a> {
     match r {
-        Ok(leg) => Ok(leg),
-        Err(u) => match it.skill_outcome(skill, Err(u)) {
-            // A `return`: the body ended with that outcome.
-            Ok(o) => Ok(Leg::Done(Some(f64::from(o.0)))),
-            Err(f) => Err(f),
+        Ok(Leg::Settle {
+            site,
+            param,
+            start,
+            steps,
+        }) => match net_of(params, param) {
+            Some(net) => Next::Wait(Wait {
+                skill,
+                split,
+                params,
+                site,
+                net,
+                start,
+                steps,
+            }),
+            None => Next::Outcome(Err(internal("settle on no network"))),
         },
+        Ok(Leg::Done(v)) => Next::Outcome(it.skill_outcome(skill, Ok(v))),
+        // A `return` (its outcome) or a fault.
+        Err(u) => Next::Outcome(it.skill_outcome(skill, Err(u))),
     }
 }
 
@@ -354,30 +337,12 @@ impl<'a> Run<'a> {
                         Some(split) => {
                             it.enter_top_frame(skill.n_locals);
                             let r = split_start(&mut it, split);
-                            match it_leg(&it, st.skill, r) {
-                                Ok(Leg::Settle {
-                                    site,
-                                    param,
-                                    start,
-                                    steps,
-                                }) => {
-                                    let Some(net) = net_of(params, param) else {
-                                        let f = internal("settle on no network");
-                                        return self.end(lane, rng, Ending::Fault, Some(f));
-                                    };
-                                    lane.wait = Some(Wait {
-                                        skill: st.skill,
-                                        split,
-                                        params,
-                                        site,
-                                        net,
-                                        start,
-                                        steps,
-                                    });
+                            match resolve(&it, st.skill, split, params, r) {
+                                Next::Wait(w) => {
+                                    lane.wait = Some(w);
                                     return;
                                 }
-                                Ok(Leg::Done(v)) => it.skill_outcome(st.skill, Ok(v)),
-                                Err(f) => Err(f),
+                                Next::Outcome(r) => r,
                             }
                         }
                     }

@@ -119,21 +119,35 @@ impl Simulation {
     /// their faults: the results `trial_result` gives on the same streams,
     /// each stream left where it leaves it.
     pub fn trial_results(&self, prepared: &PreparedFsa, rngs: &mut [Rng]) -> Vec<TrialResult> {
-        let mut results = vec![None; rngs.len()];
-        LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut ls) => lockstep::run(&self.exe, prepared, rngs, &mut results, &mut ls.0),
-            Err(_) => lockstep::run(
-                &self.exe,
-                prepared,
-                rngs,
-                &mut results,
-                &mut LockstepScratch::default(),
-            ),
-        });
+        let mut results = Vec::with_capacity(rngs.len());
+        self.lockstep(prepared, rngs, |r| results.push(r));
         results
-            .into_iter()
-            .map(|r| r.unwrap_or_else(|| missing_result(prepared)))
-            .collect()
+    }
+
+    /// Runs one trial on each stream in lockstep, on this thread's buffers,
+    /// and hands the results to `each` in trial order.
+    fn lockstep(
+        &self,
+        prepared: &PreparedFsa,
+        rngs: &mut [Rng],
+        mut each: impl FnMut(TrialResult),
+    ) {
+        let mut run = |ls: &mut LockstepScratch, results: &mut Vec<Option<TrialResult>>| {
+            results.clear();
+            results.resize(rngs.len(), None);
+            lockstep::run(&self.exe, prepared, rngs, results, ls);
+            for r in results.iter_mut() {
+                each(r.take().unwrap_or_else(|| missing_result(prepared)));
+            }
+        };
+        LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut ls) => {
+                let (scratch, results) = &mut *ls;
+                run(scratch, results)
+            }
+            // Only if a trial re-entered this thread's buffers: fresh ones.
+            Err(_) => run(&mut LockstepScratch::default(), &mut Vec::new()),
+        });
     }
 
     /// One trial recorded step by step (`fsac run`).
@@ -343,20 +357,7 @@ impl Problem for Simulation {
 
     fn trials(&self, prepared: &PreparedFsa, streams: &mut [Rng], out: &mut Vec<TrialOutcome>) {
         out.clear();
-        LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut ls) => {
-                let (scratch, results) = &mut *ls;
-                results.clear();
-                results.resize(streams.len(), None);
-                lockstep::run(&self.exe, prepared, streams, results, scratch);
-                out.extend(results.iter_mut().map(|r| match r.take() {
-                    Some(r) => r.outcome,
-                    None => missing_result(prepared).outcome,
-                }));
-            }
-            // Only if a trial re-entered this thread's buffers: one by one.
-            Err(_) => out.extend(streams.iter_mut().map(|rng| self.trial(prepared, rng))),
-        });
+        self.lockstep(prepared, streams, |r| out.push(r.outcome));
     }
 }
 
