@@ -85,6 +85,41 @@ pub fn sigmoid(z: f64) -> f64 {
     }
 }
 
+/// [`sigmoid`] of every element of `z`, in place, with the same bits as
+/// `sigmoid` element by element. Each stage of the computation runs over
+/// the whole array before the next: the elements' chains of dependent
+/// operations then interleave in the instruction stream, so that a long
+/// chain (the division above all) of one element waits while others
+/// compute, instead of relying on the CPU's reorder window to find them.
+#[inline(always)]
+pub fn sigmoid_array<const K: usize>(z: &mut [f64; K]) {
+    let mut x = [0.0f64; K];
+    for (x, z) in x.iter_mut().zip(z.iter()) {
+        *x = (-*z).clamp(-40.0, 709.0);
+    }
+    let mut kf = [0.0f64; K];
+    for (k, x) in kf.iter_mut().zip(&x) {
+        *k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
+    }
+    let mut r = [0.0f64; K];
+    for ((r, x), k) in r.iter_mut().zip(&x).zip(&kf) {
+        *r = (x - k * LN2_HI) - k * LN2_LO;
+    }
+    let mut d = [0.0f64; K];
+    for (d, r) in d.iter_mut().zip(&r) {
+        let t = r * r;
+        let t2 = t * t;
+        let big_r = (P1 + t * P2) + t2 * (P3 + t * P4) + (t2 * t2) * P5;
+        let c = r - t * big_r;
+        *d = 2.0 - c;
+    }
+    for i in 0..K {
+        let n = d[i] + 2.0 * r[i];
+        let v = d[i] / (d[i] + n * pow2(kf[i]));
+        z[i] = if -z[i] > 709.0 { 0.0 } else { v };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -127,6 +162,28 @@ mod tests {
             }
         }
         assert!(worst <= 3, "worst error {worst} ulp");
+    }
+
+    #[test]
+    fn sigmoid_array_is_sigmoid_bit_for_bit() {
+        let mut zs: Vec<f64> = points(-720.0, 720.0).collect();
+        zs.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            40.0,
+            -709.0,
+            -709.5,
+            0.0,
+            -0.0,
+        ]);
+        for chunk in zs.chunks_exact(16) {
+            let mut a: [f64; 16] = chunk.try_into().expect("16");
+            sigmoid_array(&mut a);
+            for (&z, v) in chunk.iter().zip(a) {
+                assert_eq!(v.to_bits(), sigmoid(z).to_bits(), "sigmoid_array at {z}");
+            }
+        }
     }
 
     #[test]

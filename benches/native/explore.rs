@@ -492,25 +492,36 @@ fn settle_lanes_here(
             *v = sigmoid(*v);
         }
     }
+    x[0] = s[0];
+    x[1] = s[1];
+    x[2] = s[2];
+    // The input part of each sum is the same every step (the same
+    // additions in the same order as the scalar sum).
+    let mut pre = b;
+    for (r, p) in pre.iter_mut().enumerate() {
+        for j in 0..3 {
+            for l in 0..IN_FLIGHT {
+                p[l] += w[r][j][l] * x[j][l];
+            }
+        }
+    }
     for _ in 0..SETTLE_STEPS {
-        x[0] = s[0];
-        x[1] = s[1];
-        x[2] = s[2];
-        let mut next = [[0.0f64; IN_FLIGHT]; 3];
-        for (r, n) in next.iter_mut().enumerate() {
-            let mut a = b[r];
-            for j in 0..6 {
+        // All three rows' sums, then their σ as one array (fsac's
+        // interleaved σ, as its own lanes use it).
+        let mut z = [0.0f64; 3 * IN_FLIGHT];
+        for (r, zr) in z.chunks_exact_mut(IN_FLIGHT).enumerate() {
+            let mut a = pre[r];
+            for j in 3..6 {
                 for l in 0..IN_FLIGHT {
                     a[l] += w[r][j][l] * x[j][l];
                 }
             }
-            for l in 0..IN_FLIGHT {
-                n[l] = sigmoid(a[l]);
-            }
+            zr.copy_from_slice(&a);
         }
-        x[3] = next[0];
-        x[4] = next[1];
-        x[5] = next[2];
+        fsac::detmath::sigmoid_array(&mut z);
+        for (r, zr) in z.chunks_exact(IN_FLIGHT).enumerate() {
+            x[3 + r].copy_from_slice(zr);
+        }
     }
     for (l, o) in out.iter_mut().enumerate().take(m) {
         *o = [x[3][l], x[4][l], x[5][l]];

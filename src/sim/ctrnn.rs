@@ -424,10 +424,9 @@ impl LaneSettle {
                         acc[l] += w[l] * xj[l];
                     }
                 }
-                for l in 0..LANES {
-                    out[l] = sigmoid(acc[l]);
-                }
+                *out = acc;
             }
+            squash_rows(&mut self.next[i0..]);
             std::mem::swap(&mut self.x, &mut self.next);
         }
     }
@@ -437,5 +436,35 @@ impl LaneSettle {
         let l = l.min(LANES - 1);
         let end = (self.inputs + self.outputs).min(self.x.len());
         self.x[self.inputs.min(end)..end].iter().map(move |v| v[l])
+    }
+}
+
+/// σ of every lane of every row, in place: two rows at a time, so that
+/// [`crate::detmath::sigmoid_array`] interleaves 32 lanes' operations (one
+/// row at a time leaves the divisions' latency exposed; three rows spill
+/// registers: `cargo bench --bench kernel`, 241, 191 and 200 ns per
+/// explorer settle).
+#[inline(always)]
+fn squash_rows(mut rows: &mut [Lanes]) {
+    while rows.len() >= 2 {
+        let (head, tail) = rows.split_at_mut(2);
+        squash_group::<2, { 2 * LANES }>(head);
+        rows = tail;
+    }
+    if rows.len() == 1 {
+        squash_group::<1, LANES>(rows);
+    }
+}
+
+/// σ of the `R` rows of `rows` (`K` = `R` · LANES numbers) as one array.
+#[inline(always)]
+fn squash_group<const R: usize, const K: usize>(rows: &mut [Lanes]) {
+    let mut z = [0.0f64; K];
+    for (chunk, row) in z.chunks_exact_mut(LANES).zip(rows.iter()) {
+        chunk.copy_from_slice(row);
+    }
+    crate::detmath::sigmoid_array(&mut z);
+    for (chunk, row) in z.chunks_exact(LANES).zip(rows.iter_mut()) {
+        row.copy_from_slice(chunk);
     }
 }

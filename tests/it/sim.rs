@@ -444,6 +444,50 @@ fn ctrnn_matches_the_plain_equations_bit_for_bit() {
     }
 }
 
+/// The lockstep kernel (`LaneSettle`) against the plain equations, lane by
+/// lane: shapes with an odd and an even number of updated rows (the σ runs
+/// two rows at a time), partly filled batches, zero and few steps.
+#[test]
+fn lane_settles_match_the_plain_equations_bit_for_bit() {
+    use fsac::sim::ctrnn::{LaneSettle, LANES};
+    let mut g = rng(43);
+    let mut lanes = LaneSettle::default();
+    for &(i, o, h) in &[(3, 3, 0), (1, 1, 0), (2, 2, 1), (6, 4, 3), (4, 1, 4)] {
+        for (filled, steps) in [(LANES, 30), (1, 30), (7, 1), (LANES, 0), (5, 11)] {
+            let cases: Vec<(Vec<f64>, Vec<f64>, u64)> = (0..filled)
+                .map(|_| {
+                    let genes = (0..Ctrnn::n_genes(i, o, h)).map(|_| g.random()).collect();
+                    let u = (0..i).map(|_| g.random()).collect();
+                    (genes, u, g.random())
+                })
+                .collect();
+            let nets: Vec<Ctrnn> = cases
+                .iter()
+                .map(|(genes, _, _)| net_from_genes(i, o, h, -3.0, 3.0, genes).unwrap())
+                .collect();
+            lanes.begin(i + o + h, i, o);
+            let mut streams: Vec<Rng> = cases.iter().map(|c| rng(c.2)).collect();
+            for (l, ((net, case), r)) in nets.iter().zip(&cases).zip(&mut streams).enumerate() {
+                assert!(lanes.load(l, net, &case.1, r));
+            }
+            lanes.run(steps);
+            for (l, (genes, u, seed)) in cases.iter().enumerate() {
+                let mut r = rng(*seed);
+                let want = reference_settle(i, o, h, genes, u, steps, &mut r);
+                let got: Vec<f64> = lanes.output(l).collect();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&got),
+                    bits(&want),
+                    "{i}/{o}/{h}, lane {l}, {steps} steps"
+                );
+                // The same draws: both streams are at the same place.
+                assert_eq!(streams[l].random::<u64>(), r.random::<u64>());
+            }
+        }
+    }
+}
+
 #[test]
 fn ctrnn_rejects_inputs_outside_the_unit_interval() {
     let net = net_from_genes(1, 1, 0, -1.0, 1.0, &[0.5; 3]).unwrap();
