@@ -65,8 +65,7 @@ pub struct EvolveArgs {
     islands: bool,
     /// Stop as soon as the best automaton (the one the run would write)
     /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`.
-    #[arg(long, value_name = "RATE", value_parser = parse_rate, allow_hyphen_values = true,
-          conflicts_with = "islands")]
+    #[arg(long, value_name = "RATE", value_parser = parse_rate, allow_hyphen_values = true)]
     target: Option<f64>,
     /// Generations between re-tests with --target (also the last generation).
     #[arg(long, value_name = "N", default_value_t = 5, requires = "target",
@@ -458,8 +457,10 @@ fn evolve(
             r.figure(),
             begun.elapsed().as_secs_f64()
         );
-        // Above the bar on a terminal; a line each in a log.
-        match (args.quiet, bar.is_hidden()) {
+        // Above the bar on a terminal; a line each in a log. Under MPI
+        // every rank re-tests (each holds the whole run, so all decide
+        // alike, with no message); rank 0 reports.
+        match (args.quiet || !lead, bar.is_hidden()) {
             (true, _) => {}
             (false, true) => eprintln!("{line}"),
             (false, false) => bar.println(line),

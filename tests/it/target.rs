@@ -117,7 +117,6 @@ fn bad_rates_and_retest_settings_are_usage_errors() {
         ),
         // SMALL has --retest-every 2: without --target, it has nothing to re-test.
         (&[], "--target"),
-        (&["--target", "0.9", "--islands"], "--islands"),
     ];
     for (extra, why) in cases {
         let out = evolve(dir.path(), "bad.fsa", extra);
