@@ -36,16 +36,34 @@ const P3: f64 = f64::from_bits(0x3F11_566A_AF25_DE2C); // 6.613756321437934e-05
 const P4: f64 = f64::from_bits(0xBEBB_BD41_C5D2_6BF1); // -1.6533902205465252e-06
 const P5: f64 = f64::from_bits(0x3E66_3769_72BE_A4D0); // 4.1381367970572385e-08
 
-/// (N, D, k) with e^x = 2^k · N / D (k a whole number, as a float).
+/// k = round(x / ln 2), as a float.
 #[inline(always)]
-fn reduced(x: f64) -> (f64, f64, f64) {
-    let kf = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+fn k_of(x: f64) -> f64 {
+    (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER
+}
+
+/// r = x − k·ln 2, in two steps.
+#[inline(always)]
+fn r_of(x: f64, kf: f64) -> f64 {
+    (x - kf * LN2_HI) - kf * LN2_LO
+}
+
+/// D = 2 − c, with c = r − t·R(t), t = r².
+#[inline(always)]
+fn d_of(r: f64) -> f64 {
     let t = r * r;
     let t2 = t * t;
     let big_r = (P1 + t * P2) + t2 * (P3 + t * P4) + (t2 * t2) * P5;
     let c = r - t * big_r;
-    let d = 2.0 - c;
+    2.0 - c
+}
+
+/// (N, D, k) with e^x = 2^k · N / D (k a whole number, as a float).
+#[inline(always)]
+fn reduced(x: f64) -> (f64, f64, f64) {
+    let kf = k_of(x);
+    let r = r_of(x, kf);
+    let d = d_of(r);
     (d + 2.0 * r, d, kf)
 }
 
@@ -75,8 +93,22 @@ pub fn exp(x: f64) -> f64 {
 /// per neuron update than `exp`.
 #[inline(always)]
 pub fn sigmoid(z: f64) -> f64 {
-    let x = (-z).clamp(-40.0, 709.0);
-    let (n, d, kf) = reduced(x);
+    let x = sigmoid_arg(z);
+    let kf = k_of(x);
+    let r = r_of(x, kf);
+    sigmoid_end(z, d_of(r), r, kf)
+}
+
+/// The argument of e^x in σ(z): −z, clamped (see [`sigmoid`]).
+#[inline(always)]
+fn sigmoid_arg(z: f64) -> f64 {
+    (-z).clamp(-40.0, 709.0)
+}
+
+/// σ(z) = D / (D + 2^k·N) from D, r and k of its argument.
+#[inline(always)]
+fn sigmoid_end(z: f64, d: f64, r: f64, kf: f64) -> f64 {
+    let n = d + 2.0 * r;
     let v = d / (d + n * pow2(kf));
     if -z > 709.0 {
         0.0
@@ -94,29 +126,23 @@ pub fn sigmoid(z: f64) -> f64 {
 #[inline(always)]
 pub fn sigmoid_array<const K: usize>(z: &mut [f64; K]) {
     let mut x = [0.0f64; K];
-    for (x, z) in x.iter_mut().zip(z.iter()) {
-        *x = (-*z).clamp(-40.0, 709.0);
+    for (x, &z) in x.iter_mut().zip(z.iter()) {
+        *x = sigmoid_arg(z);
     }
     let mut kf = [0.0f64; K];
-    for (k, x) in kf.iter_mut().zip(&x) {
-        *k = (x * std::f64::consts::LOG2_E + ROUNDER) - ROUNDER;
+    for (k, &x) in kf.iter_mut().zip(&x) {
+        *k = k_of(x);
     }
     let mut r = [0.0f64; K];
-    for ((r, x), k) in r.iter_mut().zip(&x).zip(&kf) {
-        *r = (x - k * LN2_HI) - k * LN2_LO;
+    for ((r, &x), &k) in r.iter_mut().zip(&x).zip(&kf) {
+        *r = r_of(x, k);
     }
     let mut d = [0.0f64; K];
-    for (d, r) in d.iter_mut().zip(&r) {
-        let t = r * r;
-        let t2 = t * t;
-        let big_r = (P1 + t * P2) + t2 * (P3 + t * P4) + (t2 * t2) * P5;
-        let c = r - t * big_r;
-        *d = 2.0 - c;
+    for (d, &r) in d.iter_mut().zip(&r) {
+        *d = d_of(r);
     }
-    for i in 0..K {
-        let n = d[i] + 2.0 * r[i];
-        let v = d[i] / (d[i] + n * pow2(kf[i]));
-        z[i] = if -z[i] > 709.0 { 0.0 } else { v };
+    for (i, z) in z.iter_mut().enumerate() {
+        *z = sigmoid_end(*z, d[i], r[i], kf[i]);
     }
 }
 
