@@ -192,8 +192,8 @@ mod tests {
 
     #[test]
     fn sigmoid_array_is_sigmoid_bit_for_bit() {
-        let mut zs: Vec<f64> = points(-720.0, 720.0).collect();
-        zs.extend([
+        // The ends first: `chunks_exact` drops a short last chunk.
+        let mut zs = vec![
             f64::NAN,
             f64::INFINITY,
             f64::NEG_INFINITY,
@@ -202,7 +202,8 @@ mod tests {
             -709.5,
             0.0,
             -0.0,
-        ]);
+        ];
+        zs.extend(points(-720.0, 720.0));
         for chunk in zs.chunks_exact(16) {
             let mut a: [f64; 16] = chunk.try_into().expect("16");
             sigmoid_array(&mut a);
