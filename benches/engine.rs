@@ -48,30 +48,74 @@ fn interpreted() -> Simulation {
     Simulation::from_evolve(checked.program.clone().expect("program"), item).expect("simulation")
 }
 
-/// A problem run trial by trial: `Problem::trials`' default, the scalar
-/// path, whatever the problem itself does with a batch.
-struct Scalar<'a, P>(&'a P);
+/// A problem that shares no trial starts between automata (each trial
+/// draws its own world, as before issue 12), run trial by trial (the scalar
+/// path, whatever the problem does with a batch) or in its own batches.
+struct Plain<'a, P> {
+    problem: &'a P,
+    lockstep: bool,
+}
 
-impl<P: Problem> Problem for Scalar<'_, P> {
+/// The scalar path: trial by trial, every world drawn per automaton.
+fn trial_by_trial<P>(problem: &P) -> Plain<'_, P> {
+    Plain {
+        problem,
+        lockstep: false,
+    }
+}
+
+/// The problem's own batches, every world drawn per automaton.
+fn unshared<P>(problem: &P) -> Plain<'_, P> {
+    Plain {
+        problem,
+        lockstep: true,
+    }
+}
+
+impl<P: Problem> Problem for Plain<'_, P> {
     type Prepared = P::Prepared;
+    type Start = ();
     fn skills(&self) -> &[fsac::fsa::SkillSig] {
-        self.0.skills()
+        self.problem.skills()
     }
     fn exits(&self) -> &[String] {
-        self.0.exits()
+        self.problem.exits()
     }
     fn endings<'a>(&'a self, prepared: &'a Self::Prepared) -> &'a [String] {
-        self.0.endings(prepared)
+        self.problem.endings(prepared)
     }
     fn prepare(&self, fsa: &Fsa) -> Self::Prepared {
-        self.0.prepare(fsa)
+        self.problem.prepare(fsa)
     }
     fn trial(
         &self,
         prepared: &Self::Prepared,
         rng: &mut fsac::rng::Rng,
     ) -> fsac::evolve::TrialOutcome {
-        self.0.trial(prepared, rng)
+        self.problem.trial(prepared, rng)
+    }
+    fn trials(
+        &self,
+        prepared: &Self::Prepared,
+        streams: &mut [fsac::rng::Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        out.clear();
+        if self.lockstep {
+            self.problem.trials(prepared, streams, out);
+        } else {
+            out.extend(streams.iter_mut().map(|r| self.problem.trial(prepared, r)));
+        }
+    }
+    fn start(&self, _rng: &mut fsac::rng::Rng) {}
+    fn trials_from(
+        &self,
+        prepared: &Self::Prepared,
+        _starts: &[()],
+        streams: &mut [fsac::rng::Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        self.trials(prepared, streams, out);
     }
 }
 
@@ -186,7 +230,7 @@ fn main() {
     let ex = std::slice::from_ref(&ex_fsa);
     let (scalar, lock, gain) = paired(
         21,
-        |s| trials_per_second(&Scalar(&ex_sim), ex, 2000, s),
+        |s| trials_per_second(&trial_by_trial(&ex_sim), ex, 2000, s),
         |s| trials_per_second(&ex_sim, ex, 2000, s),
     );
     println!(
@@ -236,8 +280,8 @@ fn main() {
     println!("interpreted / native, both lockstep: median ratio {ratio:.3} (target >= 0.8)");
     let (n, i, ratio) = paired(
         21,
-        |s| trials_per_second(&Scalar(&nat), &fsas, trials, s),
-        |s| trials_per_second(&Scalar(&sim), &fsas, trials, s),
+        |s| trials_per_second(&trial_by_trial(&nat), &fsas, trials, s),
+        |s| trials_per_second(&trial_by_trial(&sim), &fsas, trials, s),
     );
     println!(
         "the same, both scalar: native {n:.0} trials/s, interpreted {i:.0} trials/s, median ratio {ratio:.3} (21 pairs)"
@@ -258,8 +302,8 @@ fn main() {
     // Both scalar: the tree walk has no cut bodies, so lockstep would only
     // batch the compiled side.
     for s in 0..15 {
-        let t = trials_per_second(&Scalar(&tree), &fsas, trials, s);
-        let c = trials_per_second(&Scalar(&sim), &fsas, trials, s);
+        let t = trials_per_second(&trial_by_trial(&tree), &fsas, trials, s);
+        let c = trials_per_second(&trial_by_trial(&sim), &fsas, trials, s);
         gains.push(c / t);
     }
     println!(
@@ -272,13 +316,25 @@ fn main() {
     let (pool1, pool2) = (pool(1), pool(2));
     let (scalar, lock, gain) = paired(
         9,
-        |_| 1.0 / generation_seconds(&Scalar(&sim), &pool1),
+        |_| 1.0 / generation_seconds(&trial_by_trial(&sim), &pool1),
         |_| 1.0 / generation_seconds(&sim, &pool1),
     );
     println!(
         "one generation (population 200, 300 trials), 1 thread: scalar {:.3} s, lockstep {:.3} s, lockstep / scalar: median ratio {gain:.2} (target >= 2.5; 9 pairs)",
         1.0 / scalar,
         1.0 / lock
+    );
+    // What drawing each generation's worlds once (common random numbers)
+    // adds to lockstep alone.
+    let (own, shared, gain) = paired(
+        9,
+        |_| 1.0 / generation_seconds(&unshared(&sim), &pool1),
+        |_| 1.0 / generation_seconds(&sim, &pool1),
+    );
+    println!(
+        "one generation, lockstep, 1 thread: worlds drawn per automaton {:.3} s, once per generation {:.3} s, ratio {gain:.2} (9 pairs)",
+        1.0 / own,
+        1.0 / shared
     );
     let (one, two, speedup) = paired(
         9,

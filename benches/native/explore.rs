@@ -294,6 +294,21 @@ pub struct Prepared {
 
 impl Problem for Explore {
     type Prepared = Prepared;
+    // Only the trials-per-second comparisons use this problem, never the
+    // search, so it shares nothing between automata.
+    type Start = ();
+
+    fn start(&self, _rng: &mut Rng) {}
+
+    fn trials_from(
+        &self,
+        p: &Prepared,
+        _: &[()],
+        streams: &mut [Rng],
+        out: &mut Vec<TrialOutcome>,
+    ) {
+        self.trials(p, streams, out);
+    }
 
     fn skills(&self) -> &[SkillSig] {
         &self.skills

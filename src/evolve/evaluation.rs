@@ -161,6 +161,31 @@ pub fn run_trials<P: Problem>(
     tally.finish()
 }
 
+/// The same as [`run_trials`] for trials whose starts were drawn
+/// beforehand: trial `t` from `starts[t]`, on a copy of `streams[t]` (where
+/// [`Problem::start`] left it). The search draws them once per generation
+/// and plays every automaton from them.
+pub fn run_trials_from<P: Problem>(
+    problem: &P,
+    prepared: &P::Prepared,
+    starts: &[P::Start],
+    streams: &[Rng],
+) -> Evaluation {
+    let mut tally = Tally::new(problem.endings(prepared));
+    let batch = BATCH as usize;
+    let mut copies = Vec::with_capacity(batch.min(streams.len()));
+    let mut outcomes = Vec::with_capacity(copies.capacity());
+    for (starts, streams) in starts.chunks(batch).zip(streams.chunks(batch)) {
+        copies.clear();
+        copies.extend_from_slice(streams);
+        problem.trials_from(prepared, starts, &mut copies, &mut outcomes);
+        for o in &outcomes {
+            tally.add(o);
+        }
+    }
+    tally.finish()
+}
+
 /// Trials run in parallel at a time by [`evaluate`]: enough for every
 /// thread, few enough that memory stays small for any number of trials.
 const CHUNK: u64 = 1 << 14;

@@ -13,7 +13,9 @@ pub mod operators;
 pub mod problem;
 pub mod search;
 
-pub use evaluation::{evaluate, run_trials, wilson, Evaluation, ExitCount, Tally, Z95};
+pub use evaluation::{
+    evaluate, run_trials, run_trials_from, wilson, Evaluation, ExitCount, Tally, Z95,
+};
 pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
 pub use problem::{Ending, Problem, TrialOutcome};
 pub use search::{

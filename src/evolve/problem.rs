@@ -37,6 +37,13 @@ pub struct TrialOutcome {
 pub trait Problem: Sync {
     /// Whatever `prepare` builds from an automaton (for example weight matrices).
     type Prepared: Send + Sync;
+    /// What a trial draws from its stream before any automaton acts (the
+    /// simulation's world); `()` for a problem that shares nothing. With
+    /// common random numbers every automaton of a generation plays the same
+    /// streams, so the search draws these once per generation
+    /// ([`Problem::start`]) and plays every automaton from them
+    /// ([`Problem::trials_from`]).
+    type Start: Send + Sync;
     /// The skills the search may use, in the order the genome numbers them
     /// ([`crate::evolve::genome::Pick`]); each carries its `SkillId`, which is
     /// what the automata handed to `prepare` use.
@@ -60,4 +67,18 @@ pub trait Problem: Sync {
         out.clear();
         out.extend(streams.iter_mut().map(|rng| self.trial(prepared, rng)));
     }
+    /// Draws the start of a trial from `rng`, leaving `rng` where the
+    /// trial's automaton begins.
+    fn start(&self, rng: &mut Rng) -> Self::Start;
+    /// The same as [`Problem::trials`] for streams already past their
+    /// starts: `streams[i]` is where [`Problem::start`] left it when it gave
+    /// `starts[i]`. The outcomes are those `trials` gives on the streams
+    /// before their starts were drawn.
+    fn trials_from(
+        &self,
+        prepared: &Self::Prepared,
+        starts: &[Self::Start],
+        streams: &mut [Rng],
+        out: &mut Vec<TrialOutcome>,
+    );
 }

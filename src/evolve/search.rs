@@ -8,7 +8,7 @@
 //! pure function of its settings and problem, whatever the thread count, and
 //! a checkpoint (the population after a generation) resumes to the same end.
 
-use crate::evolve::evaluation::{evaluate, run_trials};
+use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::islands::{Exchange, IslandStats};
 use crate::evolve::operators;
@@ -422,15 +422,30 @@ impl<'p, P: Problem> Search<'p, P> {
         let exits = problem.exits();
         // Borrowed apart from `self`, whose exchange need not be `Sync`.
         let shape = &self.shape;
+        let trials = s.trials.max(1) as u64;
+        // With common random numbers every genome plays the same streams, so
+        // what a trial draws before its automaton acts (the world) is drawn
+        // once here, not once per genome: the same trials, less work.
+        let shared: Option<(Vec<P::Start>, Vec<Rng>)> = s.common_random_numbers.then(|| {
+            (0..trials as usize)
+                .into_par_iter()
+                .map(|t| {
+                    let mut rng = trial_rng(s, generation, 0, t);
+                    (problem.start(&mut rng), rng)
+                })
+                .unzip()
+        });
         let scored: Vec<(f64, u64)> = genomes
             .par_iter()
             .zip(slots.par_iter())
             .map(|(g, &slot)| {
                 let prepared = problem.prepare(&g.to_fsa("candidate", shape, exits));
-                let trials = s.trials.max(1) as u64;
-                let ev = run_trials(problem, &prepared, trials, |t| {
-                    trial_rng(s, generation, slot, t as usize)
-                });
+                let ev = match &shared {
+                    Some((starts, streams)) => run_trials_from(problem, &prepared, starts, streams),
+                    None => run_trials(problem, &prepared, trials, |t| {
+                        trial_rng(s, generation, slot, t as usize)
+                    }),
+                };
                 (ev.mean_reward, ev.faults)
             })
             .collect();

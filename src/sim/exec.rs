@@ -118,6 +118,35 @@ impl Executable {
     }
 }
 
+/// A world drawn from a trial's stream, kept to start that trial again
+/// under other automata (`Problem::start`): the world's values, or the
+/// fault its draw ended in.
+#[derive(Clone, Debug)]
+pub struct DrawnWorld(Result<Box<[f64]>, Fault>);
+
+impl DrawnWorld {
+    /// Draws a world from `rng` on `scratch` (reset first), leaving `rng`
+    /// where a trial's first state begins.
+    pub fn draw(exe: &Executable, scratch: &mut Scratch, rng: &mut Rng) -> DrawnWorld {
+        scratch.reset(&exe.program);
+        let drawn = exe.interp(scratch, rng).draw_world();
+        DrawnWorld(drawn.map(|()| scratch.world.as_slice().into()))
+    }
+
+    /// Puts the world into a freshly reset `scratch`, as a draw would have
+    /// left it; the draw's fault, if it ended in one.
+    pub(super) fn load(&self, scratch: &mut Scratch) -> Result<(), Fault> {
+        match &self.0 {
+            Ok(world) => {
+                scratch.world.clear();
+                scratch.world.extend_from_slice(world);
+                Ok(())
+            }
+            Err(f) => Err(f.clone()),
+        }
+    }
+}
+
 /// How a trial is run, independent of the automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RunOptions {

@@ -17,8 +17,8 @@
 use super::compile::{split_resume, split_start, Leg, SplitSkill};
 use super::ctrnn::{Ctrnn, LaneSettle, LANES};
 use super::exec::{
-    internal, missing_automaton, too_deep, EngineCode, Executable, PreparedFsa, TrialResult,
-    MAX_NESTING,
+    internal, missing_automaton, too_deep, DrawnWorld, EngineCode, Executable, PreparedFsa,
+    TrialResult, MAX_NESTING,
 };
 use super::runtime::{Fault, Scratch, StateParams};
 use crate::check::ir::{OutcomeId, SkillImpl};
@@ -38,10 +38,13 @@ pub struct LockstepScratch {
 }
 
 /// Runs trial `t` of `prepared` on `rngs[t]` for every `t`, putting its
-/// result in `out[t]` (both slices the same length).
+/// result in `out[t]` (both slices the same length). With `starts`, trial
+/// `t` takes its world from `starts[t]` instead of drawing it, and `rngs[t]`
+/// is where that draw left the stream.
 pub fn run(
     exe: &Executable,
     prepared: &PreparedFsa,
+    starts: Option<&[DrawnWorld]>,
     rngs: &mut [Rng],
     out: &mut [Option<TrialResult>],
     ls: &mut LockstepScratch,
@@ -59,6 +62,7 @@ pub fn run(
     let mut run = Run {
         exe,
         top: prepared,
+        starts,
         next: 0,
         n,
     };
@@ -173,6 +177,8 @@ fn resolve<'a>(
 struct Run<'a> {
     exe: &'a Executable,
     top: &'a PreparedFsa,
+    /// The trials' worlds, when drawn beforehand.
+    starts: Option<&'a [DrawnWorld]>,
     /// The next trial to start.
     next: usize,
     n: usize,
@@ -251,7 +257,8 @@ impl<'a> Run<'a> {
             self.next += 1;
             lane.trial = t;
             let rng = &mut rngs[t];
-            self.begin(lane, rng);
+            let start = self.starts.and_then(|s| s.get(t));
+            self.begin(lane, rng, start);
             if lane.wait.is_some() {
                 return;
             }
@@ -261,8 +268,9 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// Starts a trial: the world, then states until a settle or the end.
-    fn begin(&self, lane: &mut Lane<'a>, rng: &mut Rng) {
+    /// Starts a trial: the world (drawn, or `start`'s), then states until a
+    /// settle or the end.
+    fn begin(&self, lane: &mut Lane<'a>, rng: &mut Rng, start: Option<&DrawnWorld>) {
         let (exe, top) = (self.exe, self.top);
         lane.scratch.reset(&exe.program);
         lane.frames.clear();
@@ -272,7 +280,11 @@ impl<'a> Run<'a> {
             lane.result = Some(top.ended_early(f.clone()));
             return;
         }
-        if let Err(f) = exe.interp(lane.scratch, rng).draw_world() {
+        let world = match start {
+            Some(drawn) => drawn.load(lane.scratch),
+            None => exe.interp(lane.scratch, rng).draw_world(),
+        };
+        if let Err(f) = world {
             lane.result = Some(top.ended_early(f));
             return;
         }

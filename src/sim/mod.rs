@@ -21,8 +21,8 @@ mod walk;
 
 pub use ctrnn::Ctrnn;
 pub use exec::{
-    Executable, FieldChange, FieldValue, PreparedFsa, RunOptions, SlotValue, Trace, TraceStep,
-    TrialResult, MAX_NESTING,
+    DrawnWorld, Executable, FieldChange, FieldValue, PreparedFsa, RunOptions, SlotValue, Trace,
+    TraceStep, TrialResult, MAX_NESTING,
 };
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;

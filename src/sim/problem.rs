@@ -8,7 +8,7 @@
 //! search's automata those are `Problem::exits()`: the union of the chosen
 //! skills' exit outcomes, in first-seen order.
 
-use super::exec::{Executable, PreparedFsa, RunOptions, Trace, TrialResult};
+use super::exec::{DrawnWorld, Executable, PreparedFsa, RunOptions, Trace, TrialResult};
 use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
 use crate::check::ir::{OutcomeId, Program};
@@ -120,7 +120,20 @@ impl Simulation {
     /// each stream left where it leaves it.
     pub fn trial_results(&self, prepared: &PreparedFsa, rngs: &mut [Rng]) -> Vec<TrialResult> {
         let mut results = Vec::with_capacity(rngs.len());
-        self.lockstep(prepared, rngs, |r| results.push(r));
+        self.lockstep(prepared, None, rngs, |r| results.push(r));
+        results
+    }
+
+    /// The same for trials whose worlds were drawn beforehand (`starts[t]`
+    /// by [`Problem::start`] from the stream `rngs[t]` is now at).
+    pub fn trial_results_from(
+        &self,
+        prepared: &PreparedFsa,
+        starts: &[DrawnWorld],
+        rngs: &mut [Rng],
+    ) -> Vec<TrialResult> {
+        let mut results = Vec::with_capacity(rngs.len());
+        self.lockstep(prepared, Some(starts), rngs, |r| results.push(r));
         results
     }
 
@@ -129,13 +142,14 @@ impl Simulation {
     fn lockstep(
         &self,
         prepared: &PreparedFsa,
+        starts: Option<&[DrawnWorld]>,
         rngs: &mut [Rng],
         mut each: impl FnMut(TrialResult),
     ) {
         let mut run = |ls: &mut LockstepScratch, results: &mut Vec<Option<TrialResult>>| {
             results.clear();
             results.resize(rngs.len(), None);
-            lockstep::run(&self.exe, prepared, rngs, results, ls);
+            lockstep::run(&self.exe, prepared, starts, rngs, results, ls);
             for r in results.iter_mut() {
                 each(r.take().unwrap_or_else(|| missing_result(prepared)));
             }
@@ -334,6 +348,7 @@ fn internal(what: String) -> Diagnostic {
 
 impl Problem for Simulation {
     type Prepared = PreparedFsa;
+    type Start = DrawnWorld;
 
     fn skills(&self) -> &[SkillSig] {
         &self.sigs
@@ -357,7 +372,25 @@ impl Problem for Simulation {
 
     fn trials(&self, prepared: &PreparedFsa, streams: &mut [Rng], out: &mut Vec<TrialOutcome>) {
         out.clear();
-        self.lockstep(prepared, streams, |r| out.push(r.outcome));
+        self.lockstep(prepared, None, streams, |r| out.push(r.outcome));
+    }
+
+    fn start(&self, rng: &mut Rng) -> DrawnWorld {
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => DrawnWorld::draw(&self.exe, &mut scratch, rng),
+            Err(_) => DrawnWorld::draw(&self.exe, &mut Scratch::new(), rng),
+        })
+    }
+
+    fn trials_from(
+        &self,
+        prepared: &PreparedFsa,
+        starts: &[DrawnWorld],
+        streams: &mut [Rng],
+        out: &mut Vec<TrialOutcome>,
+    ) {
+        out.clear();
+        self.lockstep(prepared, Some(starts), streams, |r| out.push(r.outcome));
     }
 }
 

@@ -4,7 +4,9 @@
 //! random automata over the exploration skills and over
 //! `tests/data/lockstep/mixed.fsa` (three network shapes, two settles in a
 //! body, a settle in a branch, zero steps, faults), nested automata
-//! included (the pre-grasp automaton runs the explorer).
+//! included (the pre-grasp automaton runs the explorer); and the same
+//! trials started from worlds drawn beforehand (`Problem::start`, the
+//! search's way), against the same scalar ones.
 
 use crate::support::{examples_loader, root, DirLoader};
 use fsac::evolve::operators::random_genome;
@@ -26,12 +28,25 @@ fn compare(
 ) -> (u64, u64, u64) {
     let mut lock: Vec<Rng> = (0..n).map(&stream).collect();
     let batched = sim.trial_results(prepared, &mut lock);
+    // The search's way under common random numbers: worlds drawn first,
+    // once, then the trials from them.
+    let mut from: Vec<Rng> = (0..n).map(&stream).collect();
+    let starts: Vec<_> = from.iter_mut().map(|r| sim.start(r)).collect();
+    let shared = sim.trial_results_from(prepared, &starts, &mut from);
     let (mut ok, mut faults, mut timeouts) = (0, 0, 0);
     for t in 0..n {
         let mut rng = stream(t);
         let scalar = sim.trial_result(prepared, &mut rng);
         let b = &batched[t as usize];
         assert_eq!(&scalar, b, "{what}: trial {t} differs");
+        assert_eq!(
+            &scalar, &shared[t as usize],
+            "{what}: trial {t} differs from its drawn world"
+        );
+        assert_eq!(
+            rng, from[t as usize],
+            "{what}: trial {t}: the stream after a drawn world"
+        );
         assert_eq!(
             scalar.outcome.reward.to_bits(),
             b.outcome.reward.to_bits(),
