@@ -1,6 +1,7 @@
 //! Network settles alone: one at a time (`Ctrnn::settle`) against
 //! `LaneSettle` batches, on the explorer's shape (6 neurons, 3 inputs, 30
-//! steps) and the pre-grasp's (13 neurons, 6 inputs).
+//! steps) and the pre-grasp's (13 neurons, 6 inputs). Then fsac's own
+//! `atan2` and `hypot` (`detmath`) against the platform's, per call.
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
 use fsac::sim::ctrnn::{Ctrnn, LaneSettle, SettleScratch, LANES};
@@ -61,6 +62,54 @@ fn main() {
             best_s * 1e9,
             best_l * 1e9,
             best_s / best_l
+        );
+    }
+    geometry();
+}
+
+/// ns per call of `f` over `points`, medians of 9 passes.
+fn per_call(points: &[(f64, f64)], f: impl Fn(f64, f64) -> f64) -> f64 {
+    let mut times: Vec<f64> = (0..9)
+        .map(|_| {
+            let t0 = Instant::now();
+            let mut sink = 0.0;
+            for &(a, b) in points {
+                sink += f(std::hint::black_box(a), b);
+            }
+            std::hint::black_box(sink);
+            t0.elapsed().as_secs_f64() * 1e9 / points.len() as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[4]
+}
+
+/// The view test's functions on points of a room (within ±5 m).
+fn geometry() {
+    let mut rng = fsac::rng::stream(4, &[]);
+    let points: Vec<(f64, f64)> = (0..1_000_000)
+        .map(|_| {
+            (
+                rng.random::<f64>() * 10.0 - 5.0,
+                rng.random::<f64>() * 10.0 - 5.0,
+            )
+        })
+        .collect();
+    for (name, ours, libm) in [
+        (
+            "atan2",
+            per_call(&points, fsac::detmath::atan2),
+            per_call(&points, f64::atan2),
+        ),
+        (
+            "hypot",
+            per_call(&points, fsac::detmath::hypot),
+            per_call(&points, f64::hypot),
+        ),
+    ] {
+        println!(
+            "{name}: fsac {ours:.1} ns per call, the platform's {libm:.1} ns, ratio {:.2}",
+            libm / ours
         );
     }
 }

@@ -1,7 +1,7 @@
-//! The project's own `exp` and σ: the same bits on every platform and in
-//! every executor (the networks, the language's `exp`, the classifier's
-//! kernel, the scalar and the lockstep trial paths), whatever the system's
-//! libm does.
+//! The project's own `exp` and σ, `atan2` and `hypot`: the same bits on
+//! every platform and in every executor (the networks, the language's
+//! `exp`, `atan2` and `hypot`, the classifier's kernel, the scalar and the
+//! lockstep trial paths), whatever the system's libm does.
 //!
 //! Method (the classic one of fdlibm's `exp`, written anew): x = k·ln 2 + r
 //! with k = round(x / ln 2) and |r| ≤ ln 2 / 2 (ln 2 split in two, the high
@@ -146,6 +146,171 @@ pub fn sigmoid_array<const K: usize>(z: &mut [f64; K]) {
     }
 }
 
+// ---- atan2 and hypot ----
+//
+// The same for the plane geometry of worlds (`atan2` and `hypot` in the
+// language: the view tests of the shipped examples): the platform's libm
+// rounds their last bit as it likes (glibc: correctly, by a slower method
+// chosen at run time), so a search could diverge between machines.
+//
+// atan: fdlibm's method, written anew with one division instead of two.
+// q = |y/x| is brought into [0, 7/16) by atan q = atan c + atan((q − c)/(1 +
+// c·q)) for c = 1/2, 1, 3/2, and by atan q = π/2 − atan(1/q) above 39/16,
+// each reduced argument computed from |y| and |x| directly; atan c is split
+// in a high and a low part. An odd polynomial of degree 23 (fdlibm's
+// coefficients), its even and odd terms in two chains, gives atan on the
+// reduced argument. atan2(y, x) is atan |y/x| put in the quadrant of (x, y),
+// with the special cases of IEEE 754 (C's Annex F). hypot is
+// sqrt(a² + b²) of the magnitudes, scaled by a power of two when a square
+// would overflow or lose bits below the normal range: within an ulp, and
+// five times faster than glibc's correctly rounded one.
+
+/// 0, atan(1/2), atan(1), atan(3/2), atan(∞) = π/2: high parts.
+const ATAN_HI: [f64; 5] = [
+    0.0,
+    f64::from_bits(0x3FDD_AC67_0561_BB4F), // 0.4636476090008061
+    f64::from_bits(0x3FE9_21FB_5444_2D18), // 0.7853981633974483
+    f64::from_bits(0x3FEF_730B_D281_F69B), // 0.982793723247329
+    f64::from_bits(0x3FF9_21FB_5444_2D18), // 1.5707963267948966
+];
+/// The low parts: `ATAN_HI[i] + ATAN_LO[i]` is atan of the point to about 2⁻¹⁰⁶.
+const ATAN_LO: [f64; 5] = [
+    0.0,
+    f64::from_bits(0x3C7A_2B7F_222F_65E2), // 2.2698777452961687e-17
+    f64::from_bits(0x3C81_A626_3314_5C07), // 3.061616997868383e-17
+    f64::from_bits(0x3C70_0788_7AF0_CBBD), // 1.3903311031230998e-17
+    f64::from_bits(0x3C91_A626_3314_5C07), // 6.123233995736766e-17
+];
+/// atan t ≈ t − t·(s₁ + s₂) on |t| < 7/16 with z = t², w = z²:
+/// s₁ = z·(A0 + w·(A2 + …)), s₂ = w·(A1 + w·(A3 + …)).
+const AT: [f64; 11] = [
+    f64::from_bits(0x3FD5_5555_5555_550D), // 0.3333333333333293
+    f64::from_bits(0xBFC9_9999_9998_EBC4), // -0.19999999999876483
+    f64::from_bits(0x3FC2_4924_9200_83FF), // 0.14285714272503466
+    f64::from_bits(0xBFBC_71C6_FE23_1671), // -0.11111110405462356
+    f64::from_bits(0x3FB7_45CD_C54C_206E), // 0.09090887133436507
+    f64::from_bits(0xBFB3_B0F2_AF74_9A6D), // -0.0769187620504483
+    f64::from_bits(0x3FB1_0D66_A0D0_3D51), // 0.06661073137387531
+    f64::from_bits(0xBFAD_DE2D_52DE_FD9A), // -0.058335701337905735
+    f64::from_bits(0x3FA9_7B4B_2476_0DEB), // 0.049768779946159324
+    f64::from_bits(0xBFA2_B444_2C6A_6C2F), // -0.036531572744216916
+    f64::from_bits(0x3F90_AD3A_E322_DA11), // 0.016285820115365782
+];
+/// π, and π − PI as a double (for the quadrants left of the y axis).
+const PI: f64 = std::f64::consts::PI;
+const PI_LO: f64 = f64::from_bits(0x3CA1_A626_3314_5C07); // 1.2246467991473532e-16
+const FRAC_PI_2: f64 = std::f64::consts::FRAC_PI_2;
+const FRAC_PI_4: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The reductions of [`atan_ratio`] by range of a/b: below 7/16, below
+/// 11/16 (c = 1/2), below 19/16 (c = 1), below 39/16 (c = 3/2), above.
+/// t = (P·a − Q·b)/(P·b + Q·a): a/b, (2a − b)/(2b + a), (a − b)/(b + a),
+/// (2a − 3b)/(2b + 3a), −b/a. In each range the numerator's two terms are
+/// within a factor of two of each other, so their subtraction is exact.
+const BOUNDS: [f64; 4] = [0.4375, 0.6875, 1.1875, 2.4375];
+const P: [f64; 5] = [1.0, 2.0, 1.0, 2.0, 0.0];
+const Q: [f64; 5] = [0.0, 1.0, 1.0, 3.0, 1.0];
+
+/// atan(a / b) for finite a, b > 0 whose exponents differ by at most 60:
+/// one division, and no branch on the range (random angles would mispredict it).
+fn atan_ratio(a: f64, b: f64) -> f64 {
+    // Keeps 3·a and 2·b finite; exact, as both are far above the subnormals.
+    const LARGE: f64 = f64::from_bits((1023 + 1020) << 52); // 2¹⁰²⁰
+    const SHRINK: f64 = 0.0625;
+    let (a, b) = if a > LARGE || b > LARGE {
+        (a * SHRINK, b * SHRINK)
+    } else {
+        (a, b)
+    };
+    let i = BOUNDS
+        .iter()
+        .map(|&c| usize::from(a >= c * b))
+        .sum::<usize>();
+    let t = (P[i] * a - Q[i] * b) / (P[i] * b + Q[i] * a);
+    let z = t * t;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    // For i = 0 this is −(t·s − t) = t − t·s, to the bit.
+    ATAN_HI[i] - ((t * (s1 + s2) - ATAN_LO[i]) - t)
+}
+
+/// The biased exponent field of `x` (0 for zeros and subnormals).
+fn exponent_bits(x: f64) -> i32 {
+    ((x.to_bits() >> 52) & 0x7ff) as i32
+}
+
+/// The angle of the point (`x`, `y`) from the +x axis, in [−π, π]: within
+/// an ulp of the exact value, the same bits everywhere.
+pub fn atan2(y: f64, x: f64) -> f64 {
+    if x.is_nan() || y.is_nan() {
+        return x + y;
+    }
+    let (left, below) = (x.is_sign_negative(), y.is_sign_negative());
+    let signed = |v: f64| if below { -v } else { v };
+    if y == 0.0 {
+        // ±0 to the right (or at +0), ±π to the left (or at −0).
+        return if left { signed(PI) } else { y };
+    }
+    if x == 0.0 {
+        return signed(FRAC_PI_2);
+    }
+    if x.is_infinite() {
+        return signed(match (left, y.is_infinite()) {
+            (false, false) => 0.0,
+            (false, true) => FRAC_PI_4,
+            (true, false) => PI,
+            (true, true) => 3.0 * FRAC_PI_4,
+        });
+    }
+    if y.is_infinite() {
+        return signed(FRAC_PI_2);
+    }
+    // |y/x| beyond 2⁶⁰ is π/2; below 2⁻⁶⁰ on the left, the angle is π.
+    let k = exponent_bits(y) - exponent_bits(x);
+    let z = if k > 60 {
+        FRAC_PI_2 + 0.5 * PI_LO
+    } else if left && k < -60 {
+        0.0
+    } else {
+        atan_ratio(y.abs(), x.abs())
+    };
+    // Left of the y axis π − z, then the sign of y (−(π − (z − lo)) is
+    // (z − lo) − π to the bit).
+    let z = if left { PI - (z - PI_LO) } else { z };
+    if below {
+        -z
+    } else {
+        z
+    }
+}
+
+/// √(x² + y²) without overflow or underflow on the way: within an ulp, the
+/// same bits everywhere. ∞ if either is infinite (even with a NaN).
+pub fn hypot(x: f64, y: f64) -> f64 {
+    const BIG: f64 = f64::from_bits((1023 + 500) << 52); // 2⁵⁰⁰
+    const SMALL: f64 = f64::from_bits((1023 - 500) << 52); // 2⁻⁵⁰⁰
+    const DOWN: f64 = f64::from_bits((1023 - 600) << 52); // 2⁻⁶⁰⁰
+    const UP: f64 = f64::from_bits((1023 + 600) << 52); // 2⁶⁰⁰
+    let (a, b) = (x.abs(), y.abs());
+    if a.is_infinite() || b.is_infinite() {
+        return f64::INFINITY;
+    }
+    let (big, small) = if a >= b { (a, b) } else { (b, a) };
+    if big.is_nan() || small.is_nan() {
+        return f64::NAN;
+    }
+    if big > BIG {
+        let (p, q) = (big * DOWN, small * DOWN);
+        (p * p + q * q).sqrt() * UP
+    } else if big < SMALL {
+        let (p, q) = (big * UP, small * UP);
+        (p * p + q * q).sqrt() * DOWN
+    } else {
+        (big * big + small * small).sqrt()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,5 +395,101 @@ mod tests {
         assert!(sigmoid(f64::NAN).is_nan());
         assert_eq!(sigmoid(-709.5), 0.0);
         assert!(sigmoid(-708.0) > 0.0);
+    }
+
+    /// Points spread over every magnitude: ± m·2^e for a few m and e in
+    /// [−1074, 1023], and the points of [`points`].
+    fn magnitudes() -> Vec<f64> {
+        let mut v = Vec::new();
+        for e in (-1074..=1023).step_by(7) {
+            for m in [1.0, 1.000_000_000_1, 1.37, 1.5, 1.999_999_9] {
+                let x = m * 2f64.powi(e);
+                if x.is_finite() && x != 0.0 {
+                    v.extend([x, -x]);
+                }
+            }
+        }
+        v.extend(points(-8.0, 8.0));
+        v
+    }
+
+    #[test]
+    fn atan2_is_within_an_ulp_of_libm_everywhere() {
+        let xs = magnitudes();
+        let mut worst = 0;
+        for (i, &y) in xs.iter().enumerate() {
+            // Every 13th x for each y: all pairs of quadrants and magnitudes.
+            for &x in xs.iter().skip(i % 13).step_by(13) {
+                let (ours, libm) = (atan2(y, x), y.atan2(x));
+                assert_eq!(
+                    ours.is_sign_negative(),
+                    libm.is_sign_negative(),
+                    "atan2({y}, {x})"
+                );
+                worst = worst.max(ulps(ours, libm));
+            }
+        }
+        assert!(worst <= 1, "worst error {worst} ulp");
+    }
+
+    #[test]
+    fn hypot_is_within_an_ulp_of_libm_everywhere() {
+        let xs = magnitudes();
+        let mut worst = 0;
+        for (i, &y) in xs.iter().enumerate() {
+            for &x in xs.iter().skip(i % 13).step_by(13) {
+                worst = worst.max(ulps(hypot(x, y), x.hypot(y)));
+            }
+        }
+        assert!(worst <= 1, "worst error {worst} ulp");
+    }
+
+    #[test]
+    fn atan2_and_hypot_special_values_are_libm_s() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            f64::MAX,
+            -f64::MAX,
+        ];
+        for &y in &specials {
+            for &x in &specials {
+                let (ours, libm) = (atan2(y, x), y.atan2(x));
+                if libm.is_nan() {
+                    assert!(ours.is_nan(), "atan2({y}, {x})");
+                } else {
+                    assert!(
+                        ulps(ours, libm) <= 1,
+                        "atan2({y}, {x}): {ours} against {libm}"
+                    );
+                    assert_eq!(
+                        ours.is_sign_negative(),
+                        libm.is_sign_negative(),
+                        "atan2({y}, {x})"
+                    );
+                }
+                let (ours, libm) = (hypot(x, y), x.hypot(y));
+                if libm.is_nan() {
+                    assert!(ours.is_nan(), "hypot({x}, {y})");
+                } else {
+                    assert!(
+                        ulps(ours, libm) <= 1,
+                        "hypot({x}, {y}): {ours} against {libm}"
+                    );
+                }
+            }
+        }
+        assert_eq!(atan2(0.0, -1.0), PI);
+        assert_eq!(atan2(-0.0, -1.0), -PI);
+        assert_eq!(atan2(1.0, 1.0), FRAC_PI_4);
+        assert_eq!(hypot(3.0, 4.0), 5.0);
     }
 }

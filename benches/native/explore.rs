@@ -145,13 +145,13 @@ pub fn sees(robot: (f64, f64, f64), px: f64, py: f64) -> bool {
     let (rx, ry, th) = robot;
     let dx = px - rx;
     let dy = py - ry;
-    let mut b = dy.atan2(dx) - th;
+    let mut b = fsac::detmath::atan2(dy, dx) - th;
     if b > PI {
         b -= 2.0 * PI;
     } else if b < -PI {
         b += 2.0 * PI;
     }
-    b.abs() <= PI / 4.0 && dx.hypot(dy) < RANGE
+    b.abs() <= PI / 4.0 && fsac::detmath::hypot(dx, dy) < RANGE
 }
 
 impl World {

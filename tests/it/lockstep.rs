@@ -205,3 +205,75 @@ fn batch_sizes_change_nothing() {
         assert_eq!(got, whole, "batches of {size}");
     }
 }
+
+/// The simulation with nothing shared between automata: every trial draws
+/// its own world (what the search did before `Problem::start`).
+struct Unshared<'a>(&'a Simulation);
+
+impl Problem for Unshared<'_> {
+    type Prepared = PreparedFsa;
+    type Start = ();
+    fn skills(&self) -> &[fsac::fsa::SkillSig] {
+        self.0.skills()
+    }
+    fn exits(&self) -> &[String] {
+        self.0.exits()
+    }
+    fn endings<'a>(&'a self, prepared: &'a PreparedFsa) -> &'a [String] {
+        self.0.endings(prepared)
+    }
+    fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
+        self.0.prepare(fsa)
+    }
+    fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> fsac::evolve::TrialOutcome {
+        self.0.trial(prepared, rng)
+    }
+    fn trials(
+        &self,
+        prepared: &PreparedFsa,
+        streams: &mut [Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        self.0.trials(prepared, streams, out);
+    }
+    fn start(&self, _rng: &mut Rng) {}
+    fn trials_from(
+        &self,
+        prepared: &PreparedFsa,
+        _starts: &[()],
+        streams: &mut [Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        self.0.trials(prepared, streams, out);
+    }
+}
+
+/// Drawing each generation's worlds once (common random numbers) changes
+/// no score: the same populations, fitness bits and statistics as a
+/// search whose every trial draws its own world.
+#[test]
+fn a_search_on_shared_worlds_is_the_search_on_its_own_worlds() {
+    let text = std::fs::read_to_string(root().join("examples/explore.fsa")).unwrap();
+    let checked = fsac::check::check("explore.fsa", &text, &examples_loader());
+    let sim = Simulation::from_evolve(checked.program.unwrap(), &checked.evolve[0]).unwrap();
+    let settings = Settings {
+        population: 24,
+        trials: 40,
+        generations: 4,
+        elitism: 2,
+        final_candidates: 0,
+        ..checked.evolve[0].settings.clone()
+    };
+    assert!(settings.common_random_numbers);
+    let mut shared = fsac::evolve::Search::new(&sim, settings.clone()).unwrap();
+    let unshared_problem = Unshared(&sim);
+    let mut own = fsac::evolve::Search::new(&unshared_problem, settings).unwrap();
+    let mut improved = false;
+    for _ in 0..=4 {
+        let (a, b) = (shared.step(), own.step());
+        assert_eq!((a.best, a.mean, a.worst), (b.best, b.mean, b.worst));
+        improved |= a.best > shared.state().history[0].best;
+    }
+    assert_eq!(shared.state().population, own.state().population);
+    assert!(improved, "the search never improved: nothing was compared");
+}

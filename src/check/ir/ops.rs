@@ -118,9 +118,9 @@ pub fn math(func: Builtin, a: [f64; 3]) -> Option<f64> {
         Builtin::Ln => x.ln(),
         Builtin::Floor => x.floor(),
         Builtin::Ceil => x.ceil(),
-        Builtin::Atan2 => x.atan2(y),
+        Builtin::Atan2 => crate::detmath::atan2(x, y),
         Builtin::Pow => x.powf(y),
-        Builtin::Hypot => x.hypot(y),
+        Builtin::Hypot => crate::detmath::hypot(x, y),
         Builtin::Min => x.min(y),
         Builtin::Max => x.max(y),
         // Not `f64::clamp`, which panics when lo > hi.
