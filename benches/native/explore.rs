@@ -145,13 +145,18 @@ pub fn sees(robot: (f64, f64, f64), px: f64, py: f64) -> bool {
     let (rx, ry, th) = robot;
     let dx = px - rx;
     let dy = py - ry;
+    // The cheaper test first, as `std.geometry` does.
+    let near = fsac::detmath::hypot(dx, dy) < RANGE;
+    if !near {
+        return false;
+    }
     let mut b = fsac::detmath::atan2(dy, dx) - th;
     if b > PI {
         b -= 2.0 * PI;
     } else if b < -PI {
         b += 2.0 * PI;
     }
-    b.abs() <= PI / 4.0 && fsac::detmath::hypot(dx, dy) < RANGE
+    b.abs() <= PI / 4.0
 }
 
 impl World {
