@@ -413,34 +413,33 @@ mod tests {
         v
     }
 
-    #[test]
-    fn atan2_is_within_an_ulp_of_libm_everywhere() {
+    /// The largest of `error(y, x)` over pairs of [`magnitudes`]: each y
+    /// with every 13th x, so every pair of quadrants and magnitudes occurs.
+    fn worst_over_pairs(error: impl Fn(f64, f64) -> u64) -> u64 {
         let xs = magnitudes();
         let mut worst = 0;
         for (i, &y) in xs.iter().enumerate() {
-            // Every 13th x for each y: all pairs of quadrants and magnitudes.
             for &x in xs.iter().skip(i % 13).step_by(13) {
-                let (ours, libm) = (atan2(y, x), y.atan2(x));
-                assert_eq!(
-                    ours.is_sign_negative(),
-                    libm.is_sign_negative(),
-                    "atan2({y}, {x})"
-                );
-                worst = worst.max(ulps(ours, libm));
+                worst = worst.max(error(y, x));
             }
         }
+        worst
+    }
+
+    #[test]
+    fn atan2_is_within_an_ulp_of_libm_everywhere() {
+        let worst = worst_over_pairs(|y, x| {
+            let (ours, libm) = (atan2(y, x), y.atan2(x));
+            let same_sign = ours.is_sign_negative() == libm.is_sign_negative();
+            assert!(same_sign, "atan2({y}, {x}): {ours} against {libm}");
+            ulps(ours, libm)
+        });
         assert!(worst <= 1, "worst error {worst} ulp");
     }
 
     #[test]
     fn hypot_is_within_an_ulp_of_libm_everywhere() {
-        let xs = magnitudes();
-        let mut worst = 0;
-        for (i, &y) in xs.iter().enumerate() {
-            for &x in xs.iter().skip(i % 13).step_by(13) {
-                worst = worst.max(ulps(hypot(x, y), x.hypot(y)));
-            }
-        }
+        let worst = worst_over_pairs(|y, x| ulps(hypot(x, y), x.hypot(y)));
         assert!(worst <= 1, "worst error {worst} ulp");
     }
 
@@ -460,31 +459,20 @@ mod tests {
             f64::MAX,
             -f64::MAX,
         ];
+        // NaN where libm gives NaN, else within an ulp with libm's sign.
+        let agree = |what: &str, ours: f64, libm: f64| {
+            if libm.is_nan() {
+                assert!(ours.is_nan(), "{what}: {ours} against NaN");
+            } else {
+                let close = ulps(ours, libm) <= 1;
+                let same_sign = ours.is_sign_negative() == libm.is_sign_negative();
+                assert!(close && same_sign, "{what}: {ours} against {libm}");
+            }
+        };
         for &y in &specials {
             for &x in &specials {
-                let (ours, libm) = (atan2(y, x), y.atan2(x));
-                if libm.is_nan() {
-                    assert!(ours.is_nan(), "atan2({y}, {x})");
-                } else {
-                    assert!(
-                        ulps(ours, libm) <= 1,
-                        "atan2({y}, {x}): {ours} against {libm}"
-                    );
-                    assert_eq!(
-                        ours.is_sign_negative(),
-                        libm.is_sign_negative(),
-                        "atan2({y}, {x})"
-                    );
-                }
-                let (ours, libm) = (hypot(x, y), x.hypot(y));
-                if libm.is_nan() {
-                    assert!(ours.is_nan(), "hypot({x}, {y})");
-                } else {
-                    assert!(
-                        ulps(ours, libm) <= 1,
-                        "hypot({x}, {y}): {ours} against {libm}"
-                    );
-                }
+                agree(&format!("atan2({y}, {x})"), atan2(y, x), y.atan2(x));
+                agree(&format!("hypot({x}, {y})"), hypot(x, y), x.hypot(y));
             }
         }
         assert_eq!(atan2(0.0, -1.0), PI);
