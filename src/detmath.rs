@@ -277,12 +277,7 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     };
     // Left of the y axis π − z, then the sign of y (−(π − (z − lo)) is
     // (z − lo) − π to the bit).
-    let z = if left { PI - (z - PI_LO) } else { z };
-    if below {
-        -z
-    } else {
-        z
-    }
+    signed(if left { PI - (z - PI_LO) } else { z })
 }
 
 /// √(x² + y²) without overflow or underflow on the way: within an ulp, the
@@ -300,6 +295,8 @@ pub fn hypot(x: f64, y: f64) -> f64 {
     if big.is_nan() || small.is_nan() {
         return f64::NAN;
     }
+    // The common case on its own path: one scaled form for all three (scale
+    // factors of 1 in the common case) measured 1.6 times slower.
     if big > BIG {
         let (p, q) = (big * DOWN, small * DOWN);
         (p * p + q * q).sqrt() * UP

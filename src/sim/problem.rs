@@ -27,6 +27,15 @@ thread_local! {
         RefCell::new(Default::default());
 }
 
+/// Runs `f` on this thread's scratch, or on a fresh one if a trial
+/// re-entered it (only then).
+fn with_scratch<T>(f: impl FnOnce(&mut Scratch) -> T) -> T {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => f(&mut scratch),
+        Err(_) => f(&mut Scratch::new()),
+    })
+}
+
 /// A program ready to run, a skill subset, a reward and a transition limit.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -108,11 +117,7 @@ impl Simulation {
 
     /// One trial with its fault, for reports (`trial` drops the fault).
     pub fn trial_result(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialResult {
-        SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => prepared.run_trial(&self.exe, rng, &mut scratch, None),
-            // Only if a trial re-entered this thread's scratch: use a fresh one.
-            Err(_) => prepared.run_trial(&self.exe, rng, &mut Scratch::new(), None),
-        })
+        with_scratch(|scratch| prepared.run_trial(&self.exe, rng, scratch, None))
     }
 
     /// One trial on each stream, run in lockstep (`sim::lockstep`), with
@@ -376,10 +381,7 @@ impl Problem for Simulation {
     }
 
     fn start(&self, rng: &mut Rng) -> DrawnWorld {
-        SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => DrawnWorld::draw(&self.exe, &mut scratch, rng),
-            Err(_) => DrawnWorld::draw(&self.exe, &mut Scratch::new(), rng),
-        })
+        with_scratch(|scratch| DrawnWorld::draw(&self.exe, scratch, rng))
     }
 
     fn trials_from(
