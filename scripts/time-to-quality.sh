@@ -10,7 +10,8 @@
 # One command: scripts/time-to-quality.sh
 # Environment: SEEDS (default "1 2 3 4 5"), THREADS (2), TARGET (93%),
 # RETEST_EVERY (5), TRIALS (5000), CHECK_SEED (2), GENERATIONS (the budget;
-# default: the spec's 300), FSAC (a built binary;
+# default: the spec's 300), EVOLVE_ARGS (more `fsac evolve` options, split on
+# spaces, e.g. "--set screen_trials=100"), FSAC (a built binary;
 # default: cargo build --release, then target/release/fsac).
 #
 # Why seed-2 worlds are fresh: the search draws its worlds from streams
@@ -53,7 +54,7 @@ for seed in $seeds; do
     if [ -x /usr/bin/time ]; then timing=(/usr/bin/time -f "%U %S" -o "$work/cpu-$seed"); fi
     ${timing[@]+"${timing[@]}"} "$FSAC" evolve "$work/explore.fsa" -q --seed "$seed" --threads "$threads" \
         --target "$target" --retest-every "$every" --retest-trials "$trials" \
-        ${GENERATIONS:+--generations "$GENERATIONS"} -o "$out" 2>"$log" || status=$?
+        ${GENERATIONS:+--generations "$GENERATIONS"} ${EVOLVE_ARGS:-} -o "$out" 2>"$log" || status=$?
     end=$(date +%s.%N)
     wall=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }')
     cpu=n/a
