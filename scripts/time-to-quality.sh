@@ -11,7 +11,7 @@
 # Environment: SEEDS (default "1 2 3 4 5"), THREADS (2), TARGET (93%),
 # RETEST_EVERY (5), TRIALS (5000), CHECK_SEED (2), GENERATIONS (the budget;
 # default: the spec's 300), EVOLVE_ARGS (more `fsac evolve` options, split on
-# spaces, e.g. "--set screen_trials=100"), FSAC (a built binary;
+# spaces, e.g. "--set islands=2"), FSAC (a built binary;
 # default: cargo build --release, then target/release/fsac).
 #
 # Why seed-2 worlds are fresh: the search draws its worlds from streams
