@@ -220,11 +220,6 @@ choice! {
 }
 
 choice! {
-    /// How a state added by mutation is wired in.
-    AddWiring { Random = "random", Splice = "splice" }
-}
-
-choice! {
     /// Pairing of the exchanged states in crossover.
     Pairing { Bfs = "bfs", Number = "number" }
 }
@@ -254,11 +249,8 @@ macro_rules! settings {
     ($($key:ident: $ty:ident = $default:tt, $kind:ident $({ $($bounds:tt)* })?,
         $doc:literal, $source:literal;)*) => {
         /// All settings of a search, typed. Its serde form is the checkpoint's
-        /// `settings`: renaming a field breaks old checkpoints. A field a
-        /// checkpoint lacks (one written before the field existed) takes
-        /// its default.
+        /// `settings`: renaming a field breaks old checkpoints.
         #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-        #[serde(default)]
         pub struct Settings {
             $(#[doc = $doc] pub $key: $ty,)*
         }
@@ -339,11 +331,6 @@ settings! {
     add_state_rate: f64 = 0.01, Real { min: 0.0, max: 1.0 },
         "probability per child of adding a state",
         "original code (effective value)";
-    add_state_wiring: AddWiring = Random, Choice,
-        "`random`: an added state takes one incoming edge of a state with two or more and \
-         its outcomes go to random states; `splice`: it goes into a random edge, and all \
-         its outcomes lead where that edge led",
-        "original code for `random`; fsac for `splice`";
     remove_state_rate: f64 = 0.01, Real { min: 0.0, max: 1.0 },
         "probability per child of removing a state",
         "original code";
@@ -568,25 +555,13 @@ mod tests {
     }
 
     /// Checkpoints store `Settings` as JSON: its field names and choice
-    /// spellings are a file format (this is the shape before the table was
-    /// a macro, with `add_state_wiring` added since).
+    /// spellings are a file format (this is the shape before the table was a macro).
     #[test]
     fn checkpoint_shape_is_unchanged() {
         let old = r#"{"population":200,"generations":400,"trials":300,"max_transitions":30,"seed":1,"initial_states":100,"selection":"roulette","tournament_size":3,"elitism":1,"crossover_rate":0.1,"mutation_rate":0.1,"add_state_rate":0.01,"remove_state_rate":0.01,"gene_sigma":0.05,"big_change_rate":0.1,"reroute_rate":1.0,"gene_rate":0.1,"start_change_rate":0.1,"gene_mutation":"pyevolve","prune":"always","crossover_pairing":"bfs","max_states":0,"common_random_numbers":true,"elitism_mode":"copy","elite_reevaluate":true,"islands":1,"migration_interval":1,"migrants":1,"final_candidates":0,"final_trials":2000}"#;
-        let now = old.replace(
-            r#""add_state_rate":0.01,"#,
-            r#""add_state_rate":0.01,"add_state_wiring":"random","#,
-        );
-        assert_eq!(serde_json::to_string(&Settings::default()).unwrap(), now);
-        // A checkpoint from before `add_state_wiring` reads with its default.
-        let from_before: Settings = serde_json::from_str(old).unwrap();
-        assert_eq!(from_before, Settings::default());
-        let mut s: Settings = serde_json::from_str(&now).unwrap();
+        assert_eq!(serde_json::to_string(&Settings::default()).unwrap(), old);
+        let mut s: Settings = serde_json::from_str(old).unwrap();
         assert_eq!(s, Settings::default());
-        s.add_state_wiring = AddWiring::Splice;
-        assert!(serde_json::to_string(&s)
-            .unwrap()
-            .contains(r#""add_state_wiring":"splice""#));
         s.elitism_mode = ElitismMode::Original;
         s.crossover_pairing = Pairing::Number;
         let text = serde_json::to_string(&s).unwrap();

@@ -12,7 +12,7 @@
 use crate::evolve::genome::{Content, Genome, Pick, Shape};
 use crate::fsa::param::{bin, centre};
 use crate::rng::Rng;
-use crate::settings::{AddWiring, GeneMutation, Pairing, Prune, Settings};
+use crate::settings::{GeneMutation, Pairing, Prune, Settings};
 use rand::Rng as _;
 use rand_distr::StandardNormal;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
@@ -125,36 +125,12 @@ pub fn prune(g: &mut Genome, mode: Prune) {
 /// incoming edge of a uniformly chosen state with in-degree ≥ 2 is split off
 /// to it (so the donor stays reachable more often); then its own outcomes
 /// are wired at random. Skipped when the genome has `max_states` states.
-///
-/// With [`AddWiring::Splice`] the new state instead goes into a uniformly
-/// chosen edge (in canonical order), and every outcome of it leads where
-/// that edge led: the automaton's paths stay, one state longer, so growth
-/// need not break what works.
-pub fn add_state(g: &mut Genome, shape: &Shape, s: &Settings, rng: &mut Rng) {
-    if s.max_states > 0 && g.len() >= s.max_states {
+pub fn add_state(g: &mut Genome, shape: &Shape, max_states: usize, rng: &mut Rng) {
+    if max_states > 0 && g.len() >= max_states {
         return;
     }
     let content = fresh_content(shape, rng);
     let number = g.take_number();
-    if s.add_state_wiring == AddWiring::Splice {
-        let edges: Vec<(u32, u32, u32)> = g
-            .numbers()
-            .into_iter()
-            .flat_map(|n| g.out_edges(n).into_iter().map(move |(k, to)| (n, k, to)))
-            .collect();
-        let chosen = pick(rng, &edges);
-        g.insert(number, content);
-        match chosen {
-            Some((src, k, to)) => {
-                g.set_target(src, k, number);
-                for j in 0..degree(g, shape, number) {
-                    g.set_target(number, j, to);
-                }
-            }
-            None => wire_randomly(g, shape, number, rng),
-        }
-        return;
-    }
     g.insert(number, content);
     let crowded: Vec<u32> = g
         .numbers()
@@ -292,7 +268,7 @@ pub fn mutate_state(g: &mut Genome, shape: &Shape, n: u32, s: &Settings, rng: &m
 /// start change, then start fix and pruning.
 pub fn mutate(g: &mut Genome, shape: &Shape, s: &Settings, rng: &mut Rng) {
     if flip(rng, s.add_state_rate) {
-        add_state(g, shape, s, rng);
+        add_state(g, shape, s.max_states, rng);
     }
     if flip(rng, s.remove_state_rate) {
         remove_state(g, rng);

@@ -14,7 +14,7 @@ use fsac::evolve::{
 };
 use fsac::fsa::SkillId;
 use fsac::rng;
-use fsac::settings::{AddWiring, GeneMutation, Pairing, Selection, Settings};
+use fsac::settings::{GeneMutation, Pairing, Selection, Settings};
 use proptest::prelude::*;
 use rand::Rng as _;
 use std::sync::atomic::AtomicBool;
@@ -46,11 +46,6 @@ fn settings_from(r: &mut rng::Rng) -> Settings {
     s.start_change_rate = r.random::<f64>();
     s.gene_sigma = r.random::<f64>() * 0.5;
     s.max_states = if r.random::<bool>() { 0 } else { 8 };
-    s.add_state_wiring = if r.random::<bool>() {
-        AddWiring::Random
-    } else {
-        AddWiring::Splice
-    };
     s.gene_mutation = if r.random::<bool>() {
         GeneMutation::Pyevolve
     } else {
@@ -104,7 +99,7 @@ proptest! {
             match r.random_range(0..6) {
                 0 => operators::mutate(&mut a, &shape, &s, &mut r),
                 1 => {
-                    operators::add_state(&mut a, &shape, &s, &mut r);
+                    operators::add_state(&mut a, &shape, s.max_states, &mut r);
                     operators::prune(&mut a, s.prune);
                 }
                 2 => {
@@ -213,35 +208,6 @@ fn same_seed_same_result_whatever_the_thread_count() {
     s.common_random_numbers = false;
     s.elitism_mode = fsac::settings::ElitismMode::Original;
     assert_eq!(run_in_pool(1, &s), run_in_pool(2, &s));
-}
-
-#[test]
-fn a_spliced_state_keeps_every_path() {
-    let shape = explore_shape();
-    let mut s = Settings::default();
-    s.add_state_wiring = AddWiring::Splice;
-    for seed in 0..50 {
-        let mut r = rng::stream(seed, &[9]);
-        let before = operators::random_genome(&shape, 12, &s, &mut r);
-        let mut g = before.clone();
-        operators::add_state(&mut g, &shape, &s, &mut r);
-        let new = before.next_number();
-        assert_eq!(g.len(), before.len() + 1);
-        // One edge now leads to the new state, whose outcomes all lead where it led.
-        let ins = g.in_edges(new);
-        assert_eq!(ins.len(), 1, "seed {seed}");
-        let (src, k) = ins[0];
-        let old = before.target(src, k).unwrap();
-        assert!(g.out_edges(new).iter().all(|&(_, t)| t == old));
-        for n in before.numbers() {
-            for (kk, t) in before.out_edges(n) {
-                if (n, kk) != (src, k) {
-                    assert_eq!(g.target(n, kk), Some(t));
-                }
-            }
-        }
-        g.check(&shape, true).unwrap();
-    }
 }
 
 #[test]
