@@ -1,7 +1,9 @@
 //! Research runner: evolves explorers on the native world and re-tests them on held-out worlds.
 //!
 //! `cargo bench --bench research -- [key=value ...] [--test N] [--test-seed S]
-//! [--at g1,g2,...] [--every N] [--out FILE] [--threads N] [--eval FILE]`
+//! [--at g1,g2,...] [--every N] [--out FILE] [--threads N] [--eval FILE]
+//! [--population-test K] [--switch G:key=value,...]` (K: also held-out test
+//! the K fittest of the population; G: change settings from generation G on)
 //!
 //! `key=value` are `evolve` settings. The held-out test uses streams
 //! `stream(test_seed, [TEST, t])`, which the search never draws from. With
@@ -30,6 +32,9 @@ struct Args {
     out: Option<String>,
     threads: usize,
     eval: Option<String>,
+    population_test: usize,
+    /// Settings changed from a generation on: (generation, key, value).
+    switches: Vec<(u64, String, String)>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -43,6 +48,8 @@ fn parse() -> Result<Args, String> {
         out: None,
         threads: 0,
         eval: None,
+        population_test: 0,
+        switches: Vec::new(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -65,6 +72,20 @@ fn parse() -> Result<Args, String> {
             "--out" => a.out = Some(value("--out")?),
             "--threads" => a.threads = value("--threads")?.parse().map_err(|_| "bad --threads")?,
             "--eval" => a.eval = Some(value("--eval")?),
+            "--switch" => {
+                let v = value("--switch")?;
+                let (g, kvs) = v.split_once(':').ok_or("--switch takes G:key=value,...")?;
+                let g: u64 = g.parse().map_err(|_| "bad --switch generation")?;
+                for kv in kvs.split(',') {
+                    let (k, v) = kv.split_once('=').ok_or("--switch takes G:key=value,...")?;
+                    a.switches.push((g, k.to_string(), v.to_string()));
+                }
+            }
+            "--population-test" => {
+                a.population_test = value("--population-test")?
+                    .parse()
+                    .map_err(|_| "bad --population-test")?
+            }
             kv => {
                 let (k, v) = kv
                     .split_once('=')
@@ -134,6 +155,22 @@ fn main() {
             "evaluations": search.state().evaluations,
         });
         println!("{line}");
+        if args.population_test > 0 {
+            // Where the population stands on held-out worlds: does it hold
+            // automata the answer's choice misses?
+            let mut pop: Vec<_> = search.state().population.iter().collect();
+            pop.sort_by(|a, b| b.fitness.total_cmp(&a.fitness));
+            let tests: Vec<f64> = pop
+                .iter()
+                .take(args.population_test)
+                .map(|i| (test(&i.genome).mean_reward * 10000.0).round() / 10000.0)
+                .collect();
+            let max = tests.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            println!(
+                "{}",
+                serde_json::json!({"generation": r.generation, "population_top_tests": tests, "max": max})
+            );
+        }
         if let Some(out) = &args.out {
             let doc = serde_json::json!({"result": line, "genome": r.best.to_data()});
             let path = format!("{out}.g{}.json", r.generation);
@@ -142,6 +179,15 @@ fn main() {
         }
     };
     while !search.is_done() {
+        let next = search.state().generation + u64::from(!search.state().population.is_empty());
+        for (g, k, v) in &args.switches {
+            if *g == next {
+                search
+                    .settings_mut()
+                    .set_text(k, v)
+                    .expect("--switch setting");
+            }
+        }
         let stats = search.step();
         if stats.generation.is_multiple_of(args.every.max(1)) {
             eprintln!(
