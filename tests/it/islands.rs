@@ -1,5 +1,6 @@
 //! Islands across ranks (src/evolve/islands.rs): a group of in-process ranks
-//! equals one process with as many islands, whatever the threads; migration moves genomes.
+//! equals one process with as many islands, whatever the threads; migration moves genomes;
+//! without migrants, island 0 is the one-island run.
 
 // Settings read best as a list of overrides.
 #![allow(clippy::field_reassign_with_default)]
@@ -140,6 +141,31 @@ fn migration_moves_genomes_between_islands() {
     // between the islands; without it, islands bred apart share none.
     assert_eq!(shared_generations(1), vec![1, 2, 3, 4, 5]);
     assert_eq!(shared_generations(0), Vec::<u64>::new());
+}
+
+#[test]
+fn without_migrants_island_zero_is_the_one_island_run() {
+    // docs/scale.md, "Independent islands": island 0 draws the streams of the
+    // one-island run of its seed (initial genomes, breeding pairs, trials),
+    // so with `migrants: 0` it is that run, genome and fitness bits alike.
+    let mut two = settings(2);
+    two.migrants = 0;
+    two.final_candidates = 0;
+    let mut one = two.clone();
+    one.islands = 1;
+    one.population = two.population / 2;
+    let problem = explore::Explore::new(two.max_transitions);
+    let mut a = Search::new(&problem, one).unwrap();
+    let mut b = Search::new(&problem, two).unwrap();
+    for _ in 0..6 {
+        a.step();
+        b.step();
+        let alone = &a.state().population;
+        let island0 = &b.state().population[..alone.len()];
+        assert_eq!(island0, &alone[..], "generation {}", a.state().generation);
+        let island1 = &b.state().population[alone.len()..];
+        assert_ne!(island1, &alone[..], "the second island is another search");
+    }
 }
 
 const TINY: &[&str] = &[
