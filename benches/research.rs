@@ -78,6 +78,8 @@ fn parse() -> Result<Args, String> {
                 let g: u64 = g.parse().map_err(|_| "bad --switch generation")?;
                 for kv in kvs.split(',') {
                     let (k, v) = kv.split_once('=').ok_or("--switch takes G:key=value,...")?;
+                    // Refused here, not at generation G.
+                    Settings::default().set_text(k, v)?;
                     a.switches.push((g, k.to_string(), v.to_string()));
                 }
             }
