@@ -80,6 +80,11 @@ fn parse() -> Result<Args, String> {
                     let (k, v) = kv.split_once('=').ok_or("--switch takes G:key=value,...")?;
                     // Refused here, not at generation G.
                     Settings::default().set_text(k, v)?;
+                    if k == "population" {
+                        return Err(
+                            "--switch cannot change `population` (Search::settings_mut)".into()
+                        );
+                    }
                     a.switches.push((g, k.to_string(), v.to_string()));
                 }
             }

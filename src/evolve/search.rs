@@ -396,7 +396,9 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     /// Lets the caller change settings between generations (for example
-    /// `generations` to extend a resumed run).
+    /// `generations` to extend a resumed run). `population` is the one
+    /// setting that must stay as it is once generation 0 exists: the next
+    /// generation is bred from slices of the current one.
     pub fn settings_mut(&mut self) -> &mut Settings {
         &mut self.state.settings
     }
