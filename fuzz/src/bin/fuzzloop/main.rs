@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod bytes;
 mod gen;
 mod mutate;
 
@@ -42,6 +43,8 @@ struct Opts {
     corpus: Vec<PathBuf>,
     budget_s: u64,
     family: Option<String>,
+    /// A byte-level target (`fsac_fuzz::targets`) instead of the `.fsa` properties.
+    target: Option<String>,
     rest: Vec<String>,
 }
 
@@ -57,6 +60,7 @@ fn parse_opts(args: &[String]) -> Result<Opts, String> {
         corpus: Vec::new(),
         budget_s: 10,
         family: None,
+        target: None,
         rest: Vec::new(),
     };
     let mut it = args.iter();
@@ -74,6 +78,7 @@ fn parse_opts(args: &[String]) -> Result<Opts, String> {
             "--corpus" => o.corpus.push(PathBuf::from(val()?)),
             "--budget-s" => o.budget_s = num(val()?)?,
             "--family" => o.family = Some(val()?),
+            "--target" => o.target = Some(val()?),
             _ => o.rest.push(a.clone()),
         }
     }
@@ -82,9 +87,10 @@ fn parse_opts(args: &[String]) -> Result<Opts, String> {
 
 const USAGE: &str = "usage:
   fuzzloop run [--seed S] [--execs N] [--secs T] [--timeout-ms 2000] [--hard-timeout-s 30]
-               [--max-rss-mb 2048] [--findings DIR] [--corpus DIR]...
+               [--max-rss-mb 2048] [--findings DIR] [--corpus DIR]... [--target NAME]
+               (--target: a byte-level target of fsac_fuzz::targets instead of the .fsa properties)
   fuzzloop gen [--budget-s 10] [--family NAME]      structured blow-ups, one child per size
-  fuzzloop repro FILE...                             the four properties on saved inputs";
+  fuzzloop repro [--target NAME] FILE...             the properties on saved inputs";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -99,6 +105,15 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(t) = &opts.target {
+        if fsac_fuzz::targets::target(t).is_none() {
+            eprintln!(
+                "unknown target {t}; the targets: {}",
+                fsac_fuzz::targets::names().join(", ")
+            );
+            return ExitCode::from(2);
+        }
+    }
     match cmd.as_str() {
         "run" => supervise(&opts),
         "worker" => worker(&opts),
@@ -218,6 +233,9 @@ fn supervise(o: &Opts) -> ExitCode {
         for c in &o.corpus {
             cmd.arg("--corpus").arg(c);
         }
+        if let Some(t) = &o.target {
+            cmd.args(["--target", t]);
+        }
         let out = match cmd.stderr(Stdio::inherit()).stdout(Stdio::piped()).spawn() {
             Ok(child) => child.wait_with_output(),
             Err(e) => {
@@ -241,18 +259,27 @@ fn supervise(o: &Opts) -> ExitCode {
         if !out.status.success() {
             crashes += 1;
             let current = o.findings.join(format!(".current-{seed}"));
-            let input = fs::read_to_string(&current).unwrap_or_default();
             let kind = match out.status.code() {
                 Some(EXIT_HARD_TIMEOUT) => "timeout",
                 Some(EXIT_MEMORY) => "memory",
                 _ => "crash",
             };
-            let path = save_finding(
-                &o.findings,
-                kind,
-                &input,
-                &format!("worker seed {seed} ended with {}", out.status),
-            );
+            let why = format!("worker seed {seed} ended with {}", out.status);
+            let path = match &o.target {
+                Some(t) => bytes::save(
+                    &o.findings,
+                    t,
+                    kind,
+                    &fs::read(&current).unwrap_or_default(),
+                    &why,
+                ),
+                None => save_finding(
+                    &o.findings,
+                    kind,
+                    &fs::read_to_string(&current).unwrap_or_default(),
+                    &why,
+                ),
+            };
             eprintln!("worker seed {seed}: {} -> {}", out.status, path.display());
             total.findings += 1;
         }
@@ -306,7 +333,12 @@ fn worker(o: &Opts) -> ExitCode {
         std::thread::Builder::new()
             .name("fuzz".into())
             .stack_size(8 << 20)
-            .spawn(move || mutation_loop(&o, &progress, epoch, &current))
+            .spawn(
+                move || match o.target.as_deref().and_then(fsac_fuzz::targets::target) {
+                    Some(t) => bytes::bytes_loop(&o, t, &progress, epoch, &current),
+                    None => mutation_loop(&o, &progress, epoch, &current),
+                },
+            )
     };
     let Ok(thread) = thread else {
         return ExitCode::from(2);
@@ -478,6 +510,9 @@ fn mutation_loop(o: &Opts, progress: &Progress, epoch: Instant, current: &Path) 
 
 /// The properties on saved inputs, one line each; exit 1 if any fails.
 fn repro(o: &Opts) -> ExitCode {
+    if let Some(t) = o.target.as_deref().and_then(fsac_fuzz::targets::target) {
+        return repro_bytes(o, t);
+    }
     let mut bad = false;
     for p in &o.rest {
         let Ok(text) = fs::read_to_string(p) else {
@@ -493,6 +528,37 @@ fn repro(o: &Opts) -> ExitCode {
                 "{p}: ok in {took:?} (parsed {}, errors {}, ran {:?}, too wide {})",
                 c.parsed, c.errors, c.ran, c.too_wide
             ),
+            Ok(Err(why)) => {
+                bad = true;
+                println!("{p}: VIOLATION in {took:?}: {why}");
+            }
+            Err(_) => {
+                bad = true;
+                println!("{p}: PANIC in {took:?}");
+            }
+        }
+    }
+    if bad {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// `repro --target NAME`: the target's property on saved inputs (bytes).
+fn repro_bytes(o: &Opts, t: &fsac_fuzz::targets::Target) -> ExitCode {
+    let mut bad = false;
+    for p in &o.rest {
+        let Ok(data) = fs::read(p) else {
+            eprintln!("{p}: unreadable");
+            bad = true;
+            continue;
+        };
+        let start = Instant::now();
+        let r = std::panic::catch_unwind(|| (t.property)(&data));
+        let took = start.elapsed();
+        match r {
+            Ok(Ok(())) => println!("{p}: ok in {took:?}"),
             Ok(Err(why)) => {
                 bad = true;
                 println!("{p}: VIOLATION in {took:?}: {why}");
