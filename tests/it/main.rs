@@ -22,6 +22,7 @@ mod islands;
 mod lockstep;
 mod lsp;
 mod modules;
+mod paths;
 mod reuse;
 mod robot_py;
 mod runs;
