@@ -172,6 +172,22 @@ pub fn relative(from: &Path, to: &Path) -> String {
     }
 }
 
+/// `./a/x/../b` as `a/b`, without asking the file system (a leading `..` stays).
+fn lexical(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut parts: Vec<Component> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(parts.last(), Some(Component::Normal(_))) => {
+                parts.pop();
+            }
+            other => parts.push(other),
+        }
+    }
+    parts.iter().collect()
+}
+
 /// `pr2/skills.fsa` (below the folder a `use` resolves from) is `pr2.skills`.
 fn module_path(file: &str, rel: &Path) -> Result<Vec<String>, String> {
     let mut parts: Vec<String> = rel
@@ -224,18 +240,27 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
 
-    // Names relative to the spec's folder: the hash is the same from any working directory.
+    // Names relative to the spec's folder, both without `.` and `x/..`: the
+    // hash is the same from any working directory, however the spec is named.
     let entry = checked.sources.iter().next().map(|(_, s)| s.name.as_str());
-    let folder = entry
-        .and_then(|e| Path::new(e).parent())
-        .unwrap_or(Path::new(""));
+    let folder = lexical(
+        entry
+            .and_then(|e| Path::new(e).parent())
+            .unwrap_or(Path::new("")),
+    );
     let mut hasher = Sha256::new();
     for (_, source) in checked.sources.iter() {
-        let name = Path::new(&source.name)
-            .strip_prefix(folder)
-            .map_or(source.name.clone(), |rel| {
-                rel.to_string_lossy().replace('\\', "/")
-            });
+        let name = if source.name.starts_with("std/") || source.name.starts_with('<') {
+            source.name.clone()
+        } else {
+            let path = lexical(Path::new(&source.name));
+            if path.is_absolute() == folder.is_absolute() {
+                relative(&folder, &path)
+            } else {
+                path.to_string_lossy().into_owned()
+            }
+            .replace('\\', "/")
+        };
         hasher.update(name.as_bytes());
         hasher.update([0]);
         hasher.update(source.text.as_bytes());

@@ -80,8 +80,10 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
                     return Err(CsvError {
                         line: line_no,
                         column: col + 1,
-                        message: format!("`{field}` is not a finite number"),
-                    })
+                        // Never the field's text: the file may be anything the
+                        // path reached, and the message may end up in public CI logs.
+                        message: "the field is not a finite number".to_string(),
+                    });
                 }
             }
         }
@@ -103,7 +105,7 @@ pub fn parse_csv(text: &str, n_inputs: usize, n_classes: usize) -> Result<Datase
                     line: line_no,
                     column: n_inputs + 1,
                     message: format!(
-                        "`{class_field}` is not a class index (0..{})",
+                        "the class field is not a class index (0..{})",
                         n_classes.saturating_sub(1)
                     ),
                 })

@@ -410,6 +410,18 @@ pub fn setting_info(key: &str) -> Option<&'static SettingInfo> {
 }
 
 impl Settings {
+    /// Checks every value against the table's bounds, as the checker holds an
+    /// `evolve` item to them: for settings that did not come through it (a
+    /// checkpoint, which anyone may have edited; `--generations`).
+    pub fn check_bounds(&self) -> Result<(), String> {
+        for info in SETTINGS {
+            if let Some(value) = self.get(info.key) {
+                check_value(info.kind, &value).map_err(|e| format!("`{}`: {e}", info.key))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Parses `text` for `key` and sets it (`--set trials=500` on the command line).
     pub fn set_text(&mut self, key: &str, text: &str) -> Result<(), String> {
         let info = setting_info(key).ok_or_else(|| format!("unknown setting `{key}`"))?;

@@ -192,4 +192,7 @@ pub enum ProjectError {
     Unusable(String),
     /// A folder other than the one the checked files already resolve from.
     Mismatch(String),
+    /// A folder outside what a `project` line may name (the reason; the
+    /// help says to give it on the command line instead).
+    Outside(String),
 }

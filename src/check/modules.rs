@@ -116,15 +116,25 @@ impl ModuleLoader<'_> {
             }
             first = Some(p.span);
             if let Err(e) = self.loader.set_project(name, &p.path) {
-                let (code, why) = match e {
-                    ProjectError::Unusable(why) => (Code::ProjectNotFound, why),
-                    ProjectError::Mismatch(why) => (Code::ProjectMismatch, why),
+                let generic = "a `project` path is a folder, relative to this file's folder, holding the modules its `use` lines name";
+                let (code, why, label, help) = match e {
+                    ProjectError::Unusable(why) => (Code::ProjectNotFound, why, "here", generic),
+                    ProjectError::Mismatch(why) => (Code::ProjectMismatch, why, "here", generic),
+                    ProjectError::Outside(why) => (
+                        Code::ProjectNotFound,
+                        why,
+                        "outside what a `project` line may name",
+                        "name a folder inside the repository or the `fsa.toml` project this file is in, or choose the project on the command line with `--project DIR`",
+                    ),
                 };
                 diags.push(
-                    Diagnostic::new(code, format!("cannot use `{}` as the project folder", p.path))
-                        .at(p.path_span, "here")
-                        .with_note(why)
-                        .with_help("a `project` path is a folder, relative to this file's folder, holding the modules its `use` lines name"),
+                    Diagnostic::new(
+                        code,
+                        format!("cannot use `{}` as the project folder", p.path),
+                    )
+                    .at(p.path_span, label)
+                    .with_note(why)
+                    .with_help(help),
                 );
             }
         }

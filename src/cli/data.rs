@@ -30,6 +30,9 @@ pub struct DataArgs {
 }
 
 pub fn run(args: DataArgs) -> Status {
+    if let Err(s) = super::load::guard(&[&args.output], &[]) {
+        return s;
+    }
     let text = match args.dataset {
         Dataset::Reachability => reachability_csv(args.rows, args.seed, &ReachModel::default()),
     };

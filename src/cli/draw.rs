@@ -1,7 +1,7 @@
 //! `fsac dot` (an automaton as a Graphviz graph) and `fsac plot` (fitness curves as SVG).
 
 use super::fs::write_atomic;
-use super::load::checked_fsa;
+use super::load::{checked_fsa_reading, guard};
 use super::Status;
 use crate::export::dot::{to_dot, Drawing};
 use crate::export::plot::{fitness_svg, PlotRow};
@@ -28,10 +28,15 @@ pub struct DotArgs {
 }
 
 pub fn dot(args: DotArgs, color: bool) -> Status {
-    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
+    let (checked, idx, inputs) = match checked_fsa_reading(&args.fsa, args.name.as_deref(), color) {
         Ok(c) => c,
         Err(s) => return s,
     };
+    if let Some(out) = &args.output {
+        if let Err(s) = guard(&[out], &inputs) {
+            return s;
+        }
+    }
     let item = &checked.fsas[idx];
     let shapes = checked.table.signatures();
     let nested = if args.expand {
@@ -148,6 +153,10 @@ pub struct PlotArgs {
 }
 
 pub fn plot(args: PlotArgs) -> Status {
+    let input: Vec<PathBuf> = std::fs::canonicalize(&args.stats).into_iter().collect();
+    if let Err(s) = guard(&[&args.output], &input) {
+        return s;
+    }
     let text = match std::fs::read_to_string(&args.stats) {
         Ok(t) => t,
         Err(e) => {

@@ -1,7 +1,7 @@
 //! `fsac eval` (many fresh trials of an automaton, with statistics) and
 //! `fsac run` (one trial, step by step).
 
-use super::load::{checked_fsa, set_threads};
+use super::load::{checked_fsa_reading, set_threads};
 use super::{Format, Status};
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
@@ -355,7 +355,18 @@ pub(super) fn simulation(
     limit: Option<u32>,
     color: bool,
 ) -> Result<(Checked, usize, Simulation), Status> {
-    let (checked, idx) = checked_fsa(path, name, color)?;
+    simulation_reading(path, name, limit, color).map(|(c, i, s, _)| (c, i, s))
+}
+
+/// [`simulation`] and the canonical paths of every file the check read
+/// (for the guard of a command that writes).
+pub(super) fn simulation_reading(
+    path: &std::path::Path,
+    name: Option<&str>,
+    limit: Option<u32>,
+    color: bool,
+) -> Result<(Checked, usize, Simulation, Vec<std::path::PathBuf>), Status> {
+    let (checked, idx, inputs) = checked_fsa_reading(path, name, color)?;
     let item = &checked.fsas[idx];
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let limit = limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);
@@ -366,7 +377,7 @@ pub(super) fn simulation(
         eprintln!("error: {}", d.message);
         Status::Failed
     })?;
-    Ok((checked, idx, sim))
+    Ok((checked, idx, sim, inputs))
 }
 
 fn values(v: &[f64]) -> String {

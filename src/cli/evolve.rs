@@ -1,7 +1,7 @@
 //! `fsac evolve`: search for an automaton, show progress, write it back as source,
 //! with per-generation statistics and resumable checkpoints.
 
-use super::fs::{parent_dir, resolve_links, write_atomic, FsLoader};
+use super::fs::{guard_writes, probe_write, write_atomic, FsLoader};
 use super::load::checked_reading;
 use super::Status;
 use crate::check::suggest::did_you_mean;
@@ -299,12 +299,27 @@ fn evolve(
     let to_stdout = output.as_os_str() == "-";
     let stats_path = if to_stdout { &default } else { &output }.with_extension("stats.csv");
     let islands_path = stats_path.with_extension("").with_extension("islands.csv");
-    let written: &[&Path] = if to_stdout {
-        &[&stats_path, &islands_path]
-    } else {
-        &[&output, &stats_path, &islands_path]
+    // One guard for every file the run writes and reads, before any work: no
+    // output replaces an input (the resumed checkpoint too) or another output.
+    let checkpoint_path = args.checkpoint.as_ref().map(|d| d.join("checkpoint.json"));
+    let resume_path = args.resume.as_ref().map(|d| d.join("checkpoint.json"));
+    let mut written: Vec<&Path> = vec![&stats_path, &islands_path];
+    if !to_stdout {
+        written.insert(0, &output);
+    }
+    let hint = |e: String| match e.contains("would replace") {
+        true => fail(format!("{e} (the default is `{}`)", default.display())),
+        false => fail(e),
     };
-    refuse_inputs(written, &inputs, &default)?;
+    let resumed: Vec<PathBuf> = resume_path
+        .iter()
+        .filter_map(|p| std::fs::canonicalize(p).ok())
+        .collect();
+    // The checkpoint may replace the one it resumes from: that is how a run goes on.
+    guard_writes(&written, &[inputs.as_slice(), &resumed].concat()).map_err(hint)?;
+    let mut all = written.clone();
+    all.extend(checkpoint_path.as_deref());
+    guard_writes(&all, &inputs).map_err(hint)?;
     // Check now that the automaton can be written where asked, not after an hour of search.
     let out_parent = output
         .parent()
@@ -317,6 +332,9 @@ fn evolve(
                 out_parent.display()
             ))
         })?;
+    }
+    for path in &written {
+        probe_write(path).map_err(fail)?;
     }
     let out_dir = absolute(out_parent).map_err(fail)?;
     let locate =
@@ -335,18 +353,36 @@ fn evolve(
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
         .map_err(|d| fail(d.message))?;
 
-    let mut search = match &args.resume {
-        Some(dir) => {
-            let path = dir.join("checkpoint.json");
-            let text = std::fs::read_to_string(&path)
+    let mut search = match &resume_path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
                 .map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
-            let mut state = load_checkpoint(&text).map_err(fail)?;
+            let cannot = |e: String| fail(format!("cannot resume from `{}`: {e}", path.display()));
+            let mut state = load_checkpoint(&text).map_err(cannot)?;
             // A resumed run may be extended; everything else must stay as it was.
             state.settings.generations = args.generations.unwrap_or(state.settings.generations);
-            Search::resume(&problem, state)
-                .map_err(|e| fail(format!("cannot resume from `{}`: {e}", path.display())))?
+            // A checkpoint is a file anyone may have edited: its settings and
+            // counters are held to the bounds the checker holds a spec to.
+            state
+                .settings
+                .check_bounds()
+                .map_err(|e| cannot(format!("its settings: {e}")))?;
+            let most = match setting_info("generations").map(|s| s.kind) {
+                Some(settings::SettingKind::Int { max, .. }) => max as u64,
+                _ => u64::MAX,
+            };
+            if state.generation > most {
+                return Err(cannot(format!(
+                    "its `generation` {} is outside 0..{most} (the bounds of `generations`)",
+                    state.generation
+                )));
+            }
+            Search::resume(&problem, state).map_err(cannot)?
         }
-        None => Search::new(&problem, settings.clone()).map_err(fail)?,
+        None => {
+            settings.check_bounds().map_err(fail)?;
+            Search::new(&problem, settings.clone()).map_err(fail)?
+        }
     };
     if let Some(ex) = exchange {
         search = search.with_exchange(ex).map_err(fail)?;
@@ -394,7 +430,7 @@ fn evolve(
             &found,
             &place,
             &name,
-            &FsLoader::for_entry(&output),
+            &FsLoader::in_project(&output, &place.spec_root),
         )
         .map_err(fail)?;
         if written.recheck.has_errors() {
@@ -583,7 +619,7 @@ fn evolve(
         settings: &settings,
         spec: &shown,
     };
-    let loader = FsLoader::for_entry(&output);
+    let loader = FsLoader::in_project(&output, &place.spec_root);
     let written =
         evolved::assemble(&checked, item, &found, &place, &name, &loader).map_err(fail)?;
     // What we write must be ordinary source: it was checked as a user would.
@@ -651,33 +687,6 @@ fn evolve(
     } else {
         Status::Ok
     })
-}
-
-/// Refuses, before the search, an output that would replace a file the run
-/// reads (canonical paths, links followed): the spec, a module, model data.
-fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf], default: &Path) -> Result<(), Status> {
-    for out in outputs {
-        let Some(at) = landing(out) else { continue };
-        if inputs.contains(&at) {
-            return Err(fail(format!(
-                "writing `{}` would replace `{}`, which this run reads (the spec, a module it uses, or model data); choose another output with -o (the default is `{}`)",
-                out.display(),
-                at.display(),
-                default.display()
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// The canonical path a write to `path` replaces, if its folder exists.
-fn landing(path: &Path) -> Option<PathBuf> {
-    let target = resolve_links(path).ok()?;
-    if let Ok(c) = std::fs::canonicalize(&target) {
-        return Some(c);
-    }
-    let dir = std::fs::canonicalize(parent_dir(&target)).ok()?;
-    Some(dir.join(target.file_name()?))
 }
 
 fn absolute(path: &Path) -> Result<PathBuf, String> {

@@ -3,7 +3,7 @@
 //! program from the skill table; a construct the target cannot express is
 //! a diagnostic (E0800) and no file is written.
 
-use super::load::checked_fsa;
+use super::load::{checked_fsa_reading, guard};
 use super::Status;
 use crate::check::{Checked, Origin};
 use crate::diag::{Code, Diagnostic};
@@ -39,10 +39,13 @@ pub struct ExportArgs {
 }
 
 pub fn run(args: ExportArgs, color: bool) -> Status {
-    let (checked, idx) = match checked_fsa(&args.fsa, args.name.as_deref(), color) {
+    let (checked, idx, inputs) = match checked_fsa_reading(&args.fsa, args.name.as_deref(), color) {
         Ok(c) => c,
         Err(s) => return s,
     };
+    if let Err(s) = guard(&[&args.output], &inputs) {
+        return s;
+    }
     let source = args.fsa.display().to_string();
     let ex = view(&checked, idx, source);
     let text = match args.to {

@@ -1,6 +1,6 @@
 //! `fsac fmt`: rewrite files in the canonical style, or list those that would change.
 
-use super::fs::{collect_fsa_files, write_atomic};
+use super::fs::{collect_fsa_files, landing, refuse_read_only, write_atomic};
 use super::{render_options, Status};
 use crate::diag;
 use crate::source::SourceMap;
@@ -51,6 +51,9 @@ pub fn run(args: FmtArgs, color: bool) -> Status {
             if status == Status::Ok {
                 status = Status::Problems;
             }
+        } else if let Err(e) = landing(path).and_then(|at| refuse_read_only(path, &at)) {
+            eprintln!("error: {e}");
+            status = Status::Failed;
         } else if let Err(e) = write_atomic(path, formatted.as_bytes()) {
             eprintln!("error: cannot write `{name}`: {e}");
             status = Status::Failed;

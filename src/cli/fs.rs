@@ -1,13 +1,17 @@
 //! File access for the CLI: the file-system `Loader` (confined to the
-//! project folder, regular files under a size cap), writes (atomic where the
-//! target is a file, through where it is a device or a pipe, `-` for
-//! stdout), and collecting `.fsa` paths.
+//! project folder, regular files under a size cap; the folders a `project`
+//! line may name, and `--project`), the guard every writing command runs
+//! before its work (no output replaces an input or another output, or lands
+//! on a directory or a read-only file), writes (atomic where the target is a
+//! file, through where it is a device or a pipe, `-` for stdout), and
+//! collecting `.fsa` paths.
 
 use crate::source::{Loader, ProjectError};
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Duration;
 
 /// Largest spec or module read: a hand-written spec is kilobytes; a bigger
@@ -18,6 +22,33 @@ pub const MAX_MODULE_BYTES: u64 = 8 << 20;
 pub const MAX_DATA_BYTES: u64 = 64 << 20;
 /// The marker of a project's top folder (its content is not read).
 pub const PROJECT_MARKER: &str = "fsa.toml";
+/// The marker of a repository's top folder (a folder, or a file in a worktree).
+const REPOSITORY_MARKER: &str = ".git";
+
+/// The project folder given with `--project` (canonical), for every check of this run.
+static PROJECT_OVERRIDE: OnceLock<PathBuf> = OnceLock::new();
+
+/// Sets the project folder of every check of this run (`--project DIR`);
+/// says why not if DIR is not an existing folder.
+pub fn set_project_override(dir: &Path) -> Result<(), String> {
+    let canonical =
+        std::fs::canonicalize(dir).map_err(|e| format!("--project `{}`: {e}", dir.display()))?;
+    if !canonical.is_dir() {
+        return Err(format!("--project `{}` is not a folder", dir.display()));
+    }
+    let _ = PROJECT_OVERRIDE.set(canonical);
+    Ok(())
+}
+
+/// The folder a `project` line of a spec in `dir` (canonical) may not leave:
+/// the nearest folder at or above it holding `fsa.toml` or `.git`, else `dir`
+/// itself. So a spec cannot make `/` its project and read any file.
+pub fn project_boundary(dir: &Path) -> PathBuf {
+    dir.ancestors()
+        .find(|d| d.join(PROJECT_MARKER).is_file() || d.join(REPOSITORY_MARKER).exists())
+        .unwrap_or(dir)
+        .to_path_buf()
+}
 /// A temporary file this much older than now is stale even if its writer's
 /// pid is alive again (pids are reused); a write takes far less.
 const STALE_AFTER: Duration = Duration::from_secs(10 * 60);
@@ -104,8 +135,34 @@ pub struct FsLoader {
 }
 
 impl FsLoader {
-    /// The loader of a compilation whose entry file is `entry`.
+    /// The loader of a compilation whose entry file is `entry`; its project
+    /// folder is `--project`'s if the command line gave one.
     pub fn for_entry(entry: &Path) -> FsLoader {
+        match PROJECT_OVERRIDE.get() {
+            Some(root) => FsLoader::in_project(entry, root),
+            None => FsLoader::found(entry),
+        }
+    }
+
+    /// The loader of `entry` with `root` (canonical) as its project folder, as
+    /// if given on the command line: its `project` line must name that
+    /// folder. What `evolve` checks its output with (the spec's project).
+    pub fn in_project(entry: &Path, root: &Path) -> FsLoader {
+        let dir = parent_dir(entry);
+        let own = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        let root_name = dir.join(crate::evolved::relative(&own, root));
+        FsLoader {
+            entry: normalize(entry),
+            root: RefCell::new(root.to_path_buf()),
+            root_name: RefCell::new(root_name),
+            allowed: RefCell::new(vec![root.to_path_buf(), own]),
+            declared: RefCell::new(true),
+            read: RefCell::default(),
+        }
+    }
+
+    /// The loader of `entry` whose project folder is found from where it is.
+    fn found(entry: &Path) -> FsLoader {
         let root = project_root(entry);
         let dir = parent_dir(entry);
         let depth = std::fs::canonicalize(dir)
@@ -136,7 +193,7 @@ impl FsLoader {
 
     fn rule(&self) -> String {
         format!(
-            "a spec reads only files inside its project folder `{}` (its `project` line, or the nearest folder above the entry spec holding `{PROJECT_MARKER}`, or the entry spec's folder); move the file there, or mark the project's top folder with an empty `{PROJECT_MARKER}`",
+            "a spec reads only files inside its project folder `{}` (`--project`, its `project` line, or the nearest folder above the entry spec holding `{PROJECT_MARKER}`, or the entry spec's folder); move the file there, or mark the project's top folder with an empty `{PROJECT_MARKER}`",
             self.root.borrow().display()
         )
     }
@@ -213,6 +270,16 @@ impl Loader for FsLoader {
         }
         if normalize(Path::new(from)) == self.entry && !*self.declared.borrow() {
             let own = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
+            let boundary = project_boundary(&own);
+            if !canonical.starts_with(&boundary) {
+                return Err(ProjectError::Outside(format!(
+                    "`{}` is `{}`, outside `{}`; a `project` line may name only a folder inside the nearest folder at or above the spec holding `{PROJECT_MARKER}` or `{REPOSITORY_MARKER}` (else the spec's own folder), so that a spec cannot choose to read any file; to use that folder, give it on the command line: `--project {}`",
+                    full.display(),
+                    canonical.display(),
+                    boundary.display(),
+                    full.display()
+                )));
+            }
             *self.root.borrow_mut() = canonical.clone();
             *self.root_name.borrow_mut() = folder.join(dir);
             *self.allowed.borrow_mut() = vec![canonical, own];
@@ -222,6 +289,12 @@ impl Loader for FsLoader {
         let root = self.root();
         if canonical == root {
             Ok(())
+        } else if normalize(Path::new(from)) == self.entry {
+            Err(ProjectError::Mismatch(format!(
+                "`{from}` names `{}` as its project folder, but the command line's `--project` is `{}`",
+                canonical.display(),
+                root.display()
+            )))
         } else {
             Err(ProjectError::Mismatch(format!(
                 "`{from}` resolves its modules from `{}`, but this check's project folder is `{}`; files checked together share one project folder",
@@ -274,6 +347,140 @@ pub fn resolve_links(path: &Path) -> std::io::Result<PathBuf> {
         }
     }
     Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// The guard every writing command runs once it knows what it reads and
+/// before it works: each of `outputs` (`-` is stdout and skipped) must land
+/// (links followed, folders canonical) on neither a file of `inputs`
+/// (canonical: the spec, its modules, model data, a checkpoint, statistics)
+/// nor another output, nor a directory or a read-only file. The error
+/// names the output and the file it would replace.
+pub fn guard_writes(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), String> {
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for out in outputs.iter().filter(|o| o.as_os_str() != "-") {
+        let at = landing(out)?;
+        if inputs.contains(&at) {
+            return Err(format!(
+                "writing `{}` would replace `{}`, which this run reads (the spec, a module it uses, model data, a checkpoint or statistics); choose another output",
+                out.display(),
+                at.display()
+            ));
+        }
+        if let Some((_, other)) = seen.iter().find(|(p, _)| *p == at) {
+            return Err(format!(
+                "`{}` and `{}` are the same file `{}`, which this run would write twice; choose another output",
+                other.display(),
+                out.display(),
+                at.display()
+            ));
+        }
+        refuse_read_only(out, &at)?;
+        seen.push((at, out));
+    }
+    Ok(())
+}
+
+/// The canonical path a write to `path` replaces or creates: links
+/// followed; for a file not there yet, its folder canonical (or, for a
+/// folder not there yet, its nearest existing ancestor) and the rest. A
+/// directory, or a link whose target's folder does not exist, is an error.
+pub fn landing(path: &Path) -> Result<PathBuf, String> {
+    let shown = path.display();
+    let target = resolve_links(path).map_err(|e| format!("cannot write `{shown}`: {e}"))?;
+    let linked = target != path;
+    let via = if linked {
+        format!(" (a link to `{}`)", target.display())
+    } else {
+        String::new()
+    };
+    match std::fs::metadata(&target) {
+        Ok(meta) if meta.is_dir() => Err(format!(
+            "cannot write `{shown}`{via}: it is a directory; name a file in it"
+        )),
+        Ok(_) => std::fs::canonicalize(&target).map_err(|e| format!("cannot write `{shown}`: {e}")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let name = target
+                .file_name()
+                .ok_or_else(|| format!("cannot write `{shown}`: it names no file"))?;
+            let dir = parent_dir(&target);
+            match std::fs::canonicalize(dir) {
+                Ok(d) if d.is_dir() => Ok(d.join(name)),
+                Ok(_) => Err(format!(
+                    "cannot write `{shown}`{via}: `{}` is not a folder",
+                    dir.display()
+                )),
+                Err(_) if linked => Err(format!(
+                    "cannot write `{shown}`{via}: the folder `{}` does not exist",
+                    dir.display()
+                )),
+                // A folder the command will create: no input can be there.
+                Err(_) => {
+                    let mut rest = vec![name.to_os_string()];
+                    let mut at = dir;
+                    loop {
+                        if let Ok(d) = std::fs::canonicalize(at) {
+                            return Ok(rest.iter().rev().fold(d, |p, c| p.join(c)));
+                        }
+                        let Some(n) = at.file_name() else {
+                            return Ok(path.to_path_buf());
+                        };
+                        rest.push(n.to_os_string());
+                        at = parent_dir(at);
+                    }
+                }
+            }
+        }
+        Err(e) => Err(format!("cannot write `{shown}`{via}: {e}")),
+    }
+}
+
+/// A regular file with no write permission (for anyone), or one this
+/// process may not open for writing (another user's), is not replaced: the
+/// rename would succeed where the folder is writable, taking the file from
+/// its owner.
+pub fn refuse_read_only(shown: &Path, at: &Path) -> Result<(), String> {
+    let Ok(meta) = std::fs::metadata(at) else {
+        return Ok(());
+    };
+    if !meta.is_file() {
+        return Ok(());
+    }
+    let denied = meta.permissions().readonly()
+        || matches!(
+            std::fs::OpenOptions::new().write(true).open(at),
+            Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied
+        );
+    if denied {
+        return Err(format!(
+            "`{}` is read-only (or not this user's to write); fsac does not replace it: make it writable first, or write elsewhere",
+            shown.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that a file can be created beside where a write to `path` lands
+/// (what `write_atomic` does first), by creating and removing its temporary:
+/// a folder that exists but is not writable is found before a long run.
+pub fn probe_write(path: &Path) -> Result<(), String> {
+    if path.as_os_str() == "-" {
+        return Ok(());
+    }
+    let at = landing(path)?;
+    if std::fs::metadata(&at).is_ok_and(|m| !m.is_file()) {
+        // A device or a pipe: written through, nothing is created.
+        return Ok(());
+    }
+    let name = at
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = parent_dir(&at).join(format!(".{name}.fsac-tmp-{}", std::process::id()));
+    std::fs::File::create(&tmp)
+        .map(|_| ())
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(())
 }
 
 /// Writes `contents` to `path`: `-` is stdout; a device or a pipe (after

@@ -32,13 +32,8 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), Status> {
 }
 
 /// Reads and checks `path`; prints its diagnostics (warnings too). On errors
-/// the status to exit with.
-pub fn checked(path: &Path, color: bool) -> Result<Checked, Status> {
-    checked_reading(path, color).map(|(checked, _, _)| checked)
-}
-
-/// [`checked`], the canonical paths of every file the check read (the
-/// spec, its modules, model data), and the spec's project folder.
+/// the status to exit with. Also the canonical paths of every file the check
+/// read (the spec, its modules, model data), and the spec's project folder.
 pub fn checked_reading(
     path: &Path,
     color: bool,
@@ -62,20 +57,29 @@ pub fn checked_reading(
 }
 
 /// Reads and checks a file that declares an automaton to run; returns the
-/// check and the index of that automaton in `Checked::fsas`.
-pub fn checked_fsa(
+/// check, the index of that automaton in `Checked::fsas`, and the canonical
+/// paths of every file the check read (for [`guard`]).
+pub fn checked_fsa_reading(
     path: &Path,
     name: Option<&str>,
     color: bool,
-) -> Result<(Checked, usize), Status> {
-    let res = checked(path, color)?;
+) -> Result<(Checked, usize, Vec<PathBuf>), Status> {
+    let (res, read, _) = checked_reading(path, color)?;
     let item = entry_fsa(&res, name, path)?;
     let idx = res
         .fsas
         .iter()
         .position(|f| std::ptr::eq(f, item))
         .ok_or(Status::Failed)?;
-    Ok((res, idx))
+    Ok((res, idx, read))
+}
+
+/// [`super::fs::guard_writes`] for a command: on a refusal, the message and status 2.
+pub fn guard(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), Status> {
+    super::fs::guard_writes(outputs, inputs).map_err(|e| {
+        eprintln!("error: {e}");
+        Status::Failed
+    })
 }
 
 fn entry_fsa<'c>(

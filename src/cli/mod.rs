@@ -42,6 +42,11 @@ pub struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, global = true, default_value_t = Color::Auto)]
     color: Color,
+    /// The project folder of every spec this command checks: modules and
+    /// model data are read only inside it (and the spec's own folder), and a
+    /// spec's `project` line must name it (docs/language.md, "Project folder").
+    #[arg(long, global = true, value_name = "DIR")]
+    project: Option<std::path::PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -107,6 +112,12 @@ pub fn main() -> ExitCode {
             return ExitCode::from(if err.use_stderr() { 2 } else { 0 });
         }
     };
+    if let Some(dir) = &cli.project {
+        if let Err(e) = fs::set_project_override(dir) {
+            eprintln!("error: {e}");
+            return ExitCode::from(Status::Failed as u8);
+        }
+    }
     let color = match cli.color {
         Color::Always => true,
         Color::Never => false,

@@ -4,7 +4,7 @@
 //! `bridge::Session` to the process: a reader thread on stdin (so that a
 //! wait has a time-out), stdout, Ctrl-C, and the step log file.
 
-use super::eval::simulation;
+use super::eval::simulation_reading;
 use super::Status;
 use crate::bridge::protocol::Record;
 use crate::bridge::{Options, Recv, Session, Transport};
@@ -130,7 +130,11 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
         let secs = secs.trim().parse::<f64>().unwrap_or(f64::NAN);
         skill_timeouts.insert(skill.trim().to_string(), seconds(secs, "--skill-timeout")?);
     }
-    let (checked, idx, sim) = simulation(&args.fsa, args.name.as_deref(), args.limit, color)?;
+    let (checked, idx, sim, inputs) =
+        simulation_reading(&args.fsa, args.name.as_deref(), args.limit, color)?;
+    if let Some(log) = &args.log {
+        super::load::guard(&[log], &inputs)?;
+    }
     for skill in skill_timeouts.keys() {
         if checked.table.find(skill).is_none() {
             eprintln!(
