@@ -659,7 +659,25 @@ fn evolve(
         if !search.state().island_history.is_empty() {
             eprintln!("per-island statistics: {}", islands_path.display());
         }
-        eprintln!("re-test it: fsac eval {} --trials 5000", output.display());
+        // A `project` line back to a folder outside the output's repository
+        // is refused when the file is checked alone: say how to name it.
+        let boundary = super::fs::project_boundary(&place.dir);
+        let has_line = text.lines().any(|l| l.starts_with("project \""));
+        let flag = match has_line && !place.spec_root.starts_with(&boundary) {
+            true => format!(" --project {}", place.spec_root.display()),
+            false => String::new(),
+        };
+        if !flag.is_empty() {
+            eprintln!(
+                "note: `{}` is outside the spec's project and its repository: give the project on the command line when you check or run it ({})",
+                output.display(),
+                flag.trim()
+            );
+        }
+        eprintln!(
+            "re-test it: fsac eval{flag} {} --trials 5000",
+            output.display()
+        );
     }
     if let (Some(target), Some(r)) = (args.target, &retested) {
         let secs = begun.elapsed().as_secs_f64();

@@ -20,7 +20,14 @@ fn evolve(spec: &Path, output: &Path, cwd: &Path) {
 }
 
 fn checks(file: &Path, cwd: &Path) {
-    let out = fsac_bin(&["check", file.to_str().expect("utf-8")], cwd);
+    checks_in(file, cwd, &[]);
+}
+
+fn checks_in(file: &Path, cwd: &Path, flags: &[&str]) {
+    let mut args = vec!["check"];
+    args.extend(flags);
+    args.push(file.to_str().expect("utf-8"));
+    let out = fsac_bin(&args, cwd);
     assert_eq!(code(&out), 0, "{}{}", stdout(&out), stderr(&out));
 }
 
@@ -36,12 +43,28 @@ fn evolve_writes_outside_the_project_with_a_project_line_that_checks() {
     assert!(text.contains("use pr2.skills."), "{text}");
     // The header names the spec as seen from the output's folder.
     assert!(text.starts_with("// Evolved by fsac from ../../"), "{text}");
-    // It checks and runs from any working directory, and can be reused
-    // beside it by another file.
-    checks(&output, Path::new("/"));
-    checks(Path::new("explorer.fsa"), &away.path().join("runs"));
+    // Its `project` line leaves its folder (no repository, no `fsa.toml`
+    // around it), so alone it is refused (issue 23 item 3: a spec does not
+    // choose its own project); with the project on the command line, as
+    // evolve's note says, it checks and runs from any working directory,
+    // and can be reused beside it by another file.
+    let out = fsac_bin(&["check", output.to_str().expect("utf-8")], Path::new("/"));
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert!(stderr(&out).contains("--project"), "{}", stderr(&out));
+    let root = project.path().canonicalize().expect("canonical");
+    let root = root.to_str().expect("utf-8");
+    let flags = ["--project", root];
+    checks_in(&output, Path::new("/"), &flags);
+    checks_in(Path::new("explorer.fsa"), &away.path().join("runs"), &flags);
     let out = fsac_bin(
-        &["eval", output.to_str().expect("utf-8"), "--trials", "20"],
+        &[
+            "eval",
+            "--project",
+            root,
+            output.to_str().expect("utf-8"),
+            "--trials",
+            "20",
+        ],
         Path::new("/"),
     );
     assert_eq!(code(&out), 0, "{}", stderr(&out));
@@ -114,6 +137,8 @@ fn project_lines_that_cannot_be_used_are_diagnostics() {
     copy_dir(&root().join("examples"), &dir.path().join("examples"));
     std::fs::create_dir_all(dir.path().join("runs")).expect("dir");
     let write = |name: &str, text: &str| std::fs::write(dir.path().join(name), text).expect("w");
+    // The top folder is a project (so `runs/` may name `examples/`, beside it).
+    write("fsa.toml", "");
     write("runs/missing.fsa", "project \"../nowhere\"\n");
     let out = fsac_bin(&["check", "runs/missing.fsa"], dir.path());
     assert_eq!(code(&out), 1, "{}", stderr(&out));
