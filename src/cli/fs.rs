@@ -397,6 +397,9 @@ pub fn landing(path: &Path) -> Result<PathBuf, String> {
         Ok(meta) if meta.is_dir() => Err(format!(
             "cannot write `{shown}`{via}: it is a directory; name a file in it"
         )),
+        // A device or a pipe (`/dev/stdout` may name a pipe no path reaches):
+        // written through, never an input to replace.
+        Ok(meta) if !meta.is_file() => Ok(std::fs::canonicalize(&target).unwrap_or(target)),
         Ok(_) => std::fs::canonicalize(&target).map_err(|e| format!("cannot write `{shown}`: {e}")),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let name = target
