@@ -340,6 +340,25 @@ fn a_project_line_cannot_leave_the_repository_and_data_is_never_quoted() {
         assert!(text.contains("line 3, column 2"), "{format}: {text}");
         assert!(text.contains("not a finite number"), "{format}: {text}");
     }
+    // Data reached through a link inside the project that leads out of it.
+    symlink(top.join("secret.csv"), repo.join("data/link.csv")).expect("symlink");
+    std::fs::write(
+        deep.join("s.fsa"),
+        format!("project \"../..\"\n{}", model_spec("../../data/link.csv")),
+    )
+    .expect("w");
+    for (format, out) in check_all_formats("s.fsa", &deep) {
+        let text = all_text(&out);
+        assert_eq!(code(&out), 1, "{format}: {text}");
+        assert!(
+            !text.contains(SECRET),
+            "{format}: the data was quoted: {text}"
+        );
+        assert!(text.contains("cannot read model data"), "{format}: {text}");
+        if format == "text" {
+            assert!(text.contains("outside the project folder"), "{text}");
+        }
+    }
     // A class field too.
     std::fs::write(
         repo.join("data/bad.csv"),
