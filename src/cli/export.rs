@@ -7,7 +7,8 @@ use super::load::checked_fsa;
 use super::Status;
 use crate::check::{Checked, Origin};
 use crate::diag::{Code, Diagnostic};
-use crate::export::runtime::{Automaton, Export, Kind, Skill, Unexpressible};
+pub use crate::export::runtime::Unexpressible;
+use crate::export::runtime::{Automaton, Export, Kind, Skill};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -44,14 +45,7 @@ pub fn run(args: ExportArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let source = args.fsa.display().to_string();
-    let ex = view(&checked, idx, source);
-    let text = match args.to {
-        Target::Smach => crate::export::smach::to_smach(&ex),
-        Target::Bt => crate::export::bt::to_bt(&ex),
-        Target::Scxml => crate::export::scxml::to_scxml(&ex),
-        Target::Yasmin => crate::export::yasmin::to_yasmin(&ex),
-    };
-    match text {
+    match render(&checked, idx, source, args.to) {
         Ok(text) => match super::fs::write_atomic(&args.output, text.as_bytes()) {
             Ok(()) => Status::Ok,
             Err(e) => {
@@ -67,6 +61,23 @@ pub fn run(args: ExportArgs, color: bool) -> Status {
             );
             Status::Problems
         }
+    }
+}
+
+/// The text of automaton `checked.fsas[idx]` for `to`, `source` naming its
+/// spec; what `fsac export` writes (public for the fuzz target `export`).
+pub fn render(
+    checked: &Checked,
+    idx: usize,
+    source: String,
+    to: Target,
+) -> Result<String, Unexpressible> {
+    let ex = view(checked, idx, source);
+    match to {
+        Target::Smach => crate::export::smach::to_smach(&ex),
+        Target::Bt => crate::export::bt::to_bt(&ex),
+        Target::Scxml => crate::export::scxml::to_scxml(&ex),
+        Target::Yasmin => crate::export::yasmin::to_yasmin(&ex),
     }
 }
 
@@ -99,7 +110,7 @@ fn view(checked: &Checked, top: usize, source: String) -> Export<'_> {
         .table
         .skills
         .iter()
-        .zip(sigs)
+        .zip(sigs.iter().cloned())
         .enumerate()
         .map(|(i, (row, sig))| {
             let kind = match row.origin {
@@ -133,15 +144,10 @@ fn view(checked: &Checked, top: usize, source: String) -> Export<'_> {
                 .states
                 .iter()
                 .map(|st| {
-                    let row = &checked.table.skills[st.skill.0 as usize];
-                    let mut g = 0;
-                    row.params
-                        .iter()
-                        .map(|p| {
-                            let values = st.values.get(g..g + p.genes).unwrap_or(&[]);
-                            g += p.genes;
-                            (p.name.clone(), values.to_vec())
-                        })
+                    sigs[st.skill.0 as usize]
+                        .param_values(&st.values)
+                        .into_iter()
+                        .map(|(name, _, value)| (name.to_string(), value))
                         .collect()
                 })
                 .collect(),

@@ -17,7 +17,7 @@ mod diff;
 mod draw;
 mod eval;
 mod evolve;
-mod export;
+pub mod export;
 mod fmt;
 mod fs;
 mod load;

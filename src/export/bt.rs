@@ -156,10 +156,13 @@ fn write_tree(
         );
         match skill.kind {
             Kind::Automaton(k) => {
+                // Named after the state: BT.CPP then gives the nodes inside
+                // the full path `fsac serve --pure` takes (`Explorer_13/NeuralNetwork_49`).
                 let _ = writeln!(
                     out,
-                    "            <SubTree ID=\"{}\" _autoremap=\"true\"/>",
-                    xml(&ex.automata[k].fsa.name)
+                    "            <SubTree ID=\"{}\" name=\"{}\" _autoremap=\"true\"/>",
+                    xml(&ex.automata[k].fsa.name),
+                    xml(&name)
                 );
             }
             _ => {
@@ -202,16 +205,20 @@ fn write_tree(
         );
         out.push_str("          </Sequence>\n");
     }
-    // Out of steps without an exit: the automaton ends with `timeout`.
-    let _ = writeln!(out, "          <Script _skipIf=\"!({over}) || {var}=='exit:fault'\" code=\"{var}:='exit:timeout'\"/>");
-    let _ = writeln!(
-        out,
-        "          <ScriptCondition code=\"{var}=='exit:timeout' || {var}=='exit:fault'{}\"/>",
+    let ended = format!(
+        "{var}=='exit:timeout' || {var}=='exit:fault'{}",
         fsa.exits
             .iter()
             .map(|e| format!(" || {var}=='exit:{}'", xml(e)))
             .collect::<String>()
     );
+    // Out of steps without an exit: the automaton ends with `timeout`. An
+    // exit reached on the last allowed step stays that exit, as in fsac.
+    let _ = writeln!(
+        out,
+        "          <Script _skipIf=\"!({over}) || {ended}\" code=\"{var}:='exit:timeout'\"/>"
+    );
+    let _ = writeln!(out, "          <ScriptCondition code=\"{ended}\"/>");
     out.push_str("        </Sequence>\n      </RetryUntilSuccessful>\n");
     // The automaton's ending, for the state that ran it: `outcome` is the exit.
     let mut endings: Vec<&str> = fsa.exits.iter().map(String::as_str).collect();

@@ -5,7 +5,9 @@
 //! `fsa`-level types, so `export` still depends on `fsa` only.
 
 use crate::fsa::emit::state_name;
+use crate::fsa::param::Value;
 use crate::fsa::{Fsa, SkillSig, Target};
+use std::fmt::Write;
 
 /// Who runs a skill.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,8 +33,9 @@ pub struct Skill {
 pub struct Automaton<'a> {
     pub fsa: &'a Fsa,
     pub limit: Option<u32>,
-    /// `params[state]`: (parameter, values in units).
-    pub params: Vec<Vec<(String, Vec<f64>)>>,
+    /// `params[state]`: (parameter, its value in units and in its declared
+    /// type: an `int` stays whole, a `bool` a truth value, an enum a name).
+    pub params: Vec<Vec<(String, Value)>>,
 }
 
 /// A program to export: `automata[top]` is the one exported, the others
@@ -109,25 +112,66 @@ impl Export<'_> {
     }
 }
 
-/// Escapes text for an XML attribute.
 /// The XML declaration and the comment naming the automaton and its source
 /// that every XML export opens with.
 pub fn xml_prologue(ex: &Export<'_>) -> String {
     format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->\n",
-        xml(&ex.automata[ex.top].fsa.name),
-        xml(&ex.source)
+        xml_comment(&ex.automata[ex.top].fsa.name),
+        xml_comment(&ex.source)
     )
 }
 
-pub fn xml(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// Whether XML 1.0 can carry `c` at all (its `Char` production): not even a
+/// character reference may name a control character but tab and newlines.
+fn xml_char(c: char) -> bool {
+    matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{D7FF}' | '\u{E000}'..='\u{FFFD}' | '\u{10000}'..)
 }
 
-/// A Python string literal (JSON's escaping is valid Python).
+/// Escapes text for an XML attribute or element text. A character XML
+/// cannot carry (a control character in a file name) is written `\u{1b}`.
+pub fn xml(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            // Attribute values normalise raw whitespace to spaces: keep it.
+            '\t' | '\n' | '\r' => {
+                let _ = write!(out, "&#{};", c as u32);
+            }
+            c if !xml_char(c) => {
+                let _ = write!(out, "\\u{{{:x}}}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Text for inside an XML comment, where nothing is escaped: no `--`, no
+/// final `-`, no character XML cannot carry (each such `-` or character is
+/// written `\u{2d}`, `\u{1b}`).
+pub fn xml_comment(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let chars: Vec<char> = s.chars().collect();
+    for (i, &c) in chars.iter().enumerate() {
+        let dash = c == '-' && (out.ends_with('-') || i + 1 == chars.len());
+        if dash || !xml_char(c) || c == '\r' {
+            let _ = write!(out, "\\u{{{:x}}}", c as u32);
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A Python string literal whose value is `s`: JSON's escaping is valid
+/// Python (every control character as `\uXXXX`, quotes and backslashes
+/// escaped), and a Rust string holds no lone surrogate.
 pub fn py(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
@@ -138,5 +182,20 @@ pub fn num(x: f64) -> String {
         format!("{x:?}")
     } else {
         "None".into()
+    }
+}
+
+/// A parameter value as a Python literal of its declared type: `2`,
+/// `True`, `"left"`, `[0.5, 1.0]`.
+pub fn py_value(v: &Value) -> String {
+    match v {
+        Value::Real(x) => num(*x),
+        Value::Reals(xs) => format!(
+            "[{}]",
+            xs.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+        ),
+        Value::Int(i) => i.to_string(),
+        Value::Bool(b) => if *b { "True" } else { "False" }.into(),
+        Value::Choice(name) => py(name),
     }
 }

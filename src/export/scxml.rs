@@ -5,7 +5,10 @@
 //! slots are the data model (`<data>`, ecmascript, values set by the
 //! executive). Events `timeout` and `fault` end the whole machine from any
 //! state. The executive runs each state's skill on entry and submits the
-//! outcome as an event (docs/export.md).
+//! outcome as an event (docs/export.md). The transition limit is data:
+//! `fsac_steps` (the trial's) and `fsac_own_K` (each nested automaton
+//! instance's own), counted on entry; a state entered past a limit leaves at
+//! once, before the executive sees it, for `exit.timeout`.
 
 use super::runtime::{xml, xml_prologue, Export, Kind, Unexpressible};
 use crate::fsa::Fsa;
@@ -29,6 +32,19 @@ pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
             xml(ty)
         );
     }
+    out.push_str("    <data id=\"fsac_steps\" expr=\"0\"/>\n");
+    let mut counters = Counters {
+        limit: ex.automata[ex.top].limit.unwrap_or(30),
+        own: Vec::new(),
+    };
+    let mut body = String::new();
+    let top_own = counters.add(None);
+    write_states(&mut body, ex, top, &top.name, 2, top_own, &mut counters, &|exit| {
+        format!("exit.{exit}")
+    });
+    for (k, _) in counters.own.iter().enumerate() {
+        let _ = writeln!(out, "    <data id=\"fsac_own_{k}\" expr=\"0\"/>");
+    }
     out.push_str("  </datamodel>\n");
     let start = format!("{}.{}", top.name, ex.state_name(top, top.start as usize));
     let _ = writeln!(
@@ -38,9 +54,7 @@ pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
         xml(&start)
     );
     out.push_str("    <transition event=\"timeout\" target=\"exit.timeout\"/>\n    <transition event=\"fault\" target=\"exit.fault\"/>\n");
-    write_states(&mut out, ex, top, &top.name, 2, &|exit| {
-        format!("exit.{exit}")
-    });
+    out.push_str(&body);
     out.push_str("  </state>\n");
     let mut finals = top.exits.clone();
     finals.extend(["timeout".into(), "fault".into()]);
@@ -51,13 +65,43 @@ pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
     Ok(out)
 }
 
-/// The states of `fsa`, ids prefixed by `prefix.`; `exit(name)` is where an exit leads.
+/// The transition limits: the trial's, and per automaton instance its own (if any).
+struct Counters {
+    limit: u32,
+    own: Vec<Option<u32>>,
+}
+
+impl Counters {
+    /// A new instance's counter `fsac_own_K`: its K.
+    fn add(&mut self, limit: Option<u32>) -> usize {
+        self.own.push(limit);
+        self.own.len() - 1
+    }
+
+    /// What a state (or nested automaton) of instance `own` does on entry:
+    /// count one step, and leave for `exit.timeout` when past a limit.
+    fn entry(&self, pad: &str, own: usize) -> String {
+        let mut cond = format!("fsac_steps &gt; {}", self.limit);
+        if let Some(l) = self.own[own] {
+            let _ = write!(cond, " || fsac_own_{own} &gt; {l}");
+        }
+        format!(
+            "{pad}  <onentry><assign location=\"fsac_steps\" expr=\"fsac_steps + 1\"/><assign location=\"fsac_own_{own}\" expr=\"fsac_own_{own} + 1\"/></onentry>\n{pad}  <transition cond=\"{cond}\" target=\"exit.timeout\"/>\n"
+        )
+    }
+}
+
+/// The states of `fsa` (automaton instance `own`), ids prefixed by
+/// `prefix.`; `exit(name)` is where an exit leads.
+#[allow(clippy::too_many_arguments)]
 fn write_states(
     out: &mut String,
     ex: &Export<'_>,
     fsa: &Fsa,
     prefix: &str,
     depth: usize,
+    own: usize,
+    counters: &mut Counters,
     exit: &dyn Fn(&str) -> String,
 ) {
     let pad = "  ".repeat(depth);
@@ -88,8 +132,15 @@ fn write_states(
                         xml(&target(to))
                     );
                 }
+                let inner_own = counters.add(ex.automata[k].limit);
+                // Entering it is a step of this automaton; its own count starts afresh.
+                let _ = writeln!(
+                    out,
+                    "{pad}  <onentry><assign location=\"fsac_own_{inner_own}\" expr=\"0\"/></onentry>"
+                );
+                out.push_str(&counters.entry(&pad, own));
                 let inner_id = id.clone();
-                write_states(out, ex, inner, &id, depth + 1, &|e| {
+                write_states(out, ex, inner, &id, depth + 1, inner_own, counters, &|e| {
                     format!("{inner_id}.exit.{e}")
                 });
                 for e in &inner.exits {
@@ -111,6 +162,7 @@ fn write_states(
                     xml(&id),
                     xml(&skill.sig.name)
                 );
+                out.push_str(&counters.entry(&pad, own));
                 for (o, to) in &edges {
                     let _ = writeln!(
                         out,

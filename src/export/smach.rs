@@ -6,7 +6,7 @@
 //! call fsac through the bridge (`fsac serve --pure`), bit for bit.
 //! The runtime part lives in the client package (`fsac_bridge.smach_runtime`).
 
-use super::runtime::{num, py, Export, Kind, Unexpressible};
+use super::runtime::{py, py_value, Export, Kind, Unexpressible};
 use std::fmt::Write;
 
 /// Python keywords and the names the module defines itself.
@@ -54,10 +54,12 @@ const RESERVED: &[&str] = &[
 pub fn to_smach(ex: &Export<'_>) -> Result<String, Unexpressible> {
     let mut out = String::new();
     let top = ex.automata[ex.top].fsa;
+    // The docstring holds only the automaton's name (an identifier): the
+    // spec's path, which may hold any character, is the literal `SOURCE`.
     let _ = writeln!(
         out,
-        "\"\"\"Automaton `{}` of {} as SMACH state machines, exported by fsac.\n\nbuild(runtime) returns the top machine; see docs/export.md.\n\"\"\"\n",
-        top.name, ex.source
+        "\"\"\"Automaton `{}` as SMACH state machines, exported by fsac from the spec SOURCE.\n\nbuild(runtime) returns the top machine; see docs/export.md.\n\"\"\"\n",
+        top.name
     );
     out.push_str("import smach\n\nfrom fsac_bridge.smach_runtime import FsacState, Runtime  # noqa: F401\n\n");
     let _ = writeln!(out, "SOURCE = {}", py(&ex.source));
@@ -153,17 +155,7 @@ fn write_machine(out: &mut String, ex: &Export<'_>, a: usize) -> Result<(), Unex
                 };
                 let params: Vec<String> = own
                     .iter()
-                    .map(|(p, v)| {
-                        let v = if v.len() == 1 {
-                            num(v[0])
-                        } else {
-                            format!(
-                                "[{}]",
-                                v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
-                            )
-                        };
-                        format!("{}: {v}", py(p))
-                    })
+                    .map(|(p, v)| format!("{}: {}", py(p), py_value(v)))
                     .collect();
                 format!(
                     "FsacState(runtime, prefix + {}, {}, {}, outcomes=[{}], reads=[{}], writes=[{}], params={{{}}}, machine={})",

@@ -1,12 +1,15 @@
 //! `fsac export --to yasmin`: YASMIN's XML state-machine format (as its
-//! factory and editor read it): `<StateMachine outcomes= start_state=>`,
-//! one `<State name= type="py" module= class=>` per state with its
-//! `<Transition from= to=>`s and `<Param>`s (parameter values in units, and
-//! the state path for pure skills), `<Key>`s for slots, nested automata as
-//! nested `<StateMachine>`s, exits as `<FinalOutcome>`. YASMIN is not
-//! installable here: the tests check the output structurally.
+//! factory and editor read it, checked against YASMIN 6.1.1's loader and
+//! validator): `<StateMachine outcomes= start_state=>`, one `<State name=
+//! type="py" module= class=>` per state with its `<Transition from= to=>`s,
+//! `<Param name= default_type= default_value=>`s (parameter values in units,
+//! in their declared types, and the state path for pure skills) and one
+//! `<Key name= type="in|out|in/out">` per slot it uses (a direction: the
+//! slot's data type is its `description`), nested automata as nested
+//! `<StateMachine>`s, exits as `<FinalOutcome>`.
 
 use super::runtime::{num, xml, xml_prologue, Export, Kind, Unexpressible};
+use crate::fsa::param::Value;
 use crate::fsa::Fsa;
 use std::fmt::Write;
 
@@ -42,11 +45,12 @@ fn write_machine(out: &mut String, ex: &Export<'_>, fsa: &Fsa, path: &str, depth
     );
     if depth == 0 {
         for (slot, ty) in &ex.slots {
+            // Slots start empty each trial and states read and write them.
             let _ = writeln!(
                 out,
-                "{pad}  <Key name=\"{}\" type=\"{}\"/>",
+                "{pad}  <Key name=\"{}\" type=\"in/out\" description=\"{}\"/>",
                 xml(slot),
-                xml(ty)
+                xml(&format!("fsac slot of type {ty}"))
             );
         }
     }
@@ -92,25 +96,38 @@ fn write_machine(out: &mut String, ex: &Export<'_>, fsa: &Fsa, path: &str, depth
                     xml(&skill.sig.name)
                 );
                 let who = if kind == Kind::Robot { "robot" } else { "pure" };
-                let _ = writeln!(out, "{pad}    <Param name=\"fsac_kind\" value=\"{who}\"/>");
-                let _ = writeln!(
-                    out,
-                    "{pad}    <Param name=\"fsac_state\" value=\"{}\"/>",
-                    xml(&format!("{path}{sname}"))
-                );
+                let param = |out: &mut String, name: &str, (ty, value): (&str, String)| {
+                    let _ = writeln!(
+                        out,
+                        "{pad}    <Param name=\"{}\" default_type=\"{ty}\" default_value=\"{}\"/>",
+                        xml(name),
+                        xml(&value)
+                    );
+                };
+                param(out, "fsac_kind", ("str", who.into()));
+                param(out, "fsac_state", ("str", format!("{path}{sname}")));
                 if kind == Kind::Robot {
                     for (p, v) in &ex.automata[a].params[i] {
-                        let v: Vec<String> = v.iter().map(|x| num(*x)).collect();
-                        let _ = writeln!(
-                            out,
-                            "{pad}    <Param name=\"{}\" value=\"{}\"/>",
-                            xml(p),
-                            xml(&v.join(" "))
-                        );
+                        param(out, p, typed(v));
                     }
                 }
-                for (k, _) in skill.reads.iter().chain(&skill.writes) {
-                    let _ = writeln!(out, "{pad}    <Key name=\"{}\"/>", xml(k));
+                // One key per slot, with the direction the skill uses it in.
+                let mut keys: Vec<(&str, bool, bool)> = Vec::new();
+                for (k, _) in &skill.reads {
+                    keys.push((k, true, skill.writes.iter().any(|(w, _)| w == k)));
+                }
+                for (k, _) in &skill.writes {
+                    if !keys.iter().any(|(r, _, _)| r == k) {
+                        keys.push((k, false, true));
+                    }
+                }
+                for (k, reads, writes) in keys {
+                    let dir = match (reads, writes) {
+                        (true, true) => "in/out",
+                        (true, false) => "in",
+                        _ => "out",
+                    };
+                    let _ = writeln!(out, "{pad}    <Key name=\"{}\" type=\"{dir}\"/>", xml(k));
                 }
                 for t in &transitions {
                     let _ = writeln!(out, "{pad}    {t}");
@@ -123,4 +140,20 @@ fn write_machine(out: &mut String, ex: &Export<'_>, fsa: &Fsa, path: &str, depth
         let _ = writeln!(out, "{pad}  <FinalOutcome name=\"{}\"/>", xml(e));
     }
     let _ = writeln!(out, "{pad}</StateMachine>");
+}
+
+/// A parameter value as YASMIN's factory reads it: `default_type` (`float`,
+/// `int`, `bool`, `str` for an enum's variant, `list[float]` for `real[N]`
+/// and networks, whose value is a JSON array) and `default_value`.
+fn typed(v: &Value) -> (&'static str, String) {
+    match v {
+        Value::Real(x) => ("float", num(*x)),
+        Value::Reals(xs) => (
+            "list[float]",
+            format!("[{}]", xs.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")),
+        ),
+        Value::Int(i) => ("int", i.to_string()),
+        Value::Bool(b) => ("bool", b.to_string()),
+        Value::Choice(name) => ("str", name.clone()),
+    }
 }
