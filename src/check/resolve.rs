@@ -755,6 +755,14 @@ impl<'f> Checker<'f> {
                 ty: ty.name(&self.records),
                 offset,
                 width: ty.width(&self.records),
+                variants: match ty {
+                    Ty::Enum(e) => e.variants.clone(),
+                    Ty::Array(elem, _) => match &**elem {
+                        Ty::Enum(e) => e.variants.clone(),
+                        _ => Vec::new(),
+                    },
+                    _ => Vec::new(),
+                },
             }),
         }
     }
@@ -1019,6 +1027,10 @@ impl<'f> Checker<'f> {
                 continue;
             }
             seen.insert(&o.name.name, o.name.span);
+            let what = if o.exit { "exit" } else { "outcome" };
+            if let Some(d) = super::automata::reserved_outcome(&o.name.name, o.name.span, what) {
+                self.report(d);
+            }
             if o.exit { &mut exits } else { &mut wired }.push(o.name.name.clone());
         }
         SkillDecl {

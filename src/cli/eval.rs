@@ -166,13 +166,31 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         );
         return Status::Ok;
     }
-    // Booleans are stored as 0 and 1; show them as the user declared them.
-    let is_bool = |name: &str| {
-        program
-            .world
-            .layout
+    // Booleans are stored as 0 and 1, enums as the variant's index: show
+    // them as the user declared them.
+    let shown = |name: &str, v: &[f64]| {
+        let field = program.world.layout.iter().find(|l| l.name == name)?;
+        if field.ty == "bool" && v.len() == 1 {
+            return Some((v[0] != 0.0).to_string());
+        }
+        if field.variants.is_empty() {
+            return None;
+        }
+        let names: Vec<String> = v
             .iter()
-            .any(|l| l.name == name && l.ty == "bool")
+            .map(|&x| {
+                let i = x as usize;
+                match field.variants.get(i) {
+                    Some(n) if x >= 0.0 && x.fract() == 0.0 => n.clone(),
+                    _ => values(&[x]),
+                }
+            })
+            .collect();
+        Some(if field.width == 1 && names.len() == 1 {
+            names[0].clone()
+        } else {
+            format!("[{}]", names.join(", "))
+        })
     };
     let sigs = checked.table.signatures();
     // The state's parameters, in units, as its file writes them.
@@ -191,7 +209,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             })
             .unwrap_or_default()
     };
-    print_trace(&trace, &is_bool, args.trace.then_some(&params));
+    print_trace(&trace, &shown, args.trace.then_some(&params));
     if let Some(f) = &result.fault {
         eprintln!(
             "{}",
@@ -210,14 +228,12 @@ pub(super) type ParamsOf<'a> = &'a dyn Fn(&str, u32) -> Vec<(String, String)>;
 
 /// A trial as `fsac run` shows it (also `fsac run --replay`); `detail`:
 /// with each step's parameters, slots and world changes.
-pub(super) fn print_trace(trace: &Trace, is_bool: &dyn Fn(&str) -> bool, detail: Option<ParamsOf>) {
-    let shown = |name: &str, v: &[f64]| {
-        if is_bool(name) && v.len() == 1 {
-            (v[0] != 0.0).to_string()
-        } else {
-            values(v)
-        }
-    };
+/// A world field's value as its declared type writes it (`true`, `left`),
+/// by field name; `None`: as a number.
+pub(super) type FieldText<'a> = &'a dyn Fn(&str, &[f64]) -> Option<String>;
+
+pub(super) fn print_trace(trace: &Trace, typed: FieldText, detail: Option<ParamsOf>) {
+    let shown = |name: &str, v: &[f64]| typed(name, v).unwrap_or_else(|| values(v));
     outln!("world:");
     for f in &trace.world {
         outln!("    {} = {}", f.name, shown(&f.name, &f.value));

@@ -71,7 +71,10 @@ pub fn replay(path: &Path, trial: u64, detail: bool, json: bool) -> Status {
         );
         return Status::Ok;
     }
-    let is_bool = |name: &str| types.iter().any(|(n, t)| n == name && t == "bool");
+    let is_bool = |name: &str, v: &[f64]| {
+        (v.len() == 1 && types.iter().any(|(n, t)| n == name && t == "bool"))
+            .then(|| (v[0] != 0.0).to_string())
+    };
     // The log's steps carry no parameter values: the automaton's file has them.
     let no_params = |_: &str, _: u32| Vec::new();
     print_trace(&trace, &is_bool, detail.then_some(&no_params));

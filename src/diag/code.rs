@@ -141,6 +141,7 @@ codes! {
     AutomataTooDeep = "E0414", Error, "automata that run automata nested deeper than fsac runs";
     ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
     WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
+    ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";

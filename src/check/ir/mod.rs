@@ -53,6 +53,9 @@ pub struct FieldLayout {
     pub ty: String,
     pub offset: u32,
     pub width: u32,
+    /// An enum's variants (also of an enum array's elements), so a value,
+    /// stored as the variant's index, can be shown by name; empty otherwise.
+    pub variants: Vec<String>,
 }
 
 /// The world: its flat layout and how a random one is drawn.
