@@ -15,6 +15,7 @@ mod diff;
 mod evolve;
 mod evolved;
 mod export_robot;
+mod export_hostile;
 mod files;
 mod fmt;
 mod fuzz;

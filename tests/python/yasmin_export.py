@@ -1,4 +1,5 @@
-"""The YASMIN export, checked structurally against YASMIN's XML format (YASMIN
+"""The YASMIN export, checked structurally against YASMIN's XML format (YASMIN's own
+loader runs in hostile_exports.py where a checkout is named; YASMIN
 itself is not installable here; the PyPI package named `yasmin` is another
 project): every machine's start state and transition targets exist among
 its states and final outcomes, every state's outcomes are the skill's (plus
@@ -38,7 +39,7 @@ def check_machine(sm, counts):
         else:
             counts["states"] += 1
             assert c.get("type") == "py" and c.get("module") and c.get("class"), c.attrib
-            params = {p.get("name"): p.get("value") for p in c.findall("Param")}
+            params = {p.get("name"): p.get("default_value") for p in c.findall("Param")}
             assert params["fsac_kind"] in ("robot", "pure"), params
 
 
