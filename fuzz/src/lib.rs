@@ -19,6 +19,8 @@ use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
 
+pub mod export;
+
 /// The name the fuzzed text is checked under: the root of the virtual tree,
 /// beside `pr2/`, `explore.fsa`, `data/…`, so the examples' `use` items resolve.
 pub const ENTRY: &str = "input.fsa";

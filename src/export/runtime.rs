@@ -9,6 +9,10 @@ use crate::fsa::param::Value;
 use crate::fsa::{Fsa, SkillSig, Target};
 use std::fmt::Write;
 
+/// The most states an export that writes nested automata inline (SCXML,
+/// YASMIN) writes.
+pub const MAX_INLINED: u64 = 100_000;
+
 /// Who runs a skill.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -91,6 +95,54 @@ impl Export<'_> {
         out
     }
 
+    /// How many states automaton `a` has once every nested automaton is
+    /// written out inline, one copy per state that runs it (SCXML, YASMIN):
+    /// each nesting level multiplies, so this saturates rather than overflows.
+    pub fn inlined_states(&self, a: usize) -> u64 {
+        let mut memo = vec![None; self.automata.len()];
+        self.inlined(a, &mut memo, 0)
+    }
+
+    fn inlined(&self, a: usize, memo: &mut Vec<Option<u64>>, depth: u32) -> u64 {
+        if let Some(n) = memo[a] {
+            return n;
+        }
+        // The checker refuses recursion; a cycle here would be a bug, not a hang.
+        if depth as usize > self.automata.len() {
+            return u64::MAX;
+        }
+        let mut n: u64 = 0;
+        for st in &self.automata[a].fsa.states {
+            let inner = match self.skills[st.skill.0 as usize].kind {
+                Kind::Automaton(k) => self.inlined(k, memo, depth + 1),
+                _ => 0,
+            };
+            n = n.saturating_add(1).saturating_add(inner);
+        }
+        memo[a] = Some(n);
+        n
+    }
+
+    /// E0800 when the top automaton, written out inline, would exceed
+    /// [`MAX_INLINED`] states (a few nested automata run from many states
+    /// would otherwise make a file of billions of states).
+    pub fn check_inlined(&self, target: &str) -> Result<(), Unexpressible> {
+        let n = self.inlined_states(self.top);
+        if n <= MAX_INLINED {
+            return Ok(());
+        }
+        let fsa = self.automata[self.top].fsa;
+        Err(Unexpressible {
+            automaton: fsa.name.clone(),
+            state: self.state_name(fsa, fsa.start as usize),
+            construct: format!(
+                "{} states once its nested automata are written out inline, more than the {MAX_INLINED} a {target} file holds",
+                if n == u64::MAX { "too many".to_string() } else { n.to_string() }
+            ),
+            help: "run fewer copies of the nested automata, or export to smach or bt, which define each automaton once".into(),
+        })
+    }
+
     /// Every (outcome, target) of a state: wired outcomes to states or
     /// exits, then the skill's exit outcomes; a target is `Ok(state)` or
     /// `Err(exit name)`.
@@ -169,11 +221,31 @@ pub fn xml_comment(s: &str) -> String {
     out
 }
 
-/// A Python string literal whose value is `s`: JSON's escaping is valid
-/// Python (every control character as `\uXXXX`, quotes and backslashes
-/// escaped), and a Rust string holds no lone surrogate.
+/// A Python string literal whose value is `s` (also a JSON string): quotes
+/// and backslashes escaped, and every character an editor or a terminal
+/// might not show as itself (C0 and C1 controls, DEL, U+2028/2029, U+FEFF)
+/// as `\uXXXX`. A Rust string holds no lone surrogate.
 pub fn py(s: &str) -> String {
-    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c < ' '
+                || ('\u{7f}'..='\u{9f}').contains(&c)
+                || matches!(c, '\u{2028}' | '\u{2029}' | '\u{feff}') =>
+            {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
 }
 
 /// Numbers as Python/JSON literals.

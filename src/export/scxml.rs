@@ -15,6 +15,7 @@ use crate::fsa::Fsa;
 use std::fmt::Write;
 
 pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
+    ex.check_inlined("SCXML")?;
     let top = ex.automata[ex.top].fsa;
     let mut out = xml_prologue(ex);
     let _ = writeln!(

@@ -17,6 +17,7 @@ use std::fmt::Write;
 const MODULE: &str = "fsac_yasmin_states";
 
 pub fn to_yasmin(ex: &Export<'_>) -> Result<String, Unexpressible> {
+    ex.check_inlined("YASMIN")?;
     let top = ex.automata[ex.top].fsa;
     let mut out = xml_prologue(ex);
     write_machine(&mut out, ex, top, "", 0);

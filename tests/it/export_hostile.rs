@@ -180,3 +180,39 @@ fn run_trace_shows_enum_world_fields_by_name() {
     assert!(out.contains("    seen = [left, right]\n"), "{out}");
     assert!(out.contains("lane: straight -> left"), "{out}");
 }
+
+/// Nested automata written out inline (SCXML, YASMIN) multiply: 12 levels
+/// of 4 states each running the next were 16 million states and a hang;
+/// now E0800 at once, and the exports that define each automaton once
+/// (SMACH, BT) still write it.
+#[test]
+fn inline_exports_of_deeply_nested_automata_are_e0800_not_a_hang() {
+    let mut text = String::from("robot skill Go -> next | exit done {\n    next\n}\n\n");
+    text.push_str("fsa A12 -> done {\n    start S0\n    state S0 = Go {\n        next -> S0\n    }\n}\n");
+    for i in (0..12).rev() {
+        text.push_str(&format!("\nfsa A{i} -> done {{\n    start S0\n"));
+        for j in 0..4 {
+            let next = if j < 3 { j + 1 } else { 0 };
+            text.push_str(&format!(
+                "    state S{j} = A{} {{\n        done -> S{next}\n    }}\n",
+                i + 1
+            ));
+        }
+        text.push_str("}\n");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("deep.fsa"), &text).expect("write");
+    for (to, want) in [("scxml", 1), ("yasmin", 1), ("smach", 0), ("bt", 0)] {
+        let start = std::time::Instant::now();
+        let run = fsac_bin(
+            &["export", "--to", to, "deep.fsa", "--name", "A0", "-o", "out"],
+            dir.path(),
+        );
+        let err = stderr(&run);
+        assert_eq!(code(&run), want, "{to}: {err}");
+        if want == 1 {
+            assert!(err.contains("E0800") && err.contains("written out inline"), "{err}");
+        }
+        assert!(start.elapsed().as_secs() < 20, "{to} took {:?}", start.elapsed());
+    }
+}
