@@ -43,7 +43,9 @@ pub fn fuzz_export(data: &[u8]) -> Result<(), String> {
         return Ok(());
     }
     let first = text.lines().next().unwrap_or("");
-    let pick = data.iter().fold(0usize, |h, &b| h.wrapping_mul(31).wrapping_add(b as usize));
+    let pick = data
+        .iter()
+        .fold(0usize, |h, &b| h.wrapping_mul(31).wrapping_add(b as usize));
     let source = if first.len() > 2 && pick % 2 == 0 {
         first.to_string()
     } else {
@@ -82,7 +84,10 @@ fn xml(text: &str, to: Target) -> Result<(), String> {
         Target::Yasmin => {
             for n in doc.descendants().filter(|n| n.has_tag_name("StateMachine")) {
                 let mut names = BTreeSet::new();
-                for c in n.children().filter(|c| c.has_tag_name("State") || c.has_tag_name("StateMachine")) {
+                for c in n
+                    .children()
+                    .filter(|c| c.has_tag_name("State") || c.has_tag_name("StateMachine"))
+                {
                     let name = c.attribute("name").unwrap_or("");
                     if !names.insert(name) {
                         return Err(format!("YASMIN state `{name}` twice in one machine"));
@@ -143,7 +148,9 @@ fn meant(checked: &Checked, source: &str) -> BTreeSet<String> {
 fn smach(text: &str, checked: &Checked, idx: usize, source: &str) -> Result<(), String> {
     let meant = meant(checked, source);
     let name = &checked.fsas[idx].fsa.name;
-    let doc = format!("\"\"\"Automaton `{name}` as SMACH state machines, exported by fsac from the spec SOURCE.");
+    let doc = format!(
+        "\"\"\"Automaton `{name}` as SMACH state machines, exported by fsac from the spec SOURCE."
+    );
     if !text.starts_with(&doc) {
         return Err("the module docstring is not fsac's".into());
     }
@@ -152,7 +159,10 @@ fn smach(text: &str, checked: &Checked, idx: usize, source: &str) -> Result<(), 
         for lit in literals(line).map_err(|e| format!("line {}: {e}", n + 1))? {
             let Some(v) = lit else { continue };
             if !meant.contains(&v) {
-                return Err(format!("line {}: literal {v:?} is nothing fsac meant to write", n + 1));
+                return Err(format!(
+                    "line {}: literal {v:?} is nothing fsac meant to write",
+                    n + 1
+                ));
             }
             if line.starts_with("SOURCE = ") && source_lit.is_none() {
                 source_lit = Some(v);
@@ -203,7 +213,11 @@ fn literals(line: &str) -> Result<Vec<Option<String>>, String> {
                                 // fsac writes only control and invisible characters this way.
                                 v.push(char::from_u32(u).ok_or("a surrogate \\u escape")?);
                             }
-                            e => return Err(format!("the escape \\{e:?}, which fsac does not write")),
+                            e => {
+                                return Err(format!(
+                                    "the escape \\{e:?}, which fsac does not write"
+                                ))
+                            }
                         },
                         // fsac escapes every character that could end a line or hide.
                         Some(c)

@@ -40,9 +40,16 @@ pub fn to_scxml(ex: &Export<'_>) -> Result<String, Unexpressible> {
     };
     let mut body = String::new();
     let top_own = counters.add(None);
-    write_states(&mut body, ex, top, &top.name, 2, top_own, &mut counters, &|exit| {
-        format!("exit.{exit}")
-    });
+    write_states(
+        &mut body,
+        ex,
+        top,
+        &top.name,
+        2,
+        top_own,
+        &mut counters,
+        &|exit| format!("exit.{exit}"),
+    );
     for (k, _) in counters.own.iter().enumerate() {
         let _ = writeln!(out, "    <data id=\"fsac_own_{k}\" expr=\"0\"/>");
     }

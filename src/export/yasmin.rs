@@ -151,7 +151,10 @@ fn typed(v: &Value) -> (&'static str, String) {
         Value::Real(x) => ("float", num(*x)),
         Value::Reals(xs) => (
             "list[float]",
-            format!("[{}]", xs.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")),
+            format!(
+                "[{}]",
+                xs.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+            ),
         ),
         Value::Int(i) => ("int", i.to_string()),
         Value::Bool(b) => ("bool", b.to_string()),

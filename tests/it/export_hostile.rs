@@ -61,7 +61,9 @@ fn hostile_scxml_exports_load_in_qt_and_keep_the_limit() {
 #[test]
 fn yasmin_exports_load_in_yasmins_own_loader() {
     let (python, venv) = python();
-    let editor = std::env::var("FSAC_YASMIN_EDITOR").ok().filter(|p| !p.is_empty());
+    let editor = std::env::var("FSAC_YASMIN_EDITOR")
+        .ok()
+        .filter(|p| !p.is_empty());
     if editor.is_none() {
         eprintln!(
             "YASMIN's loader skipped: FSAC_YASMIN_EDITOR names no yasmin_editor checkout (structural checks only)"
@@ -79,7 +81,14 @@ fn yasmin_exports_load_in_yasmins_own_loader() {
 fn export(to: &str, spec: &str, name: Option<&str>) -> String {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("out");
-    let mut args = vec!["export", "--to", to, spec, "-o", out.to_str().expect("utf-8")];
+    let mut args = vec![
+        "export",
+        "--to",
+        to,
+        spec,
+        "-o",
+        out.to_str().expect("utf-8"),
+    ];
     if let Some(n) = name {
         args.extend(["--name", n]);
     }
@@ -95,7 +104,9 @@ fn exported_parameters_keep_their_types() {
     let spec = "tests/data/export/hostile.fsa";
     let smach = export("smach", spec, Some("Top"));
     assert!(
-        smach.contains(r#"params={"what": "lambda", "tries": 2, "careful": True, "at": [0.25, 0.75]}"#),
+        smach.contains(
+            r#"params={"what": "lambda", "tries": 2, "careful": True, "at": [0.25, 0.75]}"#
+        ),
         "{smach}"
     );
     let yasmin = export("yasmin", spec, Some("Top"));
@@ -141,7 +152,10 @@ fn bt_subtrees_are_named_after_their_state() {
 #[test]
 fn scxml_carries_the_transition_limit() {
     let text = export("scxml", "tests/data/export/limit2.fsa", None);
-    assert!(text.contains(r#"<data id="fsac_steps" expr="0"/>"#), "{text}");
+    assert!(
+        text.contains(r#"<data id="fsac_steps" expr="0"/>"#),
+        "{text}"
+    );
     assert!(text.contains("fsac_steps &gt; 2"), "{text}");
 }
 
@@ -188,7 +202,9 @@ fn run_trace_shows_enum_world_fields_by_name() {
 #[test]
 fn inline_exports_of_deeply_nested_automata_are_e0800_not_a_hang() {
     let mut text = String::from("robot skill Go -> next | exit done {\n    next\n}\n\n");
-    text.push_str("fsa A12 -> done {\n    start S0\n    state S0 = Go {\n        next -> S0\n    }\n}\n");
+    text.push_str(
+        "fsa A12 -> done {\n    start S0\n    state S0 = Go {\n        next -> S0\n    }\n}\n",
+    );
     for i in (0..12).rev() {
         text.push_str(&format!("\nfsa A{i} -> done {{\n    start S0\n"));
         for j in 0..4 {
@@ -205,14 +221,23 @@ fn inline_exports_of_deeply_nested_automata_are_e0800_not_a_hang() {
     for (to, want) in [("scxml", 1), ("yasmin", 1), ("smach", 0), ("bt", 0)] {
         let start = std::time::Instant::now();
         let run = fsac_bin(
-            &["export", "--to", to, "deep.fsa", "--name", "A0", "-o", "out"],
+            &[
+                "export", "--to", to, "deep.fsa", "--name", "A0", "-o", "out",
+            ],
             dir.path(),
         );
         let err = stderr(&run);
         assert_eq!(code(&run), want, "{to}: {err}");
         if want == 1 {
-            assert!(err.contains("E0800") && err.contains("written out inline"), "{err}");
+            assert!(
+                err.contains("E0800") && err.contains("written out inline"),
+                "{err}"
+            );
         }
-        assert!(start.elapsed().as_secs() < 20, "{to} took {:?}", start.elapsed());
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "{to} took {:?}",
+            start.elapsed()
+        );
     }
 }
