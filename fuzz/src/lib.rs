@@ -19,6 +19,7 @@ use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
 
+pub mod export;
 pub mod targets;
 
 /// The name the fuzzed text is checked under: the root of the virtual tree,

@@ -5,7 +5,13 @@
 //! `fsa`-level types, so `export` still depends on `fsa` only.
 
 use crate::fsa::emit::state_name;
+use crate::fsa::param::Value;
 use crate::fsa::{Fsa, SkillSig, Target};
+use std::fmt::Write;
+
+/// The most states an export that writes nested automata inline (SCXML,
+/// YASMIN) writes.
+pub const MAX_INLINED: u64 = 100_000;
 
 /// Who runs a skill.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,8 +37,9 @@ pub struct Skill {
 pub struct Automaton<'a> {
     pub fsa: &'a Fsa,
     pub limit: Option<u32>,
-    /// `params[state]`: (parameter, values in units).
-    pub params: Vec<Vec<(String, Vec<f64>)>>,
+    /// `params[state]`: (parameter, its value in units and in its declared
+    /// type: an `int` stays whole, a `bool` a truth value, an enum a name).
+    pub params: Vec<Vec<(String, Value)>>,
 }
 
 /// A program to export: `automata[top]` is the one exported, the others
@@ -88,6 +95,54 @@ impl Export<'_> {
         out
     }
 
+    /// How many states automaton `a` has once every nested automaton is
+    /// written out inline, one copy per state that runs it (SCXML, YASMIN):
+    /// each nesting level multiplies, so this saturates rather than overflows.
+    pub fn inlined_states(&self, a: usize) -> u64 {
+        let mut memo = vec![None; self.automata.len()];
+        self.inlined(a, &mut memo, 0)
+    }
+
+    fn inlined(&self, a: usize, memo: &mut Vec<Option<u64>>, depth: u32) -> u64 {
+        if let Some(n) = memo[a] {
+            return n;
+        }
+        // The checker refuses recursion; a cycle here would be a bug, not a hang.
+        if depth as usize > self.automata.len() {
+            return u64::MAX;
+        }
+        let mut n: u64 = 0;
+        for st in &self.automata[a].fsa.states {
+            let inner = match self.skills[st.skill.0 as usize].kind {
+                Kind::Automaton(k) => self.inlined(k, memo, depth + 1),
+                _ => 0,
+            };
+            n = n.saturating_add(1).saturating_add(inner);
+        }
+        memo[a] = Some(n);
+        n
+    }
+
+    /// E0800 when the top automaton, written out inline, would exceed
+    /// [`MAX_INLINED`] states (a few nested automata run from many states
+    /// would otherwise make a file of billions of states).
+    pub fn check_inlined(&self, target: &str) -> Result<(), Unexpressible> {
+        let n = self.inlined_states(self.top);
+        if n <= MAX_INLINED {
+            return Ok(());
+        }
+        let fsa = self.automata[self.top].fsa;
+        Err(Unexpressible {
+            automaton: fsa.name.clone(),
+            state: self.state_name(fsa, fsa.start as usize),
+            construct: format!(
+                "{} states once its nested automata are written out inline, more than the {MAX_INLINED} a {target} file holds",
+                if n == u64::MAX { "too many".to_string() } else { n.to_string() }
+            ),
+            help: "run fewer copies of the nested automata, or export to smach or bt, which define each automaton once".into(),
+        })
+    }
+
     /// Every (outcome, target) of a state: wired outcomes to states or
     /// exits, then the skill's exit outcomes; a target is `Ok(state)` or
     /// `Err(exit name)`.
@@ -109,27 +164,88 @@ impl Export<'_> {
     }
 }
 
-/// Escapes text for an XML attribute.
 /// The XML declaration and the comment naming the automaton and its source
 /// that every XML export opens with.
 pub fn xml_prologue(ex: &Export<'_>) -> String {
     format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- Automaton {} of {}, exported by fsac (docs/export.md). -->\n",
-        xml(&ex.automata[ex.top].fsa.name),
-        xml(&ex.source)
+        xml_comment(&ex.automata[ex.top].fsa.name),
+        xml_comment(&ex.source)
     )
 }
 
-pub fn xml(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// Whether XML 1.0 can carry `c` at all (its `Char` production): not even a
+/// character reference may name a control character but tab and newlines.
+fn xml_char(c: char) -> bool {
+    matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{D7FF}' | '\u{E000}'..='\u{FFFD}' | '\u{10000}'..)
 }
 
-/// A Python string literal (JSON's escaping is valid Python).
+/// Escapes text for an XML attribute or element text. A character XML
+/// cannot carry (a control character in a file name) is written `\u{1b}`.
+pub fn xml(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            // Attribute values normalise raw whitespace to spaces: keep it.
+            '\t' | '\n' | '\r' => {
+                let _ = write!(out, "&#{};", c as u32);
+            }
+            c if !xml_char(c) => {
+                let _ = write!(out, "\\u{{{:x}}}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Text for inside an XML comment, where nothing is escaped: no `--`, no
+/// final `-`, no character XML cannot carry (each such `-` or character is
+/// written `\u{2d}`, `\u{1b}`).
+pub fn xml_comment(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let chars: Vec<char> = s.chars().collect();
+    for (i, &c) in chars.iter().enumerate() {
+        let dash = c == '-' && (out.ends_with('-') || i + 1 == chars.len());
+        if dash || !xml_char(c) || c == '\r' {
+            let _ = write!(out, "\\u{{{:x}}}", c as u32);
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A Python string literal whose value is `s` (also a JSON string): quotes
+/// and backslashes escaped, and every character an editor or a terminal
+/// might not show as itself (C0 and C1 controls, DEL, U+2028/2029, U+FEFF)
+/// as `\uXXXX`. A Rust string holds no lone surrogate.
 pub fn py(s: &str) -> String {
-    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c < ' '
+                || ('\u{7f}'..='\u{9f}').contains(&c)
+                || matches!(c, '\u{2028}' | '\u{2029}' | '\u{feff}') =>
+            {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
 }
 
 /// Numbers as Python/JSON literals.
@@ -138,5 +254,20 @@ pub fn num(x: f64) -> String {
         format!("{x:?}")
     } else {
         "None".into()
+    }
+}
+
+/// A parameter value as a Python literal of its declared type: `2`,
+/// `True`, `"left"`, `[0.5, 1.0]`.
+pub fn py_value(v: &Value) -> String {
+    match v {
+        Value::Real(x) => num(*x),
+        Value::Reals(xs) => format!(
+            "[{}]",
+            xs.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+        ),
+        Value::Int(i) => i.to_string(),
+        Value::Bool(b) => if *b { "True" } else { "False" }.into(),
+        Value::Choice(name) => py(name),
     }
 }
