@@ -19,6 +19,7 @@
 
 pub mod protocol;
 pub mod pure;
+pub mod wire;
 
 use crate::check::ir::{OutcomeId, Program, SkillImpl, SlotId};
 use crate::check::{Origin, SkillTable};
@@ -47,6 +48,9 @@ pub enum Recv {
     Timeout,
     /// The robot closed its end (or crashed): why, as far as known.
     Closed(String),
+    /// A line that is no message at the transport's level (too long, not
+    /// UTF-8): why. A protocol error.
+    Malformed(String),
 }
 
 /// How a session runs.
@@ -496,7 +500,7 @@ impl<'a, T: Transport> Session<'a, T> {
             let v = scratch
                 .slots
                 .get(*id)
-                .map_or(Value::Null, |xs| protocol::encode(&s.ty, xs));
+                .map_or(Value::Null, |xs| protocol::encode(&s.shape, xs));
             slots.insert(s.name.clone(), v);
         }
         let timeout = self
@@ -564,10 +568,11 @@ impl<'a, T: Transport> Session<'a, T> {
                         scratch.slots.clear(sid);
                         continue;
                     }
-                    let xs = protocol::decode(&s.ty, s.width as usize, v).map_err(|e| {
+                    let xs = protocol::decode(&s.shape, v).map_err(|e| {
                         Stop(format!(
-                            "{what}: slot `{name}` is `{}`: {e}, found {v}",
-                            s.ty
+                            "{what}: slot `{name}` is `{}`: {e}, found {}",
+                            s.ty,
+                            protocol::shown(v)
                         ))
                     })?;
                     scratch.slots.put(sid, &xs);
@@ -589,10 +594,11 @@ impl<'a, T: Transport> Session<'a, T> {
                     let Some(f) = program.world.layout.iter().find(|f| f.name == *name) else {
                         return Err(Stop(format!("{what}: `{name}` is not a world field")));
                     };
-                    let xs = protocol::decode(&f.ty, f.width as usize, v).map_err(|e| {
+                    let xs = protocol::decode(&f.shape, v).map_err(|e| {
                         Stop(format!(
-                            "{what}: world field `{name}` is `{}`: {e}, found {v}",
-                            f.ty
+                            "{what}: world field `{name}` is `{}`: {e}, found {}",
+                            f.ty,
+                            protocol::shown(v)
                         ))
                     })?;
                     let o = f.offset as usize;
@@ -613,14 +619,15 @@ impl<'a, T: Transport> Session<'a, T> {
             .send(&protocol::request(id, method, params))
             .map_err(|e| Stop(format!("cannot write to the robot: {e}")))?;
         let waited = Instant::now();
-        let deadline = waited + timeout;
+        // A time-out past what an `Instant` can hold is no deadline at all.
+        let deadline = waited.checked_add(timeout);
         let result = loop {
             if self.cancel.load(Ordering::Relaxed) {
                 self.cancel_request(id);
                 break Err(Stop(format!("cancelled while waiting for `{method}`")));
             }
             let now = Instant::now();
-            if now >= deadline {
+            if deadline.is_some_and(|d| now >= d) {
                 self.cancel_request(id);
                 break Err(Stop(format!(
                     "the robot did not answer `{method}` within {:.3} s",
@@ -628,10 +635,14 @@ impl<'a, T: Transport> Session<'a, T> {
                 )));
             }
             // Short waits, so that a cancel is seen promptly.
-            let slice = (deadline - now).min(Duration::from_millis(100));
+            let slice = deadline.map_or(Duration::MAX, |d| d - now);
+            let slice = slice.min(Duration::from_millis(100));
             match self.transport.recv(slice) {
                 Recv::Timeout => continue,
                 Recv::Closed(why) => break Err(Stop(format!("the robot process ended ({why})"))),
+                Recv::Malformed(why) => {
+                    break Err(Stop(format!("malformed message from the robot: {why}")))
+                }
                 Recv::Line(line) if line.trim().is_empty() => continue,
                 Recv::Line(line) => match protocol::parse(&line) {
                     Err(e) => {

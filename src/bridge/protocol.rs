@@ -1,11 +1,12 @@
 //! The bridge's wire format: JSON-RPC 2.0 messages, one per line
 //! (`docs/bridge.md`), and the encoding of fsac's flat values as JSON.
 //!
-//! A value of type `real` or `int` is a number, `bool` is `true`/`false`,
-//! `real[N]` is an array of N numbers, and a record is the array of its
-//! flattened numbers (the order of `fsac check --table`'s layout). An empty
-//! slot is `null`.
+//! A value of type `real` is a number, `int` a whole number, `bool`
+//! `true`/`false`, an enum the name of its variant; an array or a record is
+//! the list of its leaves, flattened in layout order (the order of `fsac
+//! check --table`), each written as its own type. An empty slot is `null`.
 
+use crate::check::ir::{Leaf, ValueShape};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
@@ -73,42 +74,92 @@ pub fn parse(line: &str) -> Result<Incoming, String> {
     }
 }
 
-/// The JSON form of `values`, a value of type `ty` (as the IR writes it).
-pub fn encode(ty: &str, values: &[f64]) -> Value {
-    let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
-    match (ty, values) {
-        ("bool", [x]) => Value::Bool(*x != 0.0),
-        ("real" | "int", [x]) => num(*x),
-        _ => Value::Array(values.iter().map(|x| num(*x)).collect()),
+/// The JSON form of `values`, a value of shape `shape`: a scalar as its
+/// leaf, an array or a record as the list of its leaves.
+pub fn encode(shape: &ValueShape, values: &[f64]) -> Value {
+    match (shape.scalar, shape.leaves.first(), values) {
+        (true, Some(leaf), [x]) => encode_leaf(leaf, *x),
+        _ => Value::Array(
+            shape
+                .leaves
+                .iter()
+                .zip(values)
+                .map(|(leaf, x)| encode_leaf(leaf, *x))
+                .collect(),
+        ),
     }
 }
 
-/// The flat values of a JSON value of type `ty` and width `width`; `Err`
-/// says what was expected.
-pub fn decode(ty: &str, width: usize, v: &Value) -> Result<Vec<f64>, String> {
-    let finite = |x: &Value| x.as_f64().filter(|f| f.is_finite());
-    match ty {
-        "bool" => v
-            .as_bool()
-            .map(|b| vec![if b { 1.0 } else { 0.0 }])
-            .ok_or_else(|| "expected true or false".into()),
-        "real" => finite(v)
-            .map(|x| vec![x])
-            .ok_or_else(|| "expected a finite number".into()),
-        "int" => finite(v)
-            .filter(|x| x.fract() == 0.0 && x.abs() <= 9_007_199_254_740_992.0)
-            .map(|x| vec![x])
+/// One `f64` as its type writes it: an `int` whole, a `bool` true/false, an
+/// enum by name (a value the type cannot hold stays a number).
+fn encode_leaf(leaf: &Leaf, x: f64) -> Value {
+    let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
+    match leaf {
+        Leaf::Real => num(x),
+        Leaf::Int if x.fract() == 0.0 && x.abs() <= MAX_EXACT => Value::from(x as i64),
+        Leaf::Int => num(x),
+        Leaf::Bool => Value::Bool(x != 0.0),
+        Leaf::Enum(e) => variant(x, &e.variants).map_or_else(|| num(x), |n| Value::from(n.as_str())),
+    }
+}
+
+/// Ints are exact in an `f64` up to 2^53.
+const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
+
+fn variant(x: f64, variants: &[String]) -> Option<&String> {
+    (x.fract() == 0.0 && x >= 0.0)
+        .then(|| variants.get(x as usize))
+        .flatten()
+}
+
+/// The flat values of a JSON value of shape `shape`, each leaf checked
+/// against its type; `Err` says what was expected (and, in a list, where).
+pub fn decode(shape: &ValueShape, v: &Value) -> Result<Vec<f64>, String> {
+    if let (true, [leaf]) = (shape.scalar, &shape.leaves[..]) {
+        return decode_leaf(leaf, v).map(|x| vec![x]);
+    }
+    let n = shape.leaves.len();
+    let xs = v
+        .as_array()
+        .filter(|xs| xs.len() == n)
+        .ok_or_else(|| format!("expected a list of {n} values"))?;
+    shape
+        .leaves
+        .iter()
+        .zip(xs)
+        .enumerate()
+        .map(|(i, (leaf, x))| decode_leaf(leaf, x).map_err(|e| format!("element {i}: {e}")))
+        .collect()
+}
+
+fn decode_leaf(leaf: &Leaf, v: &Value) -> Result<f64, String> {
+    let finite = v.as_f64().filter(|f| f.is_finite());
+    match leaf {
+        Leaf::Real => finite.ok_or_else(|| "expected a finite number".into()),
+        Leaf::Int => finite
+            .filter(|x| x.fract() == 0.0 && x.abs() <= MAX_EXACT)
             .ok_or_else(|| "expected a whole number".into()),
-        _ => {
-            let xs = v
-                .as_array()
-                .ok_or_else(|| format!("expected an array of {width} numbers"))?;
-            let out: Vec<f64> = xs.iter().filter_map(finite).collect();
-            if xs.len() != width || out.len() != width {
-                return Err(format!("expected an array of {width} finite numbers"));
-            }
-            Ok(out)
-        }
+        Leaf::Bool => v
+            .as_bool()
+            .map(|b| f64::from(u8::from(b)))
+            .ok_or_else(|| "expected true or false".into()),
+        Leaf::Enum(e) => v
+            .as_str()
+            .and_then(|name| e.variants.iter().position(|n| n == name))
+            .map(|i| i as f64)
+            .ok_or_else(|| {
+                let names: Vec<String> = e.variants.iter().map(|n| format!("`{n}`")).collect();
+                format!("expected the name of a `{}`: {}", e.name, names.join(", "))
+            }),
+    }
+}
+
+/// A JSON value for a message: at most about 200 characters of it.
+pub fn shown(v: &Value) -> String {
+    let text = v.to_string();
+    match text.char_indices().nth(200) {
+        Some((at, _)) => format!("{}…", &text[..at]),
+        None => text,
     }
 }
 
@@ -125,7 +176,7 @@ pub fn world_json(
             let (o, w) = (f.offset as usize, f.width as usize);
             (
                 f.name.clone(),
-                encode(&f.ty, world.get(o..o + w).unwrap_or(&[])),
+                encode(&f.shape, world.get(o..o + w).unwrap_or(&[])),
             )
         })
         .collect()

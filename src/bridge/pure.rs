@@ -146,8 +146,14 @@ impl<'a> PureServer<'a> {
             match slots.get(&s.name) {
                 None | Some(Value::Null) => self.scratch.slots.clear(*id),
                 Some(v) => {
-                    let xs = protocol::decode(&s.ty, s.width as usize, v)
-                        .map_err(|e| format!("slot `{}` is `{}`: {e}", s.name, s.ty))?;
+                    let xs = protocol::decode(&s.shape, v).map_err(|e| {
+                        format!(
+                            "slot `{}` is `{}`: {e}, found {}",
+                            s.name,
+                            s.ty,
+                            protocol::shown(v)
+                        )
+                    })?;
                     self.scratch.slots.put(*id, &xs);
                 }
             }
@@ -163,7 +169,13 @@ impl<'a> PureServer<'a> {
                 .iter()
                 .find(|f| f.name == *name)
                 .ok_or_else(|| format!("`{name}` is not a world field"))?;
-            let xs = protocol::decode(&f.ty, f.width as usize, v)?;
+            let xs = protocol::decode(&f.shape, v).map_err(|e| {
+                format!(
+                    "world field `{name}` is `{}`: {e}, found {}",
+                    f.ty,
+                    protocol::shown(v)
+                )
+            })?;
             let o = f.offset as usize;
             self.scratch.world[o..o + xs.len()].copy_from_slice(&xs);
         }
@@ -182,7 +194,7 @@ impl<'a> PureServer<'a> {
                 .scratch
                 .slots
                 .get(*id)
-                .map_or(Value::Null, |xs| protocol::encode(&s.ty, xs));
+                .map_or(Value::Null, |xs| protocol::encode(&s.shape, xs));
             written.insert(s.name.clone(), v);
         }
         let name = program
@@ -192,6 +204,11 @@ impl<'a> PureServer<'a> {
             .unwrap_or_default();
         Ok(json!({"outcome": name, "slots": written}))
     }
+}
+
+/// The reply to a line that is no request (too long, not UTF-8): an error without an id.
+pub fn error_reply(message: &str) -> String {
+    error(Value::Null, message)
 }
 
 fn error(id: Value, message: &str) -> String {

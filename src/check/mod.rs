@@ -201,6 +201,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
                 name: s.name.clone(),
                 ty: s.ty.name(&c.records),
                 width: s.ty.width(&c.records),
+                shape: s.ty.shape(&c.records),
             })
             .collect(),
         fns,

@@ -755,6 +755,7 @@ impl<'f> Checker<'f> {
                 ty: ty.name(&self.records),
                 offset,
                 width: ty.width(&self.records),
+                shape: ty.shape(&self.records),
             }),
         }
     }

@@ -86,6 +86,38 @@ impl Ty {
         }
     }
 
+    /// What each `f64` of a value of this type is, in layout order.
+    pub fn shape(&self, records: &[Record]) -> super::ir::ValueShape {
+        let mut leaves = Vec::new();
+        self.push_leaves(records, &mut leaves);
+        super::ir::ValueShape {
+            scalar: matches!(self, Ty::Real | Ty::Int | Ty::Bool | Ty::Enum(_)),
+            leaves,
+        }
+    }
+
+    fn push_leaves(&self, records: &[Record], out: &mut Vec<super::ir::Leaf>) {
+        use super::ir::Leaf;
+        match self {
+            Ty::Int => out.push(Leaf::Int),
+            Ty::Bool => out.push(Leaf::Bool),
+            Ty::Enum(e) => out.push(Leaf::Enum(e.clone())),
+            // Widths are bounded by `limits::MAX_VALUE_WIDTH`, so this is too.
+            Ty::Array(t, n) => {
+                for _ in 0..*n {
+                    t.push_leaves(records, out);
+                }
+            }
+            Ty::Record(r) => {
+                for (_, t) in records.get(r.0 as usize).map_or(&[][..], |r| &r.fields) {
+                    t.push_leaves(records, out);
+                }
+            }
+            // `real`, `real[N]`, and one real per `f64` of anything else.
+            t => out.extend((0..t.width(records)).map(|_| Leaf::Real)),
+        }
+    }
+
     /// The flattened size (see `Record::size`), without laying anything out.
     pub fn size(&self, records: &[Record]) -> u32 {
         match self {

@@ -2,19 +2,22 @@
 //! robot process talks JSON-RPC 2.0 on fsac's stdin and stdout, one message
 //! a line (`docs/bridge.md`). This file only connects the library's
 //! `bridge::Session` to the process: a reader thread on stdin (so that a
-//! wait has a time-out), stdout, Ctrl-C, and the step log file.
+//! wait has a time-out; its queue is bounded, so a robot that floods fsac
+//! waits for it), stdout, Ctrl-C, SIGTERM and SIGHUP, and the step log
+//! file, written as the session runs.
 
 use super::eval::simulation;
 use super::Status;
 use crate::bridge::protocol::Record;
+use crate::bridge::wire::{LineReader, ReadLine};
 use crate::bridge::{Options, Recv, Session, Transport};
 use clap::Args;
 use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
-use std::path::PathBuf;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 #[derive(Debug, Args)]
@@ -49,25 +52,31 @@ pub struct ServeArgs {
     pure: bool,
 }
 
+/// Lines read ahead of the session: a robot that sends faster than fsac
+/// handles its lines (a flood of `log` notifications) blocks on its pipe
+/// instead of filling fsac's memory.
+const QUEUE: usize = 8;
+
 /// The robot on fsac's stdio: lines from a reader thread, so a wait can time out.
 struct Stdio {
-    lines: Receiver<Result<String, String>>,
+    lines: Receiver<ReadLine>,
     out: std::io::Stdout,
     closed: Option<String>,
 }
 
 impl Stdio {
     fn new() -> Stdio {
-        let (tx, rx) = mpsc::channel();
+        let (tx, rx) = mpsc::sync_channel(QUEUE);
         std::thread::spawn(move || {
             let stdin = std::io::stdin();
-            for line in stdin.lock().lines() {
-                let end = line.is_err();
-                if tx.send(line.map_err(|e| e.to_string())).is_err() || end {
+            let mut lines = LineReader::new(stdin.lock());
+            loop {
+                let line = lines.next_line();
+                let end = matches!(line, ReadLine::End | ReadLine::Failed(_));
+                if tx.send(line).is_err() || end {
                     return;
                 }
             }
-            let _ = tx.send(Err("its end of the pipe closed".into()));
         });
         Stdio {
             lines: rx,
@@ -89,15 +98,58 @@ impl Transport for Stdio {
         if let Some(why) = &self.closed {
             return Recv::Closed(why.clone());
         }
-        match self.lines.recv_timeout(timeout) {
-            Ok(Ok(line)) => Recv::Line(line),
-            Ok(Err(why)) => {
-                self.closed = Some(why.clone());
-                Recv::Closed(why)
+        let why = match self.lines.recv_timeout(timeout) {
+            Ok(ReadLine::Line(line)) => return Recv::Line(line),
+            Ok(ReadLine::Bad(why)) => return Recv::Malformed(why),
+            Err(RecvTimeoutError::Timeout) => return Recv::Timeout,
+            Ok(ReadLine::Failed(why)) => why,
+            Ok(ReadLine::End) | Err(RecvTimeoutError::Disconnected) => {
+                "its end of the pipe closed".to_string()
             }
-            Err(RecvTimeoutError::Timeout) => Recv::Timeout,
-            Err(RecvTimeoutError::Disconnected) => {
-                Recv::Closed("its end of the pipe closed".into())
+        };
+        self.closed = Some(why.clone());
+        Recv::Closed(why)
+    }
+}
+
+/// The step log, written as the session runs: a record a line, flushed at
+/// the start, at the end of each trial and at the stop, so that a run that
+/// is killed keeps every trial it finished, in memory that does not grow.
+struct StepLog {
+    out: BufWriter<std::fs::File>,
+    /// The first write that failed: the session is cancelled, then it is reported.
+    failed: Option<std::io::Error>,
+}
+
+impl StepLog {
+    fn create(path: &Path) -> std::io::Result<StepLog> {
+        Ok(StepLog {
+            out: BufWriter::new(std::fs::File::create(path)?),
+            failed: None,
+        })
+    }
+
+    /// Writes `record`; false once a write has failed.
+    fn write(&mut self, record: &Record) -> bool {
+        if self.failed.is_some() {
+            return false;
+        }
+        let Ok(line) = serde_json::to_string(record) else {
+            return true;
+        };
+        let flush = !matches!(record, Record::Step { .. } | Record::Trial { .. });
+        let res = writeln!(self.out, "{line}").and_then(|()| {
+            if flush {
+                self.out.flush()
+            } else {
+                Ok(())
+            }
+        });
+        match res {
+            Ok(()) => true,
+            Err(e) => {
+                self.failed = Some(e);
+                false
             }
         }
     }
@@ -143,21 +195,40 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
     if args.pure {
         return Ok(serve_pure(&sim, &checked.table, fsa, args.seed));
     }
+    let log = match &args.log {
+        None => None,
+        Some(path) => match StepLog::create(path) {
+            Ok(l) => Some(Arc::new(Mutex::new(l))),
+            Err(e) => {
+                eprintln!("error: cannot write `{}`: {e}", path.display());
+                return Err(Status::Failed);
+            }
+        },
+    };
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = Arc::clone(&cancel);
-        // Ctrl-C cancels the running skill and stops; a second one quits.
+        let log = log.clone();
+        // Ctrl-C, SIGTERM and SIGHUP (ctrlc's `termination` feature) cancel
+        // the running skill and stop, so the log gets its `stop` record; a
+        // second one quits at once, after flushing what the log holds.
         let _ = ctrlc::set_handler(move || {
             if cancel.swap(true, Ordering::SeqCst) {
+                if let Some(Ok(mut l)) = log.as_ref().map(|l| l.try_lock()) {
+                    let _ = l.out.flush();
+                }
                 std::process::exit(130);
             }
         });
     }
-    let mut log: Vec<u8> = Vec::new();
     let mut record = |r: &Record| {
-        if let Ok(line) = serde_json::to_string(r) {
-            log.extend_from_slice(line.as_bytes());
-            log.push(b'\n');
+        let Some(log) = &log else { return };
+        let ok = match log.lock() {
+            Ok(mut l) => l.write(r),
+            Err(_) => false,
+        };
+        if !ok {
+            cancel.store(true, Ordering::SeqCst);
         }
     };
     let options = Options {
@@ -176,8 +247,12 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
         &mut record,
     )
     .run(fsa);
-    if let Some(path) = &args.log {
-        if let Err(e) = super::fs::write_atomic(path, &log) {
+    if let (Some(path), Some(log)) = (&args.log, &log) {
+        let failed = match log.lock() {
+            Ok(mut l) => l.failed.take().or_else(|| l.out.flush().err()),
+            Err(_) => Some(std::io::Error::other("the log's writer panicked")),
+        };
+        if let Some(e) = failed {
             eprintln!("error: cannot write `{}`: {e}", path.display());
             return Err(Status::Failed);
         }
@@ -212,11 +287,17 @@ fn serve_pure(
 ) -> Status {
     let mut server = crate::bridge::pure::PureServer::new(sim, table, fsa, seed);
     let stdout = std::io::stdout();
-    for line in std::io::stdin().lock().lines() {
-        let Ok(line) = line else { break };
-        let (reply, end) = match server.handle(&line) {
-            Ok(r) => (r, false),
-            Err(r) => (r, true),
+    let stdin = std::io::stdin();
+    let mut lines = LineReader::new(stdin.lock());
+    loop {
+        let (reply, end) = match lines.next_line() {
+            ReadLine::Line(line) => match server.handle(&line) {
+                Ok(r) => (r, false),
+                Err(r) => (r, true),
+            },
+            // The line is dropped; the next one is read as usual.
+            ReadLine::Bad(why) => (Some(crate::bridge::pure::error_reply(&why)), false),
+            ReadLine::End | ReadLine::Failed(_) => break,
         };
         if let Some(r) = reply {
             let mut out = stdout.lock();

@@ -454,3 +454,346 @@ fn serve_reports_a_robot_that_dies() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("the robot process ended"));
 }
+
+/// A spec with typed slots and world fields (issue 23 item 12): `Put` writes
+/// them, `Echo` is sent them, and `Look` (pure) stops when every value
+/// arrived as meant, the world's `n` and `o` included.
+const TYPED: &str = r#"
+enum Mode { idle, busy }
+type Pair { n: int, on: bool }
+slot k: int[3]
+slot b: bool[2]
+slot m: Mode
+slot p: Pair
+world W {
+    n: int = 0
+    o: Mode[1] = [Mode.idle]
+    x: real = 0.5
+}
+robot skill Put writes k, b, m, p -> done | exit stop {
+    k = [1, 2, 3]
+    b = [true, false]
+    m = Mode.busy
+    p = Pair(2, true)
+    done
+}
+robot skill Echo reads k, b, m, p -> done | exit stop { done }
+skill Look reads k, b, m, p -> done | exit stop {
+    let v = k else { return done }
+    let w = b else { return done }
+    let mm = m else { return done }
+    let q = p else { return done }
+    if v[2] == 3 && w[0] && !w[1] && mm == Mode.busy && q.n == 2 && q.on && n == 3 && o[0] == Mode.busy { stop } else { done }
+}
+fsa M -> stop {
+    start P
+    limit 10
+    state P = Put { done -> E }
+    state E = Echo { done -> L }
+    state L = Look { done -> P }
+}
+"#;
+
+/// A robot for `TYPED`: `trial/start` reports `world`, `Put` writes `slots`.
+fn typed_robot(world: Value, slots: Value) -> impl FnMut(&Value) -> Vec<Option<String>> {
+    move |msg| match msg["method"].as_str() {
+        Some("initialize") => vec![reply(msg, json!({"protocol": 1}))],
+        Some("trial/start") => vec![reply(msg, json!({"world": world}))],
+        Some("skill/run") if msg["params"]["skill"] == "Put" => {
+            vec![reply(msg, json!({"outcome": "done", "slots": slots}))]
+        }
+        Some("skill/run") => vec![reply(msg, json!({"outcome": "done"}))],
+        _ => vec![reply(msg, json!({}))],
+    }
+}
+
+fn good_slots() -> Value {
+    json!({"k": [1, 2, 3], "b": [true, false], "m": "busy", "p": [2, true]})
+}
+
+fn good_world() -> Value {
+    json!({"n": 3, "o": ["busy"]})
+}
+
+#[test]
+fn typed_values_are_decoded_and_sent_in_their_types() {
+    let (summary, records, sent) =
+        session(TYPED, "M", 1, typed_robot(good_world(), good_slots()));
+    assert_eq!(summary.stopped, None, "{records:?}");
+    assert_eq!(ending(&records, 0).0, "stop", "{records:?}");
+    // The world fsac drew goes out typed: ints whole, enums by name.
+    let start = sent
+        .iter()
+        .find(|m| m["method"] == "trial/start")
+        .expect("a trial/start");
+    let world = &start["params"]["world"];
+    assert!(world["n"].is_i64(), "{world}");
+    assert_eq!(world["n"], json!(0), "{world}");
+    assert_eq!(world["o"], json!(["idle"]), "{world}");
+    assert_eq!(world["x"], json!(0.5), "{world}");
+    // The slots `Put` wrote reach `Echo` in their types.
+    let echo = sent
+        .iter()
+        .find(|m| m["params"]["skill"] == "Echo")
+        .expect("an Echo run");
+    let slots = &echo["params"]["slots"];
+    assert_eq!(*slots, good_slots(), "{slots}");
+    assert!(slots["k"][0].is_i64() && slots["p"][0].is_i64(), "{slots}");
+    // The initialize message names every type as the spec writes it.
+    let init = &sent[0]["params"];
+    assert!(init["world"]
+        .as_array()
+        .expect("world")
+        .iter()
+        .any(|f| f["name"] == "o" && f["type"] == "Mode[1]"));
+}
+
+/// Each badly typed value stops the session with a message naming the
+/// slot or field, its type and the value.
+#[test]
+fn typed_values_of_the_wrong_element_type_stop() {
+    let with = |k: &str, v: Value| {
+        let mut s = good_slots();
+        s[k] = v;
+        s
+    };
+    let cases = [
+        (with("k", json!([0.5, 1, 2])), "slot `k` is `int[3]`", "0.5"),
+        (with("k", json!([1, 2])), "slot `k` is `int[3]`", "[1,2]"),
+        (with("b", json!([7, -3])), "slot `b` is `bool[2]`", "[7,-3]"),
+        (with("m", json!("bogus")), "slot `m` is `Mode`", "bogus"),
+        (with("m", json!(1)), "slot `m` is `Mode`", "1"),
+        (with("p", json!([2.5, true])), "slot `p` is `Pair`", "2.5"),
+        (with("p", json!([2, 1])), "slot `p` is `Pair`", "[2,1]"),
+    ];
+    for (slots, want, value) in cases {
+        let (summary, records, _) = session(TYPED, "M", 2, typed_robot(good_world(), slots));
+        let why = summary.stopped.clone().unwrap_or_default();
+        assert!(
+            why.contains(want) && why.contains(value),
+            "stopped: {why:?}, wanted {want:?} and {value:?}"
+        );
+        assert_eq!(ending(&records, 0).0, "fault");
+    }
+    let worlds = [
+        (json!({"n": 0.5}), "world field `n` is `int`", "0.5"),
+        (json!({"o": [0]}), "world field `o` is `Mode[1]`", "[0]"),
+        (json!({"o": ["nope"]}), "world field `o` is `Mode[1]`", "nope"),
+    ];
+    for (world, want, value) in worlds {
+        let (summary, _, _) = session(TYPED, "M", 2, typed_robot(world, good_slots()));
+        let why = summary.stopped.clone().unwrap_or_default();
+        assert!(
+            why.contains(want) && why.contains(value),
+            "stopped: {why:?}, wanted {want:?} and {value:?}"
+        );
+    }
+}
+
+/// Issue 23 item 22: a time-out too long for a `Duration` past now waits
+/// (there is no deadline) rather than panicking.
+#[test]
+fn a_huge_time_out_does_not_panic() {
+    let out = Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args(["serve", "examples/explorer.fsa", "--timeout", "1e19"])
+        .args(["--skill-timeout", "RobotMove=1e19"])
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("fsac runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("the robot process ended"), "{err}");
+}
+
+/// `fsac serve` on pipes, for the tests that feed it raw bytes: the child,
+/// its stdin, and its stdout as lines.
+fn serve_child(args: &[&str]) -> (std::process::Child, std::process::ChildStdin, BufReader<std::process::ChildStdout>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .arg("serve")
+        .args(args)
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fsac runs");
+    let to = child.stdin.take().expect("stdin");
+    let from = BufReader::new(child.stdout.take().expect("stdout"));
+    (child, to, from)
+}
+
+fn finish(child: std::process::Child) -> (Option<i32>, String) {
+    let out = child.wait_with_output().expect("fsac ends");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Issue 23 item 22: a reply that is not UTF-8 is a malformed message, not
+/// the end of the robot process.
+#[test]
+fn a_reply_that_is_not_utf8_is_a_protocol_error() {
+    let (child, mut to, mut from) = serve_child(&["examples/explorer.fsa", "--timeout", "20"]);
+    let mut line = String::new();
+    from.read_line(&mut line).expect("initialize");
+    to.write_all(b"{\"jsonrpc\": \"2.0\", \"id\": 1, \"result\": \"\xff\xfe\"}\n")
+        .expect("write");
+    to.flush().expect("flush");
+    let (code, err) = finish(child);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("malformed message from the robot") && err.contains("UTF-8"),
+        "{err}"
+    );
+    assert!(!err.contains("process ended"), "{err}");
+}
+
+/// Issue 23 item 6: a line without an end is cut at the limit: a protocol
+/// error naming it, at once, while the robot is still sending.
+#[test]
+fn an_endless_line_is_a_protocol_error_naming_the_limit() {
+    let (child, mut to, mut from) = serve_child(&["examples/explorer.fsa", "--timeout", "20"]);
+    let mut line = String::new();
+    from.read_line(&mut line).expect("initialize");
+    // 64 MiB without a line break, written until fsac stops reading.
+    let chunk = vec![b' '; 1 << 20];
+    let writer = std::thread::spawn(move || {
+        for _ in 0..64 {
+            if to.write_all(&chunk).is_err() {
+                return false;
+            }
+        }
+        true
+    });
+    let (code, err) = finish(child);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("malformed message from the robot") && err.contains("longer than"),
+        "{err}"
+    );
+    assert!(!writer.join().expect("writer"), "fsac read all 64 MiB");
+}
+
+/// Peak resident memory of a running process, in KiB (Linux).
+fn peak_kib(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+/// Issue 23 item 6: a flood of `log` notifications is read only as fast as
+/// fsac handles it (a bounded queue), so its memory stays small.
+#[test]
+fn a_flood_of_notifications_is_queued_in_bounded_memory() {
+    let (child, mut to, mut from) = serve_child(&["examples/explorer.fsa", "--timeout", "60"]);
+    let mut line = String::new();
+    from.read_line(&mut line).expect("initialize");
+    let note = format!(
+        "{}\n",
+        json!({"jsonrpc": "2.0", "method": "log", "params": {"text": "x".repeat(450)}})
+    );
+    // 200,000 notifications: about 100 MB.
+    let mut batch = String::new();
+    for _ in 0..1000 {
+        batch.push_str(&note);
+    }
+    for _ in 0..200 {
+        to.write_all(batch.as_bytes()).expect("write");
+    }
+    to.flush().expect("flush");
+    let peak = peak_kib(child.id());
+    drop(to);
+    let (code, err) = finish(child);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("the robot process ended"), "{err}");
+    if let Some(peak) = peak {
+        assert!(peak < 48 * 1024, "fsac peaked at {peak} KiB");
+    }
+}
+
+/// Answers one message of `fsac serve` on explorer: every skill `success`.
+fn answer_explorer(msg: &Value) -> Option<String> {
+    msg.get("id")?;
+    let result = match msg["method"].as_str() {
+        Some("initialize") => json!({"protocol": 1}),
+        Some("skill/run") => json!({"outcome": "success"}),
+        _ => json!(null),
+    };
+    Some(json!({"jsonrpc": "2.0", "id": msg["id"], "result": result}).to_string())
+}
+
+fn log_records(path: &std::path::Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON record"))
+        .collect()
+}
+
+/// Issue 23 item 5: the step log is on disk while trials run (each trial's
+/// records flushed when it ends), and SIGTERM and SIGHUP stop the session
+/// as Ctrl-C does: the log ends with its `stop` record and replays.
+#[test]
+fn the_step_log_is_written_as_trials_run_and_kept_on_sigterm_and_sighup() {
+    for signal in ["TERM", "HUP"] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let log = dir.path().join("steps.jsonl");
+        let log_arg = log.to_str().expect("utf-8");
+        let (child, mut to, mut from) = serve_child(&[
+            "examples/explorer.fsa",
+            "--trials",
+            "1000000",
+            "--log",
+            log_arg,
+        ]);
+        let mut seen_ends = 0;
+        let mut signalled = false;
+        let mut line = String::new();
+        while from.read_line(&mut line).unwrap_or(0) > 0 {
+            let msg: Value = serde_json::from_str(&line).expect("json");
+            line.clear();
+            if msg["method"] == "trial/end" {
+                seen_ends += 1;
+                if seen_ends == 20 && !signalled {
+                    // Written while the run goes on: every finished trial is there.
+                    let ends = log_records(&log)
+                        .iter()
+                        .filter(|r| r["type"] == "end")
+                        .count();
+                    assert!(ends >= 20, "{signal}: {ends} trials in the log after 20");
+                    let kill = Command::new("kill")
+                        .args([format!("-{signal}"), child.id().to_string()])
+                        .status()
+                        .expect("kill runs");
+                    assert!(kill.success());
+                    signalled = true;
+                }
+            }
+            if let Some(answer) = answer_explorer(&msg) {
+                if writeln!(to, "{answer}").is_err() {
+                    break;
+                }
+            }
+        }
+        drop(to);
+        let (status, err) = finish(child);
+        assert!(signalled, "{signal}: {err}");
+        assert_eq!(status, Some(1), "{signal}: {err}");
+        assert!(err.contains("cancelled"), "{signal}: {err}");
+        let records = log_records(&log);
+        let last = records.last().expect("records");
+        assert_eq!(last["type"], "stop", "{signal}: {last}");
+        assert!(
+            last["reason"].as_str().unwrap_or("").contains("cancelled"),
+            "{last}"
+        );
+        let replay = fsac_bin(&["run", "--replay", log_arg, "--trial", "5"], &root());
+        assert_eq!(code(&replay), 0, "{}", stderr(&replay));
+    }
+}

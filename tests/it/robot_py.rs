@@ -121,3 +121,13 @@ fn yasmin_export_is_well_formed() {
         "yasmin_export.py",
     );
 }
+
+/// Issue 23 item 21: the client against the real `fsac`: a skill that
+/// answers after fsac's time-out still gets the summary, and 400 warnings
+/// on fsac's stderr (over a pipe's 64 KiB) deadlock neither `Robot.run`
+/// nor `PureSkills`.
+#[test]
+fn the_python_client_survives_late_answers_and_long_stderr() {
+    let (python, venv) = python();
+    export_script(&python, venv, &["fsac_bridge"], "bridge_client.py");
+}

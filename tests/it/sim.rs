@@ -602,6 +602,7 @@ fn non_finite_world_store_and_division_by_zero_are_faults() {
         ty: "real".into(),
         offset: 0,
         width: 1,
+        shape: ValueShape::real(),
     }];
     let ln0 = builtin(Builtin::Ln, vec![num(0.0)]);
     let body = block(
@@ -894,6 +895,7 @@ fn room_world() -> World {
                 ty: "real".into(),
                 offset: i as u32,
                 width: 1,
+                shape: ValueShape::real(),
             })
             .collect(),
         init: block(init, None),
@@ -1075,6 +1077,7 @@ fn explore_program() -> Program {
             name: "net".into(),
             ty: "real[3]".into(),
             width: 3,
+            shape: ValueShape::reals(3),
         }],
         fns: vec![sees_fn()],
         skills: vec![nn, mv, exit],

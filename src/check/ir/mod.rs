@@ -53,6 +53,46 @@ pub struct FieldLayout {
     pub ty: String,
     pub offset: u32,
     pub width: u32,
+    /// What each of its `f64`s is, for values shown outside fsac (the bridge).
+    #[serde(skip)]
+    pub shape: ValueShape,
+}
+
+/// What one `f64` of a value is: how it is written outside fsac (the
+/// bridge's JSON: an `int` whole, a `bool` true/false, an enum by name).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Leaf {
+    Real,
+    Int,
+    Bool,
+    Enum(std::sync::Arc<super::ty::EnumTy>),
+}
+
+/// The leaves of a value in layout order (records and arrays flattened,
+/// one per `f64`), and whether it is a single scalar rather than an array
+/// or a record (which are written as a list even with one leaf).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ValueShape {
+    pub scalar: bool,
+    pub leaves: Vec<Leaf>,
+}
+
+impl ValueShape {
+    /// `real`.
+    pub fn real() -> ValueShape {
+        ValueShape {
+            scalar: true,
+            leaves: vec![Leaf::Real],
+        }
+    }
+
+    /// `real[n]`.
+    pub fn reals(n: usize) -> ValueShape {
+        ValueShape {
+            scalar: false,
+            leaves: vec![Leaf::Real; n],
+        }
+    }
 }
 
 /// The world: its flat layout and how a random one is drawn.
@@ -76,6 +116,7 @@ pub struct Slot {
     pub name: String,
     pub ty: String,
     pub width: u32,
+    pub shape: ValueShape,
 }
 
 #[derive(Clone, Debug)]
