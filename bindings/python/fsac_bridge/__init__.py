@@ -8,6 +8,7 @@ networks) itself and sends each state of a robot skill here as one JSON-RPC
 import json
 import subprocess
 import sys
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional
 
@@ -142,8 +143,13 @@ class Robot:
                 reply = {"jsonrpc": "2.0", "id": msg["id"], "result": self._answer(method, params, summary)}
             except SkillError as e:
                 reply = {"jsonrpc": "2.0", "id": msg["id"], "error": {"code": -32000, "message": str(e)}}
-            out.write(json.dumps(reply) + "\n")
-            out.flush()
+            try:
+                out.write(json.dumps(reply) + "\n")
+                out.flush()
+            except (BrokenPipeError, ConnectionResetError):
+                # fsac has gone (it gave up waiting: a time-out, a cancel);
+                # its exit status and stderr say why.
+                break
             if method == "shutdown":
                 break
         return summary
@@ -159,17 +165,39 @@ class Robot:
             bufsize=1,
         )
         summary = Summary()
+        # fsac's stderr is read as it comes: a spec with many warnings fills
+        # a pipe (64 KiB) before the first request, and fsac would wait.
+        err = _Drain(proc.stderr) if proc.stderr else None
         try:
             self.serve(proc.stdout, proc.stdin, summary)
         finally:
             try:
                 proc.stdin.close()
-            except BrokenPipeError:
+            except (BrokenPipeError, ConnectionResetError):
                 pass
-            err = proc.stderr.read() if proc.stderr else ""
             summary.returncode = proc.wait()
-            summary.stderr = err
+            summary.stderr = err.text() if err else ""
         return summary
+
+
+class _Drain:
+    """Reads a text stream to its end on a thread; `text()` waits for it."""
+
+    def __init__(self, stream) -> None:
+        self._parts: List[str] = []
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for chunk in iter(lambda: stream.read(8192), ""):
+            self._parts.append(chunk)
+
+    def text(self) -> str:
+        self._thread.join()
+        return "".join(self._parts)
+
+    def so_far(self) -> str:
+        return "".join(self._parts)
 
 
 def main() -> None:  # pragma: no cover - a manual entry point
