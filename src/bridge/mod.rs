@@ -11,8 +11,10 @@
 //! reward read the mirror.
 //!
 //! Nothing here touches a process or a file: the robot is a [`Transport`]
-//! (lines in, lines out, a receive with a time-out) and the step log a
-//! callback; `src/cli/serve.rs` connects them to stdio and a file. A reply
+//! (lines in, lines out, a receive with a time-out; `wire::Pipe` is one over
+//! any reader and writer, in process) and the step log a callback;
+//! `src/cli/serve.rs` connects them to stdio and a file. Lines are read
+//! through `wire::LineReader`, in bounded memory. A reply
 //! that breaks the protocol, a time-out, a closed pipe or a cancellation
 //! ends the trial as `fault` and stops the session with a message; it never
 //! panics and never waits longer than the time-out.

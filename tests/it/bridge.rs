@@ -797,3 +797,83 @@ fn the_step_log_is_written_as_trials_run_and_kept_on_sigterm_and_sighup() {
         assert_eq!(code(&replay), 0, "{}", stderr(&replay));
     }
 }
+
+/// The line decoder: an endless line is cut at the limit (the read
+/// returns, holding no more than the limit), and after a bad line the next
+/// one reads as usual.
+#[test]
+fn the_line_reader_cuts_lines_and_reads_on() {
+    use fsac::bridge::wire::{LineReader, ReadLine};
+    let mut endless = LineReader::with_limit(BufReader::new(std::io::repeat(b'x')), 1000);
+    assert_eq!(
+        endless.next_line(),
+        ReadLine::Bad("a line longer than 1000 bytes".into())
+    );
+    let mut input = b"ok\n\xff\n".to_vec();
+    input.extend_from_slice(&[b'x'; 2000]);
+    input.extend_from_slice(b"\nlast");
+    let mut lines = LineReader::with_limit(BufReader::with_capacity(7, &input[..]), 1000);
+    let mut got = Vec::new();
+    loop {
+        let l = lines.next_line();
+        let end = l == ReadLine::End;
+        got.push(l);
+        if end {
+            break;
+        }
+    }
+    assert_eq!(
+        got,
+        [
+            ReadLine::Line("ok".into()),
+            ReadLine::Bad("a line that is not UTF-8 (invalid byte at 0)".into()),
+            ReadLine::Bad("a line longer than 1000 bytes".into()),
+            ReadLine::Line("last".into()),
+            ReadLine::End,
+        ]
+    );
+}
+
+/// A session over the in-process transport: the robot's replies are bytes
+/// in memory, fsac's messages go to a buffer.
+#[test]
+fn a_session_runs_over_an_in_process_pipe() {
+    use fsac::bridge::wire::{Pipe, MAX_LINE};
+    let checked = fsac::check("entry.fsa", EXPLORER, &examples_loader());
+    let item = &checked.fsas[0];
+    let all: Vec<SkillId> = (0..checked.table.skills.len())
+        .map(|i| SkillId(i as u32))
+        .collect();
+    let program = checked.program.clone().expect("lowers");
+    let sim = Simulation::new(program, &all, item.reward, 30).expect("simulation");
+    let mut replies = String::new();
+    replies.push_str(&json!({"jsonrpc": "2.0", "id": 1, "result": {"protocol": 1}}).to_string());
+    replies.push('\n');
+    replies.push_str(&json!({"jsonrpc": "2.0", "id": 2, "result": {}}).to_string());
+    replies.push('\n');
+    let mut bytes = replies.into_bytes();
+    bytes.resize(bytes.len() + MAX_LINE + 1, b' ');
+    let mut sent = Vec::new();
+    let mut log = |_: &Record| {};
+    let cancel = AtomicBool::new(false);
+    let summary = Session::new(
+        &sim,
+        &checked.table,
+        Pipe::new(&bytes[..], &mut sent),
+        options(1),
+        &cancel,
+        &mut log,
+    )
+    .run(&item.fsa);
+    let why = summary.stopped.unwrap_or_default();
+    assert!(
+        why.contains("malformed message from the robot: a line longer than 8388608 bytes"),
+        "{why}"
+    );
+    let sent = String::from_utf8(sent).expect("utf-8");
+    let methods: Vec<Value> = sent
+        .lines()
+        .map(|l| serde_json::from_str::<Value>(l).expect("json")["method"].clone())
+        .collect();
+    assert_eq!(methods[..3], [json!("initialize"), json!("trial/start"), json!("skill/run")]);
+}
