@@ -108,7 +108,11 @@ fn options(trials: u64) -> Options {
 }
 
 /// Runs one session of `spec` on `transport`; its summary and log.
-fn run<T: Transport>(spec: &Served, trials: u64, transport: T) -> (fsac::bridge::Summary, Vec<Record>) {
+fn run<T: Transport>(
+    spec: &Served,
+    trials: u64,
+    transport: T,
+) -> (fsac::bridge::Summary, Vec<Record>) {
     let mut records = Vec::new();
     let mut log = |r: &Record| records.push(r.clone());
     let cancel = AtomicBool::new(false);
@@ -143,7 +147,10 @@ pub fn fuzz_bridge_exchange(data: &[u8]) -> Result<(), String> {
     }
     match &summary.stopped {
         None if summary.trials_run != trials => {
-            return Err(format!("no reason, yet {} trials of {trials}", summary.trials_run))
+            return Err(format!(
+                "no reason, yet {} trials of {trials}",
+                summary.trials_run
+            ))
         }
         Some(why) if why.is_empty() => return Err("an empty reason".into()),
         _ => {}
@@ -153,25 +160,32 @@ pub fn fuzz_bridge_exchange(data: &[u8]) -> Result<(), String> {
     }
     match records.last() {
         Some(Record::Stop {
-            reason,
-            trials_run,
-            ..
+            reason, trials_run, ..
         }) if *reason == summary.stopped && *trials_run == summary.trials_run => {}
-        other => return Err(format!("the log ends with {other:?}, the summary is {summary:?}")),
+        other => {
+            return Err(format!(
+                "the log ends with {other:?}, the summary is {summary:?}"
+            ))
+        }
     }
     let ends = records
         .iter()
         .filter(|r| matches!(r, Record::End { .. }))
         .count() as u64;
     if ends != summary.trials_run {
-        return Err(format!("{ends} `end` records for {} trials", summary.trials_run));
+        return Err(format!(
+            "{ends} `end` records for {} trials",
+            summary.trials_run
+        ));
     }
     for r in &records {
         serde_json::to_string(r).map_err(|e| format!("a record does not serialise: {e}"))?;
     }
-    let sent = String::from_utf8(sent).map_err(|_| "fsac sent bytes that are not UTF-8".to_string())?;
+    let sent =
+        String::from_utf8(sent).map_err(|_| "fsac sent bytes that are not UTF-8".to_string())?;
     for line in sent.lines() {
-        let msg: Value = serde_json::from_str(line).map_err(|e| format!("fsac sent {line:?}: {e}"))?;
+        let msg: Value =
+            serde_json::from_str(line).map_err(|e| format!("fsac sent {line:?}: {e}"))?;
         if msg.get("jsonrpc") != Some(&json!("2.0")) {
             return Err(format!("fsac sent {line}"));
         }
@@ -206,7 +220,10 @@ impl Transport for &mut Recorder<'_> {
                 "outcome": "done",
                 "slots": {"k": [1, 2, 3], "b": [true, false], "m": "busy", "p": [2, true]},
             }),
-            Some("skill/run") if msg["params"]["skill"] != "RobotMove" && msg["params"]["skill"] != "ExitSuccess" => {
+            Some("skill/run")
+                if msg["params"]["skill"] != "RobotMove"
+                    && msg["params"]["skill"] != "ExitSuccess" =>
+            {
                 json!({"outcome": "done"})
             }
             Some("skill/run") => json!({"outcome": self.outcome}),
@@ -238,7 +255,8 @@ impl Transport for &mut Recorder<'_> {
 /// specs, 1-3 trials, successes and failures, with and without `log`
 /// notifications and stale replies between the answers.
 pub fn seeds_bridge_exchange() -> Vec<Vec<u8>> {
-    let log = json!({"jsonrpc": "2.0", "method": "log", "params": {"text": "at the door"}}).to_string();
+    let log =
+        json!({"jsonrpc": "2.0", "method": "log", "params": {"text": "at the door"}}).to_string();
     let stale = json!({"jsonrpc": "2.0", "id": 1, "result": {"outcome": "success"}}).to_string();
     let noises = [vec![], vec![log], vec![stale]];
     let mut out = Vec::new();

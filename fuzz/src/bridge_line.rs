@@ -57,7 +57,16 @@ pub fn fuzz_bridge_line(data: &[u8]) -> Result<(), String> {
     let Some((&pick, rest)) = data.split_first() else {
         return Ok(());
     };
-    let limit = [1usize, 2, 7, 16, 64, 300, 4096, fsac::bridge::wire::MAX_LINE][usize::from(pick & 7)];
+    let limit = [
+        1usize,
+        2,
+        7,
+        16,
+        64,
+        300,
+        4096,
+        fsac::bridge::wire::MAX_LINE,
+    ][usize::from(pick & 7)];
     let capacity = [1usize, 3, 8, 64, 8192][usize::from(pick >> 3) % 5];
     let taken = Rc::new(Cell::new(0));
     let reader = BufReader::with_capacity(
@@ -73,7 +82,9 @@ pub fn fuzz_bridge_line(data: &[u8]) -> Result<(), String> {
     for (i, w) in want.iter().enumerate() {
         let got = lines.next_line();
         if got != *w {
-            return Err(format!("read {i}: got {got:?}, expected {w:?} (limit {limit}, buffer {capacity})"));
+            return Err(format!(
+                "read {i}: got {got:?}, expected {w:?} (limit {limit}, buffer {capacity})"
+            ));
         }
         if let ReadLine::Bad(why) = &got {
             if why.contains("longer than") && taken.get() > line_start + limit + capacity + 1 {

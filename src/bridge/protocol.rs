@@ -99,7 +99,9 @@ fn encode_leaf(leaf: &Leaf, x: f64) -> Value {
         Leaf::Int if x.fract() == 0.0 && x.abs() <= MAX_EXACT => Value::from(x as i64),
         Leaf::Int => num(x),
         Leaf::Bool => Value::Bool(x != 0.0),
-        Leaf::Enum(e) => variant(x, &e.variants).map_or_else(|| num(x), |n| Value::from(n.as_str())),
+        Leaf::Enum(e) => {
+            variant(x, &e.variants).map_or_else(|| num(x), |n| Value::from(n.as_str()))
+        }
     }
 }
 

@@ -138,13 +138,16 @@ impl StepLog {
             return true;
         };
         let flush = !matches!(record, Record::Step { .. } | Record::Trial { .. });
-        let res = writeln!(self.out, "{line}").and_then(|()| {
-            if flush {
-                self.out.flush()
-            } else {
-                Ok(())
-            }
-        });
+        let res =
+            writeln!(self.out, "{line}").and_then(
+                |()| {
+                    if flush {
+                        self.out.flush()
+                    } else {
+                        Ok(())
+                    }
+                },
+            );
         match res {
             Ok(()) => true,
             Err(e) => {

@@ -517,8 +517,7 @@ fn good_world() -> Value {
 
 #[test]
 fn typed_values_are_decoded_and_sent_in_their_types() {
-    let (summary, records, sent) =
-        session(TYPED, "M", 1, typed_robot(good_world(), good_slots()));
+    let (summary, records, sent) = session(TYPED, "M", 1, typed_robot(good_world(), good_slots()));
     assert_eq!(summary.stopped, None, "{records:?}");
     assert_eq!(ending(&records, 0).0, "stop", "{records:?}");
     // The world fsac drew goes out typed: ints whole, enums by name.
@@ -578,7 +577,11 @@ fn typed_values_of_the_wrong_element_type_stop() {
     let worlds = [
         (json!({"n": 0.5}), "world field `n` is `int`", "0.5"),
         (json!({"o": [0]}), "world field `o` is `Mode[1]`", "[0]"),
-        (json!({"o": ["nope"]}), "world field `o` is `Mode[1]`", "nope"),
+        (
+            json!({"o": ["nope"]}),
+            "world field `o` is `Mode[1]`",
+            "nope",
+        ),
     ];
     for (world, want, value) in worlds {
         let (summary, _, _) = session(TYPED, "M", 2, typed_robot(world, good_slots()));
@@ -610,7 +613,13 @@ fn a_huge_time_out_does_not_panic() {
 
 /// `fsac serve` on pipes, for the tests that feed it raw bytes: the child,
 /// its stdin, and its stdout as lines.
-fn serve_child(args: &[&str]) -> (std::process::Child, std::process::ChildStdin, BufReader<std::process::ChildStdout>) {
+fn serve_child(
+    args: &[&str],
+) -> (
+    std::process::Child,
+    std::process::ChildStdin,
+    BufReader<std::process::ChildStdout>,
+) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
         .arg("serve")
         .args(args)
@@ -875,5 +884,12 @@ fn a_session_runs_over_an_in_process_pipe() {
         .lines()
         .map(|l| serde_json::from_str::<Value>(l).expect("json")["method"].clone())
         .collect();
-    assert_eq!(methods[..3], [json!("initialize"), json!("trial/start"), json!("skill/run")]);
+    assert_eq!(
+        methods[..3],
+        [
+            json!("initialize"),
+            json!("trial/start"),
+            json!("skill/run")
+        ]
+    );
 }
