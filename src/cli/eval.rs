@@ -4,6 +4,7 @@
 use super::load::{checked_fsa_reading, set_threads};
 use super::{Format, Status};
 use crate::check::Checked;
+use crate::check::ir::Leaf;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::SkillId;
 use crate::settings::Settings;
@@ -170,23 +171,22 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     // them as the user declared them.
     let shown = |name: &str, v: &[f64]| {
         let field = program.world.layout.iter().find(|l| l.name == name)?;
-        if field.ty == "bool" && v.len() == 1 {
-            return Some((v[0] != 0.0).to_string());
-        }
-        if field.variants.is_empty() {
+        let leaves = &field.shape.leaves;
+        if !leaves.iter().any(|l| matches!(l, Leaf::Bool | Leaf::Enum(_))) || leaves.len() != v.len() {
             return None;
         }
         let names: Vec<String> = v
             .iter()
-            .map(|&x| {
-                let i = x as usize;
-                match field.variants.get(i) {
-                    Some(n) if x >= 0.0 && x.fract() == 0.0 => n.clone(),
-                    _ => values(&[x]),
+            .zip(leaves)
+            .map(|(&x, leaf)| match leaf {
+                Leaf::Bool => (x != 0.0).to_string(),
+                Leaf::Enum(e) if x >= 0.0 && x.fract() == 0.0 => {
+                    e.variants.get(x as usize).cloned().unwrap_or_else(|| values(&[x]))
                 }
+                _ => values(&[x]),
             })
             .collect();
-        Some(if field.width == 1 && names.len() == 1 {
+        Some(if field.shape.scalar {
             names[0].clone()
         } else {
             format!("[{}]", names.join(", "))
