@@ -13,7 +13,23 @@ pub struct Target {
 }
 
 /// Every byte-level target, by name.
-pub const TARGETS: &[Target] = &[];
+pub const TARGETS: &[Target] = &[
+    Target {
+        name: "bridge_line",
+        property: crate::bridge_line::fuzz_bridge_line,
+        seeds: crate::bridge_line::seeds_bridge_line,
+    },
+    Target {
+        name: "bridge_exchange",
+        property: crate::bridge_exchange::fuzz_bridge_exchange,
+        seeds: crate::bridge_exchange::seeds_bridge_exchange,
+    },
+    Target {
+        name: "export",
+        property: crate::export::fuzz_export,
+        seeds: crate::export::seeds_export,
+    },
+];
 
 /// The target called `name`.
 pub fn target(name: &str) -> Option<&'static Target> {
