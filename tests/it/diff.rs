@@ -390,3 +390,82 @@ fn textconv_needs_no_imports() {
     assert!(text.contains("state RobotMove_23 = RobotMove\n    success -> NeuralNetwork_20\n    failure -> NeuralNetwork_51\n"), "{text}");
     assert!(text.contains("    brain: 2.764 -2.884 "), "{text}");
 }
+
+/// One skill `S` with outcomes `a`, `b` everywhere; `wire[i]` gives state
+/// `i`'s two targets (`None`: exit `done`). State `i` is stored at place
+/// `order[i]` and named `{prefix}_{i}`, so the two sides share no name and
+/// no numbering.
+fn symmetric(prefix: &str, wire: &[[Option<usize>; 2]], order: &[usize]) -> Automaton {
+    use fsac::diff::{Dest, StateView};
+    let mut states: Vec<Option<StateView>> = vec![None; wire.len()];
+    for (i, targets) in wire.iter().enumerate() {
+        let next = ["a", "b"]
+            .iter()
+            .zip(targets)
+            .map(|(o, t)| {
+                let d = t.map_or_else(|| Dest::Exit("done".into()), |t| Dest::State(order[t]));
+                (o.to_string(), d)
+            })
+            .collect();
+        states[order[i]] = Some(StateView {
+            name: format!("{prefix}_{i}"),
+            skill: "S".into(),
+            next,
+            params: vec![("size".into(), vec![0.5])],
+        });
+    }
+    Automaton {
+        name: "Sym".into(),
+        exits: vec!["done".into()],
+        start: order[0],
+        states: states.into_iter().map(|s| s.expect("every place")).collect(),
+        limit: Some(30),
+        reward: None,
+    }
+}
+
+/// 21 states of one skill that refinement cannot tell apart: the start,
+/// twelve interchangeable states that lead back to it, and eight in rings
+/// (`rings` of them, of equal length) that also lead back to it. Only the
+/// rings differ between two such automata.
+fn start_twins_rings(rings: usize) -> Vec<[Option<usize>; 2]> {
+    let mut w = vec![[None, None]];
+    w.extend((0..12).map(|_| [Some(0), None]));
+    let len = 8 / rings;
+    for r in 0..8 {
+        let ring = r / len;
+        w.push([Some(13 + ring * len + (r + 1) % len), Some(0)]);
+    }
+    w
+}
+
+/// Old state `i` at place `i`; new state `i` at a shuffled place.
+fn shuffled(n: usize) -> Vec<usize> {
+    (0..n).map(|i| (i * 8 + 5) % n).collect()
+}
+
+#[test]
+fn symmetric_shapes_of_one_skill_finish_quickly() {
+    let n = 21;
+    let ident: Vec<usize> = (0..n).collect();
+    let old = symmetric("S", &start_twins_rings(2), &ident);
+    // The same rings, renamed and reordered: one isomorphism pairs every state.
+    let same = symmetric("T", &start_twins_rings(2), &shuffled(n));
+    // One ring of eight instead of two of four: no isomorphism exists.
+    let other = symmetric("T", &start_twins_rings(1), &shuffled(n));
+    let t = std::time::Instant::now();
+    let r = diff(&old, &same);
+    let iso = t.elapsed();
+    assert!(r.same_shape, "{r:?}");
+    assert_eq!(r.renamed.len(), n, "{r:?}");
+    assert!(r.rewired.is_empty() && r.added.is_empty(), "{r:?}");
+    let t = std::time::Instant::now();
+    let r = diff(&old, &other);
+    let non_iso = t.elapsed();
+    println!("isomorphic: {iso:?}, not isomorphic: {non_iso:?}");
+    assert!(!r.same_shape, "{r:?}");
+    assert!(
+        iso.as_secs_f64() < 2.0 && non_iso.as_secs_f64() < 2.0,
+        "{iso:?} {non_iso:?}"
+    );
+}
