@@ -1,6 +1,7 @@
 //! What changed between two matched automata, and its text form.
 
-use super::matching::Matching;
+use super::equivalence::Correspondence;
+use super::matching::{Matching, SHAPE_BUDGET};
 use super::model::Automaton;
 use serde::Serialize;
 use std::fmt::Write;
@@ -55,6 +56,15 @@ pub struct Report {
     pub new_states: usize,
     /// The shapes are the same (every state and transition corresponds).
     pub same_shape: bool,
+    /// The search for the same shape ran out of its step budget: states are
+    /// paired by names and refinement only, and the shapes may still be the same.
+    pub shape_search_gave_up: bool,
+    /// The two behave the same from their starts (the same skills with the
+    /// same values, the same endings; `equivalence`), whatever their layout.
+    pub equivalent: bool,
+    /// When `equivalent`: which old states do what which new states do.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub correspondence: Vec<Correspondence>,
     pub name: Option<Change<String>>,
     /// By name: the old start's old name, the new start's new name.
     pub start: Option<Change<String>>,
@@ -103,11 +113,19 @@ fn state_ref(a: &Automaton, i: usize) -> StateRef {
     }
 }
 
-pub fn report(old: &Automaton, new: &Automaton, m: &Matching) -> Report {
+pub fn report(
+    old: &Automaton,
+    new: &Automaton,
+    m: &Matching,
+    equivalence: Option<Vec<Correspondence>>,
+) -> Report {
     let mut r = Report {
         old_states: old.states.len(),
         new_states: new.states.len(),
         same_shape: m.isomorphic,
+        shape_search_gave_up: m.gave_up,
+        equivalent: equivalence.is_some(),
+        correspondence: equivalence.unwrap_or_default(),
         name: change(old.name.clone(), new.name.clone()),
         start: None,
         exits: change(old.exits.clone(), new.exits.clone()),
@@ -279,7 +297,27 @@ pub fn text(r: &Report, old_label: &str, new_label: &str, full: bool) -> String 
         .map(|c| format!("{} {} → {}", c.skill, c.old, c.new))
         .collect();
     inline_list(&mut out, "states per skill", &skills, full);
-    if r.old_states > 0 && r.removed.len() == r.old_states && r.added.len() == r.new_states {
+    if r.shape_search_gave_up {
+        let _ = writeln!(
+            out,
+            "the search for the same shape stopped after {SHAPE_BUDGET} steps: states are paired by names and structure only"
+        );
+    }
+    if r.equivalent && !r.same_shape {
+        let pairs: Vec<String> = r
+            .correspondence
+            .iter()
+            .map(|c| format!("{} ↔ {}", c.old.join(", "), c.new.join(", ")))
+            .collect();
+        let _ = writeln!(
+            out,
+            "equivalent: from the start both run the same skills with the same values and end alike"
+        );
+        block_list(&mut out, "states that do the same, old ↔ new", &pairs, full);
+    } else if r.old_states > 0
+        && r.removed.len() == r.old_states
+        && r.added.len() == r.new_states
+    {
         let _ = writeln!(
             out,
             "no state corresponds: the two share neither state names nor structure"

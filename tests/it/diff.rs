@@ -469,3 +469,102 @@ fn symmetric_shapes_of_one_skill_finish_quickly() {
         "{iso:?} {non_iso:?}"
     );
 }
+
+/// When the shape search runs out of steps, the partial matching of names
+/// and refinement stands, and the report says so (in text too).
+#[test]
+fn shape_search_budget_falls_back_to_refinement() {
+    use fsac::diff::{equivalence, matching, report};
+    let n = 21;
+    let old = symmetric("S", &start_twins_rings(2), &(0..n).collect::<Vec<_>>());
+    let new = symmetric("T", &start_twins_rings(2), &shuffled(n));
+    let full = matching::match_states(&old, &new);
+    assert!(full.isomorphic && !full.gave_up, "{full:?}");
+    let m = matching::match_states_within(&old, &new, 3);
+    assert!(m.gave_up && !m.isomorphic, "{m:?}");
+    // Refinement pairs the start (the one state marked so) all the same.
+    assert_eq!(m.old[0], Some(new.start), "{m:?}");
+    let r = report::report(&old, &new, &m, equivalence::equivalence(&old, &new));
+    assert!(r.shape_search_gave_up && !r.same_shape, "{r:?}");
+    let text = report::text(&r, "a", "b", false);
+    assert!(
+        text.contains("the search for the same shape stopped after"),
+        "{text}"
+    );
+}
+
+/// The diff of an automaton with itself, and with a renumbered and reordered
+/// copy, reports no change but the names, on shapes refinement leaves open.
+#[test]
+fn renumbered_symmetric_copy_is_only_renamed() {
+    for rings in [1, 2, 4] {
+        let n = 21;
+        let old = symmetric("S", &start_twins_rings(rings), &(0..n).collect::<Vec<_>>());
+        assert!(diff(&old, &old).is_empty());
+        let mut new = symmetric("S", &start_twins_rings(rings), &shuffled(n));
+        assert!(diff(&new, &new).is_empty());
+        for s in &mut new.states {
+            s.name = s.name.replace("S_", "T_");
+        }
+        let r = diff(&old, &new);
+        assert!(r.same_shape && r.equivalent, "{r:?}");
+        assert_eq!(r.renamed.len(), n);
+        assert!(r.rewired.is_empty() && r.params.is_empty(), "{r:?}");
+    }
+}
+
+/// Two automata that do the same with different layouts: `Twins` has two
+/// `Step` states where `One` has one (each doing what the other does) and
+/// `Loop3` three. They are reported equivalent, with which state does what; a
+/// changed value is not.
+#[test]
+fn same_behaviour_other_layout_is_equivalent() {
+    let d = "tests/data/diff/";
+    let (twins, one, loop3) = (
+        format!("{d}equiv_twins.fsa"),
+        format!("{d}equiv_one.fsa"),
+        format!("{d}equiv_loop3.fsa"),
+    );
+    let out = fsac_bin(&["diff", &twins, &one], &root());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(!text.contains("no state corresponds"), "{text}");
+    assert!(text.contains("equivalent: from the start"), "{text}");
+    assert!(text.contains("    Step_1, Step_2 ↔ Step_9\n"), "{text}");
+    let out = fsac_bin(&["diff", &twins, &loop3, "--format", "json"], &root());
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["equivalent"], true, "{json}");
+    assert_eq!(
+        json["correspondence"][0]["new"],
+        serde_json::json!(["Step_4", "Step_7", "Step_8"]),
+        "{json}"
+    );
+    assert_eq!(
+        json["correspondence"][1]["old"],
+        serde_json::json!(["Look_3"]),
+        "{json}"
+    );
+    // And they do behave the same on every world.
+    let out = fsac_bin(
+        &["diff", &twins, &loop3, "--eval", "300", "--format", "json"],
+        &root(),
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["behaviour"]["disagreements"], 0, "{json}");
+    // One value changed: not equivalent, and no correspondence claimed.
+    let text = std::fs::read_to_string(root().join(&loop3)).expect("read");
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::copy(root().join(&twins), dir.path().join("twins.fsa")).expect("copy");
+    std::fs::write(
+        dir.path().join("moved.fsa"),
+        text.replacen("[0.5]", "[0.75]", 1),
+    )
+    .expect("write");
+    let out = fsac_bin(
+        &["diff", "twins.fsa", "moved.fsa", "--format", "json"],
+        dir.path(),
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["equivalent"], false, "{json}");
+    assert!(json.get("correspondence").is_none(), "{json}");
+}

@@ -5,12 +5,17 @@
 //! outcomes and the colours of neighbours (matched states have their own
 //! colour), pairing colours that are unique on both sides, until nothing
 //! changes; then states of one skill that share a matched neighbour through
-//! the same outcome. When the two shapes agree as wholes but this leaves
-//! states unpaired, petgraph's VF2 isomorphism (states matched on skill,
-//! edges on outcomes) gives the pairing.
+//! the same outcome. When this leaves states unpaired and the two have as
+//! many states, a search for an isomorphism of the whole shapes (states
+//! paired on skill and outcomes, transitions on outcome names, start on
+//! start) gives the pairing if it finds one within a step budget
+//! ([`SHAPE_BUDGET`]: pairs tried, not time, so the result is the same on
+//! every machine); when the budget runs out the partial matching stands and
+//! the report says so.
+
+mod shape;
 
 use super::model::{Automaton, Dest};
-use petgraph::graph::{DiGraph, NodeIndex};
 use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -20,8 +25,12 @@ use std::hash::{Hash, Hasher};
 pub struct Matching {
     pub old: Vec<Option<usize>>,
     pub new: Vec<Option<usize>>,
-    /// The two automata have the same shape (VF2 found an isomorphism).
+    /// The two automata have the same shape (an isomorphism was found).
     pub isomorphic: bool,
+    /// The shape search ran out of its budget before it found an
+    /// isomorphism or proved there is none: the pairing is the partial one
+    /// of names and refinement.
+    pub gave_up: bool,
 }
 
 impl Matching {
@@ -40,15 +49,23 @@ impl Matching {
     }
 }
 
-/// States larger than this skip the VF2 search (it can take exponential time
-/// on symmetric shapes; refinement has matched such automata already).
-const MAX_VF2_STATES: usize = 300;
+/// The pairs the shape search may try (each costs about one state's
+/// transitions): well under a second, while isomorphisms of automata that
+/// refinement leaves ambiguous take a few hundred steps (a search of the
+/// whole shape can take exponential time on symmetric shapes).
+pub const SHAPE_BUDGET: u64 = 200_000;
 
 pub fn match_states(old: &Automaton, new: &Automaton) -> Matching {
+    match_states_within(old, new, SHAPE_BUDGET)
+}
+
+/// [`match_states`] with the shape search limited to `budget` pairs tried.
+pub fn match_states_within(old: &Automaton, new: &Automaton, budget: u64) -> Matching {
     let mut m = Matching {
         old: vec![None; old.states.len()],
         new: vec![None; new.states.len()],
         isomorphic: false,
+        gave_up: false,
     };
     let by_name: HashMap<&str, usize> = new
         .states
@@ -64,8 +81,10 @@ pub fn match_states(old: &Automaton, new: &Automaton) -> Matching {
     refine(old, new, &mut m);
     neighbours(old, new, &mut m);
     if !perfect(old, new, &m) && old.states.len() == new.states.len() {
-        if let Some(iso) = vf2(old, new) {
-            m = iso;
+        match shape::isomorphism(old, new, &m, budget) {
+            shape::Found::Yes(iso) => m = iso,
+            shape::Found::No => {}
+            shape::Found::GaveUp => m.gave_up = true,
         }
     }
     m.isomorphic = m.isomorphic || perfect(old, new, &m);
@@ -89,7 +108,7 @@ fn perfect(old: &Automaton, new: &Automaton, m: &Matching) -> bool {
         && m.old.get(old.start).copied().flatten() == Some(new.start)
 }
 
-fn hash_of(x: impl Hash) -> u64 {
+pub(super) fn hash_of(x: impl Hash) -> u64 {
     // SipHash with fixed keys: the same colours in every run.
     let mut h = DefaultHasher::new();
     x.hash(&mut h);
@@ -242,71 +261,3 @@ fn neighbours(old: &Automaton, new: &Automaton, m: &mut Matching) {
     }
 }
 
-/// The automaton as a simple graph for VF2: states and exits are nodes
-/// (labelled by skill, or `exit NAME`), one edge per pair of nodes labelled
-/// by the sorted outcomes between them; the start is marked.
-fn graph(a: &Automaton) -> DiGraph<String, Vec<String>> {
-    let mut g = DiGraph::new();
-    let nodes: Vec<_> = a
-        .states
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let mark = if i == a.start { " (start)" } else { "" };
-            g.add_node(format!("{}{mark}", s.skill))
-        })
-        .collect();
-    let exits: Vec<_> = a
-        .exits
-        .iter()
-        .map(|e| g.add_node(format!("exit {e}")))
-        .collect();
-    let mut edges: std::collections::BTreeMap<(usize, usize), Vec<String>> = Default::default();
-    for (i, s) in a.states.iter().enumerate() {
-        for (o, d) in &s.next {
-            let to = match d {
-                Dest::State(t) => nodes.get(*t).copied(),
-                Dest::Exit(e) => a.exits.iter().position(|x| x == e).map(|k| exits[k]),
-            };
-            if let Some(to) = to {
-                edges
-                    .entry((nodes[i].index(), to.index()))
-                    .or_default()
-                    .push(o.clone());
-            }
-        }
-    }
-    for ((from, to), mut labels) in edges {
-        labels.sort();
-        g.add_edge(NodeIndex::new(from), NodeIndex::new(to), labels);
-    }
-    g
-}
-
-fn vf2(old: &Automaton, new: &Automaton) -> Option<Matching> {
-    if old.states.len() > MAX_VF2_STATES || old.exits.len() != new.exits.len() {
-        return None;
-    }
-    let (g0, g1) = (graph(old), graph(new));
-    if g0.edge_count() != g1.edge_count() {
-        return None;
-    }
-    let mut nm = |a: &String, b: &String| a == b;
-    let mut em = |a: &Vec<String>, b: &Vec<String>| a == b;
-    if !petgraph::algo::is_isomorphic_matching(&g0, &g1, &mut nm, &mut em) {
-        return None;
-    }
-    let mapping =
-        petgraph::algo::subgraph_isomorphisms_iter(&&g0, &&g1, &mut nm, &mut em)?.next()?;
-    let mut m = Matching {
-        old: vec![None; old.states.len()],
-        new: vec![None; new.states.len()],
-        isomorphic: true,
-    };
-    for (i, &j) in mapping.iter().enumerate().take(old.states.len()) {
-        if j < new.states.len() {
-            m.pair(i, j);
-        }
-    }
-    Some(m)
-}
