@@ -3,8 +3,8 @@
 //! worlds; also git's external diff driver and textconv (docs/vcs.md).
 //!
 //! Exit codes as `diff`: 0 the same, 1 different, 2 could not compare. As a
-//! git driver it exits 0 whenever it printed something, since git stops the
-//! whole diff on any other status.
+//! git driver it always exits 0, since git stops the whole diff (and every
+//! file after this one) on any other status.
 
 use super::fs::{read_regular, FsLoader, MAX_MODULE_BYTES};
 use super::{render_options, Format, Status};
@@ -16,7 +16,50 @@ use crate::settings::Settings;
 use crate::sim::Simulation;
 use clap::Args;
 use serde::Serialize;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
+
+/// git runs the driver as `COMMAND PATH OLD-FILE OLD-HEX OLD-MODE NEW-FILE
+/// NEW-HEX NEW-MODE [NEW-PATH XFRM]` and a textconv as `COMMAND FILE`, with
+/// tracked paths as they are: a file named `--name=x.fsa` would be read as a
+/// flag. The documented commands end in `--`; for a configuration without
+/// it, a `--` is put before arguments of git's shape (the hex and mode
+/// fields where git puts them, or the one file after `--textconv`).
+pub fn paths_as_positional(mut args: Vec<OsString>) -> Vec<OsString> {
+    let Some(at) = args.iter().skip(1).position(|a| a == "diff").map(|k| k + 1) else {
+        return args;
+    };
+    let rest = &args[at + 1..];
+    if rest.iter().any(|a| a == "--") {
+        return args;
+    }
+    let is = |a: &OsString, f: fn(char) -> bool| {
+        a.to_str()
+            .is_some_and(|s| s == "." || (!s.is_empty() && s.chars().all(f)))
+    };
+    let git_shape = |tail: &[OsString]| {
+        is(&tail[2], |c| c.is_ascii_hexdigit())
+            && is(&tail[3], |c| matches!(c, '0'..='7'))
+            && is(&tail[5], |c| c.is_ascii_hexdigit())
+            && is(&tail[6], |c| matches!(c, '0'..='7'))
+    };
+    let from = if rest.len() >= 9 && git_shape(&rest[rest.len() - 9..]) {
+        Some(rest.len() - 9)
+    } else if rest.len() >= 7 && git_shape(&rest[rest.len() - 7..]) {
+        Some(rest.len() - 7)
+    } else if rest.len() >= 2
+        && rest.iter().any(|a| a == "--textconv")
+        && rest[rest.len() - 1] != "--textconv"
+    {
+        Some(rest.len() - 1)
+    } else {
+        None
+    };
+    if let Some(k) = from {
+        args.insert(at + 1 + k, OsString::from("--"));
+    }
+    args
+}
 
 #[derive(Debug, Args)]
 pub struct DiffArgs {
@@ -215,7 +258,12 @@ fn git_driver(args: &DiffArgs, color: bool) -> Status {
     }
     let old = (path.as_str(), f[0].as_path(), Some(old_file));
     let new = (new_path.as_str(), Path::new(&new_path), Some(new_file));
-    let status = compare(args, old, new, color);
+    // A panic is a defect of fsac's, but git must still show the files
+    // after this one: it is reported like any version that cannot be compared.
+    let status = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        compare(args, old, new, color)
+    }))
+    .unwrap_or(Status::Failed);
     if status == Status::Failed {
         outln!("(fsac could not compare the two versions; `git diff --no-ext-diff -- {path}` shows the text)");
     }
@@ -230,8 +278,11 @@ fn textconv(args: &DiffArgs, color: bool) -> Status {
     let text = match read_regular(file, MAX_MODULE_BYTES, "a spec") {
         Ok(t) => t,
         Err(e) => {
+            // git stops the whole diff when a textconv fails: a line saying
+            // why stands for the text, and git goes on.
             eprintln!("error: cannot read `{}`: {e}", file.display());
-            return Status::Failed;
+            outln!("(fsac diff --textconv could not read this version: {e})");
+            return Status::Ok;
         }
     };
     match diff::textconv::textconv(&text) {

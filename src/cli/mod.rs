@@ -99,7 +99,7 @@ enum Command {
 }
 
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match Cli::try_parse_from(diff::paths_as_positional(std::env::args_os().collect())) {
         Ok(cli) => cli,
         Err(err) => {
             let _ = err.print();

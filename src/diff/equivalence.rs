@@ -96,7 +96,9 @@ pub fn equivalence(old: &Automaton, new: &Automaton) -> Option<Vec<Correspondenc
                     .iter()
                     .map(|(_, d)| match d {
                         Dest::Exit(e) => To::Exit(e.clone()),
-                        Dest::State(t) => To::Class(at.get(&(s, *t)).map_or(usize::MAX, |&n| class[n])),
+                        Dest::State(t) => {
+                            To::Class(at.get(&(s, *t)).map_or(usize::MAX, |&n| class[n]))
+                        }
                     })
                     .collect();
                 let n = keys.len();

@@ -314,10 +314,7 @@ pub fn text(r: &Report, old_label: &str, new_label: &str, full: bool) -> String 
             "equivalent: from the start both run the same skills with the same values and end alike"
         );
         block_list(&mut out, "states that do the same, old ↔ new", &pairs, full);
-    } else if r.old_states > 0
-        && r.removed.len() == r.old_states
-        && r.added.len() == r.new_states
-    {
+    } else if r.old_states > 0 && r.removed.len() == r.old_states && r.added.len() == r.new_states {
         let _ = writeln!(
             out,
             "no state corresponds: the two share neither state names nor structure"

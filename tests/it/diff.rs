@@ -418,7 +418,10 @@ fn symmetric(prefix: &str, wire: &[[Option<usize>; 2]], order: &[usize]) -> Auto
         name: "Sym".into(),
         exits: vec!["done".into()],
         start: order[0],
-        states: states.into_iter().map(|s| s.expect("every place")).collect(),
+        states: states
+            .into_iter()
+            .map(|s| s.expect("every place"))
+            .collect(),
         limit: Some(30),
         reward: None,
     }
@@ -567,4 +570,119 @@ fn same_behaviour_other_layout_is_equivalent() {
     let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
     assert_eq!(json["equivalent"], false, "{json}");
     assert!(json.get("correspondence").is_none(), "{json}");
+}
+
+/// A repository of two automata, one tracked under a name that looks like
+/// a flag, committed, then both edited (a value moved) in the work tree.
+fn flag_named_repo() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path();
+    let d = root().join("tests/data/diff");
+    std::fs::copy(d.join("equiv_twins.fsa"), p.join("--name=x.fsa")).expect("copy");
+    std::fs::copy(d.join("equiv_one.fsa"), p.join("later.fsa")).expect("copy");
+    std::fs::write(p.join(".gitattributes"), "*.fsa diff=fsa\n").expect("write");
+    assert!(git(p, &["init", "-q"]).status.success());
+    assert!(git(p, &["add", "-A"]).status.success());
+    assert!(git(p, &["commit", "-qm", "one"]).status.success());
+    for f in ["--name=x.fsa", "later.fsa"] {
+        let text = std::fs::read_to_string(p.join(f)).expect("read");
+        std::fs::write(p.join(f), text.replace("[0.25]", "[0.3]")).expect("write");
+    }
+    dir
+}
+
+fn have_git() -> bool {
+    crate::support::external_tool("git", || {
+        git(Path::new("."), &["--version"])
+            .status
+            .success()
+            .then_some(())
+    })
+    .is_some()
+}
+
+/// git hands the driver and the textconv the tracked path as an argument:
+/// `--name=x.fsa` is a path, not a flag, with the documented `--` and with
+/// the old configuration without it; git goes on to the files after it.
+#[test]
+fn git_driver_takes_flag_like_names_as_paths() {
+    if !have_git() {
+        return;
+    }
+    let dir = flag_named_repo();
+    let p = dir.path();
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    for command in [format!("{fsac} diff --"), format!("{fsac} diff")] {
+        let config = format!("diff.fsa.command={command}");
+        let out = git(p, &["-c", &config, "diff"]);
+        let text = stdout(&out);
+        assert!(out.status.success(), "{command}: {}\n{text}", stderr(&out));
+        for f in ["--name=x.fsa", "later.fsa"] {
+            assert!(
+                text.contains(&format!("diff --fsac a/{f} b/{f}\n")),
+                "{command}: {text}"
+            );
+        }
+        assert!(text.contains("Look_3: size moved by 0.05"), "{text}");
+        assert!(text.contains("Look_9: size moved by 0.05"), "{text}");
+    }
+    for textconv in [
+        format!("{fsac} diff --textconv --"),
+        format!("{fsac} diff --textconv"),
+    ] {
+        let config = format!("diff.fsa.textconv={textconv}");
+        let out = git(p, &["-c", &config, "diff"]);
+        let text = stdout(&out);
+        assert!(out.status.success(), "{textconv}: {}\n{text}", stderr(&out));
+        assert_eq!(
+            text.matches("+    size: 0.3\n").count(),
+            2,
+            "{textconv}: {text}"
+        );
+    }
+}
+
+/// As a driver `fsac diff` exits 0 whatever it is given, so git never stops
+/// the review: a version that does not parse, files it cannot read.
+#[test]
+fn git_driver_exits_0_on_broken_input() {
+    if !have_git() {
+        return;
+    }
+    let dir = flag_named_repo();
+    let p = dir.path();
+    std::fs::write(p.join("--name=x.fsa"), "fsa {\n").expect("write");
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    let config = format!("diff.fsa.command={fsac} diff --");
+    let out = git(p, &["-c", &config, "diff"]);
+    let text = stdout(&out);
+    assert!(out.status.success(), "{}\n{text}", stderr(&out));
+    assert!(
+        text.contains("fsac could not compare the two versions"),
+        "{text}"
+    );
+    assert!(text.contains("Look_9: size moved by 0.05"), "{text}");
+    // git's seven arguments naming files that are not there.
+    let args = [
+        "diff",
+        "x.fsa",
+        "/no/such/old.fsa",
+        "0123abcd",
+        "100644",
+        "/no/such/new.fsa",
+        "4567ef01",
+        "100644",
+    ];
+    let out = fsac_bin(&args, p);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("fsac could not compare"),
+        "{}",
+        stdout(&out)
+    );
+    assert!(stderr(&out).contains("cannot read"), "{}", stderr(&out));
+    // A textconv that cannot read its file: a line saying so, and status 0.
+    let out = fsac_bin(&["diff", "--textconv", "/no/such/file.fsa"], p);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stdout(&out).contains("could not read"), "{}", stdout(&out));
 }

@@ -260,4 +260,3 @@ fn neighbours(old: &Automaton, new: &Automaton, m: &mut Matching) {
         }
     }
 }
-

@@ -189,7 +189,8 @@ impl Search<'_> {
                 return Ok(true);
             }
             let i = self.order[at];
-            let mut cands: Vec<usize> = self.by_colour.get(&self.co[i]).cloned().unwrap_or_default();
+            let mut cands: Vec<usize> =
+                self.by_colour.get(&self.co[i]).cloned().unwrap_or_default();
             if let Some(h) = self.hint[i] {
                 if let Some(k) = cands.iter().position(|&j| j == h) {
                     cands.remove(k);
@@ -272,13 +273,9 @@ pub fn isomorphism(old: &Automaton, new: &Automaton, partial: &Matching, budget:
         budget,
     };
     // The starts pair first: an isomorphism keeps the start.
-    let found = s.assign(old.start, new.start).and_then(|ok| {
-        if ok {
-            s.run()
-        } else {
-            Ok(false)
-        }
-    });
+    let found = s
+        .assign(old.start, new.start)
+        .and_then(|ok| if ok { s.run() } else { Ok(false) });
     match found {
         Ok(true) => Found::Yes(s.m),
         Ok(false) => Found::No,
