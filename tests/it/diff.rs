@@ -686,3 +686,69 @@ fn git_driver_exits_0_on_broken_input() {
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(stdout(&out).contains("could not read"), "{}", stdout(&out));
 }
+
+/// The value docs/vcs.md gives `git config --local KEY '...'`, with `fsac`
+/// the binary under test.
+fn documented(key: &str) -> String {
+    let doc = std::fs::read_to_string(root().join("docs/vcs.md")).expect("read docs/vcs.md");
+    let head = format!("git config --local {key} '");
+    let line = doc
+        .lines()
+        .find(|l| l.starts_with(&head))
+        .unwrap_or_else(|| panic!("docs/vcs.md sets no {key}"));
+    let value = line[head.len()..].split('\'').next().expect("a quoted value");
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    format!("{key}={}", value.replacen("fsac", fsac, 1))
+}
+
+/// What docs/vcs.md says git does, with the repository's own
+/// `.gitattributes` and the documented configuration: `git log -p` and `git
+/// show` need `--ext-diff`; `git show REV:PATH` needs `--textconv`; a bare
+/// clone converts only with `attr.tree=HEAD`.
+#[test]
+fn git_commands_of_vcs_md() {
+    if !have_git() {
+        return;
+    }
+    let dir = with_seed2();
+    let p = dir.path();
+    std::fs::copy(root().join(".gitattributes"), p.join(".gitattributes")).expect("copy");
+    assert!(git(p, &["init", "-q"]).status.success());
+    assert!(git(p, &["add", "-A"]).status.success());
+    assert!(git(p, &["commit", "-qm", "one"]).status.success());
+    std::fs::copy(p.join("explorer2.fsa"), p.join("explorer.fsa")).expect("copy");
+    assert!(git(p, &["commit", "-qam", "two"]).status.success());
+    let command = documented("diff.fsa.command");
+    let textconv = documented("diff.fsa.textconv");
+    let semantic = "diff --fsac a/explorer.fsa b/explorer.fsa\n";
+    let run = |dir: &Path, config: &[&str], args: &[&str]| {
+        let mut all: Vec<&str> = config.iter().flat_map(|c| ["-c", c]).collect();
+        all.extend(args);
+        let out = git(dir, &all);
+        assert!(out.status.success(), "git {all:?}: {}", stderr(&out));
+        stdout(&out)
+    };
+    assert!(run(p, &[&command], &["diff", "HEAD~1"]).starts_with(semantic));
+    for args in [&["log", "-p", "-1"][..], &["show"]] {
+        let plain = run(p, &[&command], args);
+        assert!(!plain.contains(semantic), "{args:?}: {plain}");
+        let mut with = args.to_vec();
+        with.insert(1, "--ext-diff");
+        let text = run(p, &[&command], &with);
+        assert!(text.contains(semantic), "{with:?}: {text}");
+        assert!(text.contains("removed (19)"), "{with:?}: {text}");
+    }
+    // The textconv view: `state NAME = SKILL` at the start of a line.
+    let converted = |t: &str| t.lines().any(|l| l.starts_with("+state "));
+    assert!(converted(&run(p, &[&textconv], &["log", "-p", "-1"])));
+    let blob = run(p, &[&textconv], &["show", "HEAD:explorer.fsa"]);
+    assert!(blob.starts_with("// Evolved by fsac"), "{blob}");
+    let blob = run(p, &[&textconv], &["show", "--textconv", "HEAD:explorer.fsa"]);
+    assert!(blob.contains("\nstate ExitSuccess_14 = ExitSuccess\n"), "{blob}");
+    let bare = tempfile::tempdir().expect("temp dir");
+    let to = bare.path().join("b.git");
+    run(p, &[], &["clone", "-q", "--bare", ".", to.to_str().expect("a path")]);
+    assert!(!converted(&run(&to, &[&textconv], &["log", "-p", "-1"])));
+    let text = run(&to, &[&textconv, "attr.tree=HEAD"], &["log", "-p", "-1"]);
+    assert!(converted(&text), "{text}");
+}
