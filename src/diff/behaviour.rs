@@ -57,6 +57,10 @@ fn ending(
 /// Trials per parallel task.
 const BATCH: u64 = 256;
 
+/// Trials held at once: batches run in parallel within a window, then are
+/// summed in trial order, so memory does not grow with the trials.
+const WINDOW: u64 = 64 * BATCH;
+
 /// Runs `old` on `old_sim` and `new` on `new_sim`, trial `t` of both on the
 /// test stream `t` of `seed`, for `t` in `0..trials`.
 pub fn compare(
@@ -78,46 +82,58 @@ pub fn compare(
         sim.trials(prepared, &mut streams, &mut out);
         out
     };
-    let pairs: Vec<(TrialOutcome, TrialOutcome)> = (0..trials)
-        .step_by(BATCH as usize)
-        .collect::<Vec<u64>>()
-        .into_par_iter()
-        .flat_map_iter(|from| {
-            run(old_sim, &po, from)
-                .into_iter()
-                .zip(run(new_sim, &pn, from))
-        })
-        .collect();
-    let n = trials.max(1) as f64;
+    // Running sums in trial order (the rewards' floating-point sums are the
+    // same as over a list of every trial); the paired differences are -1, 0
+    // or +1, so their counts give the mean and variance exactly.
     let (mut so, mut sn, mut ro, mut rn) = (0.0, 0.0, 0.0, 0.0);
-    let mut diffs = Vec::with_capacity(pairs.len());
+    let (mut up, mut down) = (0u64, 0u64);
     let mut disagreements = 0;
     let mut first = Vec::new();
-    for (t, (a, b)) in pairs.iter().enumerate() {
-        let (ea, eb) = (ending(old_sim, &po, a), ending(new_sim, &pn, b));
-        let (xa, xb) = (
-            f64::from(u8::from(ea == "success")),
-            f64::from(u8::from(eb == "success")),
-        );
-        so += xa;
-        sn += xb;
-        ro += a.reward;
-        rn += b.reward;
-        diffs.push(xb - xa);
-        if ea != eb {
-            disagreements += 1;
-            if first.len() < FIRST {
-                first.push(Disagreement {
-                    trial: t as u64,
-                    old: ea,
-                    new: eb,
-                });
+    let mut t = 0u64;
+    for window in (0..trials).step_by(WINDOW as usize) {
+        let pairs: Vec<(TrialOutcome, TrialOutcome)> = (window..trials.min(window + WINDOW))
+            .step_by(BATCH as usize)
+            .collect::<Vec<u64>>()
+            .into_par_iter()
+            .flat_map_iter(|from| {
+                run(old_sim, &po, from)
+                    .into_iter()
+                    .zip(run(new_sim, &pn, from))
+            })
+            .collect();
+        for (a, b) in &pairs {
+            let (ea, eb) = (ending(old_sim, &po, a), ending(new_sim, &pn, b));
+            let (xa, xb) = (ea == "success", eb == "success");
+            so += f64::from(u8::from(xa));
+            sn += f64::from(u8::from(xb));
+            ro += a.reward;
+            rn += b.reward;
+            up += u64::from(xb && !xa);
+            down += u64::from(xa && !xb);
+            if ea != eb {
+                disagreements += 1;
+                if first.len() < FIRST {
+                    first.push(Disagreement {
+                        trial: t,
+                        old: ea,
+                        new: eb,
+                    });
+                }
             }
+            t += 1;
         }
     }
-    let mean = diffs.iter().sum::<f64>() / n;
-    let var = if diffs.len() > 1 {
-        diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (diffs.len() - 1) as f64
+    let n = trials.max(1) as f64;
+    let mean = (up as f64 - down as f64) / n;
+    // The sum of squared deviations from the mean, n·Σd² − (Σd)² over n, in
+    // integers (exact) and one division.
+    let var = if trials > 1 {
+        let (nn, s, s2) = (
+            i128::from(trials),
+            i128::from(up) - i128::from(down),
+            i128::from(up + down),
+        );
+        (nn * s2 - s * s) as f64 / (nn * (nn - 1)) as f64
     } else {
         0.0
     };

@@ -696,7 +696,10 @@ fn documented(key: &str) -> String {
         .lines()
         .find(|l| l.starts_with(&head))
         .unwrap_or_else(|| panic!("docs/vcs.md sets no {key}"));
-    let value = line[head.len()..].split('\'').next().expect("a quoted value");
+    let value = line[head.len()..]
+        .split('\'')
+        .next()
+        .expect("a quoted value");
     let fsac = env!("CARGO_BIN_EXE_fsac");
     format!("{key}={}", value.replacen("fsac", fsac, 1))
 }
@@ -743,12 +746,60 @@ fn git_commands_of_vcs_md() {
     assert!(converted(&run(p, &[&textconv], &["log", "-p", "-1"])));
     let blob = run(p, &[&textconv], &["show", "HEAD:explorer.fsa"]);
     assert!(blob.starts_with("// Evolved by fsac"), "{blob}");
-    let blob = run(p, &[&textconv], &["show", "--textconv", "HEAD:explorer.fsa"]);
-    assert!(blob.contains("\nstate ExitSuccess_14 = ExitSuccess\n"), "{blob}");
+    let blob = run(
+        p,
+        &[&textconv],
+        &["show", "--textconv", "HEAD:explorer.fsa"],
+    );
+    assert!(
+        blob.contains("\nstate ExitSuccess_14 = ExitSuccess\n"),
+        "{blob}"
+    );
     let bare = tempfile::tempdir().expect("temp dir");
     let to = bare.path().join("b.git");
-    run(p, &[], &["clone", "-q", "--bare", ".", to.to_str().expect("a path")]);
+    run(
+        p,
+        &[],
+        &["clone", "-q", "--bare", ".", to.to_str().expect("a path")],
+    );
     assert!(!converted(&run(&to, &[&textconv], &["log", "-p", "-1"])));
     let text = run(&to, &[&textconv, "attr.tree=HEAD"], &["log", "-p", "-1"]);
     assert!(converted(&text), "{text}");
+}
+
+/// `--eval` keeps running sums, not every trial's pair: the printed report
+/// is the one the list of pairs gave (recorded before the change in
+/// tests/data/diff/eval200.txt), and memory does not grow with the trials.
+#[test]
+fn eval_keeps_running_sums() {
+    let dir = examples_copy();
+    let slower =
+        explorer_text().replace("failure -> NeuralNetwork_51", "failure -> ExitSuccess_33");
+    std::fs::write(dir.path().join("changed.fsa"), slower).expect("write");
+    let out = fsac_bin(
+        &["diff", "explorer.fsa", "changed.fsa", "--eval", "200"],
+        dir.path(),
+    );
+    let recorded =
+        std::fs::read_to_string(root().join("tests/data/diff/eval200.txt")).expect("read");
+    assert_eq!(stdout(&out), recorded);
+    // 200,000 trials of one-state automata: the pairs alone were 11 MB, on
+    // top of about 17 MB the process needs (two worker threads).
+    let room = root().join("tests/data/diff/room.fsa");
+    let room = room.to_str().expect("a path");
+    let script = format!(
+        "ulimit -d 22000 && exec '{}' diff --name A '{room}' '{room}' --eval 200000",
+        env!("CARGO_BIN_EXE_fsac")
+    );
+    let out = std::process::Command::new("sh")
+        .args(["-c", &script])
+        .env("RAYON_NUM_THREADS", "2")
+        .output()
+        .expect("sh runs");
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("behaviour on 200000 fresh worlds"),
+        "{}",
+        stdout(&out)
+    );
 }
