@@ -300,7 +300,7 @@ pub fn text(r: &Report, old_label: &str, new_label: &str, full: bool) -> String 
     if r.shape_search_gave_up {
         let _ = writeln!(
             out,
-            "the search for the same shape stopped after {SHAPE_BUDGET} steps: states are paired by names and structure only"
+            "the search for the same shape ran out of its budget ({SHAPE_BUDGET} steps): states are paired by names and structure only"
         );
     }
     if r.equivalent && !r.same_shape {

@@ -491,7 +491,7 @@ fn shape_search_budget_falls_back_to_refinement() {
     assert!(r.shape_search_gave_up && !r.same_shape, "{r:?}");
     let text = report::text(&r, "a", "b", false);
     assert!(
-        text.contains("the search for the same shape stopped after"),
+        text.contains("the search for the same shape ran out of its budget"),
         "{text}"
     );
 }
@@ -513,6 +513,21 @@ fn renumbered_symmetric_copy_is_only_renamed() {
         assert!(r.same_shape && r.equivalent, "{r:?}");
         assert_eq!(r.renamed.len(), n);
         assert!(r.rewired.is_empty() && r.params.is_empty(), "{r:?}");
+        // Each state its own value: the pairing keeps the values (an
+        // automorphism of the shape would show them moved).
+        let mut old = old;
+        for a in [&mut old, &mut new] {
+            for s in &mut a.states {
+                let i: f64 = s.name[2..].parse().expect("a number");
+                s.params[0].1 = vec![i / 100.0];
+            }
+        }
+        let r = diff(&old, &new);
+        assert!(r.same_shape && r.equivalent, "{r:?}");
+        assert!(r.rewired.is_empty() && r.params.is_empty(), "{r:?}");
+        for c in &r.renamed {
+            assert_eq!(c.old[2..], c.new[2..], "{r:?}");
+        }
     }
 }
 

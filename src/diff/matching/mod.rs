@@ -31,6 +31,9 @@ pub struct Matching {
     /// isomorphism or proved there is none: the pairing is the partial one
     /// of names and refinement.
     pub gave_up: bool,
+    /// Pairs the shape search tried (at most twice the budget: it searches
+    /// with parameter values, then without).
+    pub steps: u64,
 }
 
 impl Matching {
@@ -66,6 +69,7 @@ pub fn match_states_within(old: &Automaton, new: &Automaton, budget: u64) -> Mat
         new: vec![None; new.states.len()],
         isomorphic: false,
         gave_up: false,
+        steps: 0,
     };
     let by_name: HashMap<&str, usize> = new
         .states
@@ -81,8 +85,14 @@ pub fn match_states_within(old: &Automaton, new: &Automaton, budget: u64) -> Mat
     refine(old, new, &mut m);
     neighbours(old, new, &mut m);
     if !perfect(old, new, &m) && old.states.len() == new.states.len() {
-        match shape::isomorphism(old, new, &m, budget) {
-            shape::Found::Yes(iso) => m = iso,
+        let mut steps = 0;
+        let found = shape::isomorphism(old, new, &m, budget, &mut steps);
+        m.steps = steps;
+        match found {
+            shape::Found::Yes(iso) => {
+                m = iso;
+                m.steps = steps;
+            }
             shape::Found::No => {}
             shape::Found::GaveUp => m.gave_up = true,
         }

@@ -8,6 +8,11 @@
 //! counts differ have none); the choices left are between states that no
 //! colour tells apart, tried in index order (the partner of names and
 //! refinement first). Every pair tried counts one step against the budget.
+//!
+//! It runs twice: first with parameter values in the colours, so a pairing
+//! that keeps every state's values wins over another of the same shape (a
+//! renumbered copy is then paired state for state, not by an automorphism
+//! that would show moved values), then on the shape alone.
 
 use super::{hash_of, Matching};
 use crate::diff::model::{Automaton, Dest};
@@ -30,7 +35,7 @@ const MAX_ROUNDS: usize = 64;
 /// across the two: skill, outcomes and exits, the start, then refined by the
 /// colours of successors (by outcome) and predecessors until the number of
 /// colours stops growing.
-fn colours(old: &Automaton, new: &Automaton) -> (Vec<u64>, Vec<u64>) {
+fn colours(old: &Automaton, new: &Automaton, values: bool) -> (Vec<u64>, Vec<u64>) {
     let initial = |a: &Automaton| -> Vec<u64> {
         a.states
             .iter()
@@ -44,7 +49,15 @@ fn colours(old: &Automaton, new: &Automaton) -> (Vec<u64>, Vec<u64>) {
                         Dest::Exit(e) => (o.as_str(), Some(e.as_str())),
                     })
                     .collect();
-                hash_of((&s.skill, outs, i == a.start))
+                let bits: Vec<Vec<u64>> = if values {
+                    s.params
+                        .iter()
+                        .map(|(_, v)| v.iter().map(|x| x.to_bits()).collect())
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                hash_of((&s.skill, outs, i == a.start, bits))
             })
             .collect()
     };
@@ -228,9 +241,32 @@ impl Search<'_> {
     }
 }
 
-/// An isomorphism of `old` and `new` (start to start), preferring the pairs
-/// of `partial` where they fit, within `budget` pairs tried.
-pub fn isomorphism(old: &Automaton, new: &Automaton, partial: &Matching, budget: u64) -> Found {
+/// An isomorphism of `old` and `new` (start to start), one that keeps
+/// parameter values if there is one, preferring the pairs of `partial`
+/// where they fit; each of the two searches within `budget` pairs tried
+/// (the pairs tried are added to `steps`).
+pub fn isomorphism(
+    old: &Automaton,
+    new: &Automaton,
+    partial: &Matching,
+    budget: u64,
+    steps: &mut u64,
+) -> Found {
+    match search(old, new, partial, budget, steps, true) {
+        Found::Yes(m) => Found::Yes(m),
+        // No pairing keeps the values, or that search gave up: the shape alone.
+        Found::No | Found::GaveUp => search(old, new, partial, budget, steps, false),
+    }
+}
+
+fn search(
+    old: &Automaton,
+    new: &Automaton,
+    partial: &Matching,
+    budget: u64,
+    steps: &mut u64,
+    values: bool,
+) -> Found {
     let n = old.states.len();
     if n != new.states.len() || n == 0 || old.start >= n || new.start >= n {
         return Found::No;
@@ -241,7 +277,7 @@ pub fn isomorphism(old: &Automaton, new: &Automaton, partial: &Matching, budget:
     if eo != en {
         return Found::No;
     }
-    let (co, cn) = colours(old, new);
+    let (co, cn) = colours(old, new, values);
     let (mut so, mut sn) = (co.clone(), cn.clone());
     so.sort_unstable();
     sn.sort_unstable();
@@ -265,6 +301,7 @@ pub fn isomorphism(old: &Automaton, new: &Automaton, partial: &Matching, budget:
             new: vec![None; n],
             isomorphic: true,
             gave_up: false,
+            steps: 0,
         },
         trail: Vec::new(),
         order,
@@ -276,6 +313,7 @@ pub fn isomorphism(old: &Automaton, new: &Automaton, partial: &Matching, budget:
     let found = s
         .assign(old.start, new.start)
         .and_then(|ok| if ok { s.run() } else { Ok(false) });
+    *steps += s.steps.min(budget);
     match found {
         Ok(true) => Found::Yes(s.m),
         Ok(false) => Found::No,
