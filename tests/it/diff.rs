@@ -818,3 +818,26 @@ fn eval_keeps_running_sums() {
         stdout(&out)
     );
 }
+
+/// Found by the `diff` fuzz target: two states that only their values tell
+/// apart, in a renumbered copy, were paired the wrong way round by
+/// structure (a matching of the same shape, so nothing searched further)
+/// and reported as moved values.
+#[test]
+fn twins_with_their_own_values_keep_them() {
+    // The start; two twins that lead to it, each with its own value.
+    let wire = [[None, None], [Some(0), None], [Some(0), None]];
+    let mut old = symmetric("S", &wire, &[0, 1, 2]);
+    let mut new = symmetric("T", &wire, &[0, 2, 1]);
+    for a in [&mut old, &mut new] {
+        for s in &mut a.states {
+            let i: f64 = s.name[2..].parse().expect("a number");
+            s.params[0].1 = vec![i / 10.0];
+        }
+    }
+    let r = diff(&old, &new);
+    assert!(r.same_shape && r.params.is_empty(), "{r:?}");
+    for c in &r.renamed {
+        assert_eq!(c.old[2..], c.new[2..], "{r:?}");
+    }
+}

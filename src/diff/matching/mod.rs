@@ -84,21 +84,33 @@ pub fn match_states_within(old: &Automaton, new: &Automaton, budget: u64) -> Mat
     }
     refine(old, new, &mut m);
     neighbours(old, new, &mut m);
-    if !perfect(old, new, &m) && old.states.len() == new.states.len() {
+    // A matching of the same shape is kept unless structure alone paired
+    // states whose values differ: twins that refinement cannot tell apart
+    // may have been paired the wrong way round (names are trusted: an
+    // evolved state keeps its name for life, while its values move).
+    let shape_done = perfect(old, new, &m);
+    if !(shape_done && values_kept(old, new, &m)) && old.states.len() == new.states.len() {
         let mut steps = 0;
         let found = shape::isomorphism(old, new, &m, budget, &mut steps);
-        m.steps = steps;
         match found {
-            shape::Found::Yes(iso) => {
-                m = iso;
-                m.steps = steps;
-            }
+            shape::Found::Yes(iso) => m = iso,
             shape::Found::No => {}
-            shape::Found::GaveUp => m.gave_up = true,
+            shape::Found::GaveUp => m.gave_up = !shape_done,
         }
+        m.steps = steps;
     }
     m.isomorphic = m.isomorphic || perfect(old, new, &m);
     m
+}
+
+/// Every pair of states not paired by name has the same parameter values.
+fn values_kept(old: &Automaton, new: &Automaton, m: &Matching) -> bool {
+    m.old.iter().enumerate().all(|(i, j)| {
+        j.is_none_or(|j| {
+            let (a, b) = (&old.states[i], &new.states[j]);
+            a.name == b.name || a.params == b.params
+        })
+    })
 }
 
 /// Every state is paired, with the same skill and the same transitions.
