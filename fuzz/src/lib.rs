@@ -10,6 +10,7 @@
 
 pub mod bridge_exchange;
 pub mod bridge_line;
+pub mod diff;
 
 use fsac::check::Checked;
 use fsac::diag::render::{render_all, to_json, RenderOptions};

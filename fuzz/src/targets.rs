@@ -29,6 +29,11 @@ pub const TARGETS: &[Target] = &[
         property: crate::export::fuzz_export,
         seeds: crate::export::seeds_export,
     },
+    Target {
+        name: "diff",
+        property: crate::diff::fuzz_diff,
+        seeds: crate::diff::seeds_diff,
+    },
 ];
 
 /// The target called `name`.

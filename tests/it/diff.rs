@@ -390,3 +390,454 @@ fn textconv_needs_no_imports() {
     assert!(text.contains("state RobotMove_23 = RobotMove\n    success -> NeuralNetwork_20\n    failure -> NeuralNetwork_51\n"), "{text}");
     assert!(text.contains("    brain: 2.764 -2.884 "), "{text}");
 }
+
+/// One skill `S` with outcomes `a`, `b` everywhere; `wire[i]` gives state
+/// `i`'s two targets (`None`: exit `done`). State `i` is stored at place
+/// `order[i]` and named `{prefix}_{i}`, so the two sides share no name and
+/// no numbering.
+fn symmetric(prefix: &str, wire: &[[Option<usize>; 2]], order: &[usize]) -> Automaton {
+    use fsac::diff::{Dest, StateView};
+    let mut states: Vec<Option<StateView>> = vec![None; wire.len()];
+    for (i, targets) in wire.iter().enumerate() {
+        let next = ["a", "b"]
+            .iter()
+            .zip(targets)
+            .map(|(o, t)| {
+                let d = t.map_or_else(|| Dest::Exit("done".into()), |t| Dest::State(order[t]));
+                (o.to_string(), d)
+            })
+            .collect();
+        states[order[i]] = Some(StateView {
+            name: format!("{prefix}_{i}"),
+            skill: "S".into(),
+            next,
+            params: vec![("size".into(), vec![0.5])],
+        });
+    }
+    Automaton {
+        name: "Sym".into(),
+        exits: vec!["done".into()],
+        start: order[0],
+        states: states
+            .into_iter()
+            .map(|s| s.expect("every place"))
+            .collect(),
+        limit: Some(30),
+        reward: None,
+    }
+}
+
+/// 21 states of one skill that refinement cannot tell apart: the start,
+/// twelve interchangeable states that lead back to it, and eight in rings
+/// (`rings` of them, of equal length) that also lead back to it. Only the
+/// rings differ between two such automata.
+fn start_twins_rings(rings: usize) -> Vec<[Option<usize>; 2]> {
+    let mut w = vec![[None, None]];
+    w.extend((0..12).map(|_| [Some(0), None]));
+    let len = 8 / rings;
+    for r in 0..8 {
+        let ring = r / len;
+        w.push([Some(13 + ring * len + (r + 1) % len), Some(0)]);
+    }
+    w
+}
+
+/// Old state `i` at place `i`; new state `i` at a shuffled place.
+fn shuffled(n: usize) -> Vec<usize> {
+    (0..n).map(|i| (i * 8 + 5) % n).collect()
+}
+
+#[test]
+fn symmetric_shapes_of_one_skill_finish_quickly() {
+    let n = 21;
+    let ident: Vec<usize> = (0..n).collect();
+    let old = symmetric("S", &start_twins_rings(2), &ident);
+    // The same rings, renamed and reordered: one isomorphism pairs every state.
+    let same = symmetric("T", &start_twins_rings(2), &shuffled(n));
+    // One ring of eight instead of two of four: no isomorphism exists.
+    let other = symmetric("T", &start_twins_rings(1), &shuffled(n));
+    let t = std::time::Instant::now();
+    let r = diff(&old, &same);
+    let iso = t.elapsed();
+    assert!(r.same_shape, "{r:?}");
+    assert_eq!(r.renamed.len(), n, "{r:?}");
+    assert!(r.rewired.is_empty() && r.added.is_empty(), "{r:?}");
+    let t = std::time::Instant::now();
+    let r = diff(&old, &other);
+    let non_iso = t.elapsed();
+    println!("isomorphic: {iso:?}, not isomorphic: {non_iso:?}");
+    assert!(!r.same_shape, "{r:?}");
+    assert!(
+        iso.as_secs_f64() < 2.0 && non_iso.as_secs_f64() < 2.0,
+        "{iso:?} {non_iso:?}"
+    );
+}
+
+/// When the shape search runs out of steps, the partial matching of names
+/// and refinement stands, and the report says so (in text too).
+#[test]
+fn shape_search_budget_falls_back_to_refinement() {
+    use fsac::diff::{equivalence, matching, report};
+    let n = 21;
+    let old = symmetric("S", &start_twins_rings(2), &(0..n).collect::<Vec<_>>());
+    let new = symmetric("T", &start_twins_rings(2), &shuffled(n));
+    let full = matching::match_states(&old, &new);
+    assert!(full.isomorphic && !full.gave_up, "{full:?}");
+    let m = matching::match_states_within(&old, &new, 3);
+    assert!(m.gave_up && !m.isomorphic, "{m:?}");
+    // Refinement pairs the start (the one state marked so) all the same.
+    assert_eq!(m.old[0], Some(new.start), "{m:?}");
+    let r = report::report(&old, &new, &m, equivalence::equivalence(&old, &new));
+    assert!(r.shape_search_gave_up && !r.same_shape, "{r:?}");
+    let text = report::text(&r, "a", "b", false);
+    assert!(
+        text.contains("the search for the same shape ran out of its budget"),
+        "{text}"
+    );
+}
+
+/// The diff of an automaton with itself, and with a renumbered and reordered
+/// copy, reports no change but the names, on shapes refinement leaves open.
+#[test]
+fn renumbered_symmetric_copy_is_only_renamed() {
+    for rings in [1, 2, 4] {
+        let n = 21;
+        let old = symmetric("S", &start_twins_rings(rings), &(0..n).collect::<Vec<_>>());
+        assert!(diff(&old, &old).is_empty());
+        let mut new = symmetric("S", &start_twins_rings(rings), &shuffled(n));
+        assert!(diff(&new, &new).is_empty());
+        for s in &mut new.states {
+            s.name = s.name.replace("S_", "T_");
+        }
+        let r = diff(&old, &new);
+        assert!(r.same_shape && r.equivalent, "{r:?}");
+        assert_eq!(r.renamed.len(), n);
+        assert!(r.rewired.is_empty() && r.params.is_empty(), "{r:?}");
+        // Each state its own value: the pairing keeps the values (an
+        // automorphism of the shape would show them moved).
+        let mut old = old;
+        for a in [&mut old, &mut new] {
+            for s in &mut a.states {
+                let i: f64 = s.name[2..].parse().expect("a number");
+                s.params[0].1 = vec![i / 100.0];
+            }
+        }
+        let r = diff(&old, &new);
+        assert!(r.same_shape && r.equivalent, "{r:?}");
+        assert!(r.rewired.is_empty() && r.params.is_empty(), "{r:?}");
+        for c in &r.renamed {
+            assert_eq!(c.old[2..], c.new[2..], "{r:?}");
+        }
+    }
+}
+
+/// Two automata that do the same with different layouts: `Twins` has two
+/// `Step` states where `One` has one (each doing what the other does) and
+/// `Loop3` three. They are reported equivalent, with which state does what; a
+/// changed value is not.
+#[test]
+fn same_behaviour_other_layout_is_equivalent() {
+    let d = "tests/data/diff/";
+    let (twins, one, loop3) = (
+        format!("{d}equiv_twins.fsa"),
+        format!("{d}equiv_one.fsa"),
+        format!("{d}equiv_loop3.fsa"),
+    );
+    let out = fsac_bin(&["diff", &twins, &one], &root());
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(!text.contains("no state corresponds"), "{text}");
+    assert!(text.contains("equivalent: from the start"), "{text}");
+    assert!(text.contains("    Step_1, Step_2 ↔ Step_9\n"), "{text}");
+    let out = fsac_bin(&["diff", &twins, &loop3, "--format", "json"], &root());
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["equivalent"], true, "{json}");
+    assert_eq!(
+        json["correspondence"][0]["new"],
+        serde_json::json!(["Step_4", "Step_7", "Step_8"]),
+        "{json}"
+    );
+    assert_eq!(
+        json["correspondence"][1]["old"],
+        serde_json::json!(["Look_3"]),
+        "{json}"
+    );
+    // And they do behave the same on every world.
+    let out = fsac_bin(
+        &["diff", &twins, &loop3, "--eval", "300", "--format", "json"],
+        &root(),
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["behaviour"]["disagreements"], 0, "{json}");
+    // One value changed: not equivalent, and no correspondence claimed.
+    let text = std::fs::read_to_string(root().join(&loop3)).expect("read");
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::copy(root().join(&twins), dir.path().join("twins.fsa")).expect("copy");
+    std::fs::write(
+        dir.path().join("moved.fsa"),
+        text.replacen("[0.5]", "[0.75]", 1),
+    )
+    .expect("write");
+    let out = fsac_bin(
+        &["diff", "twins.fsa", "moved.fsa", "--format", "json"],
+        dir.path(),
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON");
+    assert_eq!(json["equivalent"], false, "{json}");
+    assert!(json.get("correspondence").is_none(), "{json}");
+}
+
+/// A repository of two automata, one tracked under a name that looks like
+/// a flag, committed, then both edited (a value moved) in the work tree.
+fn flag_named_repo() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path();
+    let d = root().join("tests/data/diff");
+    std::fs::copy(d.join("equiv_twins.fsa"), p.join("--name=x.fsa")).expect("copy");
+    std::fs::copy(d.join("equiv_one.fsa"), p.join("later.fsa")).expect("copy");
+    std::fs::write(p.join(".gitattributes"), "*.fsa diff=fsa\n").expect("write");
+    assert!(git(p, &["init", "-q"]).status.success());
+    assert!(git(p, &["add", "-A"]).status.success());
+    assert!(git(p, &["commit", "-qm", "one"]).status.success());
+    for f in ["--name=x.fsa", "later.fsa"] {
+        let text = std::fs::read_to_string(p.join(f)).expect("read");
+        std::fs::write(p.join(f), text.replace("[0.25]", "[0.3]")).expect("write");
+    }
+    dir
+}
+
+fn have_git() -> bool {
+    crate::support::external_tool("git", || {
+        git(Path::new("."), &["--version"])
+            .status
+            .success()
+            .then_some(())
+    })
+    .is_some()
+}
+
+/// git hands the driver and the textconv the tracked path as an argument:
+/// `--name=x.fsa` is a path, not a flag, with the documented `--` and with
+/// the old configuration without it; git goes on to the files after it.
+#[test]
+fn git_driver_takes_flag_like_names_as_paths() {
+    if !have_git() {
+        return;
+    }
+    let dir = flag_named_repo();
+    let p = dir.path();
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    for command in [format!("{fsac} diff --"), format!("{fsac} diff")] {
+        let config = format!("diff.fsa.command={command}");
+        let out = git(p, &["-c", &config, "diff"]);
+        let text = stdout(&out);
+        assert!(out.status.success(), "{command}: {}\n{text}", stderr(&out));
+        for f in ["--name=x.fsa", "later.fsa"] {
+            assert!(
+                text.contains(&format!("diff --fsac a/{f} b/{f}\n")),
+                "{command}: {text}"
+            );
+        }
+        assert!(text.contains("Look_3: size moved by 0.05"), "{text}");
+        assert!(text.contains("Look_9: size moved by 0.05"), "{text}");
+    }
+    for textconv in [
+        format!("{fsac} diff --textconv --"),
+        format!("{fsac} diff --textconv"),
+    ] {
+        let config = format!("diff.fsa.textconv={textconv}");
+        let out = git(p, &["-c", &config, "diff"]);
+        let text = stdout(&out);
+        assert!(out.status.success(), "{textconv}: {}\n{text}", stderr(&out));
+        assert_eq!(
+            text.matches("+    size: 0.3\n").count(),
+            2,
+            "{textconv}: {text}"
+        );
+    }
+}
+
+/// As a driver `fsac diff` exits 0 whatever it is given, so git never stops
+/// the review: a version that does not parse, files it cannot read.
+#[test]
+fn git_driver_exits_0_on_broken_input() {
+    if !have_git() {
+        return;
+    }
+    let dir = flag_named_repo();
+    let p = dir.path();
+    std::fs::write(p.join("--name=x.fsa"), "fsa {\n").expect("write");
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    let config = format!("diff.fsa.command={fsac} diff --");
+    let out = git(p, &["-c", &config, "diff"]);
+    let text = stdout(&out);
+    assert!(out.status.success(), "{}\n{text}", stderr(&out));
+    assert!(
+        text.contains("fsac could not compare the two versions"),
+        "{text}"
+    );
+    assert!(text.contains("Look_9: size moved by 0.05"), "{text}");
+    // git's seven arguments naming files that are not there.
+    let args = [
+        "diff",
+        "x.fsa",
+        "/no/such/old.fsa",
+        "0123abcd",
+        "100644",
+        "/no/such/new.fsa",
+        "4567ef01",
+        "100644",
+    ];
+    let out = fsac_bin(&args, p);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("fsac could not compare"),
+        "{}",
+        stdout(&out)
+    );
+    assert!(stderr(&out).contains("cannot read"), "{}", stderr(&out));
+    // A textconv that cannot read its file: a line saying so, and status 0.
+    let out = fsac_bin(&["diff", "--textconv", "/no/such/file.fsa"], p);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stdout(&out).contains("could not read"), "{}", stdout(&out));
+}
+
+/// The value docs/vcs.md gives `git config --local KEY '...'`, with `fsac`
+/// the binary under test.
+fn documented(key: &str) -> String {
+    let doc = std::fs::read_to_string(root().join("docs/vcs.md")).expect("read docs/vcs.md");
+    let head = format!("git config --local {key} '");
+    let line = doc
+        .lines()
+        .find(|l| l.starts_with(&head))
+        .unwrap_or_else(|| panic!("docs/vcs.md sets no {key}"));
+    let value = line[head.len()..]
+        .split('\'')
+        .next()
+        .expect("a quoted value");
+    let fsac = env!("CARGO_BIN_EXE_fsac");
+    format!("{key}={}", value.replacen("fsac", fsac, 1))
+}
+
+/// What docs/vcs.md says git does, with the repository's own
+/// `.gitattributes` and the documented configuration: `git log -p` and `git
+/// show` need `--ext-diff`; `git show REV:PATH` needs `--textconv`; a bare
+/// clone converts only with `attr.tree=HEAD`.
+#[test]
+fn git_commands_of_vcs_md() {
+    if !have_git() {
+        return;
+    }
+    let dir = with_seed2();
+    let p = dir.path();
+    std::fs::copy(root().join(".gitattributes"), p.join(".gitattributes")).expect("copy");
+    assert!(git(p, &["init", "-q"]).status.success());
+    assert!(git(p, &["add", "-A"]).status.success());
+    assert!(git(p, &["commit", "-qm", "one"]).status.success());
+    std::fs::copy(p.join("explorer2.fsa"), p.join("explorer.fsa")).expect("copy");
+    assert!(git(p, &["commit", "-qam", "two"]).status.success());
+    let command = documented("diff.fsa.command");
+    let textconv = documented("diff.fsa.textconv");
+    let semantic = "diff --fsac a/explorer.fsa b/explorer.fsa\n";
+    let run = |dir: &Path, config: &[&str], args: &[&str]| {
+        let mut all: Vec<&str> = config.iter().flat_map(|c| ["-c", c]).collect();
+        all.extend(args);
+        let out = git(dir, &all);
+        assert!(out.status.success(), "git {all:?}: {}", stderr(&out));
+        stdout(&out)
+    };
+    assert!(run(p, &[&command], &["diff", "HEAD~1"]).starts_with(semantic));
+    for args in [&["log", "-p", "-1"][..], &["show"]] {
+        let plain = run(p, &[&command], args);
+        assert!(!plain.contains(semantic), "{args:?}: {plain}");
+        let mut with = args.to_vec();
+        with.insert(1, "--ext-diff");
+        let text = run(p, &[&command], &with);
+        assert!(text.contains(semantic), "{with:?}: {text}");
+        assert!(text.contains("removed (19)"), "{with:?}: {text}");
+    }
+    // The textconv view: `state NAME = SKILL` at the start of a line.
+    let converted = |t: &str| t.lines().any(|l| l.starts_with("+state "));
+    assert!(converted(&run(p, &[&textconv], &["log", "-p", "-1"])));
+    let blob = run(p, &[&textconv], &["show", "HEAD:explorer.fsa"]);
+    assert!(blob.starts_with("// Evolved by fsac"), "{blob}");
+    let blob = run(
+        p,
+        &[&textconv],
+        &["show", "--textconv", "HEAD:explorer.fsa"],
+    );
+    assert!(
+        blob.contains("\nstate ExitSuccess_14 = ExitSuccess\n"),
+        "{blob}"
+    );
+    let bare = tempfile::tempdir().expect("temp dir");
+    let to = bare.path().join("b.git");
+    run(
+        p,
+        &[],
+        &["clone", "-q", "--bare", ".", to.to_str().expect("a path")],
+    );
+    assert!(!converted(&run(&to, &[&textconv], &["log", "-p", "-1"])));
+    let text = run(&to, &[&textconv, "attr.tree=HEAD"], &["log", "-p", "-1"]);
+    assert!(converted(&text), "{text}");
+}
+
+/// `--eval` keeps running sums, not every trial's pair: the printed report
+/// is the one the list of pairs gave (recorded before the change in
+/// tests/data/diff/eval200.txt), and memory does not grow with the trials.
+#[test]
+fn eval_keeps_running_sums() {
+    let dir = examples_copy();
+    let slower =
+        explorer_text().replace("failure -> NeuralNetwork_51", "failure -> ExitSuccess_33");
+    std::fs::write(dir.path().join("changed.fsa"), slower).expect("write");
+    let out = fsac_bin(
+        &["diff", "explorer.fsa", "changed.fsa", "--eval", "200"],
+        dir.path(),
+    );
+    let recorded =
+        std::fs::read_to_string(root().join("tests/data/diff/eval200.txt")).expect("read");
+    assert_eq!(stdout(&out), recorded);
+    // 200,000 trials of one-state automata: the pairs alone were 11 MB, on
+    // top of about 17 MB the process needs (two worker threads).
+    let room = root().join("tests/data/diff/room.fsa");
+    let room = room.to_str().expect("a path");
+    let script = format!(
+        "ulimit -d 22000 && exec '{}' diff --name A '{room}' '{room}' --eval 200000",
+        env!("CARGO_BIN_EXE_fsac")
+    );
+    let out = std::process::Command::new("sh")
+        .args(["-c", &script])
+        .env("RAYON_NUM_THREADS", "2")
+        .output()
+        .expect("sh runs");
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("behaviour on 200000 fresh worlds"),
+        "{}",
+        stdout(&out)
+    );
+}
+
+/// Found by the `diff` fuzz target: two states that only their values tell
+/// apart, in a renumbered copy, were paired the wrong way round by
+/// structure (a matching of the same shape, so nothing searched further)
+/// and reported as moved values.
+#[test]
+fn twins_with_their_own_values_keep_them() {
+    // The start; two twins that lead to it, each with its own value.
+    let wire = [[None, None], [Some(0), None], [Some(0), None]];
+    let mut old = symmetric("S", &wire, &[0, 1, 2]);
+    let mut new = symmetric("T", &wire, &[0, 2, 1]);
+    for a in [&mut old, &mut new] {
+        for s in &mut a.states {
+            let i: f64 = s.name[2..].parse().expect("a number");
+            s.params[0].1 = vec![i / 10.0];
+        }
+    }
+    let r = diff(&old, &new);
+    assert!(r.same_shape && r.params.is_empty(), "{r:?}");
+    for c in &r.renamed {
+        assert_eq!(c.old[2..], c.new[2..], "{r:?}");
+    }
+}
