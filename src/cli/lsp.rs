@@ -1,19 +1,24 @@
 //! `fsac lsp`: the language server over stdio (JSON-RPC, `lsp-server`).
 //!
-//! The protocol's logic is `crate::lsp`; here are the transport, the
-//! file-system loader it checks with, the read-only copy of the `std`
-//! modules that definitions open, and the lifecycle: `initialize`, requests
+//! The protocol's logic is `crate::lsp`; here are the transport (fsac's
+//! bounded frame reader), the file-system loader it checks with (the
+//! CLI's), the read-only copy of the `std` modules that definitions open
+//! (in a private folder of the user's), and the lifecycle: `initialize`, requests
 //! and notifications until `shutdown`, then `exit` (status 0 after a
 //! shutdown, 1 without, as the protocol says). A panic while answering is
 //! caught and answered as an internal error: the server stays up.
 
 use super::fs::FsLoader;
 use super::Status;
+use crate::lsp::frame::{self, Frame};
 use crate::lsp::{errors, Disk, Server};
 use crate::source::Loader;
-use lsp_server::{Connection, Message, Notification, Response};
+use lsp_server::{Message, Notification, Response};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+// The editor refuses what `fsac check` refuses.
+const _: () = assert!(frame::MAX_BUFFER_BYTES as u64 == super::fs::MAX_MODULE_BYTES);
 
 include!(concat!(env!("OUT_DIR"), "/error_pages.rs"));
 
@@ -25,66 +30,143 @@ impl Disk for FsDisk {
     }
 }
 
-/// Writes the `std` modules (read-only) under the temporary folder, so a
-/// definition in them opens as a file in any editor; `None` if it cannot.
-fn std_dir() -> Option<String> {
-    let dir: PathBuf = std::env::temp_dir().join(format!("fsac-std-{}", env!("CARGO_PKG_VERSION")));
-    std::fs::create_dir_all(&dir).ok()?;
+/// Writes the `std` modules (read-only) into a folder of this user's, so a
+/// definition in them opens as a file in any editor; `Err(why)` if it
+/// cannot. The folder's name is fixed (`fsac-std-VERSION-uUID` in the
+/// temporary folder) so URIs stay the same across restarts, so another
+/// user may have made it first: it is used only if it is a real folder (not
+/// a link), owned by this user and closed to others (mode 0700, as it is
+/// made). Files are created afresh (`create_new`, which follows no link)
+/// and renamed into place; a link found there is replaced, never followed.
+fn std_dir() -> Result<String, String> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, OpenOptionsExt};
+    let uid = own_uid().map_err(|e| format!("cannot tell this user's id: {e}"))?;
+    let dir = std::env::temp_dir().join(format!("fsac-std-{}-u{uid}", env!("CARGO_PKG_VERSION")));
+    let shown = dir.display();
+    match std::fs::DirBuilder::new().mode(0o700).create(&dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(format!("cannot make `{shown}`: {e}")),
+    }
+    let meta = std::fs::symlink_metadata(&dir).map_err(|e| format!("`{shown}`: {e}"))?;
+    if !meta.file_type().is_dir() {
+        return Err(format!("`{shown}` is not a folder (a link?)"));
+    }
+    if meta.uid() != uid {
+        return Err(format!(
+            "`{shown}` belongs to another user ({})",
+            meta.uid()
+        ));
+    }
+    if meta.mode() & 0o077 != 0 {
+        return Err(format!(
+            "`{shown}` is open to other users (mode {:o}; it must be 700)",
+            meta.mode() & 0o777
+        ));
+    }
     for name in crate::stdlib::names() {
-        let text = crate::stdlib::module(name)?;
+        let text = crate::stdlib::module(name).ok_or("a std module without text")?;
         let path = dir.join(format!("{name}.fsa"));
-        if std::fs::read_to_string(&path).ok().as_deref() != Some(text) {
-            super::fs::write_atomic(&path, text.as_bytes()).ok()?;
+        let current = std::fs::symlink_metadata(&path)
+            .ok()
+            .filter(|m| m.file_type().is_file())
+            .and_then(|_| std::fs::read(&path).ok());
+        if current.as_deref() == Some(text.as_bytes()) {
+            continue;
         }
-        if let Ok(meta) = std::fs::metadata(&path) {
-            let mut perms = meta.permissions();
-            perms.set_readonly(true);
-            let _ = std::fs::set_permissions(&path, perms);
+        let tmp = dir.join(format!(".{name}.fsa.{}", std::process::id()));
+        let _ = std::fs::remove_file(&tmp);
+        let written = (|| {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .mode(0o444)
+                .open(&tmp)?;
+            std::io::Write::write_all(&mut f, text.as_bytes())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, &path)
+        })();
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(format!("cannot write `{}`: {e}", path.display()));
         }
     }
-    Some(dir.to_string_lossy().into_owned())
+    Ok(dir.to_string_lossy().into_owned())
+}
+
+/// This process's user id: the owner of `/proc/self` on Linux, else of a
+/// file this process creates (std has no `getuid` without `unsafe`).
+fn own_uid() -> std::io::Result<u32> {
+    use std::os::unix::fs::MetadataExt;
+    if let Ok(m) = std::fs::metadata("/proc/self") {
+        return Ok(m.uid());
+    }
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let probe = std::env::temp_dir().join(format!(".fsac-uid-{}-{nanos}", std::process::id()));
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)?;
+    let uid = f.metadata().map(|m| m.uid());
+    let _ = std::fs::remove_file(&probe);
+    uid
 }
 
 pub fn run() -> Status {
-    let (connection, reader, writer) = stdio();
-    let status = serve(&connection);
-    // The writer thread ends once every sender is gone: drop the connection first.
-    drop(connection);
+    let (receiver, sender, writer) = stdio();
+    let status = serve(&receiver, &sender);
+    // The writer thread ends once every sender is gone.
+    drop(sender);
     let _ = writer.join();
-    // The reader may wait on stdin for ever; it ends with the process.
-    drop(reader);
     status
 }
 
-/// lsp-server's stdio transport, except that a message whose body is not
-/// JSON-RPC is skipped (with a line on stderr) instead of ending the server:
-/// its frame was read whole, so the next message starts right after it.
+/// What the reader thread hands the server.
+enum Incoming {
+    Message(Message),
+    /// A frame read past, or a body repaired: said on stderr (the editor's
+    /// log of the server) and, when it was skipped, shown to the user.
+    Skipped(String),
+}
+
+/// The stdio transport: fsac's own frame reader (`crate::lsp::frame`,
+/// bounded), and lsp-server's message writer. Messages the server has not
+/// taken yet wait in a short queue, so a burst of changes is applied
+/// before the next check.
 fn stdio() -> (
-    Connection,
-    std::thread::JoinHandle<()>,
+    crossbeam_channel::Receiver<Incoming>,
+    crossbeam_channel::Sender<Message>,
     std::thread::JoinHandle<()>,
 ) {
     use std::io::Write;
-    let (to_server, from_client) = crossbeam_channel::bounded::<Message>(0);
+    let (to_server, from_client) = crossbeam_channel::bounded::<Incoming>(QUEUE);
     let (to_client, from_server) = crossbeam_channel::bounded::<Message>(0);
-    let reader = std::thread::spawn(move || {
+    // The reader may wait on stdin for ever; it ends with the process.
+    std::thread::spawn(move || {
         let mut stdin = std::io::stdin().lock();
         loop {
-            match Message::read(&mut stdin) {
-                Ok(Some(msg)) => {
-                    let exit = matches!(&msg, Message::Notification(n) if n.method == "exit");
-                    if to_server.send(msg).is_err() || exit {
-                        return;
+            let incoming = match frame::read(&mut stdin) {
+                Ok(Frame::Message { message, note }) => {
+                    if let Some(n) = note {
+                        eprintln!("fsac lsp: repaired a message: {n}");
                     }
+                    Incoming::Message(message)
                 }
-                Ok(None) => return,
-                Err(e) if e.to_string().starts_with("malformed LSP payload") => {
-                    eprintln!("fsac lsp: skipped a message that is not JSON-RPC: {e}");
+                Ok(Frame::Skipped(why)) => {
+                    eprintln!("fsac lsp: skipped a message: {why}");
+                    Incoming::Skipped(why)
                 }
+                Ok(Frame::End) => return,
                 Err(e) => {
                     eprintln!("fsac lsp: cannot read from the client: {e}");
                     return;
                 }
+            };
+            let exit = matches!(&incoming, Incoming::Message(Message::Notification(n)) if n.method == "exit");
+            if to_server.send(incoming).is_err() || exit {
+                return;
             }
         }
     });
@@ -100,30 +182,100 @@ fn stdio() -> (
             }
         }
     });
-    let connection = Connection {
-        sender: to_client,
-        receiver: from_client,
-    };
-    (connection, reader, writer)
+    (from_client, to_client, writer)
 }
 
-fn serve(connection: &Connection) -> Status {
-    let Ok((id, _params)) = connection.initialize_start() else {
-        return Status::Failed;
+/// Messages read ahead of the server: a burst of keystrokes fits, and the
+/// memory held stays bounded (each message is at most `MAX_BODY_BYTES`).
+const QUEUE: usize = 64;
+
+fn serve(
+    receiver: &crossbeam_channel::Receiver<Incoming>,
+    sender: &crossbeam_channel::Sender<Message>,
+) -> Status {
+    // Until `initialize`: a request is refused, a notification dropped (as the protocol says).
+    let id = loop {
+        match receiver.recv() {
+            Ok(Incoming::Message(Message::Request(req))) if req.method == "initialize" => {
+                break req.id
+            }
+            Ok(Incoming::Message(Message::Request(req))) => {
+                let r = Response::new_err(req.id, -32002, "the server is not initialized".into());
+                if sender.send(r.into()).is_err() {
+                    return Status::Failed;
+                }
+            }
+            Ok(Incoming::Message(Message::Notification(n))) if n.method == "exit" => {
+                return Status::Problems
+            }
+            Ok(_) => {}
+            Err(_) => return Status::Failed,
+        }
     };
     let result = serde_json::json!({
         "capabilities": Server::capabilities(),
         "serverInfo": { "name": "fsac", "version": env!("CARGO_PKG_VERSION") },
     });
-    if connection.initialize_finish(id, result).is_err() {
+    if sender.send(Response::new_ok(id, result).into()).is_err() {
         return Status::Failed;
     }
+    let std_dir = std_dir()
+        .map_err(|why| {
+            eprintln!("fsac lsp: definitions in `std` modules are off: {why}");
+        })
+        .ok();
     let mut server =
-        Server::new(Box::new(FsDisk), std_dir(), ERROR_PAGES).with_help_base(super::help_base());
+        Server::new(Box::new(FsDisk), std_dir, ERROR_PAGES).with_help_base(super::help_base());
     let mut shut_down = false;
-    for msg in &connection.receiver {
+    let send_all = |server_out: Vec<crate::lsp::Outgoing>| -> bool {
+        server_out.into_iter().all(|o| {
+            let note = Notification::new(o.method.to_string(), o.params);
+            sender.send(note.into()).is_ok()
+        })
+    };
+    loop {
+        // Check what changed only once no message waits: a burst of
+        // changes is checked once, at its last version.
+        let msg = match receiver.try_recv() {
+            Ok(m) => m,
+            Err(crossbeam_channel::TryRecvError::Empty) => {
+                if server.has_pending() {
+                    let out = catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
+                    if !send_all(out) {
+                        return Status::Failed;
+                    }
+                    continue;
+                }
+                match receiver.recv() {
+                    Ok(m) => m,
+                    // The client went away without `exit`.
+                    Err(_) => return Status::Problems,
+                }
+            }
+            Err(crossbeam_channel::TryRecvError::Disconnected) => return Status::Problems,
+        };
+        let msg = match msg {
+            Incoming::Message(m) => m,
+            Incoming::Skipped(why) => {
+                let note = Notification::new(
+                    "window/showMessage".into(),
+                    serde_json::json!({"type": 2, "message": format!("fsac lsp skipped a message: {why}")}),
+                );
+                if sender.send(note.into()).is_err() {
+                    return Status::Failed;
+                }
+                continue;
+            }
+        };
         match msg {
             Message::Request(req) => {
+                // A request answers on the latest text, its diagnostics sent first.
+                if server.has_pending() && !shut_down {
+                    let out = catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
+                    if !send_all(out) {
+                        return Status::Failed;
+                    }
+                }
                 let response = if shut_down {
                     Response::new_err(req.id, -32600, "the server is shutting down".into())
                 } else if req.method == "shutdown" {
@@ -141,7 +293,7 @@ fn serve(connection: &Connection) -> Status {
                         ),
                     }
                 };
-                if connection.sender.send(response.into()).is_err() {
+                if sender.send(response.into()).is_err() {
                     return Status::Failed;
                 }
             }
@@ -159,16 +311,11 @@ fn serve(connection: &Connection) -> Status {
                 let (method, params) = (n.method, n.params);
                 let out = catch_unwind(AssertUnwindSafe(|| server.notification(&method, params)))
                     .unwrap_or_default();
-                for o in out {
-                    let note = Notification::new(o.method.to_string(), o.params);
-                    if connection.sender.send(note.into()).is_err() {
-                        return Status::Failed;
-                    }
+                if !send_all(out) {
+                    return Status::Failed;
                 }
             }
             Message::Response(_) => {}
         }
     }
-    // The client went away without `exit`.
-    Status::Problems
 }

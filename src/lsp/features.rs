@@ -333,11 +333,17 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
     let mut out = Vec::new();
     let is_word = |s: &str| s.chars().all(|c| c.is_alphanumeric() || c == '_');
 
-    // `state NAME = Sk|`
+    // `state NAME = Sk|`: any skill but the automaton being written (a
+    // state cannot run its own automaton).
     if let Some(rest) = trimmed.strip_prefix("state ") {
         if let Some((name, skill)) = rest.split_once('=') {
             if is_word(name.trim()) && is_word(skill.trim()) {
-                for row in table.iter().flat_map(|t| &t.skills) {
+                let enclosing = enclosing_fsa(text, at);
+                for row in table
+                    .iter()
+                    .flat_map(|t| &t.skills)
+                    .filter(|r| Some(r.name.as_str()) != enclosing)
+                {
                     out.push(item(
                         &row.name,
                         CompletionItemKind::FUNCTION,
@@ -354,6 +360,9 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
     for it in &file.items {
         match it {
             Item::Evolve(e) if contains(e.span, offset) && is_word(trimmed) => {
+                for (key, doc) in EVOLVE_ITEM_KEYS {
+                    out.push(item(key, CompletionItemKind::PROPERTY, doc.to_string()));
+                }
                 for s in crate::settings::SETTINGS {
                     out.push(item(
                         s.key,
@@ -396,6 +405,34 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
         }
     }
     (out, fresh)
+}
+
+/// The keys of an `evolve` item that name items rather than settings
+/// (the checker's `ITEM_KEYS`), with what they take.
+const EVOLVE_ITEM_KEYS: [(&str, &str); 3] = [
+    ("world", "the `world` item the automata act in (required)"),
+    (
+        "skills",
+        "the skills the automata's states may use, by name (required)",
+    ),
+    ("reward", "the `reward` item that scores a trial (required)"),
+];
+
+/// The name of the `fsa` item whose text holds `at`, read from the text (a
+/// half-typed file may not parse): the header of the item the cursor is in
+/// is the nearest line above that starts in column 0 (`fsac fmt`'s layout;
+/// states are indented), skipping comments.
+fn enclosing_fsa(text: &str, at: usize) -> Option<&str> {
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let header = text[..line_start]
+        .lines()
+        .rev()
+        .find(|l| l.starts_with(|c: char| !c.is_whitespace()) && !l.starts_with("//"))?;
+    let rest = header.strip_prefix("fsa ")?.trim_start();
+    let end = rest
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    (end > 0).then(|| &rest[..end])
 }
 
 fn skill_detail(row: &SkillRow) -> String {

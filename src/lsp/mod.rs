@@ -3,15 +3,22 @@
 //! JSON results. The stdio transport is `cli/lsp.rs`.
 //!
 //! - `text`: byte offsets against LSP positions (UTF-16), edits, URIs;
-//! - `features`: hover, definition, symbols, completion, formatting.
+//! - `features`: hover, definition, symbols, completion, formatting;
+//! - `frame`: the base protocol's frames, read in bounded memory.
 //!
 //! A document is checked as `fsac check` checks its file, with every open
-//! buffer overriding the file on disk (`Overlay`). A change rechecks the
-//! document and every open document that loaded it. Nothing here touches
+//! buffer overriding the file on disk (`Overlay`), and modules resolved by
+//! the CLI's loader (`project` lines, the project root). Changes only mark
+//! documents; [`Server::flush`] (called by the transport when no message
+//! is waiting, and before each request) checks each marked document once,
+//! at its latest text, with every open document that loaded one of them
+//! and every one whose import failed when a document opened. A buffer over
+//! [`frame::MAX_BUFFER_BYTES`] is not checked (one diagnostic says so). Nothing here touches
 //! the file system: the CLI gives a [`Disk`] that reads files, and the folder
 //! where it wrote the `std` modules (read-only) so definitions can open them.
 
 mod features;
+pub mod frame;
 pub mod text;
 
 use crate::check::Checked;
@@ -69,6 +76,11 @@ pub struct Server {
     /// `(code, page)` of every `docs/errors` page, for hovers.
     pages: &'static [(&'static str, &'static str)],
     help_base: String,
+    /// Documents changed since the last [`Server::flush`].
+    pending: BTreeSet<String>,
+    /// A document opened since the last flush: documents whose imports
+    /// failed are rechecked, in case it is one of them.
+    opened: bool,
 }
 
 /// A notification for the client (`textDocument/publishDiagnostics`).
@@ -84,17 +96,46 @@ struct Overlay<'a> {
     disk: Box<dyn Loader + 'a>,
 }
 
+impl Overlay<'_> {
+    /// The open buffer named `name`, if any, in place of the file's text.
+    fn buffer(&self, name: &str) -> Option<Result<(String, String), String>> {
+        let doc = self.docs.get(name)?;
+        Some(if doc.text.len() > frame::MAX_BUFFER_BYTES {
+            Err(too_big(name, doc.text.len()))
+        } else {
+            Ok((name.to_string(), doc.text.clone()))
+        })
+    }
+
+    fn over(&self, found: (String, String)) -> Result<(String, String), String> {
+        self.buffer(&found.0).unwrap_or(Ok(found))
+    }
+}
+
+fn too_big(name: &str, len: usize) -> String {
+    format!(
+        "the buffer of `{name}` is {len} bytes, over the limit of {} MiB for a spec or module; fsac does not check it",
+        frame::MAX_BUFFER_BYTES >> 20
+    )
+}
+
+/// Resolution is the disk loader's (the CLI's: beside the importer, then
+/// the project root, `project` lines); only the texts of open buffers win.
 impl Loader for Overlay<'_> {
     fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
         let guess = normalize(&format!("{}/{path}", parent(relative_to)));
-        if let Some(doc) = self.docs.get(&guess) {
-            return Ok((guess, doc.text.clone()));
+        if let Some(found) = self.buffer(&guess) {
+            return found;
         }
-        let (name, text) = self.disk.load(relative_to, path)?;
-        match self.docs.get(&name) {
-            Some(doc) => Ok((name, doc.text.clone())),
-            None => Ok((name, text)),
-        }
+        self.over(self.disk.load(relative_to, path)?)
+    }
+
+    fn load_from_root(&self, path: &str) -> Option<Result<(String, String), String>> {
+        Some(self.disk.load_from_root(path)?.and_then(|f| self.over(f)))
+    }
+
+    fn set_project(&self, from: &str, dir: &str) -> Result<(), crate::source::ProjectError> {
+        self.disk.set_project(from, dir)
     }
 }
 
@@ -143,6 +184,8 @@ impl Server {
             std_dir,
             pages,
             help_base: diag::sarif::DEFAULT_HELP_BASE.to_string(),
+            pending: BTreeSet::new(),
+            opened: false,
         }
     }
 
@@ -195,7 +238,8 @@ impl Server {
         Uri::from_str(&text::path_to_uri(&path)).ok()
     }
 
-    /// Handles a notification; returns the notifications to send back.
+    /// Handles a notification; returns the notifications to send back now.
+    /// Changes are only recorded: [`Server::flush`] checks them.
     pub fn notification(&mut self, method: &str, value: Value) -> Vec<Outgoing> {
         use lsp_types::*;
         match method {
@@ -215,7 +259,9 @@ impl Server {
                         table: None,
                     },
                 );
-                self.changed(&name)
+                self.pending.insert(name);
+                self.opened = true;
+                Vec::new()
             }
             "textDocument/didChange" => {
                 let Ok(p) = params::<DidChangeTextDocumentParams>(value) else {
@@ -228,7 +274,8 @@ impl Server {
                 for c in &p.content_changes {
                     text::apply_change(&mut doc.text, c.range, &c.text);
                 }
-                self.changed(&name)
+                self.pending.insert(name);
+                Vec::new()
             }
             "textDocument/didSave" => {
                 let Ok(p) = params::<DidSaveTextDocumentParams>(value) else {
@@ -238,7 +285,10 @@ impl Server {
                 if let (Some(doc), Some(t)) = (self.docs.get_mut(&name), p.text) {
                     doc.text = t;
                 }
-                self.changed(&name)
+                if self.docs.contains_key(&name) {
+                    self.pending.insert(name);
+                }
+                Vec::new()
             }
             "textDocument/didClose" => {
                 let Ok(p) = params::<DidCloseTextDocumentParams>(value) else {
@@ -248,37 +298,71 @@ impl Server {
                 let Some(doc) = self.docs.remove(&name) else {
                     return Vec::new();
                 };
-                let mut out = vec![publish(doc.uri, Vec::new())];
                 // Documents that loaded the buffer now read the file.
-                out.extend(self.recheck_dependents(&name));
-                out
+                let dependents = self.dependents(&BTreeSet::from([name.clone()]));
+                self.pending.extend(dependents);
+                self.pending.remove(&name);
+                vec![publish(doc.uri, Vec::new())]
             }
             _ => Vec::new(),
         }
     }
 
-    /// Rechecks `name` and every open document that loaded it.
-    fn changed(&mut self, name: &str) -> Vec<Outgoing> {
-        let mut out = Vec::new();
-        if let Some(o) = self.recheck(name) {
-            out.push(o);
-        }
-        out.extend(self.recheck_dependents(name));
-        out
+    /// Whether a change waits for [`Server::flush`].
+    pub fn has_pending(&self) -> bool {
+        !self.pending.is_empty()
     }
 
-    fn recheck_dependents(&mut self, name: &str) -> Vec<Outgoing> {
-        let dependents: Vec<String> = self
-            .docs
+    /// Checks every document changed since the last flush, at its latest
+    /// text, and every open document that loaded one of them (or, after an
+    /// open, whose imports failed), each once; returns their diagnostics.
+    pub fn flush(&mut self) -> Vec<Outgoing> {
+        let changed = std::mem::take(&mut self.pending);
+        let mut todo = self.dependents(&changed);
+        if std::mem::take(&mut self.opened) {
+            todo.extend(
+                self.docs
+                    .iter()
+                    .filter(|(_, d)| {
+                        d.checked.as_ref().is_some_and(|c| {
+                            c.diagnostics
+                                .iter()
+                                .any(|g| g.code == crate::diag::Code::ModuleNotFound)
+                        })
+                    })
+                    .map(|(n, _)| n.clone()),
+            );
+        }
+        todo.extend(changed.into_iter().filter(|n| self.docs.contains_key(n)));
+        todo.iter().filter_map(|d| self.recheck(d)).collect()
+    }
+
+    /// The open documents whose last check loaded one of `names` (not those themselves).
+    fn dependents(&self, names: &BTreeSet<String>) -> BTreeSet<String> {
+        self.docs
             .iter()
-            .filter(|(n, d)| n.as_str() != name && d.deps.contains(name))
+            .filter(|(n, d)| {
+                !names.contains(n.as_str()) && d.deps.iter().any(|x| names.contains(x))
+            })
             .map(|(n, _)| n.clone())
-            .collect();
-        dependents.iter().filter_map(|d| self.recheck(d)).collect()
+            .collect()
     }
 
     fn recheck(&mut self, name: &str) -> Option<Outgoing> {
         let doc = self.docs.get(name)?;
+        if doc.text.len() > frame::MAX_BUFFER_BYTES {
+            let message = too_big(name, doc.text.len());
+            let doc = self.docs.get_mut(name)?;
+            doc.checked = None;
+            doc.deps = BTreeSet::new();
+            let d = lsp_types::Diagnostic {
+                severity: Some(DiagnosticSeverity::ERROR),
+                source: Some("fsac".to_string()),
+                message,
+                ..Default::default()
+            };
+            return Some(publish(doc.uri.clone(), vec![d]));
+        }
         let checked = {
             let overlay = Overlay {
                 docs: &self.docs,
@@ -429,12 +513,17 @@ impl Server {
     }
 
     fn doc(&self, uri: &Uri) -> Result<&Doc, Failure> {
-        self.docs.get(&Server::name_of(uri)).ok_or_else(|| {
+        let name = Server::name_of(uri);
+        let doc = self.docs.get(&name).ok_or_else(|| {
             (
                 errors::REQUEST_FAILED,
                 format!("`{}` is not open", uri.as_str()),
             )
-        })
+        })?;
+        if doc.text.len() > frame::MAX_BUFFER_BYTES {
+            return Err((errors::REQUEST_FAILED, too_big(&name, doc.text.len())));
+        }
+        Ok(doc)
     }
 
     fn doc_at(&self, p: &lsp_types::TextDocumentPositionParams) -> Result<(&Doc, usize), Failure> {

@@ -25,9 +25,15 @@ const WAIT: Duration = Duration::from_secs(30);
 
 impl Client {
     fn start(dir: &Path) -> Client {
+        Client::start_with(dir, &[])
+    }
+
+    /// With extra environment variables (`TMPDIR`).
+    fn start_with(dir: &Path, envs: &[(&str, &Path)]) -> Client {
         let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
             .arg("lsp")
             .current_dir(dir)
+            .envs(envs.iter().copied())
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -86,6 +92,28 @@ impl Client {
         let body = v.to_string();
         write!(self.stdin, "Content-Length: {}\r\n\r\n{body}", body.len()).expect("write");
         self.stdin.flush().expect("flush");
+    }
+
+    /// Bytes as they are, no framing added.
+    fn send_raw(&mut self, bytes: &[u8]) {
+        self.stdin.write_all(bytes).expect("write");
+        self.stdin.flush().expect("flush");
+    }
+
+    /// The publishes for `uri` received so far (with those a request waited through).
+    fn count_publishes(&self, uri: &str) -> usize {
+        self.notes
+            .iter()
+            .filter(|n| {
+                n["method"] == "textDocument/publishDiagnostics" && n["params"]["uri"] == uri
+            })
+            .count()
+    }
+
+    /// A framed message as bytes (to send several in one write).
+    fn frame(v: &Value) -> Vec<u8> {
+        let body = v.to_string();
+        format!("Content-Length: {}\r\n\r\n{body}", body.len()).into_bytes()
     }
 
     fn notify(&mut self, method: &str, params: Value) {
@@ -515,4 +543,405 @@ fn survives_random_edits_and_requests() {
     assert!(r.get("result").is_some(), "{r}");
     assert_eq!(c.finish(), 0);
     let _ = root();
+}
+
+fn labels(r: &Value) -> Vec<String> {
+    r["result"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|i| i["label"].as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Issue 23, item 4: the `std` copy lives in a folder of the user's own and
+/// no link planted there (or at the old shared path) makes the server write
+/// through it.
+#[test]
+fn std_copy_never_writes_through_links() {
+    use std::os::unix::fs::{symlink, MetadataExt, PermissionsExt};
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let victim = tmp.path().join("victim.txt");
+    std::fs::write(&victim, "precious\n").expect("write");
+    let uid = std::fs::metadata(tmp.path()).expect("meta").uid();
+    let version = env!("CARGO_PKG_VERSION");
+    // The old shared folder, made first by "another user".
+    let shared = tmp.path().join(format!("fsac-std-{version}"));
+    std::fs::create_dir(&shared).expect("mkdir");
+    symlink(&victim, shared.join("geometry.fsa")).expect("symlink");
+    // This user's own folder, holding a link (a leftover, or planted before it was private).
+    let own = tmp.path().join(format!("fsac-std-{version}-u{uid}"));
+    std::fs::create_dir(&own).expect("mkdir");
+    std::fs::set_permissions(&own, std::fs::Permissions::from_mode(0o700)).expect("chmod");
+    symlink(&victim, own.join("geometry.fsa")).expect("symlink");
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    let spec = dir.path().join("a.fsa");
+    let text = "use std.geometry.distance\nconst D: real = distance(0, 0, 1, 1)\n";
+    std::fs::write(&spec, text).expect("write");
+    let u = uri(&spec);
+    let definition_of_dist = |envs: &[(&str, &Path)]| -> String {
+        let mut c = Client::start_with(dir.path(), envs);
+        c.open(&u, text);
+        let _ = c.diagnostics(&u);
+        let (l, col) = find(text, "distance(");
+        let d = c.request("textDocument/definition", at(l, col + 1, &u));
+        assert_eq!(c.finish(), 0);
+        d["result"]["uri"].as_str().unwrap_or("").to_string()
+    };
+    let target = definition_of_dist(&[("TMPDIR", tmp.path())]);
+    assert_eq!(
+        std::fs::read_to_string(&victim).expect("read"),
+        "precious\n"
+    );
+    assert!(!std::fs::metadata(&victim)
+        .expect("meta")
+        .permissions()
+        .readonly());
+    assert_eq!(target, format!("file://{}/geometry.fsa", own.display()));
+    let copy = std::fs::symlink_metadata(own.join("geometry.fsa")).expect("the copy");
+    assert!(copy.file_type().is_file() && copy.permissions().readonly());
+
+    // A folder by that name that others may write in, or a link to one, is refused.
+    for planted in ["open", "link"] {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let own = tmp.path().join(format!("fsac-std-{version}-u{uid}"));
+        let theirs = tmp.path().join("theirs");
+        std::fs::create_dir(&theirs).expect("mkdir");
+        std::fs::set_permissions(&theirs, std::fs::Permissions::from_mode(0o777)).expect("chmod");
+        symlink(&victim, theirs.join("geometry.fsa")).expect("symlink");
+        if planted == "open" {
+            std::fs::rename(&theirs, &own).expect("rename");
+        } else {
+            symlink(&theirs, &own).expect("symlink");
+        }
+        let target = definition_of_dist(&[("TMPDIR", tmp.path())]);
+        assert_eq!(
+            target, "",
+            "{planted}: no definition into a folder others control"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&victim).expect("read"),
+            "precious\n",
+            "{planted}"
+        );
+    }
+}
+
+/// Issue 23, item 7: hostile frames against the real process. Lengths no
+/// client can follow end the server cleanly at the end of input (no abort,
+/// no panic); a body over the limit, an endless header line, a bad
+/// Content-Length, a body that is not UTF-8 and a lone surrogate are each
+/// read past or repaired, and the server answers the next request.
+#[test]
+fn hostile_frames() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for length in ["100000000000", "18446744073709551615"] {
+        let mut c = Client::start(dir.path());
+        c.send_raw(format!("Content-Length: {length}\r\n\r\n{{}}").as_bytes());
+        drop(c.stdin);
+        let status = c.child.wait().expect("exits");
+        assert_eq!(
+            status.code(),
+            Some(1),
+            "Content-Length {length}: {status:?}"
+        );
+    }
+    let mut c = Client::start(dir.path());
+    // A body over the limit (17 MiB of JSON), read past: the user is told.
+    let big = fsac::lsp::frame::MAX_BODY_BYTES + 1;
+    let mut bytes = format!("Content-Length: {big}\r\n\r\n").into_bytes();
+    bytes.resize(bytes.len() + big as usize, b' ');
+    c.send_raw(&bytes);
+    let r = c.request("textDocument/noSuchThing", json!({}));
+    assert_eq!(r["error"]["code"], -32601, "{r}");
+    assert!(
+        c.notes.iter().any(|n| n["method"] == "window/showMessage"
+            && n["params"]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("over the limit"))),
+        "{:?}",
+        c.notes
+    );
+    // A header line of 2 MB without a line end, then one: read past, not kept.
+    let mut line = vec![b'X'; 2 << 20];
+    line.extend_from_slice(b"\r\n\r\n");
+    c.send_raw(&line);
+    let r = c.request("textDocument/noSuchThing", json!({}));
+    assert_eq!(r["error"]["code"], -32601, "{r}");
+    // A Content-Length that is no number: the reader finds the next frame.
+    c.send_raw(b"Content-Length: 99999999999999999999999\r\n\r\n{}");
+    let r = c.request("textDocument/noSuchThing", json!({}));
+    assert_eq!(r["error"]["code"], -32601, "{r}");
+    // A didOpen whose body is not UTF-8, and one with a lone surrogate:
+    // repaired, so the documents open and get their diagnostics.
+    let (a, b) = (dir.path().join("a.fsa"), dir.path().join("b.fsa"));
+    let (ua, ub) = (uri(&a), uri(&b));
+    let open = |u: &str, text: &str| {
+        Client::frame(
+            &json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params":
+            {"textDocument": {"uri": u, "languageId": "fsa", "version": 1, "text": text}}}),
+        )
+    };
+    let mut bad = open(&ua, "const X: real = nope // MARK\n");
+    let k = bad
+        .windows(4)
+        .position(|w| w == b"MARK")
+        .expect("the marker");
+    bad[k] = 0xff;
+    c.send_raw(&bad);
+    let body = json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params":
+        {"textDocument": {"uri": ub, "languageId": "fsa", "version": 1,
+        "text": "const Y: real = nope // SURR\n"}}})
+    .to_string()
+    .replace("SURR", "\\ud800");
+    c.send_raw(format!("Content-Length: {}\r\n\r\n{body}", body.len()).as_bytes());
+    let r = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": ub}}),
+    );
+    assert_eq!(r["result"][0]["name"], "Y", "{r}");
+    assert_eq!(c.diagnostics(&ua)[0]["code"], "E0101");
+    assert_eq!(c.diagnostics(&ub)[0]["code"], "E0101");
+    assert_eq!(c.finish(), 0);
+}
+
+/// Issue 23, item 8: a buffer over the CLI's 8 MiB is not checked (one
+/// diagnostic says why), and requests on it are refused.
+#[test]
+fn refuses_buffers_over_the_limit() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("big.fsa");
+    let u = uri(&path);
+    let line = "const X: real = nope // padding padding padding padding padding\n";
+    let text = line.repeat((8 << 20) / line.len() + 1);
+    let mut c = Client::start(dir.path());
+    c.open(&u, &text);
+    let d = c.diagnostics(&u);
+    assert_eq!(d.len(), 1, "{:?}", &d[..d.len().min(3)]);
+    let m = d[0]["message"].as_str().unwrap_or("");
+    assert!(m.contains("over the limit of 8 MiB"), "{m}");
+    let r = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": u}}),
+    );
+    assert_eq!(r["error"]["code"], -32803, "{r}");
+    // Back under the limit, it is checked again.
+    c.change_all(&u, 2, line);
+    let d = c.diagnostics(&u);
+    assert_eq!(d[0]["code"], "E0101", "{d:?}");
+    assert_eq!(c.finish(), 0);
+}
+
+/// Issue 23, item 8: 30 keystrokes queued on a 14,000-line file are
+/// checked at the latest version only, not once each.
+#[test]
+fn checks_the_latest_version_only() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("long.fsa");
+    let u = uri(&path);
+    // 30 stray characters: only the version after the 30th deletion checks clean.
+    let text: String = std::iter::once("y".repeat(30))
+        .chain((0..14_000).map(|i| format!("const C{i}: real = {i}\n")))
+        .collect();
+    let mut c = Client::start(dir.path());
+    c.open(&u, &text);
+    assert!(!c.diagnostics(&u).is_empty());
+    let mut burst = Vec::new();
+    for k in 0..30 {
+        burst.extend(Client::frame(
+            &json!({"jsonrpc": "2.0", "method": "textDocument/didChange",
+            "params": {"textDocument": {"uri": u, "version": k + 2}, "contentChanges": [{
+                "range": {"start": {"line": 0, "character": 0}, "end": {"line": 0, "character": 1}},
+                "text": ""}]}}),
+        ));
+    }
+    let start = std::time::Instant::now();
+    c.send_raw(&burst);
+    let r = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": u}}),
+    );
+    let elapsed = start.elapsed();
+    assert!(r.get("result").is_some(), "{r}");
+    let publishes = c.count_publishes(&u);
+    eprintln!("30 queued keystrokes on 14,000 lines: {publishes} checks, {elapsed:?}");
+    assert!(
+        publishes <= 3,
+        "{publishes} checks for one burst of 30 changes"
+    );
+    // The last check saw the last text.
+    let d = c
+        .notes
+        .iter()
+        .rev()
+        .find(|n| n["params"]["uri"] == u.as_str())
+        .expect("a publish");
+    assert_eq!(d["params"]["diagnostics"], json!([]), "{d}");
+    assert_eq!(c.finish(), 0);
+}
+
+/// Issue 23, item 8: a chain of open files, each importing the next, opened
+/// at once: every one is checked about once, not once per file opened
+/// after it (50 files: 1,275 checks before).
+#[test]
+fn rechecks_dependents_once_per_change() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let n = 50;
+    let text = |i: usize| {
+        if i + 1 < n {
+            format!(
+                "use f{}.X{}\nconst X{i}: real = X{} + 1\n",
+                i + 1,
+                i + 1,
+                i + 1
+            )
+        } else {
+            format!("const X{i}: real = 1\n")
+        }
+    };
+    let paths: Vec<_> = (0..n)
+        .map(|i| dir.path().join(format!("f{i}.fsa")))
+        .collect();
+    for (i, p) in paths.iter().enumerate() {
+        std::fs::write(p, text(i)).expect("write");
+    }
+    let mut c = Client::start(dir.path());
+    let mut burst = Vec::new();
+    for (i, p) in paths.iter().enumerate() {
+        burst.extend(Client::frame(&json!({"jsonrpc": "2.0", "method": "textDocument/didOpen",
+            "params": {"textDocument": {"uri": uri(p), "languageId": "fsa", "version": 1, "text": text(i)}}})));
+    }
+    c.send_raw(&burst);
+    let _ = c.request("textDocument/noSuchThing", json!({}));
+    let total: usize = paths.iter().map(|p| c.count_publishes(&uri(p))).sum();
+    eprintln!("{n} chained files opened at once: {total} checks");
+    assert!(total <= 2 * n, "{total} checks for {n} files");
+    // A change to the last file rechecks each of the others once.
+    c.notes.clear();
+    c.change_all(&uri(&paths[n - 1]), 2, "const Y: real = 1\n");
+    let _ = c.request("textDocument/noSuchThing", json!({}));
+    for p in &paths {
+        assert_eq!(c.count_publishes(&uri(p)), 1, "{}", p.display());
+    }
+    let d = c
+        .notes
+        .iter()
+        .find(|x| x["params"]["uri"] == uri(&paths[n - 2]))
+        .expect("f48");
+    assert_eq!(d["params"]["diagnostics"][0]["code"], "E0106", "{d}");
+    assert_eq!(c.finish(), 0);
+}
+
+/// Issue 23, item 8: a document whose import failed is checked again when
+/// that module opens as a buffer (not yet saved).
+#[test]
+fn rechecks_a_failed_import_when_it_opens() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("a.fsa"), dir.path().join("b.fsa"));
+    let (ua, ub) = (uri(&a), uri(&b));
+    let a_text = "use b.X\nconst Y: real = X + 1\n";
+    std::fs::write(&a, a_text).expect("write");
+    let mut c = Client::start(dir.path());
+    c.open(&ua, a_text);
+    let d = c.diagnostics(&ua);
+    assert!(
+        d.iter().any(|x| x["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("cannot read module"))),
+        "{d:?}"
+    );
+    c.open(&ub, "const X: real = 2\n");
+    assert!(c.diagnostics(&ub).is_empty());
+    let _ = c.request("textDocument/noSuchThing", json!({}));
+    assert_eq!(
+        c.count_publishes(&ua),
+        1,
+        "a is checked again: {:?}",
+        c.notes
+    );
+    assert!(c.diagnostics(&ua).is_empty());
+    assert_eq!(c.finish(), 0);
+}
+
+/// Issue 23, item 8: modules resolve from the project root and `project`
+/// lines are read as `fsac check` reads them, for a file in a subfolder.
+#[test]
+fn resolves_modules_as_fsac_check_does() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let root = dir.path();
+    std::fs::write(root.join("fsa.toml"), "").expect("write");
+    std::fs::create_dir_all(root.join("lib")).expect("mkdir");
+    std::fs::create_dir_all(root.join("sub/deeper")).expect("mkdir");
+    std::fs::write(root.join("lib/common.fsa"), "const K: real = 1\n").expect("write");
+    let a = root.join("sub/a.fsa");
+    let a_text = "use lib.common.K\nconst A: real = K\n";
+    let b = root.join("sub/deeper/b.fsa");
+    let b_text = "project \"../..\"\nuse lib.common.K\nconst B: real = K\n";
+    std::fs::write(&a, a_text).expect("write");
+    std::fs::write(&b, b_text).expect("write");
+    for (p, t) in [(&a, a_text), (&b, b_text)] {
+        let cli = Command::new(env!("CARGO_BIN_EXE_fsac"))
+            .arg("check")
+            .arg(p)
+            .output()
+            .expect("fsac check");
+        assert!(
+            cli.status.success(),
+            "{}",
+            String::from_utf8_lossy(&cli.stderr)
+        );
+        let mut c = Client::start(root);
+        c.open(&uri(p), t);
+        let d = c.diagnostics(&uri(p));
+        assert!(d.is_empty(), "{}: {d:?}", p.display());
+        assert_eq!(c.finish(), 0);
+    }
+}
+
+/// Issue 23, item 20: an `evolve` item offers its item keys too, and
+/// `state X =` does not offer the automaton being written.
+#[test]
+fn completion_in_evolve_and_states() {
+    let dir = examples_copy();
+    let spec = dir.path().join("explore.fsa");
+    let explorer = dir.path().join("explorer.fsa");
+    let spec_text = std::fs::read_to_string(&spec).expect("read");
+    let text = std::fs::read_to_string(&explorer).expect("read");
+    let (us, ue) = (uri(&spec), uri(&explorer));
+    let mut c = Client::start(dir.path());
+    c.open(&us, &spec_text);
+    let _ = c.diagnostics(&us);
+    let (l, col) = find(&spec_text, "    population: 200");
+    let got = labels(&c.request("textDocument/completion", at(l, col + 6, &us)));
+    for key in ["world", "skills", "reward", "population"] {
+        assert!(got.iter().any(|g| g == key), "{key} in {got:?}");
+    }
+    // A file with two automata: the one being written is not offered, the other is.
+    let two = format!(
+        "{text}\nfsa Other -> success {{\n    start A\n    state A = ExitSuccess {{\n        failure -> A\n    }}\n    state B = \n}}\n"
+    );
+    // Opened whole first: completion on a half-typed line uses the last good table.
+    c.open(&ue, &two.replace("    state B = \n", ""));
+    let _ = c.diagnostics(&ue);
+    c.change_all(&ue, 2, &two);
+    let _ = c.diagnostics(&ue);
+    let (l, col) = find(&two, "state B = ");
+    let got = labels(&c.request("textDocument/completion", at(l, col + 10, &ue)));
+    assert!(got.iter().any(|g| g == "RobotMove"), "{got:?}");
+    assert!(!got.iter().any(|g| g == "Other"), "{got:?}");
+    let edited = text.replacen(
+        "    state NeuralNetwork_18 =",
+        "    state New_1 = \n    state NeuralNetwork_18 =",
+        1,
+    );
+    c.change_all(&ue, 3, &format!("{edited}\nfsa Other -> success {{\n    start A\n    state A = ExitSuccess {{\n        failure -> A\n    }}\n}}\n"));
+    let _ = c.diagnostics(&ue);
+    let (l, col) = find(&edited, "state New_1 = ");
+    let got = labels(&c.request("textDocument/completion", at(l, col + 14, &ue)));
+    assert!(got.iter().any(|g| g == "RobotMove"), "{got:?}");
+    assert!(!got.iter().any(|g| g == "Explorer"), "{got:?}");
+    assert_eq!(c.finish(), 0);
 }
