@@ -8,6 +8,9 @@
 // fuzzing is a tool beside the crate, not a library layer.
 #![allow(clippy::disallowed_methods)]
 
+pub mod lsp_edits;
+pub mod lsp_frames;
+
 use fsac::check::Checked;
 use fsac::diag::render::{render_all, to_json, RenderOptions};
 use fsac::rng::Rng;

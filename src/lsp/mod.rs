@@ -21,6 +21,9 @@ mod features;
 pub mod frame;
 pub mod text;
 
+/// The protocol's types, for callers that drive [`Server`] (the fuzz targets).
+pub use lsp_types;
+
 use crate::check::Checked;
 use crate::diag::{self, Severity};
 use crate::source::Loader;
