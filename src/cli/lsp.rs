@@ -189,6 +189,10 @@ fn stdio() -> (
 /// memory held stays bounded (each message is at most `MAX_BODY_BYTES`).
 const QUEUE: usize = 64;
 
+/// How long a change waits for the next message before it is checked:
+/// far below a keystroke's interval, far above the reader's time per frame.
+const GRACE: std::time::Duration = std::time::Duration::from_millis(3);
+
 fn serve(
     receiver: &crossbeam_channel::Receiver<Incoming>,
     sender: &crossbeam_channel::Sender<Message>,
@@ -238,21 +242,27 @@ fn serve(
         // changes is checked once, at its last version.
         let msg = match receiver.try_recv() {
             Ok(m) => m,
-            Err(crossbeam_channel::TryRecvError::Empty) => {
-                if server.has_pending() {
-                    let out = catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
-                    if !send_all(out) {
-                        return Status::Failed;
-                    }
-                    continue;
-                }
-                match receiver.recv() {
+            Err(crossbeam_channel::TryRecvError::Disconnected) => return Status::Problems,
+            // The reader may be mid-frame in a burst (or just unblocked by a
+            // full queue): a moment's wait keeps the burst whole.
+            Err(crossbeam_channel::TryRecvError::Empty) if server.has_pending() => {
+                match receiver.recv_timeout(GRACE) {
                     Ok(m) => m,
-                    // The client went away without `exit`.
-                    Err(_) => return Status::Problems,
+                    Err(_) => {
+                        let out =
+                            catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
+                        if !send_all(out) {
+                            return Status::Failed;
+                        }
+                        continue;
+                    }
                 }
             }
-            Err(crossbeam_channel::TryRecvError::Disconnected) => return Status::Problems,
+            Err(crossbeam_channel::TryRecvError::Empty) => match receiver.recv() {
+                Ok(m) => m,
+                // The client went away without `exit`.
+                Err(_) => return Status::Problems,
+            },
         };
         let msg = match msg {
             Incoming::Message(m) => m,

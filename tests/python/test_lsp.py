@@ -106,3 +106,34 @@ async def test_features_on_the_explorer(client: LanguageClient, examples):
         )
     )
     assert not edits
+
+
+async def test_module_from_the_project_root(client: LanguageClient, tmp_path):
+    # Issue 23, item 8: a file in a subfolder of an `fsa.toml` project
+    # resolves modules from the project root, as `fsac check` does.
+    (tmp_path / "fsa.toml").write_text("")
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "common.fsa").write_text("const K: real = 1\n")
+    (tmp_path / "sub").mkdir()
+    path = tmp_path / "sub" / "a.fsa"
+    text = "use lib.common.K\nconst A: real = K\n"
+    path.write_text(text)
+    uri = open_doc(client, path, text)
+    await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    assert list(client.diagnostics[uri]) == []
+
+
+async def test_evolve_item_keys_complete(client: LanguageClient, examples):
+    # Issue 23, item 20: `world`, `skills` and `reward` are offered in an evolve item.
+    path = examples / "explore.fsa"
+    text = path.read_text()
+    uri = open_doc(client, path, text)
+    await client.wait_for_notification(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
+    items = await client.text_document_completion_async(
+        types.CompletionParams(
+            text_document=types.TextDocumentIdentifier(uri=uri),
+            position=position(text, "    population: 200", 6),
+        )
+    )
+    labels = [i.label for i in items]
+    assert {"world", "skills", "reward", "population"} <= set(labels), labels
