@@ -58,10 +58,12 @@ fn main() {
     // the first comment, then deleted), each answered with its diagnostics.
     let mut server = Server::new(Box::new(MemDisk(loader.clone())), None, &[]);
     let uri = "file:///bench/big.fsa";
-    let opened = server.notification(
+    server.notification(
         "textDocument/didOpen",
         json!({"textDocument": {"uri": uri, "languageId": "fsa", "version": 1, "text": text}}),
     );
+    // Changes are checked on `flush`, as the transport calls it once no message waits.
+    let opened = server.flush();
     assert_eq!(opened.len(), 1);
     let mut version = 1;
     let mut typed = false;
@@ -79,10 +81,11 @@ fn main() {
             )
         };
         typed = !typed;
-        let out = server.notification(
+        server.notification(
             "textDocument/didChange",
             json!({"textDocument": {"uri": uri, "version": version}, "contentChanges": [{"range": range, "text": new}]}),
         );
+        let out = server.flush();
         assert_eq!(out.len(), 1, "one publishDiagnostics");
         std::hint::black_box(out);
     };
