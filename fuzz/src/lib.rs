@@ -8,10 +8,6 @@
 // fuzzing is a tool beside the crate, not a library layer.
 #![allow(clippy::disallowed_methods)]
 
-pub mod bridge_exchange;
-pub mod bridge_line;
-pub mod diff;
-
 use fsac::check::Checked;
 use fsac::diag::render::{render_all, to_json, RenderOptions};
 use fsac::rng::Rng;
@@ -23,7 +19,12 @@ use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
 
+pub mod bridge_exchange;
+pub mod bridge_line;
+pub mod diff;
 pub mod export;
+pub mod lsp_edits;
+pub mod lsp_frames;
 pub mod targets;
 
 /// The name the fuzzed text is checked under: the root of the virtual tree,

@@ -34,6 +34,16 @@ pub const TARGETS: &[Target] = &[
         property: crate::diff::fuzz_diff,
         seeds: crate::diff::seeds_diff,
     },
+    Target {
+        name: "lsp_frames",
+        property: crate::lsp_frames::fuzz_lsp_frames,
+        seeds: crate::lsp_frames::seeds_lsp_frames,
+    },
+    Target {
+        name: "lsp_edits",
+        property: crate::lsp_edits::fuzz_lsp_edits,
+        seeds: crate::lsp_edits::seeds_lsp_edits,
+    },
 ];
 
 /// The target called `name`.
