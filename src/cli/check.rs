@@ -2,7 +2,9 @@
 
 use super::fs::FsLoader;
 use super::{render_options, Status};
-use crate::diag::{self, Code};
+use crate::diag::{self, Code, Diagnostic};
+use crate::source::SourceMap;
+use std::collections::BTreeSet;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -49,19 +51,28 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
         diag::sarif::Builder::new(env!("CARGO_PKG_VERSION"), ERROR_PAGES, &super::help_base())
     });
     let mut status = Status::Ok;
+    // A file given and also `use`d by another given file is checked twice;
+    // each diagnostic is reported once, at its first check.
+    let mut seen = BTreeSet::new();
     for path in &args.files {
         let Ok((name, text)) = super::load::read_source(path) else {
             status = Status::Failed;
             continue;
         };
         let checked = crate::check::check(&name, &text, &FsLoader::for_entry(path));
+        let fresh: Vec<Diagnostic> = checked
+            .diagnostics
+            .iter()
+            .filter(|d| seen.insert(identity(d, &checked.sources)))
+            .cloned()
+            .collect();
         match args.format {
             CheckFormat::Text => {
-                if !checked.diagnostics.is_empty() {
+                if !fresh.is_empty() {
                     eprintln!(
                         "{}\n",
                         diag::render::render_all(
-                            &checked.diagnostics,
+                            &fresh,
                             &checked.sources,
                             render_options(color)
                         )
@@ -69,18 +80,18 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
                 }
             }
             CheckFormat::Json => {
-                for d in &checked.diagnostics {
+                for d in &fresh {
                     let json = diag::render::to_json(d, &checked.sources);
                     outln!("{}", serde_json::to_string(&json).unwrap_or_default());
                 }
             }
             CheckFormat::Sarif => {
                 if let Some(builder) = &mut sarif {
-                    builder.add(&checked.diagnostics, &checked.sources);
+                    builder.add(&fresh, &checked.sources);
                 }
             }
             CheckFormat::Github => {
-                for d in &checked.diagnostics {
+                for d in &fresh {
                     outln!("{}", diag::sarif::github(d, &checked.sources));
                 }
             }
@@ -99,17 +110,7 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
             status = Status::Problems;
         }
         if args.format == CheckFormat::Text {
-            let n_err = checked.diagnostics.iter().filter(|d| d.is_error()).count();
-            let n_warn = checked.diagnostics.len() - n_err;
-            if n_err > 0 {
-                eprintln!(
-                    "{name}: {n_err} error{}, {n_warn} warning{}",
-                    plural(n_err),
-                    plural(n_warn)
-                );
-            } else if n_warn > 0 {
-                eprintln!("{name}: ok, {n_warn} warning{}", plural(n_warn));
-            }
+            summarise(&name, &fresh, &checked.sources);
         }
     }
     if let Some(builder) = sarif {
@@ -117,6 +118,60 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
         outln!("{}", serde_json::to_string_pretty(&log).unwrap_or_default());
     }
     status
+}
+
+/// What makes two diagnostics from two checks the same one: where it is
+/// (file, lines and columns) and what it says. `./a.fsa` and `a.fsa` are
+/// one file.
+fn identity(d: &Diagnostic, sources: &SourceMap) -> String {
+    let mut json = diag::render::to_json(d, sources);
+    json.file = json.file.map(|f| {
+        let p: PathBuf = std::path::Path::new(&f)
+            .components()
+            .filter(|c| !matches!(c, std::path::Component::CurDir))
+            .collect();
+        p.to_string_lossy().into_owned()
+    });
+    let labels: Vec<String> = d.labels.iter().map(|l| l.message.clone()).collect();
+    format!(
+        "{}\u{0}{}",
+        serde_json::to_string(&json).unwrap_or_default(),
+        labels.join("\u{0}")
+    )
+}
+
+/// One summary line per file the diagnostics are in (the checked file's
+/// name for those without a place), in order of first appearance.
+fn summarise(checked: &str, diagnostics: &[Diagnostic], sources: &SourceMap) {
+    let mut files: Vec<(String, usize, usize)> = Vec::new();
+    for d in diagnostics {
+        let file = diag::render::to_json(d, sources)
+            .file
+            .unwrap_or_else(|| checked.to_string());
+        let i = match files.iter().position(|(f, ..)| *f == file) {
+            Some(i) => i,
+            None => {
+                files.push((file, 0, 0));
+                files.len() - 1
+            }
+        };
+        if d.is_error() {
+            files[i].1 += 1;
+        } else {
+            files[i].2 += 1;
+        }
+    }
+    for (file, n_err, n_warn) in files {
+        if n_err > 0 {
+            eprintln!(
+                "{file}: {n_err} error{}, {n_warn} warning{}",
+                plural(n_err),
+                plural(n_warn)
+            );
+        } else {
+            eprintln!("{file}: ok, {n_warn} warning{}", plural(n_warn));
+        }
+    }
 }
 
 fn plural(n: usize) -> &'static str {

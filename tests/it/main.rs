@@ -7,6 +7,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
 mod arrays;
+mod bounds;
 mod bridge;
 mod check;
 mod ci_formats;
