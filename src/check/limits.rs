@@ -20,6 +20,15 @@ pub const MAX_FRAME_WIDTH: u32 = 1_048_576;
 /// An array has at most `MAX_VALUE_WIDTH` elements, so a loop over one fits.
 pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
 
+/// The most steps one trial may take, counted across the whole trial (the
+/// world's draw and redraws, every skill body, the reward): a step is one
+/// iteration of a `for` loop or one call of a function whose body has
+/// statements (a function of one expression is inlined and is no step).
+/// One step more is a run-time fault (E0650) at the loop or call, so a
+/// trial ends in seconds however its loops nest. The shipped examples take
+/// at most 5,000 a trial (`tests/it/bounds.rs` measures them).
+pub const MAX_TRIAL_STEPS: u64 = 10_000_000;
+
 /// How deep automata may run automata: the top automaton's states may run
 /// automata down to this many levels below it. The interpreter (`sim::exec`)
 /// and `fsac dot --expand` use this same number.

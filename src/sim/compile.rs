@@ -15,7 +15,7 @@
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, loop_count, malformed, Engine, Fault, Interp, LoopExit,
+    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine, Fault, Interp, LoopExit,
     Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
@@ -91,6 +91,8 @@ pub(super) struct CompiledFn {
     pub(super) val: Option<Val>,
     params_width: usize,
     frame: usize,
+    /// Whether a call is a step of the trial (`runtime::call_is_step`).
+    step: bool,
 }
 
 /// The compiled program; indices as in `Program`.
@@ -158,6 +160,7 @@ pub(crate) fn compile(p: &Program) -> Code {
                 },
                 params_width: f.params_width as usize,
                 frame: (f.n_locals as usize).max(f.params_width as usize),
+                step: call_is_step(f),
             })
             .collect(),
         split: p
@@ -812,6 +815,12 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
                 }
             }
         }
+        if f.step {
+            if let Err(e) = step(&mut it.s.steps, span, "call") {
+                it.s.locals.truncate(base);
+                return lift!(it, Err::<f64, _>(e));
+            }
+        }
         let saved = it.fp;
         it.fp = base;
         let r = match &f.val {
@@ -1033,6 +1042,9 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
                 it,
                 malformed(span, "call with arguments of the wrong width")
             );
+        }
+        if f.step {
+            lift!(it, step(&mut it.s.steps, span, "call"))?;
         }
         let base = it.s.locals.len();
         {
@@ -1324,6 +1336,7 @@ fn stmt(s: &Stmt) -> Run {
                 let n = lift!(it, loop_count(a, b, span))?;
                 let start = it.s.stack.len();
                 for k in 0..n {
+                    lift!(it, step(&mut it.s.steps, span, "loop iteration"))?;
                     match it.s.locals.get_mut(it.fp + var) {
                         Some(d) => *d = a + k as f64,
                         None => {

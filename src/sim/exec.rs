@@ -122,7 +122,7 @@ impl Executable {
 /// under other automata (`Problem::start`): the world's values, or the
 /// fault its draw ended in.
 #[derive(Clone, Debug)]
-pub struct DrawnWorld(Result<Box<[f64]>, Fault>);
+pub struct DrawnWorld(Result<(Box<[f64]>, u64), Fault>);
 
 impl DrawnWorld {
     /// Draws a world from `rng` on `scratch` (reset first), leaving `rng`
@@ -130,16 +130,19 @@ impl DrawnWorld {
     pub fn draw(exe: &Executable, scratch: &mut Scratch, rng: &mut Rng) -> DrawnWorld {
         scratch.reset(&exe.program);
         let drawn = exe.interp(scratch, rng).draw_world();
-        DrawnWorld(drawn.map(|()| scratch.world.as_slice().into()))
+        // The draw's steps count toward the trial's budget, as in a trial
+        // that draws its own world.
+        DrawnWorld(drawn.map(|()| (scratch.world.as_slice().into(), scratch.steps)))
     }
 
     /// Puts the world into a freshly reset `scratch`, as a draw would have
     /// left it; the draw's fault, if it ended in one.
     pub(super) fn load(&self, scratch: &mut Scratch) -> Result<(), Fault> {
         match &self.0 {
-            Ok(world) => {
+            Ok((world, steps)) => {
                 scratch.world.clear();
                 scratch.world.extend_from_slice(world);
+                scratch.steps = *steps;
                 Ok(())
             }
             Err(f) => Err(f.clone()),

@@ -198,6 +198,8 @@ pub struct Scratch {
     pub(super) stack: Vec<f64>,
     pub(super) locals: Vec<f64>,
     pub(super) ret: Vec<f64>,
+    /// Steps the trial has taken (`limits::MAX_TRIAL_STEPS`).
+    pub(super) steps: u64,
     net: SettleScratch,
 }
 
@@ -211,6 +213,13 @@ impl Scratch {
         self.world.clear();
         self.world.resize(program.world.width as usize, 0.0);
         self.slots.reset(program);
+        self.steps = 0;
+    }
+
+    /// The steps (loop iterations and calls of functions with statements)
+    /// the trial on this scratch has taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
     }
 }
 
@@ -828,6 +837,37 @@ pub(super) fn loop_count(lo: f64, hi: f64, span: Span) -> R<usize> {
         );
     }
     Ok(n as usize)
+}
+
+/// Counts one step of the trial (a loop iteration, or a call of a function
+/// with statements: `what`); the step past `MAX_TRIAL_STEPS` is a fault at `span`.
+#[inline]
+pub(super) fn step(steps: &mut u64, span: Span, what: &str) -> R<()> {
+    use crate::check::limits::MAX_TRIAL_STEPS;
+    *steps += 1;
+    if *steps > MAX_TRIAL_STEPS {
+        return budget_spent(span, what);
+    }
+    Ok(())
+}
+
+#[cold]
+fn budget_spent(span: Span, what: &str) -> R<()> {
+    use crate::check::limits::MAX_TRIAL_STEPS;
+    fault(
+        ErrCode::StepBudget,
+        span,
+        format!(
+            "this {what} is step {} of the trial, past the {MAX_TRIAL_STEPS} steps (loop iterations and calls) a trial may take",
+            MAX_TRIAL_STEPS + 1
+        ),
+    )
+}
+
+/// Whether a call of `f` is a step: its body has statements (a function of
+/// one expression may be inlined, so its calls are no steps in either executor).
+pub(super) fn call_is_step(f: &crate::check::ir::Function) -> bool {
+    !f.body.stmts.is_empty()
 }
 
 pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {

@@ -5,7 +5,7 @@
 //! helpers and `ir::ops`, the same as the closures use.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, loop_count, malformed, unwrap_fault, Fault, Interp,
+    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step, unwrap_fault, Fault, Interp,
     LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
@@ -103,6 +103,7 @@ impl Interp<'_> {
                 let n = loop_count(a, b, *span)?;
                 let start = self.s.stack.len();
                 for k in 0..n {
+                    step(&mut self.s.steps, *span, "loop iteration")?;
                     match self.s.locals.get_mut(self.fp + *var as usize) {
                         Some(d) => *d = a + k as f64,
                         None => return malformed(*span, "loop variable out of the frame"),
@@ -366,6 +367,9 @@ impl Interp<'_> {
         let pw = f.params_width as usize;
         if self.s.stack.len() - start != pw {
             return malformed(span, "call with arguments of the wrong width");
+        }
+        if call_is_step(f) {
+            step(&mut self.s.steps, span, "call")?;
         }
         let base = self.s.locals.len();
         let size = (f.n_locals as usize).max(pw);

@@ -77,3 +77,153 @@ fn a_file_named_with_and_without_dot_slash_is_one_file() {
     );
     assert_eq!(stdout(&out).lines().count(), 1, "{}", stdout(&out));
 }
+
+#[test]
+fn ci_page_pins_the_current_sarif_upload_action() {
+    let page = std::fs::read_to_string(root().join("docs/ci.md")).expect("docs/ci.md");
+    assert!(page.contains("github/codeql-action/upload-sarif@v4"), "{page}");
+    assert!(!page.contains("codeql-action/upload-sarif@v3"));
+}
+
+#[test]
+fn e0105_explanation_knows_the_language_has_loops() {
+    let out = fsac_bin(&["explain", "E0105"], &root());
+    let text = stdout(&out);
+    assert!(text.contains("E0105"), "{text}");
+    assert!(!text.contains("no loops"), "{text}");
+    assert!(text.contains("`for`"), "{text}");
+}
+
+// ---- item 10: the per-trial step budget ----
+
+use fsac::check::limits::MAX_TRIAL_STEPS;
+use fsac::evolve::{Ending, Problem};
+use fsac::fsa::SkillId;
+use fsac::sim::{Executable, PreparedFsa, Scratch, Simulation};
+
+/// The world's draw takes 2,000,002 steps (two calls of `spin` and their
+/// iterations), each run of `Loop` 3,003,000: a trial that runs `Loop` three
+/// times passes the budget in its third run, in the inner loop, and only
+/// when the draw's steps count too.
+const BUDGET: &str = "\
+fn spin(n: int) -> real {
+    let k = 0
+    for i in 0..n { k = k + 1 }
+    k / 4000000.0
+}
+world W {
+    x: real = uniform(0, 1) + spin(1000000) + spin(1000000)
+}
+skill Loop -> done | again {
+    let k = 0
+    for i in 0..3000 {
+        for j in 0..1000 { k = k + 1 }
+    }
+    if x > 1.0 { done } else { again }
+}
+fsa F -> done {
+    start A
+    limit 3
+    state A = Loop {
+        done -> exit done
+        again -> A
+    }
+}
+";
+
+struct One(&'static str);
+
+impl fsac::Loader for One {
+    fn load(&self, _: &str, path: &str) -> Result<(String, String), String> {
+        Err(format!("{path}: no such file ({})", self.0))
+    }
+}
+
+fn checked(text: &str) -> fsac::Checked {
+    let checked = fsac::check("budget.fsa", text, &One("budget"));
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    checked
+}
+
+#[test]
+fn a_trial_faults_when_its_steps_pass_the_budget_the_same_on_every_path() {
+    let c = checked(BUDGET);
+    let program = c.program.clone().expect("program");
+    let item = &c.fsas[0];
+    let all: Vec<SkillId> = (0..c.table.skills.len() as u32).map(SkillId).collect();
+    let sim = Simulation::new(program.clone(), &all, item.reward, 3).expect("sim");
+    let prepared = sim.prepare(&item.fsa);
+    let walked = Executable::walking_the_tree(program);
+    let walk = PreparedFsa::new(&walked, &item.fsa, sim.options());
+    let n = 4;
+    let stream = |t: u64| Simulation::test_stream(7, t);
+    let mut lock: Vec<_> = (0..n).map(stream).collect();
+    let batched = sim.trial_results(&prepared, &mut lock);
+    let mut from: Vec<_> = (0..n).map(stream).collect();
+    let starts: Vec<_> = from.iter_mut().map(|r| sim.start(r)).collect();
+    let shared = sim.trial_results_from(&prepared, &starts, &mut from);
+    let (mut faults, mut done) = (0, 0);
+    for t in 0..n {
+        let scalar = sim.trial_result(&prepared, &mut stream(t));
+        let mut scratch = Scratch::new();
+        let tree = walk.run_trial(&walked, &mut stream(t), &mut scratch, None);
+        assert_eq!(scalar, tree, "trial {t}: closures and the tree walk");
+        assert_eq!(scalar, batched[t as usize], "trial {t}: lockstep");
+        assert_eq!(scalar, shared[t as usize], "trial {t}: from a drawn world");
+        match scalar.outcome.ending {
+            Ending::Fault => {
+                faults += 1;
+                let f = scalar.fault.expect("a fault");
+                assert_eq!(f.code.as_str(), "E0650", "{f}");
+                assert!(f.message.contains(&MAX_TRIAL_STEPS.to_string()), "{f}");
+                let text = &BUDGET[f.span.start as usize..f.span.end as usize];
+                assert_eq!(text, "0..1000", "the inner loop's range");
+                assert_eq!(scalar.outcome.transitions, 3, "third run");
+            }
+            _ => {
+                done += 1;
+                assert!(scratch.steps() <= MAX_TRIAL_STEPS);
+            }
+        }
+    }
+    // x + 0.5 > 1 about half the time: both kinds of trial are here.
+    assert!(faults > 0 && done > 0, "{faults} faults, {done} done");
+}
+
+/// The issue's reproducer: two nested loops of a million iterations each
+/// pass `check`; a trial now ends at the budget, in well under a minute.
+#[test]
+fn two_nested_million_loops_end_at_the_budget() {
+    let text = "\
+world W { x: real = uniform(0, 1) }
+skill Spin -> done {
+    let k = 0
+    for i in 0..1000000 {
+        for j in 0..1000000 { k = k + 1 }
+    }
+    done
+}
+fsa F -> done {
+    start A
+    state A = Spin {
+        done -> exit done
+    }
+}
+";
+    let c = checked(text);
+    let exe = Executable::new(c.program.clone().expect("program"));
+    let options = fsac::RunOptions {
+        limit: 5,
+        reward: None,
+    };
+    let t = std::time::Instant::now();
+    let r = PreparedFsa::new(&exe, &c.fsas[0].fsa, options).run_trial(
+        &exe,
+        &mut Simulation::test_stream(1, 0),
+        &mut Scratch::new(),
+        None,
+    );
+    let f = r.fault.expect("the budget ends the trial");
+    assert_eq!(f.code.as_str(), "E0650");
+    assert!(t.elapsed().as_secs() < 60);
+}

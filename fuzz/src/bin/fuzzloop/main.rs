@@ -92,6 +92,12 @@ fn main() -> ExitCode {
         eprintln!("{USAGE}");
         return ExitCode::from(2);
     };
+    // `--help` must never start a run (`run` is unbounded by default), and
+    // a mistyped flag must not be taken for a file or silently ignored.
+    if cmd == "help" || args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
     let opts = match parse_opts(&args[1..]) {
         Ok(o) => o,
         Err(e) => {
@@ -99,6 +105,15 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let takes_operands = matches!(cmd.as_str(), "repro" | "gen-one");
+    if let Some(bad) = opts
+        .rest
+        .iter()
+        .find(|a| a.starts_with('-') || !takes_operands)
+    {
+        eprintln!("fuzzloop {cmd}: unknown option or argument `{bad}`\n{USAGE}");
+        return ExitCode::from(2);
+    }
     match cmd.as_str() {
         "run" => supervise(&opts),
         "worker" => worker(&opts),
