@@ -15,6 +15,13 @@ pub const MAX_VALUE_WIDTH: u32 = 65_536;
 /// 8 MiB, allocated per trial and per thread.
 pub const MAX_FRAME_WIDTH: u32 = 1_048_576;
 
+/// The most `f64`s the frames of one chain of calls may take together
+/// (each function's parameters and locals, summed down the widest chain; the
+/// calling skill, reward or world adds its own frame): a running chain holds
+/// every frame at once, so this keeps it at 16 MiB however many functions
+/// call each other. Two frames of the largest width.
+pub const MAX_CALL_CHAIN_WIDTH: u64 = 2 * MAX_FRAME_WIDTH as u64;
+
 /// The most iterations one `for` loop may run, each time it is entered: a
 /// range longer than this is a run-time fault (E0610), so every trial ends.
 /// An array has at most `MAX_VALUE_WIDTH` elements, so a loop over one fits.
@@ -25,8 +32,9 @@ pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
 /// iteration of a `for` loop or one call of a function whose body has
 /// statements (a function of one expression is inlined and is no step).
 /// One step more is a run-time fault (E0650) at the loop or call, so a
-/// trial ends in seconds however its loops nest. The shipped examples take
-/// at most 5,000 a trial (`tests/it/bounds.rs` measures them).
+/// trial ends in well under a second of work per million steps, however its
+/// loops nest. The shipped examples and the tests' specs take at most 72
+/// steps a trial (`tests/it/bounds.rs` measures them).
 pub const MAX_TRIAL_STEPS: u64 = 10_000_000;
 
 /// How deep automata may run automata: the top automaton's states may run

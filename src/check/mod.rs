@@ -119,6 +119,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         }
     }
     c.check_recursion(&calls);
+    c.check_call_chains(&fns, &calls);
 
     let mut world = None;
     let mut skills: HashMap<ItemRef, ir::Skill> = HashMap::new();

@@ -99,6 +99,7 @@ codes! {
     DuplicateVariant = "E0225", Error, "an `enum` that names one variant twice";
     EmptyEnum = "E0226", Error, "an `enum` without variants";
     UnknownVariant = "E0227", Error, "`Enum.name` where the enum has no variant `name`";
+    CallChainTooWide = "E0250", Error, "a chain of calls whose frames together are wider than a run holds";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";

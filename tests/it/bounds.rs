@@ -227,3 +227,115 @@ fsa F -> done {
     assert_eq!(f.code.as_str(), "E0650");
     assert!(t.elapsed().as_secs() < 60);
 }
+
+/// The spec files under `dir`, recursively, in name order.
+fn specs_under(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            specs_under(&p, out);
+        } else if p.extension().is_some_and(|e| e == "fsa") {
+            out.push(p);
+        }
+    }
+}
+
+/// The budget is far from anything shipped: every automaton of the
+/// examples and of the tests' data, 50 trials each at its own limit, takes
+/// at most a hundredth of it (the most is printed: `--nocapture`).
+#[test]
+fn shipped_examples_and_test_data_stay_far_below_the_step_budget() {
+    let mut files = Vec::new();
+    specs_under(&root().join("examples"), &mut files);
+    specs_under(&root().join("tests/data"), &mut files);
+    let (mut most, mut at, mut automata) = (0u64, String::new(), 0);
+    for path in files {
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let loader = crate::support::DirLoader {
+            root: path.parent().expect("dir").to_path_buf(),
+        };
+        let name = path.file_name().expect("name").to_string_lossy().into_owned();
+        let c = fsac::check(&name, &text, &loader);
+        let Some(program) = c.program.clone().filter(|_| !c.has_errors()) else {
+            continue;
+        };
+        let exe = Executable::new(program);
+        let mut scratch = Scratch::new();
+        for item in &c.fsas {
+            automata += 1;
+            let options = fsac::RunOptions {
+                limit: item.limit.unwrap_or(30),
+                reward: item.reward,
+            };
+            let prepared = PreparedFsa::new(&exe, &item.fsa, options);
+            for t in 0..50 {
+                let r = prepared.run_trial(&exe, &mut Simulation::test_stream(1, t), &mut scratch, None);
+                if let Some(f) = &r.fault {
+                    assert_ne!(f.code.as_str(), "E0650", "{}: {f}", path.display());
+                }
+                if scratch.steps() > most {
+                    most = scratch.steps();
+                    at = format!("{} {}", path.display(), item.fsa.name);
+                }
+            }
+        }
+    }
+    println!("most steps in a trial: {most} ({at}), over {automata} automata");
+    assert!(automata > 10, "{automata}");
+    assert!(most < MAX_TRIAL_STEPS / 100, "{most} steps: {at}");
+}
+
+// ---- item 10: the call chain's frames, bounded at check time ----
+
+use fsac::check::limits::MAX_CALL_CHAIN_WIDTH;
+
+/// `n` functions, each with four locals of 65,536 numbers (262,146 numbers
+/// with its parameter and a temporary) and each calling the one before; a skill calls the last.
+fn chain(n: usize) -> String {
+    let mut t = String::from(
+        "fn f0(x: real) -> real {\n    let a = [x; 65536]\n    let b = a\n    let c = a\n    let d = a\n    d[0]\n}\n",
+    );
+    for i in 1..n {
+        t.push_str(&format!(
+            "fn f{i}(x: real) -> real {{\n    let a = [x; 65536]\n    let b = a\n    let c = a\n    let d = a\n    f{}(d[1])\n}}\n",
+            i - 1
+        ));
+    }
+    t.push_str(&format!(
+        "world W {{ x: real = uniform(0, 1) }}\nskill S -> done | again {{\n    if f{}(x) > 0.5 {{ done }} else {{ again }}\n}}\n",
+        n - 1
+    ));
+    t
+}
+
+#[test]
+fn two_hundred_chained_wide_frames_are_refused_at_the_call_with_the_numbers() {
+    let text = chain(200);
+    let c = fsac::check("chain.fsa", &text, &One("chain"));
+    let found: Vec<_> = c
+        .diagnostics
+        .iter()
+        .filter(|d| d.code.as_str() == "E0250")
+        .collect();
+    assert_eq!(found.len(), 1, "reported once: {:?}", c.diagnostics);
+    let d = found[0];
+    // 8 frames of 262,146 numbers pass 2,097,152: f7 calls the 7 below it.
+    assert!(d.message.contains("2097168"), "{}", d.message);
+    assert!(d.message.contains(&MAX_CALL_CHAIN_WIDTH.to_string()), "{}", d.message);
+    let span = d.primary_span().expect("a span");
+    assert_eq!(&text[span.start as usize..span.end as usize], "f6");
+    assert!(c.program.is_none());
+}
+
+#[test]
+fn a_chain_within_the_bound_checks_and_runs() {
+    let text = chain(7);
+    let c = fsac::check("chain.fsa", &text, &One("chain"));
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+}
