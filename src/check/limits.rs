@@ -37,6 +37,41 @@ pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
 /// steps a trial (`tests/it/bounds.rs` measures them).
 pub const MAX_TRIAL_STEPS: u64 = 10_000_000;
 
+/// What one state of a first generation's automaton takes besides its genes,
+/// in bytes (its node, edges, numbering and the genome around it): measured
+/// as the peak resident size of `fsac evolve --generations 0` at two values
+/// of `initial_states`, about 122 bytes a state without genes.
+pub const STATE_BYTES: u64 = 128;
+
+/// The most bytes the first generation of a search may take by the
+/// estimate of [`generation_bytes`]: `population` automata of
+/// `initial_states` states, each state with the genes of the widest skill of
+/// the search. A search whose first generation would not fit in memory is
+/// refused before it starts (in the `evolve` item, E0550, and on `--set`).
+pub const MAX_GENERATION_BYTES: u64 = 2 << 30;
+
+/// The estimate of a first generation's size, in bytes: `population ×
+/// initial_states × (STATE_BYTES + 8 × genes)` (saturating).
+pub fn generation_bytes(population: usize, initial_states: usize, genes: usize) -> u64 {
+    let per_state = STATE_BYTES.saturating_add((genes as u64).saturating_mul(8));
+    (population as u64)
+        .saturating_mul(initial_states as u64)
+        .saturating_mul(per_state)
+}
+
+/// Why a search of these sizes is refused: the estimate and its parts, or
+/// `None` when it fits under `MAX_GENERATION_BYTES`.
+pub fn generation_too_large(population: usize, initial_states: usize, genes: usize) -> Option<String> {
+    let bytes = generation_bytes(population, initial_states, genes);
+    (bytes > MAX_GENERATION_BYTES).then(|| {
+        format!(
+            "a first generation of {population} automata × {initial_states} states × ({STATE_BYTES} + 8 × {genes} genes) bytes takes about {} MiB, more than the {} MiB a generation may",
+            bytes / (1 << 20),
+            MAX_GENERATION_BYTES / (1 << 20)
+        )
+    })
+}
+
 /// How deep automata may run automata: the top automaton's states may run
 /// automata down to this many levels below it. The interpreter (`sim::exec`)
 /// and `fsac dot --expand` use this same number.

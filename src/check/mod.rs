@@ -185,7 +185,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     }
     c.check_nesting(&list);
     c.check_robot_skills();
-    let evolve = c.check_evolves(&index);
+    let evolve = c.check_evolves(&index, &table);
     c.report_world_mismatches(&list);
     c.check_slot_types(&list, &evolve, &slot_sets);
     c.warn_unused_imports();

@@ -20,11 +20,13 @@ impl Checker<'_> {
     pub(super) fn check_evolves(
         &mut self,
         index: &HashMap<super::ItemRef, SkillId>,
+        table: &super::SkillTable,
     ) -> Vec<CheckedEvolve> {
         let mut out = Vec::new();
         for (r, item) in self.all_items() {
             if let ast::Item::Evolve(e) = item {
                 let checked = self.check_evolve(r.file, e, index);
+                self.check_generation(e, &checked, table);
                 if r.file == 0 {
                     out.push(checked);
                 }
@@ -158,6 +160,42 @@ impl Checker<'_> {
             self.missing(e, "reward", "reward: found");
         }
         res
+    }
+
+    /// Refuses a search whose first generation would not fit in memory
+    /// (`limits::generation_too_large`), at `population` or `initial_states`
+    /// (whichever is given; both are labelled), else at the item's name.
+    fn check_generation(&mut self, e: &ast::EvolveItem, c: &CheckedEvolve, table: &super::SkillTable) {
+        let genes = c
+            .skills
+            .iter()
+            .filter_map(|id| table.skills.get(id.0 as usize))
+            .map(|row| row.genes)
+            .max()
+            .unwrap_or(0);
+        let (population, states) = (c.settings.population, c.settings.initial_states);
+        let Some(why) = super::limits::generation_too_large(population, states, genes) else {
+            return;
+        };
+        let span_of = |key: &str| e.settings.iter().find(|s| s.key.name == key).map(|s| s.span);
+        let mut d = Diagnostic::new(Code::GenerationTooLarge, why);
+        let mut labelled = false;
+        for (key, value) in [("population", population), ("initial_states", states)] {
+            if let Some(span) = span_of(key) {
+                let text = format!("{value} {}", if key == "population" { "automata" } else { "states each" });
+                d = if labelled { d.with_label(span, text) } else { d.at(span, text) };
+                labelled = true;
+            }
+        }
+        if !labelled {
+            d = d.at(e.name.span, "with the default sizes");
+        }
+        d = d.with_help(format!(
+            "make `population` or `initial_states` smaller (population × initial_states × ({} + 8 × genes) at most {} bytes)",
+            super::limits::STATE_BYTES,
+            super::limits::MAX_GENERATION_BYTES
+        ));
+        self.report(d);
     }
 
     fn missing(&mut self, e: &ast::EvolveItem, key: &str, example: &str) {

@@ -282,6 +282,23 @@ fn evolve(
         })?;
     }
 
+    // The checker refused an item whose own sizes are too large; `--set` may
+    // make them so, and the first generation would abort the run.
+    let genes = item
+        .skills
+        .iter()
+        .filter_map(|id| checked.table.skills.get(id.0 as usize))
+        .map(|row| row.genes)
+        .max()
+        .unwrap_or(0);
+    if let Some(why) =
+        crate::check::limits::generation_too_large(settings.population, settings.initial_states, genes)
+    {
+        return Err(fail(format!(
+            "{why}\nhelp: set a smaller `population` or `initial_states`"
+        )));
+    }
+
     if let Some(ex) = exchange {
         if settings.islands != 1 && settings.islands != ex.size() {
             return Err(fail(format!(

@@ -150,6 +150,7 @@ codes! {
     DuplicateSetting = "E0504", Error, "an `evolve` setting given twice";
     MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
+    GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

@@ -339,3 +339,66 @@ fn a_chain_within_the_bound_checks_and_runs() {
     let c = fsac::check("chain.fsa", &text, &One("chain"));
     assert!(!c.has_errors(), "{:?}", c.diagnostics);
 }
+
+// ---- item 10: a generation's size, bounded in the spec and on `--set` ----
+
+const SEARCH: &str = "\
+world W { x: real = uniform(0, 1) }
+skill A -> l | r { if x > 0.5 { l } else { r } }
+skill D -> l | exit success { if x > 0.9 { success } else { l } }
+reward r = if exit == success { 1.0 } else { 0.0 }
+evolve E {
+    world: W
+    skills: A, D
+    reward: r
+    population: 1000000
+    initial_states: 100000
+}
+";
+
+#[test]
+fn a_first_generation_too_large_for_memory_is_refused_in_the_spec() {
+    let c = fsac::check("search.fsa", SEARCH, &One("search"));
+    let d = c
+        .diagnostics
+        .iter()
+        .find(|d| d.code.as_str() == "E0550")
+        .unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+    for n in ["1000000 automata", "100000 states", "128 + 8 × 0 genes", "MiB"] {
+        assert!(d.message.contains(n), "{n}: {}", d.message);
+    }
+    let span = d.primary_span().expect("span");
+    assert_eq!(
+        &SEARCH[span.start as usize..span.end as usize],
+        "population: 1000000"
+    );
+    // Each within its own bound, and within the generation's together.
+    let fits = SEARCH.replace("population: 1000000", "population: 20");
+    let c = fsac::check("search.fsa", &fits, &One("search"));
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+}
+
+#[test]
+fn a_first_generation_too_large_for_memory_is_refused_on_set() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fits = SEARCH.replace("population: 1000000", "population: 20");
+    std::fs::write(dir.path().join("search.fsa"), fits).expect("write");
+    let t = std::time::Instant::now();
+    let out = fsac_bin(
+        &[
+            "evolve",
+            "search.fsa",
+            "-q",
+            "--set",
+            "population=1000000",
+            "--set",
+            "initial_states=100000",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("1000000 automata × 100000 states"), "{err}");
+    assert!(t.elapsed().as_secs() < 30);
+    assert!(!dir.path().join("e.evolved.fsa").exists());
+}
