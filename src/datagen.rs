@@ -9,7 +9,6 @@
 
 use rand::{Rng as _, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::fmt::Write;
 
 /// Dimensions of the reach model (metres, radians), after the PR2's published kinematics.
 #[derive(Clone, Copy, Debug)]
@@ -87,10 +86,26 @@ impl ReachModel {
     }
 }
 
-/// `rows` rows of `x,y,z,bearing,torso,class` with a header line.
+/// `rows` rows of `x,y,z,bearing,torso,class` with a header line, in memory
+/// (the tests'; `fsac data` streams them).
+#[cfg(test)]
 pub fn reachability_csv(rows: usize, seed: u64, model: &ReachModel) -> String {
+    let mut out = Vec::new();
+    // Writing into a `Vec` cannot fail.
+    let _ = write_reachability_csv(rows, seed, model, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// The bytes of [`reachability_csv`], written row by row into `out` (in
+/// memory bounded by one row, whatever `rows` is).
+pub fn write_reachability_csv(
+    rows: usize,
+    seed: u64,
+    model: &ReachModel,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut out = String::from("x,y,z,bearing,torso,class\n");
+    out.write_all(b"x,y,z,bearing,torso,class\n")?;
     for _ in 0..rows {
         // Round first so that the label describes exactly the numbers written.
         let x = round4(rng.random_range(0.0..1.2));
@@ -102,9 +117,9 @@ pub fn reachability_csv(rows: usize, seed: u64, model: &ReachModel) -> String {
         if rng.random::<f64>() < model.label_noise {
             class = (class + rng.random_range(1..3u8)) % 3;
         }
-        let _ = writeln!(out, "{x:.4},{y:.4},{z:.4},{bearing:.4},{torso:.4},{class}");
+        writeln!(out, "{x:.4},{y:.4},{z:.4},{bearing:.4},{torso:.4},{class}")?;
     }
-    out
+    Ok(())
 }
 
 fn round4(v: f64) -> f64 {

@@ -1,8 +1,8 @@
 //! `fsac data`: writes the synthetic data sets that stand in for recorded robot data.
 
-use super::fs::write_atomic;
+use super::fs::write_atomic_with;
 use super::Status;
-use crate::datagen::{reachability_csv, ReachModel};
+use crate::datagen::{write_reachability_csv, ReachModel};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -30,10 +30,13 @@ pub struct DataArgs {
 }
 
 pub fn run(args: DataArgs) -> Status {
-    let text = match args.dataset {
-        Dataset::Reachability => reachability_csv(args.rows, args.seed, &ReachModel::default()),
-    };
-    match write_atomic(&args.output, text.as_bytes()) {
+    // Streamed: 10^7 rows are 377 MB, never held in memory.
+    let written = write_atomic_with(&args.output, |out| match args.dataset {
+        Dataset::Reachability => {
+            write_reachability_csv(args.rows, args.seed, &ReachModel::default(), out)
+        }
+    });
+    match written {
         Ok(()) => Status::Ok,
         Err(e) => {
             eprintln!("error: cannot write `{}`: {e}", args.output.display());

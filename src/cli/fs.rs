@@ -281,9 +281,34 @@ pub fn resolve_links(path: &Path) -> std::io::Result<PathBuf> {
 /// replaced through a temporary file in its folder and a rename (keeping
 /// its permissions), so an interrupted write never leaves half a file.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |w| w.write_all(contents))
+}
+
+/// Standard output as a writer, through `out::bytes` (a closed pipe ends
+/// the command quietly).
+struct Stdout;
+
+impl Write for Stdout {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        super::out::bytes(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// [`write_atomic`] with the contents written by `write` as they are made
+/// (buffered), so output larger than memory never has to be held whole.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     if path.as_os_str() == "-" {
-        super::out::bytes(contents);
-        return Ok(());
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, Stdout);
+        write(&mut out)?;
+        return out.flush();
     }
     let target = resolve_links(path)?;
     let permissions = match std::fs::metadata(&target) {
@@ -291,8 +316,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
             return Err(std::io::Error::other("it is a directory"));
         }
         Ok(meta) if !meta.is_file() => {
-            let mut file = std::fs::OpenOptions::new().write(true).open(&target)?;
-            file.write_all(contents)?;
+            let file = std::fs::OpenOptions::new().write(true).open(&target)?;
+            let mut file = std::io::BufWriter::with_capacity(1 << 16, file);
+            write(&mut file)?;
             return file.flush();
         }
         Ok(meta) => Some(meta.permissions()),
@@ -308,8 +334,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     remove_stale_temporaries(&dir, &prefix);
     let tmp = dir.join(format!("{prefix}{}", std::process::id()));
     let res = (|| {
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(contents)?;
+        let mut file = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+        write(&mut file)?;
+        let file = file.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
         if let Some(p) = permissions {

@@ -402,3 +402,44 @@ fn a_first_generation_too_large_for_memory_is_refused_on_set() {
     assert!(t.elapsed().as_secs() < 30);
     assert!(!dir.path().join("e.evolved.fsa").exists());
 }
+
+// ---- item 22: `fsac data reachability` streamed ----
+
+#[test]
+fn reachability_data_keeps_its_bytes_to_a_file_and_to_stdout() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = fsac_bin(&["data", "reachability", "-o", "r.csv"], dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let committed = std::fs::read(root().join("examples/data/reachability.csv")).expect("data");
+    assert_eq!(std::fs::read(dir.path().join("r.csv")).expect("r.csv"), committed);
+    let out = fsac_bin(&["data", "reachability", "-o", "-"], dir.path());
+    assert_eq!(out.stdout, committed);
+    // No temporary file is left beside the output.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(names, ["r.csv"]);
+}
+
+/// A million rows (38 MB) under a 48 MB address-space limit: the whole CSV
+/// built in memory (and its string doubling to 64 MB) cannot fit.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_million_reachability_rows_stream_in_bounded_memory() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let bin = env!("CARGO_BIN_EXE_fsac");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 49152 && exec '{bin}' data reachability --rows 1000000 -o big.csv"
+        ))
+        .current_dir(dir.path())
+        .output()
+        .expect("sh runs");
+    assert!(out.status.success(), "{out:?}");
+    let text = std::fs::read_to_string(dir.path().join("big.csv")).expect("big.csv");
+    assert_eq!(text.lines().count(), 1_000_001);
+    let small = std::fs::read_to_string(root().join("examples/data/reachability.csv")).unwrap();
+    assert!(text.starts_with(&small[..small.len() - 1]), "the first rows are the default's");
+}
