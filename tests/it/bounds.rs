@@ -443,3 +443,56 @@ fn a_million_reachability_rows_stream_in_bounded_memory() {
     let small = std::fs::read_to_string(root().join("examples/data/reachability.csv")).unwrap();
     assert!(text.starts_with(&small[..small.len() - 1]), "the first rows are the default's");
 }
+
+// ---- item 22: `fuzzloop --help` ----
+
+/// The stable fuzzing loop's binary (`.ci/run` builds it before the tests:
+/// `cargo build --release --manifest-path fuzz/Cargo.toml --no-default-features
+/// --bin fuzzloop --target-dir target`), or `FSAC_FUZZLOOP`.
+fn fuzzloop() -> Option<std::path::PathBuf> {
+    crate::support::external_tool("target/release/fuzzloop", || {
+        let path = std::env::var_os("FSAC_FUZZLOOP")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| root().join("target/release/fuzzloop"));
+        path.is_file().then_some(path)
+    })
+}
+
+/// Runs `fuzzloop args`, killed after 20 s (a run that started would go on).
+fn fuzzloop_ends(bin: &Path, args: &[&str]) -> (i32, String, String) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut child = std::process::Command::new(bin)
+        .args(args)
+        .arg("--findings")
+        .arg(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("fuzzloop runs");
+    let start = std::time::Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed().as_secs() > 20 {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`fuzzloop {}` did not end", args.join(" "));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    (code(&out), stdout(&out), stderr(&out))
+}
+
+#[test]
+fn fuzzloop_help_prints_usage_and_exits_for_every_subcommand() {
+    let Some(bin) = fuzzloop() else { return };
+    for cmd in ["run", "worker", "gen", "gen-one", "repro"] {
+        for help in ["--help", "-h"] {
+            let (status, out, _) = fuzzloop_ends(&bin, &[cmd, help]);
+            assert_eq!(status, 0, "{cmd} {help}");
+            assert!(out.contains("usage:"), "{cmd} {help}: {out}");
+        }
+        let (status, _, err) = fuzzloop_ends(&bin, &[cmd, "--no-such-flag"]);
+        assert_eq!(status, 2, "{cmd} --no-such-flag");
+        assert!(err.contains("--no-such-flag") && err.contains("usage:"), "{err}");
+    }
+}

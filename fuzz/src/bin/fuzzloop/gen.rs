@@ -101,6 +101,21 @@ pub const FAMILIES: &[(&str, &str, &[u64])] = &[
         "N functions, each calling the previous",
         &[100, 1_000, 10_000, 50_000],
     ),
+    (
+        "nest_loop",
+        "k `for i in 0..1000000` loops nested in a skill body",
+        &[1, 2, 3, 4, 8, 64],
+    ),
+    (
+        "loop_bound",
+        "two nested `for i in 0..N` loops in a skill body",
+        &[1_000, 3_000, 10_000, 1_000_000, 1_000_001],
+    ),
+    (
+        "frame_chain",
+        "k functions with four 65,536-wide locals, each calling the previous",
+        &[4, 7, 8, 200, 5_000],
+    ),
 ];
 
 const PRELUDE: &str = "world W { x: real = uniform(0, 1) }\nskill S -> ok | again { if x > 0.5 { ok } else { again } }\n";
@@ -215,6 +230,25 @@ pub fn text(family: &str, k: u64) -> Option<String> {
                 let _ = writeln!(t, "fn f{i}(x: real) -> real {{ f{}(x) }}", i - 1);
             }
         }
+        "nest_loop" | "loop_bound" => {
+            let (depth, bound) = if family == "nest_loop" { (n, 1_000_000) } else { (2, k) };
+            t.push_str("world W { x: real = uniform(0, 1) }\nskill S -> ok | again {\n    let k = 0\n");
+            for d in 0..depth {
+                let _ = writeln!(t, "{}for i{d} in 0..{bound} {{", "    ".repeat(d + 1));
+            }
+            let _ = writeln!(t, "{}k = k + 1", "    ".repeat(depth + 1));
+            for d in (0..depth).rev() {
+                let _ = writeln!(t, "{}}}", "    ".repeat(d + 1));
+            }
+            t.push_str("    if x > 0.5 { ok } else { again }\n}\nfsa F -> done {\n    start A\n    limit 10\n    state A = S {\n        ok -> exit done\n        again -> A\n    }\n}\n");
+        }
+        "frame_chain" => {
+            t.push_str("fn f0(x: real) -> real {\n    let a = [x; 65536]\n    let b = a\n    let c = a\n    let d = a\n    d[0]\n}\n");
+            for i in 1..n {
+                let _ = writeln!(t, "fn f{i}(x: real) -> real {{\n    let a = [x; 65536]\n    let b = a\n    let c = a\n    let d = a\n    f{}(d[1])\n}}", i - 1);
+            }
+            let _ = write!(t, "world W {{ x: real = uniform(0, 1) }}\nskill S -> ok | again {{ if f{}(x) > 0.5 {{ ok }} else {{ again }} }}\nfsa F -> done {{\n    start A\n    limit 10\n    state A = S {{\n        ok -> exit done\n        again -> A\n    }}\n}}\n", n.saturating_sub(1));
+        }
         _ => return None,
     }
     Some(t)
@@ -275,6 +309,7 @@ pub fn one(o: &Opts) -> ExitCode {
         let exe = Executable::new(program.clone());
         let mut scratch = Scratch::new();
         let mut transitions = 0u64;
+        let mut fault = None;
         for cf in &checked.fsas {
             let options = RunOptions {
                 limit: cf.limit.unwrap_or(30),
@@ -284,8 +319,12 @@ pub fn one(o: &Opts) -> ExitCode {
             let mut rng = Rng::seed_from_u64(1);
             let r = prepared.run_trial(&exe, &mut rng, &mut scratch, None);
             transitions += u64::from(r.outcome.transitions);
+            fault = fault.or(r.fault.map(|f| f.code.as_str()));
         }
         run = format!("{} fsas, {transitions} transitions", checked.fsas.len());
+        if let Some(code) = fault {
+            run.push_str(&format!(", fault {code}"));
+        }
     }
     let trial = t.elapsed();
     let peak = vm_kb("VmHWM:");

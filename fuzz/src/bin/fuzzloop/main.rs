@@ -95,7 +95,8 @@ fn main() -> ExitCode {
     // `--help` must never start a run (`run` is unbounded by default), and
     // a mistyped flag must not be taken for a file or silently ignored.
     if cmd == "help" || args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
+        // `fuzzloop run --help | head -1` closes the pipe: not a panic.
+        let _ = writeln!(std::io::stdout(), "{USAGE}");
         return ExitCode::SUCCESS;
     }
     let opts = match parse_opts(&args[1..]) {
