@@ -61,7 +61,11 @@ pub fn generation_bytes(population: usize, initial_states: usize, genes: usize) 
 
 /// Why a search of these sizes is refused: the estimate and its parts, or
 /// `None` when it fits under `MAX_GENERATION_BYTES`.
-pub fn generation_too_large(population: usize, initial_states: usize, genes: usize) -> Option<String> {
+pub fn generation_too_large(
+    population: usize,
+    initial_states: usize,
+    genes: usize,
+) -> Option<String> {
     let bytes = generation_bytes(population, initial_states, genes);
     (bytes > MAX_GENERATION_BYTES).then(|| {
         format!(

@@ -122,7 +122,11 @@ impl<'f> Checker<'f> {
                     continue;
                 }
                 let own = u64::from(fns[f].n_locals.max(fns[f].params_width));
-                let own = if own > u64::from(MAX_FRAME_WIDTH) { 0 } else { own };
+                let own = if own > u64::from(MAX_FRAME_WIDTH) {
+                    0
+                } else {
+                    own
+                };
                 let below = calls[f]
                     .iter()
                     .filter_map(|(to, _)| {

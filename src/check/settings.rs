@@ -165,7 +165,12 @@ impl Checker<'_> {
     /// Refuses a search whose first generation would not fit in memory
     /// (`limits::generation_too_large`), at `population` or `initial_states`
     /// (whichever is given; both are labelled), else at the item's name.
-    fn check_generation(&mut self, e: &ast::EvolveItem, c: &CheckedEvolve, table: &super::SkillTable) {
+    fn check_generation(
+        &mut self,
+        e: &ast::EvolveItem,
+        c: &CheckedEvolve,
+        table: &super::SkillTable,
+    ) {
         let genes = c
             .skills
             .iter()
@@ -177,13 +182,29 @@ impl Checker<'_> {
         let Some(why) = super::limits::generation_too_large(population, states, genes) else {
             return;
         };
-        let span_of = |key: &str| e.settings.iter().find(|s| s.key.name == key).map(|s| s.span);
+        let span_of = |key: &str| {
+            e.settings
+                .iter()
+                .find(|s| s.key.name == key)
+                .map(|s| s.span)
+        };
         let mut d = Diagnostic::new(Code::GenerationTooLarge, why);
         let mut labelled = false;
         for (key, value) in [("population", population), ("initial_states", states)] {
             if let Some(span) = span_of(key) {
-                let text = format!("{value} {}", if key == "population" { "automata" } else { "states each" });
-                d = if labelled { d.with_label(span, text) } else { d.at(span, text) };
+                let text = format!(
+                    "{value} {}",
+                    if key == "population" {
+                        "automata"
+                    } else {
+                        "states each"
+                    }
+                );
+                d = if labelled {
+                    d.with_label(span, text)
+                } else {
+                    d.at(span, text)
+                };
                 labelled = true;
             }
         }

@@ -4,8 +4,8 @@ use super::fs::FsLoader;
 use super::{render_options, Status};
 use crate::diag::{self, Code, Diagnostic};
 use crate::source::SourceMap;
-use std::collections::BTreeSet;
 use clap::{Args, ValueEnum};
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 include!(concat!(env!("OUT_DIR"), "/error_pages.rs"));
@@ -71,11 +71,7 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
                 if !fresh.is_empty() {
                     eprintln!(
                         "{}\n",
-                        diag::render::render_all(
-                            &fresh,
-                            &checked.sources,
-                            render_options(color)
-                        )
+                        diag::render::render_all(&fresh, &checked.sources, render_options(color))
                     );
                 }
             }

@@ -291,9 +291,11 @@ fn evolve(
         .map(|row| row.genes)
         .max()
         .unwrap_or(0);
-    if let Some(why) =
-        crate::check::limits::generation_too_large(settings.population, settings.initial_states, genes)
-    {
+    if let Some(why) = crate::check::limits::generation_too_large(
+        settings.population,
+        settings.initial_states,
+        genes,
+    ) {
         return Err(fail(format!(
             "{why}\nhelp: set a smaller `population` or `initial_states`"
         )));

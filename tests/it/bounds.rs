@@ -81,7 +81,10 @@ fn a_file_named_with_and_without_dot_slash_is_one_file() {
 #[test]
 fn ci_page_pins_the_current_sarif_upload_action() {
     let page = std::fs::read_to_string(root().join("docs/ci.md")).expect("docs/ci.md");
-    assert!(page.contains("github/codeql-action/upload-sarif@v4"), "{page}");
+    assert!(
+        page.contains("github/codeql-action/upload-sarif@v4"),
+        "{page}"
+    );
     assert!(!page.contains("codeql-action/upload-sarif@v3"));
 }
 
@@ -260,7 +263,11 @@ fn shipped_examples_and_test_data_stay_far_below_the_step_budget() {
         let loader = crate::support::DirLoader {
             root: path.parent().expect("dir").to_path_buf(),
         };
-        let name = path.file_name().expect("name").to_string_lossy().into_owned();
+        let name = path
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .into_owned();
         let c = fsac::check(&name, &text, &loader);
         let Some(program) = c.program.clone().filter(|_| !c.has_errors()) else {
             continue;
@@ -275,7 +282,12 @@ fn shipped_examples_and_test_data_stay_far_below_the_step_budget() {
             };
             let prepared = PreparedFsa::new(&exe, &item.fsa, options);
             for t in 0..50 {
-                let r = prepared.run_trial(&exe, &mut Simulation::test_stream(1, t), &mut scratch, None);
+                let r = prepared.run_trial(
+                    &exe,
+                    &mut Simulation::test_stream(1, t),
+                    &mut scratch,
+                    None,
+                );
                 if let Some(f) = &r.fault {
                     assert_ne!(f.code.as_str(), "E0650", "{}: {f}", path.display());
                 }
@@ -327,7 +339,11 @@ fn two_hundred_chained_wide_frames_are_refused_at_the_call_with_the_numbers() {
     let d = found[0];
     // 8 frames of 262,146 numbers pass 2,097,152: f7 calls the 7 below it.
     assert!(d.message.contains("2097168"), "{}", d.message);
-    assert!(d.message.contains(&MAX_CALL_CHAIN_WIDTH.to_string()), "{}", d.message);
+    assert!(
+        d.message.contains(&MAX_CALL_CHAIN_WIDTH.to_string()),
+        "{}",
+        d.message
+    );
     let span = d.primary_span().expect("a span");
     assert_eq!(&text[span.start as usize..span.end as usize], "f6");
     assert!(c.program.is_none());
@@ -364,7 +380,12 @@ fn a_first_generation_too_large_for_memory_is_refused_in_the_spec() {
         .iter()
         .find(|d| d.code.as_str() == "E0550")
         .unwrap_or_else(|| panic!("{:?}", c.diagnostics));
-    for n in ["1000000 automata", "100000 states", "128 + 8 × 0 genes", "MiB"] {
+    for n in [
+        "1000000 automata",
+        "100000 states",
+        "128 + 8 × 0 genes",
+        "MiB",
+    ] {
         assert!(d.message.contains(n), "{n}: {}", d.message);
     }
     let span = d.primary_span().expect("span");
@@ -411,7 +432,10 @@ fn reachability_data_keeps_its_bytes_to_a_file_and_to_stdout() {
     let out = fsac_bin(&["data", "reachability", "-o", "r.csv"], dir.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let committed = std::fs::read(root().join("examples/data/reachability.csv")).expect("data");
-    assert_eq!(std::fs::read(dir.path().join("r.csv")).expect("r.csv"), committed);
+    assert_eq!(
+        std::fs::read(dir.path().join("r.csv")).expect("r.csv"),
+        committed
+    );
     let out = fsac_bin(&["data", "reachability", "-o", "-"], dir.path());
     assert_eq!(out.stdout, committed);
     // No temporary file is left beside the output.
@@ -441,7 +465,10 @@ fn a_million_reachability_rows_stream_in_bounded_memory() {
     let text = std::fs::read_to_string(dir.path().join("big.csv")).expect("big.csv");
     assert_eq!(text.lines().count(), 1_000_001);
     let small = std::fs::read_to_string(root().join("examples/data/reachability.csv")).unwrap();
-    assert!(text.starts_with(&small[..small.len() - 1]), "the first rows are the default's");
+    assert!(
+        text.starts_with(&small[..small.len() - 1]),
+        "the first rows are the default's"
+    );
 }
 
 // ---- item 22: `fuzzloop --help` ----
@@ -493,6 +520,9 @@ fn fuzzloop_help_prints_usage_and_exits_for_every_subcommand() {
         }
         let (status, _, err) = fuzzloop_ends(&bin, &[cmd, "--no-such-flag"]);
         assert_eq!(status, 2, "{cmd} --no-such-flag");
-        assert!(err.contains("--no-such-flag") && err.contains("usage:"), "{err}");
+        assert!(
+            err.contains("--no-such-flag") && err.contains("usage:"),
+            "{err}"
+        );
     }
 }

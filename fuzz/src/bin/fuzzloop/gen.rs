@@ -231,8 +231,14 @@ pub fn text(family: &str, k: u64) -> Option<String> {
             }
         }
         "nest_loop" | "loop_bound" => {
-            let (depth, bound) = if family == "nest_loop" { (n, 1_000_000) } else { (2, k) };
-            t.push_str("world W { x: real = uniform(0, 1) }\nskill S -> ok | again {\n    let k = 0\n");
+            let (depth, bound) = if family == "nest_loop" {
+                (n, 1_000_000)
+            } else {
+                (2, k)
+            };
+            t.push_str(
+                "world W { x: real = uniform(0, 1) }\nskill S -> ok | again {\n    let k = 0\n",
+            );
             for d in 0..depth {
                 let _ = writeln!(t, "{}for i{d} in 0..{bound} {{", "    ".repeat(d + 1));
             }
