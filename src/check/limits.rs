@@ -15,10 +15,66 @@ pub const MAX_VALUE_WIDTH: u32 = 65_536;
 /// 8 MiB, allocated per trial and per thread.
 pub const MAX_FRAME_WIDTH: u32 = 1_048_576;
 
+/// The most `f64`s the frames of one chain of calls may take together
+/// (each function's parameters and locals, summed down the widest chain; the
+/// calling skill, reward or world adds its own frame): a running chain holds
+/// every frame at once, so this keeps it at 16 MiB however many functions
+/// call each other. Two frames of the largest width.
+pub const MAX_CALL_CHAIN_WIDTH: u64 = 2 * MAX_FRAME_WIDTH as u64;
+
 /// The most iterations one `for` loop may run, each time it is entered: a
 /// range longer than this is a run-time fault (E0610), so every trial ends.
 /// An array has at most `MAX_VALUE_WIDTH` elements, so a loop over one fits.
 pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
+
+/// The most steps one trial may take, counted across the whole trial (the
+/// world's draw and redraws, every skill body, the reward): a step is one
+/// iteration of a `for` loop or one call of a function whose body has
+/// statements (a function of one expression is inlined and is no step).
+/// One step more is a run-time fault (E0650) at the loop or call, so a
+/// trial ends in well under a second of work per million steps, however its
+/// loops nest. The shipped examples and the tests' specs take at most 72
+/// steps a trial (`tests/it/bounds.rs` measures them).
+pub const MAX_TRIAL_STEPS: u64 = 10_000_000;
+
+/// What one state of a first generation's automaton takes besides its genes,
+/// in bytes (its node, edges, numbering and the genome around it): measured
+/// as the peak resident size of `fsac evolve --generations 0` at two values
+/// of `initial_states`, about 122 bytes a state without genes.
+pub const STATE_BYTES: u64 = 128;
+
+/// The most bytes the first generation of a search may take by the
+/// estimate of [`generation_bytes`]: `population` automata of
+/// `initial_states` states, each state with the genes of the widest skill of
+/// the search. A search whose first generation would not fit in memory is
+/// refused before it starts (in the `evolve` item, E0550, and on `--set`).
+pub const MAX_GENERATION_BYTES: u64 = 2 << 30;
+
+/// The estimate of a first generation's size, in bytes: `population ×
+/// initial_states × (STATE_BYTES + 8 × genes)` (saturating).
+pub fn generation_bytes(population: usize, initial_states: usize, genes: usize) -> u64 {
+    let per_state = STATE_BYTES.saturating_add((genes as u64).saturating_mul(8));
+    (population as u64)
+        .saturating_mul(initial_states as u64)
+        .saturating_mul(per_state)
+}
+
+/// Why a search of these sizes is refused: the estimate and its parts, or
+/// `None` when it fits under `MAX_GENERATION_BYTES`.
+pub fn generation_too_large(
+    population: usize,
+    initial_states: usize,
+    genes: usize,
+) -> Option<String> {
+    let bytes = generation_bytes(population, initial_states, genes);
+    (bytes > MAX_GENERATION_BYTES).then(|| {
+        format!(
+            "a first generation of {population} automata × {initial_states} states × ({STATE_BYTES} + 8 × {genes} genes) bytes takes about {} MiB, more than the {} MiB a generation may",
+            bytes / (1 << 20),
+            MAX_GENERATION_BYTES / (1 << 20)
+        )
+    })
+}
 
 /// How deep automata may run automata: the top automaton's states may run
 /// automata down to this many levels below it. The interpreter (`sim::exec`)

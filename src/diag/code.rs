@@ -99,6 +99,7 @@ codes! {
     DuplicateVariant = "E0225", Error, "an `enum` that names one variant twice";
     EmptyEnum = "E0226", Error, "an `enum` without variants";
     UnknownVariant = "E0227", Error, "`Enum.name` where the enum has no variant `name`";
+    CallChainTooWide = "E0250", Error, "a chain of calls whose frames together are wider than a run holds";
 
     // ---- E03xx: skills and slots (owned by src/check) ----
     BadRange = "E0301", Error, "a parameter range whose low end is not below its high end";
@@ -150,6 +151,7 @@ codes! {
     DuplicateSetting = "E0504", Error, "an `evolve` setting given twice";
     MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
+    GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";
@@ -162,6 +164,7 @@ codes! {
     NotRunnable = "E0608", Error, "a feature the interpreter does not run yet";
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
     LoopTooLong = "E0610", Error, "a `for` loop asked to run more iterations than a loop may";
+    StepBudget = "E0650", Error, "a trial that took more steps (loop iterations and calls) than a trial may";
 
     // ---- E07xx: tools: diff and language server (owned by src/diff, src/lsp) ----
     DiffNotAnAutomaton = "E0700", Error, "`fsac diff` given a file that declares no automaton to compare";
