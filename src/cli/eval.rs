@@ -3,8 +3,8 @@
 
 use super::load::{checked_fsa_reading, set_threads};
 use super::{Format, Status};
-use crate::check::Checked;
 use crate::check::ir::Leaf;
+use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::SkillId;
 use crate::settings::Settings;
@@ -172,7 +172,11 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     let shown = |name: &str, v: &[f64]| {
         let field = program.world.layout.iter().find(|l| l.name == name)?;
         let leaves = &field.shape.leaves;
-        if !leaves.iter().any(|l| matches!(l, Leaf::Bool | Leaf::Enum(_))) || leaves.len() != v.len() {
+        if !leaves
+            .iter()
+            .any(|l| matches!(l, Leaf::Bool | Leaf::Enum(_)))
+            || leaves.len() != v.len()
+        {
             return None;
         }
         let names: Vec<String> = v
@@ -180,9 +184,11 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             .zip(leaves)
             .map(|(&x, leaf)| match leaf {
                 Leaf::Bool => (x != 0.0).to_string(),
-                Leaf::Enum(e) if x >= 0.0 && x.fract() == 0.0 => {
-                    e.variants.get(x as usize).cloned().unwrap_or_else(|| values(&[x]))
-                }
+                Leaf::Enum(e) if x >= 0.0 && x.fract() == 0.0 => e
+                    .variants
+                    .get(x as usize)
+                    .cloned()
+                    .unwrap_or_else(|| values(&[x])),
                 _ => values(&[x]),
             })
             .collect();
