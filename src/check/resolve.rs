@@ -1020,6 +1020,10 @@ impl<'f> Checker<'f> {
                 continue;
             }
             seen.insert(&o.name.name, o.name.span);
+            let what = if o.exit { "exit" } else { "outcome" };
+            if let Some(d) = super::automata::reserved_outcome(&o.name.name, o.name.span, what) {
+                self.report(d);
+            }
             if o.exit { &mut exits } else { &mut wired }.push(o.name.name.clone());
         }
         SkillDecl {
