@@ -1,4 +1,4 @@
-//! The properties fsac is fuzzed for (issue 13), shared by the four
+//! The properties fsac is fuzzed for (issues 13 and 23), shared by the
 //! cargo-fuzz targets (`fuzz_targets/`) and the uninstrumented loop
 //! (`src/bin/fuzzloop.rs`). Each returns `Err(what)` on a violated property;
 //! a panic inside fsac is a finding in its own right (the targets let it
