@@ -172,22 +172,6 @@ pub fn relative(from: &Path, to: &Path) -> String {
     }
 }
 
-/// `./a/x/../b` as `a/b`, without asking the file system (a leading `..` stays).
-fn lexical(path: &Path) -> PathBuf {
-    use std::path::Component;
-    let mut parts: Vec<Component> = Vec::new();
-    for c in path.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir if matches!(parts.last(), Some(Component::Normal(_))) => {
-                parts.pop();
-            }
-            other => parts.push(other),
-        }
-    }
-    parts.iter().collect()
-}
-
 /// `pr2/skills.fsa` (below the folder a `use` resolves from) is `pr2.skills`.
 fn module_path(file: &str, rel: &Path) -> Result<Vec<String>, String> {
     let mut parts: Vec<String> = rel
@@ -243,7 +227,7 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
     // Names relative to the spec's folder, both without `.` and `x/..`: the
     // hash is the same from any working directory, however the spec is named.
     let entry = checked.sources.iter().next().map(|(_, s)| s.name.as_str());
-    let folder = lexical(
+    let folder = crate::source::lexical_path(
         entry
             .and_then(|e| Path::new(e).parent())
             .unwrap_or(Path::new("")),
@@ -253,7 +237,7 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         let name = if source.name.starts_with("std/") || source.name.starts_with('<') {
             source.name.clone()
         } else {
-            let path = lexical(Path::new(&source.name));
+            let path = crate::source::lexical_path(Path::new(&source.name));
             if path.is_absolute() == folder.is_absolute() {
                 relative(&folder, &path)
             } else {

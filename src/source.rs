@@ -5,6 +5,7 @@
 
 use serde::Serialize;
 use std::borrow::Cow;
+use std::path::{Component, Path, PathBuf};
 
 /// Index of one source text inside a [`SourceMap`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize)]
@@ -195,4 +196,21 @@ pub enum ProjectError {
     /// A folder outside what a `project` line may name (the reason; the
     /// help says to give it on the command line instead).
     Outside(String),
+}
+
+/// `./a/x/../b` as `a/b`, without asking the file system (a leading `..`
+/// stays): how a file is named for diagnostics and provenance, whichever
+/// way the user spelled it.
+pub fn lexical_path(path: &Path) -> PathBuf {
+    let mut parts: Vec<Component> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(parts.last(), Some(Component::Normal(_))) => {
+                parts.pop();
+            }
+            other => parts.push(other),
+        }
+    }
+    parts.iter().collect()
 }

@@ -10,7 +10,7 @@ use crate::source::{Loader, ProjectError};
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::io::{Read, Write};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
 
@@ -315,18 +315,9 @@ pub fn parent_dir(path: &Path) -> &Path {
 
 /// `a/./b/../c` → `a/c`, keeping the path relative so diagnostics show what the user typed.
 fn normalize(path: &Path) -> String {
-    let mut parts: Vec<Component> = Vec::new();
-    for c in path.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir if matches!(parts.last(), Some(Component::Normal(_))) => {
-                parts.pop();
-            }
-            other => parts.push(other),
-        }
-    }
-    let res: PathBuf = parts.iter().collect();
-    res.to_string_lossy().into_owned()
+    crate::source::lexical_path(path)
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// Where a write to `path` lands: `path` with every symlink followed (a

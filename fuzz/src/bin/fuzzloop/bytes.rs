@@ -13,7 +13,6 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Inputs are kept below this size; the targets' own bounds (line and frame
@@ -89,15 +88,7 @@ pub fn bytes_loop(
     let mut found: BTreeMap<String, u32> = BTreeMap::new();
     let mut stats = Stats::default();
     let mut cur = fs::File::create(current).ok();
-    let last_panic: Arc<std::sync::Mutex<String>> = Arc::default();
-    {
-        let last = last_panic.clone();
-        std::panic::set_hook(Box::new(move |info| {
-            if let Ok(mut l) = last.lock() {
-                *l = format!("{info}");
-            }
-        }));
-    }
+    let last_panic = crate::keep_panic_messages();
     let deadline = epoch + Duration::from_secs(o.secs.min(u64::MAX / 4));
     let timeout = Duration::from_millis(o.timeout_ms);
     let mut last_report = Instant::now();

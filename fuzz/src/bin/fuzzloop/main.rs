@@ -386,6 +386,19 @@ fn worker(o: &Opts) -> ExitCode {
     }
 }
 
+/// Panics are findings: a hook that keeps the last one's message (for the
+/// finding's `.txt`) and prints nothing.
+fn keep_panic_messages() -> Arc<std::sync::Mutex<String>> {
+    let last_panic: Arc<std::sync::Mutex<String>> = Arc::default();
+    let last = last_panic.clone();
+    std::panic::set_hook(Box::new(move |info| {
+        if let Ok(mut l) = last.lock() {
+            *l = format!("{info}");
+        }
+    }));
+    last_panic
+}
+
 /// One finding's de-duplication key: its kind and first line without digits.
 fn finding_key(kind: &str, why: &str) -> String {
     let first = why.lines().next().unwrap_or("");
@@ -416,16 +429,7 @@ fn mutation_loop(o: &Opts, progress: &Progress, epoch: Instant, current: &Path) 
     let mut found: BTreeMap<String, u32> = BTreeMap::new();
     let mut stats = Stats::default();
     let mut cur = fs::File::create(current).ok();
-    // Panics are findings: keep their message, print nothing.
-    let last_panic: Arc<std::sync::Mutex<String>> = Arc::default();
-    {
-        let last = last_panic.clone();
-        std::panic::set_hook(Box::new(move |info| {
-            if let Ok(mut l) = last.lock() {
-                *l = format!("{info}");
-            }
-        }));
-    }
+    let last_panic = keep_panic_messages();
     let deadline = epoch + Duration::from_secs(o.secs.min(u64::MAX / 4));
     let mut last_report = Instant::now();
     let mut report_execs = 0u64;
@@ -527,55 +531,38 @@ fn mutation_loop(o: &Opts, progress: &Progress, epoch: Instant, current: &Path) 
 /// The properties on saved inputs, one line each; exit 1 if any fails.
 fn repro(o: &Opts) -> ExitCode {
     if let Some(t) = o.target.as_deref().and_then(fsac_fuzz::targets::target) {
-        return repro_bytes(o, t);
+        // `repro --target NAME`: the target's property on the saved bytes.
+        return repro_each(&o.rest, &|p| {
+            let data = fs::read(p).ok()?;
+            Some((t.property)(&data).map(|()| String::new()))
+        });
     }
-    let mut bad = false;
-    for p in &o.rest {
-        let Ok(text) = fs::read_to_string(p) else {
-            eprintln!("{p}: unreadable");
-            bad = true;
-            continue;
-        };
-        let t = Instant::now();
-        let r = std::panic::catch_unwind(|| all_properties(&text));
-        let took = t.elapsed();
-        match r {
-            Ok(Ok(c)) => println!(
-                "{p}: ok in {took:?} (parsed {}, errors {}, ran {:?}, too wide {})",
+    repro_each(&o.rest, &|p| {
+        let text = fs::read_to_string(p).ok()?;
+        Some(all_properties(&text).map(|c| {
+            format!(
+                " (parsed {}, errors {}, ran {:?}, too wide {})",
                 c.parsed, c.errors, c.ran, c.too_wide
-            ),
-            Ok(Err(why)) => {
-                bad = true;
-                println!("{p}: VIOLATION in {took:?}: {why}");
-            }
-            Err(_) => {
-                bad = true;
-                println!("{p}: PANIC in {took:?}");
-            }
-        }
-    }
-    if bad {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    }
+            )
+        }))
+    })
 }
 
-/// `repro --target NAME`: the target's property on saved inputs (bytes).
-fn repro_bytes(o: &Opts, t: &fsac_fuzz::targets::Target) -> ExitCode {
+/// `one` on each file: `None` if unreadable, else what the properties said
+/// (details, or the violation); a panic fails too. Exit 1 if any fails.
+fn repro_each(files: &[String], one: &dyn Fn(&str) -> Option<Result<String, String>>) -> ExitCode {
     let mut bad = false;
-    for p in &o.rest {
-        let Ok(data) = fs::read(p) else {
-            eprintln!("{p}: unreadable");
-            bad = true;
-            continue;
-        };
-        let start = Instant::now();
-        let r = std::panic::catch_unwind(|| (t.property)(&data));
-        let took = start.elapsed();
+    for p in files {
+        let t = Instant::now();
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| one(p)));
+        let took = t.elapsed();
         match r {
-            Ok(Ok(())) => println!("{p}: ok in {took:?}"),
-            Ok(Err(why)) => {
+            Ok(None) => {
+                bad = true;
+                eprintln!("{p}: unreadable");
+            }
+            Ok(Some(Ok(details))) => println!("{p}: ok in {took:?}{details}"),
+            Ok(Some(Err(why))) => {
                 bad = true;
                 println!("{p}: VIOLATION in {took:?}: {why}");
             }
