@@ -79,11 +79,59 @@ impl Bytes<'_> {
     }
 }
 
-/// The UTF-16 length of each line of `text` (LF ends a line; a CR stays in it).
-fn line_lengths(text: &str) -> Vec<u32> {
-    text.split('\n')
-        .map(|l| l.chars().map(|c| c.len_utf16() as u32).sum())
-        .collect()
+/// The client's side of the text, written from the LSP spec and not from
+/// the server's code (a mirror built on the server's own functions would
+/// agree with any mistake in them): `\n`, `\r\n` and `\r` end a line, a
+/// line break belongs to no line, characters are UTF-16 code units.
+mod client {
+    /// Each line of `text` as (start, end of its text) in bytes.
+    pub fn lines(text: &str) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        let mut rest = text;
+        while let Some(i) = rest.find(['\r', '\n']) {
+            let width = if rest[i..].starts_with("\r\n") { 2 } else { 1 };
+            out.push((start, start + i));
+            start += i + width;
+            rest = &rest[i + width..];
+        }
+        out.push((start, text.len()));
+        out
+    }
+
+    /// The UTF-16 length of each line of `text`.
+    pub fn line_lengths(text: &str) -> Vec<u32> {
+        lines(text)
+            .into_iter()
+            .map(|(s, e)| text[s..e].encode_utf16().count() as u32)
+            .collect()
+    }
+
+    /// The byte offset of (line, character). The spec: a character past
+    /// the line's length is the line's length. Past the last line, the end
+    /// of the text (as editors do). A character inside a surrogate pair (the
+    /// spec leaves it undefined) rounds up to the next character.
+    pub fn offset(text: &str, line: u32, character: u32) -> usize {
+        let Some(&(start, end)) = lines(text).get(line as usize) else {
+            return text.len();
+        };
+        let mut units = 0;
+        for (i, c) in text[start..end].char_indices() {
+            if units >= character as usize {
+                return start + i;
+            }
+            units += c.len_utf16();
+        }
+        end
+    }
+
+    /// An incremental change (a range whose end is before its start
+    /// replaces nothing before the insertion).
+    pub fn apply(text: &mut String, start: (u32, u32), end: (u32, u32), new_text: &str) {
+        let s = offset(text, start.0, start.1);
+        let e = offset(text, end.0, end.1).max(s);
+        text.replace_range(s..e, new_text);
+    }
 }
 
 fn position_inside(p: &Value, lines: &[u32]) -> Result<(u32, u32), String> {
@@ -121,7 +169,7 @@ fn check_published(
             }
             continue;
         };
-        let lines = line_lengths(text);
+        let lines = client::line_lengths(text);
         for d in &diags {
             let start = position_inside(&d["range"]["start"], &lines);
             let end = position_inside(&d["range"]["end"], &lines);
@@ -182,12 +230,14 @@ pub fn fuzz_lsp_edits(data: &[u8]) -> Result<(), String> {
                 );
                 check_published(&out, &docs)?;
                 if let Some(text) = docs.get_mut(uri) {
-                    let range: fsac::lsp::lsp_types::Range =
-                        serde_json::from_value(change["range"].clone())
-                            .map_err(|e| format!("a range the mirror cannot read: {e}"))?;
-                    fsac::lsp::text::apply_change(
+                    let at = |p: &Value| {
+                        let n = |k: &str| p[k].as_u64().unwrap_or(0) as u32;
+                        (n("line"), n("character"))
+                    };
+                    client::apply(
                         text,
-                        Some(range),
+                        at(&change["range"]["start"]),
+                        at(&change["range"]["end"]),
                         change["text"].as_str().unwrap_or(""),
                     );
                 }

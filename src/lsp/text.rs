@@ -6,24 +6,48 @@
 
 use lsp_types::{Position, Range};
 
-/// Byte offsets of line starts (LF ends a line; CR LF too, the CR is part of the line).
+/// The lines of a text as LSP counts them: `\n`, `\r\n` and a lone `\r`
+/// each end a line (the spec's line breaks, and where the checker's
+/// [`crate::source::Source`] breaks lines too), and a break is in no line:
+/// a character past a line's end is its end, never inside a `\r\n`.
 #[derive(Clone, Debug)]
 pub struct LineIndex {
+    /// Byte offset where each line starts.
     starts: Vec<usize>,
+    /// Byte offset where each line's text ends (its break starts).
+    ends: Vec<usize>,
     len: usize,
 }
 
 impl LineIndex {
     pub fn new(text: &str) -> LineIndex {
-        let mut starts = vec![0];
-        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        let bytes = text.as_bytes();
+        let (mut starts, mut ends) = (vec![0], Vec::new());
+        let mut i = 0;
+        while i < bytes.len() {
+            let width = match (bytes[i], bytes.get(i + 1)) {
+                (b'\r', Some(b'\n')) => 2,
+                (b'\r' | b'\n', _) => 1,
+                _ => 0,
+            };
+            if width == 0 {
+                i += 1;
+                continue;
+            }
+            ends.push(i);
+            i += width;
+            starts.push(i);
+        }
+        ends.push(bytes.len());
         LineIndex {
             starts,
+            ends,
             len: text.len(),
         }
     }
 
-    /// The LSP position of byte `offset` (clamped to the text and to a char boundary).
+    /// The LSP position of byte `offset` (clamped to the text and to a char
+    /// boundary; an offset in a line break is the end of its line).
     pub fn position(&self, text: &str, offset: usize) -> Position {
         let mut offset = offset.min(self.len).min(text.len());
         while !text.is_char_boundary(offset) {
@@ -34,20 +58,24 @@ impl LineIndex {
             .partition_point(|&s| s <= offset)
             .saturating_sub(1);
         let start = self.starts[line];
-        let col: usize = text[start..offset].chars().map(char::len_utf16).sum();
+        let end = offset.min(self.ends[line]);
+        let col: usize = text
+            .get(start..end)
+            .unwrap_or("")
+            .chars()
+            .map(char::len_utf16)
+            .sum();
         Position::new(line as u32, col as u32)
     }
 
-    /// The byte offset of an LSP position (clamped).
+    /// The byte offset of an LSP position (clamped: past the last line is
+    /// the end of the text, past a line's end is that end; a character
+    /// inside a surrogate pair rounds up to the next character).
     pub fn offset(&self, text: &str, pos: Position) -> usize {
         let Some(&start) = self.starts.get(pos.line as usize) else {
             return text.len();
         };
-        let end = self
-            .starts
-            .get(pos.line as usize + 1)
-            .map_or(text.len(), |&e| e.saturating_sub(1))
-            .min(text.len());
+        let end = self.ends[pos.line as usize].min(text.len());
         let line = text.get(start..end).unwrap_or("");
         let mut units = 0;
         for (i, c) in line.char_indices() {

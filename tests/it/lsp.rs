@@ -945,3 +945,66 @@ fn completion_in_evolve_and_states() {
     assert!(!got.iter().any(|g| g == "Explorer"), "{got:?}");
     assert_eq!(c.finish(), 0);
 }
+
+/// Incremental edits count lines and characters as the LSP spec does: a
+/// lone CR ends a line, and a character past a line's end is the end of
+/// its text, before a CR LF. The server counted only LF, so an edit on
+/// the line after a lone CR landed at the end of the text, and one past
+/// the end of a CR LF line split the CR from its LF.
+#[test]
+fn edits_count_lines_as_the_spec_does() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let u = uri(&dir.path().join("cr.fsa"));
+    let mut c = Client::start(dir.path());
+    let change = |c: &mut Client,
+                  version: i64,
+                  (l0, c0): (u32, u32),
+                  (l1, c1): (u32, u32),
+                  text: &str| {
+        c.notify(
+            "textDocument/didChange",
+            json!({"textDocument": {"uri": u, "version": version}, "contentChanges": [{
+                "range": {"start": {"line": l0, "character": c0}, "end": {"line": l1, "character": c1}},
+                "text": text}]}),
+        );
+    };
+    // Lone CR: line 1 is `y`; deleting it leaves a clean file.
+    c.open(&u, "const A: real = 1\ry");
+    let d = c.diagnostics(&u);
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert_eq!(
+        d[0]["range"]["start"],
+        json!({"line": 1, "character": 0}),
+        "{d:?}"
+    );
+    change(&mut c, 2, (1, 0), (1, 1), "");
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    // CR LF: character 18 of `const A: real = 1` (17 units) is its end, so
+    // `2` makes `12`, not a lone CR and a line `2`.
+    c.change_all(&u, 3, "const A: real = 1\r\nconst B: real = 2\r\n");
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    change(&mut c, 4, (0, 18), (0, 18), "2");
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    assert_eq!(c.finish(), 0);
+}
+
+/// Diagnostics' ranges come from the same index: an offset inside a line
+/// break (a span ending after a CR, before its LF) is the end of its line,
+/// not one unit past it; a lone CR starts a new line.
+#[test]
+fn positions_in_line_breaks_stay_in_their_line() {
+    use fsac::lsp::lsp_types::Position;
+    use fsac::lsp::text::LineIndex;
+    let text = "ab\r\ncd\ref\n";
+    let index = LineIndex::new(text);
+    let at = |offset| index.position(text, offset);
+    assert_eq!(at(2), Position::new(0, 2));
+    assert_eq!(at(3), Position::new(0, 2), "between CR and LF");
+    assert_eq!(at(4), Position::new(1, 0));
+    assert_eq!(at(6), Position::new(1, 2));
+    assert_eq!(at(7), Position::new(2, 0), "after a lone CR");
+    assert_eq!(at(10), Position::new(3, 0));
+    assert_eq!(index.offset(text, Position::new(0, 9)), 2);
+    assert_eq!(index.offset(text, Position::new(2, 1)), 8);
+    assert_eq!(index.offset(text, Position::new(3, 0)), 10);
+}
