@@ -160,7 +160,7 @@ fn edited(a: &Automaton, b: &mut Bytes<'_>) -> Automaton {
     let n = e.states.len();
     for _ in 0..1 + b.next() % 3 {
         let s = &mut e.states[b.next() % n];
-        if b.next() % 2 == 0 {
+        if b.next().is_multiple_of(2) {
             if let Some(k) = (!s.next.is_empty()).then(|| b.next() % s.next.len()) {
                 s.next[k].1 = Dest::State(b.next() % n);
             }
