@@ -4,7 +4,7 @@
 //! at the limits), each input checked by the target's property. The same
 //! findings, watchdog and statistics as the `.fsa` loop.
 
-use crate::{finding_key, hash, Opts, Progress, Stats};
+use crate::{hash, record_finding, Opts, Progress, Stats};
 use fsac_fuzz::targets::Target;
 use rand::Rng as _;
 use rand::SeedableRng;
@@ -126,19 +126,9 @@ pub fn bytes_loop(
             finding.get_or_insert(("slow", format!("took {took:?} (budget {timeout:?})")));
         }
         if let Some((kind, why)) = finding {
-            stats.findings += 1;
-            let n = found.entry(finding_key(kind, &why)).or_insert(0);
-            *n += 1;
-            if *n <= 3 {
-                let path = save(&o.findings, t.name, kind, &input, &why);
-                if *n == 1 {
-                    eprintln!(
-                        "finding {kind}: {} -> {}",
-                        why.lines().next().unwrap_or(""),
-                        path.display()
-                    );
-                }
-            }
+            record_finding(&mut stats, &mut found, kind, &why, || {
+                save(&o.findings, t.name, kind, &input, &why)
+            });
         }
         if last_report.elapsed() > Duration::from_secs(30) {
             eprintln!(

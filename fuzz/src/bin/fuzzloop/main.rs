@@ -399,6 +399,30 @@ fn keep_panic_messages() -> Arc<std::sync::Mutex<String>> {
     last_panic
 }
 
+/// Counts a finding and saves a few examples of each kind (`save`),
+/// announcing the first.
+fn record_finding(
+    stats: &mut Stats,
+    found: &mut BTreeMap<String, u32>,
+    kind: &str,
+    why: &str,
+    save: impl FnOnce() -> PathBuf,
+) {
+    stats.findings += 1;
+    let n = found.entry(finding_key(kind, why)).or_insert(0);
+    *n += 1;
+    if *n <= 3 {
+        let path = save();
+        if *n == 1 {
+            eprintln!(
+                "finding {kind}: {} -> {}",
+                why.lines().next().unwrap_or(""),
+                path.display()
+            );
+        }
+    }
+}
+
 /// One finding's de-duplication key: its kind and first line without digits.
 fn finding_key(kind: &str, why: &str) -> String {
     let first = why.lines().next().unwrap_or("");
@@ -497,20 +521,9 @@ fn mutation_loop(o: &Opts, progress: &Progress, epoch: Instant, current: &Path) 
             finding.get_or_insert(("slow", format!("took {took:?} (budget {timeout:?})")));
         }
         if let Some((kind, why)) = finding {
-            stats.findings += 1;
-            let n = found.entry(finding_key(kind, &why)).or_insert(0);
-            *n += 1;
-            // A few examples of each kind of finding; the first is announced.
-            if *n <= 3 {
-                let path = save_finding(&o.findings, kind, &input, &why);
-                if *n == 1 {
-                    eprintln!(
-                        "finding {kind}: {} -> {}",
-                        why.lines().next().unwrap_or(""),
-                        path.display()
-                    );
-                }
-            }
+            record_finding(&mut stats, &mut found, kind, &why, || {
+                save_finding(&o.findings, kind, &input, &why)
+            });
         }
         if last_report.elapsed() > Duration::from_secs(30) {
             let rate = (stats.execs - report_execs) as f64 / last_report.elapsed().as_secs_f64();
