@@ -12,10 +12,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 fn bin() -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fsac"));
-    // Wide, so that messages are not wrapped inside the words the tests look for.
-    cmd.env("NO_COLOR", "1").env("COLUMNS", "1000");
-    cmd
+    crate::support::fsac_command()
 }
 
 fn fsac(args: &[&str], dir: &Path) -> Output {

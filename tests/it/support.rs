@@ -95,6 +95,14 @@ pub fn run_trial(
     PreparedFsa::new(&exe, fsa, options).run_trial(&exe, rng, &mut Scratch::new(), trace)
 }
 
+/// The `fsac` binary without colour and with wide lines, so that messages
+/// are not wrapped inside the words the tests look for.
+pub fn fsac_command() -> std::process::Command {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_fsac"));
+    cmd.env("NO_COLOR", "1").env("COLUMNS", "1000");
+    cmd
+}
+
 /// Runs the `fsac` binary in `dir` without colour.
 pub fn fsac_bin(args: &[&str], dir: &Path) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_fsac"))
