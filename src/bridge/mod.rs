@@ -1,7 +1,9 @@
 //! The runtime bridge: fsac as the executive of an automaton whose robot
 //! skills run on a robot (`fsac serve`, `docs/bridge.md`).
 //!
-//! fsac runs the automaton state by state. A robot skill's state is one
+//! fsac runs the automaton state by state: the bridge is a driver of the
+//! trial machine (`sim::Trial`), which alone steps the automaton (limits,
+//! nesting, endings, the reward, the fault rule). A robot skill's state is one
 //! `skill/run` request to the robot (parameter values in units, the slots
 //! the skill reads); the reply is the outcome, the slot writes and any world
 //! fields the robot reports. Pure skills run here on fsac's own executor,
@@ -25,11 +27,14 @@ pub mod wire;
 
 use crate::check::ir::{OutcomeId, Program, SkillImpl, SlotId};
 use crate::check::{Origin, SkillTable};
-use crate::evolve::Ending;
+use crate::diag::Code;
 use crate::fsa::param::Value as ParamValue;
 use crate::fsa::Fsa;
 use crate::fsa::ParamKind;
-use crate::sim::{FieldValue, PreparedFsa, Scratch, Simulation, MAX_NESTING};
+use crate::sim::{
+    world_values, At, Fault, Observer, PreparedFsa, Request, Scratch, Simulation, Steps, Trial,
+};
+use crate::source::Span;
 use protocol::{Incoming, Record, PROTOCOL};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -104,11 +109,17 @@ struct Stop(String);
 /// One session over one transport.
 pub struct Session<'a, T: Transport> {
     sim: &'a Simulation,
+    link: Link<'a, T>,
+    log: &'a mut dyn FnMut(&Record),
+}
+
+/// The robot end of a session: requests, replies, time-outs.
+struct Link<'a, T: Transport> {
+    program: &'a Program,
     table: &'a SkillTable,
     transport: T,
     options: Options,
     cancel: &'a AtomicBool,
-    log: &'a mut dyn FnMut(&Record),
     next_id: u64,
     summary: Summary,
 }
@@ -124,37 +135,30 @@ impl<'a, T: Transport> Session<'a, T> {
     ) -> Session<'a, T> {
         Session {
             sim,
-            table,
-            transport,
-            options,
-            cancel,
+            link: Link {
+                program: sim.program(),
+                table,
+                transport,
+                options,
+                cancel,
+                next_id: 0,
+                summary: Summary::default(),
+            },
             log,
-            next_id: 0,
-            summary: Summary::default(),
         }
-    }
-
-    fn program(&self) -> &'a Program {
-        self.sim.program()
-    }
-
-    fn is_robot(&self, skill: usize) -> bool {
-        self.table
-            .skills
-            .get(skill)
-            .is_some_and(|r| r.origin == Origin::Robot)
     }
 
     /// Runs `options.trials` trials of `fsa` and ends the session.
     pub fn run(mut self, fsa: &Fsa) -> Summary {
         let started = Instant::now();
-        let prepared = PreparedFsa::new(self.sim.executable(), fsa, self.sim.options());
-        let program = self.program();
+        let prepared = self.sim.executable().prepare(fsa, self.sim.options());
+        let program = self.sim.program();
+        let link = &mut self.link;
         (self.log)(&Record::Start {
             protocol: PROTOCOL,
             automaton: fsa.name.clone(),
-            trials: self.options.trials,
-            seed: self.options.seed,
+            trials: link.options.trials,
+            seed: link.options.seed,
             world_types: program
                 .world
                 .layout
@@ -162,36 +166,221 @@ impl<'a, T: Transport> Session<'a, T> {
                 .map(|f| (f.name.clone(), f.ty.clone()))
                 .collect(),
         });
-        let stop = self.initialize(fsa).err();
-        self.summary.stopped = stop.map(|s| s.0);
+        let stop = link.initialize(fsa).err();
+        link.summary.stopped = stop.map(|s| s.0);
         let mut scratch = Scratch::new();
         let mut trial = 0;
-        while self.summary.stopped.is_none() && trial < self.options.trials {
+        while self.link.summary.stopped.is_none() && trial < self.link.options.trials {
             if let Err(Stop(why)) = self.trial(fsa, &prepared, trial, &mut scratch) {
-                self.summary.stopped = Some(why);
+                self.link.summary.stopped = Some(why);
             }
             trial += 1;
         }
-        if self.summary.stopped.is_none() {
-            let _ = self.call("shutdown", Value::Null, self.options.control_timeout);
+        let link = &mut self.link;
+        if link.summary.stopped.is_none() {
+            let _ = link.call("shutdown", Value::Null, link.options.control_timeout);
         } else {
             // A robot that is still there hears why; a closed pipe is no news.
-            let why = self.summary.stopped.clone().unwrap_or_default();
-            let _ = self
+            let why = link.summary.stopped.clone().unwrap_or_default();
+            let _ = link
                 .transport
                 .send(&protocol::notification("exit", json!({"reason": why})));
         }
-        self.summary.total = started.elapsed();
+        link.summary.total = started.elapsed();
         (self.log)(&Record::Stop {
-            reason: self.summary.stopped.clone(),
-            trials_run: self.summary.trials_run,
-            successes: self.summary.successes,
+            reason: link.summary.stopped.clone(),
+            trials_run: link.summary.trials_run,
+            successes: link.summary.successes,
         });
-        self.summary
+        self.link.summary
+    }
+
+    /// One trial: the trial machine steps the automaton; robot skills go to
+    /// the robot, pure skills run on fsac's engine; the step log observes.
+    fn trial(
+        &mut self,
+        fsa: &Fsa,
+        prepared: &PreparedFsa,
+        trial: u64,
+        scratch: &mut Scratch,
+    ) -> Result<(), Stop> {
+        let exe = self.sim.executable();
+        let program = self.sim.program();
+        let Session { link, log, .. } = self;
+        let mut rng = Simulation::test_stream(link.options.seed, trial);
+        let mut machine = Trial::new(exe, prepared);
+        let mut stop = None;
+        let result = match machine.begin(scratch, &mut rng, None, &mut ()) {
+            Some(done) => done,
+            None => {
+                // The world fsac drew, for robots that simulate (a real
+                // robot ignores it and reports what it sees instead).
+                let drawn = protocol::world_json(program, &scratch.world);
+                let reply = link.call(
+                    "trial/start",
+                    json!({"trial": trial, "world": drawn}),
+                    link.options.control_timeout,
+                );
+                let applied = reply
+                    .and_then(|r| link.apply_world_to(&r, scratch, "the reply to `trial/start`"));
+                match applied {
+                    Err(Stop(why)) => {
+                        stop = Some(why.clone());
+                        machine.abort(robot_fault(why), scratch, &mut rng, &mut ())
+                    }
+                    Ok(()) => {
+                        log(&Record::Trial {
+                            trial,
+                            world: world_values(program, &scratch.world),
+                        });
+                        let mut observer = StepLog {
+                            program,
+                            table: link.table,
+                            trial,
+                            log: &mut **log,
+                            steps: Steps::default(),
+                            began: Vec::new(),
+                            sent: Value::Null,
+                            count: 0,
+                        };
+                        let mut request = machine.proceed(scratch, &mut rng, &mut observer);
+                        let done = loop {
+                            let (at, params) = match request {
+                                Request::Done(done) => break done,
+                                Request::Run { at, params } => (at, params),
+                            };
+                            let answer = if link.cancel.load(Ordering::Relaxed) {
+                                stop = Some("cancelled".to_string());
+                                Err(robot_fault("cancelled".into()))
+                            } else if link.is_robot(at.skill) {
+                                let values = state_values(program, fsa, &at);
+                                let sent = link.params_json(at.skill, values);
+                                observer.sent = sent.clone();
+                                link.run_robot(trial, &at, sent, scratch)
+                                    .map_err(|Stop(why)| {
+                                        stop = Some(why.clone());
+                                        robot_fault(why)
+                                    })
+                            } else {
+                                exe.interp(scratch, &mut rng)
+                                    .with_params(params)
+                                    .run_skill(at.skill)
+                            };
+                            request = machine.resume(answer, scratch, &mut rng, &mut observer);
+                        };
+                        link.summary.steps += observer.count;
+                        done
+                    }
+                }
+            }
+        };
+        let ending = prepared.ending_name(result.outcome.ending).to_string();
+        let (reward, transitions) = (result.outcome.reward, result.outcome.transitions);
+        link.summary.trials_run += 1;
+        if ending == "success" {
+            link.summary.successes += 1;
+        }
+        log(&Record::End {
+            trial,
+            ending: ending.clone(),
+            reward,
+            transitions,
+            fault: result.fault.map(|f| f.message),
+        });
+        if stop.is_none() {
+            let _ = link.transport.send(&protocol::notification(
+                "trial/end",
+                json!({"trial": trial, "ending": ending, "reward": reward, "transitions": transitions}),
+            ));
+        }
+        match stop {
+            Some(why) => Err(Stop(why)),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The bridge's step log as an observer of the trial: one `step` record
+/// per finished state, written as it finishes.
+struct StepLog<'l> {
+    program: &'l Program,
+    table: &'l SkillTable,
+    trial: u64,
+    log: &'l mut dyn FnMut(&Record),
+    steps: Steps,
+    /// By depth: when the state running there began.
+    began: Vec<Instant>,
+    /// The parameters sent for the robot skill running now.
+    sent: Value,
+    /// Steps finished.
+    count: u64,
+}
+
+impl Observer for StepLog<'_> {
+    fn entered(&mut self, at: &At<'_>, scratch: &Scratch) {
+        self.steps.entered(at, scratch);
+        self.began.truncate(at.depth);
+        self.began.push(Instant::now());
+    }
+
+    fn left(&mut self, at: &At<'_>, outcome: Option<OutcomeId>, scratch: &Scratch) {
+        let ms = self
+            .began
+            .get(at.depth)
+            .map_or(0.0, |t| t.elapsed().as_secs_f64() * 1e3);
+        let robot = is_robot(self.table, at.skill)
+            && matches!(
+                self.program.skills.get(at.skill).map(|s| &s.body),
+                Some(SkillImpl::Body(_))
+            );
+        let params = if robot {
+            std::mem::take(&mut self.sent)
+        } else {
+            Value::Null
+        };
+        let step = self.steps.left(self.program, at, outcome, scratch);
+        self.count += 1;
+        (self.log)(&Record::Step {
+            trial: self.trial,
+            robot,
+            params,
+            ms,
+            step,
+        });
+    }
+}
+
+/// A trial the robot side ended (a protocol error, a time-out, a closed
+/// pipe, a cancel): the fault it ends in.
+fn robot_fault(why: String) -> Fault {
+    Fault::new(Code::RobotStopped, Span::DETACHED, why)
+}
+
+fn is_robot(table: &SkillTable, skill: usize) -> bool {
+    table
+        .skills
+        .get(skill)
+        .is_some_and(|r| r.origin == Origin::Robot)
+}
+
+/// The values of the state `at` names, in units, from the automaton it
+/// belongs to (the session's own, or one run as a skill).
+fn state_values<'f>(program: &'f Program, top: &'f Fsa, at: &At<'_>) -> &'f [f64] {
+    let fsa = match at.automaton {
+        None => Some(top),
+        Some(i) => program.automata.get(i as usize).map(|a| &a.fsa),
+    };
+    fsa.and_then(|f| f.states.get(at.state))
+        .map_or(&[][..], |s| &s.values[..])
+}
+
+impl<'a, T: Transport> Link<'a, T> {
+    fn is_robot(&self, skill: usize) -> bool {
+        is_robot(self.table, skill)
     }
 
     fn initialize(&mut self, fsa: &Fsa) -> Result<(), Stop> {
-        let program = self.program();
+        let program = self.program;
         let slot = |id: &SlotId| {
             let s = &program.slots[id.0 as usize];
             json!({"name": s.name, "type": s.ty})
@@ -244,232 +433,9 @@ impl<'a, T: Transport> Session<'a, T> {
         }
     }
 
-    fn trial(
-        &mut self,
-        fsa: &Fsa,
-        prepared: &PreparedFsa,
-        trial: u64,
-        scratch: &mut Scratch,
-    ) -> Result<(), Stop> {
-        let exe = self.sim.executable();
-        let program = self.program();
-        let mut rng = Simulation::test_stream(self.options.seed, trial);
-        scratch.reset(program);
-        let drawn = exe.interp(scratch, &mut rng).draw_world();
-        let mut state = Trial {
-            number: trial,
-            count: 0,
-            stop: None,
-        };
-        let (ending, fault) = match drawn {
-            Err(f) => (Ending::Fault, Some(f.message)),
-            Ok(()) => {
-                // The world fsac drew, for robots that simulate (a real
-                // robot ignores it and reports what it sees instead).
-                let drawn = protocol::world_json(program, &scratch.world);
-                let reply = self.call(
-                    "trial/start",
-                    json!({"trial": trial, "world": drawn}),
-                    self.options.control_timeout,
-                );
-                let applied = reply
-                    .and_then(|r| self.apply_world_to(&r, scratch, "the reply to `trial/start`"));
-                match applied {
-                    Err(Stop(why)) => {
-                        state.stop = Some(why.clone());
-                        (Ending::Fault, Some(why))
-                    }
-                    Ok(()) => {
-                        (self.log)(&Record::Trial {
-                            trial,
-                            world: world_values(program, scratch),
-                        });
-                        let limit = prepared.options().limit;
-                        self.steps(fsa, prepared, &mut state, scratch, &mut rng, limit, 0, "")
-                    }
-                }
-            }
-        };
-        let transitions = state.count;
-        let mut fault = fault;
-        let reward = match prepared.options().reward {
-            _ if ending == Ending::Fault => 0.0,
-            None => f64::from(u8::from(prepared.ending_name(ending) == "success")),
-            Some(r) => {
-                let id = prepared.ending_id(ending);
-                match exe.interp(scratch, &mut rng).reward(r, id, transitions) {
-                    Ok(v) => v,
-                    Err(f) => {
-                        fault = Some(f.message);
-                        0.0
-                    }
-                }
-            }
-        };
-        let ending_name = if fault.is_some() {
-            "fault".to_string()
-        } else {
-            prepared.ending_name(ending).to_string()
-        };
-        self.summary.trials_run += 1;
-        if ending_name == "success" {
-            self.summary.successes += 1;
-        }
-        (self.log)(&Record::End {
-            trial,
-            ending: ending_name.clone(),
-            reward,
-            transitions,
-            fault: fault.clone(),
-        });
-        if state.stop.is_none() {
-            let _ = self.transport.send(&protocol::notification(
-                "trial/end",
-                json!({"trial": trial, "ending": ending_name, "reward": reward, "transitions": transitions}),
-            ));
-        }
-        match state.stop {
-            Some(why) => Err(Stop(why)),
-            None => Ok(()),
-        }
-    }
-
-    /// Runs states of `prepared` from its start, as `sim::exec` does; robot
-    /// skills go to the robot.
-    #[allow(clippy::too_many_arguments)]
-    fn steps(
-        &mut self,
-        fsa: &Fsa,
-        prepared: &PreparedFsa,
-        t: &mut Trial,
-        scratch: &mut Scratch,
-        rng: &mut crate::rng::Rng,
-        top_limit: u32,
-        depth: u32,
-        prefix: &str,
-    ) -> (Ending, Option<String>) {
-        let exe = self.sim.executable();
-        let program = self.program();
-        let mut cur = prepared.start_state();
-        let mut own = 0u32;
-        let mut before = Vec::new();
-        loop {
-            if t.count >= top_limit || own >= prepared.options().limit {
-                return (Ending::Timeout, None);
-            }
-            if self.cancel.load(Ordering::Relaxed) {
-                t.stop = Some("cancelled".into());
-                return (Ending::Fault, Some("cancelled".into()));
-            }
-            let Some((name, skill_index, params)) = prepared.state(cur) else {
-                return (Ending::Fault, Some("internal error: no such state".into()));
-            };
-            let Some(skill) = program.skills.get(skill_index) else {
-                return (Ending::Fault, Some("internal error: no such skill".into()));
-            };
-            before.clear();
-            before.extend_from_slice(&scratch.world);
-            t.count += 1;
-            own += 1;
-            let step = t.count;
-            let robot = self.is_robot(skill_index);
-            let started = Instant::now();
-            let mut sent = Value::Null;
-            let outcome: Result<OutcomeId, String> = match &skill.body {
-                SkillImpl::Automaton(i) => {
-                    let (Some(inner), Some(inner_fsa)) = (
-                        exe.automaton(*i),
-                        program.automata.get(*i as usize).map(|a| &a.fsa),
-                    ) else {
-                        return (
-                            Ending::Fault,
-                            Some("internal error: no such automaton".into()),
-                        );
-                    };
-                    if depth >= MAX_NESTING {
-                        return (Ending::Fault, Some("automata nested too deep".into()));
-                    }
-                    let path = format!("{prefix}{name}/");
-                    match self.steps(
-                        inner_fsa,
-                        inner,
-                        t,
-                        scratch,
-                        rng,
-                        top_limit,
-                        depth + 1,
-                        &path,
-                    ) {
-                        (Ending::Exit(e), _) => Ok(inner.ending_id(Ending::Exit(e))),
-                        end => return end,
-                    }
-                }
-                SkillImpl::Body(_) if robot => {
-                    let values = fsa.states.get(cur).map_or(&[][..], |s| &s.values[..]);
-                    sent = self.params_json(skill_index, values);
-                    match self.run_robot(
-                        t,
-                        step,
-                        prepared.name(),
-                        name,
-                        skill_index,
-                        sent.clone(),
-                        scratch,
-                    ) {
-                        Ok(o) => Ok(o),
-                        Err(Stop(why)) => {
-                            t.stop = Some(why.clone());
-                            Err(why)
-                        }
-                    }
-                }
-                SkillImpl::Body(_) => exe
-                    .interp(scratch, rng)
-                    .with_params(params)
-                    .run_skill(skill_index)
-                    .map_err(|f| f.message),
-            };
-            let ms = started.elapsed().as_secs_f64() * 1e3;
-            self.summary.steps += 1;
-            let (next, o) = match outcome {
-                Ok(o) => (
-                    prepared
-                        .follow(cur, o)
-                        .map_err(|(e, f)| (e, f.map(|f| f.message))),
-                    Some(o),
-                ),
-                Err(why) => (Err((Ending::Fault, Some(why))), None),
-            };
-            let outcome_name = o
-                .and_then(|o| program.outcomes.get(o.0 as usize).cloned())
-                .unwrap_or_else(|| "fault".into());
-            let mut traced = prepared.trace_step(
-                program,
-                scratch,
-                &before,
-                cur,
-                step,
-                &skill.name,
-                outcome_name,
-            );
-            traced.state_name.insert_str(0, prefix);
-            (self.log)(&Record::Step {
-                trial: t.number,
-                robot,
-                params: sent,
-                ms,
-                step: traced,
-            });
-            match next {
-                Ok(i) => cur = i,
-                Err(end) => return end,
-            }
-        }
-    }
-
     /// The parameters of a robot skill's state, by name, in units.
     fn params_json(&self, skill: usize, values: &[f64]) -> Value {
-        let program = self.program();
+        let program = self.program;
         let mut out = Map::new();
         let mut at = 0usize;
         for p in &program.skills[skill].params {
@@ -483,19 +449,18 @@ impl<'a, T: Transport> Session<'a, T> {
         Value::Object(out)
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn run_robot(
         &mut self,
-        t: &Trial,
-        step: u32,
-        automaton: &str,
-        state: &str,
-        skill_index: usize,
+        trial: u64,
+        at: &At<'_>,
         params: Value,
         scratch: &mut Scratch,
     ) -> Result<OutcomeId, Stop> {
-        let program = self.program();
-        let skill = &program.skills[skill_index];
+        let program = self.program;
+        let Some(skill) = program.skills.get(at.skill) else {
+            return Err(Stop("internal error: no such skill".into()));
+        };
+        let state = at.fsa.state_name(at.state);
         let mut slots = Map::new();
         for id in &skill.reads {
             let s = &program.slots[id.0 as usize];
@@ -514,9 +479,9 @@ impl<'a, T: Transport> Session<'a, T> {
         let reply = self.call(
             "skill/run",
             json!({
-                "trial": t.number,
-                "step": step,
-                "automaton": automaton,
+                "trial": trial,
+                "step": at.step,
+                "automaton": at.fsa.name(),
                 "state": state,
                 "skill": skill.name,
                 "params": params,
@@ -588,7 +553,7 @@ impl<'a, T: Transport> Session<'a, T> {
 
     /// Writes the world fields a reply reports into fsac's mirror.
     fn apply_world_to(&self, reply: &Value, scratch: &mut Scratch, what: &str) -> Result<(), Stop> {
-        let program = self.program();
+        let program = self.program;
         match reply.get("world") {
             None | Some(Value::Null) => Ok(()),
             Some(Value::Object(fields)) => {
@@ -682,33 +647,6 @@ impl<'a, T: Transport> Session<'a, T> {
             json!({"id": id}),
         ));
     }
-}
-
-/// One trial's running state.
-struct Trial {
-    number: u64,
-    /// Skill executions so far, at any depth.
-    count: u32,
-    /// Set when the session must stop after this trial.
-    stop: Option<String>,
-}
-
-fn world_values(program: &Program, scratch: &Scratch) -> Vec<FieldValue> {
-    program
-        .world
-        .layout
-        .iter()
-        .map(|f| {
-            let (o, w) = (f.offset as usize, f.width as usize);
-            FieldValue {
-                name: f.name.clone(),
-                value: scratch
-                    .world
-                    .get(o..o + w)
-                    .map_or_else(Vec::new, <[f64]>::to_vec),
-            }
-        })
-        .collect()
 }
 
 fn clip(line: &str) -> String {

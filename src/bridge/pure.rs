@@ -32,7 +32,7 @@ impl<'a> PureServer<'a> {
         PureServer {
             sim,
             table,
-            top: PreparedFsa::new(sim.executable(), fsa, sim.options()),
+            top: sim.executable().prepare(fsa, sim.options()),
             seed,
             rng: Simulation::test_stream(seed, 0),
             scratch,

@@ -165,6 +165,7 @@ codes! {
     AutomatonMismatch = "E0609", Error, "an automaton that does not fit the program it runs on";
     LoopTooLong = "E0610", Error, "a `for` loop asked to run more iterations than a loop may";
     StepBudget = "E0650", Error, "a trial that took more steps (loop iterations and calls) than a trial may";
+    RobotStopped = "E0660", Error, "a trial the robot side ended (a protocol error, a time-out, a closed pipe, a cancel)";
 
     // ---- E07xx: tools: diff and language server (owned by src/diff, src/lsp) ----
     DiffNotAnAutomaton = "E0700", Error, "`fsac diff` given a file that declares no automaton to compare";

@@ -11,12 +11,12 @@
 //! models) are the interpreter's own. `tests/it/sim.rs` runs programs both
 //! ways and compares trial by trial.
 //!
-//! [`compile`] builds the code of a program once; `Executable` keeps it
+//! [`compile`] builds the code of a program once; `engine::Executable` keeps it
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine,
-    Fault, Interp, LoopExit, Scratch, Unwind, R,
+    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step, Fault,
+    Interp, LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{
@@ -690,11 +690,9 @@ fn math(it: &mut Interp<'_>, func: Builtin, a: [f64; 3], span: Span) -> C<f64> {
 
 /// The code of function `func` of the program being run.
 fn compiled_fn<'a>(it: &Interp<'a>, func: usize) -> Option<&'a CompiledFn> {
-    match it.engine {
-        Engine::Compiled(code) => code.fns.get(func),
-        #[cfg(feature = "reference")]
-        Engine::Walk => None,
-    }
+    // The runtime holds the code opaquely (it sits below this file).
+    let code = it.code?.downcast_ref::<Code>()?;
+    code.fns.get(func)
 }
 
 // ---- values ----

@@ -3,26 +3,25 @@
 //!
 //! A trial spends most of its time in settles: 30 updates in a row, each
 //! waiting on a few `exp`s and divisions. One trial cannot overlap them;
-//! several can. So each lane runs its trial (the same steps as
-//! `PreparedFsa::run_trial`, as an explicit machine: a stack of automaton
-//! frames) until it stops at a settle of a cut skill body
-//! (`compile::SplitSkill`) or ends; the waiting settles of the same shape
-//! and step count run as one batch; each lane then goes on from its settle.
-//! A lane whose trial ends takes the next trial. Each trial draws only from
-//! its own stream, in its own order, so every trial gives the bits the
-//! scalar path gives (a test compares them trial by trial). Skills whose
-//! settles sit deeper (in a branch, a loop or a function) run as in the
-//! scalar path, settle included.
+//! several can. So this driver keeps several trials of the trial machine
+//! (`trial::Trial`) in flight, one per lane, and answers their requests: a
+//! body with a top-level settle (`compile::SplitSkill`) runs up to the
+//! settle and waits; the waiting settles of the same shape and step count
+//! run as one batch; each lane's body then goes on from its settle, and its
+//! outcome goes back to its trial. A lane whose trial ends takes the next
+//! trial. Each trial draws only from its own stream, in its own order, so
+//! every trial gives the bits the scalar driver gives (a test compares them
+//! trial by trial). Skills whose settles sit deeper (in a branch, a loop or
+//! a function) run as in the scalar driver, settle included. Stepping
+//! (limits, nesting, endings, the reward) is the trial machine's alone.
 
+use super::bind::{internal, PreparedFsa};
 use super::compile::{split_resume, split_start, Leg, SplitSkill};
 use super::ctrnn::{Ctrnn, LaneSettle, LANES};
-use super::exec::{
-    internal, missing_automaton, too_deep, DrawnWorld, EngineCode, Executable, PreparedFsa,
-    TrialResult, MAX_NESTING,
-};
+use super::engine::Executable;
 use super::runtime::{Fault, Scratch, StateParams};
-use crate::check::ir::{OutcomeId, SkillImpl};
-use crate::evolve::Ending;
+use super::trial::{DrawnWorld, Request, Trial, TrialResult};
+use crate::check::ir::OutcomeId;
 use crate::rng::Rng;
 
 /// Trials in flight at once: enough that most batches are full.
@@ -70,11 +69,9 @@ pub fn run(
         .iter_mut()
         .map(|scratch| Lane {
             trial: usize::MAX,
+            machine: Trial::new(exe, prepared),
             scratch,
-            frames: Vec::new(),
-            count: 0,
             wait: None,
-            result: None,
         })
         .collect();
     for lane in lanes.iter_mut() {
@@ -122,11 +119,10 @@ pub fn run(
             match next {
                 Next::Wait(w) => lane.wait = Some(w),
                 Next::Outcome(r) => {
-                    if run.after(lane, rng, r) {
-                        run.advance(lane, rng);
-                    }
-                    if lane.wait.is_none() {
-                        run.finish_and_refill(lane, rngs, out);
+                    let request = lane.machine.resume(r, lane.scratch, rng, &mut ());
+                    if let Some(done) = run.answer(lane, rng, request) {
+                        run.store(lane.trial, done, out);
+                        run.refill(lane, rngs, out);
                     }
                 }
             }
@@ -188,23 +184,10 @@ struct Run<'a> {
 struct Lane<'a> {
     /// Index into the run's streams and results (`usize::MAX`: idle).
     trial: usize,
+    machine: Trial<'a>,
     scratch: &'a mut Scratch,
-    /// The automata being run, the trial's own at the bottom.
-    frames: Vec<Frame<'a>>,
-    /// Skill executions so far, at any depth.
-    count: u32,
     /// Set while the lane waits at a settle.
     wait: Option<Wait<'a>>,
-    /// The result of a trial that ended, until it is stored.
-    result: Option<TrialResult>,
-}
-
-#[derive(Clone, Copy)]
-struct Frame<'a> {
-    fsa: &'a PreparedFsa,
-    cur: usize,
-    /// Executions of this automaton's states in this run of it.
-    own: u32,
 }
 
 /// A lane stopped at a settle.
@@ -231,25 +214,17 @@ impl Wait<'_> {
 }
 
 impl<'a> Run<'a> {
-    /// Stores a finished lane's result and starts the next trial on it.
-    fn finish_and_refill(
-        &mut self,
-        lane: &mut Lane<'a>,
-        rngs: &mut [Rng],
-        out: &mut [Option<TrialResult>],
-    ) {
-        if let Some(r) = lane.result.take() {
-            if let Some(slot) = out.get_mut(lane.trial) {
-                *slot = Some(r);
-            }
+    fn store(&self, trial: usize, result: TrialResult, out: &mut [Option<TrialResult>]) {
+        if let Some(slot) = out.get_mut(trial) {
+            *slot = Some(result);
         }
-        self.refill(lane, rngs, out);
     }
 
     /// Starts trials on the lane until one waits at a settle or none is left.
     fn refill(&mut self, lane: &mut Lane<'a>, rngs: &mut [Rng], out: &mut [Option<TrialResult>]) {
         loop {
             lane.trial = usize::MAX;
+            lane.wait = None;
             if self.next >= self.n {
                 return;
             }
@@ -258,149 +233,47 @@ impl<'a> Run<'a> {
             lane.trial = t;
             let rng = &mut rngs[t];
             let start = self.starts.and_then(|s| s.get(t));
-            self.begin(lane, rng, start);
-            if lane.wait.is_some() {
-                return;
-            }
-            if let (Some(r), Some(slot)) = (lane.result.take(), out.get_mut(t)) {
-                *slot = Some(r);
+            lane.machine = Trial::new(self.exe, self.top);
+            let request = lane.machine.start(lane.scratch, rng, start, &mut ());
+            match self.answer(lane, rng, request) {
+                None => return,
+                Some(done) => self.store(t, done, out),
             }
         }
     }
 
-    /// Starts a trial: the world (drawn, or `start`'s), then states until a
-    /// settle or the end.
-    fn begin(&self, lane: &mut Lane<'a>, rng: &mut Rng, start: Option<&DrawnWorld>) {
-        let (exe, top) = (self.exe, self.top);
-        lane.scratch.reset(&exe.program);
-        lane.frames.clear();
-        lane.count = 0;
-        lane.wait = None;
-        if let Some(f) = &top.invalid {
-            lane.result = Some(top.ended_early(f.clone()));
-            return;
-        }
-        let world = match start {
-            Some(drawn) => drawn.load(lane.scratch),
-            None => exe.interp(lane.scratch, rng).draw_world(),
-        };
-        if let Err(f) = world {
-            lane.result = Some(top.ended_early(f));
-            return;
-        }
-        lane.frames.push(Frame {
-            fsa: top,
-            cur: top.start,
-            own: 0,
-        });
-        self.advance(lane, rng);
-    }
-
-    /// Runs states until the lane waits at a settle or its trial ends.
-    fn advance(&self, lane: &mut Lane<'a>, rng: &mut Rng) {
+    /// Answers the lane's trial until it waits at a settle (`None`) or ends.
+    fn answer(
+        &self,
+        lane: &mut Lane<'a>,
+        rng: &mut Rng,
+        mut request: Request<'a>,
+    ) -> Option<TrialResult> {
         let exe = self.exe;
-        let program = &exe.program;
-        let top_limit = self.top.options().limit;
         loop {
-            let depth = lane.frames.len().saturating_sub(1) as u32;
-            let Some(frame) = lane.frames.last_mut() else {
-                return self.end(lane, rng, Ending::Fault, Some(internal("no automaton")));
+            let (at, params) = match request {
+                Request::Done(result) => return Some(result),
+                Request::Run { at, params } => (at, params),
             };
-            let fsa = frame.fsa;
-            if lane.count >= top_limit || frame.own >= fsa.options().limit {
-                return self.end(lane, rng, Ending::Timeout, None);
-            }
-            let Some(st) = fsa.states.get(frame.cur) else {
-                let f = internal("state index out of range");
-                return self.end(lane, rng, Ending::Fault, Some(f));
-            };
-            let Some(skill) = program.skills.get(st.skill) else {
-                let f = internal("skill index out of range");
-                return self.end(lane, rng, Ending::Fault, Some(f));
-            };
-            lane.count += 1;
-            frame.own += 1;
-            let r = match &skill.body {
-                SkillImpl::Automaton(i) => match exe.automata.get(*i as usize) {
-                    Some(_) if depth >= MAX_NESTING => Err(too_deep(skill)),
-                    Some(inner) => {
-                        if let Some(f) = &inner.invalid {
-                            return self.end(lane, rng, Ending::Fault, Some(f.clone()));
+            let split = exe.split(at.skill);
+            let mut it = exe.interp(lane.scratch, rng).with_params(params);
+            let answer = match split {
+                None => it.run_skill(at.skill),
+                Some(split) => {
+                    let n_locals = exe.program().skills.get(at.skill).map_or(0, |s| s.n_locals);
+                    it.enter_top_frame(n_locals);
+                    let r = split_start(&mut it, split);
+                    match resolve(&it, at.skill, split, params, r) {
+                        Next::Wait(w) => {
+                            lane.wait = Some(w);
+                            return None;
                         }
-                        lane.frames.push(Frame {
-                            fsa: inner,
-                            cur: inner.start,
-                            own: 0,
-                        });
-                        continue;
-                    }
-                    None => Err(missing_automaton(skill)),
-                },
-                SkillImpl::Body(_) => {
-                    let params = st.params();
-                    let split = match &exe.engine {
-                        EngineCode::Compiled(c) => c.split.get(st.skill).and_then(Option::as_ref),
-                        #[cfg(feature = "reference")]
-                        EngineCode::Walk => None,
-                    };
-                    let mut it = exe.interp(lane.scratch, rng).with_params(params);
-                    match split {
-                        None => it.run_skill(st.skill),
-                        Some(split) => {
-                            it.enter_top_frame(skill.n_locals);
-                            let r = split_start(&mut it, split);
-                            match resolve(&it, st.skill, split, params, r) {
-                                Next::Wait(w) => {
-                                    lane.wait = Some(w);
-                                    return;
-                                }
-                                Next::Outcome(r) => r,
-                            }
-                        }
+                        Next::Outcome(r) => r,
                     }
                 }
             };
-            if !self.after(lane, rng, r) {
-                return;
-            }
+            request = lane.machine.resume(answer, lane.scratch, rng, &mut ());
         }
-    }
-
-    /// Follows outcome `r` of the current state (out of any nested runs
-    /// that exit); `false` when the trial ended.
-    fn after(&self, lane: &mut Lane<'a>, rng: &mut Rng, mut r: Result<OutcomeId, Fault>) -> bool {
-        let program = &self.exe.program;
-        loop {
-            let Some(frame) = lane.frames.last_mut() else {
-                self.end(lane, rng, Ending::Fault, Some(internal("no automaton")));
-                return false;
-            };
-            let fsa = frame.fsa;
-            match fsa.next_of(program, frame.cur, r) {
-                Ok(i) => {
-                    frame.cur = i;
-                    return true;
-                }
-                Err((Ending::Exit(e), _)) if lane.frames.len() > 1 => {
-                    lane.frames.pop();
-                    r = Ok(fsa.exit_outcome(e));
-                }
-                Err((ending, fault)) => {
-                    self.end(lane, rng, ending, fault);
-                    return false;
-                }
-            }
-        }
-    }
-
-    /// Ends the lane's trial: the reward on the final world.
-    fn end(&self, lane: &mut Lane<'a>, rng: &mut Rng, ending: Ending, fault: Option<Fault>) {
-        lane.frames.clear();
-        lane.wait = None;
-        let r = self
-            .top
-            .conclude(self.exe, rng, lane.scratch, ending, fault, lane.count, None);
-        lane.result = Some(r);
     }
 }
 

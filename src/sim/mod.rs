@@ -1,32 +1,42 @@
-//! Running checked programs: the runtime of a trial, the compiled executor,
-//! the automaton executor, and `Simulation`, the search's `Problem`.
+//! Running checked programs: the runtime of a trial, the engine, the trial
+//! machine and its drivers, and `Simulation`, the search's `Problem`.
 //!
-//! Layout: `runtime` holds a trial's buffers, faults and the evaluation
-//! context both executors share; `compile` turns the IR into closures (what
-//! every command runs); `walk` is the reference tree walk (feature
-//! `reference`: the tests' oracle); `inline` replaces calls of
-//! one-expression functions by their bodies; `ctrnn` is the paper's
-//! recurrent network; `exec` runs automata (`Executable`, `PreparedFsa`,
-//! traces); `problem` is `Simulation`.
+//! The files form a stack; each uses only those above it in this list:
+//! `ctrnn` (the paper's recurrent network); `runtime` (a trial's buffers,
+//! faults, the evaluation context and the helpers both executors share);
+//! `walk` (the reference tree walk, feature `reference`: the tests'
+//! oracle); `compile` (the IR as closures, what every command runs);
+//! `inline` (calls of one-expression functions replaced by their bodies);
+//! `bind` (an automaton bound to a program, `PreparedFsa`); `engine`
+//! (`Executable` and its entry points: draw a world, run a body, score a
+//! reward); `trial` (the trial machine, the only code that steps an
+//! automaton, and the scalar driver); `trace` (the observer behind
+//! `run --trace`); `lockstep` (the driver that runs trials side by side);
+//! `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
 
+mod bind;
 mod compile;
 pub mod ctrnn;
-mod exec;
+mod engine;
 mod inline;
 mod lockstep;
 mod problem;
 mod runtime;
+mod trace;
+mod trial;
 #[cfg(feature = "reference")]
 mod walk;
 
+pub use bind::{PreparedFsa, RunOptions, MAX_NESTING};
 pub use ctrnn::Ctrnn;
-pub use exec::{
-    DrawnWorld, Executable, FieldChange, FieldValue, PreparedFsa, RunOptions, SlotValue, Trace,
-    TraceStep, TrialResult, MAX_NESTING,
-};
+pub use engine::Executable;
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;
 pub use problem::{Simulation, Usage};
 pub use runtime::{
     Fault, Interp, Scratch, Slots, StateParams, MAX_SETTLE_STEPS, MAX_WORLD_ATTEMPTS,
 };
+pub use trace::{
+    world_values, FieldChange, FieldValue, SlotValue, Steps, Trace, TraceStep, Tracer,
+};
+pub use trial::{run as run_trial, At, DrawnWorld, Observer, Request, Trial, TrialResult};

@@ -8,9 +8,12 @@
 //! search's automata those are `Problem::exits()`: the union of the chosen
 //! skills' exit outcomes, in first-seen order.
 
-use super::exec::{DrawnWorld, Executable, PreparedFsa, RunOptions, Trace, TrialResult};
+use super::bind::{PreparedFsa, RunOptions};
+use super::engine::Executable;
 use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
+use super::trace::Trace;
+use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
 use crate::check::ir::{OutcomeId, Program};
 use crate::check::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
@@ -117,7 +120,7 @@ impl Simulation {
 
     /// One trial with its fault, for reports (`trial` drops the fault).
     pub fn trial_result(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialResult {
-        with_scratch(|scratch| prepared.run_trial(&self.exe, rng, scratch, None))
+        with_scratch(|scratch| trial::run(&self.exe, prepared, rng, scratch, None, &mut ()))
     }
 
     /// One trial on each stream, run in lockstep (`sim::lockstep`), with
@@ -156,7 +159,7 @@ impl Simulation {
             results.resize(rngs.len(), None);
             lockstep::run(&self.exe, prepared, starts, rngs, results, ls);
             for r in results.iter_mut() {
-                each(r.take().unwrap_or_else(|| missing_result(prepared)));
+                each(r.take().unwrap_or_else(|| missing_result()));
             }
         };
         LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
@@ -228,47 +231,20 @@ impl Simulation {
         use rayon::prelude::*;
         let prepared = self.prepare(fsa);
         let program = self.exe.program();
-        let wired: Vec<Vec<&str>> = fsa
-            .states
-            .iter()
-            .map(|st| {
-                program
-                    .skills
-                    .get(st.skill.0 as usize)
-                    .map_or_else(Vec::new, |s| {
-                        s.wired
-                            .iter()
-                            .map(|o| {
-                                program
-                                    .outcomes
-                                    .get(o.0 as usize)
-                                    .map_or("", String::as_str)
-                            })
-                            .collect()
-                    })
-            })
-            .collect();
         (0..trials)
             .into_par_iter()
             .fold(
                 || Usage::zero(fsa),
                 |mut u, t| {
-                    let mut trace = Trace::default();
-                    self.trace(&prepared, &mut Simulation::test_stream(seed, t), &mut trace);
+                    let mut counter = Counter {
+                        program,
+                        usage: &mut u,
+                    };
+                    with_scratch(|scratch| {
+                        let mut rng = Simulation::test_stream(seed, t);
+                        trial::run(&self.exe, &prepared, &mut rng, scratch, None, &mut counter)
+                    });
                     u.trials += 1;
-                    // Steps of nested automata carry a `Parent/Child` path.
-                    for step in trace.steps.iter().filter(|s| !s.state_name.contains('/')) {
-                        let i = step.state as usize;
-                        if let Some(v) = u.visits.get_mut(i) {
-                            *v += 1;
-                        }
-                        let k = wired
-                            .get(i)
-                            .and_then(|w| w.iter().position(|o| *o == step.outcome));
-                        if let (Some(k), Some(e)) = (k, u.edges.get_mut(i)) {
-                            e[k] += 1;
-                        }
-                    }
                     u
                 },
             )
@@ -293,6 +269,31 @@ pub struct Usage {
     pub visits: Vec<u64>,
     /// `edges[s][k]`: times state `s` ended with its skill's k-th wired outcome.
     pub edges: Vec<Vec<u64>>,
+}
+
+/// The observer behind [`Usage`]: counts the finished steps of the trial's
+/// own states (a state whose nested run ended the trial never finished).
+struct Counter<'u> {
+    program: &'u Program,
+    usage: &'u mut Usage,
+}
+
+impl Observer for Counter<'_> {
+    fn left(&mut self, at: &At<'_>, outcome: Option<OutcomeId>, _scratch: &Scratch) {
+        if at.depth != 0 {
+            return;
+        }
+        if let Some(v) = self.usage.visits.get_mut(at.state) {
+            *v += 1;
+        }
+        let wired = self.program.skills.get(at.skill).map(|s| &s.wired);
+        let k = outcome.and_then(|o| wired?.iter().position(|w| *w == o));
+        if let (Some(k), Some(e)) = (k, self.usage.edges.get_mut(at.state)) {
+            if let Some(x) = e.get_mut(k) {
+                *x += 1;
+            }
+        }
+    }
 }
 
 impl Usage {
@@ -368,7 +369,7 @@ impl Problem for Simulation {
     }
 
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
-        PreparedFsa::new(&self.exe, fsa, self.options)
+        self.exe.prepare(fsa, self.options)
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
@@ -398,10 +399,17 @@ impl Problem for Simulation {
 
 /// What a lockstep run that (against its contract) left a trial without a
 /// result reports for it.
-fn missing_result(prepared: &PreparedFsa) -> TrialResult {
-    prepared.ended_early(Fault::new(
-        Code::MalformedIr,
-        crate::source::Span::DETACHED,
-        "internal error: a lockstep trial ended without a result",
-    ))
+fn missing_result() -> TrialResult {
+    TrialResult {
+        outcome: TrialOutcome {
+            reward: 0.0,
+            ending: crate::evolve::Ending::Fault,
+            transitions: 0,
+        },
+        fault: Some(Fault::new(
+            Code::MalformedIr,
+            crate::source::Span::DETACHED,
+            "internal error: a lockstep trial ended without a result",
+        )),
+    }
 }

@@ -1,12 +1,12 @@
 //! The runtime both executors share: a trial's buffers (`Scratch`, `Slots`),
-//! faults, and `Interp`, the evaluation context with the entry points (draw a
-//! world, run a skill body, score a reward) and every helper whose meaning
-//! must not differ between the executors (stores, slot writes, loads, random
-//! draws, network settles, classification).
+//! faults, and `Interp`, the evaluation context, with every helper whose
+//! meaning must not differ between the executors (stores, slot writes,
+//! loads, random draws, network settles, classification).
 //!
-//! The executor itself is chosen by [`Engine`]: the compiled closures
-//! (`compile`, what every user-facing command runs) or, with the `reference`
-//! feature, the tree walk (`walk`) the differential tests compare them with.
+//! This is the bottom of `sim`'s stack: it names neither executor. The
+//! closures (`compile`) and the tree walk (`walk`) build on it, and
+//! `engine` chooses between them and holds the entry points (draw a world,
+//! run a skill body, score a reward).
 //!
 //! `return` unwinds through `Err(Unwind::Return)` (its value in
 //! `Scratch::ret`) to the enclosing function or skill; a run-time fault
@@ -17,17 +17,15 @@
 //! items and operands left to right; `a[i] = v` evaluates `i` then `v`;
 //! `reject if` clauses in order, stopping at the first true one.
 
-use super::compile::{self, Code};
 use super::ctrnn::{Ctrnn, SettleError, SettleScratch};
 use crate::check::ir::ops::{self, bool_f};
-use crate::check::ir::{
-    Base, BinOp, Builtin, Expr, ExprKind, Model, ModelId, OutcomeId, Program, SkillImpl, SlotId,
-};
+use crate::check::ir::{Base, BinOp, Builtin, Expr, ExprKind, Model, ModelId, Program, SlotId};
 use crate::diag::{Code as ErrCode, Diagnostic};
 use crate::rng::{self, Rng};
 use crate::source::Span;
 use rand::Rng as _;
 use serde::Serialize;
+use std::any::Any;
 
 /// Draws of a world before `reject if` is declared unsatisfiable (E0601).
 pub const MAX_WORLD_ATTEMPTS: u32 = 10_000;
@@ -239,20 +237,13 @@ impl StateParams<'_> {
     };
 }
 
-/// The executor of a program's bodies.
-#[derive(Clone, Copy)]
-pub(crate) enum Engine<'a> {
-    /// The closures `compile` built from the program (every user-facing run).
-    Compiled(&'a Code),
-    /// The reference tree walk (`walk`), which the tests compare the closures with.
-    #[cfg(feature = "reference")]
-    Walk,
-}
-
 /// One evaluation context: the program, its executor, the trial's buffers and stream.
 pub struct Interp<'a> {
     pub(super) program: &'a Program,
-    pub(super) engine: Engine<'a>,
+    /// The closures `compile` built for the program, opaque here (the
+    /// runtime sits below the closure compiler and never names its types);
+    /// `None` when the tree walk runs the program.
+    pub(super) code: Option<&'a (dyn Any + Send + Sync)>,
     pub(super) params: StateParams<'a>,
     pub(super) rng: &'a mut Rng,
     pub(super) s: &'a mut Scratch,
@@ -277,13 +268,13 @@ pub(super) enum LoopExit {
 impl<'a> Interp<'a> {
     pub(crate) fn new(
         program: &'a Program,
-        engine: Engine<'a>,
+        code: Option<&'a (dyn Any + Send + Sync)>,
         scratch: &'a mut Scratch,
         rng: &'a mut Rng,
     ) -> Interp<'a> {
         Interp {
             program,
-            engine,
+            code,
             params: StateParams::NONE,
             rng,
             s: scratch,
@@ -306,172 +297,6 @@ impl<'a> Interp<'a> {
         self.s.locals.clear();
         self.s.locals.resize(n_locals as usize, 0.0);
         self.fp = 0;
-    }
-
-    /// Draws the world into `scratch.world`: runs `World::init`, then the
-    /// rejects, redrawing the whole world while one is true, at most
-    /// `MAX_WORLD_ATTEMPTS` times (then E0601 naming the last rejecting clause).
-    pub fn draw_world(&mut self) -> Result<(), Fault> {
-        let program = self.program;
-        let world = &program.world;
-        let mut last = 0usize;
-        for _ in 0..MAX_WORLD_ATTEMPTS {
-            self.enter_top_frame(world.n_locals);
-            self.s.world.clear();
-            self.s.world.resize(world.width as usize, 0.0);
-            let drawn = match self.engine {
-                Engine::Compiled(c) => compile::run(self, &c.world_init),
-                #[cfg(feature = "reference")]
-                Engine::Walk => self.block(&world.init),
-            };
-            match drawn {
-                Ok(()) => {}
-                Err(Unwind::Return) => {
-                    return Err(Fault::new(
-                        ErrCode::MalformedIr,
-                        world.span,
-                        "`return` in a world",
-                    ))
-                }
-                Err(u) => return Err(unwrap_fault(u, world.span)),
-            }
-            let mut rejected = None;
-            for (k, r) in world.rejects.iter().enumerate() {
-                let v = match self.engine {
-                    Engine::Compiled(c) => match c.rejects.get(k) {
-                        Some(f) => compile::value(self, f),
-                        None => malformed(r.span, "a reject without code"),
-                    },
-                    #[cfg(feature = "reference")]
-                    Engine::Walk => self.scalar(r),
-                };
-                match v {
-                    Ok(v) if v != 0.0 => {
-                        rejected = Some(k);
-                        break;
-                    }
-                    Ok(_) => {}
-                    Err(e) => return Err(unwrap_fault(e, r.span)),
-                }
-            }
-            match rejected {
-                None => return Ok(()),
-                Some(k) => last = k,
-            }
-        }
-        let span = world.rejects.get(last).map_or(world.span, |r| r.span);
-        Err(Fault::new(
-            ErrCode::RejectExhausted,
-            span,
-            format!(
-                "all {MAX_WORLD_ATTEMPTS} draws of world `{}` were rejected (this `reject if` rejected the last one)",
-                world.name
-            ),
-        ))
-    }
-
-    /// Runs the body of `program.skills[index]` once; the outcome it
-    /// returns, or a fault.
-    pub fn run_skill(&mut self, index: usize) -> Result<OutcomeId, Fault> {
-        let program = self.program;
-        let Some(skill) = program.skills.get(index) else {
-            return Err(missing("skill", index));
-        };
-        let body = match &skill.body {
-            SkillImpl::Body(b) => b,
-            SkillImpl::Automaton(_) => {
-                return Err(Fault::new(
-                    ErrCode::NotRunnable,
-                    skill.span,
-                    format!(
-                        "skill `{}` is an automaton; it runs only as a state of another automaton",
-                        skill.name
-                    ),
-                ))
-            }
-        };
-        self.enter_top_frame(skill.n_locals);
-        let ran = match self.engine {
-            Engine::Compiled(c) => match c.skills.get(index) {
-                Some(Some(code)) => compile::skill(self, code),
-                _ => malformed(body.span, "a skill body without code"),
-            },
-            #[cfg(feature = "reference")]
-            Engine::Walk => self.block(body).map(|()| self.s.stack.first().copied()),
-        };
-        self.skill_outcome(index, ran)
-    }
-
-    /// The outcome of skill `index` whose body ended with `ran`: its value,
-    /// or the value of a `return`; anything else is a fault at the body.
-    pub(super) fn skill_outcome(
-        &self,
-        index: usize,
-        ran: R<Option<f64>>,
-    ) -> Result<OutcomeId, Fault> {
-        let program = self.program;
-        let Some(skill) = program.skills.get(index) else {
-            return Err(missing("skill", index));
-        };
-        let span = match &skill.body {
-            SkillImpl::Body(b) => b.span,
-            SkillImpl::Automaton(_) => skill.span,
-        };
-        let value = match ran {
-            Ok(v) => v,
-            Err(Unwind::Return) => self.s.ret.first().copied(),
-            Err(u) => return Err(unwrap_fault(u, span)),
-        };
-        match value {
-            Some(v) if is_whole_below(v, self.program.outcomes.len() as f64) => {
-                Ok(OutcomeId(v as u32))
-            }
-            _ => Err(Fault::new(
-                ErrCode::MalformedIr,
-                span,
-                format!(
-                    "internal error: skill `{}` did not end with an outcome",
-                    skill.name
-                ),
-            )),
-        }
-    }
-
-    /// Evaluates a reward on the current world: `ending` is the outcome id the
-    /// trial ended with (`Ending`), `transitions` the skill executions.
-    pub fn reward(
-        &mut self,
-        index: usize,
-        ending: OutcomeId,
-        transitions: u32,
-    ) -> Result<f64, Fault> {
-        let program = self.program;
-        let Some(reward) = program.rewards.get(index) else {
-            return Err(missing("reward", index));
-        };
-        self.ending = ending.0 as f64;
-        self.transitions = transitions as f64;
-        self.enter_top_frame(reward.n_locals);
-        let v = match self.engine {
-            Engine::Compiled(c) => match c.rewards.get(index) {
-                Some(f) => compile::value(self, f),
-                None => malformed(reward.span, "a reward without code"),
-            },
-            #[cfg(feature = "reference")]
-            Engine::Walk => self.scalar(&reward.body),
-        };
-        let v = match v {
-            Ok(v) => v,
-            Err(e) => return Err(unwrap_fault(e, reward.span)),
-        };
-        if !v.is_finite() {
-            return Err(Fault::new(
-                ErrCode::NonFiniteValue,
-                reward.span,
-                format!("reward `{}` is {v}, not a finite number", reward.name),
-            ));
-        }
-        Ok(v)
     }
 
     /// Moves the values pushed since `start` into `base` at flat offset
@@ -799,7 +624,7 @@ fn is_wide_eq(op: BinOp, lhs: &Expr) -> bool {
 
 /// A skill or reward index the program does not have (malformed IR).
 #[cold]
-fn missing(what: &str, index: usize) -> Fault {
+pub(super) fn missing(what: &str, index: usize) -> Fault {
     Fault::new(
         ErrCode::MalformedIr,
         Span::DETACHED,

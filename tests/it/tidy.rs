@@ -53,7 +53,10 @@ const LAYERS: &[(&str, &[&str])] = &[
             "sim", "evolve", "check", "fsa", "syntax", "settings", "source", "diag",
         ],
     ),
-    ("bridge", &["sim", "evolve", "check", "fsa", "rng"]),
+    (
+        "bridge",
+        &["sim", "evolve", "check", "fsa", "rng", "diag", "source"],
+    ),
     ("export", &["fsa"]),
     ("lsp", &["check", "syntax", "settings", "source", "diag"]),
     (
