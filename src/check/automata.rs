@@ -429,7 +429,7 @@ pub fn from_syntax(
                 .at(o.span, "declared again here"),
             );
         }
-        if let Some(d) = reserved_outcome(&o.name, o.span, "exit") {
+        if let Some(d) = resolve::reserved_outcome(&o.name, o.span, "exit") {
             diags.push(d);
         }
     }
@@ -796,25 +796,4 @@ pub fn from_syntax(
         _ => None,
     };
     (fsa, diags)
-}
-
-/// E0450: `timeout` and `fault` are how fsac ends a run (the limit, a
-/// run-time fault); an outcome or exit of that name could not be told apart
-/// from them, and every export gives both endings their own states.
-pub(crate) fn reserved_outcome(name: &str, span: Span, what: &str) -> Option<Diagnostic> {
-    matches!(name, "timeout" | "fault").then(|| {
-        Diagnostic::new(
-            Code::ReservedOutcome,
-            format!("`{name}` is reserved: fsac ends a run with `{name}` itself"),
-        )
-        .at(span, format!("this {what}"))
-        .with_help(format!(
-            "choose another name (`{name}` is the ending fsac gives a run {})",
-            if name == "timeout" {
-                "that reaches its transition limit"
-            } else {
-                "that faults"
-            }
-        ))
-    })
 }

@@ -1021,7 +1021,7 @@ impl<'f> Checker<'f> {
             }
             seen.insert(&o.name.name, o.name.span);
             let what = if o.exit { "exit" } else { "outcome" };
-            if let Some(d) = super::automata::reserved_outcome(&o.name.name, o.name.span, what) {
+            if let Some(d) = reserved_outcome(&o.name.name, o.name.span, what) {
                 self.report(d);
             }
             if o.exit { &mut exits } else { &mut wired }.push(o.name.name.clone());
@@ -1457,3 +1457,24 @@ impl<'f> Checker<'f> {
 /// copied by the interpreter, so a typo such as `real[3000000000]` must be a
 /// diagnostic rather than gigabytes allocated per trial.
 pub const MAX_VECTOR_LEN: u32 = MAX_VALUE_WIDTH;
+
+/// E0450: `timeout` and `fault` are how fsac ends a run (the limit, a
+/// run-time fault); an outcome or exit of that name could not be told apart
+/// from them, and every export gives both endings their own states.
+pub(crate) fn reserved_outcome(name: &str, span: Span, what: &str) -> Option<Diagnostic> {
+    matches!(name, "timeout" | "fault").then(|| {
+        Diagnostic::new(
+            Code::ReservedOutcome,
+            format!("`{name}` is reserved: fsac ends a run with `{name}` itself"),
+        )
+        .at(span, format!("this {what}"))
+        .with_help(format!(
+            "choose another name (`{name}` is the ending fsac gives a run {})",
+            if name == "timeout" {
+                "that reaches its transition limit"
+            } else {
+                "that faults"
+            }
+        ))
+    })
+}

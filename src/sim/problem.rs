@@ -197,23 +197,11 @@ impl Simulation {
     /// fault says why (a `reject if` that always holds, a reward that is
     /// never finite). `None` when any of them runs.
     pub fn world_and_reward_fault(&self, trials: u64, seed: u64) -> Option<Fault> {
-        let program = self.exe.program();
-        let timeout = program
-            .outcomes
-            .iter()
-            .position(|o| o == "timeout")
-            .map_or(OutcomeId(u32::MAX), |i| OutcomeId(i as u32));
         let mut scratch = Scratch::new();
         let mut first = None;
         for t in 0..trials {
             let mut rng = Simulation::test_stream(seed, t);
-            scratch.reset(program);
-            let mut it = self.exe.interp(&mut scratch, &mut rng);
-            let ran = it.draw_world().and_then(|()| match self.options.reward {
-                Some(r) => it.reward(r, timeout, 0).map(|_| ()),
-                None => Ok(()),
-            });
-            match ran {
+            match trial::score_at_once(&self.exe, self.options.reward, &mut scratch, &mut rng) {
                 Ok(()) => return None,
                 Err(f) => {
                     first.get_or_insert(f);

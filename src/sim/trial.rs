@@ -418,6 +418,30 @@ impl<'a> Trial<'a> {
     }
 }
 
+/// Draws a world from `rng` on `scratch` and scores `reward` on it as if
+/// the trial had timed out before its first state: whether anything can
+/// score at all (`Simulation::world_and_reward_fault`).
+pub fn score_at_once(
+    exe: &Executable,
+    reward: Option<usize>,
+    scratch: &mut Scratch,
+    rng: &mut Rng,
+) -> Result<(), Fault> {
+    let program = exe.program();
+    let timeout = program
+        .outcomes
+        .iter()
+        .position(|o| o == "timeout")
+        .map_or(OutcomeId(u32::MAX), |i| OutcomeId(i as u32));
+    scratch.reset(program);
+    let mut it = exe.interp(scratch, rng);
+    it.draw_world()?;
+    match reward {
+        Some(r) => it.reward(r, timeout, 0).map(|_| ()),
+        None => Ok(()),
+    }
+}
+
 /// The scalar driver: one trial of `prepared` on `rng` and `scratch`, each
 /// body run on fsac's engine as the trial asks. With `start`, the world is
 /// `start`'s instead of drawn.

@@ -13,6 +13,7 @@ mod check;
 mod ci_formats;
 mod cli;
 mod diff;
+mod drivers;
 mod evolve;
 mod evolved;
 mod export_hostile;

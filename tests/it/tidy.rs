@@ -934,3 +934,195 @@ fn checker_maps_files_to_modules() {
     assert_eq!(module_of("src/lib.rs"), None);
     assert_eq!(module_of("src/main.rs"), None);
 }
+
+// ------------------------------------------------- the trial machine's rules
+
+/// Words of stepping an automaton: the nesting bound, the trial's limit and
+/// the reward's entry point. In the modules that run automata they may
+/// appear only in the trial machine and the engine (issue 24).
+const STEPPING_WORDS: &[&[&str]] = &[
+    &["MAX_NESTING"],
+    &["top_limit"],
+    &[".", "limit"],
+    &[".", "reward", "("],
+];
+
+/// The modules that run automata, and the two files of them that step.
+const STEPPING_SCOPE: &[&str] = &["src/sim/", "src/bridge/"];
+const STEPPING_FILES: &[&str] = &["src/sim/trial.rs", "src/sim/engine.rs"];
+
+#[test]
+fn stepping_only_in_the_trial_machine() {
+    let files = src_files();
+    let found = stepping_violations(&as_refs(&files));
+    assert!(
+        found.is_empty(),
+        "stepping outside src/sim/trial.rs and src/sim/engine.rs (docs/ARCHITECTURE.md, \"One stepper\"):\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn no_file_level_import_cycles() {
+    let files = src_files();
+    let found = file_cycles(&as_refs(&files));
+    assert!(
+        found.is_empty(),
+        "files that import each other (move what both need into the lower one):\n{}",
+        found.join("\n")
+    );
+}
+
+/// Each use of a stepping word outside [`STEPPING_FILES`] within
+/// [`STEPPING_SCOPE`], as `path:line: ...`; `use` items (re-exports) aside.
+fn stepping_violations(files: &[(&str, &str)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for &(path, text) in files {
+        let in_scope = STEPPING_SCOPE.iter().any(|p| path.starts_with(p));
+        if !in_scope || STEPPING_FILES.contains(&path) {
+            continue;
+        }
+        let toks = lex(text);
+        let mut in_use = false;
+        for i in 0..toks.len() {
+            if toks[i].is("use") {
+                in_use = true;
+            } else if toks[i].is(";") {
+                in_use = false;
+            }
+            if in_use {
+                continue;
+            }
+            for word in STEPPING_WORDS {
+                if word
+                    .iter()
+                    .enumerate()
+                    .all(|(k, w)| tok_is(&toks, i + k, w))
+                {
+                    out.push(format!(
+                        "{path}:{}: `{}` belongs to the trial machine",
+                        toks[i].line,
+                        word.concat()
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The module path of a file below `src/` (`src/sim/trial.rs` → `sim::trial`,
+/// `src/check/lower/mod.rs` → `check::lower`), and whether it is a module
+/// root (`mod.rs`, or a top-level `x.rs`), whose edges to its children are
+/// how Rust declares modules and do not count.
+fn file_module(path: &str) -> Option<(Vec<String>, bool)> {
+    let rel = path.strip_prefix("src/")?.strip_suffix(".rs")?;
+    let mut parts: Vec<String> = rel.split('/').map(str::to_string).collect();
+    let root = parts.last().is_some_and(|p| p == "mod") || parts.len() == 1;
+    if parts.last().is_some_and(|p| p == "mod") {
+        parts.pop();
+    }
+    Some((parts, root))
+}
+
+/// Pairs of files inside one top-level module that import each other, as
+/// `a.rs <-> b.rs` (each pair once).
+fn file_cycles(files: &[(&str, &str)]) -> Vec<String> {
+    let modules: Vec<(Vec<String>, bool, &str)> = files
+        .iter()
+        .filter_map(|&(path, _)| file_module(path).map(|(m, root)| (m, root, path)))
+        .collect();
+    let file_of = |abs: &[String]| -> Option<usize> {
+        (1..=abs.len()).rev().find_map(|n| {
+            modules
+                .iter()
+                .position(|(m, _, _)| m.as_slice() == &abs[..n])
+        })
+    };
+    let mut edges = BTreeSet::new();
+    for (from, &(path, text)) in files.iter().enumerate() {
+        let Some((here, root)) = file_module(path) else {
+            continue;
+        };
+        if root {
+            continue;
+        }
+        let Some(from) = modules.iter().position(|(_, _, p)| *p == files[from].0) else {
+            continue;
+        };
+        for p in scan(text, here.len()).paths {
+            let names: Vec<String> = p.segments.iter().map(|(s, _)| s.clone()).collect();
+            let Some((first, rest)) = names.split_first() else {
+                continue;
+            };
+            let mut abs: Vec<String> = match first.as_str() {
+                "crate" => Vec::new(),
+                "self" => here.clone(),
+                "super" => here[..here.len().saturating_sub(1)].to_vec(),
+                _ => continue,
+            };
+            let mut rest = rest.iter().peekable();
+            while rest.peek().is_some_and(|s| *s == "super") {
+                abs.pop();
+                rest.next();
+            }
+            abs.extend(rest.cloned());
+            let Some(to) = file_of(&abs) else { continue };
+            let (tm, troot, _) = &modules[to];
+            if to != from && !troot && tm.first() == here.first() {
+                edges.insert((from, to));
+            }
+        }
+    }
+    edges
+        .iter()
+        .filter(|(a, b)| a < b && edges.contains(&(*b, *a)))
+        .map(|&(a, b)| format!("{} <-> {}", modules[a].2, modules[b].2))
+        .collect()
+}
+
+#[test]
+fn checker_finds_stepping_outside_the_machine() {
+    let files = [
+        (
+            "src/sim/lockstep.rs",
+            "fn f() { if n >= top_limit {} let r = it.reward(0, e, 1); }",
+        ),
+        ("src/sim/trial.rs", "fn f() { if n >= top_limit {} }"),
+        ("src/sim/mod.rs", "pub use bind::MAX_NESTING;"),
+        ("src/cli/draw.rs", "fn f() { x.limit }"),
+        (
+            "src/bridge/mod.rs",
+            "// MAX_NESTING in a comment\nfn g() { p.options().limit; }",
+        ),
+    ];
+    let found = stepping_violations(&files);
+    assert_eq!(found.len(), 3, "{found:#?}");
+    assert!(
+        found[0].starts_with("src/sim/lockstep.rs:1: `top_limit`"),
+        "{found:#?}"
+    );
+    assert!(found[1].contains("`.reward(`"), "{found:#?}");
+    assert!(
+        found[2].starts_with("src/bridge/mod.rs:2: `.limit`"),
+        "{found:#?}"
+    );
+}
+
+#[test]
+fn checker_finds_file_level_cycles() {
+    let files = [
+        (
+            "src/sim/mod.rs",
+            "mod a; mod b; pub use a::X; pub use b::Y;",
+        ),
+        ("src/sim/a.rs", "use super::b::Y; pub struct X;"),
+        (
+            "src/sim/b.rs",
+            "use crate::sim::a::X; use super::Z; pub struct Y;",
+        ),
+        ("src/sim/c.rs", "use super::a::X;"),
+        ("src/evolve/d.rs", "use crate::sim::a::X;"),
+    ];
+    assert_eq!(file_cycles(&files), vec!["src/sim/a.rs <-> src/sim/b.rs"]);
+}
