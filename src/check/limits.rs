@@ -77,7 +77,7 @@ pub fn generation_too_large(
 }
 
 /// How deep automata may run automata: the top automaton's states may run
-/// automata down to this many levels below it. The interpreter (`sim::exec`)
+/// automata down to this many levels below it. The trial machine (`sim::trial`)
 /// and `fsac dot --expand` use this same number.
 pub const MAX_NESTING: u32 = 16;
 
