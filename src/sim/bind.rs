@@ -259,13 +259,8 @@ impl PreparedFsa {
         self.success_exit
     }
 
-    /// The start state (index into `Fsa::states`).
-    pub fn start_state(&self) -> usize {
-        self.start
-    }
-
-    /// State `i` as a driver outside this module runs it (the bridge,
-    /// `src/bridge`): its name, its skill, and its parameters.
+    /// State `i` as `fsac serve --pure` runs its skill (`src/bridge/pure.rs`):
+    /// its name, its skill, and its parameters.
     pub fn state(&self, i: usize) -> Option<(&str, usize, StateParams<'_>)> {
         let st = self.states.get(i)?;
         let params = StateParams {
@@ -277,16 +272,6 @@ impl PreparedFsa {
             st.skill,
             params,
         ))
-    }
-
-    /// Where outcome `o` of state `i` leads, as `run_steps` follows it.
-    pub fn follow(&self, i: usize, o: OutcomeId) -> Result<usize, (Ending, Option<Fault>)> {
-        self.dispatch(i, o).unwrap_or_else(|| {
-            Err((
-                Ending::Fault,
-                Some(internal("an outcome the state does not dispatch")),
-            ))
-        })
     }
 
     /// Where outcome `o` of state `i` leads; `None` when the state does not

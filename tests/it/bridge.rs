@@ -893,3 +893,74 @@ fn a_session_runs_over_an_in_process_pipe() {
         ]
     );
 }
+
+/// Two signals in a row: the first asks the session to stop after the
+/// running skill, the second quits at once (exit 130), after flushing the
+/// step log, so what the run did is not lost.
+#[cfg(unix)]
+#[test]
+fn a_second_signal_quits_at_once_with_the_log_flushed() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let log = dir.path().join("steps.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
+        .args(["serve", "examples/explorer.fsa", "--timeout", "60", "--log"])
+        .arg(&log)
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("fsac runs");
+    let mut to = child.stdin.take().expect("stdin");
+    let from = BufReader::new(child.stdout.take().expect("stdout"));
+    // Answer the control requests; never answer `skill/run`, so the
+    // session waits there when the signals come.
+    for line in from.lines() {
+        let msg: Value = serde_json::from_str(&line.expect("a line")).expect("json");
+        match msg["method"].as_str() {
+            Some("initialize") => writeln!(
+                to,
+                "{}",
+                json!({"jsonrpc": "2.0", "id": msg["id"], "result": {"protocol": 1}})
+            )
+            .expect("write"),
+            Some("trial/start") => writeln!(
+                to,
+                "{}",
+                json!({"jsonrpc": "2.0", "id": msg["id"], "result": {}})
+            )
+            .expect("write"),
+            Some("skill/run") => break,
+            _ => {}
+        }
+    }
+    // Two signals sent together would merge into one pending signal; the
+    // session looks at the first within 100 ms, so 10 ms apart the second
+    // comes while it still waits.
+    let pid = child.id().to_string();
+    for _ in 0..2 {
+        let killed = Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .expect("kill runs");
+        assert!(killed.success());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().expect("fsac ends");
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(to);
+    let text = std::fs::read_to_string(&log).expect("the log");
+    let kinds: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let v: Value = serde_json::from_str(l).expect("whole JSON lines");
+            v["type"].as_str().unwrap_or("").to_string()
+        })
+        .collect();
+    assert_eq!(kinds[..2], ["start", "trial"], "{text}");
+}
