@@ -34,4 +34,5 @@ mod support;
 mod syntax;
 mod target;
 mod tidy;
+mod traces;
 mod units;
