@@ -2,8 +2,8 @@
 //! `fsac run` (one trial, step by step).
 
 use super::load::{checked_fsa_reading, set_threads};
+use super::trace::{self, Shown};
 use super::{Format, Status};
-use crate::check::ir::Leaf;
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::SkillId;
@@ -159,45 +159,14 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     let mut trace = Trace::default();
     let mut stream = Simulation::test_stream(args.seed, args.trial);
     let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
-    let program = sim.program();
+    let shown = Shown::new(&trace, sim.program());
     if args.format == Format::Json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&trace).unwrap_or_default()
+            serde_json::to_string_pretty(&shown).unwrap_or_default()
         );
         return Status::Ok;
     }
-    // Booleans are stored as 0 and 1, enums as the variant's index: show
-    // them as the user declared them.
-    let shown = |name: &str, v: &[f64]| {
-        let field = program.world.layout.iter().find(|l| l.name == name)?;
-        let leaves = &field.shape.leaves;
-        if !leaves
-            .iter()
-            .any(|l| matches!(l, Leaf::Bool | Leaf::Enum(_)))
-            || leaves.len() != v.len()
-        {
-            return None;
-        }
-        let names: Vec<String> = v
-            .iter()
-            .zip(leaves)
-            .map(|(&x, leaf)| match leaf {
-                Leaf::Bool => (x != 0.0).to_string(),
-                Leaf::Enum(e) if x >= 0.0 && x.fract() == 0.0 => e
-                    .variants
-                    .get(x as usize)
-                    .cloned()
-                    .unwrap_or_else(|| values(&[x])),
-                _ => values(&[x]),
-            })
-            .collect();
-        Some(if field.shape.scalar {
-            names[0].clone()
-        } else {
-            format!("[{}]", names.join(", "))
-        })
-    };
     let sigs = checked.table.signatures();
     // The state's parameters, in units, as its file writes them.
     let params = |automaton: &str, state: u32| -> Vec<(String, String)> {
@@ -215,7 +184,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
             })
             .unwrap_or_default()
     };
-    print_trace(&trace, &shown, args.trace.then_some(&params));
+    trace::print(&shown, args.trace.then_some(&params));
     if let Some(f) = &result.fault {
         eprintln!(
             "{}",
@@ -227,57 +196,6 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         );
     }
     Status::Ok
-}
-
-/// A state's parameter values to show (name, value in units), by automaton and state index.
-pub(super) type ParamsOf<'a> = &'a dyn Fn(&str, u32) -> Vec<(String, String)>;
-
-/// A trial as `fsac run` shows it (also `fsac run --replay`); `detail`:
-/// with each step's parameters, slots and world changes.
-/// A world field's value as its declared type writes it (`true`, `left`),
-/// by field name; `None`: as a number.
-pub(super) type FieldText<'a> = &'a dyn Fn(&str, &[f64]) -> Option<String>;
-
-pub(super) fn print_trace(trace: &Trace, typed: FieldText, detail: Option<ParamsOf>) {
-    let shown = |name: &str, v: &[f64]| typed(name, v).unwrap_or_else(|| values(v));
-    outln!("world:");
-    for f in &trace.world {
-        outln!("    {} = {}", f.name, shown(&f.name, &f.value));
-    }
-    for step in &trace.steps {
-        outln!(
-            "{:>3}. {:<24} -> {}",
-            step.step,
-            step.state_name,
-            step.outcome
-        );
-        if let Some(params) = detail {
-            for (name, value) in params(&step.automaton, step.state) {
-                outln!("       param {name} = {value}");
-            }
-            for s in &step.slots {
-                outln!(
-                    "       slot {} = {}",
-                    s.name,
-                    s.value.as_deref().map_or("(empty)".to_string(), values)
-                );
-            }
-            for c in &step.changed {
-                outln!(
-                    "       {}: {} -> {}",
-                    c.name,
-                    shown(&c.name, &c.before),
-                    shown(&c.name, &c.after)
-                );
-            }
-        }
-    }
-    outln!(
-        "ended: {} after {} transitions, reward {}",
-        trace.ending,
-        trace.transitions,
-        trace.reward
-    );
 }
 
 /// `fsac eval --format json`: the evaluation and the first fault, if any.
@@ -400,16 +318,4 @@ pub(super) fn simulation_reading(
         Status::Failed
     })?;
     Ok((checked, idx, sim, inputs))
-}
-
-fn values(v: &[f64]) -> String {
-    let parts: Vec<String> = v
-        .iter()
-        .map(|x| format!("{}", (x * 1e4).round() / 1e4))
-        .collect();
-    if parts.len() == 1 {
-        parts[0].clone()
-    } else {
-        format!("[{}]", parts.join(", "))
-    }
 }

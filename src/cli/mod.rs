@@ -25,6 +25,7 @@ mod lsp;
 mod mpi;
 mod replay;
 mod serve;
+mod trace;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
