@@ -17,7 +17,9 @@
 
 use crate::check_text;
 use fsac::diff::matching::{self, SHAPE_BUDGET};
-use fsac::diff::{self, equivalence, report, Automaton, Dest, StateView};
+use fsac::diff::{self, equivalence, report, Automaton};
+use fsac::fsa::view::{Param, StateView, To};
+use fsac::fsa::ParamKind;
 use std::sync::OnceLock;
 
 /// States per structural automaton at most (the examples have up to 40).
@@ -30,7 +32,7 @@ const VALUES: [f64; 4] = [0.0, 0.5, -1.25, 3.0];
 struct Skill {
     name: String,
     outcomes: Vec<String>,
-    params: Vec<(String, usize)>,
+    params: Vec<(String, ParamKind)>,
 }
 
 /// The explorer's skill table and its automaton's exits.
@@ -42,12 +44,12 @@ fn table() -> &'static (Vec<Skill>, Vec<String>) {
         let checked = check_text(&text);
         let skills = checked
             .table
-            .skills
-            .iter()
-            .map(|r| Skill {
-                name: r.name.clone(),
-                outcomes: r.wired.clone(),
-                params: r.params.iter().map(|p| (p.name.clone(), p.genes)).collect(),
+            .signatures()
+            .into_iter()
+            .map(|s| Skill {
+                name: s.name,
+                outcomes: s.wired,
+                params: s.params,
             })
             .collect();
         let exits = checked
@@ -82,9 +84,9 @@ fn automaton(b: &mut Bytes<'_>, prefix: &str) -> Automaton {
                 .map(|o| {
                     let t = b.next() % (n + exits.len());
                     let d = if t < n {
-                        Dest::State(t)
+                        To::State(t)
                     } else {
-                        Dest::Exit(exits[t - n].clone())
+                        To::Exit(exits[t - n].clone())
                     };
                     (o.clone(), d)
                 })
@@ -93,16 +95,17 @@ fn automaton(b: &mut Bytes<'_>, prefix: &str) -> Automaton {
             let params = skill
                 .params
                 .iter()
-                .map(|(p, genes)| {
+                .map(|(p, kind)| {
                     // One byte per state: its values all alike, from a few,
                     // so that equal states are common.
-                    (p.clone(), vec![VALUES[v % VALUES.len()]; *genes])
+                    Param::new(p, kind, vec![VALUES[v % VALUES.len()]; kind.n_genes()])
                 })
                 .collect();
             StateView {
                 name: format!("{}_{prefix}{i}", skill.name),
                 skill: skill.name.clone(),
-                next,
+                edges: next,
+                ends: Vec::new(),
                 params,
             }
         })
@@ -132,8 +135,8 @@ fn renumbered(a: &Automaton, b: &mut Bytes<'_>) -> Automaton {
     for (i, s) in a.states.iter().enumerate() {
         let mut s = s.clone();
         s.name = format!("{}_R{i}", s.skill);
-        for (_, d) in &mut s.next {
-            if let Dest::State(t) = d {
+        for (_, d) in &mut s.edges {
+            if let To::State(t) = d {
                 *t = place[*t];
             }
         }
@@ -161,13 +164,12 @@ fn edited(a: &Automaton, b: &mut Bytes<'_>) -> Automaton {
     for _ in 0..1 + b.next() % 3 {
         let s = &mut e.states[b.next() % n];
         if b.next().is_multiple_of(2) {
-            if let Some(k) = (!s.next.is_empty()).then(|| b.next() % s.next.len()) {
-                s.next[k].1 = Dest::State(b.next() % n);
+            if let Some(k) = (!s.edges.is_empty()).then(|| b.next() % s.edges.len()) {
+                s.edges[k].1 = To::State(b.next() % n);
             }
-        } else if let Some((_, v)) = s.params.first_mut() {
-            for x in v.iter_mut() {
-                *x += 0.5;
-            }
+        } else if let Some(p) = s.params.first_mut() {
+            let moved: Vec<f64> = p.units.iter().map(|x| x + 0.5).collect();
+            *p = Param::new(&p.name, &p.kind, moved);
         }
     }
     e

@@ -6,7 +6,7 @@ use super::trace::{self, Shown};
 use super::{Format, Status};
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
-use crate::fsa::SkillId;
+use crate::fsa::{SkillId, View};
 use crate::settings::Settings;
 use crate::sim::{Fault, Simulation, Trace};
 use clap::Args;
@@ -169,17 +169,21 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     }
     let sigs = checked.table.signatures();
     // The state's parameters, in units, as its file writes them.
+    let views: Vec<View> = checked
+        .fsas
+        .iter()
+        .map(|f| View::new(&f.fsa, &sigs))
+        .collect();
     let params = |automaton: &str, state: u32| -> Vec<(String, String)> {
-        checked
-            .fsas
+        views
             .iter()
-            .find(|f| f.fsa.name == automaton)
-            .and_then(|f| f.fsa.states.get(state as usize))
+            .find(|v| v.name == automaton)
+            .and_then(|v| v.states.get(state as usize))
             .map(|state| {
-                sigs[state.skill.0 as usize]
-                    .param_values(&state.values)
-                    .into_iter()
-                    .map(|(name, _, value)| (name.to_string(), value.to_string()))
+                state
+                    .params
+                    .iter()
+                    .map(|p| (p.name.clone(), p.value.to_string()))
                     .collect()
             })
             .unwrap_or_default()
@@ -223,32 +227,23 @@ struct StateVisits {
 
 impl StatesReport {
     fn new(fsa: &crate::fsa::Fsa, checked: &Checked, usage: &crate::sim::Usage) -> StatesReport {
-        let sigs = checked.table.signatures();
-        let name = |i: usize| crate::fsa::emit::state_name(fsa, i, &sigs);
+        let view = View::new(fsa, &checked.table.signatures());
         let mut unused_edges = Vec::new();
-        for (i, st) in fsa.states.iter().enumerate() {
-            let Some(sig) = sigs.get(st.skill.0 as usize) else {
-                continue;
-            };
-            for (k, target) in st.next.iter().enumerate() {
+        for (i, st) in view.states.iter().enumerate() {
+            for (k, (outcome, to)) in st.edges.iter().enumerate() {
                 if usage.edges[i][k] == 0 {
-                    let to = match *target {
-                        crate::fsa::Target::State(t) => name(t as usize),
-                        crate::fsa::Target::Exit(e) => format!(
-                            "exit {}",
-                            fsa.exits.get(e as usize).map_or("?", String::as_str)
-                        ),
-                    };
-                    let outcome = sig.wired.get(k).map_or("?", String::as_str);
-                    unused_edges.push(format!("{}: {outcome} -> {to}", name(i)));
+                    unused_edges.push(format!("{}: {outcome} -> {}", st.name, view.to_name(to)));
                 }
             }
         }
         StatesReport {
-            states: (0..fsa.states.len())
-                .map(|i| StateVisits {
-                    name: name(i),
-                    visits: usage.visits[i],
+            states: view
+                .states
+                .iter()
+                .zip(&usage.visits)
+                .map(|(s, &visits)| StateVisits {
+                    name: s.name.clone(),
+                    visits,
                 })
                 .collect(),
             unused_edges,

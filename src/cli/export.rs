@@ -8,6 +8,7 @@ use super::Status;
 use crate::check::{Checked, Origin};
 use crate::diag::{Code, Diagnostic};
 pub use crate::export::runtime::Unexpressible;
+use crate::fsa::View;
 use crate::export::runtime::{Automaton, Export, Kind, Skill};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -142,18 +143,7 @@ fn view(checked: &Checked, top: usize, source: String) -> Export<'_> {
         .map(|f| Automaton {
             fsa: &f.fsa,
             limit: f.limit,
-            params: f
-                .fsa
-                .states
-                .iter()
-                .map(|st| {
-                    sigs[st.skill.0 as usize]
-                        .param_values(&st.values)
-                        .into_iter()
-                        .map(|(name, _, value)| (name.to_string(), value))
-                        .collect()
-                })
-                .collect(),
+            view: View::new(&f.fsa, &sigs),
         })
         .collect();
     let slots = checked

@@ -11,7 +11,8 @@
 //! of the other do (several states of one may do what one state of the other
 //! does). Unreachable states never run, so they take no part.
 
-use super::model::{Automaton, Dest};
+use super::model::Automaton;
+use crate::fsa::view;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -30,8 +31,8 @@ fn reachable(a: &Automaton) -> Vec<bool> {
         if i >= seen.len() || std::mem::replace(&mut seen[i], true) {
             continue;
         }
-        for (_, d) in &a.states[i].next {
-            if let Dest::State(t) = d {
+        for (_, d) in &a.states[i].edges {
+            if let view::To::State(t) = d {
                 todo.push(*t);
             }
         }
@@ -75,9 +76,9 @@ pub fn equivalence(old: &Automaton, new: &Automaton) -> Option<Vec<Correspondenc
                 st.skill.clone(),
                 st.params
                     .iter()
-                    .map(|(p, v)| (p.clone(), v.iter().map(|x| x.to_bits()).collect()))
+                    .map(|p| (p.name.clone(), p.units.iter().map(|x| x.to_bits()).collect()))
                     .collect(),
-                st.next.iter().map(|(o, _)| o.clone()).collect(),
+                st.edges.iter().map(|(o, _)| o.clone()).collect(),
             );
             let n = first.len();
             *first.entry(label).or_insert(n)
@@ -92,11 +93,11 @@ pub fn equivalence(old: &Automaton, new: &Automaton) -> Option<Vec<Correspondenc
             .enumerate()
             .map(|(k, &(s, i))| {
                 let to = sides[s].states[i]
-                    .next
+                    .edges
                     .iter()
                     .map(|(_, d)| match d {
-                        Dest::Exit(e) => To::Exit(e.clone()),
-                        Dest::State(t) => {
+                        view::To::Exit(e) => To::Exit(e.clone()),
+                        view::To::State(t) => {
                             To::Class(at.get(&(s, *t)).map_or(usize::MAX, |&n| class[n]))
                         }
                     })

@@ -18,7 +18,7 @@ pub mod model;
 pub mod report;
 pub mod textconv;
 
-pub use model::{Automaton, Dest, StateView};
+pub use model::Automaton;
 pub use report::Report;
 
 /// The semantic diff of two automata.

@@ -1,33 +1,15 @@
-//! The automaton as the diff sees it: states by name with their skill's
-//! name, transitions by outcome name, parameter values in their units.
+//! The automaton as the diff sees it: the automaton's view (`fsa::view`:
+//! states by name with their skill's name, transitions by outcome name,
+//! parameter values in their units) with its limit and reward; which
+//! automaton of a file (E0700, E0701), and whether two run in one world (E0702).
 //!
 //! Two files are checked separately, so their skill ids need not agree;
-//! everything here is by name. The one place that reads a parameter's values
-//! from a state is [`param_values`].
+//! everything here is by name.
 
 use crate::check::Checked;
 use crate::diag::{Code, Diagnostic};
-use crate::fsa::{State, Target};
+use crate::fsa::view::{StateView, View};
 use crate::source::Span;
-
-/// Where a transition leads.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Dest {
-    /// Index into [`Automaton::states`].
-    State(usize),
-    /// The automaton ends with this exit.
-    Exit(String),
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct StateView {
-    pub name: String,
-    pub skill: String,
-    /// One entry per wired outcome of the skill, in the skill's order.
-    pub next: Vec<(String, Dest)>,
-    /// Each parameter's values in the parameter's units, in declaration order.
-    pub params: Vec<(String, Vec<f64>)>,
-}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Automaton {
@@ -40,66 +22,16 @@ pub struct Automaton {
     pub reward: Option<String>,
 }
 
-/// A parameter's values in its units (`at`: its first value in the state's
-/// run of values; ints, bools and choices as numbers, a choice its index).
-pub fn param_values(state: &State, at: usize, n: usize) -> Vec<f64> {
-    state.values.get(at..at + n).unwrap_or(&[]).to_vec()
-}
-
 impl Automaton {
     /// The automaton `checked.fsas[idx]` (a checked file without errors).
     pub fn from_checked(checked: &Checked, idx: usize) -> Automaton {
         let item = &checked.fsas[idx];
-        let fsa = &item.fsa;
-        let sigs = checked.table.signatures();
-        let names: Vec<String> = (0..fsa.states.len())
-            .map(|i| crate::fsa::emit::state_name(fsa, i, &sigs))
-            .collect();
-        let states = fsa
-            .states
-            .iter()
-            .zip(&names)
-            .map(|(st, name)| {
-                let row = checked.table.skills.get(st.skill.0 as usize);
-                let next = st
-                    .next
-                    .iter()
-                    .enumerate()
-                    .map(|(k, t)| {
-                        let outcome = row
-                            .and_then(|r| r.wired.get(k))
-                            .cloned()
-                            .unwrap_or_else(|| format!("#{k}"));
-                        let dest = match *t {
-                            Target::State(s) => Dest::State(s as usize),
-                            Target::Exit(e) => {
-                                Dest::Exit(fsa.exits.get(e as usize).cloned().unwrap_or_default())
-                            }
-                        };
-                        (outcome, dest)
-                    })
-                    .collect();
-                let mut at = 0;
-                let params = row
-                    .map(|r| {
-                        r.params
-                            .iter()
-                            .map(|p| {
-                                let v = param_values(st, at, p.genes);
-                                at += p.genes;
-                                (p.name.clone(), v)
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                StateView {
-                    name: name.clone(),
-                    skill: row.map_or_else(|| "?".to_string(), |r| r.name.clone()),
-                    next,
-                    params,
-                }
-            })
-            .collect();
+        let View {
+            name,
+            exits,
+            start,
+            states,
+        } = View::new(&item.fsa, &checked.table.signatures());
         let reward = item.reward.and_then(|r| {
             checked
                 .program
@@ -108,23 +40,12 @@ impl Automaton {
                 .map(|r| r.name.clone())
         });
         Automaton {
-            name: fsa.name.clone(),
-            exits: fsa.exits.clone(),
-            start: fsa.start as usize,
+            name,
+            exits,
+            start,
             states,
             limit: item.limit,
             reward,
-        }
-    }
-
-    /// The name of a destination, as a transition prints it.
-    pub fn dest_name(&self, dest: &Dest) -> String {
-        match dest {
-            Dest::State(s) => self
-                .states
-                .get(*s)
-                .map_or_else(|| "?".to_string(), |s| s.name.clone()),
-            Dest::Exit(e) => format!("exit {e}"),
         }
     }
 }

@@ -3,6 +3,7 @@
 use super::equivalence::Correspondence;
 use super::matching::{Matching, SHAPE_BUDGET};
 use super::model::Automaton;
+use crate::fsa::view::to_name;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -190,34 +191,34 @@ pub fn report(
                 new: state_ref(new, j),
             });
         }
-        for (o, db) in &b.next {
-            let da = a.next.iter().find(|(oa, _)| oa == o).map(|(_, d)| d);
+        for (o, db) in &b.edges {
+            let da = a.edges.iter().find(|(oa, _)| oa == o).map(|(_, d)| d);
             if da.is_some_and(|da| m.same_dest(da, db)) {
                 continue;
             }
             r.rewired.push(Rewire {
                 state: b.name.clone(),
                 outcome: o.clone(),
-                old: da.map(|d| old.dest_name(d)),
-                new: Some(new.dest_name(db)),
+                old: da.map(|d| to_name(&old.states, d)),
+                new: Some(to_name(&new.states, db)),
             });
         }
-        for (o, da) in &a.next {
-            if !b.next.iter().any(|(ob, _)| ob == o) {
+        for (o, da) in &a.edges {
+            if !b.edges.iter().any(|(ob, _)| ob == o) {
                 r.rewired.push(Rewire {
                     state: b.name.clone(),
                     outcome: o.clone(),
-                    old: Some(old.dest_name(da)),
+                    old: Some(to_name(&old.states, da)),
                     new: None,
                 });
             }
         }
         if a.skill == b.skill {
-            for (p, vb) in &b.params {
-                let Some((_, va)) = a.params.iter().find(|(q, _)| q == p) else {
+            for pb in &b.params {
+                let Some(pa) = a.params.iter().find(|q| q.name == pb.name) else {
                     continue;
                 };
-                if let Some(c) = param_change(&b.name, p, va, vb) {
+                if let Some(c) = param_change(&b.name, &pb.name, &pa.units, &pb.units) {
                     r.params.push(c);
                 }
             }

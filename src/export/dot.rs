@@ -3,9 +3,9 @@
 //! exits as terminal nodes, edges labelled with outcomes; nested automata
 //! optionally drawn as clusters inside the states that run them.
 
-use crate::fsa::emit::state_name;
+use crate::fsa::view::{To, View};
 use crate::fsa::SkillSig;
-use crate::fsa::{Fsa, Target, Value};
+use crate::fsa::{Fsa, Value};
 use std::fmt::Write;
 
 /// An automaton to draw: its model, the shapes of its skills (by `SkillId`),
@@ -31,9 +31,10 @@ pub fn to_dot(drawing: &Drawing<'_>) -> String {
 }
 
 fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usize) {
-    let (fsa, skills) = (drawing.fsa, drawing.skills);
+    let fsa = drawing.fsa;
+    let view = View::new(fsa, drawing.skills);
     let pad = "    ".repeat(depth);
-    let node = |i: usize| quote(&format!("{prefix}{}", state_name(fsa, i, skills)));
+    let node = |i: usize| quote(&format!("{prefix}{}", view.states[i].name));
     let exit_node = |name: &str| quote(&format!("{prefix}exit:{name}"));
     let start_node = quote(&format!("{prefix}start"));
 
@@ -41,12 +42,11 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
         out,
         "{pad}{start_node} [shape=point, width=0.12, label=\"\"];"
     );
-    for (i, state) in fsa.states.iter().enumerate() {
-        let name = state_name(fsa, i, skills);
-        let params = skills[state.skill.0 as usize].param_values(&state.values);
+    for (i, (state, seen)) in fsa.states.iter().zip(&view.states).enumerate() {
+        let name = &seen.name;
         let mut label = name.clone();
-        for (param, _, value) in params {
-            label.push_str(&format!("\n{param} = {}", short(&value)));
+        for p in &seen.params {
+            label.push_str(&format!("\n{} = {}", p.name, short(&p.value)));
         }
         match drawing.nested.iter().find(|(id, _)| *id == state.skill.0) {
             Some((_, inner)) => {
@@ -56,7 +56,7 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
                     "{pad}subgraph {} {{",
                     quote(&format!("cluster_{inner_prefix}"))
                 );
-                let _ = writeln!(out, "{pad}    label={};", quote(&name));
+                let _ = writeln!(out, "{pad}    label={};", quote(name));
                 let _ = writeln!(out, "{pad}    style=rounded;");
                 let _ = writeln!(out, "{pad}    color=gray50;");
                 write_body(out, inner, &inner_prefix, depth + 1);
@@ -82,29 +82,30 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
             quote(exit)
         );
     }
-    if (fsa.start as usize) < fsa.states.len() {
-        let _ = writeln!(out, "{pad}{start_node} -> {};", node(fsa.start as usize));
+    if view.start < view.states.len() {
+        let _ = writeln!(out, "{pad}{start_node} -> {};", node(view.start));
     }
-    for (i, state) in fsa.states.iter().enumerate() {
-        let skill = &skills[state.skill.0 as usize];
-        for (k, target) in state.next.iter().enumerate() {
-            let label = skill.wired.get(k).map_or("?", String::as_str);
-            let to = match *target {
-                Target::State(s) => node(s as usize),
-                Target::Exit(e) => exit_node(&fsa.exits[e as usize]),
+    for (i, state) in view.states.iter().enumerate() {
+        for (outcome, to) in &state.edges {
+            let to = match to {
+                To::State(s) => node(*s),
+                To::Exit(e) => exit_node(e),
             };
-            let _ = writeln!(out, "{pad}{} -> {to} [label={}];", node(i), quote(label));
+            let _ = writeln!(
+                out,
+                "{pad}{} -> {to} [label={}];",
+                node(i),
+                quote(outcome)
+            );
         }
-        for exit in &skill.exits {
-            if fsa.exits.contains(exit) {
-                let _ = writeln!(
-                    out,
-                    "{pad}{} -> {} [label={}];",
-                    node(i),
-                    exit_node(exit),
-                    quote(exit)
-                );
-            }
+        for exit in &state.ends {
+            let _ = writeln!(
+                out,
+                "{pad}{} -> {} [label={}];",
+                node(i),
+                exit_node(exit),
+                quote(exit)
+            );
         }
     }
 }

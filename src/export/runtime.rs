@@ -6,6 +6,7 @@
 
 use crate::fsa::emit::state_name;
 use crate::fsa::param::Value;
+use crate::fsa::view::View;
 use crate::fsa::{Fsa, SkillSig, Target};
 use std::fmt::Write;
 
@@ -37,9 +38,10 @@ pub struct Skill {
 pub struct Automaton<'a> {
     pub fsa: &'a Fsa,
     pub limit: Option<u32>,
-    /// `params[state]`: (parameter, its value in units and in its declared
-    /// type: an `int` stays whole, a `bool` a truth value, an enum a name).
-    pub params: Vec<Vec<(String, Value)>>,
+    /// The automaton by names: `view.states[state].params` are its
+    /// parameters in units and in their declared types (an `int` stays
+    /// whole, a `bool` a truth value, an enum a name).
+    pub view: View,
 }
 
 /// A program to export: `automata[top]` is the one exported, the others

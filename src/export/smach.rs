@@ -149,13 +149,13 @@ fn write_machine(out: &mut String, ex: &Export<'_>, a: usize) -> Result<(), Unex
                 outs.extend(skill.sig.exits.iter().cloned());
                 // Pure skills' parameters stay in fsac, which runs them.
                 let own = if kind == Kind::Robot {
-                    &auto.params[i][..]
+                    &auto.view.states[i].params[..]
                 } else {
                     &[]
                 };
                 let params: Vec<String> = own
                     .iter()
-                    .map(|(p, v)| format!("{}: {}", py(p), py_value(v)))
+                    .map(|p| format!("{}: {}", py(&p.name), py_value(&p.value)))
                     .collect();
                 format!(
                     "FsacState(runtime, prefix + {}, {}, {}, outcomes=[{}], reads=[{}], writes=[{}], params={{{}}}, machine={})",

@@ -108,8 +108,8 @@ fn write_machine(out: &mut String, ex: &Export<'_>, fsa: &Fsa, path: &str, depth
                 param(out, "fsac_kind", ("str", who.into()));
                 param(out, "fsac_state", ("str", format!("{path}{sname}")));
                 if kind == Kind::Robot {
-                    for (p, v) in &ex.automata[a].params[i] {
-                        param(out, p, typed(v));
+                    for p in &ex.automata[a].view.states[i].params {
+                        param(out, &p.name, typed(&p.value));
                     }
                 }
                 // One key per slot, with the direction the skill uses it in.

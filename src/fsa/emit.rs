@@ -6,8 +6,9 @@
 //! units, reals in the shortest form that reads back to the same `f64`, so the
 //! file holds bit for bit the values the search scored.
 
-use super::model::{Fsa, SkillSig, Target};
+use super::model::{Fsa, SkillSig};
 use super::param::{real_text, Value};
+use super::view::{To, View};
 use crate::source::Span;
 use crate::syntax::ast::{
     Arg, Expr, ExprId, ExprKind, FsaItem, Ident, Item, Num, ProjectItem, StateDecl, Transition,
@@ -63,41 +64,37 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
 
     let mut order: Vec<usize> = (0..fsa.states.len()).collect();
     order.sort_by_key(|&i| (fsa.states[i].number, i));
-    let names: Vec<String> = (0..fsa.states.len())
-        .map(|i| state_name(fsa, i, skills))
-        .collect();
+    let view = View::new(fsa, skills);
 
     let states = order
         .iter()
         .map(|&i| {
-            let state = &fsa.states[i];
-            let skill = &skills[state.skill.0 as usize];
-            let args = skill
-                .param_values(&state.values)
-                .into_iter()
-                .filter(|(_, kind, _)| kind.n_genes() > 0)
-                .map(|(param, _, value)| Arg {
-                    name: Some(ident(param)),
-                    value: value_expr(&value),
+            let state = &view.states[i];
+            let args = state
+                .params
+                .iter()
+                .filter(|p| p.kind.n_genes() > 0)
+                .map(|p| Arg {
+                    name: Some(ident(&p.name)),
+                    value: value_expr(&p.value),
                     span: Span::DETACHED,
                 })
                 .collect();
             let transitions = state
-                .next
+                .edges
                 .iter()
-                .enumerate()
-                .map(|(k, target)| Transition {
-                    outcome: ident(skill.wired.get(k).map_or("?", String::as_str)),
-                    target: match *target {
-                        Target::State(s) => AstTarget::State(ident(&names[s as usize])),
-                        Target::Exit(e) => AstTarget::Exit(ident(&fsa.exits[e as usize])),
+                .map(|(outcome, to)| Transition {
+                    outcome: ident(outcome),
+                    target: match to {
+                        To::State(s) => AstTarget::State(ident(&view.states[*s].name)),
+                        To::Exit(x) => AstTarget::Exit(ident(x)),
                     },
                     span: Span::DETACHED,
                 })
                 .collect();
             StateDecl {
-                name: ident(&names[i]),
-                skill: ident(&skill.name),
+                name: ident(&state.name),
+                skill: ident(&state.skill),
                 args,
                 transitions,
                 span: Span::DETACHED,
@@ -108,7 +105,7 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
     items.push(Item::Fsa(FsaItem {
         name: ident(&fsa.name),
         outcomes: fsa.exits.iter().map(|e| ident(e)).collect(),
-        start: ident(&names[fsa.start as usize]),
+        start: ident(&view.states[view.start].name),
         limit: options.limit.map(|l| num(&l.to_string())),
         reward: options.reward.as_deref().map(ident),
         states,

@@ -3,6 +3,8 @@
 pub mod emit;
 pub mod model;
 pub mod param;
+pub mod view;
 
 pub use model::{Fsa, SkillId, SkillSig, State, Target};
 pub use param::{ParamKind, Value};
+pub use view::View;

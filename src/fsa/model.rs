@@ -4,7 +4,7 @@
 //! It refers to skills by `SkillId`, an index into the program's skill table,
 //! and never to syntax.
 
-use super::param::{ParamKind, Value};
+use super::param::ParamKind;
 use serde::{Deserialize, Serialize};
 
 /// Index of a skill in the skill table (and in the program's skills): the
@@ -32,21 +32,6 @@ impl SkillSig {
     /// Genes (and values) of a state of this skill.
     pub fn n_genes(&self) -> usize {
         self.params.iter().map(|(_, k)| k.n_genes()).sum()
-    }
-
-    /// A state's parameters in units, by name, in declaration order: the
-    /// one reading of `State::values` (for the emitter, drawings, traces, diffs).
-    pub fn param_values<'a>(&'a self, values: &[f64]) -> Vec<(&'a str, &'a ParamKind, Value)> {
-        let mut at = 0;
-        self.params
-            .iter()
-            .map(|(name, kind)| {
-                let n = kind.n_genes();
-                let run = &values[at.min(values.len())..(at + n).min(values.len())];
-                at += n;
-                (name.as_str(), kind, kind.value(run))
-            })
-            .collect()
     }
 
     /// Genes → values for a whole state (each parameter's run mapped by its kind).
@@ -89,7 +74,7 @@ pub struct State {
     pub skill: SkillId,
     /// Parameter values in declared units, one per gene of the skill, in
     /// parameter order (an int its integer, a bool 0 or 1, a choice its
-    /// variant's index); read them with [`SkillSig::param_values`]. The
+    /// variant's index); read them through [`super::view::View`]. The
     /// search maps genes to these once ([`SkillSig::decode`]); the simulation
     /// runs them as they are.
     pub values: Vec<f64>,

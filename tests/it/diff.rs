@@ -396,22 +396,29 @@ fn textconv_needs_no_imports() {
 /// `order[i]` and named `{prefix}_{i}`, so the two sides share no name and
 /// no numbering.
 fn symmetric(prefix: &str, wire: &[[Option<usize>; 2]], order: &[usize]) -> Automaton {
-    use fsac::diff::{Dest, StateView};
+    use fsac::fsa::view::{Param, StateView, To};
+    use fsac::fsa::ParamKind;
+    let size = ParamKind::Real {
+        len: 1,
+        lo: 0.0,
+        hi: 1.0,
+    };
     let mut states: Vec<Option<StateView>> = vec![None; wire.len()];
     for (i, targets) in wire.iter().enumerate() {
         let next = ["a", "b"]
             .iter()
             .zip(targets)
             .map(|(o, t)| {
-                let d = t.map_or_else(|| Dest::Exit("done".into()), |t| Dest::State(order[t]));
+                let d = t.map_or_else(|| To::Exit("done".into()), |t| To::State(order[t]));
                 (o.to_string(), d)
             })
             .collect();
         states[order[i]] = Some(StateView {
             name: format!("{prefix}_{i}"),
             skill: "S".into(),
-            next,
-            params: vec![("size".into(), vec![0.5])],
+            edges: next,
+            ends: Vec::new(),
+            params: vec![Param::new("size", &size, vec![0.5])],
         });
     }
     Automaton {
@@ -519,7 +526,8 @@ fn renumbered_symmetric_copy_is_only_renamed() {
         for a in [&mut old, &mut new] {
             for s in &mut a.states {
                 let i: f64 = s.name[2..].parse().expect("a number");
-                s.params[0].1 = vec![i / 100.0];
+                let p = &s.params[0];
+                s.params[0] = fsac::fsa::view::Param::new(&p.name, &p.kind, vec![i / 100.0]);
             }
         }
         let r = diff(&old, &new);
@@ -832,7 +840,8 @@ fn twins_with_their_own_values_keep_them() {
     for a in [&mut old, &mut new] {
         for s in &mut a.states {
             let i: f64 = s.name[2..].parse().expect("a number");
-            s.params[0].1 = vec![i / 10.0];
+            let p = &s.params[0];
+            s.params[0] = fsac::fsa::view::Param::new(&p.name, &p.kind, vec![i / 10.0]);
         }
     }
     let r = diff(&old, &new);

@@ -15,7 +15,8 @@
 
 mod shape;
 
-use super::model::{Automaton, Dest};
+use super::model::Automaton;
+use crate::fsa::view::To;
 use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -43,10 +44,10 @@ impl Matching {
     }
 
     /// True if old destination `a` is new destination `b` under the matching.
-    pub fn same_dest(&self, a: &Dest, b: &Dest) -> bool {
+    pub fn same_dest(&self, a: &To, b: &To) -> bool {
         match (a, b) {
-            (Dest::State(i), Dest::State(j)) => self.old.get(*i).copied().flatten() == Some(*j),
-            (Dest::Exit(x), Dest::Exit(y)) => x == y,
+            (To::State(i), To::State(j)) => self.old.get(*i).copied().flatten() == Some(*j),
+            (To::Exit(x), To::Exit(y)) => x == y,
             _ => false,
         }
     }
@@ -108,7 +109,13 @@ fn values_kept(old: &Automaton, new: &Automaton, m: &Matching) -> bool {
     m.old.iter().enumerate().all(|(i, j)| {
         j.is_none_or(|j| {
             let (a, b) = (&old.states[i], &new.states[j]);
-            a.name == b.name || a.params == b.params
+            // By name and numbers: the kinds (bounds) may differ between files.
+            a.name == b.name
+                || (a.params.len() == b.params.len()
+                    && a.params
+                        .iter()
+                        .zip(&b.params)
+                        .all(|(p, q)| p.name == q.name && p.units == q.units))
         })
     })
 }
@@ -120,10 +127,10 @@ fn perfect(old: &Automaton, new: &Automaton, m: &Matching) -> bool {
             m.old[i].is_some_and(|j| {
                 let b = &new.states[j];
                 a.skill == b.skill
-                    && a.next.len() == b.next.len()
-                    && a.next
+                    && a.edges.len() == b.edges.len()
+                    && a.edges
                         .iter()
-                        .zip(&b.next)
+                        .zip(&b.edges)
                         .all(|((oa, da), (ob, db))| oa == ob && m.same_dest(da, db))
             })
         })
@@ -148,15 +155,15 @@ fn colours(a: &Automaton, pairs: &[Option<usize>], is_old: bool, rounds: usize) 
         .enumerate()
         .map(|(i, s)| {
             fixed(i).unwrap_or_else(|| {
-                let outs: Vec<&str> = s.next.iter().map(|(o, _)| o.as_str()).collect();
+                let outs: Vec<&str> = s.edges.iter().map(|(o, _)| o.as_str()).collect();
                 hash_of((&s.skill, outs, i == a.start))
             })
         })
         .collect();
     let mut preds: Vec<Vec<(usize, usize)>> = vec![Vec::new(); a.states.len()];
     for (i, s) in a.states.iter().enumerate() {
-        for (k, (_, d)) in s.next.iter().enumerate() {
-            if let Dest::State(t) = d {
+        for (k, (_, d)) in s.edges.iter().enumerate() {
+            if let To::State(t) = d {
                 if let Some(p) = preds.get_mut(*t) {
                     p.push((i, k));
                 }
@@ -173,16 +180,16 @@ fn colours(a: &Automaton, pairs: &[Option<usize>], is_old: bool, rounds: usize) 
                     return c;
                 }
                 let outs: Vec<u64> = s
-                    .next
+                    .edges
                     .iter()
                     .map(|(o, d)| match d {
-                        Dest::State(t) => hash_of((o, col.get(*t).copied().unwrap_or(0))),
-                        Dest::Exit(e) => hash_of((o, "exit", e)),
+                        To::State(t) => hash_of((o, col.get(*t).copied().unwrap_or(0))),
+                        To::Exit(e) => hash_of((o, "exit", e)),
                     })
                     .collect();
                 let mut ins: Vec<u64> = preds[i]
                     .iter()
-                    .map(|&(p, k)| hash_of((col[p], &a.states[p].next[k].0)))
+                    .map(|&(p, k)| hash_of((col[p], &a.states[p].edges[k].0)))
                     .collect();
                 ins.sort_unstable();
                 hash_of((col[i], outs, ins))
@@ -245,8 +252,8 @@ fn refine(old: &Automaton, new: &Automaton, m: &mut Matching) {
 fn neighbours(old: &Automaton, new: &Automaton, m: &mut Matching) {
     let mut preds: Vec<Vec<(usize, &str)>> = vec![Vec::new(); new.states.len()];
     for (j, s) in new.states.iter().enumerate() {
-        for (o, d) in &s.next {
-            if let Dest::State(t) = d {
+        for (o, d) in &s.edges {
+            if let To::State(t) = d {
                 if let Some(p) = preds.get_mut(*t) {
                     p.push((j, o.as_str()));
                 }
@@ -259,8 +266,8 @@ fn neighbours(old: &Automaton, new: &Automaton, m: &mut Matching) {
             continue;
         }
         let mut cands: Vec<usize> = Vec::new();
-        for (o, d) in &s.next {
-            let Dest::State(t) = d else { continue };
+        for (o, d) in &s.edges {
+            let To::State(t) = d else { continue };
             let Some(tn) = m.old.get(*t).copied().flatten() else {
                 continue;
             };

@@ -15,7 +15,8 @@
 //! that would show moved values), then on the shape alone.
 
 use super::{hash_of, Matching};
-use crate::diff::model::{Automaton, Dest};
+use crate::diff::model::Automaton;
+use crate::fsa::view::To;
 use std::collections::BTreeMap;
 
 pub enum Found {
@@ -42,17 +43,17 @@ fn colours(old: &Automaton, new: &Automaton, values: bool) -> (Vec<u64>, Vec<u64
             .enumerate()
             .map(|(i, s)| {
                 let outs: Vec<(&str, Option<&str>)> = s
-                    .next
+                    .edges
                     .iter()
                     .map(|(o, d)| match d {
-                        Dest::State(_) => (o.as_str(), None),
-                        Dest::Exit(e) => (o.as_str(), Some(e.as_str())),
+                        To::State(_) => (o.as_str(), None),
+                        To::Exit(e) => (o.as_str(), Some(e.as_str())),
                     })
                     .collect();
                 let bits: Vec<Vec<u64>> = if values {
                     s.params
                         .iter()
-                        .map(|(_, v)| v.iter().map(|x| x.to_bits()).collect())
+                        .map(|p| p.units.iter().map(|x| x.to_bits()).collect())
                         .collect()
                 } else {
                     Vec::new()
@@ -64,8 +65,8 @@ fn colours(old: &Automaton, new: &Automaton, values: bool) -> (Vec<u64>, Vec<u64
     let preds = |a: &Automaton| -> Vec<Vec<(usize, usize)>> {
         let mut p = vec![Vec::new(); a.states.len()];
         for (i, s) in a.states.iter().enumerate() {
-            for (k, (_, d)) in s.next.iter().enumerate() {
-                if let Dest::State(t) = d {
+            for (k, (_, d)) in s.edges.iter().enumerate() {
+                if let To::State(t) = d {
                     if let Some(v) = p.get_mut(*t) {
                         v.push((i, k));
                     }
@@ -80,11 +81,11 @@ fn colours(old: &Automaton, new: &Automaton, values: bool) -> (Vec<u64>, Vec<u64
             .enumerate()
             .map(|(i, s)| {
                 let outs: Vec<u64> = s
-                    .next
+                    .edges
                     .iter()
                     .map(|(_, d)| match d {
-                        Dest::State(t) => col.get(*t).copied().unwrap_or(0),
-                        Dest::Exit(_) => 0,
+                        To::State(t) => col.get(*t).copied().unwrap_or(0),
+                        To::Exit(_) => 0,
                     })
                     .collect();
                 let mut ins: Vec<(u64, usize)> =
@@ -155,22 +156,22 @@ impl Search<'_> {
                 return Ok(false);
             }
             let (a, b) = (&self.old.states[i], &self.new.states[j]);
-            if a.skill != b.skill || a.next.len() != b.next.len() {
+            if a.skill != b.skill || a.edges.len() != b.edges.len() {
                 return Ok(false);
             }
             self.m.pair(i, j);
             self.trail.push(i);
-            for ((oa, da), (ob, db)) in a.next.iter().zip(&b.next) {
+            for ((oa, da), (ob, db)) in a.edges.iter().zip(&b.edges) {
                 if oa != ob {
                     return Ok(false);
                 }
                 match (da, db) {
-                    (Dest::State(t), Dest::State(u))
+                    (To::State(t), To::State(u))
                         if *t < self.old.states.len() && *u < self.new.states.len() =>
                     {
                         todo.push((*t, *u));
                     }
-                    (Dest::Exit(x), Dest::Exit(y)) if x == y => {}
+                    (To::Exit(x), To::Exit(y)) if x == y => {}
                     _ => return Ok(false),
                 }
             }
