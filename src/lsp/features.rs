@@ -130,6 +130,9 @@ pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
                             s.push_str(&skill_markdown(row));
                         }
                     }
+                    if let Some(c) = &doc.checked {
+                        s.push_str(&state_markdown(c, &fsa.name.name, w));
+                    }
                     parts.push(s);
                 }
             }
@@ -171,6 +174,41 @@ pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
         }),
         range: word.map(|(s, e, _)| index.range(&doc.text, s, e)),
     })
+}
+
+/// State `state` of the checked automaton `automaton` as the view reads it:
+/// its parameters in units and where each outcome leads; empty when the
+/// check has no such automaton.
+fn state_markdown(checked: &crate::check::Checked, automaton: &str, state: &str) -> String {
+    let Some(item) = checked.fsas.iter().find(|f| f.fsa.name == automaton) else {
+        return String::new();
+    };
+    let view = crate::fsa::View::new(&item.fsa, &checked.table.signatures());
+    let Some(st) = view.states.iter().find(|s| s.name == state) else {
+        return String::new();
+    };
+    let mut lines: Vec<String> = st
+        .params
+        .iter()
+        .map(|p| match &p.value {
+            crate::fsa::Value::Reals(v) if v.len() > 4 => {
+                format!("- `{}` = {} values in units", p.name, v.len())
+            }
+            v => format!("- `{} = {v}`", p.name),
+        })
+        .collect();
+    for (outcome, to) in &st.edges {
+        let to = match to {
+            crate::fsa::view::To::State(_) => format!("`{}`", view.to_name(to)),
+            crate::fsa::view::To::Exit(e) => format!("exit `{e}`"),
+        };
+        lines.push(format!("- `{outcome}` → {to}"));
+    }
+    lines.extend(st.ends.iter().map(|e| format!("- `{e}` → exit `{e}`")));
+    if lines.is_empty() {
+        return String::new();
+    }
+    format!("\n\nas checked:\n\n{}", lines.join("\n"))
 }
 
 /// Where `word` is declared in `text` (a top-level item, or a state of an

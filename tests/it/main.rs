@@ -36,3 +36,4 @@ mod target;
 mod tidy;
 mod traces;
 mod units;
+mod views;
