@@ -8,8 +8,8 @@ use super::Status;
 use crate::check::{Checked, Origin};
 use crate::diag::{Code, Diagnostic};
 pub use crate::export::runtime::Unexpressible;
-use crate::fsa::View;
 use crate::export::runtime::{Automaton, Export, Kind, Skill};
+use crate::fsa::View;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 

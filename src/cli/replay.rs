@@ -125,15 +125,17 @@ fn retype(shown: &mut Shown, types: &[(String, String)]) -> bool {
         v.as_array()
             .and_then(|xs| xs.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
     };
-    let values = shown.world.iter().map(|f| &f.value).chain(
-        shown.steps.iter().flat_map(|s| {
+    let values = shown
+        .world
+        .iter()
+        .map(|f| &f.value)
+        .chain(shown.steps.iter().flat_map(|s| {
             s.slots
                 .iter()
                 .map(|x| &x.value)
                 .filter(|v| !v.is_null())
                 .chain(s.changed.iter().flat_map(|c| [&c.before, &c.after]))
-        }),
-    );
+        }));
     if !values.into_iter().all(|v| numbers(v).is_some()) {
         return false;
     }
@@ -144,7 +146,12 @@ fn retype(shown: &mut Shown, types: &[(String, String)]) -> bool {
         untyped |= shape.is_none();
         *v = trace::typed(shape.as_ref(), &xs);
     };
-    let type_of = |name: &str| types.iter().find(|(n, _)| n == name).map(|(_, t)| t.as_str());
+    let type_of = |name: &str| {
+        types
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, t)| t.as_str())
+    };
     for f in &mut shown.world {
         retype(&mut f.value, type_of(&f.name));
     }

@@ -76,7 +76,12 @@ pub fn equivalence(old: &Automaton, new: &Automaton) -> Option<Vec<Correspondenc
                 st.skill.clone(),
                 st.params
                     .iter()
-                    .map(|p| (p.name.clone(), p.units.iter().map(|x| x.to_bits()).collect()))
+                    .map(|p| {
+                        (
+                            p.name.clone(),
+                            p.units.iter().map(|x| x.to_bits()).collect(),
+                        )
+                    })
                     .collect(),
                 st.edges.iter().map(|(o, _)| o.clone()).collect(),
             );

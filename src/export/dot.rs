@@ -91,12 +91,7 @@ fn write_body(out: &mut String, drawing: &Drawing<'_>, prefix: &str, depth: usiz
                 To::State(s) => node(*s),
                 To::Exit(e) => exit_node(e),
             };
-            let _ = writeln!(
-                out,
-                "{pad}{} -> {to} [label={}];",
-                node(i),
-                quote(outcome)
-            );
+            let _ = writeln!(out, "{pad}{} -> {to} [label={}];", node(i), quote(outcome));
         }
         for exit in &state.ends {
             let _ = writeln!(

@@ -55,7 +55,10 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("bridge", &["sim", "evolve", "check", "fsa", "rng"]),
     ("export", &["fsa"]),
-    ("lsp", &["check", "fsa", "syntax", "settings", "source", "diag"]),
+    (
+        "lsp",
+        &["check", "fsa", "syntax", "settings", "source", "diag"],
+    ),
     (
         "diff",
         &["check", "fsa", "sim", "evolve", "syntax", "source", "diag"],

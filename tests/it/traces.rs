@@ -52,7 +52,12 @@ fn run_trace_json_writes_values_in_their_types() {
         .as_array()
         .expect("world")
         .iter()
-        .map(|f| (f["name"].as_str().unwrap_or("").to_string(), f["value"].clone()))
+        .map(|f| {
+            (
+                f["name"].as_str().unwrap_or("").to_string(),
+                f["value"].clone(),
+            )
+        })
         .collect();
     assert_eq!(
         world,
@@ -117,7 +122,12 @@ fn serve_log(dir: &Path) -> std::path::PathBuf {
     }
     drop(to);
     let out = child.wait_with_output().expect("fsac ends");
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     log
 }
 
@@ -141,7 +151,10 @@ fn replay_of_a_serve_log_types_what_the_log_says_and_says_what_it_cannot() {
     let shown = replay(&log, &["--trace"]);
     assert_eq!(code(&shown), 0, "{}", stderr(&shown));
     let out = stdout(&shown);
-    assert!(out.contains("    tries = 2\n") && out.contains("    open = false\n"), "{out}");
+    assert!(
+        out.contains("    tries = 2\n") && out.contains("    open = false\n"),
+        "{out}"
+    );
     assert!(out.contains("       open: false -> true\n"), "{out}");
     if numbers {
         assert!(
@@ -154,7 +167,11 @@ fn replay_of_a_serve_log_types_what_the_log_says_and_says_what_it_cannot() {
     assert_eq!(code(&json), 0, "{}", stderr(&json));
     let v: Value = serde_json::from_str(&stdout(&json)).expect("json");
     assert_eq!(v["world"][1], json!({"name": "tries", "value": 2}), "{v}");
-    assert_eq!(v["world"][2], json!({"name": "open", "value": false}), "{v}");
+    assert_eq!(
+        v["world"][2],
+        json!({"name": "open", "value": false}),
+        "{v}"
+    );
     assert_eq!(
         v["steps"][1]["changed"][2],
         json!({"name": "open", "before": false, "after": true}),

@@ -14,7 +14,13 @@ use std::path::Path;
 /// Where a state's values may be read for users: only in the view. (The
 /// checker builds them, the search decodes genes into them, `sim` runs
 /// them; `src/bridge/` is still to move onto the view.)
-const READERS: &[&str] = &["src/cli", "src/diff", "src/export", "src/lsp", "src/fsa/emit.rs"];
+const READERS: &[&str] = &[
+    "src/cli",
+    "src/diff",
+    "src/export",
+    "src/lsp",
+    "src/fsa/emit.rs",
+];
 
 fn rust_files(path: &Path, out: &mut Vec<std::path::PathBuf>) {
     if path.is_dir() {
@@ -61,7 +67,11 @@ fn only_the_view_reads_a_states_values() {
             }
         }
     }
-    assert!(found.is_empty(), "read through fsa::view instead:\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "read through fsa::view instead:\n{}",
+        found.join("\n")
+    );
 }
 
 #[test]
