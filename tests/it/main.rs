@@ -35,4 +35,6 @@ mod support;
 mod syntax;
 mod target;
 mod tidy;
+mod traces;
 mod units;
+mod views;

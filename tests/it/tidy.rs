@@ -58,7 +58,10 @@ const LAYERS: &[(&str, &[&str])] = &[
         &["sim", "evolve", "check", "fsa", "rng", "diag", "source"],
     ),
     ("export", &["fsa"]),
-    ("lsp", &["check", "syntax", "settings", "source", "diag"]),
+    (
+        "lsp",
+        &["check", "fsa", "syntax", "settings", "source", "diag"],
+    ),
     (
         "diff",
         &["check", "fsa", "sim", "evolve", "syntax", "source", "diag"],
