@@ -30,7 +30,7 @@ use crate::check::{Origin, SkillTable};
 use crate::diag::Code;
 use crate::fsa::param::Value as ParamValue;
 use crate::fsa::Fsa;
-use crate::fsa::ParamKind;
+use crate::fsa::View;
 use crate::sim::{
     world_values, At, Fault, Observer, PreparedFsa, Request, Scratch, Simulation, Steps, Trial,
 };
@@ -92,9 +92,9 @@ pub struct Summary {
 
 /// A parameter's value as the robot is sent it: reals as numbers (a vector
 /// or a network as an array), ints as integers, bools, choices by name.
-pub fn param_json(kind: &ParamKind, values: &[f64]) -> Value {
+pub fn param_json(value: &ParamValue) -> Value {
     let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
-    match kind.value(values) {
+    match value.clone() {
         ParamValue::Real(x) => num(x),
         ParamValue::Reals(xs) => Value::Array(xs.into_iter().map(num).collect()),
         ParamValue::Int(i) => Value::from(i),
@@ -209,6 +209,7 @@ impl<'a, T: Transport> Session<'a, T> {
         let Session { link, log, .. } = self;
         let mut rng = Simulation::test_stream(link.options.seed, trial);
         let mut machine = Trial::new(exe, prepared);
+        let views = Views::new(program, link.table, fsa);
         let mut stop = None;
         let result = match machine.begin(scratch, &mut rng, None, &mut ()) {
             Some(done) => done,
@@ -231,7 +232,10 @@ impl<'a, T: Transport> Session<'a, T> {
                     Ok(()) => {
                         log(&Record::Trial {
                             trial,
-                            world: world_values(program, &scratch.world),
+                            world: protocol::typed_world(
+                                program,
+                                &world_values(program, &scratch.world),
+                            ),
                         });
                         let mut observer = StepLog {
                             program,
@@ -253,8 +257,7 @@ impl<'a, T: Transport> Session<'a, T> {
                                 stop = Some("cancelled".to_string());
                                 Err(robot_fault("cancelled".into()))
                             } else if link.is_robot(at.skill) {
-                                let values = state_values(program, fsa, &at);
-                                let sent = link.params_json(at.skill, values);
+                                let sent = params_json(&views, &at);
                                 observer.sent = sent.clone();
                                 link.run_robot(trial, &at, sent, scratch)
                                     .map_err(|Stop(why)| {
@@ -339,6 +342,7 @@ impl Observer for StepLog<'_> {
             Value::Null
         };
         let step = self.steps.left(self.program, at, outcome, scratch);
+        let step = protocol::typed_step(self.program, &step);
         self.count += 1;
         (self.log)(&Record::Step {
             trial: self.trial,
@@ -363,15 +367,40 @@ fn is_robot(table: &SkillTable, skill: usize) -> bool {
         .is_some_and(|r| r.origin == Origin::Robot)
 }
 
-/// The values of the state `at` names, in units, from the automaton it
-/// belongs to (the session's own, or one run as a skill).
-fn state_values<'f>(program: &'f Program, top: &'f Fsa, at: &At<'_>) -> &'f [f64] {
-    let fsa = match at.automaton {
-        None => Some(top),
-        Some(i) => program.automata.get(i as usize).map(|a| &a.fsa),
+/// The automata a session runs, by names and units (`fsa::View`): its own,
+/// and each one the program runs as a skill.
+struct Views {
+    top: View,
+    nested: Vec<View>,
+}
+
+impl Views {
+    fn new(program: &Program, table: &SkillTable, top: &Fsa) -> Views {
+        let sigs = table.signatures();
+        Views {
+            top: View::new(top, &sigs),
+            nested: program
+                .automata
+                .iter()
+                .map(|a| View::new(&a.fsa, &sigs))
+                .collect(),
+        }
+    }
+}
+
+/// The parameters of the state `at` names, by name, in their types.
+fn params_json(views: &Views, at: &At<'_>) -> Value {
+    let view = match at.automaton {
+        None => Some(&views.top),
+        Some(i) => views.nested.get(i as usize),
     };
-    fsa.and_then(|f| f.states.get(at.state))
-        .map_or(&[][..], |s| &s.values[..])
+    let params = view.and_then(|v| v.states.get(at.state)).map(|s| &s.params);
+    let out: Map<String, Value> = params
+        .into_iter()
+        .flatten()
+        .map(|p| (p.name.clone(), param_json(&p.value)))
+        .collect();
+    Value::Object(out)
 }
 
 impl<'a, T: Transport> Link<'a, T> {
@@ -431,22 +460,6 @@ impl<'a, T: Transport> Link<'a, T> {
                 "the reply to `initialize` has no numeric `protocol`".into(),
             )),
         }
-    }
-
-    /// The parameters of a robot skill's state, by name, in units.
-    fn params_json(&self, skill: usize, values: &[f64]) -> Value {
-        let program = self.program;
-        let mut out = Map::new();
-        let mut at = 0usize;
-        for p in &program.skills[skill].params {
-            let n = p.kind.n_genes();
-            out.insert(
-                p.name.clone(),
-                param_json(&p.kind, values.get(at..at + n).unwrap_or(&[])),
-            );
-            at += n;
-        }
-        Value::Object(out)
     }
 
     fn run_robot(

@@ -6,7 +6,8 @@
 //! the list of its leaves, flattened in layout order (the order of `fsac
 //! check --table`), each written as its own type. An empty slot is `null`.
 
-use crate::check::ir::{Leaf, ValueShape};
+use crate::check::ir::{Leaf, Program, ValueShape};
+use crate::sim::{FieldValue, TraceStep};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
@@ -198,10 +199,7 @@ pub enum Record {
         world_types: Vec<(String, String)>,
     },
     /// A trial begins: fsac's mirror of the world after the robot's report.
-    Trial {
-        trial: u64,
-        world: Vec<crate::sim::FieldValue>,
-    },
+    Trial { trial: u64, world: Vec<Field> },
     /// One skill execution.
     Step {
         trial: u64,
@@ -212,7 +210,7 @@ pub enum Record {
         /// Wall time of the step in milliseconds (the round trip for robot skills).
         ms: f64,
         #[serde(flatten)]
-        step: crate::sim::TraceStep,
+        step: Step,
     },
     /// A trial ends.
     End {
@@ -228,4 +226,103 @@ pub enum Record {
         trials_run: u64,
         successes: u64,
     },
+}
+
+/// A world field or a slot with its value in its type ([`typed`]), as the
+/// step log and `fsac run` write them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Field {
+    pub name: String,
+    /// `null` for an empty slot.
+    pub value: Value,
+}
+
+/// A world field a step changed, before and after, in its type.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Change {
+    pub name: String,
+    pub before: Value,
+    pub after: Value,
+}
+
+/// One skill execution (`sim::TraceStep`) with its values in their types.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    pub step: u32,
+    pub automaton: String,
+    pub state: u32,
+    pub state_name: String,
+    pub skill: String,
+    pub outcome: String,
+    pub slots: Vec<Field>,
+    pub changed: Vec<Change>,
+}
+
+/// `values` in the type `shape` gives, when its width matches; else (no
+/// shape, another width) as reals.
+pub fn typed(shape: Option<&ValueShape>, values: &[f64]) -> Value {
+    match shape {
+        Some(s) if s.leaves.len() == values.len() => encode(s, values),
+        _ if values.len() == 1 => encode(&ValueShape::real(), values),
+        _ => encode(&ValueShape::reals(values.len()), values),
+    }
+}
+
+/// The world's fields, each in its type.
+pub fn typed_world(program: &Program, fields: &[FieldValue]) -> Vec<Field> {
+    fields
+        .iter()
+        .map(|f| Field {
+            name: f.name.clone(),
+            value: typed(field_shape(program, &f.name), &f.value),
+        })
+        .collect()
+}
+
+/// A trace's step with every value in its type.
+pub fn typed_step(program: &Program, s: &TraceStep) -> Step {
+    let slot = |name: &str| {
+        program
+            .slots
+            .iter()
+            .find(|x| x.name == name)
+            .map(|x| &x.shape)
+    };
+    Step {
+        step: s.step,
+        automaton: s.automaton.clone(),
+        state: s.state,
+        state_name: s.state_name.clone(),
+        skill: s.skill.clone(),
+        outcome: s.outcome.clone(),
+        slots: s
+            .slots
+            .iter()
+            .map(|x| Field {
+                name: x.name.clone(),
+                value: x
+                    .value
+                    .as_deref()
+                    .map_or(Value::Null, |v| typed(slot(&x.name), v)),
+            })
+            .collect(),
+        changed: s
+            .changed
+            .iter()
+            .map(|c| Change {
+                name: c.name.clone(),
+                before: typed(field_shape(program, &c.name), &c.before),
+                after: typed(field_shape(program, &c.name), &c.after),
+            })
+            .collect(),
+    }
+}
+
+fn field_shape<'p>(program: &'p Program, name: &str) -> Option<&'p ValueShape> {
+    program
+        .world
+        .layout
+        .iter()
+        .find(|f| f.name == name)
+        .map(|f| &f.shape)
 }

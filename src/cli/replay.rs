@@ -144,7 +144,7 @@ fn retype(shown: &mut Shown, types: &[(String, String)]) -> bool {
         let Some(xs) = numbers(v) else { return };
         let shape = ty.and_then(|t| trace::shape_of_type(t, xs.len()));
         untyped |= shape.is_none();
-        *v = trace::typed(shape.as_ref(), &xs);
+        *v = crate::bridge::protocol::typed(shape.as_ref(), &xs);
     };
     let type_of = |name: &str| {
         types

@@ -3,7 +3,8 @@
 //! in its declared type, through one encoding (the bridge's, which `serve`
 //! sends robots), for world fields and slots alike.
 
-use crate::bridge::protocol::encode;
+use crate::bridge::protocol::{typed_step, typed_world};
+pub(super) use crate::bridge::protocol::{Field, Step};
 use crate::check::ir::{Leaf, Program, ValueShape};
 use crate::sim::Trace;
 use serde::{Deserialize, Serialize};
@@ -22,82 +23,12 @@ pub(super) struct Shown {
     pub fault: Option<Value>,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
-pub(super) struct Field {
-    pub name: String,
-    pub value: Value,
-}
-
-/// One skill execution, as `sim::TraceStep` with typed values.
-#[derive(Debug, Serialize, Deserialize)]
-pub(super) struct Step {
-    pub step: u32,
-    pub automaton: String,
-    pub state: u32,
-    pub state_name: String,
-    pub skill: String,
-    pub outcome: String,
-    /// `null` while empty.
-    pub slots: Vec<Field>,
-    pub changed: Vec<Change>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-pub(super) struct Change {
-    pub name: String,
-    pub before: Value,
-    pub after: Value,
-}
-
 impl Shown {
     /// `trace` with each value typed by the shape `program` gives its field or slot.
     pub fn new(trace: &Trace, program: &Program) -> Shown {
-        let field = |name: &str, v: &[f64]| {
-            let shape = program.world.layout.iter().find(|f| f.name == name);
-            typed(shape.map(|f| &f.shape), v)
-        };
-        let slot = |name: &str, v: &[f64]| {
-            let shape = program.slots.iter().find(|s| s.name == name);
-            typed(shape.map(|s| &s.shape), v)
-        };
         Shown {
-            world: trace
-                .world
-                .iter()
-                .map(|f| Field {
-                    name: f.name.clone(),
-                    value: field(&f.name, &f.value),
-                })
-                .collect(),
-            steps: trace
-                .steps
-                .iter()
-                .map(|s| Step {
-                    step: s.step,
-                    automaton: s.automaton.clone(),
-                    state: s.state,
-                    state_name: s.state_name.clone(),
-                    skill: s.skill.clone(),
-                    outcome: s.outcome.clone(),
-                    slots: s
-                        .slots
-                        .iter()
-                        .map(|x| Field {
-                            name: x.name.clone(),
-                            value: x.value.as_deref().map_or(Value::Null, |v| slot(&x.name, v)),
-                        })
-                        .collect(),
-                    changed: s
-                        .changed
-                        .iter()
-                        .map(|c| Change {
-                            name: c.name.clone(),
-                            before: field(&c.name, &c.before),
-                            after: field(&c.name, &c.after),
-                        })
-                        .collect(),
-                })
-                .collect(),
+            world: typed_world(program, &trace.world),
+            steps: trace.steps.iter().map(|s| typed_step(program, s)).collect(),
             ending: trace.ending.clone(),
             reward: trace.reward,
             transitions: trace.transitions,
@@ -106,16 +37,6 @@ impl Shown {
                 .as_ref()
                 .and_then(|f| serde_json::to_value(f).ok()),
         }
-    }
-}
-
-/// `values` in the type `shape` gives, when its width matches; else (no
-/// shape, another width) as reals.
-pub(super) fn typed(shape: Option<&ValueShape>, values: &[f64]) -> Value {
-    match shape {
-        Some(s) if s.leaves.len() == values.len() => encode(s, values),
-        _ if values.len() == 1 => encode(&ValueShape::real(), values),
-        _ => encode(&ValueShape::reals(values.len()), values),
     }
 }
 

@@ -290,7 +290,7 @@ fn compare(case: &Case, n: u64) -> Seen {
         Session::new(sim, &checked.table, &mut replay, options, &cancel, &mut log).run(fsa);
     assert_eq!(summary.stopped, None, "{what}: the bridge stopped");
     assert_eq!(summary.trials_run, trials, "{what}");
-    let mut steps: Vec<Vec<fsac::sim::TraceStep>> = vec![Vec::new(); trials as usize];
+    let mut steps: Vec<Vec<protocol::Step>> = vec![Vec::new(); trials as usize];
     for r in &records {
         match r {
             Record::Step { trial, step, .. } => steps[*trial as usize].push(step.clone()),
@@ -323,11 +323,14 @@ fn compare(case: &Case, n: u64) -> Seen {
             _ => {}
         }
     }
+    let program = checked.program.as_ref().expect("lowers");
     for (t, s) in steps.iter().enumerate() {
-        assert_eq!(
-            s, &traces[t].steps,
-            "{what}: trial {t}: the bridge's step log"
-        );
+        let traced: Vec<_> = traces[t]
+            .steps
+            .iter()
+            .map(|s| protocol::typed_step(program, s))
+            .collect();
+        assert_eq!(s, &traced, "{what}: trial {t}: the bridge's step log");
     }
     seen
 }
