@@ -20,6 +20,7 @@ mod export_robot;
 mod files;
 mod fmt;
 mod fuzz;
+mod ir_bounds;
 mod islands;
 mod lockstep;
 mod lsp;

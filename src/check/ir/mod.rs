@@ -451,3 +451,83 @@ pub struct IndexStep {
     pub len: u32,
     pub stride: u32,
 }
+
+impl Program {
+    /// The expression and statement nodes of every body (the world's draw
+    /// and rejects, functions, skills, rewards): the size of the IR, which
+    /// grows with the spec's text and not with the values it builds.
+    pub fn node_count(&self) -> usize {
+        let skills = self.skills.iter().map(|s| match &s.body {
+            SkillImpl::Body(b) => b.node_count(),
+            SkillImpl::Automaton(_) => 0,
+        });
+        self.world.init.node_count()
+            + self.world.rejects.iter().map(Expr::node_count).sum::<usize>()
+            + self.fns.iter().map(|f| f.body.node_count()).sum::<usize>()
+            + skills.sum::<usize>()
+            + self.rewards.iter().map(|r| r.body.node_count()).sum::<usize>()
+    }
+}
+
+impl Block {
+    /// Its statements and expressions, nested ones included.
+    pub fn node_count(&self) -> usize {
+        let stmts: usize = self
+            .stmts
+            .iter()
+            .map(|s| {
+                1 + match s {
+                    Stmt::Let { value, .. }
+                    | Stmt::WriteSlot { value, .. }
+                    | Stmt::Return(value)
+                    | Stmt::Expr(value) => value.node_count(),
+                    Stmt::LetElse { else_block, .. } => else_block.node_count(),
+                    Stmt::Store { index, value, .. } => {
+                        index.iter().map(|s| s.index.node_count()).sum::<usize>()
+                            + value.node_count()
+                    }
+                    Stmt::For { lo, hi, body, .. } => {
+                        lo.node_count() + hi.node_count() + body.node_count()
+                    }
+                    Stmt::Break | Stmt::Continue => 0,
+                }
+            })
+            .sum();
+        stmts + self.tail.as_deref().map_or(0, Expr::node_count)
+    }
+}
+
+impl Expr {
+    /// This node and the nodes under it.
+    pub fn node_count(&self) -> usize {
+        1 + match &self.kind {
+            ExprKind::Const(_)
+            | ExprKind::Load { .. }
+            | ExprKind::Outcome(_)
+            | ExprKind::Ending
+            | ExprKind::Transitions => 0,
+            ExprKind::Pack(v) | ExprKind::Call { args: v, .. } | ExprKind::Builtin { args: v, .. } => {
+                v.iter().map(Expr::node_count).sum()
+            }
+            ExprKind::Extract { expr, .. }
+            | ExprKind::Unary { expr, .. }
+            | ExprKind::Classify { input: expr, .. }
+            | ExprKind::Coalesce { default: expr, .. } => expr.node_count(),
+            ExprKind::Index { expr: a, index: b }
+            | ExprKind::Binary { lhs: a, rhs: b, .. }
+            | ExprKind::Settle {
+                input: a, steps: b, ..
+            } => a.node_count() + b.node_count(),
+            ExprKind::If {
+                cond,
+                then_block,
+                else_block,
+            } => {
+                cond.node_count()
+                    + then_block.node_count()
+                    + else_block.as_ref().map_or(0, Block::node_count)
+            }
+            ExprKind::Block(b) => b.node_count(),
+        }
+    }
+}
