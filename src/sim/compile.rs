@@ -15,7 +15,7 @@
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine,
+    check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine,
     Fault, Interp, LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
@@ -91,8 +91,6 @@ pub(super) struct CompiledFn {
     pub(super) val: Option<Val>,
     params_width: usize,
     frame: usize,
-    /// Whether a call is a step of the trial (`runtime::call_is_step`).
-    step: bool,
 }
 
 /// The compiled program; indices as in `Program`.
@@ -160,7 +158,6 @@ pub(crate) fn compile(p: &Program) -> Code {
                 },
                 params_width: f.params_width as usize,
                 frame: (f.n_locals as usize).max(f.params_width as usize),
-                step: call_is_step(f),
             })
             .collect(),
         split: p
@@ -763,6 +760,13 @@ fn val(e: &Expr) -> Val {
             }
         }
         ExprKind::Block(b) if e.width == 1 => block_val(b),
+        ExprKind::Inlined(body) if !is_wide(e) => {
+            let body = val(body);
+            val_fn(move |it| {
+                lift!(it, step(&mut it.s.steps, span, "call"))?;
+                body(it)
+            })
+        }
         ExprKind::Call { func, args } if e.width == 1 && args.iter().all(|a| a.width == 1) => {
             call_val(func.0 as usize, args, span)
         }
@@ -815,11 +819,9 @@ fn call_val(func: usize, args: &[Expr], span: Span) -> Val {
                 }
             }
         }
-        if f.step {
-            if let Err(e) = step(&mut it.s.steps, span, "call") {
-                it.s.locals.truncate(base);
-                return lift!(it, Err::<f64, _>(e));
-            }
+        if let Err(e) = step(&mut it.s.steps, span, "call") {
+            it.s.locals.truncate(base);
+            return lift!(it, Err::<f64, _>(e));
         }
         let saved = it.fp;
         it.fp = base;
@@ -885,6 +887,27 @@ fn push(e: &Expr) -> Run {
                     i(it)?;
                 }
                 Ok(())
+            })
+        }
+        ExprKind::Fill { value, count } => {
+            let (v, vw, n) = (push(value), value.width as usize, *count);
+            run_fn(move |it| {
+                let start = it.s.stack.len();
+                v(it)?;
+                if it.s.stack.len() - start != vw {
+                    return lift!(it, malformed(span, "fill of a value of the wrong width"));
+                }
+                for _ in 1..n {
+                    it.s.stack.extend_from_within(start..start + vw);
+                }
+                Ok(())
+            })
+        }
+        ExprKind::Inlined(body) => {
+            let body = push(body);
+            run_fn(move |it| {
+                lift!(it, step(&mut it.s.steps, span, "call"))?;
+                body(it)
             })
         }
         ExprKind::Extract { expr, offset } => {
@@ -1043,9 +1066,7 @@ fn call_push(func: usize, args: &[Expr], span: Span) -> Run {
                 malformed(span, "call with arguments of the wrong width")
             );
         }
-        if f.step {
-            lift!(it, step(&mut it.s.steps, span, "call"))?;
-        }
+        lift!(it, step(&mut it.s.steps, span, "call"))?;
         let base = it.s.locals.len();
         {
             let Scratch { stack, locals, .. } = &mut *it.s;

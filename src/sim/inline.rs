@@ -15,7 +15,10 @@
 //!
 //! Random draws inside the callee stay in the same order. Other calls stay
 //! calls. Arithmetic on two constants is then folded (same bits as at run
-//! time).
+//! time). The inlined expression is wrapped in `ExprKind::Inlined` at the
+//! call's span, which takes the call's step of the trial: every call is a
+//! step, so the closures count what the walk of the program as checked
+//! counts, and a fault at the budget is at the same call.
 
 use crate::check::ir::ops;
 use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt, UnOp};
@@ -93,7 +96,9 @@ fn expr(e: &mut Expr, fns: &[Function]) {
         }
         ExprKind::Extract { expr: x, .. }
         | ExprKind::Unary { expr: x, .. }
-        | ExprKind::Classify { input: x, .. } => expr(x, fns),
+        | ExprKind::Classify { input: x, .. }
+        | ExprKind::Fill { value: x, .. }
+        | ExprKind::Inlined(x) => expr(x, fns),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -118,15 +123,18 @@ fn expr(e: &mut Expr, fns: &[Function]) {
     }
     if let ExprKind::Call { func, args } = &e.kind {
         if let Some(f) = fns.get(func.0 as usize) {
-            if let Some(new) = try_inline(f, args, e.width) {
-                // The expression keeps the call's span: a fault reported at
-                // the expression (a `reject if` that always holds, a reward)
-                // points where it did before inlining, into the caller's file.
-                let span = e.span;
-                *e = new;
-                e.span = span;
+            if let Some(mut new) = try_inline(f, args, e.width) {
                 // The substituted body may now hold constant operations.
-                fold_all(e);
+                fold_all(&mut new);
+                // The marker takes the call's step and keeps its span: a
+                // budget fault, or a fault reported at the expression (a
+                // `reject if` that always holds, a reward), points where it
+                // did before inlining; faults inside keep the callee's spans.
+                *e = Expr {
+                    kind: ExprKind::Inlined(Box::new(new)),
+                    width: e.width,
+                    span: e.span,
+                };
             }
         }
     }
@@ -141,7 +149,9 @@ fn fold_all(e: &mut Expr) {
         | ExprKind::Builtin { args: items, .. } => items.iter_mut().for_each(fold_all),
         ExprKind::Extract { expr: x, .. }
         | ExprKind::Unary { expr: x, .. }
-        | ExprKind::Classify { input: x, .. } => fold_all(x),
+        | ExprKind::Classify { input: x, .. }
+        | ExprKind::Fill { value: x, .. }
+        | ExprKind::Inlined(x) => fold_all(x),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -227,12 +237,16 @@ fn cheap(e: &Expr, depth: u32) -> bool {
     match &e.kind {
         ExprKind::Const(_) | ExprKind::Load { .. } | ExprKind::Outcome(_) => true,
         ExprKind::Extract { expr, .. } | ExprKind::Unary { expr, .. } => cheap(expr, depth + 1),
+        // A fill of a constant was a constant before fills were one node.
+        ExprKind::Fill { value, .. } => cheap(value, depth),
         ExprKind::Pack(items) => items.iter().all(|i| cheap(i, depth + 1)),
         ExprKind::Binary { op, lhs, rhs } => {
             !matches!(op, BinOp::IntDiv | BinOp::Rem)
                 && cheap(lhs, depth + 1)
                 && cheap(rhs, depth + 1)
         }
+        // An inlined call (`Inlined`) takes a step, which can fault and
+        // must be taken once: it is never copied to where a parameter is read.
         _ => false,
     }
 }
@@ -252,7 +266,9 @@ fn nodes(e: &Expr) -> usize {
         }
         ExprKind::Extract { expr, .. }
         | ExprKind::Unary { expr, .. }
-        | ExprKind::Classify { input: expr, .. } => nodes(expr),
+        | ExprKind::Classify { input: expr, .. }
+        | ExprKind::Fill { value: expr, .. }
+        | ExprKind::Inlined(expr) => nodes(expr),
         ExprKind::Index { expr: a, index: c }
         | ExprKind::Binary { lhs: a, rhs: c, .. }
         | ExprKind::Settle {
@@ -296,6 +312,11 @@ fn subst(e: &Expr, args: &[Expr], ranges: &[u32]) -> Option<Expr> {
         | ExprKind::Ending
         | ExprKind::Transitions => e.kind.clone(),
         ExprKind::Pack(items) => ExprKind::Pack(items.iter().map(s).collect::<Option<_>>()?),
+        ExprKind::Fill { value, count } => ExprKind::Fill {
+            value: sb(value)?,
+            count: *count,
+        },
+        ExprKind::Inlined(body) => ExprKind::Inlined(sb(body)?),
         ExprKind::Index { expr, index } => ExprKind::Index {
             expr: sb(expr)?,
             index: sb(index)?,
@@ -391,6 +412,14 @@ fn extract_of(inner: Expr, d: u32, width: u32, span: Span) -> Expr {
             span,
         },
         ExprKind::Extract { expr, offset } => extract_of(*expr, offset + d, width, span),
+        // Within one copy of a fill's value (the value is an argument, so
+        // pure: taking it once or for the whole fill is the same).
+        ExprKind::Fill { value, .. }
+            if value.width > 0 && d % value.width + width <= value.width =>
+        {
+            let w = value.width;
+            extract_of(*value, d % w, width, span)
+        }
         ExprKind::Pack(items) => {
             let mut start = 0u32;
             let mut hit = None;

@@ -216,8 +216,8 @@ impl Scratch {
         self.steps = 0;
     }
 
-    /// The steps (loop iterations and calls of functions with statements)
-    /// the trial on this scratch has taken so far.
+    /// The steps (loop iterations and calls) the trial on this scratch has
+    /// taken so far.
     pub fn steps(&self) -> u64 {
         self.steps
     }
@@ -782,7 +782,9 @@ pub(super) fn is_wide(e: &Expr) -> bool {
         | ExprKind::Outcome(_)
         | ExprKind::Ending
         | ExprKind::Transitions => false,
+        ExprKind::Inlined(body) => is_wide(body),
         ExprKind::Pack(_)
+        | ExprKind::Fill { .. }
         | ExprKind::Index { .. }
         | ExprKind::Call { .. }
         | ExprKind::Settle { .. }
@@ -839,8 +841,8 @@ pub(super) fn loop_count(lo: f64, hi: f64, span: Span) -> R<usize> {
     Ok(n as usize)
 }
 
-/// Counts one step of the trial (a loop iteration, or a call of a function
-/// with statements: `what`); the step past `MAX_TRIAL_STEPS` is a fault at `span`.
+/// Counts one step of the trial (a loop iteration or a call, inlined or
+/// not: `what`); the step past `MAX_TRIAL_STEPS` is a fault at `span`.
 #[inline]
 pub(super) fn step(steps: &mut u64, span: Span, what: &str) -> R<()> {
     use crate::check::limits::MAX_TRIAL_STEPS;
@@ -862,12 +864,6 @@ fn budget_spent(span: Span, what: &str) -> R<()> {
             MAX_TRIAL_STEPS + 1
         ),
     )
-}
-
-/// Whether a call of `f` is a step: its body has statements (a function of
-/// one expression may be inlined, so its calls are no steps in either executor).
-pub(super) fn call_is_step(f: &crate::check::ir::Function) -> bool {
-    !f.body.stmts.is_empty()
 }
 
 pub(super) fn check_index(i: f64, len: usize, span: Span) -> R<usize> {

@@ -5,7 +5,7 @@
 //! helpers and `ir::ops`, the same as the closures use.
 
 use super::runtime::{
-    call_is_step, check_index, division_by_zero, is_wide, loop_count, malformed, step,
+    check_index, division_by_zero, is_wide, loop_count, malformed, step,
     unwrap_fault, Fault, Interp, LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
@@ -167,6 +167,21 @@ impl Interp<'_> {
                 for it in items {
                     self.eval(it)?;
                 }
+            }
+            ExprKind::Fill { value, count } => {
+                let start = self.s.stack.len();
+                self.eval(value)?;
+                let vw = value.width as usize;
+                if self.s.stack.len() - start != vw {
+                    return malformed(e.span, "fill of a value of the wrong width");
+                }
+                for _ in 1..*count {
+                    self.s.stack.extend_from_within(start..start + vw);
+                }
+            }
+            ExprKind::Inlined(body) => {
+                step(&mut self.s.steps, e.span, "call")?;
+                self.eval(body)?;
             }
             ExprKind::Extract { expr, offset } => {
                 if let ExprKind::Load { base, offset: o } = &expr.kind {
@@ -368,9 +383,7 @@ impl Interp<'_> {
         if self.s.stack.len() - start != pw {
             return malformed(span, "call with arguments of the wrong width");
         }
-        if call_is_step(f) {
-            step(&mut self.s.steps, span, "call")?;
-        }
+        step(&mut self.s.steps, span, "call")?;
         let base = self.s.locals.len();
         let size = (f.n_locals as usize).max(pw);
         {

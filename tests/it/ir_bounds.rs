@@ -194,14 +194,19 @@ fn array_fills_take_nodes_that_do_not_grow_with_their_length() {
     for t in 0..3 {
         let (r, _, trace) = both_ways(&c, 3, t);
         assert_eq!(r.outcome.ending, Ending::Exit(0), "{r:?}");
+        // A field's numbers, its members' (`ps[0].x`, ...) in layout order.
         let field = |name: &str| -> Vec<f64> {
-            trace
+            let parts: Vec<_> = trace
                 .world
                 .iter()
-                .find(|f| f.name == name)
-                .unwrap_or_else(|| panic!("{name}"))
-                .value
-                .clone()
+                .filter(|f| {
+                    f.name == name
+                        || f.name.starts_with(&format!("{name}["))
+                        || f.name.starts_with(&format!("{name}."))
+                })
+                .collect();
+            assert!(!parts.is_empty(), "{name}: {:?}", trace.world);
+            parts.iter().flat_map(|f| f.value.clone()).collect()
         };
         let x = field("x")[0];
         let sum = (1..65536).fold(x, |s, _| s + x);

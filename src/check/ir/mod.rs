@@ -211,6 +211,13 @@ pub enum ExprKind {
     },
     /// Concatenation: vector literals and record constructors.
     Pack(Vec<Expr>),
+    /// `[v; N]`: `value` computed once, then its numbers `count` times over
+    /// (`width` is `count × value.width`). One node whatever `count`, so the
+    /// IR grows with the spec's text, not with its arrays.
+    Fill {
+        value: Box<Expr>,
+        count: u32,
+    },
     /// `width` values at a fixed `offset` inside `expr` (field access, constant index).
     Extract {
         expr: Box<Expr>,
@@ -238,6 +245,12 @@ pub enum ExprKind {
         func: FnId,
         args: Vec<Expr>,
     },
+    /// A call of a function of one expression replaced by that expression
+    /// (by `sim::inline`; the checker never builds it): one step of the
+    /// trial at this node's span, the call's, then the body, as the call
+    /// would take it (its arguments are pure and cannot fault, so stepping
+    /// before them is the same). Every call is a step, inlined or not.
+    Inlined(Box<Expr>),
     Builtin {
         func: Builtin,
         args: Vec<Expr>,
@@ -512,7 +525,9 @@ impl Expr {
             ExprKind::Extract { expr, .. }
             | ExprKind::Unary { expr, .. }
             | ExprKind::Classify { input: expr, .. }
-            | ExprKind::Coalesce { default: expr, .. } => expr.node_count(),
+            | ExprKind::Coalesce { default: expr, .. }
+            | ExprKind::Fill { value: expr, .. }
+            | ExprKind::Inlined(expr) => expr.node_count(),
             ExprKind::Index { expr: a, index: b }
             | ExprKind::Binary { lhs: a, rhs: b, .. }
             | ExprKind::Settle {

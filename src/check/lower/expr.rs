@@ -1,7 +1,7 @@
 //! Expressions: literals, names, unary and binary operators, `??`, fields,
 //! indexing and `if`, each checked and lowered in one step.
 
-use super::fold::{fold, konst, scalar};
+use super::fold::{fold, is_const, konst, scalar};
 use super::{error, mk, unparen, Body, FieldLookup, Mode};
 use crate::check::ir::ops::bool_f;
 use crate::check::ir::{self, Base, BinOp, UnOp};
@@ -322,9 +322,14 @@ impl<'f> Checker<'f> {
             return error(span);
         }
         let w = self.width(&ty);
-        // The value is computed once, then copied: a draw in it draws once.
-        let (ew, mut parts) = (vx.width, Vec::with_capacity(n as usize));
+        // The value is computed once into a local of its width (which the
+        // frame and call-chain bounds count), then copied `n` times by one
+        // `Fill` node: the IR does not grow with `n`.
+        let ew = vx.width;
         let offset = b.alloc(ew);
+        if is_const(&vx) {
+            return (ty, mk(ir::ExprKind::Fill { value: Box::new(vx), count: n }, w, span));
+        }
         let load = mk(
             ir::ExprKind::Load {
                 base: Base::Local,
@@ -333,14 +338,13 @@ impl<'f> Checker<'f> {
             ew,
             value.span,
         );
-        if let ir::ExprKind::Const(_) = vx.kind {
-            parts.resize(n as usize, vx);
-            return (ty, fold(mk(ir::ExprKind::Pack(parts), w, span)));
-        }
-        parts.resize(n as usize, load);
+        let fill = ir::ExprKind::Fill {
+            value: Box::new(load),
+            count: n,
+        };
         let block = ir::Block {
             stmts: vec![ir::Stmt::Let { offset, value: vx }],
-            tail: Some(Box::new(mk(ir::ExprKind::Pack(parts), w, span))),
+            tail: Some(Box::new(mk(fill, w, span))),
             span,
         };
         (ty, mk(ir::ExprKind::Block(block), w, span))

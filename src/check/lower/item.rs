@@ -40,9 +40,9 @@ impl<'f> Checker<'f> {
                 t = want;
             }
         }
-        let result = match (&x.kind, t.is_quiet()) {
+        let result = match (super::fold::const_values(&x), t.is_quiet()) {
             (_, true) => None,
-            (ir::ExprKind::Const(v), false) => Some((t, v.clone())),
+            (Some(v), false) => Some((t, v)),
             _ => {
                 let d = Diagnostic::new(
                     Code::NotConstant,
