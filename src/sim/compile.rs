@@ -760,12 +760,22 @@ fn val(e: &Expr) -> Val {
             }
         }
         ExprKind::Block(b) if e.width == 1 => block_val(b),
-        ExprKind::Inlined(body) if !is_wide(e) => {
+        ExprKind::Inlined { calls, body } if !is_wide(e) => {
             let body = val(body);
-            val_fn(move |it| {
-                lift!(it, step(&mut it.s.steps, span, "call"))?;
-                body(it)
-            })
+            match calls[..] {
+                // The usual case: one helper call.
+                [call] => val_fn(move |it| {
+                    lift!(it, step(&mut it.s.steps, call, "call"))?;
+                    body(it)
+                }),
+                _ => {
+                    let calls = calls.clone();
+                    val_fn(move |it| {
+                        steps(it, &calls)?;
+                        body(it)
+                    })
+                }
+            }
         }
         ExprKind::Call { func, args } if e.width == 1 && args.iter().all(|a| a.width == 1) => {
             call_val(func.0 as usize, args, span)
@@ -788,6 +798,14 @@ fn val(e: &Expr) -> Val {
             })
         }
     }
+}
+
+/// The steps of inlined calls, in order (`ExprKind::Inlined`).
+fn steps(it: &mut Interp<'_>, calls: &[Span]) -> C<()> {
+    for &call in calls {
+        lift!(it, step(&mut it.s.steps, call, "call"))?;
+    }
+    Ok(())
 }
 
 /// A call of a function of one-number arguments and result: the arguments go
@@ -903,10 +921,10 @@ fn push(e: &Expr) -> Run {
                 Ok(())
             })
         }
-        ExprKind::Inlined(body) => {
-            let body = push(body);
+        ExprKind::Inlined { calls, body } => {
+            let (calls, body) = (calls.clone(), push(body));
             run_fn(move |it| {
-                lift!(it, step(&mut it.s.steps, span, "call"))?;
+                steps(it, &calls)?;
                 body(it)
             })
         }

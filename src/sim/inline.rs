@@ -16,9 +16,11 @@
 //! Random draws inside the callee stay in the same order. Other calls stay
 //! calls. Arithmetic on two constants is then folded (same bits as at run
 //! time). The inlined expression is wrapped in `ExprKind::Inlined` at the
-//! call's span, which takes the call's step of the trial: every call is a
-//! step, so the closures count what the walk of the program as checked
-//! counts, and a fault at the budget is at the same call.
+//! call's span, which takes the call's step of the trial (and those of
+//! inlined calls in its arguments, which would step while they are
+//! computed): every call is a step, so the closures count what the walk of
+//! the program as checked counts, and a fault at the budget is at the same
+//! call.
 
 use crate::check::ir::ops;
 use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt, UnOp};
@@ -98,7 +100,7 @@ fn expr(e: &mut Expr, fns: &[Function]) {
         | ExprKind::Unary { expr: x, .. }
         | ExprKind::Classify { input: x, .. }
         | ExprKind::Fill { value: x, .. }
-        | ExprKind::Inlined(x) => expr(x, fns),
+        | ExprKind::Inlined { body: x, .. } => expr(x, fns),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -123,18 +125,8 @@ fn expr(e: &mut Expr, fns: &[Function]) {
     }
     if let ExprKind::Call { func, args } = &e.kind {
         if let Some(f) = fns.get(func.0 as usize) {
-            if let Some(mut new) = try_inline(f, args, e.width) {
-                // The substituted body may now hold constant operations.
-                fold_all(&mut new);
-                // The marker takes the call's step and keeps its span: a
-                // budget fault, or a fault reported at the expression (a
-                // `reject if` that always holds, a reward), points where it
-                // did before inlining; faults inside keep the callee's spans.
-                *e = Expr {
-                    kind: ExprKind::Inlined(Box::new(new)),
-                    width: e.width,
-                    span: e.span,
-                };
+            if let Some(new) = try_inline(f, args, e.width, e.span) {
+                *e = new;
             }
         }
     }
@@ -151,7 +143,7 @@ fn fold_all(e: &mut Expr) {
         | ExprKind::Unary { expr: x, .. }
         | ExprKind::Classify { input: x, .. }
         | ExprKind::Fill { value: x, .. }
-        | ExprKind::Inlined(x) => fold_all(x),
+        | ExprKind::Inlined { body: x, .. } => fold_all(x),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -209,24 +201,62 @@ fn fold(e: &mut Expr) {
     }
 }
 
-fn try_inline(f: &Function, args: &[Expr], width: u32) -> Option<Expr> {
+/// The call of `f` on `args` at `span` as `ExprKind::Inlined`, if it qualifies.
+///
+/// The marker keeps the call's span: a budget fault, or a fault reported
+/// at the expression (a `reject if` that always holds, a reward), points
+/// where it did before inlining; faults inside keep the callee's spans.
+fn try_inline(f: &Function, args: &[Expr], width: u32, span: Span) -> Option<Expr> {
     if !f.body.stmts.is_empty() {
         return None;
     }
     let tail = f.body.tail.as_deref()?;
-    if tail.width != width || !args.iter().all(|a| cheap(a, 0)) || nodes(tail) > MAX_BODY_NODES {
+    if tail.width != width || nodes(tail) > MAX_BODY_NODES {
         return None;
     }
-    let mut ranges = Vec::with_capacity(args.len());
-    let mut start = 0u32;
+    // An argument that is itself an inlined call gives its steps first, as
+    // it would while the arguments are computed; what is left must be cheap.
+    let mut calls = Vec::new();
+    let mut plain = Vec::with_capacity(args.len());
     for a in args {
+        let a = match &a.kind {
+            ExprKind::Inlined { calls: c, body } => {
+                calls.extend_from_slice(c);
+                body.as_ref()
+            }
+            _ => a,
+        };
+        if !cheap(a, 0) {
+            return None;
+        }
+        plain.push(a.clone());
+    }
+    calls.push(span);
+    let mut ranges = Vec::with_capacity(plain.len());
+    let mut start = 0u32;
+    for a in &plain {
         ranges.push(start);
         start += a.width;
     }
     if start != f.params_width {
         return None;
     }
-    subst(tail, args, &ranges)
+    let mut body = subst(tail, &plain, &ranges)?;
+    // The substituted body may now hold constant operations.
+    fold_all(&mut body);
+    // Calls at the start of the body step right after this one.
+    if let ExprKind::Inlined { calls: c, body: b } = body.kind {
+        calls.extend(c);
+        body = *b;
+    }
+    Some(Expr {
+        kind: ExprKind::Inlined {
+            calls,
+            body: Box::new(body),
+        },
+        width,
+        span,
+    })
 }
 
 /// Pure, cannot fault, draws nothing, and costs a few operations.
@@ -245,8 +275,9 @@ fn cheap(e: &Expr, depth: u32) -> bool {
                 && cheap(lhs, depth + 1)
                 && cheap(rhs, depth + 1)
         }
-        // An inlined call (`Inlined`) takes a step, which can fault and
-        // must be taken once: it is never copied to where a parameter is read.
+        // An inlined call (`Inlined`) takes steps, which can fault and must
+        // be taken once: never copied to where a parameter is read (an
+        // argument that is one gives its steps to the call, `try_inline`).
         _ => false,
     }
 }
@@ -268,7 +299,7 @@ fn nodes(e: &Expr) -> usize {
         | ExprKind::Unary { expr, .. }
         | ExprKind::Classify { input: expr, .. }
         | ExprKind::Fill { value: expr, .. }
-        | ExprKind::Inlined(expr) => nodes(expr),
+        | ExprKind::Inlined { body: expr, .. } => nodes(expr),
         ExprKind::Index { expr: a, index: c }
         | ExprKind::Binary { lhs: a, rhs: c, .. }
         | ExprKind::Settle {
@@ -316,7 +347,10 @@ fn subst(e: &Expr, args: &[Expr], ranges: &[u32]) -> Option<Expr> {
             value: sb(value)?,
             count: *count,
         },
-        ExprKind::Inlined(body) => ExprKind::Inlined(sb(body)?),
+        ExprKind::Inlined { calls, body } => ExprKind::Inlined {
+            calls: calls.clone(),
+            body: sb(body)?,
+        },
         ExprKind::Index { expr, index } => ExprKind::Index {
             expr: sb(expr)?,
             index: sb(index)?,

@@ -782,7 +782,7 @@ pub(super) fn is_wide(e: &Expr) -> bool {
         | ExprKind::Outcome(_)
         | ExprKind::Ending
         | ExprKind::Transitions => false,
-        ExprKind::Inlined(body) => is_wide(body),
+        ExprKind::Inlined { body, .. } => is_wide(body),
         ExprKind::Pack(_)
         | ExprKind::Fill { .. }
         | ExprKind::Index { .. }

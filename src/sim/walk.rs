@@ -179,8 +179,10 @@ impl Interp<'_> {
                     self.s.stack.extend_from_within(start..start + vw);
                 }
             }
-            ExprKind::Inlined(body) => {
-                step(&mut self.s.steps, e.span, "call")?;
+            ExprKind::Inlined { calls, body } => {
+                for &span in calls {
+                    step(&mut self.s.steps, span, "call")?;
+                }
                 self.eval(body)?;
             }
             ExprKind::Extract { expr, offset } => {

@@ -245,12 +245,17 @@ pub enum ExprKind {
         func: FnId,
         args: Vec<Expr>,
     },
-    /// A call of a function of one expression replaced by that expression
-    /// (by `sim::inline`; the checker never builds it): one step of the
-    /// trial at this node's span, the call's, then the body, as the call
-    /// would take it (its arguments are pure and cannot fault, so stepping
-    /// before them is the same). Every call is a step, inlined or not.
-    Inlined(Box<Expr>),
+    /// Calls of functions of one expression replaced by the callee's
+    /// expression (by `sim::inline`; the checker never builds it). Every
+    /// call is a step of the trial, inlined or not: this takes one step per
+    /// span of `calls`, in order, then computes `body`. The calls are in the
+    /// order the call would take their steps: those of its arguments (pure
+    /// and unable to fault otherwise, so stepping before them is the same),
+    /// its own (this node's span), then those at the start of its body.
+    Inlined {
+        calls: Vec<Span>,
+        body: Box<Expr>,
+    },
     Builtin {
         func: Builtin,
         args: Vec<Expr>,
@@ -527,7 +532,7 @@ impl Expr {
             | ExprKind::Classify { input: expr, .. }
             | ExprKind::Coalesce { default: expr, .. }
             | ExprKind::Fill { value: expr, .. }
-            | ExprKind::Inlined(expr) => expr.node_count(),
+            | ExprKind::Inlined { body: expr, .. } => expr.node_count(),
             ExprKind::Index { expr: a, index: b }
             | ExprKind::Binary { lhs: a, rhs: b, .. }
             | ExprKind::Settle {
