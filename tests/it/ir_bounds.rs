@@ -243,3 +243,67 @@ fsa F -> done {
     let x = trace.world[0].value[0];
     assert!((2.0..3.0).contains(&x), "{x}");
 }
+
+/// A fault inside an inlined body is at the callee's span, as in the walk
+/// (inlining once moved the body's own span to the call).
+#[test]
+fn a_fault_at_the_root_of_an_inlined_body_keeps_the_callees_span() {
+    let text = "\
+fn rem(a: int, b: int) -> int { a % b }
+world W { n: int = uniform_int(1, 3) }
+skill S -> done {
+    let r = rem(n, 0)
+    done
+}
+fsa F -> done {
+    start A
+    state A = S {
+        done -> exit done
+    }
+}
+";
+    let c = checked(text);
+    let (r, steps, _) = both_ways(&c, 3, 0);
+    assert_eq!(r.fault.as_ref().map(|f| f.code.as_str()), Some("E0604"), "{r:?}");
+    assert_eq!(span_text(text, &r), "a % b");
+    assert_eq!(steps, 1, "the call");
+}
+
+/// `f(g(k), g(1.0))` is inlined whole: the argument calls' steps, then
+/// the call's own. With 0 to 3 iterations of a loop before, the step past
+/// the budget falls on each of the loop, `g(k)`, `g(1.0)` and `f`, and the
+/// two engines fault at the same one.
+#[test]
+fn nested_inlined_calls_step_in_the_walks_order() {
+    let mut seen = Vec::new();
+    for before in 0..4 {
+        let text = format!(
+            "\
+fn g(x: real) -> real {{ x + 1.0 }}
+fn f(a: real, b: real) -> real {{ a * b * 0.5 }}
+world W {{ x: real = uniform(0, 1) }}
+skill S -> done {{
+    let k = x
+    for i in 0..{before} {{ k = k + 1.0 }}
+    for i in 0..2500 {{
+        for j in 0..1000 {{ k = f(g(k), g(1.0)) }}
+    }}
+    done
+}}
+fsa F -> done {{
+    start A
+    state A = S {{
+        done -> exit done
+    }}
+}}
+"
+        );
+        let c = checked(&text);
+        let (r, steps, _) = both_ways(&c, 3, 0);
+        assert_eq!(r.fault.as_ref().map(|f| f.code.as_str()), Some("E0650"));
+        assert_eq!(steps, MAX_TRIAL_STEPS + 1);
+        seen.push(span_text(&text, &r));
+    }
+    seen.sort();
+    assert_eq!(seen, ["0..1000", "f(g(k), g(1.0))", "g(1.0)", "g(k)"]);
+}
