@@ -29,12 +29,12 @@ pub const MAX_LOOP_ITERATIONS: u32 = 1_000_000;
 
 /// The most steps one trial may take, counted across the whole trial (the
 /// world's draw and redraws, every skill body, the reward): a step is one
-/// iteration of a `for` loop or one call of a function whose body has
-/// statements (a function of one expression is inlined and is no step).
+/// iteration of a `for` loop or one call of a function, as the program is
+/// checked (an inlined call takes its step too: `ir::ExprKind::Inlined`).
 /// One step more is a run-time fault (E0650) at the loop or call, so a
 /// trial ends in well under a second of work per million steps, however its
-/// loops nest. The shipped examples and the tests' specs take at most 72
-/// steps a trial (`tests/it/bounds.rs` measures them).
+/// loops and calls nest. The shipped examples and the tests' specs take at
+/// most 300 steps a trial (`tests/it/bounds.rs` measures them).
 pub const MAX_TRIAL_STEPS: u64 = 10_000_000;
 
 /// What one state of a first generation's automaton takes besides its genes,

@@ -15,8 +15,8 @@
 //! beside the program (the IR itself holds no code) and every trial runs it.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine,
-    Fault, Interp, LoopExit, Scratch, Unwind, R,
+    check_index, division_by_zero, is_wide, loop_count, malformed, step, Engine, Fault, Interp,
+    LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{

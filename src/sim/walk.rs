@@ -5,8 +5,8 @@
 //! helpers and `ir::ops`, the same as the closures use.
 
 use super::runtime::{
-    check_index, division_by_zero, is_wide, loop_count, malformed, step,
-    unwrap_fault, Fault, Interp, LoopExit, Scratch, Unwind, R,
+    check_index, division_by_zero, is_wide, loop_count, malformed, step, unwrap_fault, Fault,
+    Interp, LoopExit, Scratch, Unwind, R,
 };
 use crate::check::ir::ops::{self, bool_f};
 use crate::check::ir::{Base, BinOp, Block, Builtin, Expr, ExprKind, FnId, ModelId, Stmt};

@@ -264,7 +264,11 @@ fsa F -> done {
 ";
     let c = checked(text);
     let (r, steps, _) = both_ways(&c, 3, 0);
-    assert_eq!(r.fault.as_ref().map(|f| f.code.as_str()), Some("E0604"), "{r:?}");
+    assert_eq!(
+        r.fault.as_ref().map(|f| f.code.as_str()),
+        Some("E0604"),
+        "{r:?}"
+    );
     assert_eq!(span_text(text, &r), "a % b");
     assert_eq!(steps, 1, "the call");
 }

@@ -480,10 +480,19 @@ impl Program {
             SkillImpl::Automaton(_) => 0,
         });
         self.world.init.node_count()
-            + self.world.rejects.iter().map(Expr::node_count).sum::<usize>()
+            + self
+                .world
+                .rejects
+                .iter()
+                .map(Expr::node_count)
+                .sum::<usize>()
             + self.fns.iter().map(|f| f.body.node_count()).sum::<usize>()
             + skills.sum::<usize>()
-            + self.rewards.iter().map(|r| r.body.node_count()).sum::<usize>()
+            + self
+                .rewards
+                .iter()
+                .map(|r| r.body.node_count())
+                .sum::<usize>()
     }
 }
 
@@ -524,9 +533,9 @@ impl Expr {
             | ExprKind::Outcome(_)
             | ExprKind::Ending
             | ExprKind::Transitions => 0,
-            ExprKind::Pack(v) | ExprKind::Call { args: v, .. } | ExprKind::Builtin { args: v, .. } => {
-                v.iter().map(Expr::node_count).sum()
-            }
+            ExprKind::Pack(v)
+            | ExprKind::Call { args: v, .. }
+            | ExprKind::Builtin { args: v, .. } => v.iter().map(Expr::node_count).sum(),
             ExprKind::Extract { expr, .. }
             | ExprKind::Unary { expr, .. }
             | ExprKind::Classify { input: expr, .. }

@@ -328,7 +328,17 @@ impl<'f> Checker<'f> {
         let ew = vx.width;
         let offset = b.alloc(ew);
         if is_const(&vx) {
-            return (ty, mk(ir::ExprKind::Fill { value: Box::new(vx), count: n }, w, span));
+            return (
+                ty,
+                mk(
+                    ir::ExprKind::Fill {
+                        value: Box::new(vx),
+                        count: n,
+                    },
+                    w,
+                    span,
+                ),
+            );
         }
         let load = mk(
             ir::ExprKind::Load {
