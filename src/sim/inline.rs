@@ -15,7 +15,12 @@
 //!
 //! Random draws inside the callee stay in the same order. Other calls stay
 //! calls. Arithmetic on two constants is then folded (same bits as at run
-//! time).
+//! time). The inlined expression is wrapped in `ExprKind::Inlined` at the
+//! call's span, which takes the call's step of the trial (and those of
+//! inlined calls in its arguments, which would step while they are
+//! computed): every call is a step, so the closures count what the walk of
+//! the program as checked counts, and a fault at the budget is at the same
+//! call.
 
 use crate::check::ir::ops;
 use crate::check::ir::{Base, BinOp, Block, Expr, ExprKind, Function, Program, Stmt, UnOp};
@@ -93,7 +98,9 @@ fn expr(e: &mut Expr, fns: &[Function]) {
         }
         ExprKind::Extract { expr: x, .. }
         | ExprKind::Unary { expr: x, .. }
-        | ExprKind::Classify { input: x, .. } => expr(x, fns),
+        | ExprKind::Classify { input: x, .. }
+        | ExprKind::Fill { value: x, .. }
+        | ExprKind::Inlined { body: x, .. } => expr(x, fns),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -118,15 +125,8 @@ fn expr(e: &mut Expr, fns: &[Function]) {
     }
     if let ExprKind::Call { func, args } = &e.kind {
         if let Some(f) = fns.get(func.0 as usize) {
-            if let Some(new) = try_inline(f, args, e.width) {
-                // The expression keeps the call's span: a fault reported at
-                // the expression (a `reject if` that always holds, a reward)
-                // points where it did before inlining, into the caller's file.
-                let span = e.span;
+            if let Some(new) = try_inline(f, args, e.width, e.span) {
                 *e = new;
-                e.span = span;
-                // The substituted body may now hold constant operations.
-                fold_all(e);
             }
         }
     }
@@ -141,7 +141,9 @@ fn fold_all(e: &mut Expr) {
         | ExprKind::Builtin { args: items, .. } => items.iter_mut().for_each(fold_all),
         ExprKind::Extract { expr: x, .. }
         | ExprKind::Unary { expr: x, .. }
-        | ExprKind::Classify { input: x, .. } => fold_all(x),
+        | ExprKind::Classify { input: x, .. }
+        | ExprKind::Fill { value: x, .. }
+        | ExprKind::Inlined { body: x, .. } => fold_all(x),
         ExprKind::Index { expr: a, index: b }
         | ExprKind::Binary { lhs: a, rhs: b, .. }
         | ExprKind::Settle {
@@ -199,24 +201,62 @@ fn fold(e: &mut Expr) {
     }
 }
 
-fn try_inline(f: &Function, args: &[Expr], width: u32) -> Option<Expr> {
+/// The call of `f` on `args` at `span` as `ExprKind::Inlined`, if it qualifies.
+///
+/// The marker keeps the call's span: a budget fault, or a fault reported
+/// at the expression (a `reject if` that always holds, a reward), points
+/// where it did before inlining; faults inside keep the callee's spans.
+fn try_inline(f: &Function, args: &[Expr], width: u32, span: Span) -> Option<Expr> {
     if !f.body.stmts.is_empty() {
         return None;
     }
     let tail = f.body.tail.as_deref()?;
-    if tail.width != width || !args.iter().all(|a| cheap(a, 0)) || nodes(tail) > MAX_BODY_NODES {
+    if tail.width != width || nodes(tail) > MAX_BODY_NODES {
         return None;
     }
-    let mut ranges = Vec::with_capacity(args.len());
-    let mut start = 0u32;
+    // An argument that is itself an inlined call gives its steps first, as
+    // it would while the arguments are computed; what is left must be cheap.
+    let mut calls = Vec::new();
+    let mut plain = Vec::with_capacity(args.len());
     for a in args {
+        let a = match &a.kind {
+            ExprKind::Inlined { calls: c, body } => {
+                calls.extend_from_slice(c);
+                body.as_ref()
+            }
+            _ => a,
+        };
+        if !cheap(a, 0) {
+            return None;
+        }
+        plain.push(a.clone());
+    }
+    calls.push(span);
+    let mut ranges = Vec::with_capacity(plain.len());
+    let mut start = 0u32;
+    for a in &plain {
         ranges.push(start);
         start += a.width;
     }
     if start != f.params_width {
         return None;
     }
-    subst(tail, args, &ranges)
+    let mut body = subst(tail, &plain, &ranges)?;
+    // The substituted body may now hold constant operations.
+    fold_all(&mut body);
+    // Calls at the start of the body step right after this one.
+    if let ExprKind::Inlined { calls: c, body: b } = body.kind {
+        calls.extend(c);
+        body = *b;
+    }
+    Some(Expr {
+        kind: ExprKind::Inlined {
+            calls,
+            body: Box::new(body),
+        },
+        width,
+        span,
+    })
 }
 
 /// Pure, cannot fault, draws nothing, and costs a few operations.
@@ -227,12 +267,17 @@ fn cheap(e: &Expr, depth: u32) -> bool {
     match &e.kind {
         ExprKind::Const(_) | ExprKind::Load { .. } | ExprKind::Outcome(_) => true,
         ExprKind::Extract { expr, .. } | ExprKind::Unary { expr, .. } => cheap(expr, depth + 1),
+        // A fill of a constant was a constant before fills were one node.
+        ExprKind::Fill { value, .. } => cheap(value, depth),
         ExprKind::Pack(items) => items.iter().all(|i| cheap(i, depth + 1)),
         ExprKind::Binary { op, lhs, rhs } => {
             !matches!(op, BinOp::IntDiv | BinOp::Rem)
                 && cheap(lhs, depth + 1)
                 && cheap(rhs, depth + 1)
         }
+        // An inlined call (`Inlined`) takes steps, which can fault and must
+        // be taken once: never copied to where a parameter is read (an
+        // argument that is one gives its steps to the call, `try_inline`).
         _ => false,
     }
 }
@@ -252,7 +297,9 @@ fn nodes(e: &Expr) -> usize {
         }
         ExprKind::Extract { expr, .. }
         | ExprKind::Unary { expr, .. }
-        | ExprKind::Classify { input: expr, .. } => nodes(expr),
+        | ExprKind::Classify { input: expr, .. }
+        | ExprKind::Fill { value: expr, .. }
+        | ExprKind::Inlined { body: expr, .. } => nodes(expr),
         ExprKind::Index { expr: a, index: c }
         | ExprKind::Binary { lhs: a, rhs: c, .. }
         | ExprKind::Settle {
@@ -296,6 +343,14 @@ fn subst(e: &Expr, args: &[Expr], ranges: &[u32]) -> Option<Expr> {
         | ExprKind::Ending
         | ExprKind::Transitions => e.kind.clone(),
         ExprKind::Pack(items) => ExprKind::Pack(items.iter().map(s).collect::<Option<_>>()?),
+        ExprKind::Fill { value, count } => ExprKind::Fill {
+            value: sb(value)?,
+            count: *count,
+        },
+        ExprKind::Inlined { calls, body } => ExprKind::Inlined {
+            calls: calls.clone(),
+            body: sb(body)?,
+        },
         ExprKind::Index { expr, index } => ExprKind::Index {
             expr: sb(expr)?,
             index: sb(index)?,
@@ -391,6 +446,14 @@ fn extract_of(inner: Expr, d: u32, width: u32, span: Span) -> Expr {
             span,
         },
         ExprKind::Extract { expr, offset } => extract_of(*expr, offset + d, width, span),
+        // Within one copy of a fill's value (the value is an argument, so
+        // pure: taking it once or for the whole fill is the same).
+        ExprKind::Fill { value, .. }
+            if value.width > 0 && d % value.width + width <= value.width =>
+        {
+            let w = value.width;
+            extract_of(*value, d % w, width, span)
+        }
         ExprKind::Pack(items) => {
             let mut start = 0u32;
             let mut hit = None;

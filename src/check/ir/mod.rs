@@ -211,6 +211,13 @@ pub enum ExprKind {
     },
     /// Concatenation: vector literals and record constructors.
     Pack(Vec<Expr>),
+    /// `[v; N]`: `value` computed once, then its numbers `count` times over
+    /// (`width` is `count × value.width`). One node whatever `count`, so the
+    /// IR grows with the spec's text, not with its arrays.
+    Fill {
+        value: Box<Expr>,
+        count: u32,
+    },
     /// `width` values at a fixed `offset` inside `expr` (field access, constant index).
     Extract {
         expr: Box<Expr>,
@@ -237,6 +244,17 @@ pub enum ExprKind {
     Call {
         func: FnId,
         args: Vec<Expr>,
+    },
+    /// Calls of functions of one expression replaced by the callee's
+    /// expression (by `sim::inline`; the checker never builds it). Every
+    /// call is a step of the trial, inlined or not: this takes one step per
+    /// span of `calls`, in order, then computes `body`. The calls are in the
+    /// order the call would take their steps: those of its arguments (pure
+    /// and unable to fault otherwise, so stepping before them is the same),
+    /// its own (this node's span), then those at the start of its body.
+    Inlined {
+        calls: Vec<Span>,
+        body: Box<Expr>,
     },
     Builtin {
         func: Builtin,
@@ -450,4 +468,95 @@ pub struct IndexStep {
     pub index: Expr,
     pub len: u32,
     pub stride: u32,
+}
+
+impl Program {
+    /// The expression and statement nodes of every body (the world's draw
+    /// and rejects, functions, skills, rewards): the size of the IR, which
+    /// grows with the spec's text and not with the values it builds.
+    pub fn node_count(&self) -> usize {
+        let skills = self.skills.iter().map(|s| match &s.body {
+            SkillImpl::Body(b) => b.node_count(),
+            SkillImpl::Automaton(_) => 0,
+        });
+        self.world.init.node_count()
+            + self
+                .world
+                .rejects
+                .iter()
+                .map(Expr::node_count)
+                .sum::<usize>()
+            + self.fns.iter().map(|f| f.body.node_count()).sum::<usize>()
+            + skills.sum::<usize>()
+            + self
+                .rewards
+                .iter()
+                .map(|r| r.body.node_count())
+                .sum::<usize>()
+    }
+}
+
+impl Block {
+    /// Its statements and expressions, nested ones included.
+    pub fn node_count(&self) -> usize {
+        let stmts: usize = self
+            .stmts
+            .iter()
+            .map(|s| {
+                1 + match s {
+                    Stmt::Let { value, .. }
+                    | Stmt::WriteSlot { value, .. }
+                    | Stmt::Return(value)
+                    | Stmt::Expr(value) => value.node_count(),
+                    Stmt::LetElse { else_block, .. } => else_block.node_count(),
+                    Stmt::Store { index, value, .. } => {
+                        index.iter().map(|s| s.index.node_count()).sum::<usize>()
+                            + value.node_count()
+                    }
+                    Stmt::For { lo, hi, body, .. } => {
+                        lo.node_count() + hi.node_count() + body.node_count()
+                    }
+                    Stmt::Break | Stmt::Continue => 0,
+                }
+            })
+            .sum();
+        stmts + self.tail.as_deref().map_or(0, Expr::node_count)
+    }
+}
+
+impl Expr {
+    /// This node and the nodes under it.
+    pub fn node_count(&self) -> usize {
+        1 + match &self.kind {
+            ExprKind::Const(_)
+            | ExprKind::Load { .. }
+            | ExprKind::Outcome(_)
+            | ExprKind::Ending
+            | ExprKind::Transitions => 0,
+            ExprKind::Pack(v)
+            | ExprKind::Call { args: v, .. }
+            | ExprKind::Builtin { args: v, .. } => v.iter().map(Expr::node_count).sum(),
+            ExprKind::Extract { expr, .. }
+            | ExprKind::Unary { expr, .. }
+            | ExprKind::Classify { input: expr, .. }
+            | ExprKind::Coalesce { default: expr, .. }
+            | ExprKind::Fill { value: expr, .. }
+            | ExprKind::Inlined { body: expr, .. } => expr.node_count(),
+            ExprKind::Index { expr: a, index: b }
+            | ExprKind::Binary { lhs: a, rhs: b, .. }
+            | ExprKind::Settle {
+                input: a, steps: b, ..
+            } => a.node_count() + b.node_count(),
+            ExprKind::If {
+                cond,
+                then_block,
+                else_block,
+            } => {
+                cond.node_count()
+                    + then_block.node_count()
+                    + else_block.as_ref().map_or(0, Block::node_count)
+            }
+            ExprKind::Block(b) => b.node_count(),
+        }
+    }
 }
