@@ -136,7 +136,7 @@ fn meant(checked: &Checked, source: &str) -> BTreeSet<String> {
         m.insert(f.fsa.name.clone());
         m.extend(f.fsa.exits.iter().cloned());
         for i in 0..f.fsa.states.len() {
-            m.insert(fsac::fsa::emit::state_name(&f.fsa, i, &sigs));
+            m.insert(fsac::fsa::model::state_name(&f.fsa, i, &sigs));
         }
     }
     if let Some(p) = &checked.program {

@@ -4,7 +4,7 @@
 //! parameter values in units. The CLI builds it from the skill table, in
 //! `fsa`-level types, so `export` still depends on `fsa` only.
 
-use crate::fsa::emit::state_name;
+use crate::fsa::model::state_name;
 use crate::fsa::param::Value;
 use crate::fsa::view::View;
 use crate::fsa::{Fsa, SkillSig, Target};

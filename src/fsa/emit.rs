@@ -33,15 +33,6 @@ pub struct EmitOptions {
     pub reward: Option<String>,
 }
 
-/// The name a state is written with.
-pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillSig]) -> String {
-    let state = &fsa.states[state_idx];
-    match &state.name {
-        Some(name) => name.clone(),
-        None => format!("{}_{}", skills[state.skill.0 as usize].name, state.number),
-    }
-}
-
 /// Builds the tree of a file holding `fsa`. `skills` is the skill table's
 /// signatures, indexed by `SkillId`.
 pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File {

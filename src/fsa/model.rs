@@ -96,3 +96,12 @@ pub struct Fsa {
     pub start: u32,
     pub states: Vec<State>,
 }
+
+/// The name a state is written with.
+pub fn state_name(fsa: &Fsa, state_idx: usize, skills: &[SkillSig]) -> String {
+    let state = &fsa.states[state_idx];
+    match &state.name {
+        Some(name) => name.clone(),
+        None => format!("{}_{}", skills[state.skill.0 as usize].name, state.number),
+    }
+}

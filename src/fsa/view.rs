@@ -4,7 +4,7 @@
 //! with their kind, their value in its type and their numbers in units.
 //! The one reading of `State::values`.
 
-use super::emit::state_name;
+use super::model::state_name;
 use super::model::{Fsa, SkillSig, Target};
 use super::param::{ParamKind, Value};
 
