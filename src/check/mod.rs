@@ -79,6 +79,9 @@ pub struct Checked {
     pub evolve: Vec<CheckedEvolve>,
     /// Errors and warnings in source order.
     pub diagnostics: Vec<Diagnostic>,
+    /// The entry file's syntax tree, if it parsed without errors (the
+    /// language server answers requests from it instead of parsing again).
+    pub entry_tree: Option<ast::File>,
 }
 
 impl Checked {
@@ -223,6 +226,12 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             .collect(),
         outcomes: c.outcomes.clone(),
     });
+    let entry_tree = loaded
+        .files
+        .into_iter()
+        .next()
+        .filter(|f| !f.broken)
+        .map(|f| f.ast);
     Checked {
         sources: loaded.sources,
         program,
@@ -230,6 +239,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         fsas,
         evolve,
         diagnostics,
+        entry_tree,
     }
 }
 
