@@ -13,7 +13,7 @@ use super::Status;
 use crate::lsp::frame::{self, Frame};
 use crate::lsp::{errors, Disk, Server};
 use crate::source::Loader;
-use lsp_server::{Message, Notification, Response};
+use lsp_server::{Message, Notification, RequestId, Response};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
@@ -131,18 +131,61 @@ enum Incoming {
     Skipped(String),
 }
 
+/// What the server hands the writer thread.
+enum Outgoing {
+    Message(Message),
+    /// A request's result, already JSON text (`Server::request`): a big
+    /// one is written as it is, never rebuilt as a `serde_json` tree.
+    Result(RequestId, String),
+}
+
+impl From<Message> for Outgoing {
+    fn from(m: Message) -> Outgoing {
+        Outgoing::Message(m)
+    }
+}
+
+impl From<Response> for Outgoing {
+    fn from(r: Response) -> Outgoing {
+        Outgoing::Message(r.into())
+    }
+}
+
+impl From<Notification> for Outgoing {
+    fn from(n: Notification) -> Outgoing {
+        Outgoing::Message(n.into())
+    }
+}
+
+impl Outgoing {
+    /// One frame, as lsp-server writes its messages.
+    fn write(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        match self {
+            Outgoing::Message(m) => m.write(w),
+            Outgoing::Result(id, result) => {
+                let id = serde_json::to_string(id)?;
+                let head = format!("{{\"jsonrpc\":\"2.0\",\"id\":{id},\"result\":");
+                let len = head.len() + result.len() + 1;
+                write!(w, "Content-Length: {len}\r\n\r\n{head}")?;
+                w.write_all(result.as_bytes())?;
+                w.write_all(b"}")?;
+                w.flush()
+            }
+        }
+    }
+}
+
 /// The stdio transport: fsac's own frame reader (`crate::lsp::frame`,
 /// bounded), and lsp-server's message writer. Messages the server has not
 /// taken yet wait in a short queue, so a burst of changes is applied
 /// before the next check.
 fn stdio() -> (
     crossbeam_channel::Receiver<Incoming>,
-    crossbeam_channel::Sender<Message>,
+    crossbeam_channel::Sender<Outgoing>,
     std::thread::JoinHandle<()>,
 ) {
-    use std::io::Write;
     let (to_server, from_client) = crossbeam_channel::bounded::<Incoming>(QUEUE);
-    let (to_client, from_server) = crossbeam_channel::bounded::<Message>(0);
+    let (to_client, from_server) = crossbeam_channel::bounded::<Outgoing>(0);
     // The reader may wait on stdin for ever; it ends with the process.
     std::thread::spawn(move || {
         let mut stdin = std::io::stdin().lock();
@@ -173,11 +216,7 @@ fn stdio() -> (
     let writer = std::thread::spawn(move || {
         let mut stdout = std::io::stdout().lock();
         for msg in from_server {
-            if msg
-                .write(&mut stdout)
-                .and_then(|()| stdout.flush())
-                .is_err()
-            {
+            if msg.write(&mut stdout).is_err() {
                 return;
             }
         }
@@ -193,28 +232,14 @@ const QUEUE: usize = 64;
 /// far below a keystroke's interval, far above the reader's time per frame.
 const GRACE: std::time::Duration = std::time::Duration::from_millis(3);
 
+/// The protocol's lifecycle: `initialize`, then messages until `exit`.
 fn serve(
     receiver: &crossbeam_channel::Receiver<Incoming>,
-    sender: &crossbeam_channel::Sender<Message>,
+    sender: &crossbeam_channel::Sender<Outgoing>,
 ) -> Status {
-    // Until `initialize`: a request is refused, a notification dropped (as the protocol says).
-    let id = loop {
-        match receiver.recv() {
-            Ok(Incoming::Message(Message::Request(req))) if req.method == "initialize" => {
-                break req.id
-            }
-            Ok(Incoming::Message(Message::Request(req))) => {
-                let r = Response::new_err(req.id, -32002, "the server is not initialized".into());
-                if sender.send(r.into()).is_err() {
-                    return Status::Failed;
-                }
-            }
-            Ok(Incoming::Message(Message::Notification(n))) if n.method == "exit" => {
-                return Status::Problems
-            }
-            Ok(_) => {}
-            Err(_) => return Status::Failed,
-        }
+    let id = match wait_for_initialize(receiver, sender) {
+        Ok(id) => id,
+        Err(status) => return status,
     };
     let result = serde_json::json!({
         "capabilities": Server::capabilities(),
@@ -228,104 +253,154 @@ fn serve(
             eprintln!("fsac lsp: definitions in `std` modules are off: {why}");
         })
         .ok();
-    let mut server =
-        Server::new(Box::new(FsDisk), std_dir, ERROR_PAGES).with_help_base(super::help_base());
-    let mut shut_down = false;
-    let send_all = |server_out: Vec<crate::lsp::Outgoing>| -> bool {
-        server_out.into_iter().all(|o| {
-            let note = Notification::new(o.method.to_string(), o.params);
-            sender.send(note.into()).is_ok()
-        })
+    let mut session = Session {
+        server: Server::new(Box::new(FsDisk), std_dir, ERROR_PAGES)
+            .with_help_base(super::help_base()),
+        sender,
+        shut_down: false,
     };
     loop {
-        // Check what changed only once no message waits: a burst of
-        // changes is checked once, at its last version.
-        let msg = match receiver.try_recv() {
-            Ok(m) => m,
-            Err(crossbeam_channel::TryRecvError::Disconnected) => return Status::Problems,
-            // The reader may be mid-frame in a burst (or just unblocked by a
-            // full queue): a moment's wait keeps the burst whole.
-            Err(crossbeam_channel::TryRecvError::Empty) if server.has_pending() => {
-                match receiver.recv_timeout(GRACE) {
-                    Ok(m) => m,
-                    Err(_) => {
-                        let out =
-                            catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
-                        if !send_all(out) {
-                            return Status::Failed;
+        let step = session
+            .next_message(receiver)
+            .and_then(|msg| session.handle(msg));
+        if let Err(status) = step {
+            return status;
+        }
+    }
+}
+
+/// Until `initialize`: a request is refused, a notification dropped (as
+/// the protocol says). `Err` is the exit status if the client ends first.
+fn wait_for_initialize(
+    receiver: &crossbeam_channel::Receiver<Incoming>,
+    sender: &crossbeam_channel::Sender<Outgoing>,
+) -> Result<RequestId, Status> {
+    loop {
+        match receiver.recv() {
+            Ok(Incoming::Message(Message::Request(req))) if req.method == "initialize" => {
+                return Ok(req.id)
+            }
+            Ok(Incoming::Message(Message::Request(req))) => {
+                let r = Response::new_err(req.id, -32002, "the server is not initialized".into());
+                sender.send(r.into()).map_err(|_| Status::Failed)?;
+            }
+            Ok(Incoming::Message(Message::Notification(n))) if n.method == "exit" => {
+                return Err(Status::Problems)
+            }
+            Ok(_) => {}
+            Err(_) => return Err(Status::Failed),
+        }
+    }
+}
+
+/// The server after `initialize`. Each step's `Err` ends the session with
+/// that exit status (`exit`, or a client gone).
+struct Session<'a> {
+    server: Server,
+    sender: &'a crossbeam_channel::Sender<Outgoing>,
+    shut_down: bool,
+}
+
+impl Session<'_> {
+    fn send(&self, out: impl Into<Outgoing>) -> Result<(), Status> {
+        self.sender.send(out.into()).map_err(|_| Status::Failed)
+    }
+
+    /// Checks what changed and sends the diagnostics.
+    fn flush(&mut self) -> Result<(), Status> {
+        let out = catch_unwind(AssertUnwindSafe(|| self.server.flush())).unwrap_or_default();
+        for o in out {
+            self.send(Notification::new(o.method.to_string(), o.params))?;
+        }
+        Ok(())
+    }
+
+    /// The next message from the client. What changed is checked only
+    /// once no message waits: a burst of changes is checked once, at its
+    /// last version.
+    fn next_message(
+        &mut self,
+        receiver: &crossbeam_channel::Receiver<Incoming>,
+    ) -> Result<Message, Status> {
+        use crossbeam_channel::TryRecvError;
+        loop {
+            let incoming = match receiver.try_recv() {
+                Ok(m) => m,
+                Err(TryRecvError::Disconnected) => return Err(Status::Problems),
+                // The reader may be mid-frame in a burst (or just unblocked by a
+                // full queue): a moment's wait keeps the burst whole.
+                Err(TryRecvError::Empty) if self.server.has_pending() => {
+                    match receiver.recv_timeout(GRACE) {
+                        Ok(m) => m,
+                        Err(_) => {
+                            self.flush()?;
+                            continue;
                         }
-                        continue;
                     }
                 }
-            }
-            Err(crossbeam_channel::TryRecvError::Empty) => match receiver.recv() {
-                Ok(m) => m,
                 // The client went away without `exit`.
-                Err(_) => return Status::Problems,
-            },
-        };
-        let msg = match msg {
-            Incoming::Message(m) => m,
-            Incoming::Skipped(why) => {
-                let note = Notification::new(
+                Err(TryRecvError::Empty) => receiver.recv().map_err(|_| Status::Problems)?,
+            };
+            match incoming {
+                Incoming::Message(m) => return Ok(m),
+                Incoming::Skipped(why) => self.send(Notification::new(
                     "window/showMessage".into(),
                     serde_json::json!({"type": 2, "message": format!("fsac lsp skipped a message: {why}")}),
-                );
-                if sender.send(note.into()).is_err() {
-                    return Status::Failed;
-                }
-                continue;
+                ))?,
             }
-        };
+        }
+    }
+
+    fn handle(&mut self, msg: Message) -> Result<(), Status> {
         match msg {
             Message::Request(req) => {
                 // A request answers on the latest text, its diagnostics sent first.
-                if server.has_pending() && !shut_down {
-                    let out = catch_unwind(AssertUnwindSafe(|| server.flush())).unwrap_or_default();
-                    if !send_all(out) {
-                        return Status::Failed;
-                    }
+                if self.server.has_pending() && !self.shut_down {
+                    self.flush()?;
                 }
-                let response = if shut_down {
-                    Response::new_err(req.id, -32600, "the server is shutting down".into())
-                } else if req.method == "shutdown" {
-                    shut_down = true;
-                    Response::new_ok(req.id, ())
-                } else {
-                    let (method, params) = (req.method.clone(), req.params);
-                    match catch_unwind(AssertUnwindSafe(|| server.request(&method, params))) {
-                        Ok(Ok(value)) => Response::new_ok(req.id, value),
-                        Ok(Err((code, message))) => Response::new_err(req.id, code, message),
-                        Err(_) => Response::new_err(
-                            req.id,
-                            errors::INTERNAL,
-                            format!("fsac lsp failed on `{method}` (a bug: please report it)"),
-                        ),
-                    }
-                };
-                if sender.send(response.into()).is_err() {
-                    return Status::Failed;
-                }
+                let answer = self.answer(req);
+                self.send(answer)
             }
-            Message::Notification(n) if n.method == "exit" => {
-                return if shut_down {
-                    Status::Ok
-                } else {
-                    Status::Problems
-                };
-            }
+            Message::Notification(n) if n.method == "exit" => Err(if self.shut_down {
+                Status::Ok
+            } else {
+                Status::Problems
+            }),
+            Message::Notification(_) if self.shut_down => Ok(()),
             Message::Notification(n) => {
-                if shut_down {
-                    continue;
-                }
                 let (method, params) = (n.method, n.params);
-                let out = catch_unwind(AssertUnwindSafe(|| server.notification(&method, params)))
-                    .unwrap_or_default();
-                if !send_all(out) {
-                    return Status::Failed;
+                let out = catch_unwind(AssertUnwindSafe(|| {
+                    self.server.notification(&method, params)
+                }))
+                .unwrap_or_default();
+                for o in out {
+                    self.send(Notification::new(o.method.to_string(), o.params))?;
                 }
+                Ok(())
             }
-            Message::Response(_) => {}
+            Message::Response(_) => Ok(()),
+        }
+    }
+
+    /// The response to a request; a panic is answered as an internal error.
+    fn answer(&mut self, req: lsp_server::Request) -> Outgoing {
+        if self.shut_down {
+            return Response::new_err(req.id, -32600, "the server is shutting down".into()).into();
+        }
+        if req.method == "shutdown" {
+            self.shut_down = true;
+            return Response::new_ok(req.id, ()).into();
+        }
+        let (method, params) = (req.method.clone(), req.params);
+        match catch_unwind(AssertUnwindSafe(|| self.server.request(&method, params))) {
+            Ok(Ok(json)) => Outgoing::Result(req.id, json),
+            Ok(Err((code, message))) => Response::new_err(req.id, code, message).into(),
+            Err(_) => Response::new_err(
+                req.id,
+                errors::INTERNAL,
+                format!("fsac lsp failed on `{method}` (a bug: please report it)"),
+            )
+            .into(),
         }
     }
 }

@@ -2,7 +2,7 @@
 //! symbols, completion, formatting. Each reads the document's text, its last
 //! check (the skill table, the sources it loaded) and a fresh parse.
 
-use super::text::{word_at, LineIndex};
+use super::text::word_at;
 use super::{errors, Doc, Failure, Server};
 use crate::check::table::SkillRow;
 use crate::source::SourceId;
@@ -13,7 +13,7 @@ use lsp_types::{
     TextEdit,
 };
 
-fn parse(text: &str) -> Option<File> {
+pub(super) fn parse(text: &str) -> Option<File> {
     let parsed = crate::syntax::parse(SourceId(0), text);
     (!parsed.has_errors()).then_some(parsed.file)
 }
@@ -89,11 +89,10 @@ fn code_markdown(server: &Server, code: crate::diag::Code) -> String {
 }
 
 pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
-    let index = LineIndex::new(&doc.text);
     let word = word_at(&doc.text, offset);
     let mut parts: Vec<String> = Vec::new();
     let table = doc.table.as_ref();
-    let file = parse(&doc.text).or_else(|| doc.last_good.clone());
+    let file = doc.tree();
     if let Some((_, _, w)) = word {
         if let Some(code) = crate::diag::Code::parse(w).filter(|_| w.len() == 5) {
             parts.push(code_markdown(server, code));
@@ -116,7 +115,7 @@ pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
             parts.push(skill_markdown(row));
         }
         // A state: its skill.
-        if let Some(f) = &file {
+        if let Some(f) = file {
             for item in &f.items {
                 let Item::Fsa(fsa) = item else { continue };
                 if let Some(st) = fsa.states.iter().find(|s| s.name.name == w) {
@@ -169,14 +168,13 @@ pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
             kind: MarkupKind::Markdown,
             value: parts.join("\n\n---\n\n"),
         }),
-        range: word.map(|(s, e, _)| index.range(&doc.text, s, e)),
+        range: word.map(|(s, e, _)| doc.lines().range(&doc.text, s, e)),
     })
 }
 
-/// Where `word` is declared in `text` (a top-level item, or a state of an
+/// Where `word` is declared in `file` (a top-level item, or a state of an
 /// automaton, the one around `offset` first).
-fn declared(text: &str, word: &str, offset: Option<usize>) -> Option<(usize, usize)> {
-    let file = parse(text)?;
+fn declared(file: &File, word: &str, offset: Option<usize>) -> Option<(usize, usize)> {
     let mut states = Vec::new();
     for item in &file.items {
         if let Item::Fsa(f) = item {
@@ -201,21 +199,23 @@ fn declared(text: &str, word: &str, offset: Option<usize>) -> Option<(usize, usi
 
 pub fn definition(server: &Server, doc: &Doc, offset: usize) -> Option<GotoDefinitionResponse> {
     let (_, _, word) = word_at(&doc.text, offset)?;
-    let index = LineIndex::new(&doc.text);
-    if let Some((s, e)) = declared(&doc.text, word, Some(offset)) {
+    if let Some((s, e)) = doc
+        .current_tree()
+        .and_then(|f| declared(f, word, Some(offset)))
+    {
         return Some(GotoDefinitionResponse::Scalar(Location::new(
             doc.uri.clone(),
-            index.range(&doc.text, s, e),
+            doc.lines().range(&doc.text, s, e),
         )));
     }
     // The modules the document loaded, in load order (`std` ones too).
     let checked = doc.checked.as_ref()?;
     for (_, source) in checked.sources.iter().skip(1) {
-        let Some((s, e)) = declared(&source.text, word, None) else {
+        let Some((s, e)) = parse(&source.text).and_then(|f| declared(&f, word, None)) else {
             continue;
         };
         let uri = server.uri_of(&source.name)?;
-        let idx = LineIndex::new(&source.text);
+        let idx = super::text::LineIndex::new(&source.text);
         return Some(GotoDefinitionResponse::Scalar(Location::new(
             uri,
             idx.range(&source.text, s, e),
@@ -225,9 +225,9 @@ pub fn definition(server: &Server, doc: &Doc, offset: usize) -> Option<GotoDefin
 }
 
 pub fn symbols(doc: &Doc) -> DocumentSymbolResponse {
-    let index = LineIndex::new(&doc.text);
+    let index = doc.lines();
     let range = |s: crate::source::Span| index.range(&doc.text, s.start as usize, s.end as usize);
-    let file = parse(&doc.text).or_else(|| doc.last_good.clone());
+    let file = doc.tree();
     let mut out = Vec::new();
     for item in file.iter().flat_map(|f| &f.items) {
         let Some(name) = item_name(item) else {
@@ -316,9 +316,8 @@ fn item(label: &str, kind: CompletionItemKind, detail: String) -> CompletionItem
 
 /// Completion at `offset`: skill names after `state X =`, outcome names at
 /// the start of a transition (and states or `exit` after `->`), setting
-/// keys in an `evolve` item. Also the tree that parsed, to keep for when
-/// the text does not.
-pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File>) {
+/// keys in an `evolve` item.
+pub fn completion(doc: &Doc, offset: usize) -> Vec<CompletionItem> {
     let text = &doc.text;
     let mut at = offset.min(text.len());
     while !text.is_char_boundary(at) {
@@ -327,8 +326,7 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
     let before = &text[line_start..at];
     let trimmed = before.trim_start();
-    let fresh = parse(text);
-    let file = fresh.clone().or_else(|| doc.last_good.clone());
+    let file = doc.tree();
     let table = doc.table.as_ref();
     let mut out = Vec::new();
     let is_word = |s: &str| s.chars().all(|c| c.is_alphanumeric() || c == '_');
@@ -350,12 +348,12 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
                         skill_detail(row),
                     ));
                 }
-                return (out, fresh);
+                return out;
             }
         }
     }
     let Some(file) = file else {
-        return (out, fresh);
+        return out;
     };
     for it in &file.items {
         match it {
@@ -404,7 +402,7 @@ pub fn completion(doc: &Doc, offset: usize) -> (Vec<CompletionItem>, Option<File
             _ => {}
         }
     }
-    (out, fresh)
+    out
 }
 
 /// The keys of an `evolve` item that name items rather than settings
@@ -444,13 +442,10 @@ fn skill_detail(row: &SkillRow) -> String {
 pub fn formatting(doc: &Doc) -> Result<Vec<TextEdit>, Failure> {
     match crate::syntax::format_source(SourceId(0), &doc.text) {
         Ok(formatted) if formatted == doc.text => Ok(Vec::new()),
-        Ok(formatted) => {
-            let index = LineIndex::new(&doc.text);
-            Ok(vec![TextEdit::new(
-                index.range(&doc.text, 0, doc.text.len()),
-                formatted,
-            )])
-        }
+        Ok(formatted) => Ok(vec![TextEdit::new(
+            doc.lines().range(&doc.text, 0, doc.text.len()),
+            formatted,
+        )]),
         Err(diags) => Err((
             errors::REQUEST_FAILED,
             format!(

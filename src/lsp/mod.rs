@@ -1,6 +1,6 @@
 //! The language server's logic (`fsac lsp`): open documents, diagnostics,
 //! and the answers to requests, as functions from text and JSON params to
-//! JSON results. The stdio transport is `cli/lsp.rs`.
+//! results as JSON text. The stdio transport is `cli/lsp.rs`.
 //!
 //! - `text`: byte offsets against LSP positions (UTF-16), edits, URIs;
 //! - `features`: hover, definition, symbols, completion, formatting;
@@ -13,7 +13,9 @@
 //! is waiting, and before each request) checks each marked document once,
 //! at its latest text, with every open document that loaded one of them
 //! and every one whose import failed when a document opened. A buffer over
-//! [`frame::MAX_BUFFER_BYTES`] is not checked (one diagnostic says so). Nothing here touches
+//! [`frame::MAX_BUFFER_BYTES`] is not checked (one diagnostic says so).
+//! Requests read the check's syntax tree and one line index per version of
+//! a document (`Doc::tree`, `Doc::lines`). Nothing here touches
 //! the file system: the CLI gives a [`Disk`] that reads files, and the folder
 //! where it wrote the `std` modules (read-only) so definitions can open them.
 
@@ -27,11 +29,13 @@ pub use lsp_types;
 use crate::check::Checked;
 use crate::diag::{self, Severity};
 use crate::source::Loader;
+use crate::syntax::ast::File;
 use lsp_types::{
     DiagnosticRelatedInformation, DiagnosticSeverity, Location, NumberOrString,
     PublishDiagnosticsParams, Range, Uri,
 };
 use serde_json::Value;
+use std::cell::{Cell, OnceCell};
 use std::collections::{BTreeMap, BTreeSet};
 use std::str::FromStr;
 use text::LineIndex;
@@ -63,11 +67,80 @@ struct Doc {
     checked: Option<Checked>,
     /// Source names that check read (the document's imports, transitively).
     deps: BTreeSet<String>,
+    /// The syntax tree of `text` (`None` inside: it does not parse): the
+    /// check's, or parsed at the first request that needs it. Requests on a
+    /// big document must not each parse it again.
+    tree: OnceCell<Option<File>>,
     /// The last tree that parsed, for completion while the text does not.
-    last_good: Option<crate::syntax::ast::File>,
+    last_good: Option<File>,
+    /// The line index of `text`, built at the first request that needs it.
+    lines: OnceCell<LineIndex>,
     /// The last skill table that had skills: while a line is half typed the
     /// file may not parse, and completion still needs the skills.
     table: Option<crate::check::SkillTable>,
+    /// The work done on this document since it opened (`fsac/stats`).
+    stats: Stats,
+}
+
+/// How often a document was checked, parsed, and line-indexed: once per
+/// version each, however many requests read it.
+#[derive(Debug, Default)]
+struct Stats {
+    checks: Cell<u64>,
+    parses: Cell<u64>,
+    line_indexes: Cell<u64>,
+}
+
+fn bump(c: &Cell<u64>) {
+    c.set(c.get() + 1);
+}
+
+impl Doc {
+    fn new(uri: Uri, text: String) -> Doc {
+        Doc {
+            uri,
+            text,
+            checked: None,
+            deps: BTreeSet::new(),
+            tree: OnceCell::new(),
+            last_good: None,
+            lines: OnceCell::new(),
+            table: None,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The tree of the current text if it parses, else the last that did.
+    fn tree(&self) -> Option<&File> {
+        let tree = self.tree.get_or_init(|| {
+            bump(&self.stats.parses);
+            features::parse(&self.text)
+        });
+        tree.as_ref().or(self.last_good.as_ref())
+    }
+
+    /// The tree of the current text, only if it parses.
+    fn current_tree(&self) -> Option<&File> {
+        self.tree();
+        self.tree.get().and_then(Option::as_ref)
+    }
+
+    fn lines(&self) -> &LineIndex {
+        self.lines.get_or_init(|| {
+            bump(&self.stats.line_indexes);
+            LineIndex::new(&self.text)
+        })
+    }
+
+    /// Forgets what was derived from the text, before the text changes; a
+    /// tree that parsed is kept as the last good one.
+    fn edit(&mut self) -> &mut String {
+        if let Some(Some(tree)) = self.tree.take() {
+            self.last_good = Some(tree);
+        }
+        self.lines.take();
+        &mut self.text
+    }
 }
 
 pub struct Server {
@@ -251,17 +324,8 @@ impl Server {
                     return Vec::new();
                 };
                 let name = Server::name_of(&p.text_document.uri);
-                self.docs.insert(
-                    name.clone(),
-                    Doc {
-                        uri: p.text_document.uri,
-                        text: p.text_document.text,
-                        checked: None,
-                        deps: BTreeSet::new(),
-                        last_good: None,
-                        table: None,
-                    },
-                );
+                let doc = Doc::new(p.text_document.uri, p.text_document.text);
+                self.docs.insert(name.clone(), doc);
                 self.pending.insert(name);
                 self.opened = true;
                 Vec::new()
@@ -275,7 +339,7 @@ impl Server {
                     return Vec::new();
                 };
                 for c in &p.content_changes {
-                    text::apply_change(&mut doc.text, c.range, &c.text);
+                    text::apply_change(doc.edit(), c.range, &c.text);
                 }
                 self.pending.insert(name);
                 Vec::new()
@@ -286,7 +350,7 @@ impl Server {
                 };
                 let name = Server::name_of(&p.text_document.uri);
                 if let (Some(doc), Some(t)) = (self.docs.get_mut(&name), p.text) {
-                    doc.text = t;
+                    *doc.edit() = t;
                 }
                 if self.docs.contains_key(&name) {
                     self.pending.insert(name);
@@ -366,7 +430,7 @@ impl Server {
             };
             return Some(publish(doc.uri.clone(), vec![d]));
         }
-        let checked = {
+        let mut checked = {
             let overlay = Overlay {
                 docs: &self.docs,
                 disk: self.disk.loader(name),
@@ -383,6 +447,13 @@ impl Server {
         let doc = self.docs.get_mut(name)?;
         if !checked.table.skills.is_empty() {
             doc.table = Some(checked.table.clone());
+        }
+        bump(&doc.stats.checks);
+        // The check parsed the text: its tree serves the requests.
+        bump(&doc.stats.parses);
+        let tree = checked.entry_tree.take();
+        if doc.tree.get().is_none() {
+            let _ = doc.tree.set(tree);
         }
         doc.checked = Some(checked);
         doc.deps = deps;
@@ -471,42 +542,47 @@ impl Server {
         out
     }
 
-    /// Answers a request (not `initialize` or `shutdown`, which the transport does).
-    pub fn request(&mut self, method: &str, value: Value) -> Result<Value, Failure> {
+    /// Answers a request (not `initialize` or `shutdown`, which the
+    /// transport does) with its result as JSON text. The result is
+    /// serialised straight from the protocol's types: as a `serde_json`
+    /// tree, 350,000 symbols took gigabytes and most of the time.
+    pub fn request(&mut self, method: &str, value: Value) -> Result<String, Failure> {
         use lsp_types::*;
         match method {
             "textDocument/hover" => {
                 let p: HoverParams = params(value)?;
                 let (doc, offset) = self.doc_at(&p.text_document_position_params)?;
-                Ok(serde_json::to_value(features::hover(self, doc, offset)).unwrap_or(Value::Null))
+                json(&features::hover(self, doc, offset))
             }
             "textDocument/definition" => {
                 let p: GotoDefinitionParams = params(value)?;
                 let (doc, offset) = self.doc_at(&p.text_document_position_params)?;
-                Ok(
-                    serde_json::to_value(features::definition(self, doc, offset))
-                        .unwrap_or(Value::Null),
-                )
+                json(&features::definition(self, doc, offset))
             }
             "textDocument/documentSymbol" => {
                 let p: DocumentSymbolParams = params(value)?;
-                let doc = self.doc(&p.text_document.uri)?;
-                Ok(serde_json::to_value(features::symbols(doc)).unwrap_or(Value::Null))
+                json(&features::symbols(self.doc(&p.text_document.uri)?))
             }
             "textDocument/completion" => {
                 let p: CompletionParams = params(value)?;
-                let name = Server::name_of(&p.text_document_position.text_document.uri);
                 let (doc, offset) = self.doc_at(&p.text_document_position)?;
-                let (items, good) = features::completion(doc, offset);
-                if let (Some(good), Some(d)) = (good, self.docs.get_mut(&name)) {
-                    d.last_good = Some(good);
-                }
-                Ok(serde_json::to_value(CompletionResponse::Array(items)).unwrap_or(Value::Null))
+                json(&CompletionResponse::Array(features::completion(
+                    doc, offset,
+                )))
             }
             "textDocument/formatting" => {
                 let p: DocumentFormattingParams = params(value)?;
+                json(&features::formatting(self.doc(&p.text_document.uri)?)?)
+            }
+            // fsac's own: the work done on an open document (`docs/editors.md`).
+            "fsac/stats" => {
+                let p: StatsParams = params(value)?;
                 let doc = self.doc(&p.text_document.uri)?;
-                features::formatting(doc).map(|e| serde_json::to_value(e).unwrap_or(Value::Null))
+                json(&serde_json::json!({
+                    "checks": doc.stats.checks.get(),
+                    "parses": doc.stats.parses.get(),
+                    "lineIndexes": doc.stats.line_indexes.get(),
+                }))
             }
             _ => Err((
                 errors::METHOD_NOT_FOUND,
@@ -531,9 +607,21 @@ impl Server {
 
     fn doc_at(&self, p: &lsp_types::TextDocumentPositionParams) -> Result<(&Doc, usize), Failure> {
         let doc = self.doc(&p.text_document.uri)?;
-        let offset = LineIndex::new(&doc.text).offset(&doc.text, p.position);
+        let offset = doc.lines().offset(&doc.text, p.position);
         Ok((doc, offset))
     }
+}
+
+/// `fsac/stats`: `{"textDocument": {"uri": …}}`.
+#[derive(serde::Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct StatsParams {
+    text_document: lsp_types::TextDocumentIdentifier,
+}
+
+fn json<T: serde::Serialize>(result: &T) -> Result<String, Failure> {
+    serde_json::to_string(result)
+        .map_err(|e| (errors::INTERNAL, format!("cannot write the result: {e}")))
 }
 
 fn publish(uri: Uri, diagnostics: Vec<lsp_types::Diagnostic>) -> Outgoing {

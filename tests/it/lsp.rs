@@ -1008,3 +1008,79 @@ fn positions_in_line_breaks_stay_in_their_line() {
     assert_eq!(index.offset(text, Position::new(2, 1)), 8);
     assert_eq!(index.offset(text, Position::new(3, 0)), 10);
 }
+
+/// Issue 23, item 8: on a big document (20,000 consts, under the limit)
+/// requests reuse the check's syntax tree and one line index per version:
+/// `documentSymbol` on 350,000 consts took 32 s (2.4 GB), a fresh parse and
+/// its result built as a JSON tree three times over. `fsac/stats` counts the
+/// work, so no timing is needed: one check and one parse for one version,
+/// however many requests read it; and the outline is whole and right.
+#[test]
+fn big_documents_are_parsed_once_per_version() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("consts.fsa");
+    let u = uri(&path);
+    let n = 20_000;
+    let text: String = (0..n)
+        .map(|i| format!("const C{i}: real = {}\n", i % 10))
+        .collect();
+    let mut c = Client::start(dir.path());
+    c.open(&u, &text);
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    let last = format!("C{}", n - 1);
+    let last_line = format!("const {last}: real = {}", (n - 1) % 10);
+    for _ in 0..3 {
+        let r = c.request(
+            "textDocument/documentSymbol",
+            json!({"textDocument": {"uri": u}}),
+        );
+        let symbols = r["result"].as_array().expect("symbols");
+        assert_eq!(symbols.len(), n, "one symbol per const");
+        assert_eq!(symbols[0]["name"], "C0");
+        let s = &symbols[n - 1];
+        assert_eq!(s["name"], last.as_str());
+        assert_eq!(s["detail"], "const");
+        assert_eq!(s["kind"], 14, "SymbolKind::CONSTANT");
+        let line = n as u32 - 1;
+        assert_eq!(
+            s["range"],
+            json!({"start": {"line": line, "character": 0}, "end": {"line": line, "character": last_line.len()}})
+        );
+        assert_eq!(
+            s["selectionRange"],
+            json!({"start": {"line": line, "character": 6}, "end": {"line": line, "character": 6 + last.len()}})
+        );
+    }
+    let line = n as u32 - 1;
+    let h = c.request("textDocument/hover", at(line, 7, &u));
+    assert!(h.get("error").is_none(), "{h}");
+    let d = c.request("textDocument/definition", at(line, 7, &u));
+    assert_eq!(
+        d["result"]["range"]["start"],
+        json!({"line": line, "character": 6}),
+        "{d}"
+    );
+    let r = c.request("textDocument/completion", at(line, 7, &u));
+    assert!(r.get("error").is_none(), "{r}");
+    let stats = c.request("fsac/stats", json!({"textDocument": {"uri": u}}));
+    assert_eq!(
+        stats["result"],
+        json!({"checks": 1, "parses": 1, "lineIndexes": 1}),
+        "{stats}"
+    );
+    // A change makes a new version: checked and parsed once more.
+    c.change_all(&u, 2, &text.replace("const C0:", "const D0:"));
+    assert_eq!(c.diagnostics(&u), Vec::<Value>::new());
+    let r = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": u}}),
+    );
+    assert_eq!(r["result"][0]["name"], "D0");
+    let stats = c.request("fsac/stats", json!({"textDocument": {"uri": u}}));
+    assert_eq!(
+        stats["result"],
+        json!({"checks": 2, "parses": 2, "lineIndexes": 2}),
+        "{stats}"
+    );
+    assert_eq!(c.finish(), 0);
+}
