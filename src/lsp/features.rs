@@ -1,6 +1,7 @@
 //! Answers to requests on one document: hover, go to definition, document
 //! symbols, completion, formatting. Each reads the document's text, its last
-//! check (the skill table, the sources it loaded) and a fresh parse.
+//! check (the skill table, the sources it loaded), its syntax tree and line
+//! index (one each per version: `Doc::tree`, `Doc::lines`).
 
 use super::text::word_at;
 use super::{errors, Doc, Failure, Server};
