@@ -136,6 +136,7 @@ fn hover_on_a_state_shows_its_parameters_and_edges() {
                 json!({"textDocument": {"uri": uri}, "position": {"line": line, "character": col + 7}}),
             )
             .expect("a hover");
+        let r: serde_json::Value = serde_json::from_str(&r).expect("the hover's JSON");
         r["contents"]["value"].as_str().unwrap_or("").to_string()
     };
     let act = hover(&mut server, "state Act_2");
