@@ -1,6 +1,7 @@
 //! Islands across processes: the [`Exchange`] a distributed search talks
-//! through at generation barriers, an in-process implementation
-//! ([`LocalGroup`], K ranks as K threads, for tests), and per-island statistics.
+//! through at generation barriers, and an in-process implementation
+//! ([`LocalGroup`], K ranks as K threads, for tests). The per-island
+//! statistics are in [`crate::evolve::stats`].
 //!
 //! A distributed run computes exactly what one process computes with
 //! `islands = K`: every rank holds the whole run state and breeds every island
@@ -11,8 +12,6 @@
 //! rank, so the bytes cannot depend on the rank count's timing or threads,
 //! and an MPI run of K ranks equals the single-process run with `islands = K`.
 
-use crate::evolve::search::Individual;
-use serde::{Deserialize, Serialize};
 use std::sync::{Barrier, Mutex};
 
 /// The ranks of one run. Every method is collective: all ranks call it at
@@ -77,58 +76,5 @@ impl Exchange for LocalRank<'_> {
         // Nobody writes the next round before everyone has read this one.
         self.group.barrier.wait();
         all
-    }
-}
-
-/// One island in one generation (the second statistics file, `*.islands.csv`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct IslandStats {
-    pub generation: u64,
-    pub island: usize,
-    pub best: f64,
-    pub mean: f64,
-    pub worst: f64,
-    pub best_states: usize,
-    pub mean_states: f64,
-}
-
-impl IslandStats {
-    /// Column names of [`IslandStats::csv_row`].
-    pub const CSV_HEADER: &'static str =
-        "generation,island,best,mean,worst,best_states,mean_states";
-
-    /// The statistics of `island` (its slice of the population).
-    pub fn of(generation: u64, island: usize, pop: &[Individual]) -> IslandStats {
-        let n = pop.len().max(1) as f64;
-        let mut best: Option<&Individual> = None;
-        for i in pop {
-            // The first of equal fitness, as the search's ranking picks it.
-            if best.is_none_or(|b| i.fitness.total_cmp(&b.fitness).is_gt()) {
-                best = Some(i);
-            }
-        }
-        IslandStats {
-            generation,
-            island,
-            best: best.map(|b| b.fitness).unwrap_or(0.0),
-            mean: pop.iter().map(|i| i.fitness).sum::<f64>() / n,
-            worst: pop.iter().map(|i| i.fitness).fold(f64::INFINITY, f64::min),
-            best_states: best.map(|b| b.genome.len()).unwrap_or(0),
-            mean_states: pop.iter().map(|i| i.genome.len() as f64).sum::<f64>() / n,
-        }
-    }
-
-    /// One CSV line (no newline), floats in their shortest exact form.
-    pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{}",
-            self.generation,
-            self.island,
-            self.best,
-            self.mean,
-            self.worst,
-            self.best_states,
-            self.mean_states
-        )
     }
 }

@@ -12,6 +12,7 @@ pub mod islands;
 pub mod operators;
 pub mod problem;
 pub mod search;
+pub mod stats;
 
 pub use evaluation::{
     evaluate, run_trials, run_trials_from, wilson, Evaluation, ExitCount, Tally, Z95,
@@ -19,6 +20,7 @@ pub use evaluation::{
 pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
 pub use problem::{Ending, Problem, TrialOutcome};
 pub use search::{
-    automaton, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, GenerationStats,
-    Individual, RunResult, RunState, Search,
+    automaton, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, RunResult, RunState,
+    Search,
 };
+pub use stats::{GenerationStats, Individual, IslandStats};

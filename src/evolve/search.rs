@@ -10,9 +10,10 @@
 
 use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
 use crate::evolve::genome::{Genome, Shape};
-use crate::evolve::islands::{Exchange, IslandStats};
+use crate::evolve::islands::Exchange;
 use crate::evolve::operators;
 use crate::evolve::problem::Problem;
+use crate::evolve::stats::{GenerationStats, Individual, IslandStats};
 use crate::fsa::{Fsa, SkillSig};
 use crate::rng::{self, Rng};
 use crate::settings::{ElitismMode, Selection, Settings};
@@ -40,60 +41,6 @@ pub mod tag {
 /// Version of the checkpoint format (2: skills carry their table row and
 /// parameter names).
 pub const CHECKPOINT_FORMAT: u32 = 2;
-
-/// A genome and its score in the generation it was last evaluated in.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Individual {
-    pub genome: Genome,
-    /// Mean reward over the generation's trials.
-    pub fitness: f64,
-}
-
-/// One line of the run's history (JSON lines or CSV).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GenerationStats {
-    pub generation: u64,
-    pub best: f64,
-    pub mean: f64,
-    pub worst: f64,
-    /// States of the best individual.
-    pub best_states: usize,
-    pub mean_states: f64,
-    /// Trials played so far in the run (all generations).
-    pub evaluations: u64,
-    /// Trials played for this generation.
-    #[serde(default)]
-    pub trials: u64,
-    /// Of those, the trials that ended in a fault (a fault scores 0, so a
-    /// search whose every trial faults learns nothing: the CLI stops it).
-    #[serde(default)]
-    pub faults: u64,
-    /// Wall time of the run so far, in seconds (the only field that varies between equal runs).
-    pub elapsed: f64,
-}
-
-impl GenerationStats {
-    /// Column names of [`GenerationStats::csv_row`].
-    pub const CSV_HEADER: &'static str =
-        "generation,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
-
-    /// One CSV line (no newline): floats in their shortest exact form,
-    /// `elapsed` to the millisecond.
-    pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{:.3}",
-            self.generation,
-            self.best,
-            self.mean,
-            self.worst,
-            self.best_states,
-            self.mean_states,
-            self.evaluations,
-            self.faults,
-            self.elapsed
-        )
-    }
-}
 
 /// Everything needed to continue a run: what a checkpoint holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
