@@ -9,6 +9,8 @@
 //! be acyclic. Only `src/cli/` and `src/main.rs` may name `std::fs`,
 //! `std::env`, `std::process::exit` or the print macros. Comments, string
 //! literals and `#[cfg(test)]` items are skipped: test code may use more.
+//! No function in `src/cli/` is longer than [`MAX_CLI_FN_LINES`]: the cli
+//! renders and writes, and the logic it would grow belongs to the library.
 //!
 //! The checker is a pure function over `(path, text)` pairs; the tests at the
 //! bottom feed it small sources, `layers_of_src` and `io_only_in_cli` feed it
@@ -69,6 +71,10 @@ const IO_LAYER: &[&str] = &["src/cli/", "src/main.rs"];
 /// Macros that write to the terminal.
 const PRINT_MACROS: &[&str] = &["println", "eprintln", "print", "eprint"];
 
+/// The longest a function in `src/cli/` may be, in lines from `fn` to its
+/// closing brace.
+const MAX_CLI_FN_LINES: usize = 120;
+
 #[test]
 fn layer_table_is_acyclic() {
     if let Err(e) = layer_order(LAYERS) {
@@ -95,6 +101,23 @@ fn io_only_in_cli() {
     assert!(
         found.is_empty(),
         "{} IO use(s) outside src/cli/:\n{}",
+        found.len(),
+        found.join("\n")
+    );
+}
+
+#[test]
+fn cli_functions_are_short() {
+    let files = src_files();
+    let cli: Vec<(&str, &str)> = as_refs(&files)
+        .into_iter()
+        .filter(|(path, _)| path.starts_with("src/cli/"))
+        .collect();
+    let found = long_functions(&cli, MAX_CLI_FN_LINES);
+    assert!(
+        found.is_empty(),
+        "{} function(s) in src/cli/ over {MAX_CLI_FN_LINES} lines (move the logic into the \
+         library, or split the rendering):\n{}",
         found.len(),
         found.join("\n")
     );
@@ -280,6 +303,52 @@ fn io_violations(files: &[(&str, &str)]) -> Vec<String> {
             format!("{path}:{line}: {what} outside src/cli/; IO belongs to the cli layer")
         })
         .collect()
+}
+
+/// Every function with a body longer than `max` lines (from its `fn` to its
+/// closing brace, comments included), as `src/path.rs:LINE: ...`.
+fn long_functions(files: &[(&str, &str)], max: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    for &(path, text) in files {
+        for (name, line, lines) in function_lengths(text) {
+            if lines > max {
+                out.push(format!(
+                    "{path}:{line}: fn `{name}` is {lines} lines long (at most {max})"
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Each function with a body (name, line of its `fn`, lines to its closing
+/// brace), nested ones too; `fn` pointer types and bodiless trait methods
+/// are not functions here.
+fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
+    let toks = lex(text);
+    let mut out = Vec::new();
+    for (i, t) in toks.iter().enumerate() {
+        let Some(name) = toks.get(i + 1).filter(|n| t.is("fn") && n.is_ident()) else {
+            continue;
+        };
+        // The body is the first `{` outside the signature's brackets; a `;`
+        // there first means there is none.
+        let mut j = i + 2;
+        while j < toks.len() && !toks[j].is("{") && !toks[j].is(";") {
+            j = if toks[j].is("(") || toks[j].is("[") {
+                matching(&toks, j) + 1
+            } else {
+                j + 1
+            };
+        }
+        if !tok_is(&toks, j, "{") {
+            continue;
+        }
+        let close = matching(&toks, j);
+        let end = toks.get(close).map_or(t.line, |c| c.line);
+        out.push((name.text.clone(), t.line, end - t.line + 1));
+    }
+    out
 }
 
 /// The top-level module of a file below `src/` and how deep the file's own
@@ -930,4 +999,31 @@ fn checker_maps_files_to_modules() {
     assert_eq!(module_of("src/rng.rs"), Some(("rng", 1)));
     assert_eq!(module_of("src/lib.rs"), None);
     assert_eq!(module_of("src/main.rs"), None);
+}
+
+#[test]
+fn counter_measures_functions_from_fn_to_closing_brace() {
+    let text = "/// doc\n\
+                pub fn short() -> u32 { 1 }\n\
+                fn three(\n    f: fn(u32) -> u32,\n) {\n\
+                    // \"}\" in a comment, and in a string: \"}\"\n\
+                    let _ = \"}\";\n\
+                    fn inner() {}\n\
+                }\n\
+                trait T {\n    fn bodiless(&self);\n    fn with_default(&self) where Self: Sized {\n    }\n}\n";
+    assert_eq!(
+        function_lengths(text),
+        [
+            ("short".to_string(), 2, 1),
+            ("three".to_string(), 3, 7),
+            ("inner".to_string(), 8, 1),
+            ("with_default".to_string(), 12, 2),
+        ]
+    );
+    let long = format!("fn long() {{\n{}}}\n", "    let _x = 1;\n".repeat(119));
+    assert!(long_functions(&[("src/cli/a.rs", &long)], 121).is_empty());
+    assert_eq!(
+        long_functions(&[("src/cli/a.rs", &long)], 120),
+        ["src/cli/a.rs:1: fn `long` is 121 lines long (at most 120)"]
+    );
 }
