@@ -17,7 +17,8 @@
 #[path = "native/explore.rs"]
 mod explore;
 
-use fsac::evolve::{evaluate, tag, Genome, Problem, Search};
+use fsac::evolve::run::{Control, Event};
+use fsac::evolve::{evaluate, tag, Genome, Problem, Run, RunConfig, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -139,8 +140,11 @@ fn main() {
         return;
     }
     let started = Instant::now();
-    let mut search = Search::new(&problem, args.settings.clone()).expect("settings");
-    let stop = AtomicBool::new(false);
+    let mut settings = args.settings.clone();
+    for (_, k, v) in args.switches.iter().filter(|(g, _, _)| *g == 0) {
+        settings.set_text(k, v).expect("--switch setting");
+    }
+    let search = Search::new(&problem, settings).expect("settings");
     let report = |search: &Search<explore::Explore>| {
         let r = search.finish().expect("result");
         let ev = test(&r.best);
@@ -185,17 +189,13 @@ fn main() {
                 .expect("write genome");
         }
     };
-    while !search.is_done() {
-        let next = search.state().generation + u64::from(!search.state().population.is_empty());
-        for (g, k, v) in &args.switches {
-            if *g == next {
-                search
-                    .settings_mut()
-                    .set_text(k, v)
-                    .expect("--switch setting");
-            }
-        }
-        let stats = search.step();
+    // The library's run loop, as `fsac evolve` runs it; this prints and reports.
+    let mut run = Run::new(search, RunConfig::default());
+    let on_event = |event: Event<'_, '_, explore::Explore>| {
+        let Event::Generation(mut g) = event else {
+            return Ok::<_, String>(Control::Continue);
+        };
+        let stats = g.stats;
         if stats.generation.is_multiple_of(args.every.max(1)) {
             eprintln!(
                 "gen {:5} best {:.3} mean {:.3} states {:3} (mean {:5.1}) {:6.1}s",
@@ -207,10 +207,16 @@ fn main() {
                 started.elapsed().as_secs_f64()
             );
         }
-        if args.at.contains(&stats.generation) && !search.is_done() {
-            report(&search);
+        if args.at.contains(&stats.generation) && !g.search().is_done() {
+            report(g.search());
         }
-    }
-    search.run(&stop, |_| {});
-    report(&search);
+        let next = stats.generation + 1;
+        for (_, k, v) in args.switches.iter().filter(|(g, _, _)| *g == next) {
+            g.settings_mut().set_text(k, v)?;
+        }
+        Ok(Control::Continue)
+    };
+    run.run(&AtomicBool::new(false), on_event)
+        .expect("--switch setting");
+    report(run.search());
 }

@@ -6,8 +6,9 @@ use super::load::checked_reading;
 use super::Status;
 use crate::check::suggest::did_you_mean;
 use crate::evolve::islands::Exchange;
+use crate::evolve::run::{Answer, Control, End, Event, Retest, Run, RunConfig, Target};
 use crate::evolve::search::{load_checkpoint, save_checkpoint, Search};
-use crate::evolve::{Evaluation, GenerationStats, Genome, IslandStats, RunResult};
+use crate::evolve::{GenerationStats, IslandStats, RunResult, RunState};
 use crate::evolved::{self, Found, Place};
 use crate::settings::{self, setting_info, SETTINGS};
 use crate::sim::Simulation;
@@ -126,60 +127,13 @@ fn grouped(n: u64) -> String {
     out
 }
 
-/// The answer the run would write at some generation, and how it did on
-/// the held-out worlds of `fsac eval` (its default seed).
-struct Retest {
-    generation: u64,
-    result: RunResult,
-    eval: Evaluation,
-    /// At or above the target.
-    reached: bool,
-}
-
-/// What a re-test computed, for the next one.
-#[derive(Default)]
-struct Memo {
-    validated: Vec<(Genome, f64)>,
-    held_out: Option<(Genome, Evaluation)>,
-}
-
-impl Retest {
-    /// `memo`: the scores of the last re-test, which the next one reuses for
-    /// the genomes it meets again (the same trials give the same scores).
-    fn of(
-        search: &Search<'_, Simulation>,
-        problem: &Simulation,
-        name: &str,
-        (target, trials): (f64, u32),
-        memo: &mut Memo,
-    ) -> Option<Retest> {
-        let result = search.finish_with(&mut memo.validated)?;
-        let eval = match &memo.held_out {
-            Some((genome, eval)) if *genome == result.best => eval.clone(),
-            _ => {
-                let fsa = crate::evolve::automaton(problem, &result.best, name);
-                let seed = super::eval::DEFAULT_TEST_SEED;
-                problem.evaluate(&fsa, u64::from(trials), seed)
-            }
-        };
-        memo.held_out = Some((result.best.clone(), eval.clone()));
-        // Counted in trials, so that 93% of 5,000 is 4,650 exactly.
-        let reached = eval.successes as f64 >= target * eval.trials as f64 - 1e-9;
-        Some(Retest {
-            generation: search.state().generation,
-            result,
-            eval,
-            reached,
-        })
-    }
-
-    fn figure(&self) -> String {
-        format!(
-            "{:.2}% on {} held-out worlds",
-            100.0 * self.eval.success_rate,
-            grouped(self.eval.trials)
-        )
-    }
+/// A re-test's figure: `92.10% on 5,000 held-out worlds`.
+fn figure(r: &Retest) -> String {
+    format!(
+        "{:.2}% on {} held-out worlds",
+        100.0 * r.eval.success_rate,
+        grouped(r.eval.trials)
+    )
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -225,6 +179,9 @@ fn fail(message: impl std::fmt::Display) -> Status {
     Status::Failed
 }
 
+/// Runs the search of the spec and writes what it found: the checks before
+/// any work, the library's run loop (`evolve::run`) drawn as it goes, then
+/// the evolved file and the report.
 fn evolve(
     args: EvolveArgs,
     color: bool,
@@ -236,27 +193,126 @@ fn evolve(
     // clap requires a spec unless --list-settings, which `run` handled.
     let spec = args.spec.clone().ok_or(Status::Failed)?;
     let (checked, inputs, spec_root) = checked_reading(&spec, color)?;
-    let item = match (&args.name, checked.evolve.len()) {
-        (None, 1) => &checked.evolve[0],
-        (None, 0) => {
+    let item = chosen_item(&checked, args.name.as_deref(), &spec)?;
+    let mut settings = settings_of(&args, item)?;
+    refuse_too_large(&checked, item, &settings)?;
+    if let Some(ex) = exchange {
+        if settings.islands != 1 && settings.islands != ex.size() {
             return Err(fail(format!(
-                "`{}` has no `evolve` item; add one naming the world, skills and reward",
-                spec.display()
-            )))
+                "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
+                ex.size(),
+                settings.islands
+            )));
         }
-        (None, _) => {
-            return Err(fail(
-                "the spec has several `evolve` items; choose one with --name",
-            ))
-        }
+        settings.islands = ex.size();
+    }
+    let files = Files::plan(&args, &spec, item, &inputs)?;
+    let place = Place {
+        root: super::fs::project_root(&files.out_dir.join("x.fsa")),
+        dir: files.out_dir.clone(),
+        spec_root,
+        locate: &locate,
+    };
+    evolved::use_lines(&checked, item, &place, None).map_err(fail)?;
+
+    super::load::set_threads(args.threads)?;
+
+    let program = checked.program.clone().ok_or(Status::Problems)?;
+    let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
+        .map_err(|d| fail(d.message))?;
+    let mut search = start_search(&args, &problem, settings)?;
+    if let Some(ex) = exchange {
+        search = search.with_exchange(ex).map_err(fail)?;
+    }
+    let settings = search.settings().clone();
+    let stop = stop_on_ctrl_c();
+    let job = Job {
+        checked: &checked,
+        item,
+        problem: &problem,
+        settings: &settings,
+        place: &place,
+        output: &files.output,
+        spec: &spec,
+        color,
+    };
+    job.check()?;
+
+    let config = RunConfig {
+        target: args.target.map(|rate| Target {
+            rate,
+            every: args.retest_every.max(1),
+            trials: args.retest_trials,
+            seed: super::eval::DEFAULT_TEST_SEED,
+        }),
+        checkpoint_every: args
+            .checkpoint
+            .as_ref()
+            .map(|_| args.checkpoint_every.max(1)),
+    };
+    let mut run = Run::new(search, config);
+    let mut shown = Shown::new(&args, lead, &settings, &files, run.search().state(), begun)?;
+    let end = run.run(&stop, |event| shown.event(event))?;
+    shown.bar.finish_and_clear();
+    if let End::AllFaulted(stats) = &end {
+        return Err(job.all_faulted_at(run.search(), stats));
+    }
+    if !lead {
+        return Ok(Status::Ok);
+    }
+    let answer = run
+        .answer(|event| shown.event(event))?
+        .ok_or_else(|| fail("the search produced no automaton"))?;
+    let fsa = crate::evolve::automaton(&problem, &answer.result.best, &item.name);
+    let (text, broken) = job.write(&fsa, &answer.result, run.search().state(), &files)?;
+    let report = Report {
+        args: &args,
+        files: &files,
+        place: &place,
+        state: run.search().state(),
+        settings: &settings,
+        begun,
+    };
+    report.print(&fsa, &answer, &end, &text);
+    let reached = answer.retest.as_ref().is_some_and(|r| r.reached);
+    Ok(if broken {
+        Status::Failed
+    } else if args.target.is_some() && !reached {
+        // Like a failed check: the run worked, but the automaton is not good enough.
+        Status::Problems
+    } else {
+        Status::Ok
+    })
+}
+
+/// The `evolve` item to run: `--name`, or the only one.
+fn chosen_item<'c>(
+    checked: &'c crate::check::Checked,
+    name: Option<&str>,
+    spec: &Path,
+) -> Result<&'c crate::check::CheckedEvolve, Status> {
+    match (name, checked.evolve.len()) {
+        (None, 1) => Ok(&checked.evolve[0]),
+        (None, 0) => Err(fail(format!(
+            "`{}` has no `evolve` item; add one naming the world, skills and reward",
+            spec.display()
+        ))),
+        (None, _) => Err(fail(
+            "the spec has several `evolve` items; choose one with --name",
+        )),
         (Some(n), _) => checked
             .evolve
             .iter()
-            .find(|e| &e.name == n)
-            .ok_or_else(|| fail(format!("no `evolve {n}` in the spec")))?,
-    };
+            .find(|e| e.name == n)
+            .ok_or_else(|| fail(format!("no `evolve {n}` in the spec"))),
+    }
+}
 
-    // The item's settings (defaults applied by the checker), then the command line.
+/// The item's settings (defaults applied by the checker), then the command line.
+fn settings_of(
+    args: &EvolveArgs,
+    item: &crate::check::CheckedEvolve,
+) -> Result<settings::Settings, Status> {
     let mut settings = item.settings.clone();
     if let Some(seed) = args.seed {
         settings.seed = seed;
@@ -281,9 +337,16 @@ fn evolve(
             fail(format!("`--set {set}`: {e}{help}"))
         })?;
     }
+    Ok(settings)
+}
 
-    // The checker refused an item whose own sizes are too large; `--set` may
-    // make them so, and the first generation would abort the run.
+/// The checker refused an item whose own sizes are too large; `--set` may
+/// make them so, and the first generation would abort the run.
+fn refuse_too_large(
+    checked: &crate::check::Checked,
+    item: &crate::check::CheckedEvolve,
+    settings: &settings::Settings,
+) -> Result<(), Status> {
     let genes = item
         .skills
         .iter()
@@ -291,254 +354,386 @@ fn evolve(
         .map(|row| row.genes)
         .max()
         .unwrap_or(0);
-    if let Some(why) = crate::check::limits::generation_too_large(
+    match crate::check::limits::generation_too_large(
         settings.population,
         settings.initial_states,
         genes,
     ) {
-        return Err(fail(format!(
+        Some(why) => Err(fail(format!(
             "{why}\nhelp: set a smaller `population` or `initial_states`"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Every file the run writes, and the folder of the evolved file.
+struct Files {
+    /// The evolved automaton; `-` for stdout.
+    output: PathBuf,
+    to_stdout: bool,
+    stats: PathBuf,
+    islands: PathBuf,
+    /// `DIR/checkpoint.json` of `--checkpoint DIR`.
+    checkpoint: Option<PathBuf>,
+    /// The output's folder, absolute.
+    out_dir: PathBuf,
+}
+
+impl Files {
+    /// The paths, held to the one guard for every file the run writes and
+    /// reads before any work (no output replaces an input, the resumed
+    /// checkpoint too, or another output), with the output's folder made
+    /// and each file tried for writing: not after an hour of search.
+    fn plan(
+        args: &EvolveArgs,
+        spec: &Path,
+        item: &crate::check::CheckedEvolve,
+        inputs: &[PathBuf],
+    ) -> Result<Files, Status> {
+        let default = spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase()));
+        let output = args.output.clone().unwrap_or_else(|| default.clone());
+        // `-o -`: the automaton goes to stdout, the statistics beside the default output.
+        let to_stdout = output.as_os_str() == "-";
+        let stats = if to_stdout { &default } else { &output }.with_extension("stats.csv");
+        let islands = stats.with_extension("").with_extension("islands.csv");
+        let checkpoint = args.checkpoint.as_ref().map(|d| d.join("checkpoint.json"));
+        let resume_path = args.resume.as_ref().map(|d| d.join("checkpoint.json"));
+        let mut written: Vec<&Path> = vec![&stats, &islands];
+        if !to_stdout {
+            written.insert(0, &output);
+        }
+        let hint = |e: String| match e.contains("would replace") {
+            true => fail(format!("{e} (the default is `{}`)", default.display())),
+            false => fail(e),
+        };
+        let resumed: Vec<PathBuf> = resume_path
+            .iter()
+            .filter_map(|p| std::fs::canonicalize(p).ok())
+            .collect();
+        // The checkpoint may replace the one it resumes from: that is how a run goes on.
+        guard_writes(&written, &[inputs, &resumed].concat()).map_err(hint)?;
+        let mut all = written.clone();
+        all.extend(checkpoint.as_deref());
+        guard_writes(&all, inputs).map_err(hint)?;
+        let out_parent = output
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !to_stdout && !out_parent.exists() {
+            std::fs::create_dir_all(out_parent).map_err(|e| {
+                fail(format!(
+                    "cannot create the output folder `{}`: {e}",
+                    out_parent.display()
+                ))
+            })?;
+        }
+        for path in &written {
+            probe_write(path).map_err(fail)?;
+        }
+        let out_dir = absolute(out_parent).map_err(fail)?;
+        Ok(Files {
+            output,
+            to_stdout,
+            stats,
+            islands,
+            checkpoint,
+            out_dir,
+        })
+    }
+
+    fn write_checkpoint(&self, state: &RunState) -> Result<(), Status> {
+        let Some(path) = &self.checkpoint else {
+            return Ok(());
+        };
+        let text = save_checkpoint(state).map_err(fail)?;
+        write_atomic(path, text.as_bytes())
+            .map_err(|e| fail(format!("cannot write checkpoint: {e}")))
+    }
+
+    fn write_statistics(&self, state: &RunState) -> Result<(), Status> {
+        write_stats(&self.stats, &state.history).map_err(fail)?;
+        write_islands(&self.islands, &state.island_history).map_err(fail)
+    }
+}
+
+/// A source file of the check by its name, as [`Place::locate`] wants it.
+fn locate(file: &str) -> Result<PathBuf, String> {
+    std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"))
+}
+
+/// A new search, or the one saved in `--resume DIR`.
+fn start_search<'p>(
+    args: &EvolveArgs,
+    problem: &'p Simulation,
+    settings: settings::Settings,
+) -> Result<Search<'p, Simulation>, Status> {
+    let Some(dir) = &args.resume else {
+        settings.check_bounds().map_err(fail)?;
+        return Search::new(problem, settings).map_err(fail);
+    };
+    let path = dir.join("checkpoint.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
+    let cannot = |e: String| fail(format!("cannot resume from `{}`: {e}", path.display()));
+    let mut state = load_checkpoint(&text).map_err(cannot)?;
+    // A resumed run may be extended; everything else must stay as it was.
+    state.settings.generations = args.generations.unwrap_or(state.settings.generations);
+    // A checkpoint is a file anyone may have edited: its settings and
+    // counters are held to the bounds the checker holds a spec to.
+    state
+        .settings
+        .check_bounds()
+        .map_err(|e| cannot(format!("its settings: {e}")))?;
+    let most = match setting_info("generations").map(|s| s.kind) {
+        Some(settings::SettingKind::Int { max, .. }) => max as u64,
+        _ => u64::MAX,
+    };
+    if state.generation > most {
+        return Err(cannot(format!(
+            "its `generation` {} is outside 0..{most} (the bounds of `generations`)",
+            state.generation
         )));
     }
+    Search::resume(problem, state).map_err(cannot)
+}
 
-    if let Some(ex) = exchange {
-        if settings.islands != 1 && settings.islands != ex.size() {
-            return Err(fail(format!(
-                "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
-                ex.size(),
-                settings.islands
-            )));
-        }
-        settings.islands = ex.size();
-    }
-
-    let default = spec.with_file_name(format!("{}.evolved.fsa", item.name.to_lowercase()));
-    let output = args.output.clone().unwrap_or_else(|| default.clone());
-    // `-o -`: the automaton goes to stdout, the statistics beside the default output.
-    let to_stdout = output.as_os_str() == "-";
-    let stats_path = if to_stdout { &default } else { &output }.with_extension("stats.csv");
-    let islands_path = stats_path.with_extension("").with_extension("islands.csv");
-    // One guard for every file the run writes and reads, before any work: no
-    // output replaces an input (the resumed checkpoint too) or another output.
-    let checkpoint_path = args.checkpoint.as_ref().map(|d| d.join("checkpoint.json"));
-    let resume_path = args.resume.as_ref().map(|d| d.join("checkpoint.json"));
-    let mut written: Vec<&Path> = vec![&stats_path, &islands_path];
-    if !to_stdout {
-        written.insert(0, &output);
-    }
-    let hint = |e: String| match e.contains("would replace") {
-        true => fail(format!("{e} (the default is `{}`)", default.display())),
-        false => fail(e),
-    };
-    let resumed: Vec<PathBuf> = resume_path
-        .iter()
-        .filter_map(|p| std::fs::canonicalize(p).ok())
-        .collect();
-    // The checkpoint may replace the one it resumes from: that is how a run goes on.
-    guard_writes(&written, &[inputs.as_slice(), &resumed].concat()).map_err(hint)?;
-    let mut all = written.clone();
-    all.extend(checkpoint_path.as_deref());
-    guard_writes(&all, &inputs).map_err(hint)?;
-    // Check now that the automaton can be written where asked, not after an hour of search.
-    let out_parent = output
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !to_stdout && !out_parent.exists() {
-        std::fs::create_dir_all(out_parent).map_err(|e| {
-            fail(format!(
-                "cannot create the output folder `{}`: {e}",
-                out_parent.display()
-            ))
-        })?;
-    }
-    for path in &written {
-        probe_write(path).map_err(fail)?;
-    }
-    let out_dir = absolute(out_parent).map_err(fail)?;
-    let locate =
-        |file: &str| std::fs::canonicalize(file).map_err(|e| format!("cannot find `{file}`: {e}"));
-    let place = Place {
-        root: super::fs::project_root(&out_dir.join("x.fsa")),
-        dir: out_dir,
-        spec_root,
-        locate: &locate,
-    };
-    evolved::use_lines(&checked, item, &place, None).map_err(fail)?;
-
-    super::load::set_threads(args.threads)?;
-
-    let program = checked.program.clone().ok_or(Status::Problems)?;
-    let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
-        .map_err(|d| fail(d.message))?;
-
-    let mut search = match &resume_path {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| fail(format!("cannot read `{}`: {e}", path.display())))?;
-            let cannot = |e: String| fail(format!("cannot resume from `{}`: {e}", path.display()));
-            let mut state = load_checkpoint(&text).map_err(cannot)?;
-            // A resumed run may be extended; everything else must stay as it was.
-            state.settings.generations = args.generations.unwrap_or(state.settings.generations);
-            // A checkpoint is a file anyone may have edited: its settings and
-            // counters are held to the bounds the checker holds a spec to.
-            state
-                .settings
-                .check_bounds()
-                .map_err(|e| cannot(format!("its settings: {e}")))?;
-            let most = match setting_info("generations").map(|s| s.kind) {
-                Some(settings::SettingKind::Int { max, .. }) => max as u64,
-                _ => u64::MAX,
-            };
-            if state.generation > most {
-                return Err(cannot(format!(
-                    "its `generation` {} is outside 0..{most} (the bounds of `generations`)",
-                    state.generation
-                )));
-            }
-            Search::resume(&problem, state).map_err(cannot)?
-        }
-        None => {
-            settings.check_bounds().map_err(fail)?;
-            Search::new(&problem, settings.clone()).map_err(fail)?
-        }
-    };
-    if let Some(ex) = exchange {
-        search = search.with_exchange(ex).map_err(fail)?;
-    }
-    let settings = search.settings().clone();
-
+/// The stop flag, set by the first Ctrl-C.
+fn stop_on_ctrl_c() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // The first Ctrl-C stops after the current generation and writes the
-        // best so far; a second one quits at once (the output file is only
-        // ever replaced by a rename, so it is never left half-written). If a
-        // handler cannot be installed, Ctrl-C simply kills the run as usual.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!("\nstopping after this generation (Ctrl-C again to quit now)");
-        });
-    }
+    let flag = stop.clone();
+    // The first Ctrl-C stops after the current generation and writes the
+    // best so far; a second one quits at once (the output file is only
+    // ever replaced by a rename, so it is never left half-written). If a
+    // handler cannot be installed, Ctrl-C simply kills the run as usual.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping after this generation (Ctrl-C again to quit now)");
+    });
+    stop
+}
 
-    // A world that cannot be drawn, or a reward that is never finite, makes
-    // every trial fault whatever the automaton: say so now, not after the run.
-    if let Some(f) = problem.world_and_reward_fault(20, settings.seed) {
-        return Err(all_faulted(
-            &checked,
-            &f,
-            color,
-            "before the search, 20 of 20 worlds",
-        ));
-    }
-    // The file the run will write must check where it goes: try it now with
-    // an automaton of every skill, not after the search.
-    if let Some((fsa, run)) = probe(&problem, &item.name) {
+/// What the checks before the search and the writing after it share.
+struct Job<'a> {
+    checked: &'a crate::check::Checked,
+    item: &'a crate::check::CheckedEvolve,
+    problem: &'a Simulation,
+    settings: &'a settings::Settings,
+    place: &'a Place<'a>,
+    output: &'a Path,
+    spec: &'a Path,
+    color: bool,
+}
+
+impl Job<'_> {
+    /// Refuses a spec whose every trial must fault, or whose evolved file
+    /// would not check where it goes: now, not after the search.
+    fn check(&self) -> Result<(), Status> {
+        // A world that cannot be drawn, or a reward that is never finite, makes
+        // every trial fault whatever the automaton.
+        if let Some(f) = self.problem.world_and_reward_fault(20, self.settings.seed) {
+            return Err(all_faulted(
+                self.checked,
+                &f,
+                self.color,
+                "before the search, 20 of 20 worlds",
+            ));
+        }
+        // The file the run will write must check where it goes: try it with
+        // an automaton of every skill.
+        let Some((fsa, run)) = probe(self.problem, &self.item.name) else {
+            return Ok(());
+        };
         let found = Found {
             fsa: &fsa,
             run: &run,
-            settings: &settings,
-            spec: &spec,
+            settings: self.settings,
+            spec: self.spec,
         };
-        let name = output.to_string_lossy().into_owned();
-        let written = evolved::assemble(
-            &checked,
-            item,
-            &found,
-            &place,
-            &name,
-            &FsLoader::in_project(&output, &place.spec_root),
-        )
-        .map_err(fail)?;
-        if written.recheck.has_errors() {
-            // Only the errors: the trial automaton's own warnings (states it
-            // cannot reach) say nothing about the spec.
-            let errors: Vec<_> = written
-                .recheck
-                .diagnostics
-                .iter()
-                .filter(|d| d.is_error())
-                .cloned()
-                .collect();
-            eprintln!(
-                "{}",
-                crate::diag::render::render_all(
-                    &errors,
-                    &written.recheck.sources,
-                    super::render_options(color)
-                )
-            );
-            return Err(fail(format!(
-                "the evolved automaton would not check as `{name}` (a trial file shows why above); change the output, the `evolve` item's name or the spec, then run again"
-            )));
+        let name = self.output.to_string_lossy().into_owned();
+        let loader = FsLoader::in_project(self.output, &self.place.spec_root);
+        let written =
+            evolved::assemble(self.checked, self.item, &found, self.place, &name, &loader)
+                .map_err(fail)?;
+        if !written.recheck.has_errors() {
+            return Ok(());
+        }
+        // Only the errors: the trial automaton's own warnings (states it
+        // cannot reach) say nothing about the spec.
+        let errors: Vec<_> = written
+            .recheck
+            .diagnostics
+            .iter()
+            .filter(|d| d.is_error())
+            .cloned()
+            .collect();
+        eprintln!(
+            "{}",
+            crate::diag::render::render_all(
+                &errors,
+                &written.recheck.sources,
+                super::render_options(self.color)
+            )
+        );
+        Err(fail(format!(
+            "the evolved automaton would not check as `{name}` (a trial file shows why above); change the output, the `evolve` item's name or the spec, then run again"
+        )))
+    }
+
+    /// The run stopped because every trial of a generation faulted: the
+    /// best automaton's first fault, and why.
+    fn all_faulted_at(&self, search: &Search<'_, Simulation>, stats: &GenerationStats) -> Status {
+        let seed = self.settings.seed;
+        let best = search
+            .best()
+            .map(|b| crate::evolve::automaton(self.problem, &b.genome, &self.item.name));
+        let fault = best.and_then(|fsa| {
+            let ev = self.problem.evaluate(&fsa, 20, seed);
+            self.problem.first_fault(&fsa, &ev, seed)
+        });
+        let what = format!(
+            "in generation {}, {} of {} trials",
+            stats.generation, stats.faults, stats.trials
+        );
+        match fault {
+            Some(f) => all_faulted(self.checked, &f, self.color, &what),
+            None => fail(format!(
+                "{what} ended in a fault; the search cannot learn from them"
+            )),
         }
     }
 
-    let bar = if args.quiet || !lead {
-        ProgressBar::hidden()
-    } else {
-        // Generations as the spec counts them: 0 (the random start) to `generations`.
-        let bar = ProgressBar::new(settings.generations);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{spinner} gen {pos}/{len} [{bar:30}] {msg} | {elapsed} elapsed, {prefix} left",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        bar
-    };
-    bar.set_position(search.state().generation.min(settings.generations));
-    let started = Instant::now();
-    let evals_at_start = search.state().evaluations;
-    if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| fail(format!("cannot create `{}`: {e}", dir.display())))?;
+    /// Writes the evolved file and the statistics; the text written, and
+    /// whether it was written though it does not check (a bug).
+    fn write(
+        &self,
+        fsa: &crate::fsa::Fsa,
+        result: &RunResult,
+        state: &RunState,
+        files: &Files,
+    ) -> Result<(String, bool), Status> {
+        let name = self.output.to_string_lossy().into_owned();
+        // The header names the spec as the output's folder sees it, whatever the working directory.
+        let shown = std::fs::canonicalize(self.spec)
+            .map(|s| PathBuf::from(evolved::relative(&self.place.dir, &s)))
+            .unwrap_or_else(|_| self.spec.to_path_buf());
+        let found = Found {
+            fsa,
+            run: result,
+            settings: self.settings,
+            spec: &shown,
+        };
+        let loader = FsLoader::in_project(self.output, &self.place.spec_root);
+        let written =
+            evolved::assemble(self.checked, self.item, &found, self.place, &name, &loader)
+                .map_err(fail)?;
+        // What we write must be ordinary source: it was checked as a user would.
+        let broken = written.recheck.has_errors();
+        if broken {
+            eprintln!("internal error: the emitted automaton does not check; writing it anyway for a bug report");
+        }
+        let text = written.text;
+        write_atomic(self.output, text.as_bytes())
+            .map_err(|e| fail(format!("cannot write `{}`: {e}", self.output.display())))?;
+        files.write_statistics(state)?;
+        Ok((text, broken))
     }
-    // With --target, the answer is re-tested at every generation that is a
-    // multiple of --retest-every (whatever generation the run started from,
-    // so a resumed run stops where the uninterrupted one did) and at the last.
-    let every = args.retest_every.max(1);
-    let mut retested: Option<Retest> = None;
-    let mut memo = Memo::default();
-    let mut retest = |search: &Search<'_, Simulation>, bar: &ProgressBar| -> Option<Retest> {
-        let goal = (args.target?, args.retest_trials);
-        let r = Retest::of(search, &problem, &item.name, goal, &mut memo)?;
-        let line = format!(
-            "re-test at generation {}: {} ({:.1} s)",
-            r.generation,
-            r.figure(),
-            begun.elapsed().as_secs_f64()
-        );
+}
+
+/// The run drawn as it goes: the progress bar, the re-test lines, the
+/// statistics and the checkpoints written after each generation (by rank 0).
+struct Shown<'a> {
+    bar: ProgressBar,
+    /// Rank 0 (or a single process): writes and reports.
+    lead: bool,
+    quiet: bool,
+    files: &'a Files,
+    generations: u64,
+    begun: Instant,
+    started: Instant,
+    evaluations_at_start: u64,
+}
+
+impl<'a> Shown<'a> {
+    fn new(
+        args: &EvolveArgs,
+        lead: bool,
+        settings: &settings::Settings,
+        files: &'a Files,
+        state: &RunState,
+        begun: Instant,
+    ) -> Result<Shown<'a>, Status> {
+        let bar = if args.quiet || !lead {
+            ProgressBar::hidden()
+        } else {
+            // Generations as the spec counts them: 0 (the random start) to `generations`.
+            let bar = ProgressBar::new(settings.generations);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} gen {pos}/{len} [{bar:30}] {msg} | {elapsed} elapsed, {prefix} left",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar
+        };
+        bar.set_position(state.generation.min(settings.generations));
+        if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| fail(format!("cannot create `{}`: {e}", dir.display())))?;
+        }
+        Ok(Shown {
+            bar,
+            lead,
+            quiet: args.quiet,
+            files,
+            generations: settings.generations,
+            begun,
+            started: Instant::now(),
+            evaluations_at_start: state.evaluations,
+        })
+    }
+
+    fn event(&mut self, event: Event<'_, '_, Simulation>) -> Result<Control, Status> {
+        match event {
+            Event::Retest(r) => self.retest(r),
+            Event::Generation(g) => self.generation(g.stats, g.retest, g.search().state())?,
+            // Under MPI every rank holds the same state; rank 0 writes it.
+            Event::Checkpoint(state) if self.lead => self.files.write_checkpoint(state)?,
+            Event::Checkpoint(_) => {}
+        }
+        Ok(Control::Continue)
+    }
+
+    fn retest(&self, r: &Retest) {
         // Above the bar on a terminal; a line each in a log. Under MPI
         // every rank re-tests (each holds the whole run, so all decide
         // alike, with no message); rank 0 reports.
-        match (args.quiet || !lead, bar.is_hidden()) {
-            (true, _) => {}
-            (false, true) => eprintln!("{line}"),
-            (false, false) => bar.println(line),
+        if self.quiet || !self.lead {
+            return;
         }
-        Some(r)
-    };
-    let generation = search.state().generation;
-    if !search.state().population.is_empty() && generation > 0 && generation.is_multiple_of(every) {
-        // Resumed at a re-test generation: the uninterrupted run re-tested here too.
-        retested = retest(&search, &bar);
+        let line = format!(
+            "re-test at generation {}: {} ({:.1} s)",
+            r.generation,
+            figure(r),
+            self.begun.elapsed().as_secs_f64()
+        );
+        match self.bar.is_hidden() {
+            true => eprintln!("{line}"),
+            false => self.bar.println(line),
+        }
     }
-    let reached = |r: &Option<Retest>| r.as_ref().is_some_and(|r| r.reached);
-    // Every rank stops at the same generation when any of them is asked to.
-    let mut halted = false;
-    while !search.is_done() && !reached(&retested) {
-        if search.any_rank(stop.load(Ordering::SeqCst)) {
-            halted = true;
-            break;
-        }
-        let stats = search.step();
-        let rate =
-            (stats.evaluations - evals_at_start) as f64 / started.elapsed().as_secs_f64().max(1e-9);
-        bar.set_position(stats.generation);
+
+    fn generation(
+        &self,
+        stats: &GenerationStats,
+        retest: Option<&Retest>,
+        state: &RunState,
+    ) -> Result<(), Status> {
+        let elapsed = self.started.elapsed().as_secs_f64().max(1e-9);
+        let rate = (stats.evaluations - self.evaluations_at_start) as f64 / elapsed;
+        self.bar.set_position(stats.generation);
         let faults = if stats.faults > 0 {
             format!(
                 " | {:.1}% of trials faulted",
@@ -547,10 +742,7 @@ fn evolve(
         } else {
             String::new()
         };
-        if (stats.generation > 0 && stats.generation.is_multiple_of(every)) || search.is_done() {
-            retested = retest(&search, &bar).or(retested);
-        }
-        let shown = match &retested {
+        let shown = match retest {
             Some(r) => format!(
                 " | re-test {:.2}% (gen {})",
                 100.0 * r.eval.success_rate,
@@ -558,172 +750,94 @@ fn evolve(
             ),
             None => String::new(),
         };
-        bar.set_message(format!(
+        self.bar.set_message(format!(
             "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}{shown}",
             stats.best, stats.mean, stats.best_states, rate
         ));
-        bar.set_prefix(time_left(&search.state().history, settings.generations));
-        if lead {
-            write_stats(&stats_path, &search.state().history).map_err(fail)?;
-            write_islands(&islands_path, &search.state().island_history).map_err(fail)?;
+        self.bar
+            .set_prefix(time_left(&state.history, self.generations));
+        if self.lead {
+            self.files.write_statistics(state)?;
         }
-        if stats.trials > 0 && stats.faults == stats.trials {
-            bar.finish_and_clear();
-            let best = search
-                .best()
-                .map(|b| crate::evolve::automaton(&problem, &b.genome, &item.name));
-            let fault = best.and_then(|fsa| {
-                let ev = problem.evaluate(&fsa, 20, settings.seed);
-                problem.first_fault(&fsa, &ev, settings.seed)
-            });
-            let what = format!(
-                "in generation {}, {} of {} trials",
-                stats.generation, stats.faults, stats.trials
+        Ok(())
+    }
+}
+
+/// What `fsac evolve` says at the end of a run.
+struct Report<'a> {
+    args: &'a EvolveArgs,
+    files: &'a Files,
+    place: &'a Place<'a>,
+    state: &'a RunState,
+    settings: &'a settings::Settings,
+    begun: Instant,
+}
+
+impl Report<'_> {
+    fn print(&self, fsa: &crate::fsa::Fsa, answer: &Answer, end: &End, text: &str) {
+        let result = &answer.result;
+        let stopped = matches!(end, End::Stopped | End::Reached);
+        eprintln!(
+            "{} generation {}: best fitness {:.4} ({} states){}",
+            if stopped { "stopped at" } else { "finished" },
+            result.generation,
+            result.fitness,
+            fsa.states.len(),
+            result.validation.map_or(String::new(), |v| format!(
+                ", {v:.4} on {} re-test trials",
+                self.settings.final_trials
+            )),
+        );
+        if let Some(last) = self.state.history.last() {
+            eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
+        }
+        let (output, stats) = (&self.files.output, &self.files.stats);
+        if self.files.to_stdout {
+            eprintln!("wrote the automaton to stdout and {}", stats.display());
+        } else {
+            eprintln!("wrote {} and {}", output.display(), stats.display());
+            if !self.state.island_history.is_empty() {
+                eprintln!("per-island statistics: {}", self.files.islands.display());
+            }
+            // A `project` line back to a folder outside the output's repository
+            // is refused when the file is checked alone: say how to name it.
+            let boundary = super::fs::project_boundary(&self.place.dir);
+            let has_line = text.lines().any(|l| l.starts_with("project \""));
+            let flag = match has_line && !self.place.spec_root.starts_with(&boundary) {
+                true => format!(" --project {}", self.place.spec_root.display()),
+                false => String::new(),
+            };
+            if !flag.is_empty() {
+                eprintln!(
+                    "note: `{}` is outside the spec's project and its repository: give the project on the command line when you check or run it ({})",
+                    output.display(),
+                    flag.trim()
+                );
+            }
+            eprintln!(
+                "re-test it: fsac eval{flag} {} --trials 5000",
+                output.display()
             );
-            return Err(match fault {
-                Some(f) => all_faulted(&checked, &f, color, &what),
-                None => fail(format!(
-                    "{what} ended in a fault; the search cannot learn from them"
-                )),
-            });
         }
-        if let Some(dir) = args.checkpoint.as_ref().filter(|_| lead) {
-            if stats.generation % args.checkpoint_every.max(1) == 0
-                || search.is_done()
-                || reached(&retested)
-            {
-                let text = save_checkpoint(search.state()).map_err(fail)?;
-                write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
-                    .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
+        if let (Some(target), Some(r)) = (self.args.target, &answer.retest) {
+            let secs = self.begun.elapsed().as_secs_f64();
+            if r.reached {
+                eprintln!(
+                    "target {} reached at generation {}: {} after {secs:.1} s",
+                    percent(target),
+                    r.generation,
+                    figure(r)
+                );
+            } else {
+                eprintln!(
+                    "target {} not reached by generation {}: the best re-tests at {} after {secs:.1} s",
+                    percent(target),
+                    r.generation,
+                    figure(r)
+                );
             }
         }
     }
-    bar.finish_and_clear();
-    let stopped = halted || stop.load(Ordering::SeqCst);
-    if search.state().population.is_empty() {
-        // Stopped before generation 0 was scored: score it so there is an answer.
-        search.step();
-    }
-    if !lead {
-        return Ok(Status::Ok);
-    }
-    if stopped {
-        if let Some(dir) = &args.checkpoint {
-            let text = save_checkpoint(search.state()).map_err(fail)?;
-            write_atomic(&dir.join("checkpoint.json"), text.as_bytes())
-                .map_err(|e| fail(format!("cannot write checkpoint: {e}")))?;
-        }
-    }
-    // With --target the answer is re-tested once more if the last re-test
-    // was not of this generation (a Ctrl-C, a resumed run at its end).
-    if args.target.is_some()
-        && retested.as_ref().map(|r| r.generation) != Some(search.state().generation)
-    {
-        retested = retest(&search, &bar).or(retested);
-    }
-    let result = match &retested {
-        Some(r) => Some(r.result.clone()),
-        None => search.finish(),
-    }
-    .ok_or_else(|| fail("the search produced no automaton"))?;
-    let fsa = crate::evolve::automaton(&problem, &result.best, &item.name);
-    let name = output.to_string_lossy().into_owned();
-    // The header names the spec as the output's folder sees it, whatever the working directory.
-    let shown = std::fs::canonicalize(&spec)
-        .map(|s| PathBuf::from(evolved::relative(&place.dir, &s)))
-        .unwrap_or_else(|_| spec.clone());
-    let found = Found {
-        fsa: &fsa,
-        run: &result,
-        settings: &settings,
-        spec: &shown,
-    };
-    let loader = FsLoader::in_project(&output, &place.spec_root);
-    let written =
-        evolved::assemble(&checked, item, &found, &place, &name, &loader).map_err(fail)?;
-    // What we write must be ordinary source: it was checked as a user would.
-    let broken = written.recheck.has_errors();
-    if broken {
-        eprintln!("internal error: the emitted automaton does not check; writing it anyway for a bug report");
-    }
-    let text = written.text;
-    write_atomic(&output, text.as_bytes())
-        .map_err(|e| fail(format!("cannot write `{}`: {e}", output.display())))?;
-    write_stats(&stats_path, &search.state().history).map_err(fail)?;
-    write_islands(&islands_path, &search.state().island_history).map_err(fail)?;
-
-    let last = search.state().history.last();
-    eprintln!(
-        "{} generation {}: best fitness {:.4} ({} states){}",
-        if stopped || reached(&retested) {
-            "stopped at"
-        } else {
-            "finished"
-        },
-        result.generation,
-        result.fitness,
-        fsa.states.len(),
-        result.validation.map_or(String::new(), |v| format!(
-            ", {v:.4} on {} re-test trials",
-            settings.final_trials
-        )),
-    );
-    if let Some(last) = last {
-        eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
-    }
-    if to_stdout {
-        eprintln!("wrote the automaton to stdout and {}", stats_path.display());
-    } else {
-        eprintln!("wrote {} and {}", output.display(), stats_path.display());
-        if !search.state().island_history.is_empty() {
-            eprintln!("per-island statistics: {}", islands_path.display());
-        }
-        // A `project` line back to a folder outside the output's repository
-        // is refused when the file is checked alone: say how to name it.
-        let boundary = super::fs::project_boundary(&place.dir);
-        let has_line = text.lines().any(|l| l.starts_with("project \""));
-        let flag = match has_line && !place.spec_root.starts_with(&boundary) {
-            true => format!(" --project {}", place.spec_root.display()),
-            false => String::new(),
-        };
-        if !flag.is_empty() {
-            eprintln!(
-                "note: `{}` is outside the spec's project and its repository: give the project on the command line when you check or run it ({})",
-                output.display(),
-                flag.trim()
-            );
-        }
-        eprintln!(
-            "re-test it: fsac eval{flag} {} --trials 5000",
-            output.display()
-        );
-    }
-    if let (Some(target), Some(r)) = (args.target, &retested) {
-        let secs = begun.elapsed().as_secs_f64();
-        if r.reached {
-            eprintln!(
-                "target {} reached at generation {}: {} after {secs:.1} s",
-                percent(target),
-                r.generation,
-                r.figure()
-            );
-        } else {
-            eprintln!(
-                "target {} not reached by generation {}: the best re-tests at {} after {secs:.1} s",
-                percent(target),
-                r.generation,
-                r.figure()
-            );
-        }
-    }
-    Ok(if broken {
-        Status::Failed
-    } else if args.target.is_some() && !reached(&retested) {
-        // Like a failed check: the run worked, but the automaton is not good enough.
-        Status::Problems
-    } else {
-        Status::Ok
-    })
 }
 
 fn absolute(path: &Path) -> Result<PathBuf, String> {

@@ -1,5 +1,7 @@
 //! Evolutionary search over automata: genome, operators, selection, the
-//! generational loop, checkpoints, and the evaluation of automata over trials.
+//! generational loop, checkpoints, the run loop around it (re-tests for a
+//! target, when to checkpoint, when to stop), and the evaluation of automata
+//! over trials.
 //!
 //! The search sees a simulator only through [`Problem`]; it hands out random
 //! streams derived from the run seed (see [`search`]) so that a run depends
@@ -11,6 +13,7 @@ pub mod genome;
 pub mod islands;
 pub mod operators;
 pub mod problem;
+pub mod run;
 pub mod search;
 pub mod stats;
 
@@ -19,8 +22,8 @@ pub use evaluation::{
 };
 pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
 pub use problem::{Ending, Problem, TrialOutcome};
+pub use run::{evolve, Run, RunConfig};
 pub use search::{
-    automaton, evolve, linear_scaling, load_checkpoint, save_checkpoint, tag, RunResult, RunState,
-    Search,
+    automaton, linear_scaling, load_checkpoint, save_checkpoint, tag, RunResult, RunState, Search,
 };
 pub use stats::{GenerationStats, Individual, IslandStats};

@@ -21,7 +21,7 @@ use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// First path entries of the search's random streams.
@@ -336,6 +336,10 @@ impl<'p, P: Problem> Search<'p, P> {
 
     pub fn state(&self) -> &RunState {
         &self.state
+    }
+
+    pub fn problem(&self) -> &'p P {
+        self.problem
     }
 
     pub fn settings(&self) -> &Settings {
@@ -666,15 +670,6 @@ impl<'p, P: Problem> Search<'p, P> {
         }
     }
 
-    /// Runs until `generations` or until `stop` is set (checked between
-    /// generations), calling `progress` after each generation.
-    pub fn run(&mut self, stop: &AtomicBool, mut progress: impl FnMut(&GenerationStats)) {
-        while !self.is_done() && !stop.load(Ordering::Relaxed) {
-            let stats = self.step();
-            progress(&stats);
-        }
-    }
-
     /// The run's answer: the best of the current generation, or, with
     /// `final_candidates > 0`, the best of the candidates (the final
     /// generation's top ones and the best of each recent generation) re-tested
@@ -748,23 +743,6 @@ impl<'p, P: Problem> Search<'p, P> {
             stopped,
         })
     }
-}
-
-/// Runs a whole search: `Search::new`, `run`, `finish`.
-pub fn evolve<P: Problem>(
-    problem: &P,
-    settings: Settings,
-    stop: &AtomicBool,
-    progress: impl FnMut(&GenerationStats),
-) -> Result<(RunResult, RunState), String> {
-    let mut search = Search::new(problem, settings)?;
-    search.run(stop, progress);
-    if search.state().population.is_empty() {
-        // Stopped before generation 0: score it anyway so there is an answer.
-        search.step();
-    }
-    let result = search.finish().ok_or("the search produced no individual")?;
-    Ok((result, search.state.clone()))
 }
 
 /// The run state as readable JSON (floats print in their shortest exact form).

@@ -9,8 +9,10 @@ mod explore;
 use crate::support::timeless;
 use fsac::evolve::genome::{Genome, Shape};
 use fsac::evolve::operators;
+use fsac::evolve::run::{Control, Event};
 use fsac::evolve::{
-    evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, Search,
+    evaluate, linear_scaling, load_checkpoint, save_checkpoint, tag, Problem, Run, RunConfig,
+    Search,
 };
 use fsac::fsa::SkillId;
 use fsac::rng;
@@ -225,14 +227,23 @@ fn checkpoint_resume_gives_the_same_run() {
     let mut loaded = load_checkpoint(&text).unwrap();
     assert_eq!(loaded, half);
     loaded.settings.generations = s.generations;
-    let mut search = Search::resume(&problem, loaded).unwrap();
+    let mut run = Run::new(
+        Search::resume(&problem, loaded).unwrap(),
+        RunConfig::default(),
+    );
     let mut seen = Vec::new();
-    search.run(&stop, |st| seen.push(st.generation));
+    let mut on_event = |event: Event<'_, '_, explore::Explore>| {
+        if let Event::Generation(g) = event {
+            seen.push(g.stats.generation);
+        }
+        Ok::<_, ()>(Control::Continue)
+    };
+    run.run(&stop, &mut on_event).unwrap();
+    let resumed = run.answer(&mut on_event).unwrap().unwrap().result;
     assert_eq!(seen, vec![4, 5, 6]);
-    let resumed = search.finish().unwrap();
     assert_eq!(resumed, straight);
     // History and population agree too (the settings differ only in `generations`, restored above).
-    assert_eq!(timeless(search.state()), timeless(&straight_state));
+    assert_eq!(timeless(run.search().state()), timeless(&straight_state));
 }
 
 #[test]
@@ -257,13 +268,12 @@ fn stop_flag_ends_the_run_early() {
     let s = small_settings();
     let problem = explore::Explore::new(s.max_transitions);
     let stop = AtomicBool::new(false);
-    let mut search = Search::new(&problem, s).unwrap();
-    search.run(&stop, |st| {
-        if st.generation == 2 {
+    let progress = |g: &fsac::evolve::GenerationStats| {
+        if g.generation == 2 {
             stop.store(true, std::sync::atomic::Ordering::Relaxed);
         }
-    });
-    let r = search.finish().unwrap();
+    };
+    let (r, _) = fsac::evolve::evolve(&problem, s, &stop, progress).unwrap();
     assert!(r.stopped);
     assert_eq!(r.generation, 2);
 }
@@ -313,9 +323,10 @@ fn a_small_evolution_beats_its_first_generation() {
     let mut search = Search::new(&problem, s.clone()).unwrap();
     search.step();
     let first = search.best().unwrap().genome.clone();
-    let stop = AtomicBool::new(false);
-    search.run(&stop, |_| {});
-    let last = search.finish().unwrap().best;
+    let mut run = Run::new(search, RunConfig::default());
+    let go = |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
+    run.run(&AtomicBool::new(false), go).unwrap();
+    let last = run.answer(go).unwrap().unwrap().result.best;
     let score = |g: &Genome| {
         let prepared = problem.prepare(&fsac::evolve::automaton(&problem, g, "x"));
         evaluate(&problem, &prepared, 400, |t| {

@@ -2,7 +2,6 @@
 //! from where it is written, and a re-check that must pass.
 
 use crate::support::{examples_loader, rendered};
-use fsac::evolve::Search;
 use fsac::evolved::{assemble, use_lines, Found, Place};
 use fsac::settings::Settings;
 use fsac::sim::Simulation;
@@ -29,9 +28,8 @@ fn small_run(
     assert!(!checked.has_errors(), "{}", rendered(&checked));
     let item = &checked.evolve[0];
     let problem = Simulation::from_evolve(checked.program.clone().unwrap(), item).unwrap();
-    let mut search = Search::new(&problem, settings.clone()).unwrap();
-    search.run(&AtomicBool::new(false), |_| {});
-    let run = search.finish().unwrap();
+    let stop = AtomicBool::new(false);
+    let (run, _) = fsac::evolve::evolve(&problem, settings.clone(), &stop, |_| {}).unwrap();
     let fsa = fsac::evolve::automaton(&problem, &run.best, &item.name);
     (checked, run, fsa)
 }

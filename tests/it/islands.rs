@@ -12,7 +12,8 @@ mod explore;
 
 use crate::support::timeless;
 use fsac::evolve::islands::{Exchange, LocalGroup};
-use fsac::evolve::{RunResult, Search};
+use fsac::evolve::run::{Control, End, Event};
+use fsac::evolve::{Run, RunConfig, RunResult, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 
@@ -62,14 +63,16 @@ fn group(s: &Settings, ranks: usize, threads: usize) -> Vec<(RunResult, String)>
                 scope.spawn(move || {
                     pool(threads).install(|| {
                         let problem = explore::Explore::new(s.max_transitions);
-                        let mut search = Search::new(&problem, s.clone())
+                        let search = Search::new(&problem, s.clone())
                             .unwrap()
                             .with_exchange(rank as &dyn Exchange)
                             .unwrap();
-                        while !search.is_done() && !search.any_rank(false) {
-                            search.step();
-                        }
-                        (search.finish().unwrap(), timeless(search.state()))
+                        let mut run = Run::new(search, RunConfig::default());
+                        let go =
+                            |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
+                        assert_eq!(run.run(&AtomicBool::new(false), go), Ok(End::Done));
+                        let answer = run.answer(go).unwrap().unwrap();
+                        (answer.result, timeless(run.search().state()))
                     })
                 })
             })
@@ -248,19 +251,23 @@ fn a_stop_on_one_rank_stops_every_rank_after_the_same_generation() {
             .map(|rank| {
                 scope.spawn(move || {
                     let problem = explore::Explore::new(s.max_transitions);
-                    let mut search = Search::new(&problem, s.clone())
+                    let search = Search::new(&problem, s.clone())
                         .unwrap()
                         .with_exchange(rank as &dyn Exchange)
                         .unwrap();
-                    while !search.is_done() {
+                    let mut run = Run::new(search, RunConfig::default());
+                    let end = run.run(&AtomicBool::new(false), |e: Event<'_, '_, _>| {
                         // Only rank 1 is asked to stop, after generation 2.
-                        let mine = rank.rank() == 1 && search.state().generation == 2;
-                        if search.any_rank(mine) {
-                            break;
-                        }
-                        search.step();
-                    }
-                    search.state().generation
+                        Ok::<_, ()>(match e {
+                            Event::Generation(g) if rank.rank() == 1 && g.stats.generation == 2 => {
+                                Control::Stop
+                            }
+                            _ => Control::Continue,
+                        })
+                    });
+                    // Rank 0 was not asked, yet it stops too.
+                    assert_eq!(end, Ok(End::Stopped));
+                    run.search().state().generation
                 })
             })
             .collect();

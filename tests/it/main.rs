@@ -14,6 +14,7 @@ mod ci_formats;
 mod cli;
 mod diff;
 mod evolve;
+mod evolve_run;
 mod evolved;
 mod export_hostile;
 mod export_robot;

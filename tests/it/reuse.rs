@@ -8,7 +8,7 @@
 
 use fsac::check::{check, render_table, Checked};
 use fsac::evolve::Ending;
-use fsac::evolve::{Problem, Search};
+use fsac::evolve::Problem;
 use fsac::fsa::emit::{to_syntax, EmitOptions, UseLine};
 use fsac::settings::Settings;
 use fsac::sim::{RunOptions, Simulation, Trace, TrialResult};
@@ -202,9 +202,8 @@ fn evolve_with_an_automaton_among_the_skills() {
         seed: 3,
         ..Settings::default()
     };
-    let mut search = Search::new(&problem, settings).expect("search");
-    search.run(&AtomicBool::new(false), |_| {});
-    let result = search.finish().expect("a result");
+    let stop = AtomicBool::new(false);
+    let (result, _) = fsac::evolve::evolve(&problem, settings, &stop, |_| {}).expect("a result");
     // The best can reach at most a = b = 2 within 10 transitions ... and does reach something.
     assert!(result.fitness > 0.0, "fitness {}", result.fitness);
     let fsa = fsac::evolve::automaton(&problem, &result.best, "Evolved");
