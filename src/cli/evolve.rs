@@ -1,5 +1,9 @@
 //! `fsac evolve`: search for an automaton, show progress, write it back as source,
 //! with per-generation statistics and resumable checkpoints.
+//!
+//! The run itself is the library's loop (`evolve::run`); this file reads the
+//! arguments, checks before the search what it can, draws the loop's events
+//! (the progress bar, re-test lines) and writes the files they call for.
 
 use super::fs::{guard_writes, probe_write, write_atomic, FsLoader};
 use super::load::checked_reading;
