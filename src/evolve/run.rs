@@ -152,11 +152,6 @@ impl<'p, P: Problem> Run<'p, P> {
         &self.search
     }
 
-    /// The latest re-test, with a target.
-    pub fn retest(&self) -> Option<&Retest> {
-        self.retested.as_ref()
-    }
-
     /// Runs generations until all are done, the target is reached, a stop
     /// is asked for, or every trial of a generation faulted. `stop` is read
     /// before each generation (and once after the last), so a signal

@@ -217,7 +217,11 @@ fn a_run_resumed_at_a_re_test_generation_re_tests_first_and_ends_as_the_straight
     let (end, seen, answer) = record(&mut resumed, None);
     assert_eq!(end, End::Done);
     assert_eq!(seen[0], "retest 4", "the straight run re-tested there too");
-    let after_4 = straight_seen.iter().position(|l| l == "generation 4").unwrap() + 1;
+    let after_4 = straight_seen
+        .iter()
+        .position(|l| l == "generation 4")
+        .unwrap()
+        + 1;
     assert_eq!(seen[1..], straight_seen[after_4..]);
     assert_eq!(answer, straight_answer);
     assert_eq!(
@@ -371,4 +375,61 @@ fn fsac_evolve_draws_the_library_loop() {
         format!("{validation:.4}"),
         format!("{:.4}", answer.result.validation.unwrap())
     );
+}
+
+#[test]
+fn a_first_ctrl_c_ends_the_generation_and_writes_the_best_so_far() {
+    // SIGINT through the real `kill`, once the run has started (its first
+    // checkpoint is there): the loop stops after that generation, and the
+    // automaton, statistics and checkpoint all end at it.
+    let dir = examples_copy();
+    let child = crate::support::fsac_command()
+        .args([
+            "evolve",
+            "explore.fsa",
+            "-q",
+            "-o",
+            "s.fsa",
+            "--generations",
+            "100000",
+        ])
+        .args(crate::cli::TINY)
+        .args([
+            "--checkpoint",
+            "ck",
+            "--checkpoint-every",
+            "100000",
+            "--threads",
+            "1",
+        ])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("fsac runs");
+    let checkpoint = dir.path().join("ck/checkpoint.json");
+    let begun = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(begun.elapsed().as_secs() < 60, "no first checkpoint");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(kill.success());
+    let out = child.wait_with_output().expect("fsac ends");
+    let err = stderr(&out);
+    assert_eq!(code(&out), 0, "{err}");
+    assert!(err.contains("stopping after this generation"), "{err}");
+    let generation = after(&err, "stopped at generation ").trim_end_matches(':');
+    let written = std::fs::read_to_string(dir.path().join("s.fsa")).unwrap();
+    assert!(
+        written.contains(&format!("generation {generation} of 100000, stopped early")),
+        "{written}"
+    );
+    let stats = std::fs::read_to_string(dir.path().join("s.stats.csv")).unwrap();
+    let last = stats.lines().last().unwrap();
+    assert_eq!(last.split(',').next(), Some(generation));
+    let saved = fsac::evolve::load_checkpoint(&std::fs::read_to_string(checkpoint).unwrap());
+    assert_eq!(saved.unwrap().generation.to_string(), generation);
 }
