@@ -10,9 +10,10 @@
 
 use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
 use crate::evolve::genome::{Genome, Shape};
-use crate::evolve::islands::{Exchange, IslandStats};
+use crate::evolve::islands::Exchange;
 use crate::evolve::operators;
 use crate::evolve::problem::Problem;
+use crate::evolve::stats::{GenerationStats, Individual, IslandStats};
 use crate::fsa::{Fsa, SkillSig};
 use crate::rng::{self, Rng};
 use crate::settings::{ElitismMode, Selection, Settings};
@@ -20,7 +21,7 @@ use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// First path entries of the search's random streams.
@@ -40,60 +41,6 @@ pub mod tag {
 /// Version of the checkpoint format (2: skills carry their table row and
 /// parameter names).
 pub const CHECKPOINT_FORMAT: u32 = 2;
-
-/// A genome and its score in the generation it was last evaluated in.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Individual {
-    pub genome: Genome,
-    /// Mean reward over the generation's trials.
-    pub fitness: f64,
-}
-
-/// One line of the run's history (JSON lines or CSV).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GenerationStats {
-    pub generation: u64,
-    pub best: f64,
-    pub mean: f64,
-    pub worst: f64,
-    /// States of the best individual.
-    pub best_states: usize,
-    pub mean_states: f64,
-    /// Trials played so far in the run (all generations).
-    pub evaluations: u64,
-    /// Trials played for this generation.
-    #[serde(default)]
-    pub trials: u64,
-    /// Of those, the trials that ended in a fault (a fault scores 0, so a
-    /// search whose every trial faults learns nothing: the CLI stops it).
-    #[serde(default)]
-    pub faults: u64,
-    /// Wall time of the run so far, in seconds (the only field that varies between equal runs).
-    pub elapsed: f64,
-}
-
-impl GenerationStats {
-    /// Column names of [`GenerationStats::csv_row`].
-    pub const CSV_HEADER: &'static str =
-        "generation,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
-
-    /// One CSV line (no newline): floats in their shortest exact form,
-    /// `elapsed` to the millisecond.
-    pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{:.3}",
-            self.generation,
-            self.best,
-            self.mean,
-            self.worst,
-            self.best_states,
-            self.mean_states,
-            self.evaluations,
-            self.faults,
-            self.elapsed
-        )
-    }
-}
 
 /// Everything needed to continue a run: what a checkpoint holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -389,6 +336,10 @@ impl<'p, P: Problem> Search<'p, P> {
 
     pub fn state(&self) -> &RunState {
         &self.state
+    }
+
+    pub fn problem(&self) -> &'p P {
+        self.problem
     }
 
     pub fn settings(&self) -> &Settings {
@@ -719,15 +670,6 @@ impl<'p, P: Problem> Search<'p, P> {
         }
     }
 
-    /// Runs until `generations` or until `stop` is set (checked between
-    /// generations), calling `progress` after each generation.
-    pub fn run(&mut self, stop: &AtomicBool, mut progress: impl FnMut(&GenerationStats)) {
-        while !self.is_done() && !stop.load(Ordering::Relaxed) {
-            let stats = self.step();
-            progress(&stats);
-        }
-    }
-
     /// The run's answer: the best of the current generation, or, with
     /// `final_candidates > 0`, the best of the candidates (the final
     /// generation's top ones and the best of each recent generation) re-tested
@@ -801,23 +743,6 @@ impl<'p, P: Problem> Search<'p, P> {
             stopped,
         })
     }
-}
-
-/// Runs a whole search: `Search::new`, `run`, `finish`.
-pub fn evolve<P: Problem>(
-    problem: &P,
-    settings: Settings,
-    stop: &AtomicBool,
-    progress: impl FnMut(&GenerationStats),
-) -> Result<(RunResult, RunState), String> {
-    let mut search = Search::new(problem, settings)?;
-    search.run(stop, progress);
-    if search.state().population.is_empty() {
-        // Stopped before generation 0: score it anyway so there is an answer.
-        search.step();
-    }
-    let result = search.finish().ok_or("the search produced no individual")?;
-    Ok((result, search.state.clone()))
 }
 
 /// The run state as readable JSON (floats print in their shortest exact form).

@@ -15,6 +15,7 @@ mod cli;
 mod diff;
 mod drivers;
 mod evolve;
+mod evolve_run;
 mod evolved;
 mod export_hostile;
 mod export_robot;
