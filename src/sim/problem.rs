@@ -159,7 +159,7 @@ impl Simulation {
             results.resize(rngs.len(), None);
             lockstep::run(&self.exe, prepared, starts, rngs, results, ls);
             for r in results.iter_mut() {
-                each(r.take().unwrap_or_else(|| missing_result()));
+                each(r.take().unwrap_or_else(missing_result));
             }
         };
         LOCKSTEP.with(|cell| match cell.try_borrow_mut() {
