@@ -99,6 +99,10 @@ pub enum Request<'a> {
 /// What a driver sees of a trial, as it runs. Every hook does nothing by
 /// default; `()` is the observer that sees nothing.
 pub trait Observer {
+    /// Whether [`Observer::entered`] and [`Observer::left`] do anything: the
+    /// machine skips building their arguments for an observer that sees
+    /// no states (the search's trials).
+    const SEES_STATES: bool = true;
     /// The world is drawn (or loaded), before the first state runs.
     fn drawn(&mut self, _exe: &Executable, _scratch: &Scratch) {}
     /// A state begins: its skill is about to run (or its automaton to start).
@@ -111,7 +115,9 @@ pub trait Observer {
     fn ended(&mut self, _top: &PreparedFsa, _result: &TrialResult) {}
 }
 
-impl Observer for () {}
+impl Observer for () {
+    const SEES_STATES: bool = false;
+}
 
 /// Frames a trial can hold: its own automaton and `MAX_NESTING` nested ones.
 const FRAMES: usize = MAX_NESTING as usize + 1;
@@ -313,8 +319,17 @@ impl<'a> Trial<'a> {
             frame.own += 1;
             frame.step = self.count;
             self.set_current(frame);
-            let at = self.at(&frame);
-            obs.entered(&at, scratch);
+            let at = At {
+                fsa,
+                automaton: frame.automaton,
+                state: frame.cur,
+                skill: st.skill,
+                step: frame.step,
+                depth: nested,
+            };
+            if O::SEES_STATES {
+                obs.entered(&at, scratch);
+            }
             let answer = match &skill.body {
                 SkillImpl::Automaton(i) => match exe.automata.get(*i as usize) {
                     Some(_) if nested >= MAX_NESTING as usize => Err(too_deep(skill)),
@@ -359,8 +374,9 @@ impl<'a> Trial<'a> {
             };
             let outcome = answer.as_ref().ok().copied();
             let next = frame.fsa.next_of(program, frame.cur, answer);
-            let at = self.at(&frame);
-            obs.left(&at, outcome, scratch);
+            if O::SEES_STATES {
+                obs.left(&self.at(&frame), outcome, scratch);
+            }
             match next {
                 Ok(i) => {
                     frame.cur = i;
