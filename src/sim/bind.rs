@@ -52,6 +52,7 @@ pub(super) struct PreparedState {
 }
 
 impl PreparedState {
+    #[inline]
     pub(super) fn params(&self) -> StateParams<'_> {
         StateParams {
             values: &self.values,
@@ -255,6 +256,7 @@ impl PreparedFsa {
     }
 
     /// The exit named `success`, which scores 1.0 when there is no reward.
+    #[inline]
     pub(super) fn success_exit(&self) -> Option<u32> {
         self.success_exit
     }
@@ -276,6 +278,7 @@ impl PreparedFsa {
 
     /// Where outcome `o` of state `i` leads; `None` when the state does not
     /// exist or does not dispatch `o`.
+    #[inline]
     fn dispatch(&self, i: usize, o: OutcomeId) -> Option<Result<usize, (Ending, Option<Fault>)>> {
         let st = self.states.get(i)?;
         let (_, step) = st.dispatch.iter().find(|(id, _)| *id == o.0)?;
@@ -287,6 +290,7 @@ impl PreparedFsa {
     }
 
     /// The outcome id of an ending, as the reward's `exit` sees it.
+    #[inline]
     pub fn ending_id(&self, ending: Ending) -> OutcomeId {
         match ending {
             Ending::Exit(i) => self
@@ -304,11 +308,13 @@ impl PreparedFsa {
         &self.exits
     }
 
+    #[inline]
     pub fn options(&self) -> RunOptions {
         self.options
     }
 
     /// Why the automaton cannot run on the program, if it cannot.
+    #[inline]
     pub fn invalid(&self) -> Option<&Fault> {
         self.invalid.as_ref()
     }
@@ -324,6 +330,7 @@ impl PreparedFsa {
 
     /// Where outcome `r` of state `cur` leads: the next state, or how this
     /// run of the automaton ends.
+    #[inline]
     pub(super) fn next_of(
         &self,
         program: &Program,
@@ -352,6 +359,7 @@ impl PreparedFsa {
     }
 
     /// The outcome a nested run's exit `e` is for the state that ran it.
+    #[inline]
     pub(super) fn exit_outcome(&self, e: u32) -> OutcomeId {
         self.exit_ids
             .get(e as usize)

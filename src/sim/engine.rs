@@ -95,6 +95,7 @@ impl Executable {
         }
     }
 
+    #[inline]
     pub fn program(&self) -> &Program {
         &self.program
     }
@@ -106,6 +107,7 @@ impl Executable {
 
     /// An evaluation context on this program's executor (tests and tools:
     /// draw a world, run one skill).
+    #[inline]
     pub fn interp<'a>(&'a self, scratch: &'a mut Scratch, rng: &'a mut Rng) -> Interp<'a> {
         let code: Option<&(dyn Any + Send + Sync)> = match &self.code {
             EngineCode::Compiled(c) => Some(c),

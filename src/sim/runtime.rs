@@ -266,6 +266,7 @@ pub(super) enum LoopExit {
 }
 
 impl<'a> Interp<'a> {
+    #[inline]
     pub(crate) fn new(
         program: &'a Program,
         code: Option<&'a (dyn Any + Send + Sync)>,
@@ -287,6 +288,7 @@ impl<'a> Interp<'a> {
     }
 
     /// The parameters of the state whose skill runs next.
+    #[inline]
     pub fn with_params(mut self, params: StateParams<'a>) -> Interp<'a> {
         self.params = params;
         self

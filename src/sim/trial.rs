@@ -119,8 +119,9 @@ impl Observer for () {
     const SEES_STATES: bool = false;
 }
 
-/// Frames a trial can hold: its own automaton and `MAX_NESTING` nested ones.
-const FRAMES: usize = MAX_NESTING as usize + 1;
+/// The frames a trial keeps below the running one: its own automaton's and
+/// up to `MAX_NESTING - 1` nested ones'.
+const PARENTS: usize = MAX_NESTING as usize;
 
 /// One automaton being run.
 #[derive(Clone, Copy, Debug)]
@@ -135,13 +136,18 @@ struct Frame<'a> {
 }
 
 /// One trial of an automaton bound to an executable. Fixed-size frames: a
-/// trial allocates nothing.
+/// trial allocates nothing. The running frame is a field of its own, so
+/// that a step touches no array.
 #[derive(Debug)]
 pub struct Trial<'a> {
     exe: &'a Executable,
     top: &'a PreparedFsa,
-    frames: [Option<Frame<'a>>; FRAMES],
-    /// Frames in use; 0 before the first state and after the end.
+    /// The automaton running now (when `depth > 0`).
+    cur: Frame<'a>,
+    /// The frames below it, `parents[..depth - 1]`.
+    parents: [Option<Frame<'a>>; PARENTS],
+    /// Frames in use, the running one included; 0 before the first state
+    /// and after the end.
     depth: usize,
     /// Skill executions so far, at any depth.
     count: u32,
@@ -152,7 +158,14 @@ impl<'a> Trial<'a> {
         Trial {
             exe,
             top,
-            frames: [None; FRAMES],
+            cur: Frame {
+                fsa: top,
+                automaton: None,
+                cur: top.start,
+                own: 0,
+                step: 0,
+            },
+            parents: [None; PARENTS],
             depth: 0,
             count: 0,
         }
@@ -219,6 +232,7 @@ impl<'a> Trial<'a> {
     }
 
     /// Goes on after the skill of the last `Request::Run` returned `answer`.
+    #[inline]
     pub fn resume<O: Observer>(
         &mut self,
         answer: Result<OutcomeId, Fault>,
@@ -244,31 +258,38 @@ impl<'a> Trial<'a> {
         self.end(Ending::Fault, Some(fault), scratch, rng, obs)
     }
 
+    /// Runs `fsa` from its start, on top of the running frame (if any).
+    /// The caller has checked the nesting, so there is room.
     fn push(&mut self, fsa: &'a PreparedFsa, automaton: Option<u32>) {
-        if let Some(slot) = self.frames.get_mut(self.depth) {
-            *slot = Some(Frame {
-                fsa,
-                automaton,
-                cur: fsa.start,
-                own: 0,
-                step: 0,
-            });
-            self.depth += 1;
+        if let Some(d) = self.depth.checked_sub(1) {
+            match self.parents.get_mut(d) {
+                Some(slot) => *slot = Some(self.cur),
+                None => return,
+            }
         }
+        self.cur = Frame {
+            fsa,
+            automaton,
+            cur: fsa.start,
+            own: 0,
+            step: 0,
+        };
+        self.depth += 1;
     }
 
-    /// The innermost frame, as it is now.
-    fn current(&self) -> Option<Frame<'a>> {
-        *self.frames.get(self.depth.checked_sub(1)?)?
-    }
-
-    fn set_current(&mut self, frame: Frame<'a>) {
-        if let Some(slot) = self
-            .depth
-            .checked_sub(1)
-            .and_then(|d| self.frames.get_mut(d))
+    /// Ends the running frame; `false` when there was no frame below it.
+    fn pop(&mut self) -> bool {
+        let below = self.depth.checked_sub(2);
+        match below
+            .and_then(|d| self.parents.get_mut(d))
+            .and_then(Option::take)
         {
-            *slot = Some(frame);
+            Some(frame) => {
+                self.cur = frame;
+                self.depth -= 1;
+                true
+            }
+            None => false,
         }
     }
 
@@ -298,16 +319,15 @@ impl<'a> Trial<'a> {
         let program = exe.program();
         let top_limit = self.top.options().limit;
         loop {
-            let nested = self.depth.saturating_sub(1);
-            let Some(mut frame) = self.current() else {
+            let Some(nested) = self.depth.checked_sub(1) else {
                 let f = internal("no automaton");
                 return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
             };
-            let fsa = frame.fsa;
-            if self.count >= top_limit || frame.own >= fsa.options().limit {
+            let fsa = self.cur.fsa;
+            if self.count >= top_limit || self.cur.own >= fsa.options().limit {
                 return Request::Done(self.end(Ending::Timeout, None, scratch, rng, obs));
             }
-            let Some(st) = fsa.states.get(frame.cur) else {
+            let Some(st) = fsa.states.get(self.cur.cur) else {
                 let f = internal("state index out of range");
                 return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
             };
@@ -316,15 +336,14 @@ impl<'a> Trial<'a> {
                 return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
             };
             self.count += 1;
-            frame.own += 1;
-            frame.step = self.count;
-            self.set_current(frame);
+            self.cur.own += 1;
+            self.cur.step = self.count;
             let at = At {
                 fsa,
-                automaton: frame.automaton,
-                state: frame.cur,
+                automaton: self.cur.automaton,
+                state: self.cur.cur,
                 skill: st.skill,
-                step: frame.step,
+                step: self.count,
                 depth: nested,
             };
             if O::SEES_STATES {
@@ -367,11 +386,11 @@ impl<'a> Trial<'a> {
     ) -> Option<TrialResult> {
         let program = self.exe.program();
         loop {
-            let depth = self.depth;
-            let Some(mut frame) = self.current() else {
+            if self.depth == 0 {
                 let f = internal("no automaton");
                 return Some(self.end(Ending::Fault, Some(f), scratch, rng, obs));
-            };
+            }
+            let frame = self.cur;
             let outcome = answer.as_ref().ok().copied();
             let next = frame.fsa.next_of(program, frame.cur, answer);
             if O::SEES_STATES {
@@ -379,12 +398,14 @@ impl<'a> Trial<'a> {
             }
             match next {
                 Ok(i) => {
-                    frame.cur = i;
-                    self.set_current(frame);
+                    self.cur.cur = i;
                     return None;
                 }
-                Err((Ending::Exit(e), _)) if depth > 1 => {
-                    self.depth -= 1;
+                Err((Ending::Exit(e), _)) if self.depth > 1 => {
+                    if !self.pop() {
+                        let f = internal("a nested automaton without its parent");
+                        return Some(self.end(Ending::Fault, Some(f), scratch, rng, obs));
+                    }
                     answer = Ok(frame.fsa.exit_outcome(e));
                 }
                 Err((ending, fault)) => return Some(self.end(ending, fault, scratch, rng, obs)),
