@@ -896,10 +896,34 @@ fn a_session_runs_over_an_in_process_pipe() {
 
 /// Two signals in a row: the first asks the session to stop after the
 /// running skill, the second quits at once (exit 130), after flushing the
-/// step log, so what the run did is not lost.
+/// step log, so what the run did is not lost. The session sees the first
+/// signal within 100 ms, so on a loaded machine the second may come too
+/// late and the run stops gracefully (exit 1, its log ending in `stop`);
+/// the test tries a few gaps and needs one quit at once.
 #[cfg(unix)]
 #[test]
 fn a_second_signal_quits_at_once_with_the_log_flushed() {
+    let mut quits = 0;
+    for gap_ms in [10, 2, 30, 5, 1] {
+        let (code, kinds) = serve_and_signal_twice(gap_ms);
+        match code {
+            Some(130) => {
+                // Flushed: the records before the wait are there.
+                assert_eq!(kinds[..2], ["start", "trial"], "{kinds:?}");
+                quits += 1;
+                break;
+            }
+            Some(1) => assert_eq!(kinds.last().map(String::as_str), Some("stop"), "{kinds:?}"),
+            other => panic!("exit {other:?}: {kinds:?}"),
+        }
+    }
+    assert_eq!(quits, 1, "no second signal came while the session waited");
+}
+
+/// `fsac serve` on a robot that never answers `skill/run`, two SIGINTs
+/// `gap_ms` apart once it waits there: the exit code and the log's record types.
+#[cfg(unix)]
+fn serve_and_signal_twice(gap_ms: u64) -> (Option<i32>, Vec<String>) {
     let dir = tempfile::tempdir().expect("temp dir");
     let log = dir.path().join("steps.jsonl");
     let mut child = Command::new(env!("CARGO_BIN_EXE_fsac"))
@@ -913,30 +937,22 @@ fn a_second_signal_quits_at_once_with_the_log_flushed() {
         .expect("fsac runs");
     let mut to = child.stdin.take().expect("stdin");
     let from = BufReader::new(child.stdout.take().expect("stdout"));
-    // Answer the control requests; never answer `skill/run`, so the
-    // session waits there when the signals come.
     for line in from.lines() {
         let msg: Value = serde_json::from_str(&line.expect("a line")).expect("json");
-        match msg["method"].as_str() {
-            Some("initialize") => writeln!(
-                to,
-                "{}",
-                json!({"jsonrpc": "2.0", "id": msg["id"], "result": {"protocol": 1}})
-            )
-            .expect("write"),
-            Some("trial/start") => writeln!(
-                to,
-                "{}",
-                json!({"jsonrpc": "2.0", "id": msg["id"], "result": {}})
-            )
-            .expect("write"),
+        let result = match msg["method"].as_str() {
+            Some("initialize") => json!({"protocol": 1}),
+            Some("trial/start") => json!({}),
             Some("skill/run") => break,
-            _ => {}
-        }
+            _ => continue,
+        };
+        writeln!(
+            to,
+            "{}",
+            json!({"jsonrpc": "2.0", "id": msg["id"], "result": result})
+        )
+        .expect("write");
     }
-    // Two signals sent together would merge into one pending signal; the
-    // session looks at the first within 100 ms, so 10 ms apart the second
-    // comes while it still waits.
+    // Two signals sent together would merge into one pending signal.
     let pid = child.id().to_string();
     for _ in 0..2 {
         let killed = Command::new("kill")
@@ -944,23 +960,17 @@ fn a_second_signal_quits_at_once_with_the_log_flushed() {
             .status()
             .expect("kill runs");
         assert!(killed.success());
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(gap_ms));
     }
     let out = child.wait_with_output().expect("fsac ends");
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     drop(to);
     let text = std::fs::read_to_string(&log).expect("the log");
-    let kinds: Vec<String> = text
+    let kinds = text
         .lines()
         .map(|l| {
             let v: Value = serde_json::from_str(l).expect("whole JSON lines");
             v["type"].as_str().unwrap_or("").to_string()
         })
         .collect();
-    assert_eq!(kinds[..2], ["start", "trial"], "{text}");
+    (out.status.code(), kinds)
 }
