@@ -171,11 +171,6 @@ impl<'a> Trial<'a> {
         }
     }
 
-    /// Skill executions so far.
-    pub fn transitions(&self) -> u32 {
-        self.count
-    }
-
     /// Begins the trial on `scratch` (reset first): the world drawn from
     /// `rng`, or `start`'s. `Some(result)` when the trial ended there (an
     /// automaton that does not fit the program, a world that faulted);
