@@ -260,6 +260,14 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         settings.generations,
         if run.stopped { ", stopped early" } else { "" }
     );
+    if settings.runs > 1 {
+        header.push_str(&format!(
+            "// The answer of run {} of a portfolio of {} (that run alone: seed {}).\n",
+            run.run,
+            settings.runs,
+            crate::evolve::search::run_seed(settings.seed, run.run)
+        ));
+    }
     header.push_str(&format!(
         "// Fitness {} over {} trials",
         short(run.fitness),

@@ -250,7 +250,9 @@ macro_rules! settings {
         $doc:literal, $source:literal;)*) => {
         /// All settings of a search, typed. Its serde form is the checkpoint's
         /// `settings`: renaming a field breaks old checkpoints.
+        /// A key missing from an older checkpoint takes its default.
         #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(default)]
         pub struct Settings {
             $(#[doc = $doc] pub $key: $ty,)*
         }
@@ -396,6 +398,17 @@ settings! {
     final_trials: usize = 2000, Int { min: 1, max: 100_000_000 },
         "trials per candidate of the final re-test (with final_candidates > 0)",
         "fsac";
+    runs: usize = 1, Int { min: 1, max: 1_000 },
+        "independent runs of the search (a portfolio): run k is the run of its own seed \
+         (run 0 the seed itself), each of `population` individuals; they step together, \
+         and the answer is the best of their answers on common validation worlds (ties \
+         to the lower run); `--target` stops at the first run whose answer passes",
+        "fsac (docs/search.md, \"A portfolio of runs\")";
+    halving_every: u64 = 0, Int { min: 0, max: 1_000_000 },
+        "with runs > 1: every this many generations, drop the weaker half of the runs \
+         still going, by their answers on the validation worlds (successive halving; \
+         0: never)",
+        "fsac (docs/search.md)";
 }
 
 impl Default for Settings {
@@ -571,7 +584,9 @@ mod tests {
     #[test]
     fn checkpoint_shape_is_unchanged() {
         let old = r#"{"population":200,"generations":400,"trials":300,"max_transitions":30,"seed":1,"initial_states":100,"selection":"roulette","tournament_size":3,"elitism":1,"crossover_rate":0.1,"mutation_rate":0.1,"add_state_rate":0.01,"remove_state_rate":0.01,"gene_sigma":0.05,"big_change_rate":0.1,"reroute_rate":1.0,"gene_rate":0.1,"start_change_rate":0.1,"gene_mutation":"pyevolve","prune":"always","crossover_pairing":"bfs","max_states":0,"common_random_numbers":true,"elitism_mode":"copy","elite_reevaluate":true,"islands":1,"migration_interval":1,"migrants":1,"final_candidates":0,"final_trials":2000}"#;
-        assert_eq!(serde_json::to_string(&Settings::default()).unwrap(), old);
+        // Keys added since are appended, and an old checkpoint reads with their defaults.
+        let now = serde_json::to_string(&Settings::default()).unwrap();
+        assert_eq!(now, format!("{},\"runs\":1,\"halving_every\":0}}", &old[..old.len() - 1]));
         let mut s: Settings = serde_json::from_str(old).unwrap();
         assert_eq!(s, Settings::default());
         s.elitism_mode = ElitismMode::Original;

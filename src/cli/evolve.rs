@@ -59,13 +59,20 @@ pub struct EvolveArgs {
     #[arg(long, default_value_t = 10)]
     checkpoint_every: u64,
     /// Continue the run saved in DIR/checkpoint.json (same spec); it ends exactly as an uninterrupted run.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "from")]
     resume: Option<PathBuf>,
+    /// Start from these automata (hand-written or evolved, using the item's skills): they
+    /// are the first individuals of generation 0 and candidates of the answer, which
+    /// never re-tests worse than the best of them.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    from: Vec<PathBuf>,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
     /// One island per MPI rank: `mpirun -n K fsac evolve SPEC --islands` (an fsac
     /// built with `--features mpi`; docs/scale.md). Sets `islands` to K; rank 0 writes every file.
+    /// With `runs` > 1 (a portfolio), K must divide runs × islands, and each rank scores
+    /// its share of the runs' islands.
     #[arg(long)]
     islands: bool,
     /// Stop as soon as the best automaton (the one the run would write)
@@ -76,7 +83,8 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "N", default_value_t = 5, requires = "target",
           value_parser = clap::value_parser!(u64).range(1..))]
     retest_every: u64,
-    /// Held-out worlds of each re-test with --target (`fsac eval`'s worlds: seed 1).
+    /// Held-out worlds of each re-test with --target (seed 1, worlds `fsac eval` does not
+    /// test on, so its figure for the answer is a fresh one).
     #[arg(long, value_name = "T", default_value_t = 5000, requires = "target",
           value_parser = clap::value_parser!(u32).range(1..))]
     retest_trials: u32,
@@ -200,7 +208,12 @@ fn evolve(
     let item = chosen_item(&checked, args.name.as_deref(), &spec)?;
     let mut settings = settings_of(&args, item)?;
     refuse_too_large(&checked, item, &settings)?;
-    if let Some(ex) = exchange {
+    // The output must not replace an automaton it starts from.
+    let inputs: Vec<PathBuf> = inputs
+        .into_iter()
+        .chain(args.from.iter().filter_map(|p| std::fs::canonicalize(p).ok()))
+        .collect();
+    if let Some(ex) = exchange.filter(|_| settings.runs <= 1) {
         if settings.islands != 1 && settings.islands != ex.size() {
             return Err(fail(format!(
                 "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
@@ -224,7 +237,14 @@ fn evolve(
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
         .map_err(|d| fail(d.message))?;
+    let seeds = match args.from.is_empty() {
+        true => Vec::new(),
+        false => super::seeds::read(&args.from, &problem, color)?,
+    };
     let mut search = start_search(&args, &problem, settings)?;
+    if !seeds.is_empty() {
+        search = search.with_seeds(seeds).map_err(fail)?;
+    }
     if let Some(ex) = exchange {
         search = search.with_exchange(ex).map_err(fail)?;
     }
@@ -455,7 +475,12 @@ impl Files {
     }
 
     fn write_statistics(&self, state: &RunState) -> Result<(), Status> {
-        write_stats(&self.stats, &state.history).map_err(fail)?;
+        // A portfolio's statistics are per run (the `run` column).
+        let rows = match state.run_history.is_empty() {
+            true => &state.history,
+            false => &state.run_history,
+        };
+        write_stats(&self.stats, rows).map_err(fail)?;
         write_islands(&self.islands, &state.island_history).map_err(fail)
     }
 }
@@ -755,8 +780,12 @@ impl<'a> Shown<'a> {
             None => String::new(),
         };
         self.bar.set_message(format!(
-            "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}{shown}",
-            stats.best, stats.mean, stats.best_states, rate
+            "best {:.4} mean {:.4}{} | {} states | {:.0} trials/s{faults}{shown}",
+            stats.best,
+            stats.mean,
+            runs_best(state),
+            stats.best_states,
+            rate
         ));
         self.bar
             .set_prefix(time_left(&state.history, self.generations));
@@ -765,6 +794,23 @@ impl<'a> Shown<'a> {
         }
         Ok(())
     }
+}
+
+/// Each portfolio run's best of the latest generation (` | runs 0.91 0.94 - 0.88`,
+/// `-` for a dropped run); nothing with one run.
+fn runs_best(state: &RunState) -> String {
+    let runs = state.settings.runs;
+    if runs <= 1 {
+        return String::new();
+    }
+    let mut best = vec!["-".to_string(); runs];
+    let now = state.run_history.iter().rev();
+    for line in now.take_while(|l| l.generation == state.generation) {
+        if let Some(b) = best.get_mut(line.run) {
+            *b = format!("{:.3}", line.best);
+        }
+    }
+    format!(" | runs {}", best.join(" "))
 }
 
 /// What `fsac evolve` says at the end of a run.
@@ -794,6 +840,9 @@ impl Report<'_> {
         );
         if let Some(last) = self.state.history.last() {
             eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
+        }
+        if self.settings.runs > 1 {
+            eprintln!("{}", portfolio_line(self.state, result));
         }
         let (output, stats) = (&self.files.output, &self.files.stats);
         if self.files.to_stdout {
@@ -844,6 +893,26 @@ impl Report<'_> {
     }
 }
 
+/// Which run of a portfolio gave the answer, and which runs were dropped.
+fn portfolio_line(state: &RunState, result: &RunResult) -> String {
+    let s = &state.settings;
+    let mut line = format!(
+        "the answer is run {} of {} (that run alone: --seed {})",
+        result.run,
+        s.runs,
+        crate::evolve::search::run_seed(s.seed, result.run)
+    );
+    if !state.dropped.is_empty() {
+        let dropped: Vec<String> = state
+            .dropped
+            .iter()
+            .map(|(k, g)| format!("{k} at {g}"))
+            .collect();
+        line.push_str(&format!("; halving dropped runs {}", dropped.join(", ")));
+    }
+    line
+}
+
 fn absolute(path: &Path) -> Result<PathBuf, String> {
     std::fs::canonicalize(path).map_err(|e| {
         format!(
@@ -886,6 +955,7 @@ fn probe(problem: &Simulation, name: &str) -> Option<(crate::fsa::Fsa, crate::ev
         candidates: 1,
         generation: 0,
         stopped: false,
+        run: 0,
     };
     Some((fsa, run))
 }
@@ -968,6 +1038,7 @@ mod tests {
     fn gen(generation: u64, elapsed: f64) -> GenerationStats {
         GenerationStats {
             generation,
+            run: 0,
             best: 0.0,
             mean: 0.0,
             worst: 0.0,

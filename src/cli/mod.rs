@@ -24,6 +24,7 @@ mod load;
 mod lsp;
 mod mpi;
 mod replay;
+mod seeds;
 mod serve;
 mod trace;
 

@@ -32,8 +32,10 @@ pub struct Target {
     pub every: u64,
     /// Held-out worlds of each re-test.
     pub trials: u32,
-    /// Their seed: trial `t` plays `stream(seed, [TEST, t])`, never a stream
-    /// the search trains on (`fsac eval`'s worlds for the same seed).
+    /// Their seed: trial `t` plays `stream(seed, [RETEST, t])`, never a
+    /// stream the search trains on nor one `fsac eval` tests on (its worlds
+    /// are `[TEST, t]`), so eval's figure for the answer is not the one it
+    /// was stopped on.
     pub seed: u64,
 }
 
@@ -126,7 +128,10 @@ pub struct Answer {
 #[derive(Default)]
 struct Memo {
     validated: Vec<(Genome, f64)>,
-    held_out: Option<(Genome, Evaluation)>,
+    /// The same per portfolio run (its answer alone).
+    validated_of_run: Vec<Vec<(Genome, f64)>>,
+    /// The held-out scores of the last re-test's answers.
+    held_out: Vec<(Genome, Evaluation)>,
 }
 
 /// One run of a search: [`Run::run`] the loop, then [`Run::answer`].
@@ -267,30 +272,74 @@ impl<'p, P: Problem> Run<'p, P> {
         let Some(target) = self.config.target else {
             return Ok(Control::Continue);
         };
-        let Some(result) = self.search.finish_with(&mut self.memo.validated) else {
-            return Ok(Control::Continue);
-        };
-        let problem = self.search.problem();
-        let eval = match &self.memo.held_out {
-            Some((genome, eval)) if *genome == result.best => eval.clone(),
-            _ => {
-                let fsa = automaton(problem, &result.best, "candidate");
-                evaluate(problem, &problem.prepare(&fsa), target.trials.into(), |t| {
-                    rng::stream(target.seed, &[tag::TEST, t])
-                })
+        let generation = self.search.state().generation;
+        let mut seen: Vec<(Genome, Evaluation)> = Vec::new();
+        let mut chosen = None;
+        if self.search.settings().runs > 1 {
+            // A portfolio stops at the first run whose own answer passes.
+            for k in self.search.alive_runs() {
+                if self.memo.validated_of_run.len() <= k {
+                    self.memo.validated_of_run.resize(k + 1, Vec::new());
+                }
+                let memo = &mut self.memo.validated_of_run[k];
+                let Some(result) = self.search.finish_runs(&[k], memo) else {
+                    continue;
+                };
+                let eval = self.held_out(&target, &result.best, &mut seen);
+                if reaches(&target, &eval) {
+                    chosen = Some((result, eval));
+                    break;
+                }
+            }
+        }
+        let (result, eval) = match chosen {
+            Some(c) => c,
+            None => {
+                let Some(result) = self.search.finish_with(&mut self.memo.validated) else {
+                    return Ok(Control::Continue);
+                };
+                let eval = self.held_out(&target, &result.best, &mut seen);
+                (result, eval)
             }
         };
-        self.memo.held_out = Some((result.best.clone(), eval.clone()));
-        // Counted in trials, so that 93% of 5,000 is 4,650 exactly.
-        let reached = eval.successes as f64 >= target.rate * eval.trials as f64 - 1e-9;
+        self.memo.held_out = seen;
         let retest = Retest {
-            generation: self.search.state().generation,
+            generation,
             result,
+            reached: reaches(&target, &eval),
             eval,
-            reached,
         };
         on_event(Event::Retest(self.retested.insert(retest)))
     }
+
+    /// The held-out re-test of `genome` (from the last re-test's or this
+    /// one's, when it was already scored), noted in `seen`.
+    fn held_out(
+        &self,
+        target: &Target,
+        genome: &Genome,
+        seen: &mut Vec<(Genome, Evaluation)>,
+    ) -> Evaluation {
+        let known = seen.iter().chain(&self.memo.held_out);
+        if let Some((_, eval)) = known.into_iter().find(|(g, _)| g == genome) {
+            let eval = eval.clone();
+            seen.push((genome.clone(), eval.clone()));
+            return eval;
+        }
+        let problem = self.search.problem();
+        let fsa = automaton(problem, genome, "candidate");
+        let eval = evaluate(problem, &problem.prepare(&fsa), target.trials.into(), |t| {
+            rng::stream(target.seed, &[tag::RETEST, t])
+        });
+        seen.push((genome.clone(), eval.clone()));
+        eval
+    }
+}
+
+/// At or above the target rate, counted in trials, so that 93% of 5,000 is
+/// 4,650 exactly.
+fn reaches(target: &Target, eval: &Evaluation) -> bool {
+    eval.successes as f64 >= target.rate * eval.trials as f64 - 1e-9
 }
 
 /// Runs a whole search with no target and no checkpoints: the answer and

@@ -7,6 +7,12 @@
 //! (common random numbers; without them `[TRIAL, g, i, t]`). So a run is a
 //! pure function of its settings and problem, whatever the thread count, and
 //! a checkpoint (the population after a generation) resumes to the same end.
+//!
+//! A portfolio (`runs = K`) holds K runs side by side in one population:
+//! run `k` draws every stream above from its own seed ([`run_seed`]) with
+//! indices local to it, so it is, generation by generation, the single run
+//! of that seed; the runs share the threads and are scored together, and
+//! the answer is chosen among them on common validation worlds.
 
 use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
 use crate::evolve::genome::{Genome, Shape};
@@ -36,6 +42,23 @@ pub mod tag {
     pub const VALIDATE: u64 = 4;
     /// Held-out tests (`fsac eval`, research): `[TEST, trial]`; never used by the search.
     pub const TEST: u64 = 5;
+    /// The seed of portfolio run `k > 0`: `stream_key(seed, [RUN, k])`.
+    pub const RUN: u64 = 6;
+    /// The held-out worlds of `--target`'s re-tests: `[RETEST, trial]`, so that
+    /// `fsac eval`'s default worlds (`[TEST, trial]`) are not the ones a
+    /// target answer was chosen on.
+    pub const RETEST: u64 = 7;
+}
+
+/// The seed of run `run` of a portfolio: the run seed itself for run 0, so
+/// that `runs = 1` is the plain run; a derived one (63 bits, a valid `seed`
+/// setting, so `--seed` reproduces that run alone) for the others.
+pub fn run_seed(seed: u64, run: usize) -> u64 {
+    if run == 0 {
+        seed
+    } else {
+        rng::stream_key(seed, &[tag::RUN, run as u64]) >> 1
+    }
 }
 
 /// Version of the checkpoint format (2: skills carry their table row and
@@ -57,8 +80,26 @@ pub struct RunState {
     pub history: Vec<GenerationStats>,
     pub evaluations: u64,
     pub elapsed: f64,
-    /// The best of each of the last `final_candidates` generations, oldest first.
+    /// The best of each of the last `final_candidates` generations, oldest
+    /// first (of run 0 in a portfolio).
     pub recent_best: VecDeque<Individual>,
+    /// The same for runs 1.. of a portfolio (absent with one run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub recent_best_of_runs: Vec<VecDeque<Individual>>,
+    /// Runs that successive halving dropped, with the generation it did (in
+    /// the order dropped). A dropped run is neither bred nor scored again.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dropped: Vec<(usize, u64)>,
+    /// Automata the run was started from (`fsac evolve --from`): the first
+    /// individuals of generation 0 in every run, and candidates of every
+    /// answer, so that the answer never re-tests worse than the best of them
+    /// (with their scores in generation 0 of run 0, once it was scored).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<Individual>,
+    /// Per run and generation, with `runs > 1` (`run` set; `evaluations`,
+    /// `faults` and `elapsed` are the portfolio's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub run_history: Vec<GenerationStats>,
     /// Per island and generation, with `islands > 1` (absent otherwise, so
     /// one-island checkpoints keep their shape).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -78,6 +119,9 @@ pub struct RunResult {
     pub generation: u64,
     /// The run ended at the stop flag before `generations`.
     pub stopped: bool,
+    /// The portfolio run it comes from (0 with one run).
+    #[serde(default)]
+    pub run: usize,
 }
 
 /// Pyevolve `LinearScaling` (c = 1.2) of raw scores, exactly as the original
@@ -194,12 +238,49 @@ fn ranking(pop: &[Individual]) -> Vec<usize> {
     order
 }
 
-fn trial_rng(s: &Settings, generation: u64, individual: usize, trial: usize) -> Rng {
+/// Where run `k` of a portfolio lives: its slice of the population, its
+/// islands (slices of the population) and its seed.
+#[derive(Clone, Debug)]
+struct RunSlot {
+    range: std::ops::Range<usize>,
+    islands: Vec<std::ops::Range<usize>>,
+    seed: u64,
+}
+
+/// The runs of a portfolio, run 0 first, each of `population` individuals.
+fn run_slots(s: &Settings) -> Vec<RunSlot> {
+    let n = s.population;
+    (0..s.runs.max(1))
+        .map(|k| {
+            let start = k * n;
+            RunSlot {
+                range: start..start + n,
+                islands: island_ranges(n, s.islands)
+                    .into_iter()
+                    .map(|r| r.start + start..r.end + start)
+                    .collect(),
+                seed: run_seed(s.seed, k),
+            }
+        })
+        .collect()
+}
+
+/// Every island of every run, in population order.
+fn all_islands(s: &Settings) -> Vec<std::ops::Range<usize>> {
+    run_slots(s).into_iter().flat_map(|r| r.islands).collect()
+}
+
+/// Individuals of the whole portfolio.
+fn total_population(s: &Settings) -> usize {
+    s.population * s.runs.max(1)
+}
+
+fn trial_rng(s: &Settings, seed: u64, generation: u64, individual: usize, trial: usize) -> Rng {
     if s.common_random_numbers {
-        rng::stream(s.seed, &[tag::TRIAL, generation, trial as u64])
+        rng::stream(seed, &[tag::TRIAL, generation, trial as u64])
     } else {
         rng::stream(
-            s.seed,
+            seed,
             &[tag::TRIAL, generation, individual as u64, trial as u64],
         )
     }
@@ -226,6 +307,8 @@ fn validate(s: &Settings) -> Result<(), String> {
     }
     Ok(())
 }
+
+const NO_RECENT: &VecDeque<Individual> = &VecDeque::new();
 
 /// A running search over one problem.
 pub struct Search<'p, P: Problem> {
@@ -256,6 +339,10 @@ impl<'p, P: Problem> Search<'p, P> {
             evaluations: 0,
             elapsed: 0.0,
             recent_best: VecDeque::new(),
+            recent_best_of_runs: Vec::new(),
+            dropped: Vec::new(),
+            seeds: Vec::new(),
+            run_history: Vec::new(),
             island_history: Vec::new(),
         };
         Ok(Search {
@@ -283,18 +370,27 @@ impl<'p, P: Problem> Search<'p, P> {
         }
         validate(&state.settings)?;
         let shape = Shape::from_skills(problem.skills());
-        for (i, ind) in state
+        let recent = state.recent_best_of_runs.iter().flatten();
+        let genomes = state
             .population
             .iter()
             .chain(state.recent_best.iter())
-            .enumerate()
-        {
-            ind.genome
+            .chain(recent)
+            .chain(&state.seeds)
+            .map(|i| &i.genome);
+        for (i, genome) in genomes.enumerate() {
+            genome
                 .check(&shape, false)
                 .map_err(|e| format!("checkpoint individual {i}: {e}"))?;
         }
-        if !state.population.is_empty() && state.population.len() != state.settings.population {
+        let s = &state.settings;
+        if !state.population.is_empty() && state.population.len() != total_population(s) {
             return Err("the checkpoint's population does not match its settings".into());
+        }
+        if state.recent_best_of_runs.len() > s.runs.max(1) - 1
+            || state.dropped.iter().any(|&(k, _)| k >= s.runs.max(1))
+        {
+            return Err("the checkpoint's runs do not match its settings".into());
         }
         Ok(Search {
             problem,
@@ -306,22 +402,58 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     /// Makes this search one rank of a distributed run: it scores only its
-    /// island (island `rank` of `islands`, which must equal the rank count)
-    /// and gets the other scores from `exchange`.
+    /// islands and gets the other scores from `exchange`. With one run, one
+    /// island per rank (`islands` must equal the rank count); with a
+    /// portfolio, the rank count must divide the islands of all runs
+    /// (`runs × islands`), and each rank scores a contiguous block of them.
     pub fn with_exchange(mut self, exchange: &'p dyn Exchange) -> Result<Self, String> {
         let s = &self.state.settings;
-        let n = island_ranges(s.population, s.islands).len();
-        if s.islands != exchange.size() || n != exchange.size() {
-            return Err(format!(
-                "{} ranks need islands = {} and a population of at least {} (have islands = {}, population = {})",
-                exchange.size(),
-                exchange.size(),
-                2 * exchange.size(),
-                s.islands,
-                s.population
-            ));
+        let size = exchange.size();
+        if s.runs <= 1 {
+            let n = island_ranges(s.population, s.islands).len();
+            if s.islands != size || n != size {
+                return Err(format!(
+                    "{} ranks need islands = {} and a population of at least {} (have islands = {}, population = {})",
+                    size,
+                    size,
+                    2 * size,
+                    s.islands,
+                    s.population
+                ));
+            }
+        } else {
+            let n = all_islands(s).len();
+            if !n.is_multiple_of(size) {
+                return Err(format!(
+                    "{size} ranks must divide the portfolio's {n} islands (runs = {}, islands = {})",
+                    s.runs, s.islands
+                ));
+            }
         }
         self.exchange = Some(exchange);
+        Ok(self)
+    }
+
+    /// Starts a new run from these automata: the first individuals of every
+    /// run's generation 0 (at most `population`; the rest are drawn as in a
+    /// run without seeds, from the same streams).
+    pub fn with_seeds(mut self, seeds: Vec<Genome>) -> Result<Self, String> {
+        if !self.state.population.is_empty() {
+            return Err("a resumed run cannot take new seeds".into());
+        }
+        for (i, g) in seeds.iter().enumerate() {
+            g.check(&self.shape, false)
+                .map_err(|e| format!("seed automaton {}: {e}", i + 1))?;
+        }
+        let n = seeds.len().min(self.state.settings.population);
+        self.state.seeds = seeds
+            .into_iter()
+            .take(n)
+            .map(|genome| Individual {
+                genome,
+                fitness: 0.0,
+            })
+            .collect();
         Ok(self)
     }
 
@@ -347,9 +479,9 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     /// Lets the caller change settings between generations (for example
-    /// `generations` to extend a resumed run). `population` is the one
-    /// setting that must stay as it is once generation 0 exists: the next
-    /// generation is bred from slices of the current one.
+    /// `generations` to extend a resumed run). `population` and `runs` must
+    /// stay as they are once generation 0 exists: the next generation is
+    /// bred from slices of the current one.
     pub fn settings_mut(&mut self) -> &mut Settings {
         &mut self.state.settings
     }
@@ -360,15 +492,79 @@ impl<'p, P: Problem> Search<'p, P> {
             && self.state.generation >= self.state.settings.generations
     }
 
-    /// The best individual of the current generation.
+    /// Which runs are still going (not dropped by successive halving).
+    pub fn alive(&self) -> Vec<bool> {
+        let mut alive = vec![true; self.state.settings.runs.max(1)];
+        for &(k, _) in &self.state.dropped {
+            if let Some(a) = alive.get_mut(k) {
+                *a = false;
+            }
+        }
+        alive
+    }
+
+    /// The indices of the runs still going.
+    pub fn alive_runs(&self) -> Vec<usize> {
+        let alive = self.alive();
+        (0..alive.len()).filter(|&k| alive[k]).collect()
+    }
+
+    /// The best individual of the current generation (among the runs still going).
     pub fn best(&self) -> Option<&Individual> {
-        ranking(&self.state.population)
-            .first()
-            .map(|&i| &self.state.population[i])
+        let pop = &self.state.population;
+        let slots = run_slots(&self.state.settings);
+        let mut best: Option<&Individual> = None;
+        for k in self.alive_runs() {
+            let slice = pop.get(slots[k].range.clone()).unwrap_or(&[]);
+            if let Some(&i) = ranking(slice).first() {
+                if best.is_none_or(|b| slice[i].fitness > b.fitness) {
+                    best = Some(&slice[i]);
+                }
+            }
+        }
+        best
+    }
+
+    /// The best of each recent generation of run `k`, oldest first.
+    fn recent(&self, k: usize) -> &VecDeque<Individual> {
+        match k {
+            0 => &self.state.recent_best,
+            _ => self
+                .state
+                .recent_best_of_runs
+                .get(k - 1)
+                .unwrap_or(NO_RECENT),
+        }
+    }
+
+    fn recent_mut(&mut self, k: usize) -> &mut VecDeque<Individual> {
+        if k == 0 {
+            return &mut self.state.recent_best;
+        }
+        let runs = &mut self.state.recent_best_of_runs;
+        if runs.len() < k {
+            runs.resize(k, VecDeque::new());
+        }
+        &mut runs[k - 1]
+    }
+
+    /// The run and the index within it of a population slot; slots past the
+    /// population name the extra streams of re-scored elites (`total + e`
+    /// for elite `e`: its run's `population + e'`).
+    fn locate(&self, slot: usize) -> (usize, usize) {
+        let s = &self.state.settings;
+        let (n, total) = (s.population, total_population(s));
+        if slot < total {
+            (slot / n, slot % n)
+        } else {
+            let e = slot - total;
+            (e / n, n + e % n)
+        }
     }
 
     /// Mean reward of each genome over generation `g`'s trials; `slots[i]`
-    /// is the population index (it names the stream without common random numbers).
+    /// is the population index (it names the run, and the stream without
+    /// common random numbers).
     fn score(&self, genomes: &[&Genome], slots: &[usize], generation: u64) -> Vec<f64> {
         let s = &self.state.settings;
         let problem = self.problem;
@@ -376,27 +572,44 @@ impl<'p, P: Problem> Search<'p, P> {
         // Borrowed apart from `self`, whose exchange need not be `Sync`.
         let shape = &self.shape;
         let trials = s.trials.max(1) as u64;
-        // With common random numbers every genome plays the same streams, so
-        // what a trial draws before its automaton acts (the world) is drawn
-        // once here, not once per genome: the same trials, less work.
-        let shared: Option<(Vec<P::Start>, Vec<Rng>)> = s.common_random_numbers.then(|| {
-            (0..trials as usize)
-                .into_par_iter()
-                .map(|t| {
-                    let mut rng = trial_rng(s, generation, 0, t);
-                    (problem.start(&mut rng), rng)
+        let seeds: Vec<u64> = run_slots(s).iter().map(|r| r.seed).collect();
+        let located: Vec<(usize, usize)> = slots.iter().map(|&sl| self.locate(sl)).collect();
+        // With common random numbers every genome of a run plays the same
+        // streams, so what a trial draws before its automaton acts (the
+        // world) is drawn once per run here, not once per genome.
+        let mut shared: Vec<Option<(Vec<P::Start>, Vec<Rng>)>> = Vec::new();
+        if s.common_random_numbers {
+            shared.resize_with(seeds.len(), || None);
+            let mut wanted: Vec<usize> = located.iter().map(|&(k, _)| k).collect();
+            wanted.sort_unstable();
+            wanted.dedup();
+            let drawn: Vec<(usize, Vec<P::Start>, Vec<Rng>)> = wanted
+                .par_iter()
+                .map(|&k| {
+                    let (starts, streams) = (0..trials as usize)
+                        .into_par_iter()
+                        .map(|t| {
+                            let mut rng = trial_rng(s, seeds[k], generation, 0, t);
+                            (problem.start(&mut rng), rng)
+                        })
+                        .unzip();
+                    (k, starts, streams)
                 })
-                .unzip()
-        });
+                .collect();
+            for (k, starts, streams) in drawn {
+                shared[k] = Some((starts, streams));
+            }
+        }
+        let shared = &shared;
         let scored: Vec<(f64, u64)> = genomes
             .par_iter()
-            .zip(slots.par_iter())
-            .map(|(g, &slot)| {
+            .zip(located.par_iter())
+            .map(|(g, &(run, slot))| {
                 let prepared = problem.prepare(&g.to_fsa("candidate", shape, exits));
-                let ev = match &shared {
+                let ev = match shared.get(run).and_then(Option::as_ref) {
                     Some((starts, streams)) => run_trials_from(problem, &prepared, starts, streams),
                     None => run_trials(problem, &prepared, trials, |t| {
-                        trial_rng(s, generation, slot, t as usize)
+                        trial_rng(s, seeds[run], generation, slot, t as usize)
                     }),
                 };
                 (ev.mean_reward, ev.faults)
@@ -408,15 +621,21 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     /// [`Search::score`] over the whole population; in a distributed run
-    /// this rank scores the slots of its island and gathers the rest.
+    /// this rank scores the slots of its islands and gathers the rest.
     fn score_shared(&self, genomes: &[&Genome], slots: &[usize], generation: u64) -> Vec<f64> {
         let Some(ex) = self.exchange else {
             return self.score(genomes, slots, generation);
         };
         let s = &self.state.settings;
-        let ranges = island_ranges(s.population, s.islands);
-        let owner = |slot: usize| ranges.iter().position(|r| r.contains(&slot));
-        let owned: Vec<Vec<usize>> = (0..ex.size())
+        let islands = all_islands(s);
+        let (n, size) = (islands.len(), ex.size());
+        let owner = |slot: usize| {
+            islands
+                .iter()
+                .position(|r| r.contains(&slot))
+                .map(|island| island * size / n)
+        };
+        let owned: Vec<Vec<usize>> = (0..size)
             .map(|r| {
                 (0..slots.len())
                     .filter(|&i| owner(slots[i]) == Some(r))
@@ -446,20 +665,28 @@ impl<'p, P: Problem> Search<'p, P> {
     fn initial_population(&self) -> Vec<Genome> {
         let s = &self.state.settings;
         let shape = &self.shape;
-        (0..s.population)
+        let seeds: Vec<u64> = run_slots(s).iter().map(|r| r.seed).collect();
+        // Borrowed apart from `self`, whose exchange need not be `Sync`.
+        let from = &self.state.seeds;
+        (0..total_population(s))
             .into_par_iter()
             .map(|i| {
-                let mut r = rng::stream(s.seed, &[tag::INIT, i as u64]);
+                let (run, local) = (i / s.population, i % s.population);
+                if let Some(seed) = from.get(local) {
+                    return seed.genome.clone();
+                }
+                let mut r = rng::stream(seeds[run], &[tag::INIT, local as u64]);
                 operators::random_genome(shape, s.initial_states, s, &mut r)
             })
             .collect()
     }
 
-    /// `count` children bred from `pop` (one island); pair `p` draws from
-    /// `[BREED, generation, first_pair + p]`.
+    /// `count` children bred from `pop` (one island of the run of `seed`);
+    /// pair `p` draws from `[BREED, generation, first_pair + p]`.
     fn breed(
         &self,
         pop: &[Individual],
+        seed: u64,
         generation: u64,
         first_pair: usize,
         count: usize,
@@ -472,7 +699,7 @@ impl<'p, P: Problem> Search<'p, P> {
             .into_par_iter()
             .map(|p| {
                 let path = [tag::BREED, generation, (first_pair + p) as u64];
-                let mut r = rng::stream(s.seed, &path);
+                let mut r = rng::stream(seed, &path);
                 let mom = &pop[selector.select(&mut r)].genome;
                 let dad = &pop[selector.select(&mut r)].genome;
                 let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
@@ -492,48 +719,54 @@ impl<'p, P: Problem> Search<'p, P> {
             .collect()
     }
 
-    /// The next generation, island by island (one island unless `islands > 1`).
+    /// The next generation, run by run and island by island; a dropped run
+    /// keeps its individuals and their scores.
     fn next_generation(&mut self, s: &Settings, g: u64) -> Vec<Individual> {
         let trials = s.trials as u64;
-        let islands = island_ranges(s.population, s.islands);
+        let runs = run_slots(s);
+        let alive = self.alive();
         let old = std::mem::take(&mut self.state.population);
-        // Genomes of the new generation, which slots to score, and the scores of
-        // elites that keep theirs.
-        let mut genomes: Vec<Genome> = Vec::with_capacity(s.population);
-        let mut kept: Vec<(usize, f64)> = Vec::new();
-        let mut first_pair = 0;
-        let mut elites_of: Vec<Vec<usize>> = Vec::new();
-        for range in &islands {
-            let sub = &old[range.clone()];
-            let order = ranking(sub);
-            let e = s.elitism.min(sub.len().saturating_sub(1));
-            elites_of.push(order[..e].iter().map(|&i| range.start + i).collect());
-            let n_children = match s.elitism_mode {
-                ElitismMode::Copy => {
-                    for &i in &order[..e] {
-                        if !s.elite_reevaluate {
-                            kept.push((genomes.len(), sub[i].fitness));
-                        }
-                        genomes.push(sub[i].genome.clone());
-                    }
-                    range.len() - e
+        // Genomes of the new generation, and the scores of those that keep theirs.
+        let mut genomes: Vec<Genome> = Vec::with_capacity(old.len());
+        let mut kept: Vec<Option<f64>> = Vec::with_capacity(old.len());
+        let mut elites_of: Vec<(std::ops::Range<usize>, Vec<usize>)> = Vec::new();
+        for (run, going) in runs.iter().zip(&alive) {
+            if !going {
+                for ind in &old[run.range.clone()] {
+                    genomes.push(ind.genome.clone());
+                    kept.push(Some(ind.fitness));
                 }
-                ElitismMode::Original => range.len(),
-            };
-            genomes.extend(self.breed(sub, g, first_pair, n_children));
-            first_pair += n_children.div_ceil(2);
+                continue;
+            }
+            let mut first_pair = 0;
+            for range in &run.islands {
+                let sub = &old[range.clone()];
+                let order = ranking(sub);
+                let e = s.elitism.min(sub.len().saturating_sub(1));
+                let elites = order[..e].iter().map(|&i| range.start + i).collect();
+                elites_of.push((range.clone(), elites));
+                let n_children = match s.elitism_mode {
+                    ElitismMode::Copy => {
+                        for &i in &order[..e] {
+                            genomes.push(sub[i].genome.clone());
+                            kept.push((!s.elite_reevaluate).then_some(sub[i].fitness));
+                        }
+                        range.len() - e
+                    }
+                    ElitismMode::Original => range.len(),
+                };
+                let children = self.breed(sub, run.seed, g, first_pair, n_children);
+                kept.extend(std::iter::repeat_n(None, children.len()));
+                genomes.extend(children);
+                first_pair += n_children.div_ceil(2);
+            }
         }
-        let slots: Vec<usize> = (0..genomes.len())
-            .filter(|i| !kept.iter().any(|&(k, _)| k == *i))
-            .collect();
+        let slots: Vec<usize> = (0..genomes.len()).filter(|&i| kept[i].is_none()).collect();
         let refs: Vec<&Genome> = slots.iter().map(|&i| &genomes[i]).collect();
         let fitness = self.score_shared(&refs, &slots, g);
         self.state.evaluations += trials * slots.len() as u64;
-        let mut scores = vec![0.0; genomes.len()];
+        let mut scores: Vec<f64> = kept.iter().map(|k| k.unwrap_or(0.0)).collect();
         for (&i, f) in slots.iter().zip(fitness) {
-            scores[i] = f;
-        }
-        for &(i, f) in &kept {
             scores[i] = f;
         }
         let mut next: Vec<Individual> = genomes
@@ -545,12 +778,13 @@ impl<'p, P: Problem> Search<'p, P> {
             // Each elite is re-scored (on the new trials; without common random
             // numbers, on the streams of an extra slot) and replaces the worst
             // of its island only if it beats the island's new best.
-            for (range, elites) in islands.iter().zip(&elites_of) {
+            let total = total_population(s);
+            for (range, elites) in &elites_of {
                 for &e in elites {
                     let elite = &old[e];
                     let score = if s.elite_reevaluate {
                         self.state.evaluations += trials;
-                        self.score(&[&elite.genome], &[s.population + e], g)[0]
+                        self.score(&[&elite.genome], &[total + e], g)[0]
                     } else {
                         elite.fitness
                     };
@@ -566,36 +800,16 @@ impl<'p, P: Problem> Search<'p, P> {
                 }
             }
         }
-        if islands.len() > 1 && s.migrants > 0 && g.is_multiple_of(s.migration_interval.max(1)) {
-            // Ring migration: the best of each island replace the worst of the next,
-            // all chosen before any is moved.
-            let moves: Vec<(usize, Vec<Individual>)> = islands
-                .iter()
-                .enumerate()
-                .map(|(j, r)| {
-                    let order = ranking(&next[r.clone()]);
-                    let m = s.migrants.min(r.len() - 1);
-                    let out = order[..m]
-                        .iter()
-                        .map(|&i| next[r.start + i].clone())
-                        .collect();
-                    ((j + 1) % islands.len(), out)
-                })
-                .collect();
-            for (to, migrants) in moves {
-                let r = islands[to].clone();
-                let order = ranking(&next[r.clone()]);
-                for (k, m) in migrants.into_iter().enumerate() {
-                    let worst = r.start + order[order.len() - 1 - k];
-                    next[worst] = m;
-                }
+        for (run, going) in runs.iter().zip(&alive) {
+            if *going {
+                migrate(&mut next, &run.islands, s, g);
             }
         }
         next
     }
 
     /// Runs one generation: generation 0 if nothing was evaluated yet, else
-    /// the next one. Returns its statistics.
+    /// the next one. Returns its statistics (over the runs still going).
     pub fn step(&mut self) -> GenerationStats {
         let started = Instant::now();
         let mut s = self.state.settings.clone();
@@ -603,6 +817,7 @@ impl<'p, P: Problem> Search<'p, P> {
         s.population = s.population.max(2);
         s.elitism = s.elitism.min(s.population - 1);
         s.islands = s.islands.max(1);
+        s.runs = s.runs.max(1);
         s.trials = s.trials.max(1);
         let trials = s.trials as u64;
         let evaluations_before = self.state.evaluations;
@@ -619,6 +834,10 @@ impl<'p, P: Problem> Search<'p, P> {
                 .map(|(genome, fitness)| Individual { genome, fitness })
                 .collect();
             self.state.generation = 0;
+            let population = &self.state.population;
+            for (seed, scored) in self.state.seeds.iter_mut().zip(population) {
+                seed.fitness = scored.fitness;
+            }
         } else {
             let g = self.state.generation + 1;
             let next = self.next_generation(&s, g);
@@ -629,35 +848,92 @@ impl<'p, P: Problem> Search<'p, P> {
         let mut stats = self.stats();
         stats.trials = self.state.evaluations - evaluations_before;
         stats.faults = self.faults.load(Ordering::Relaxed);
-        if s.final_candidates > 0 {
-            if let Some(best) = self.best().cloned() {
-                self.state.recent_best.push_back(best);
+        let slots = run_slots(&s);
+        for k in self.alive_runs() {
+            if s.final_candidates == 0 {
+                break;
             }
-            while self.state.recent_best.len() > s.final_candidates {
-                self.state.recent_best.pop_front();
+            let slice = &self.state.population[slots[k].range.clone()];
+            if let Some(&i) = ranking(slice).first() {
+                let best = slice[i].clone();
+                let recent = self.recent_mut(k);
+                recent.push_back(best);
+                while recent.len() > s.final_candidates {
+                    recent.pop_front();
+                }
             }
         }
         self.state.history.push(stats.clone());
+        if s.runs > 1 {
+            for k in self.alive_runs() {
+                let pop = &self.state.population[slots[k].range.clone()];
+                let line = IslandStats::of(self.state.generation, k, pop);
+                self.state.run_history.push(GenerationStats {
+                    generation: line.generation,
+                    run: k,
+                    best: line.best,
+                    mean: line.mean,
+                    worst: line.worst,
+                    best_states: line.best_states,
+                    mean_states: line.mean_states,
+                    ..stats.clone()
+                });
+            }
+        }
         if s.islands > 1 {
-            for (j, r) in island_ranges(s.population, s.islands)
-                .into_iter()
-                .enumerate()
-            {
+            for (j, r) in all_islands(&s).into_iter().enumerate() {
                 let pop = &self.state.population[r];
                 let line = IslandStats::of(self.state.generation, j, pop);
                 self.state.island_history.push(line);
             }
         }
+        self.halve(&s);
         stats
     }
 
+    /// Successive halving: at every `halving_every`-th generation, the
+    /// weaker half of the runs still going (by their answers' scores on the
+    /// validation worlds; ties keep the lower run) is dropped.
+    fn halve(&mut self, s: &Settings) {
+        let g = self.state.generation;
+        let alive = self.alive_runs();
+        if s.runs <= 1 || s.halving_every == 0 || g == 0 || alive.len() < 2 {
+            return;
+        }
+        if !g.is_multiple_of(s.halving_every) {
+            return;
+        }
+        let scores: Vec<f64> = alive
+            .iter()
+            .map(|&k| {
+                self.finish_runs(&[k], &mut Vec::new())
+                    .and_then(|r| r.validation)
+                    .unwrap_or(f64::NEG_INFINITY)
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..alive.len()).collect();
+        order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
+        let mut dropped: Vec<usize> = order[alive.len().div_ceil(2)..]
+            .iter()
+            .map(|&i| alive[i])
+            .collect();
+        dropped.sort_unstable();
+        self.state.dropped.extend(dropped.into_iter().map(|k| (k, g)));
+    }
+
+    /// Statistics of the individuals of the runs still going.
     fn stats(&self) -> GenerationStats {
-        let pop = &self.state.population;
+        let slots = run_slots(&self.state.settings);
+        let alive = self.alive_runs();
+        let pop: Vec<&Individual> = alive
+            .iter()
+            .flat_map(|&k| &self.state.population[slots[k].range.clone()])
+            .collect();
         let n = pop.len().max(1) as f64;
-        let order = ranking(pop);
-        let best = order.first().map(|&i| &pop[i]);
+        let best = self.best();
         GenerationStats {
             generation: self.state.generation,
+            run: 0,
             best: best.map(|b| b.fitness).unwrap_or(0.0),
             mean: pop.iter().map(|i| i.fitness).sum::<f64>() / n,
             worst: pop.iter().map(|i| i.fitness).fold(f64::INFINITY, f64::min),
@@ -673,7 +949,9 @@ impl<'p, P: Problem> Search<'p, P> {
     /// The run's answer: the best of the current generation, or, with
     /// `final_candidates > 0`, the best of the candidates (the final
     /// generation's top ones and the best of each recent generation) re-tested
-    /// on `final_trials` fresh trials (`[VALIDATE, t]`, common to all).
+    /// on `final_trials` fresh trials (`[VALIDATE, t]`, common to all). In
+    /// a portfolio, the candidates of every run still going, re-tested on
+    /// the same worlds (with `final_candidates = 0`, each run's best).
     pub fn finish(&self) -> Option<RunResult> {
         self.finish_with(&mut Vec::new())
     }
@@ -684,11 +962,22 @@ impl<'p, P: Problem> Search<'p, P> {
     /// scores of this call's candidates: for answers asked for again and
     /// again during a run (`fsac evolve --target`). The result is the same.
     pub fn finish_with(&self, known: &mut Vec<(Genome, f64)>) -> Option<RunResult> {
+        self.finish_runs(&self.alive_runs(), known)
+    }
+
+    /// [`Search::finish_with`] over the candidates of the given runs only
+    /// (the answer run `k` alone would give, with `&[k]`); ties go to the
+    /// candidate listed first, so to the lower run.
+    pub fn finish_runs(&self, runs: &[usize], known: &mut Vec<(Genome, f64)>) -> Option<RunResult> {
         let s = &self.state.settings;
         let stopped = self.state.generation < s.generations;
-        let order = ranking(&self.state.population);
-        let best = &self.state.population[*order.first()?];
-        if s.final_candidates == 0 {
+        let pop = &self.state.population;
+        if pop.is_empty() {
+            return None;
+        }
+        let slots = run_slots(s);
+        if s.final_candidates == 0 && s.runs <= 1 && self.state.seeds.is_empty() {
+            let best = &pop[*ranking(pop).first()?];
             return Some(RunResult {
                 best: best.genome.clone(),
                 fitness: best.fitness,
@@ -696,22 +985,37 @@ impl<'p, P: Problem> Search<'p, P> {
                 candidates: 1,
                 generation: self.state.generation,
                 stopped,
+                run: 0,
             });
         }
-        let mut candidates: Vec<&Individual> = Vec::new();
-        let from_population = order
-            .iter()
-            .take(s.final_candidates)
-            .map(|&i| &self.state.population[i]);
-        for c in from_population.chain(self.state.recent_best.iter().rev()) {
-            if !candidates.iter().any(|k| k.genome == c.genome) {
-                candidates.push(c);
+        let mut candidates: Vec<(usize, &Individual)> = Vec::new();
+        for &k in runs {
+            let slice = &pop[slots[k].range.clone()];
+            let order = ranking(slice);
+            let from_population = order
+                .iter()
+                .take(s.final_candidates.max(1))
+                .map(|&i| &slice[i]);
+            for c in from_population.chain(self.recent(k).iter().rev()) {
+                if !candidates.iter().any(|(_, k)| k.genome == c.genome) {
+                    candidates.push((k, c));
+                }
             }
+        }
+        // The seeds last, as candidates of the first run asked for.
+        let first = runs.first().copied().unwrap_or(0);
+        for c in &self.state.seeds {
+            if !candidates.iter().any(|(_, k)| k.genome == c.genome) {
+                candidates.push((first, c));
+            }
+        }
+        if candidates.is_empty() {
+            return None;
         }
         let exits = self.problem.exits();
         let scores: Vec<f64> = candidates
             .iter()
-            .map(|c| match known.iter().find(|(g, _)| *g == c.genome) {
+            .map(|(_, c)| match known.iter().find(|(g, _)| *g == c.genome) {
                 Some(&(_, score)) => score,
                 None => {
                     let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
@@ -726,7 +1030,7 @@ impl<'p, P: Problem> Search<'p, P> {
         *known = candidates
             .iter()
             .zip(&scores)
-            .map(|(c, &score)| (c.genome.clone(), score))
+            .map(|((_, c), &score)| (c.genome.clone(), score))
             .collect();
         let mut pick = 0;
         for (i, &sc) in scores.iter().enumerate() {
@@ -734,14 +1038,45 @@ impl<'p, P: Problem> Search<'p, P> {
                 pick = i;
             }
         }
+        let (run, best) = candidates[pick];
         Some(RunResult {
-            best: candidates[pick].genome.clone(),
-            fitness: candidates[pick].fitness,
+            best: best.genome.clone(),
+            fitness: best.fitness,
             validation: Some(scores[pick]),
             candidates: candidates.len(),
             generation: self.state.generation,
             stopped,
+            run,
         })
+    }
+}
+
+/// Ring migration among the islands of one run: the best of each island
+/// replace the worst of the next, all chosen before any is moved.
+fn migrate(next: &mut [Individual], islands: &[std::ops::Range<usize>], s: &Settings, g: u64) {
+    if islands.len() < 2 || s.migrants == 0 || !g.is_multiple_of(s.migration_interval.max(1)) {
+        return;
+    }
+    let moves: Vec<(usize, Vec<Individual>)> = islands
+        .iter()
+        .enumerate()
+        .map(|(j, r)| {
+            let order = ranking(&next[r.clone()]);
+            let m = s.migrants.min(r.len() - 1);
+            let out = order[..m]
+                .iter()
+                .map(|&i| next[r.start + i].clone())
+                .collect();
+            ((j + 1) % islands.len(), out)
+        })
+        .collect();
+    for (to, migrants) in moves {
+        let r = islands[to].clone();
+        let order = ranking(&next[r.clone()]);
+        for (k, m) in migrants.into_iter().enumerate() {
+            let worst = r.start + order[order.len() - 1 - k];
+            next[worst] = m;
+        }
     }
 }
 

@@ -19,6 +19,10 @@ pub struct Individual {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GenerationStats {
     pub generation: u64,
+    /// The portfolio run these statistics are of (0 with one run; in the
+    /// run's overall history, the runs still going together).
+    #[serde(default)]
+    pub run: usize,
     pub best: f64,
     pub mean: f64,
     pub worst: f64,
@@ -41,14 +45,15 @@ pub struct GenerationStats {
 impl GenerationStats {
     /// Column names of [`GenerationStats::csv_row`].
     pub const CSV_HEADER: &'static str =
-        "generation,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
+        "generation,run,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
 
     /// One CSV line (no newline): floats in their shortest exact form,
     /// `elapsed` to the millisecond.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{:.3}",
             self.generation,
+            self.run,
             self.best,
             self.mean,
             self.worst,

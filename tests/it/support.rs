@@ -213,7 +213,7 @@ pub const TINY_EVOLVE: [&str; 11] = [
 pub fn timeless(state: &fsac::evolve::RunState) -> String {
     let mut st = state.clone();
     st.elapsed = 0.0;
-    for h in &mut st.history {
+    for h in st.history.iter_mut().chain(&mut st.run_history) {
         h.elapsed = 0.0;
     }
     fsac::evolve::save_checkpoint(&st).unwrap()

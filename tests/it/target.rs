@@ -1,15 +1,14 @@
 //! `fsac evolve --target`: the run stops at the first re-test of its answer
-//! on held-out worlds that reaches the rate, writes what it re-tested (which
-//! `fsac eval` scores the same), says when a target was not reached, refuses
-//! bad rates, and ends the same for any thread count and across a resume.
+//! on held-out worlds that reaches the rate (worlds `fsac eval` does not test
+//! on), writes what it re-tested, says when a target was not reached,
+//! refuses bad rates, and ends the same for any thread count and across a resume.
 
 use crate::support::{code, examples_copy, fsac_bin, stderr, stdout};
 use std::path::Path;
 use std::process::Output;
 
-/// A small search over explore.fsa: its best re-tests at 0% up to generation
-/// 22, then 37.2% at 24 and about 40% after, on 500 held-out worlds
-/// (`cli.rs`'s `TINY` budget, re-testing every 2 generations).
+/// A small search over explore.fsa, re-testing every 2 generations on 500
+/// held-out worlds (`cli.rs`'s `TINY` budget).
 const SMALL: &[&str] = &["--retest-every", "2", "--retest-trials", "500"];
 
 fn evolve(dir: &Path, out: &str, extra: &[&str]) -> Output {
@@ -37,7 +36,7 @@ fn reached(err: &str) -> (u64, String) {
 }
 
 #[test]
-fn a_reachable_target_stops_early_and_eval_repeats_the_figure() {
+fn a_reachable_target_stops_early_on_worlds_eval_does_not_test_on() {
     let dir = examples_copy();
     let out = evolve(
         dir.path(),
@@ -66,13 +65,15 @@ fn a_reachable_target_stops_early_and_eval_repeats_the_figure() {
     let last = stats.lines().last().expect("a row");
     assert!(last.starts_with(&format!("{generation},")), "{stats}");
 
-    // `fsac eval` on the same worlds (its default seed) prints the same rate.
+    // The re-tests ran on worlds `fsac eval` does not test on, so its
+    // default figure is a fresh one, not the one the run was stopped on.
     let eval = fsac_bin(&["eval", "t.fsa", "--trials", "500"], dir.path());
     assert_eq!(code(&eval), 0, "{}", stderr(&eval));
     let shown = stdout(&eval);
+    assert!(shown.contains("success rate  "), "{shown}");
     assert!(
-        shown.contains(&format!("success rate  {figure}  ")),
-        "evolve said {figure}; eval says:\n{shown}"
+        !shown.contains(&format!("success rate  {figure}  ")),
+        "evolve said {figure} on eval's own worlds:\n{shown}"
     );
     let rate: f64 = figure.trim_end_matches('%').parse().expect("a number");
     assert!(rate >= 35.0, "{figure}");
