@@ -179,7 +179,8 @@ pub fn plot(args: PlotArgs) -> Status {
     output(Some(&args.output), fitness_svg(&rows, &title).as_bytes())
 }
 
-/// Reads the columns `generation`, `best`, `mean`, `best_states` by header name.
+/// Reads the columns `generation`, `best`, `mean`, `best_states` by header
+/// name; of several rows of one generation (a portfolio's runs), the best.
 fn parse_stats(text: &str) -> Result<Vec<PlotRow>, (usize, String)> {
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = lines
@@ -198,7 +199,7 @@ fn parse_stats(text: &str) -> Result<Vec<PlotRow>, (usize, String)> {
         col("mean")?,
         col("best_states")?,
     );
-    let mut res = Vec::new();
+    let mut res: Vec<PlotRow> = Vec::new();
     for (i, line) in lines {
         if line.trim().is_empty() {
             continue;
@@ -210,12 +211,22 @@ fn parse_stats(text: &str) -> Result<Vec<PlotRow>, (usize, String)> {
                 .and_then(|f| f.parse::<f64>().ok())
                 .ok_or((i + 1, format!("column {} is not a number", c + 1)))
         };
-        res.push(PlotRow {
+        let row = PlotRow {
             generation: get(g)?,
             best: get(b)?,
             mean: get(m)?,
             size: get(s)?,
-        });
+        };
+        // A portfolio writes a row per run and generation: the chart shows,
+        // per generation, the run with the best individual.
+        match res.last_mut() {
+            Some(last) if last.generation == row.generation => {
+                if row.best > last.best {
+                    *last = row;
+                }
+            }
+            _ => res.push(row),
+        }
     }
     Ok(res)
 }
