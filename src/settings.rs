@@ -404,6 +404,12 @@ settings! {
          and the answer is the best of their answers on common validation worlds (ties \
          to the lower run); `--target` stops at the first run whose answer passes",
         "fsac (docs/search.md, \"A portfolio of runs\")";
+    target: f64 = 0, Real { min: 0.0, max: 1.0 },
+        "stop at the first re-test (every 5 generations, on 5,000 held-out worlds that \
+         `fsac eval` does not test on) whose answer succeeds at this rate, e.g. 0.94; \
+         with runs > 1, at the first run whose answer does (0: no target, run every \
+         generation; `fsac evolve --target` overrides it)",
+        "fsac (docs/search.md, \"A portfolio of runs\")";
     halving_every: u64 = 0, Int { min: 0, max: 1_000_000 },
         "with runs > 1: every this many generations, drop the weaker half of the runs \
          still going, by their answers on the validation worlds (successive halving; \
@@ -586,7 +592,7 @@ mod tests {
         let old = r#"{"population":200,"generations":400,"trials":300,"max_transitions":30,"seed":1,"initial_states":100,"selection":"roulette","tournament_size":3,"elitism":1,"crossover_rate":0.1,"mutation_rate":0.1,"add_state_rate":0.01,"remove_state_rate":0.01,"gene_sigma":0.05,"big_change_rate":0.1,"reroute_rate":1.0,"gene_rate":0.1,"start_change_rate":0.1,"gene_mutation":"pyevolve","prune":"always","crossover_pairing":"bfs","max_states":0,"common_random_numbers":true,"elitism_mode":"copy","elite_reevaluate":true,"islands":1,"migration_interval":1,"migrants":1,"final_candidates":0,"final_trials":2000}"#;
         // Keys added since are appended, and an old checkpoint reads with their defaults.
         let now = serde_json::to_string(&Settings::default()).unwrap();
-        assert_eq!(now, format!("{},\"runs\":1,\"halving_every\":0}}", &old[..old.len() - 1]));
+        assert_eq!(now, format!("{},\"runs\":1,\"target\":0.0,\"halving_every\":0}}", &old[..old.len() - 1]));
         let mut s: Settings = serde_json::from_str(old).unwrap();
         assert_eq!(s, Settings::default());
         s.elitism_mode = ElitismMode::Original;

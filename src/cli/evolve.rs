@@ -76,7 +76,8 @@ pub struct EvolveArgs {
     #[arg(long)]
     islands: bool,
     /// Stop as soon as the best automaton (the one the run would write)
-    /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`.
+    /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`
+    /// (overrides the `target` setting). Exits with 1 if the run ends short of it.
     #[arg(long, value_name = "RATE", value_parser = parse_rate, allow_hyphen_values = true)]
     target: Option<f64>,
     /// Generations between re-tests with --target (also the last generation).
@@ -263,7 +264,7 @@ fn evolve(
     job.check()?;
 
     let config = RunConfig {
-        target: args.target.map(|rate| Target {
+        target: target_of(&args, &settings).map(|rate| Target {
             rate,
             every: args.retest_every.max(1),
             trials: args.retest_trials,
@@ -307,6 +308,11 @@ fn evolve(
     } else {
         Status::Ok
     })
+}
+
+/// The success rate to stop at: `--target`, else the `target` setting (0: none).
+fn target_of(args: &EvolveArgs, settings: &settings::Settings) -> Option<f64> {
+    args.target.or((settings.target > 0.0).then_some(settings.target))
 }
 
 /// The `evolve` item to run: `--name`, or the only one.
@@ -872,7 +878,7 @@ impl Report<'_> {
                 output.display()
             );
         }
-        if let (Some(target), Some(r)) = (self.args.target, &answer.retest) {
+        if let (Some(target), Some(r)) = (target_of(self.args, self.settings), &answer.retest) {
             let secs = self.begun.elapsed().as_secs_f64();
             if r.reached {
                 eprintln!(

@@ -220,7 +220,13 @@ fn a_misspelt_set_key_gets_a_suggestion() {
     assert!(!stderr(&out).contains("did you mean"), "{}", stderr(&out));
 }
 
-pub const TINY: [&str; 6] = [
+/// A small search, as one run with no target (the spec's portfolio and
+/// target are for users, not for tests that need a quick answer).
+pub const TINY: [&str; 10] = [
+    "--set",
+    "runs=1",
+    "--set",
+    "target=0",
     "--set",
     "population=16",
     "--set",
