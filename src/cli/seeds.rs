@@ -2,7 +2,7 @@
 //! Each file is read and checked as any other, then every automaton it
 //! declares is fitted to the `evolve` item's skills by name: each state's
 //! skill, outcome and parameter that does not fit is a diagnostic at its
-//! span (E0560), all before the search starts.
+//! span (E0580), all before the search starts.
 
 use super::load::checked_reading;
 use super::Status;

@@ -152,7 +152,7 @@ codes! {
     MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
     GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
-    SeedDoesNotFit = "E0560", Error, "a `--from` automaton that does not fit the `evolve` item's skills";
+    SeedDoesNotFit = "E0580", Error, "a `--from` automaton that does not fit the `evolve` item's skills";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

@@ -286,3 +286,59 @@ fn a_target_stops_at_the_first_run_that_passes_on_worlds_eval_does_not_use() {
         last.result.best
     );
 }
+
+#[test]
+fn fsac_evolve_runs_a_portfolio_and_names_the_run_that_won() {
+    let dir = crate::support::examples_copy();
+    let out = crate::support::fsac_bin(
+        &[
+            "evolve",
+            "explore.fsa",
+            "-q",
+            "-o",
+            "p.fsa",
+            "--generations",
+            "3",
+            "--set",
+            "runs=3",
+            "--set",
+            "target=0",
+            "--set",
+            "halving_every=2",
+            "--set",
+            "population=12",
+            "--set",
+            "trials=10",
+            "--set",
+            "initial_states=10",
+            "--set",
+            "final_trials=100",
+        ],
+        dir.path(),
+    );
+    let err = crate::support::stderr(&out);
+    assert_eq!(crate::support::code(&out), 0, "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("the answer is run "))
+        .unwrap_or_else(|| panic!("no portfolio line: {err}"));
+    assert!(line.contains(" of 3 (that run alone: --seed "), "{line}");
+    assert!(line.contains("halving dropped runs "), "{line}");
+    let text = std::fs::read_to_string(dir.path().join("p.fsa")).unwrap();
+    assert!(text.contains("of a portfolio of 3 (that run alone: seed "), "{text}");
+    // One statistics row per run still going and generation, with its run.
+    let csv = std::fs::read_to_string(dir.path().join("p.stats.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().starts_with("generation,run,best,"), "{csv}");
+    let keys: Vec<(String, String)> = lines
+        .map(|l| {
+            let mut f = l.split(',');
+            (f.next().unwrap().into(), f.next().unwrap().into())
+        })
+        .collect();
+    let of = |g: &str| keys.iter().filter(|(x, _)| x == g).count();
+    assert_eq!((of("0"), of("1"), of("2"), of("3")), (3, 3, 3, 2), "{csv}");
+    // `fsac plot` draws one line of them.
+    let plot = crate::support::fsac_bin(&["plot", "p.stats.csv", "-o", "p.svg"], dir.path());
+    assert_eq!(crate::support::code(&plot), 0, "{}", crate::support::stderr(&plot));
+}

@@ -112,7 +112,7 @@ fn evolve_from_refuses_what_does_not_fit_before_the_search() {
     let out = evolve_from(dir.path(), &["pregrasp-evolved.fsa"]);
     let err = stderr(&out);
     assert_eq!(code(&out), 1, "{err}");
-    assert!(err.contains("E0560"), "{err}");
+    assert!(err.contains("E0580"), "{err}");
     assert!(err.contains("is not one the search uses"), "{err}");
     assert!(err.contains("pregrasp-evolved.fsa:"), "a span: {err}");
     assert!(!dir.path().join("out.fsa").exists(), "nothing written");
