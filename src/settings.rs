@@ -592,7 +592,13 @@ mod tests {
         let old = r#"{"population":200,"generations":400,"trials":300,"max_transitions":30,"seed":1,"initial_states":100,"selection":"roulette","tournament_size":3,"elitism":1,"crossover_rate":0.1,"mutation_rate":0.1,"add_state_rate":0.01,"remove_state_rate":0.01,"gene_sigma":0.05,"big_change_rate":0.1,"reroute_rate":1.0,"gene_rate":0.1,"start_change_rate":0.1,"gene_mutation":"pyevolve","prune":"always","crossover_pairing":"bfs","max_states":0,"common_random_numbers":true,"elitism_mode":"copy","elite_reevaluate":true,"islands":1,"migration_interval":1,"migrants":1,"final_candidates":0,"final_trials":2000}"#;
         // Keys added since are appended, and an old checkpoint reads with their defaults.
         let now = serde_json::to_string(&Settings::default()).unwrap();
-        assert_eq!(now, format!("{},\"runs\":1,\"target\":0.0,\"halving_every\":0}}", &old[..old.len() - 1]));
+        assert_eq!(
+            now,
+            format!(
+                "{},\"runs\":1,\"target\":0.0,\"halving_every\":0}}",
+                &old[..old.len() - 1]
+            )
+        );
         let mut s: Settings = serde_json::from_str(old).unwrap();
         assert_eq!(s, Settings::default());
         s.elitism_mode = ElitismMode::Original;

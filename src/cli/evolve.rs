@@ -212,7 +212,11 @@ fn evolve(
     // The output must not replace an automaton it starts from.
     let inputs: Vec<PathBuf> = inputs
         .into_iter()
-        .chain(args.from.iter().filter_map(|p| std::fs::canonicalize(p).ok()))
+        .chain(
+            args.from
+                .iter()
+                .filter_map(|p| std::fs::canonicalize(p).ok()),
+        )
         .collect();
     if let Some(ex) = exchange.filter(|_| settings.runs <= 1) {
         if settings.islands != 1 && settings.islands != ex.size() {
@@ -312,7 +316,8 @@ fn evolve(
 
 /// The success rate to stop at: `--target`, else the `target` setting (0: none).
 fn target_of(args: &EvolveArgs, settings: &settings::Settings) -> Option<f64> {
-    args.target.or((settings.target > 0.0).then_some(settings.target))
+    args.target
+        .or((settings.target > 0.0).then_some(settings.target))
 }
 
 /// The `evolve` item to run: `--name`, or the only one.

@@ -117,10 +117,11 @@ pub fn fit(
     let genome = Genome::from_fsa(&fitted, &shape)
         .and_then(|g| g.check(&shape, false).map(|()| g))
         .map_err(|e| {
-            vec![
-                Diagnostic::new(Code::SeedDoesNotFit, format!("`{}` cannot seed the search: {e}", f.fsa.name))
-                    .at(head, "this automaton"),
-            ]
+            vec![Diagnostic::new(
+                Code::SeedDoesNotFit,
+                format!("`{}` cannot seed the search: {e}", f.fsa.name),
+            )
+            .at(head, "this automaton")]
         })?;
     Ok(genome)
 }
@@ -209,7 +210,10 @@ impl Fitting<'_> {
                         Code::SeedDoesNotFit,
                         format!("the search's `{}` has no outcome `{outcome}`", our.name),
                     )
-                    .at(self.transition_span(outcome), "an outcome the spec's skill does not have")
+                    .at(
+                        self.transition_span(outcome),
+                        "an outcome the spec's skill does not have",
+                    )
                     .with_help("check the automaton against the spec it seeds, or re-evolve it"),
                 );
             }
@@ -253,7 +257,10 @@ impl Fitting<'_> {
                     diags.push(
                         Diagnostic::new(Code::SeedDoesNotFit, why)
                             .at(span, "does not fit the spec's parameter")
-                            .with_help(format!("the spec declares `{name}` as {}", kind_text(kind))),
+                            .with_help(format!(
+                                "the spec declares `{name}` as {}",
+                                kind_text(kind)
+                            )),
                     );
                     values.extend(std::iter::repeat_n(0.0, kind.n_genes()));
                 }
@@ -277,7 +284,9 @@ fn fits(kind: &ParamKind, values: &[f64]) -> Result<(), String> {
         ParamKind::Real { lo, hi, .. } | ParamKind::Ctrnn { lo, hi, .. } => *lo <= v && v <= *hi,
         ParamKind::Int { lo, hi } => v.fract() == 0.0 && (*lo as f64) <= v && v <= *hi as f64,
         ParamKind::Bool => v == 0.0 || v == 1.0,
-        ParamKind::Choice { variants, .. } => v.fract() == 0.0 && v >= 0.0 && v < variants.len() as f64,
+        ParamKind::Choice { variants, .. } => {
+            v.fract() == 0.0 && v >= 0.0 && v < variants.len() as f64
+        }
     };
     match values.iter().find(|v| !ok(**v)) {
         Some(v) => Err(format!("is {v}, outside the spec's range")),

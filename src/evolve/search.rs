@@ -310,6 +310,9 @@ fn validate(s: &Settings) -> Result<(), String> {
 
 const NO_RECENT: &VecDeque<Individual> = &VecDeque::new();
 
+/// A generation's trial starts of one run, and the streams where they leave off.
+type Worlds<P> = (Vec<<P as Problem>::Start>, Vec<Rng>);
+
 /// A running search over one problem.
 pub struct Search<'p, P: Problem> {
     problem: &'p P,
@@ -577,13 +580,13 @@ impl<'p, P: Problem> Search<'p, P> {
         // With common random numbers every genome of a run plays the same
         // streams, so what a trial draws before its automaton acts (the
         // world) is drawn once per run here, not once per genome.
-        let mut shared: Vec<Option<(Vec<P::Start>, Vec<Rng>)>> = Vec::new();
+        let mut shared: Vec<Option<Worlds<P>>> = Vec::new();
         if s.common_random_numbers {
             shared.resize_with(seeds.len(), || None);
             let mut wanted: Vec<usize> = located.iter().map(|&(k, _)| k).collect();
             wanted.sort_unstable();
             wanted.dedup();
-            let drawn: Vec<(usize, Vec<P::Start>, Vec<Rng>)> = wanted
+            let drawn: Vec<(usize, Worlds<P>)> = wanted
                 .par_iter()
                 .map(|&k| {
                     let (starts, streams) = (0..trials as usize)
@@ -593,11 +596,11 @@ impl<'p, P: Problem> Search<'p, P> {
                             (problem.start(&mut rng), rng)
                         })
                         .unzip();
-                    (k, starts, streams)
+                    (k, (starts, streams))
                 })
                 .collect();
-            for (k, starts, streams) in drawn {
-                shared[k] = Some((starts, streams));
+            for (k, worlds) in drawn {
+                shared[k] = Some(worlds);
             }
         }
         let shared = &shared;
@@ -918,7 +921,9 @@ impl<'p, P: Problem> Search<'p, P> {
             .map(|&i| alive[i])
             .collect();
         dropped.sort_unstable();
-        self.state.dropped.extend(dropped.into_iter().map(|k| (k, g)));
+        self.state
+            .dropped
+            .extend(dropped.into_iter().map(|k| (k, g)));
     }
 
     /// Statistics of the individuals of the runs still going.

@@ -153,7 +153,10 @@ fn halving_drops_the_weaker_half_and_stops_breeding_it() {
     // At generation 4, one of the two left; dropped runs keep their last generation.
     assert_eq!(search.state().dropped.len(), 3);
     for (&(k, _), before) in dropped.iter().zip(&frozen) {
-        assert_eq!(&search.state().population[k * 16..(k + 1) * 16], &before[..]);
+        assert_eq!(
+            &search.state().population[k * 16..(k + 1) * 16],
+            &before[..]
+        );
         assert!(!search
             .state()
             .run_history
@@ -238,7 +241,10 @@ fn ranks_that_divide_the_runs_give_the_single_process_bytes() {
         .with_exchange(&handles[0] as &dyn Exchange)
         .err()
         .unwrap();
-    assert!(err.contains("3 ranks must divide the portfolio's 4 islands"), "{err}");
+    assert!(
+        err.contains("3 ranks must divide the portfolio's 4 islands"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -264,7 +270,10 @@ fn a_target_stops_at_the_first_run_that_passes_on_worlds_eval_does_not_use() {
         }
         Ok::<_, ()>(Control::Continue)
     };
-    assert_eq!(run.run(&AtomicBool::new(false), &mut on_event), Ok(End::Reached));
+    assert_eq!(
+        run.run(&AtomicBool::new(false), &mut on_event),
+        Ok(End::Reached)
+    );
     let last = retests.last().unwrap().clone();
     assert!(last.reached);
     // No earlier run's own answer passed at that generation.
@@ -282,7 +291,10 @@ fn a_target_stops_at_the_first_run_that_passes_on_worlds_eval_does_not_use() {
     let want = held_out(&last.result.best, tag::RETEST);
     assert_eq!(last.eval.success_rate, want.success_rate);
     assert_eq!(
-        search.finish_runs(&[last.result.run], &mut Vec::new()).unwrap().best,
+        search
+            .finish_runs(&[last.result.run], &mut Vec::new())
+            .unwrap()
+            .best,
         last.result.best
     );
 }
@@ -325,11 +337,17 @@ fn fsac_evolve_runs_a_portfolio_and_names_the_run_that_won() {
     assert!(line.contains(" of 3 (that run alone: --seed "), "{line}");
     assert!(line.contains("halving dropped runs "), "{line}");
     let text = std::fs::read_to_string(dir.path().join("p.fsa")).unwrap();
-    assert!(text.contains("of a portfolio of 3 (that run alone: seed "), "{text}");
+    assert!(
+        text.contains("of a portfolio of 3 (that run alone: seed "),
+        "{text}"
+    );
     // One statistics row per run still going and generation, with its run.
     let csv = std::fs::read_to_string(dir.path().join("p.stats.csv")).unwrap();
     let mut lines = csv.lines();
-    assert!(lines.next().unwrap().starts_with("generation,run,best,"), "{csv}");
+    assert!(
+        lines.next().unwrap().starts_with("generation,run,best,"),
+        "{csv}"
+    );
     let keys: Vec<(String, String)> = lines
         .map(|l| {
             let mut f = l.split(',');
@@ -340,5 +358,10 @@ fn fsac_evolve_runs_a_portfolio_and_names_the_run_that_won() {
     assert_eq!((of("0"), of("1"), of("2"), of("3")), (3, 3, 3, 2), "{csv}");
     // `fsac plot` draws one line of them.
     let plot = crate::support::fsac_bin(&["plot", "p.stats.csv", "-o", "p.svg"], dir.path());
-    assert_eq!(crate::support::code(&plot), 0, "{}", crate::support::stderr(&plot));
+    assert_eq!(
+        crate::support::code(&plot),
+        0,
+        "{}",
+        crate::support::stderr(&plot)
+    );
 }

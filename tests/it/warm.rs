@@ -125,8 +125,14 @@ fn evolve_from_refuses_what_does_not_fit_before_the_search() {
     let out = evolve_from(dir.path(), &["direct.fsa"]);
     let err = stderr(&out);
     assert_eq!(code(&out), 1, "{err}");
-    assert!(err.contains("leads straight to the exit `success`"), "{err}");
-    assert!(err.contains("direct.fsa:7:"), "the transition's span: {err}");
+    assert!(
+        err.contains("leads straight to the exit `success`"),
+        "{err}"
+    );
+    assert!(
+        err.contains("direct.fsa:7:"),
+        "the transition's span: {err}"
+    );
 
     // A skill of the same name declared with other outcomes.
     write(
