@@ -200,13 +200,20 @@ pub fn assemble(
 ) -> Result<Evolved, String> {
     let used: Vec<SkillId> = found.fsa.states.iter().map(|s| s.skill).collect();
     let imports = use_lines(checked, item, place, Some(&used))?;
-    let text = source(checked, item, found, imports);
+    let records = source_records(checked, &place.dir, place.locate);
+    let text = source(checked, item, found, imports, &records);
     let recheck = crate::check::check(name, &text, loader);
     Ok(Evolved { text, recheck })
 }
 
 /// The source of the evolved automaton, with its provenance in a header comment.
-fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: Imports) -> String {
+fn source(
+    checked: &Checked,
+    item: &CheckedEvolve,
+    found: &Found<'_>,
+    imports: Imports,
+    records: &[(String, String)],
+) -> String {
     let Found {
         fsa,
         run,
@@ -223,7 +230,38 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         reward,
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
+    let hash = sources_hash(checked);
+    let spec_name = spec.to_string_lossy().replace('\\', "/");
+    let mut header = format!(
+        "// Evolved by fsac from {spec_name} (sources sha256 {hash}), seed {}, generation {} of {}{}.\n",
+        settings.seed,
+        run.generation,
+        settings.generations,
+        if run.stopped { ", stopped early" } else { "" }
+    );
+    header.push_str(&format!(
+        "// Fitness {} over {} trials",
+        short(run.fitness),
+        settings.trials
+    ));
+    match run.validation {
+        Some(v) => header.push_str(&format!(
+            "; {} on a re-test of {} trials (best of {} candidates).\n",
+            short(v),
+            settings.final_trials,
+            run.candidates
+        )),
+        None => header.push_str(".\n"),
+    }
+    header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
+    header.push_str(&crate::fsa::format::lines(records));
+    format!("{header}{}", crate::syntax::print(&file))
+}
 
+/// The hash of all of a spec's sources together, as the header's first
+/// line records it: each name relative to the spec's folder and each text,
+/// in the check's order.
+pub fn sources_hash(checked: &Checked) -> String {
     // Names relative to the spec's folder, both without `.` and `x/..`: the
     // hash is the same from any working directory, however the spec is named.
     let entry = checked.sources.iter().next().map(|(_, s)| s.name.as_str());
@@ -251,31 +289,63 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         hasher.update([0]);
     }
     let digest = hasher.finalize();
-    let hash: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
-    let spec_name = spec.to_string_lossy().replace('\\', "/");
-    let mut header = format!(
-        "// Evolved by fsac from {spec_name} (sources sha256 {hash}), seed {}, generation {} of {}{}.\n",
-        settings.seed,
-        run.generation,
-        settings.generations,
-        if run.stopped { ", stopped early" } else { "" }
-    );
-    header.push_str(&format!(
-        "// Fitness {} over {} trials",
-        short(run.fitness),
-        settings.trials
-    ));
-    match run.validation {
-        Some(v) => header.push_str(&format!(
-            "; {} on a re-test of {} trials (best of {} candidates).\n",
-            short(v),
-            settings.final_trials,
-            run.candidates
-        )),
-        None => header.push_str(".\n"),
-    }
-    header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
-    format!("{header}{}", crate::syntax::print(&file))
+    digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// Each source of a check, as the header's `source` lines record it: its
+/// name relative to `dir` (the evolved file's folder, absolute; `std/...`
+/// as it is) and the hash of its text. `locate` gives a source's absolute
+/// path by its name in the check (a name it cannot place is kept as it is).
+pub fn source_records(
+    checked: &Checked,
+    dir: &Path,
+    locate: &dyn Fn(&str) -> Result<PathBuf, String>,
+) -> Vec<(String, String)> {
+    checked
+        .sources
+        .iter()
+        .map(|(_, source)| {
+            let name = if source.name.starts_with("std/") || source.name.starts_with('<') {
+                source.name.clone()
+            } else {
+                match locate(&source.name) {
+                    Ok(full) => relative(dir, &full),
+                    Err(_) => source.name.replace('\\', "/"),
+                }
+            };
+            (name, crate::fsa::format::text_hash(&source.text))
+        })
+        .collect()
+}
+
+/// A source the evolved file was evolved from whose text is not the one
+/// it now reads.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Stale {
+    /// The source, as the header names it; `None` for a file that records
+    /// only the hash of all its sources together (written before per-file
+    /// hashes), which cannot say which file changed.
+    pub file: Option<String>,
+    pub recorded: String,
+    pub now: String,
+}
+
+/// The sources an evolved file records (`header`) whose text differs from
+/// what it reads now (`now`: [`source_records`] of its own check, from its
+/// own folder). A recorded source it no longer reads is not compared.
+pub fn stale_sources(header: &crate::fsa::format::Header, now: &[(String, String)]) -> Vec<Stale> {
+    header
+        .sources
+        .iter()
+        .filter_map(|(name, recorded)| {
+            let (_, hash) = now.iter().find(|(n, _)| n == name)?;
+            (hash != recorded).then(|| Stale {
+                file: Some(name.clone()),
+                recorded: recorded.clone(),
+                now: hash.clone(),
+            })
+        })
+        .collect()
 }
 
 fn short(v: f64) -> String {

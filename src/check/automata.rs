@@ -11,7 +11,7 @@ use super::CheckedFsa;
 use crate::check::suggest;
 use crate::check::table::{ParamRow, SkillTable};
 use crate::diag::{Code, Diagnostic};
-use crate::fsa::{Fsa, ParamKind, SkillId, State, Target};
+use crate::fsa::{format, Fsa, ParamKind, SkillId, State, Target};
 use crate::source::Span;
 use crate::syntax::ast;
 use std::collections::{HashMap, HashSet};
@@ -26,6 +26,7 @@ impl<'f> Checker<'f> {
         own: SkillId,
     ) -> Option<CheckedFsa> {
         let file = r.file;
+        let genes = self.reads_genes(file, table, index);
         let mut resolve = |ident: &ast::Ident| -> Option<SkillId> {
             let t = self.expect_item(file, ident, "skill", |i| {
                 matches!(i, ast::Item::Skill(_) | ast::Item::Fsa(_))
@@ -43,8 +44,10 @@ impl<'f> Checker<'f> {
             }
             index.get(&t).copied()
         };
-        let (fsa, diags) = from_syntax(item, table, &mut resolve);
+        let mut edits = Vec::new();
+        let (fsa, diags) = from_syntax(item, table, &mut resolve, genes.then_some(&mut edits));
         self.diags.extend(diags);
+        self.upgrade.extend(edits);
         let limit = item.limit.as_ref().and_then(parse_limit);
         let reward = match &item.reward {
             Some(name) => {
@@ -61,6 +64,103 @@ impl<'f> Checker<'f> {
             reward,
             span: item.span,
         })
+    }
+
+    /// Whether the state values of `file` are genes (format 1, the layout
+    /// before values in units), decided once per file and reported once
+    /// (E0421, naming `fsac upgrade`). Its header's `fsac format N` says so;
+    /// a file without one holds genes when it gives a list for a scalar
+    /// `real` (format 1 wrote every parameter as a list), or when it is an
+    /// evolved file (`// Evolved by fsac from`) whose list values all lie in
+    /// [0, 1] though some of their ranges reach beyond, and no `real` is a
+    /// bare number (as units write it).
+    fn reads_genes(
+        &mut self,
+        file: usize,
+        table: &SkillTable,
+        index: &HashMap<ItemRef, SkillId>,
+    ) -> bool {
+        if let Some(&genes) = self.gene_files.get(&file) {
+            return genes;
+        }
+        let f = &self.files[file];
+        let header = format::read(&f.text);
+        let source = f.id;
+        let line_span = |r: &std::ops::Range<usize>| Span::new(source, r.start, r.end);
+        // Every state argument of the file's automata with its parameter.
+        let mut args: Vec<(&ast::Arg, &ParamRow)> = Vec::new();
+        for item in &f.ast.items {
+            let ast::Item::Fsa(fi) = item else { continue };
+            for s in &fi.states {
+                let row = self.scopes[file]
+                    .names
+                    .get(&s.skill.name)
+                    .and_then(|(t, _)| index.get(t))
+                    .and_then(|id| table.skills.get(id.0 as usize));
+                let Some(row) = row else { continue };
+                for a in &s.args {
+                    let p = a.name.as_ref().and_then(|n| row.params.iter().find(|p| p.name == n.name));
+                    if let Some(p) = p {
+                        args.push((a, p));
+                    }
+                }
+            }
+        }
+        let scalar = |p: &ParamRow| matches!(p.kind, ParamKind::Real { len: 1, .. });
+        let listed = |a: &ast::Arg| matches!(a.value.kind, ast::ExprKind::Vector(_));
+        let scalar_list = args.iter().find(|(a, p)| scalar(p) && listed(a));
+        let genes_why = match &header.format {
+            Some((n, _)) if *n == format::CURRENT => None,
+            Some((n, range)) if *n == format::GENES => Some((line_span(range), "the header says format 1: genes".to_string())),
+            Some((n, range)) => {
+                let d = Diagnostic::new(
+                    Code::UnknownFileFormat,
+                    format!("this file is in format {n}, which this fsac does not read (it reads formats {} and {})", format::GENES, format::CURRENT),
+                )
+                .at(line_span(range), "the file's format")
+                .with_help("a newer fsac wrote it: read it with that version, or evolve it again with this one");
+                self.report(d);
+                None
+            }
+            None => match scalar_list {
+                Some((a, p)) => Some((a.value.span, format!("`{}` is `{}`: a list for it is a gene list", p.name, p.ty))),
+                None if header.evolved => {
+                    let lists: Vec<_> = args
+                        .iter()
+                        .filter(|(_, p)| matches!(p.kind, ParamKind::Real { len, .. } if len > 1) || matches!(p.kind, ParamKind::Ctrnn { .. }))
+                        .collect();
+                    let wide = |p: &ParamRow| p.kind.real_bounds().is_some_and(|(lo, hi)| lo < 0.0 || hi > 1.0);
+                    let unit = |a: &ast::Arg| match &a.value.kind {
+                        ast::ExprKind::Vector(es) => es.iter().all(|e| {
+                            crate::check::signed_number(e).is_some_and(|(_, v)| (0.0..=1.0).contains(&v))
+                        }),
+                        _ => false,
+                    };
+                    let bare_real = args.iter().any(|(a, p)| scalar(p) && !listed(a));
+                    let evidence = lists.iter().any(|(_, p)| wide(p));
+                    (evidence && !bare_real && lists.iter().all(|(a, _)| unit(a)))
+                        .then(|| lists.first().map(|(a, p)| (a.value.span, format!("every value of this evolved file lies in [0, 1], though `{}` is `{}`: these are genes", p.name, p.ty))))
+                        .flatten()
+                }
+                None => None,
+            },
+        };
+        let genes = genes_why.is_some();
+        if let Some((span, why)) = genes_why {
+            let name = &self.files[file].name;
+            let d = Diagnostic::new(
+                Code::WrongValueKind,
+                format!("`{name}` holds genes in [0, 1], the format of files written before values in units"),
+            )
+            .at(span, why)
+            .with_help(format!(
+                "`fsac upgrade {name}` rewrites it in units (each gene g becomes LO + g × (HI − LO) of its parameter's range)"
+            ))
+            .with_note("read as values, its genes would silently mean other numbers");
+            self.report(d);
+        }
+        self.gene_files.insert(file, genes);
+        genes
     }
 
     /// The automata that the states of automaton `r` run (itself excluded),
@@ -224,6 +324,7 @@ fn values(
     row: &ParamRow,
     param: &str,
     diags: &mut Vec<Diagnostic>,
+    edits: Option<&mut Vec<(Span, String)>>,
 ) -> Option<Vec<f64>> {
     let (kind, ty) = (&row.kind, row.ty.as_str());
     let e = &arg.value;
@@ -231,14 +332,28 @@ fn values(
         // A parameter whose declaration was reported takes nothing here.
         return Some(Vec::new());
     }
+    if let (Some(edits), true) = (edits, kind.real_bounds().is_some()) {
+        return genes(e, kind, param, diags, edits);
+    }
     let one = |v: Option<f64>, diags: &mut Vec<Diagnostic>| {
         v.map(|v| vec![v])
             .filter(|v| in_range(kind, ty, v[0], e.span, diags))
     };
     match kind {
         ParamKind::Real { len: 1, .. } => match &e.kind {
-            ast::ExprKind::Vector(elems) if elems.len() == 1 => {
-                reals(&elems[..], kind, ty, 1, param, e.span, diags)
+            ast::ExprKind::Vector(elems) => {
+                let first = elems.first().map_or_else(|| "0.5".to_string(), |x| {
+                    crate::check::signed_number(x).map_or_else(|| "0.5".to_string(), |(t, _)| t)
+                });
+                diags.push(
+                    Diagnostic::new(
+                        Code::WrongValueKind,
+                        format!("`{param}` is `{ty}`; a list is not one of its values"),
+                    )
+                    .at(e.span, "a list for a single number")
+                    .with_help(format!("write the number: `{param}: {first}`")),
+                );
+                None
             }
             _ => match crate::check::signed_number(e) {
                 Some((_, v)) => one(Some(v), diags),
@@ -293,6 +408,52 @@ fn values(
             None
         }
     }
+}
+
+/// A real or network parameter's genes (format 1): a list of them (a
+/// bare number for a scalar too), each in [0, 1]; their values in units,
+/// with the text that replaces `e` in the upgraded file.
+fn genes(
+    e: &ast::Expr,
+    kind: &ParamKind,
+    param: &str,
+    diags: &mut Vec<Diagnostic>,
+    edits: &mut Vec<(Span, String)>,
+) -> Option<Vec<f64>> {
+    let elems = match &e.kind {
+        ast::ExprKind::Vector(elems) => elems.iter().collect::<Vec<_>>(),
+        _ => vec![e],
+    };
+    let mut gs = Vec::with_capacity(elems.len());
+    for x in elems {
+        match crate::check::signed_number(x) {
+            Some((_, g)) if (0.0..=1.0).contains(&g) => gs.push(g),
+            found => {
+                diags.push(
+                    Diagnostic::new(Code::GeneOutOfRange, match found {
+                        Some((t, _)) => format!("gene {t} of `{param}` is outside [0, 1]"),
+                        None => format!("the genes of `{param}` must be plain numbers"),
+                    })
+                    .at(x.span, "not a gene in [0, 1]")
+                    .with_help("a file in the gene format holds genes in [0, 1]; bring it into [0, 1] before `fsac upgrade`"),
+                );
+                return None;
+            }
+        }
+    }
+    if gs.len() != kind.n_genes() {
+        diags.push(
+            Diagnostic::new(
+                Code::GeneCount,
+                format!("`{param}` takes {} genes, found {}", kind.n_genes(), gs.len()),
+            )
+            .at(e.span, format!("expected {} genes", kind.n_genes())),
+        );
+        return None;
+    }
+    let values = kind.decode(&gs);
+    edits.push((e.span, kind.value(&values).to_string()));
+    Some(values)
 }
 
 /// A list of `want` numbers, each in range.
@@ -412,10 +573,14 @@ fn not_a_list(
 /// Builds the automaton of an `fsa` item. `resolve` maps a state's skill name
 /// to its row in `table`, reporting unknown names itself (it returns `None`).
 /// The automaton is `None` when any error was found.
+/// With `edits`, the file holds genes (format 1): real and network values
+/// are read as genes and mapped into units, and each one's text in units is
+/// pushed to `edits` (the upgrade).
 pub fn from_syntax(
     item: &ast::FsaItem,
     table: &SkillTable,
     resolve: &mut dyn FnMut(&ast::Ident) -> Option<SkillId>,
+    mut edits: Option<&mut Vec<(Span, String)>>,
 ) -> (Option<Fsa>, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let exits: Vec<String> = item.outcomes.iter().map(|o| o.name.clone()).collect();
@@ -571,7 +736,7 @@ pub fn from_syntax(
                 continue;
             }
             seen[p] = Some(a);
-            given[p] = values(a, &row.params[p], &name.name, &mut diags);
+            given[p] = values(a, &row.params[p], &name.name, &mut diags, edits.as_deref_mut());
         }
         let missing: Vec<String> = row
             .params

@@ -82,6 +82,9 @@ pub struct Checked {
     /// The entry file's syntax tree, if it parsed without errors (the
     /// language server answers requests from it instead of parsing again).
     pub entry_tree: Option<ast::File>,
+    /// For files in the gene format (format 1, E0421): each state value's
+    /// span and its text in units, what `fsac upgrade` writes in its place.
+    pub upgrade: Vec<(Span, String)>,
 }
 
 impl Checked {
@@ -194,6 +197,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.warn_unused_imports();
 
     let mut diagnostics = std::mem::take(&mut c.diags);
+    let upgrade = std::mem::take(&mut c.upgrade);
     diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.source, s.start)));
     let failed = crate::diag::has_errors(&diagnostics);
     let program = (!failed).then(|| ir::Program {
@@ -240,6 +244,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         evolve,
         diagnostics,
         entry_tree,
+        upgrade,
     }
 }
 

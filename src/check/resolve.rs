@@ -149,6 +149,10 @@ pub(crate) struct Checker<'f> {
     pub fsa_depths: HashMap<ItemRef, u32>,
     /// E0315 found in skill bodies, reported by `check::reuse` with the place of reuse.
     pub world_mismatches: Vec<(ItemRef, Diagnostic)>,
+    /// Per file with automata: whether its state values are genes (format 1).
+    pub gene_files: HashMap<usize, bool>,
+    /// The rewrite of gene-form state values into units (`Checked::upgrade`).
+    pub upgrade: Vec<(Span, String)>,
 }
 
 /// The type of an `enum` item (`Ty::Enum`).
@@ -233,6 +237,8 @@ impl<'f> Checker<'f> {
             program_world: None,
             world_mismatches: Vec::new(),
             fsa_depths: HashMap::new(),
+            gene_files: HashMap::new(),
+            upgrade: Vec::new(),
         }
     }
 

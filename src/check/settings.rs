@@ -27,6 +27,7 @@ impl Checker<'_> {
             if let ast::Item::Evolve(e) = item {
                 let checked = self.check_evolve(r.file, e, index);
                 self.check_generation(e, &checked, table);
+                self.check_exits(e, &checked, table);
                 if r.file == 0 {
                     out.push(checked);
                 }
@@ -216,6 +217,36 @@ impl Checker<'_> {
             super::limits::STATE_BYTES,
             super::limits::MAX_GENERATION_BYTES
         ));
+        self.report(d);
+    }
+
+    /// The evolved automaton's exits are its skills' `exit` outcomes: with
+    /// none, no automaton can end (and none can be written, `fsa E -> {`).
+    /// Reported at the item, before a search runs.
+    fn check_exits(&mut self, e: &ast::EvolveItem, c: &CheckedEvolve, table: &super::SkillTable) {
+        let rows: Vec<_> = c
+            .skills
+            .iter()
+            .filter_map(|id| table.skills.get(id.0 as usize))
+            .collect();
+        if rows.is_empty() || rows.iter().any(|row| !row.exits.is_empty()) {
+            return;
+        }
+        let names: Vec<String> = rows.iter().map(|r| format!("`{}`", r.name)).collect();
+        let mut d = Diagnostic::new(
+            Code::EvolveWithoutExit,
+            format!(
+                "`evolve {}` searches skills of which none has an `exit` outcome, so no automaton of them can end",
+                e.name.name
+            ),
+        )
+        .at(e.name.span, "no skill of this search can end its automaton");
+        if let Some(s) = e.settings.iter().find(|s| s.key.name == "skills") {
+            d = d.with_label(s.span, format!("{}: no `exit` outcome", names.join(", ")));
+        }
+        d = d.with_help(
+            "give some skill an `exit` outcome (`skill Dock -> exit done | failure { ... }`), or add a skill that has one to `skills`",
+        );
         self.report(d);
     }
 

@@ -197,7 +197,24 @@ fn load(side: Side<'_>, name: Option<&str>, color: bool) -> Option<(Checked, usi
             return None;
         }
     };
-    let checked = crate::check::check(shown, &text, &FsLoader::for_entry(path));
+    let mut checked = crate::check::check(shown, &text, &FsLoader::for_entry(path));
+    // A file in the gene format is compared as `fsac upgrade` would write
+    // it, in units, so an upgrade alone is no change.
+    let entry = checked.sources.iter().next().map(|(id, _)| id);
+    let edits: Vec<_> = checked
+        .upgrade
+        .iter()
+        .filter(|(span, _)| Some(span.source) == entry)
+        .map(|(span, t)| (span.start as usize..span.end as usize, t.clone()))
+        .collect();
+    if !edits.is_empty() {
+        let upgraded = crate::fsa::format::rewrite(&text, &edits, None);
+        let again = crate::check::check(shown, &upgraded, &FsLoader::for_entry(path));
+        if !again.has_errors() {
+            eprintln!("note: `{shown}` holds genes (the format before values in units); compared in units, as `fsac upgrade` writes it");
+            checked = again;
+        }
+    }
     if checked.has_errors() {
         show(&checked.diagnostics, &checked, color);
         eprintln!("{shown}: cannot compare a file with errors; `fsac check {shown}` lists them");

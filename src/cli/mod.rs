@@ -25,7 +25,9 @@ mod lsp;
 mod mpi;
 mod replay;
 mod serve;
+mod sources;
 mod trace;
+mod upgrade;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -80,6 +82,9 @@ enum Command {
     },
     /// Rewrite .fsa files in the canonical style (comments are kept).
     Fmt(fmt::FmtArgs),
+    /// Rewrite files of an older format in place: genes into values in
+    /// units, and the evolved file's header (format line, source records).
+    Upgrade(upgrade::UpgradeArgs),
     /// Evolve an automaton from a spec's `evolve` item and write it as .fsa source.
     Evolve(evolve::EvolveArgs),
     /// Re-test an automaton on fresh random worlds: success rate, endings, transitions.
@@ -135,6 +140,7 @@ pub fn main() -> ExitCode {
         }
         Command::Explain { code } => check::explain(&code),
         Command::Fmt(args) => fmt::run(args, color),
+        Command::Upgrade(args) => upgrade::run(args, color),
         Command::Evolve(args) => evolve::run(args, color),
         Command::Eval(args) => eval::eval(args, color),
         Command::Run(args) => eval::run(args, color),

@@ -98,6 +98,7 @@ codes! {
     ArrayLenMismatch = "E0224", Error, "two arrays of different lengths where one length is needed";
     DuplicateVariant = "E0225", Error, "an `enum` that names one variant twice";
     EmptyEnum = "E0226", Error, "an `enum` without variants";
+    AssignThroughLoopCopy = "E0230", Error, "an assignment to a field or element of a `for` loop's variable, a copy of the array's element";
     UnknownVariant = "E0227", Error, "`Enum.name` where the enum has no variant `name`";
     CallChainTooWide = "E0250", Error, "a chain of calls whose frames together are wider than a run holds";
 
@@ -141,7 +142,8 @@ codes! {
     RecursiveAutomaton = "E0413", Error, "an automaton that runs itself, directly or through others";
     AutomataTooDeep = "E0414", Error, "automata that run automata nested deeper than fsac runs";
     ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
-    WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
+    WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice, a list for a real), or a file in the gene format";
+    UnknownFileFormat = "E0423", Error, "a file whose `fsac format` line names a format this fsac does not read";
     ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
@@ -152,6 +154,7 @@ codes! {
     MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
     GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
+    EvolveWithoutExit = "E0560", Error, "an `evolve` item whose skills have no `exit` outcome, so no automaton of them can end";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

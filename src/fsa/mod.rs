@@ -1,6 +1,7 @@
 //! Automata: the model (states, transitions, skill signatures) and its emission as syntax.
 
 pub mod emit;
+pub mod format;
 pub mod model;
 pub mod param;
 pub mod view;

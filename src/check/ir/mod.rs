@@ -358,6 +358,8 @@ pub enum Builtin {
     ArgMax,
     Any,
     All,
+    /// `count(a)`: how many elements of a `bool[N]` are true.
+    Count,
     Dot,
     Norm,
 }
@@ -395,6 +397,7 @@ impl Builtin {
             | Builtin::ArgMax
             | Builtin::Any
             | Builtin::All
+            | Builtin::Count
             | Builtin::Dot
             | Builtin::Norm => return None,
         })

@@ -170,6 +170,7 @@ pub fn reduce(func: Builtin, a: &[f64], b: &[f64]) -> Option<f64> {
         Builtin::ArgMax => arg(|x, best| x > best),
         Builtin::Any => bool_f(a.iter().any(|&x| x != 0.0)),
         Builtin::All => bool_f(a.iter().all(|&x| x != 0.0)),
+        Builtin::Count => a.iter().filter(|&&x| x != 0.0).count() as f64,
         Builtin::Dot => return dot(a, b),
         Builtin::Norm => dot(a, a)?.sqrt(),
         _ => return None,

@@ -60,6 +60,7 @@ const ARRAY_BUILTINS: &[(&str, Option<Builtin>, &[&str])] = &[
     ("argmax", Some(Builtin::ArgMax), &["a"]),
     ("any", Some(Builtin::Any), &["a"]),
     ("all", Some(Builtin::All), &["a"]),
+    ("count", Some(Builtin::Count), &["a"]),
     ("dot", Some(Builtin::Dot), &["a", "b"]),
     ("norm", Some(Builtin::Norm), &["v"]),
     ("int", Some(Builtin::Trunc), &["x"]),
@@ -390,7 +391,7 @@ impl<'f> Checker<'f> {
             return (Ty::Int, konst(vec![f64::from(elems[0].1)], span));
         };
         let (elem, n) = elems[0].clone();
-        let want_bool = matches!(func, Builtin::Any | Builtin::All);
+        let want_bool = matches!(func, Builtin::Any | Builtin::All | Builtin::Count);
         let fits = if want_bool {
             elem == Ty::Bool
         } else {
@@ -427,7 +428,7 @@ impl<'f> Checker<'f> {
         }
         let ty = match func {
             Builtin::Any | Builtin::All => Ty::Bool,
-            Builtin::ArgMin | Builtin::ArgMax => Ty::Int,
+            Builtin::ArgMin | Builtin::ArgMax | Builtin::Count => Ty::Int,
             Builtin::Sum | Builtin::MinOf | Builtin::MaxOf if elem == Ty::Int => Ty::Int,
             _ => Ty::Real,
         };

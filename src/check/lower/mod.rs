@@ -62,6 +62,9 @@ pub(crate) struct Body {
     world_checked: bool,
     /// `for` loops around the statement being lowered (`break` needs one).
     loops: u32,
+    /// The element copies of the `for x in array` loops around the statement:
+    /// the copy's local offset, the array as written (E0230 names it).
+    loop_copies: Vec<(u32, String)>,
 }
 
 impl Body {
@@ -74,6 +77,7 @@ impl Body {
             calls: Vec::new(),
             world_checked: false,
             loops: 0,
+            loop_copies: Vec::new(),
         }
     }
 

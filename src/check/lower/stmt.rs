@@ -324,6 +324,12 @@ impl<'f> Checker<'f> {
                     offset,
                     ty: et.clone(),
                 });
+                let text = &self.files[b.file].text;
+                let array = text
+                    .get(iter.span.start as usize..iter.span.end as usize)
+                    .unwrap_or("the array")
+                    .to_string();
+                b.loop_copies.push((offset, array));
             }
             Some(None) => b.locals.push(Local {
                 name: var.name.clone(),
@@ -334,7 +340,9 @@ impl<'f> Checker<'f> {
             None => b.declare_broken(&var.name),
         }
         b.loops += 1;
+        let copies = b.loop_copies.len();
         let (_, mut blk) = self.block(b, body);
+        b.loop_copies.truncate(copies);
         b.loops -= 1;
         b.locals.truncate(mark);
         elem.as_ref()?;
@@ -376,8 +384,12 @@ impl<'f> Checker<'f> {
         value: &'f ast::Expr,
         span: Span,
     ) -> Option<ir::Stmt> {
+        let through_copy = self.through_loop_copy(b, target);
         let place = self.place(b, target);
         let (vt, vx) = self.expr(b, value);
+        if through_copy {
+            return None;
+        }
         let place = place?;
         self.warn_int_division(&place.ty, &vt, value);
         let label = format!("assigned to a `{}`", self.ty_name(&place.ty));
@@ -401,6 +413,48 @@ impl<'f> Checker<'f> {
                 span,
             },
         })
+    }
+
+    /// `t.tidied = true` in `for t in toys { }` stores into the loop's copy
+    /// of the element, which the next iteration overwrites: a no-op the user
+    /// did not mean. Reports it (E0230) with the index form, and says so.
+    fn through_loop_copy(&mut self, b: &Body, target: &ast::Expr) -> bool {
+        let mut root = unparen(target);
+        let mut depth = 0;
+        while let ExprKind::Field { expr, .. } | ExprKind::Index { expr, .. } = &root.kind {
+            root = unparen(expr);
+            depth += 1;
+        }
+        let ExprKind::Name(id) = &root.kind else {
+            return false;
+        };
+        if depth == 0 {
+            return false;
+        }
+        let Some(local) = b.local(&id.name) else {
+            return false;
+        };
+        let Some((_, array)) = b.loop_copies.iter().rev().find(|(o, _)| *o == local.offset) else {
+            return false;
+        };
+        let text = &self.files[b.file].text;
+        let written = text
+            .get(target.span.start as usize..target.span.end as usize)
+            .unwrap_or(&id.name);
+        let rest = written.strip_prefix(id.name.as_str()).unwrap_or("");
+        let d = Diagnostic::new(
+            Code::AssignThroughLoopCopy,
+            format!(
+                "`{written}` changes a copy: `{}` is a copy of each element of `{array}`, so the array does not change",
+                id.name
+            ),
+        )
+        .at(target.span, "assigns to the loop's copy")
+        .with_help(format!(
+            "loop over the indices and assign through the array: `for i in 0..len({array}) {{ {array}[i]{rest} = ... }}`"
+        ));
+        self.report(d);
+        true
     }
 
     fn not_assignable(&mut self, span: Span, msg: String, help: &str) -> Option<Place> {
