@@ -97,6 +97,18 @@ struct Json<'a> {
     report: &'a diff::Report,
     #[serde(skip_serializing_if = "Option::is_none")]
     behaviour: Option<&'a behaviour::Behaviour>,
+    /// With `--eval`: the sources either file was evolved from that changed since.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    stale_sources: &'a [StaleSide<'a>],
+}
+
+/// A changed source of one side of the diff.
+#[derive(serde::Serialize)]
+struct StaleSide<'a> {
+    /// The automaton file whose header records the source.
+    file: &'a str,
+    #[serde(flatten)]
+    stale: crate::evolved::Stale,
 }
 
 pub fn run(args: DiffArgs, color: bool) -> Status {
@@ -142,6 +154,16 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
         Automaton::from_checked(&cb, ib),
     );
     let rep = diff::diff(&a, &b);
+    // Behaviour is scored on today's sources: say when they are not the
+    // ones a file was evolved from.
+    let mut stale = Vec::new();
+    if args.eval.is_some() {
+        for (side, checked) in [(old, &ca), (new, &cb)] {
+            for s in super::sources::warn_stale(side.1, checked) {
+                stale.push(StaleSide { file: side.0, stale: s });
+            }
+        }
+    }
     let behaviour = match args.eval {
         Some(n) => match (simulation(&ca, ia), simulation(&cb, ib)) {
             (Ok(sa), Ok(sb)) => Some(behaviour::compare(
@@ -169,6 +191,7 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
                 equal: !differs,
                 report: &rep,
                 behaviour: behaviour.as_ref(),
+                stale_sources: &stale,
             })
             .unwrap_or_default()
         ),

@@ -54,6 +54,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
+    let stale = super::sources::warn_stale(&args.fsa, &checked);
     let limit = sim.options().limit;
     if let Err(s) = set_threads(args.threads) {
         return s;
@@ -74,6 +75,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats: &stats,
                 first_fault: first_fault.as_ref(),
                 states: usage.as_ref(),
+                stale_sources: &stale,
             })
             .unwrap_or_default()
         ),
@@ -156,6 +158,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
+    let stale = super::sources::warn_stale(path, &checked);
     let mut trace = Trace::default();
     let mut stream = Simulation::test_stream(args.seed, args.trial);
     let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
@@ -163,7 +166,11 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     if args.format == Format::Json {
         outln!(
             "{}",
-            serde_json::to_string_pretty(&shown).unwrap_or_default()
+            serde_json::to_string_pretty(&RunReport {
+                shown: &shown,
+                stale_sources: &stale,
+            })
+            .unwrap_or_default()
         );
         return Status::Ok;
     }
@@ -210,6 +217,17 @@ struct Report<'a> {
     first_fault: Option<&'a Fault>,
     #[serde(skip_serializing_if = "Option::is_none")]
     states: Option<&'a StatesReport>,
+    /// The sources that changed since the file was evolved (`fsa::format`).
+    stale_sources: &'a [crate::evolved::Stale],
+}
+
+/// `fsac run --format json`: the trace, and the sources that changed since
+/// the file was evolved.
+#[derive(Serialize)]
+struct RunReport<'a> {
+    #[serde(flatten)]
+    shown: &'a Shown,
+    stale_sources: &'a [crate::evolved::Stale],
 }
 
 /// `--states`: each state's visits, and the edges no trial took.

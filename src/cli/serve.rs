@@ -187,6 +187,8 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
     }
     let (checked, idx, sim, inputs) =
         simulation_reading(&args.fsa, args.name.as_deref(), args.limit, color)?;
+    // On stderr: stdout is the robot's protocol.
+    super::sources::warn_stale(&args.fsa, &checked);
     if let Some(log) = &args.log {
         super::load::guard(&[log], &inputs)?;
     }
