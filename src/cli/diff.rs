@@ -106,7 +106,7 @@ struct Json<'a> {
 #[derive(serde::Serialize)]
 struct StaleSide<'a> {
     /// The automaton file whose header records the source.
-    file: &'a str,
+    automaton: &'a str,
     #[serde(flatten)]
     stale: crate::evolved::Stale,
 }
@@ -160,7 +160,10 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
     if args.eval.is_some() {
         for (side, checked) in [(old, &ca), (new, &cb)] {
             for s in super::sources::warn_stale(side.1, checked) {
-                stale.push(StaleSide { file: side.0, stale: s });
+                stale.push(StaleSide {
+                    automaton: side.0,
+                    stale: s,
+                });
             }
         }
     }

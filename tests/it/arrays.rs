@@ -134,3 +134,20 @@ fn enum_values_run_the_same_both_ways() {
         .iter()
         .any(|r| r.outcome.reward != results[0].outcome.reward));
 }
+
+/// `count(b)` is how many elements of a `bool[N]` are true (issue 26 item
+/// 4): the same both ways, equal to a loop's tally, and an `int`.
+#[test]
+fn count_counts_the_true_elements_both_ways() {
+    let results = both_ways("count.fsa", 300);
+    let rewards: Vec<f64> = results.iter().map(|r| r.outcome.reward).collect();
+    for (t, r) in rewards.iter().enumerate() {
+        assert!(
+            r.fract() == 0.0 && (0.0..=5.0).contains(r),
+            "trial {t}: {r}"
+        );
+    }
+    assert!(rewards.contains(&0.0) || rewards.contains(&1.0));
+    assert!(rewards.contains(&4.0) || rewards.contains(&5.0));
+    assert!(rewards.iter().any(|&r| r == 2.0 || r == 3.0));
+}
