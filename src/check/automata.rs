@@ -99,7 +99,10 @@ impl<'f> Checker<'f> {
                     .and_then(|id| table.skills.get(id.0 as usize));
                 let Some(row) = row else { continue };
                 for a in &s.args {
-                    let p = a.name.as_ref().and_then(|n| row.params.iter().find(|p| p.name == n.name));
+                    let p = a
+                        .name
+                        .as_ref()
+                        .and_then(|n| row.params.iter().find(|p| p.name == n.name));
                     if let Some(p) = p {
                         args.push((a, p));
                     }
@@ -108,10 +111,19 @@ impl<'f> Checker<'f> {
         }
         let scalar = |p: &ParamRow| matches!(p.kind, ParamKind::Real { len: 1, .. });
         let listed = |a: &ast::Arg| matches!(a.value.kind, ast::ExprKind::Vector(_));
-        let scalar_list = args.iter().find(|(a, p)| scalar(p) && listed(a));
+        // Format 1 wrote every parameter as a list: a file that also gives a
+        // bare number for a `real` is not in it (its lists are mistakes, E0421).
+        let bare_real = args.iter().any(|(a, p)| scalar(p) && !listed(a));
+        let scalar_list = args
+            .iter()
+            .find(|(a, p)| scalar(p) && listed(a))
+            .filter(|_| !bare_real);
         let genes_why = match &header.format {
             Some((n, _)) if *n == format::CURRENT => None,
-            Some((n, range)) if *n == format::GENES => Some((line_span(range), "the header says format 1: genes".to_string())),
+            Some((n, range)) if *n == format::GENES => Some((
+                line_span(range),
+                "the header says format 1: genes".to_string(),
+            )),
             Some((n, range)) => {
                 let d = Diagnostic::new(
                     Code::UnknownFileFormat,
@@ -123,20 +135,30 @@ impl<'f> Checker<'f> {
                 None
             }
             None => match scalar_list {
-                Some((a, p)) => Some((a.value.span, format!("`{}` is `{}`: a list for it is a gene list", p.name, p.ty))),
+                Some((a, p)) => Some((
+                    a.value.span,
+                    format!("`{}` is `{}`: a list for it is a gene list", p.name, p.ty),
+                )),
                 None if header.evolved => {
                     let lists: Vec<_> = args
                         .iter()
-                        .filter(|(_, p)| matches!(p.kind, ParamKind::Real { len, .. } if len > 1) || matches!(p.kind, ParamKind::Ctrnn { .. }))
+                        .filter(|(_, p)| {
+                            matches!(p.kind, ParamKind::Real { len, .. } if len > 1)
+                                || matches!(p.kind, ParamKind::Ctrnn { .. })
+                        })
                         .collect();
-                    let wide = |p: &ParamRow| p.kind.real_bounds().is_some_and(|(lo, hi)| lo < 0.0 || hi > 1.0);
+                    let wide = |p: &ParamRow| {
+                        p.kind
+                            .real_bounds()
+                            .is_some_and(|(lo, hi)| lo < 0.0 || hi > 1.0)
+                    };
                     let unit = |a: &ast::Arg| match &a.value.kind {
                         ast::ExprKind::Vector(es) => es.iter().all(|e| {
-                            crate::check::signed_number(e).is_some_and(|(_, v)| (0.0..=1.0).contains(&v))
+                            crate::check::signed_number(e)
+                                .is_some_and(|(_, v)| (0.0..=1.0).contains(&v))
                         }),
                         _ => false,
                     };
-                    let bare_real = args.iter().any(|(a, p)| scalar(p) && !listed(a));
                     let evidence = lists.iter().any(|(_, p)| wide(p));
                     (evidence && !bare_real && lists.iter().all(|(a, _)| unit(a)))
                         .then(|| lists.first().map(|(a, p)| (a.value.span, format!("every value of this evolved file lies in [0, 1], though `{}` is `{}`: these are genes", p.name, p.ty))))
@@ -342,9 +364,12 @@ fn values(
     match kind {
         ParamKind::Real { len: 1, .. } => match &e.kind {
             ast::ExprKind::Vector(elems) => {
-                let first = elems.first().map_or_else(|| "0.5".to_string(), |x| {
-                    crate::check::signed_number(x).map_or_else(|| "0.5".to_string(), |(t, _)| t)
-                });
+                let first = elems.first().map_or_else(
+                    || "0.5".to_string(),
+                    |x| {
+                        crate::check::signed_number(x).map_or_else(|| "0.5".to_string(), |(t, _)| t)
+                    },
+                );
                 diags.push(
                     Diagnostic::new(
                         Code::WrongValueKind,
@@ -445,7 +470,11 @@ fn genes(
         diags.push(
             Diagnostic::new(
                 Code::GeneCount,
-                format!("`{param}` takes {} genes, found {}", kind.n_genes(), gs.len()),
+                format!(
+                    "`{param}` takes {} genes, found {}",
+                    kind.n_genes(),
+                    gs.len()
+                ),
             )
             .at(e.span, format!("expected {} genes", kind.n_genes())),
         );
@@ -736,7 +765,13 @@ pub fn from_syntax(
                 continue;
             }
             seen[p] = Some(a);
-            given[p] = values(a, &row.params[p], &name.name, &mut diags, edits.as_deref_mut());
+            given[p] = values(
+                a,
+                &row.params[p],
+                &name.name,
+                &mut diags,
+                edits.as_deref_mut(),
+            );
         }
         let missing: Vec<String> = row
             .params

@@ -229,7 +229,13 @@ impl Checker<'_> {
             .iter()
             .filter_map(|id| table.skills.get(id.0 as usize))
             .collect();
-        if rows.is_empty() || rows.iter().any(|row| !row.exits.is_empty()) {
+        // A listed skill that did not resolve was reported: it may have had one.
+        let listed = e
+            .settings
+            .iter()
+            .find(|s| s.key.name == "skills")
+            .map_or(0, |s| s.values.len());
+        if rows.is_empty() || rows.len() != listed || rows.iter().any(|row| !row.exits.is_empty()) {
             return;
         }
         let names: Vec<String> = rows.iter().map(|r| format!("`{}`", r.name)).collect();

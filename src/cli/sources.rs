@@ -32,7 +32,11 @@ pub fn spec_now(file: &Path, header: &Header) -> Option<Checked> {
     let path = crate::source::lexical_path(&path);
     let text = super::fs::read_regular(&path, super::fs::MAX_MODULE_BYTES, "a spec").ok()?;
     let name = path.to_string_lossy().into_owned();
-    Some(crate::check::check(&name, &text, &FsLoader::for_entry(&path)))
+    Some(crate::check::check(
+        &name,
+        &text,
+        &FsLoader::for_entry(&path),
+    ))
 }
 
 /// The sources of the evolved file `file` (checked as `checked`) that

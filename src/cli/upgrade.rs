@@ -85,7 +85,10 @@ fn upgrade(path: &Path, record: bool, color: bool) -> Result<(), Status> {
             if edits.len() == 1 { "" } else { "s" }
         )
     };
-    outln!("{name}: upgraded to format {} ({what}){note}", format::CURRENT);
+    outln!(
+        "{name}: upgraded to format {} ({what}){note}",
+        format::CURRENT
+    );
     Ok(())
 }
 
@@ -151,7 +154,11 @@ fn show(checked: &Checked, color: bool) {
     if !checked.diagnostics.is_empty() {
         eprintln!(
             "{}\n",
-            diag::render::render_all(&checked.diagnostics, &checked.sources, render_options(color))
+            diag::render::render_all(
+                &checked.diagnostics,
+                &checked.sources,
+                render_options(color)
+            )
         );
     }
 }

@@ -134,7 +134,7 @@ codes! {
     UnknownExit = "E0405", Error, "`-> exit` naming an outcome the automaton does not declare";
     UndeclaredSkillExit = "E0406", Error, "a skill exit that the automaton does not declare";
     GeneCount = "E0407", Error, "a list of parameter values of the wrong length";
-    GeneOutOfRange = "E0408", Error, "a gene outside [0, 1] (no longer emitted: values are in units, see E0420)";
+    GeneOutOfRange = "E0408", Error, "a gene outside [0, 1] (in a file in the gene format; values are in units, see E0420)";
     NotAGeneList = "E0409", Error, "a state argument that is not a value, or not the list of numbers its parameter takes";
     MissingGenes = "E0410", Error, "a state that gives no value for a parameter";
     UnknownGeneParam = "E0411", Error, "a state argument naming a parameter the skill does not have";

@@ -166,7 +166,10 @@ mod tests {
         assert_eq!(h.spec.as_deref(), Some("explore.fsa"));
         assert_eq!(h.combined.as_deref(), Some("0011223344556677"));
         assert_eq!(h.format.as_ref().map(|f| f.0), Some(CURRENT));
-        assert_eq!(h.sources, [("pr2/skills.fsa".to_string(), "aa".to_string())]);
+        assert_eq!(
+            h.sources,
+            [("pr2/skills.fsa".to_string(), "aa".to_string())]
+        );
         assert_eq!(&text[h.end..], "use a.B\n");
     }
 

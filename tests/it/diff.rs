@@ -583,7 +583,7 @@ fn same_behaviour_other_layout_is_equivalent() {
     std::fs::copy(root().join(&twins), dir.path().join("twins.fsa")).expect("copy");
     std::fs::write(
         dir.path().join("moved.fsa"),
-        text.replacen("[0.5]", "[0.75]", 1),
+        text.replacen("size: 0.5", "size: 0.75", 1),
     )
     .expect("write");
     let out = fsac_bin(
@@ -609,7 +609,7 @@ fn flag_named_repo() -> tempfile::TempDir {
     assert!(git(p, &["commit", "-qm", "one"]).status.success());
     for f in ["--name=x.fsa", "later.fsa"] {
         let text = std::fs::read_to_string(p.join(f)).expect("read");
-        std::fs::write(p.join(f), text.replace("[0.25]", "[0.3]")).expect("write");
+        std::fs::write(p.join(f), text.replace("size: 0.25", "size: 0.3")).expect("write");
     }
     dir
 }

@@ -44,7 +44,10 @@ fn a_gene_form_file_is_e0421_naming_the_upgrade() {
     assert_eq!(code(&out), 1, "{}", stderr(&out));
     let err = stderr(&out);
     assert!(err.contains("E0421"), "{err}");
-    assert!(err.contains("genes.fsa:11:31"), "the span of `[0.238]`: {err}");
+    assert!(
+        err.contains("genes.fsa:11:31"),
+        "the span of `[0.238]`: {err}"
+    );
     assert!(err.contains("`fsac upgrade genes.fsa`"), "{err}");
     let out = fsac(&["eval", "genes.fsa", "--trials", "10"], dir.path());
     assert_eq!(code(&out), 1, "eval must not score genes: {}", stdout(&out));
@@ -76,13 +79,23 @@ fn upgrade_rewrites_genes_into_units_in_place() {
     std::fs::copy(dir.path().join("genes.fsa"), &before).expect("copy");
     let out = fsac(&["upgrade", "genes.fsa"], dir.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    assert!(stdout(&out).contains("3 values from genes into units"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("3 values from genes into units"),
+        "{}",
+        stdout(&out)
+    );
     let text = read(&dir.path().join("genes.fsa"));
     let step = real_text(0.1 + 0.238 * (1.0 - 0.1));
     let turn = real_text(-3.0 + 0.369 * (3.0 - -3.0));
-    assert!(text.contains(&format!("Move(step: {step}, turn: {turn})")), "{text}");
+    assert!(
+        text.contains(&format!("Move(step: {step}, turn: {turn})")),
+        "{text}"
+    );
     assert!(text.contains("Think(brain: [-1.0, 1.0, 2.0])"), "{text}");
-    assert!(text.contains("    // the move evolution found first\n"), "{text}");
+    assert!(
+        text.contains("    // the move evolution found first\n"),
+        "{text}"
+    );
     let header = fsac::fsa::format::read(&text);
     assert_eq!(header.format.map(|f| f.0), Some(2), "{text}");
     assert!(
@@ -93,7 +106,11 @@ fn upgrade_rewrites_genes_into_units_in_place() {
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     // Again: nothing changes.
     let out = fsac(&["upgrade", "genes.fsa"], dir.path());
-    assert!(stdout(&out).contains("already in format 2"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("already in format 2"),
+        "{}",
+        stdout(&out)
+    );
     assert_eq!(read(&dir.path().join("genes.fsa")), text);
     // Old against new: the same automaton, in units on both sides.
     let out = fsac(&["diff", "before.fsa", "genes.fsa"], dir.path());
@@ -114,7 +131,10 @@ fn the_old_explorer_is_the_committed_one_in_units() {
     assert!(!stdout(&out).contains("values moved"), "{}", stdout(&out));
     let out = fsac(&["upgrade", "old.fsa"], ex.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    assert_eq!(body(&read(&old)), body(&read(&ex.path().join("explorer.fsa"))));
+    assert_eq!(
+        body(&read(&old)),
+        body(&read(&ex.path().join("explorer.fsa")))
+    );
 }
 
 /// In a file of the current format a list for a scalar `real` is a
@@ -154,14 +174,24 @@ fn a_changed_source_is_named() {
     ] {
         let out = fsac(&["eval", file, "--trials", "20"], ex.path());
         assert_eq!(code(&out), 0, "{file}: {}", stderr(&out));
-        assert!(!stderr(&out).contains("warning"), "{file}: {}", stderr(&out));
+        assert!(
+            !stderr(&out).contains("warning"),
+            "{file}: {}",
+            stderr(&out)
+        );
     }
     let skills = ex.path().join("pr2/skills.fsa");
     std::fs::write(&skills, read(&skills) + "\n// edited\n").expect("write");
     let out = fsac(&["eval", "explorer.fsa", "--trials", "20"], ex.path());
     let err = stderr(&out);
-    assert!(err.contains("evolved from another `pr2/skills.fsa`"), "{err}");
-    assert!(!err.contains("explore.fsa`"), "only the changed file is named: {err}");
+    assert!(
+        err.contains("evolved from another `pr2/skills.fsa`"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("explore.fsa`"),
+        "only the changed file is named: {err}"
+    );
     let out = fsac(
         &["eval", "explorer.fsa", "--trials", "20", "--format", "json"],
         ex.path(),
@@ -172,13 +202,27 @@ fn a_changed_source_is_named() {
     let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
     assert_eq!(json["stale_sources"][0]["file"], "pr2/skills.fsa", "{json}");
     let out = fsac(
-        &["diff", "figure2.fsa", "explorer.fsa", "--eval", "20", "--format", "json"],
+        &[
+            "diff",
+            "figure2.fsa",
+            "explorer.fsa",
+            "--eval",
+            "20",
+            "--format",
+            "json",
+        ],
         ex.path(),
     );
     let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
-    assert_eq!(json["stale_sources"][0]["automaton"], "explorer.fsa", "{json}");
+    assert_eq!(
+        json["stale_sources"][0]["automaton"], "explorer.fsa",
+        "{json}"
+    );
     assert_eq!(json["stale_sources"][0]["file"], "pr2/skills.fsa", "{json}");
-    assert_eq!(json["stale_sources"][0]["recorded"].as_str().map(str::len), Some(16));
+    assert_eq!(
+        json["stale_sources"][0]["recorded"].as_str().map(str::len),
+        Some(16)
+    );
 }
 
 /// A file written before per-file hashes records only the hash of all its
@@ -201,7 +245,8 @@ fn an_old_header_says_the_combined_hash_differs() {
     let out = fsac(&["eval", "explorer.fsa", "--trials", "20"], ex.path());
     let err = stderr(&out);
     assert!(
-        err.contains("the hash of all its sources differs") && err.contains("which one changed is unknown"),
+        err.contains("the hash of all its sources differs")
+            && err.contains("which one changed is unknown"),
         "{err}"
     );
 }
@@ -221,7 +266,11 @@ fn evolve_records_each_source() {
     let out = fsac(&["eval", "walk.fsa", "--trials", "10"], dir.path());
     assert!(!stderr(&out).contains("warning"), "{}", stderr(&out));
     let spec = dir.path().join("skills.fsa");
-    std::fs::write(&spec, read(&spec).replace("reward far = x", "reward far = x * 2.0")).expect("write");
+    std::fs::write(
+        &spec,
+        read(&spec).replace("reward far = x", "reward far = x * 2.0"),
+    )
+    .expect("write");
     let out = fsac(&["eval", "walk.fsa", "--trials", "10"], dir.path());
     assert!(
         stderr(&out).contains("evolved from another `skills.fsa`"),

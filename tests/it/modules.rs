@@ -121,7 +121,7 @@ fn a_use_not_beside_its_file_is_read_from_the_project_folder_once() {
     // module, so `Room` is one type.
     std::fs::write(
         project.path().join("tasks/t.fsa"),
-        "use pr2.world.Room\nuse pr2.skills.RobotMove\nevolve E {\n    world: Room\n    skills: RobotMove\n    reward: r\n}\nreward r = 1.0\n",
+        "use pr2.world.Room\nuse pr2.skills.{RobotMove, ExitSuccess}\nevolve E {\n    world: Room\n    skills: RobotMove, ExitSuccess\n    reward: r\n}\nreward r = 1.0\n",
     )
     .expect("write");
     let out = fsac_bin(&["check", "tasks/t.fsa"], project.path());
