@@ -57,7 +57,8 @@ pub fn read(text: &str) -> Header {
     for line in text.split_inclusive('\n') {
         let bare = line.trim_end_matches(['\n', '\r']);
         let trimmed = bare.trim();
-        if !trimmed.starts_with("//") {
+        // A doc comment belongs to the item below it, not to the header.
+        if !trimmed.starts_with("//") || trimmed.starts_with("///") {
             break;
         }
         if at == 0 {
