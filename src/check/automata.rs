@@ -159,7 +159,18 @@ impl<'f> Checker<'f> {
                         }),
                         _ => false,
                     };
-                    let evidence = lists.iter().any(|(_, p)| wide(p));
+                    // Values in units that all fall in [0, 1] by chance: at
+                    // most one chance in 2^8 when eight of them could fall outside.
+                    let width = |a: &ast::Arg| match &a.value.kind {
+                        ast::ExprKind::Vector(es) => es.len(),
+                        _ => 0,
+                    };
+                    let evidence = lists
+                        .iter()
+                        .filter(|(_, p)| wide(p))
+                        .map(|(a, _)| width(a))
+                        .sum::<usize>()
+                        >= 8;
                     (evidence && !bare_real && lists.iter().all(|(a, _)| unit(a)))
                         .then(|| lists.first().map(|(a, p)| (a.value.span, format!("every value of this evolved file lies in [0, 1], though `{}` is `{}`: these are genes", p.name, p.ty))))
                         .flatten()

@@ -278,3 +278,15 @@ fn evolve_records_each_source() {
         stderr(&out)
     );
 }
+
+/// An evolved file without a format line whose few list values happen to
+/// lie in [0, 1] is read in units (as it was written since values in
+/// units): the gene form is told only from eight values or more.
+#[test]
+fn a_few_values_in_the_unit_interval_are_units() {
+    let dir = formats_copy();
+    let text = "// Evolved by fsac from skills.fsa (sources sha256 35c1b1621409c3fa), seed 1, generation 2 of 2.\nuse skills.{Think, Stop, far}\nfsa A -> finished {\n    start Think_1\n    reward far\n    state Think_1 = Think(brain: [0.25, 0.75, 1.0]) {\n        thought -> Stop_2\n    }\n    state Stop_2 = Stop {}\n}\n";
+    std::fs::write(dir.path().join("a.fsa"), text).expect("write");
+    let out = fsac(&["check", "a.fsa"], dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
