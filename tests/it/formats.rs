@@ -290,3 +290,23 @@ fn a_few_values_in_the_unit_interval_are_units() {
     let out = fsac(&["check", "a.fsa"], dir.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
 }
+
+/// `fsac serve` says it too, on stderr (stdout is the robot's protocol).
+#[test]
+fn serve_names_a_changed_source_on_stderr() {
+    let ex = examples_copy();
+    let skills = ex.path().join("pr2/skills.fsa");
+    std::fs::write(&skills, read(&skills) + "\n// edited\n").expect("write");
+    let out = fsac_command()
+        .args(["serve", "explorer.fsa", "--trials", "1"])
+        .current_dir(ex.path())
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("fsac runs");
+    assert!(
+        stderr(&out).contains("evolved from another `pr2/skills.fsa`"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!stdout(&out).contains("warning"), "{}", stdout(&out));
+}
