@@ -120,21 +120,29 @@ fn upgrade_rewrites_genes_into_units_in_place() {
 
 /// The commit that re-emitted `examples/explorer.fsa` in units: `fsac diff`
 /// reported `brain 21 of 21 values moved` for the same automaton. Now the
-/// two are equal, and upgrading the old file gives the committed one.
+/// two are equal, and upgrading the old file gives the committed one; so
+/// for the pre-grasp automaton (networks of another shape, beside the
+/// explorer it runs as a skill). The old files are those of `8366692^`.
 #[test]
-fn the_old_explorer_is_the_committed_one_in_units() {
+fn the_old_examples_are_the_committed_ones_in_units() {
     let ex = examples_copy();
-    let old = ex.path().join("old.fsa");
-    std::fs::copy(root().join("tests/data/formats/explorer-format1.fsa"), &old).expect("copy");
-    let out = fsac(&["diff", "old.fsa", "explorer.fsa"], ex.path());
-    assert_eq!(code(&out), 0, "{}{}", stdout(&out), stderr(&out));
-    assert!(!stdout(&out).contains("values moved"), "{}", stdout(&out));
-    let out = fsac(&["upgrade", "old.fsa"], ex.path());
-    assert_eq!(code(&out), 0, "{}", stderr(&out));
-    assert_eq!(
-        body(&read(&old)),
-        body(&read(&ex.path().join("explorer.fsa")))
-    );
+    for (old, new) in [
+        ("explorer-format1.fsa", "explorer.fsa"),
+        ("pregrasp-format1.fsa", "pregrasp-evolved.fsa"),
+    ] {
+        let path = ex.path().join(old);
+        std::fs::copy(root().join("tests/data/formats").join(old), &path).expect("copy");
+        let out = fsac(&["diff", old, new], ex.path());
+        assert_eq!(code(&out), 0, "{old}: {}{}", stdout(&out), stderr(&out));
+        assert!(!stdout(&out).contains("values moved"), "{}", stdout(&out));
+        let out = fsac(&["upgrade", old], ex.path());
+        assert_eq!(code(&out), 0, "{old}: {}", stderr(&out));
+        assert_eq!(
+            body(&read(&path)),
+            body(&read(&ex.path().join(new))),
+            "{old}"
+        );
+    }
 }
 
 /// In a file of the current format a list for a scalar `real` is a
