@@ -59,24 +59,33 @@ pub struct EvolveArgs {
     #[arg(long, default_value_t = 10)]
     checkpoint_every: u64,
     /// Continue the run saved in DIR/checkpoint.json (same spec); it ends exactly as an uninterrupted run.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "from")]
     resume: Option<PathBuf>,
+    /// Start from these automata (hand-written or evolved, using the item's skills): they
+    /// are the first individuals of generation 0 and candidates of the answer, which
+    /// never re-tests worse than the best of them.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    from: Vec<PathBuf>,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
     /// One island per MPI rank: `mpirun -n K fsac evolve SPEC --islands` (an fsac
     /// built with `--features mpi`; docs/scale.md). Sets `islands` to K; rank 0 writes every file.
+    /// With `runs` > 1 (a portfolio), K must divide runs × islands, and each rank scores
+    /// its share of the runs' islands.
     #[arg(long)]
     islands: bool,
     /// Stop as soon as the best automaton (the one the run would write)
-    /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`.
+    /// succeeds on at least RATE of --retest-trials held-out worlds: `93%` or `0.93`
+    /// (overrides the `target` setting). Exits with 1 if the run ends short of it.
     #[arg(long, value_name = "RATE", value_parser = parse_rate, allow_hyphen_values = true)]
     target: Option<f64>,
     /// Generations between re-tests with --target (also the last generation).
     #[arg(long, value_name = "N", default_value_t = 5, requires = "target",
           value_parser = clap::value_parser!(u64).range(1..))]
     retest_every: u64,
-    /// Held-out worlds of each re-test with --target (`fsac eval`'s worlds: seed 1).
+    /// Held-out worlds of each re-test with --target (seed 1, worlds `fsac eval` does not
+    /// test on, so its figure for the answer is a fresh one).
     #[arg(long, value_name = "T", default_value_t = 5000, requires = "target",
           value_parser = clap::value_parser!(u32).range(1..))]
     retest_trials: u32,
@@ -200,7 +209,12 @@ fn evolve(
     let item = chosen_item(&checked, args.name.as_deref(), &spec)?;
     let mut settings = settings_of(&args, item)?;
     refuse_too_large(&checked, item, &settings)?;
-    if let Some(ex) = exchange {
+    // The output must not replace an automaton it starts from.
+    let inputs: Vec<PathBuf> = inputs
+        .into_iter()
+        .chain(args.from.iter().filter_map(|p| std::fs::canonicalize(p).ok()))
+        .collect();
+    if let Some(ex) = exchange.filter(|_| settings.runs <= 1) {
         if settings.islands != 1 && settings.islands != ex.size() {
             return Err(fail(format!(
                 "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
@@ -224,7 +238,14 @@ fn evolve(
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
         .map_err(|d| fail(d.message))?;
+    let seeds = match args.from.is_empty() {
+        true => Vec::new(),
+        false => super::seeds::read(&args.from, &problem, color)?,
+    };
     let mut search = start_search(&args, &problem, settings)?;
+    if !seeds.is_empty() {
+        search = search.with_seeds(seeds).map_err(fail)?;
+    }
     if let Some(ex) = exchange {
         search = search.with_exchange(ex).map_err(fail)?;
     }
@@ -243,7 +264,7 @@ fn evolve(
     job.check()?;
 
     let config = RunConfig {
-        target: args.target.map(|rate| Target {
+        target: target_of(&args, &settings).map(|rate| Target {
             rate,
             every: args.retest_every.max(1),
             trials: args.retest_trials,
@@ -287,6 +308,11 @@ fn evolve(
     } else {
         Status::Ok
     })
+}
+
+/// The success rate to stop at: `--target`, else the `target` setting (0: none).
+fn target_of(args: &EvolveArgs, settings: &settings::Settings) -> Option<f64> {
+    args.target.or((settings.target > 0.0).then_some(settings.target))
 }
 
 /// The `evolve` item to run: `--name`, or the only one.
@@ -455,7 +481,12 @@ impl Files {
     }
 
     fn write_statistics(&self, state: &RunState) -> Result<(), Status> {
-        write_stats(&self.stats, &state.history).map_err(fail)?;
+        // A portfolio's statistics are per run (the `run` column).
+        let rows = match state.run_history.is_empty() {
+            true => &state.history,
+            false => &state.run_history,
+        };
+        write_stats(&self.stats, rows).map_err(fail)?;
         write_islands(&self.islands, &state.island_history).map_err(fail)
     }
 }
@@ -755,8 +786,12 @@ impl<'a> Shown<'a> {
             None => String::new(),
         };
         self.bar.set_message(format!(
-            "best {:.4} mean {:.4} | {} states | {:.0} trials/s{faults}{shown}",
-            stats.best, stats.mean, stats.best_states, rate
+            "best {:.4} mean {:.4}{} | {} states | {:.0} trials/s{faults}{shown}",
+            stats.best,
+            stats.mean,
+            runs_best(state),
+            stats.best_states,
+            rate
         ));
         self.bar
             .set_prefix(time_left(&state.history, self.generations));
@@ -765,6 +800,23 @@ impl<'a> Shown<'a> {
         }
         Ok(())
     }
+}
+
+/// Each portfolio run's best of the latest generation (` | runs 0.91 0.94 - 0.88`,
+/// `-` for a dropped run); nothing with one run.
+fn runs_best(state: &RunState) -> String {
+    let runs = state.settings.runs;
+    if runs <= 1 {
+        return String::new();
+    }
+    let mut best = vec!["-".to_string(); runs];
+    let now = state.run_history.iter().rev();
+    for line in now.take_while(|l| l.generation == state.generation) {
+        if let Some(b) = best.get_mut(line.run) {
+            *b = format!("{:.3}", line.best);
+        }
+    }
+    format!(" | runs {}", best.join(" "))
 }
 
 /// What `fsac evolve` says at the end of a run.
@@ -795,6 +847,9 @@ impl Report<'_> {
         if let Some(last) = self.state.history.last() {
             eprintln!("{} trials in {:.1} s", last.evaluations, last.elapsed);
         }
+        if self.settings.runs > 1 {
+            eprintln!("{}", portfolio_line(self.state, result));
+        }
         let (output, stats) = (&self.files.output, &self.files.stats);
         if self.files.to_stdout {
             eprintln!("wrote the automaton to stdout and {}", stats.display());
@@ -823,7 +878,7 @@ impl Report<'_> {
                 output.display()
             );
         }
-        if let (Some(target), Some(r)) = (self.args.target, &answer.retest) {
+        if let (Some(target), Some(r)) = (target_of(self.args, self.settings), &answer.retest) {
             let secs = self.begun.elapsed().as_secs_f64();
             if r.reached {
                 eprintln!(
@@ -842,6 +897,26 @@ impl Report<'_> {
             }
         }
     }
+}
+
+/// Which run of a portfolio gave the answer, and which runs were dropped.
+fn portfolio_line(state: &RunState, result: &RunResult) -> String {
+    let s = &state.settings;
+    let mut line = format!(
+        "the answer is run {} of {} (that run alone: --seed {})",
+        result.run,
+        s.runs,
+        crate::evolve::search::run_seed(s.seed, result.run)
+    );
+    if !state.dropped.is_empty() {
+        let dropped: Vec<String> = state
+            .dropped
+            .iter()
+            .map(|(k, g)| format!("{k} at {g}"))
+            .collect();
+        line.push_str(&format!("; halving dropped runs {}", dropped.join(", ")));
+    }
+    line
 }
 
 fn absolute(path: &Path) -> Result<PathBuf, String> {
@@ -886,6 +961,7 @@ fn probe(problem: &Simulation, name: &str) -> Option<(crate::fsa::Fsa, crate::ev
         candidates: 1,
         generation: 0,
         stopped: false,
+        run: 0,
     };
     Some((fsa, run))
 }
@@ -968,6 +1044,7 @@ mod tests {
     fn gen(generation: u64, elapsed: f64) -> GenerationStats {
         GenerationStats {
             generation,
+            run: 0,
             best: 0.0,
             mean: 0.0,
             worst: 0.0,

@@ -155,6 +155,7 @@ codes! {
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
     GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
     EvolveWithoutExit = "E0560", Error, "an `evolve` item whose skills have no `exit` outcome, so no automaton of them can end";
+    SeedDoesNotFit = "E0580", Error, "a `--from` automaton that does not fit the `evolve` item's skills";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";
