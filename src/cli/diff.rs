@@ -97,6 +97,18 @@ struct Json<'a> {
     report: &'a diff::Report,
     #[serde(skip_serializing_if = "Option::is_none")]
     behaviour: Option<&'a behaviour::Behaviour>,
+    /// With `--eval`: the sources either file was evolved from that changed since.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    stale_sources: &'a [StaleSide<'a>],
+}
+
+/// A changed source of one side of the diff.
+#[derive(serde::Serialize)]
+struct StaleSide<'a> {
+    /// The automaton file whose header records the source.
+    automaton: &'a str,
+    #[serde(flatten)]
+    stale: crate::evolved::Stale,
 }
 
 pub fn run(args: DiffArgs, color: bool) -> Status {
@@ -142,6 +154,19 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
         Automaton::from_checked(&cb, ib),
     );
     let rep = diff::diff(&a, &b);
+    // Behaviour is scored on today's sources: say when they are not the
+    // ones a file was evolved from.
+    let mut stale = Vec::new();
+    if args.eval.is_some() {
+        for (side, checked) in [(old, &ca), (new, &cb)] {
+            for s in super::sources::warn_stale(side.1, checked) {
+                stale.push(StaleSide {
+                    automaton: side.0,
+                    stale: s,
+                });
+            }
+        }
+    }
     let behaviour = match args.eval {
         Some(n) => match (simulation(&ca, ia), simulation(&cb, ib)) {
             (Ok(sa), Ok(sb)) => Some(behaviour::compare(
@@ -169,6 +194,7 @@ fn compare(args: &DiffArgs, old: Side<'_>, new: Side<'_>, color: bool) -> Status
                 equal: !differs,
                 report: &rep,
                 behaviour: behaviour.as_ref(),
+                stale_sources: &stale,
             })
             .unwrap_or_default()
         ),
@@ -197,7 +223,24 @@ fn load(side: Side<'_>, name: Option<&str>, color: bool) -> Option<(Checked, usi
             return None;
         }
     };
-    let checked = crate::check::check(shown, &text, &FsLoader::for_entry(path));
+    let mut checked = crate::check::check(shown, &text, &FsLoader::for_entry(path));
+    // A file in the gene format is compared as `fsac upgrade` would write
+    // it, in units, so an upgrade alone is no change.
+    let entry = checked.sources.iter().next().map(|(id, _)| id);
+    let edits: Vec<_> = checked
+        .upgrade
+        .iter()
+        .filter(|(span, _)| Some(span.source) == entry)
+        .map(|(span, t)| (span.start as usize..span.end as usize, t.clone()))
+        .collect();
+    if !edits.is_empty() {
+        let upgraded = crate::fsa::format::rewrite(&text, &edits, None);
+        let again = crate::check::check(shown, &upgraded, &FsLoader::for_entry(path));
+        if !again.has_errors() {
+            eprintln!("note: `{shown}` holds genes (the format before values in units); compared in units, as `fsac upgrade` writes it");
+            checked = again;
+        }
+    }
     if checked.has_errors() {
         show(&checked.diagnostics, &checked, color);
         eprintln!("{shown}: cannot compare a file with errors; `fsac check {shown}` lists them");
