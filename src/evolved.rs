@@ -221,6 +221,7 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         uses: imports.uses,
         limit: Some(settings.max_transitions),
         reward,
+        success: item.success.clone(),
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
 
@@ -260,15 +261,22 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         settings.generations,
         if run.stopped { ", stopped early" } else { "" }
     );
+    // A cost's fitness is minus the cost: the header gives the cost.
+    let cost = item
+        .reward
+        .and_then(|r| checked.program.as_ref()?.rewards.get(r))
+        .is_some_and(|r| r.role == crate::check::ir::RewardRole::Cost);
+    let sign = if cost { -1.0 } else { 1.0 };
     header.push_str(&format!(
-        "// Fitness {} over {} trials",
-        short(run.fitness),
+        "// {} {} over {} trials",
+        if cost { "Cost" } else { "Fitness" },
+        short(sign * run.fitness),
         settings.trials
     ));
     match run.validation {
         Some(v) => header.push_str(&format!(
             "; {} on a re-test of {} trials (best of {} candidates).\n",
-            short(v),
+            short(sign * v),
             settings.final_trials,
             run.candidates
         )),

@@ -16,6 +16,11 @@ use crate::source::Span;
 use crate::syntax::ast;
 use std::collections::{HashMap, HashSet};
 
+/// Whether an item can be a trial's score: a `reward` or a `cost`, not a `metric`.
+pub(super) fn scores(i: &ast::Item) -> bool {
+    matches!(i, ast::Item::Reward(r) if r.kind != ast::RewardKind::Metric)
+}
+
 impl<'f> Checker<'f> {
     pub(super) fn check_fsa(
         &mut self,
@@ -48,19 +53,72 @@ impl<'f> Checker<'f> {
         let limit = item.limit.as_ref().and_then(parse_limit);
         let reward = match &item.reward {
             Some(name) => {
-                let rr =
-                    self.expect_item(file, name, "reward", |i| matches!(i, ast::Item::Reward(_)))?;
+                let rr = self.expect_item(file, name, "reward", scores)?;
                 Some(self.reward_ids[&rr])
             }
             None => None,
         };
+        let exits: Vec<&str> = item.outcomes.iter().map(|o| o.name.as_str()).collect();
+        let success = self.success_exits(&item.success, &exits, "the automaton's exits");
         Some(CheckedFsa {
             fsa: fsa?,
             skill: own,
             limit,
             reward,
+            success,
             span: item.span,
         })
+    }
+
+    /// At most `ir::MAX_METRICS` metrics in one program (E0560, at the first one past it).
+    pub(super) fn check_metric_count(&mut self, rewards: &[crate::check::ir::Reward]) {
+        use crate::check::ir::MAX_METRICS;
+        let Some(extra) = rewards
+            .iter()
+            .filter(|r| r.role.is_metric())
+            .nth(MAX_METRICS)
+        else {
+            return;
+        };
+        let d = Diagnostic::new(
+            Code::TooManyMetrics,
+            format!("more than {MAX_METRICS} metrics in one program"),
+        )
+        .at(extra.span, "one too many")
+        .with_help(format!(
+            "fsac reports at most {MAX_METRICS} metrics (those of every file the automaton's check reads): drop some, or move them to a file of their own"
+        ));
+        self.report(d);
+    }
+
+    /// The names of a `success` line or setting, each one of `exits`
+    /// (E0460 for any other, which is left out).
+    pub(super) fn success_exits(
+        &mut self,
+        names: &[ast::Ident],
+        exits: &[&str],
+        whose: &str,
+    ) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for n in names {
+            if exits.contains(&n.name.as_str()) {
+                if !out.contains(&n.name) {
+                    out.push(n.name.clone());
+                }
+                continue;
+            }
+            let d = Diagnostic::new(
+                Code::UnknownSuccessExit,
+                format!(
+                    "`{}` is not an exit here, so it cannot count as success",
+                    n.name
+                ),
+            )
+            .at(n.span, "not an exit")
+            .with_help(format!("name one of {whose}: {}", exits.join(", ")));
+            self.report(d);
+        }
+        out
     }
 
     /// The automata that the states of automaton `r` run (itself excluded),

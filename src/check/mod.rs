@@ -45,6 +45,9 @@ pub struct CheckedFsa {
     pub limit: Option<u32>,
     /// `reward NAME`: index into `Program::rewards`.
     pub reward: Option<usize>,
+    /// `success a | b`: the exits that count as success (empty: the exit
+    /// named `success`).
+    pub success: Vec<String>,
     pub span: Span,
 }
 
@@ -57,6 +60,9 @@ pub struct CheckedEvolve {
     pub skills: Vec<SkillId>,
     /// Index into `Program::rewards`.
     pub reward: Option<usize>,
+    /// `success: a, b`: the exits that count as success (empty: the exit
+    /// named `success`).
+    pub success: Vec<String>,
     /// The search's settings: the defaults, then every setting the item gives
     /// (checked against `settings::SETTINGS`).
     pub settings: crate::settings::Settings,
@@ -146,6 +152,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
             _ => {}
         }
     }
+    c.check_metric_count(&rewards);
 
     let slot_sets = c.slot_sets(&list);
     let table = c.build_table(&list, &slot_sets);

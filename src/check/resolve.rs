@@ -189,7 +189,7 @@ pub(crate) fn item_kind(item: &ast::Item) -> &'static str {
         ast::Item::Slot(_) => "slot",
         ast::Item::Skill(_) => "skill",
         ast::Item::Model(_) => "model",
-        ast::Item::Reward(_) => "reward",
+        ast::Item::Reward(r) => r.kind.keyword(),
         ast::Item::Evolve(_) => "evolve item",
         ast::Item::Fsa(_) => "automaton",
     }

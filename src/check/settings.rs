@@ -12,7 +12,7 @@ use crate::syntax::ast::{self, ExprKind};
 use std::collections::HashMap;
 
 /// The keys the checker handles itself, before the table's.
-const ITEM_KEYS: [&str; 3] = ["world", "skills", "reward"];
+const ITEM_KEYS: [&str; 4] = ["world", "skills", "reward", "success"];
 
 impl Checker<'_> {
     /// Checks the `evolve` items of every file (so that what they use counts
@@ -25,8 +25,9 @@ impl Checker<'_> {
         let mut out = Vec::new();
         for (r, item) in self.all_items() {
             if let ast::Item::Evolve(e) = item {
-                let checked = self.check_evolve(r.file, e, index);
+                let mut checked = self.check_evolve(r.file, e, index);
                 self.check_generation(e, &checked, table);
+                checked.success = self.evolve_success(e, &checked, table);
                 if r.file == 0 {
                     out.push(checked);
                 }
@@ -46,6 +47,7 @@ impl Checker<'_> {
             world: None,
             skills: Vec::new(),
             reward: None,
+            success: Vec::new(),
             settings: Settings::default(),
             given: Vec::new(),
             span: e.span,
@@ -82,12 +84,14 @@ impl Checker<'_> {
                                 self.report(d);
                             }
                         }
-                    } else if let Some(r) = self
-                        .expect_item(file, name, "reward", |i| matches!(i, ast::Item::Reward(_)))
+                    } else if let Some(r) =
+                        self.expect_item(file, name, "reward", super::automata::scores)
                     {
                         res.reward = self.reward_ids.get(&r).copied();
                     }
                 }
+                // Names of exits, checked once the skills are known (`evolve_success`).
+                "success" => {}
                 "skills" => {
                     for v in &s.values {
                         let ExprKind::Name(n) = &v.kind else {
@@ -160,6 +164,44 @@ impl Checker<'_> {
             self.missing(e, "reward", "reward: found");
         }
         res
+    }
+
+    /// The `success:` setting of `e`: exits of the search's skills.
+    fn evolve_success(
+        &mut self,
+        e: &ast::EvolveItem,
+        checked: &CheckedEvolve,
+        table: &super::SkillTable,
+    ) -> Vec<String> {
+        let Some(s) = e.settings.iter().find(|s| s.key.name == "success") else {
+            return Vec::new();
+        };
+        let mut names = Vec::new();
+        for v in &s.values {
+            match &v.kind {
+                ExprKind::Name(n) => names.push(n.clone()),
+                _ => {
+                    let d =
+                        Diagnostic::new(Code::SettingKindMismatch, "`success` lists exit names")
+                            .at(v.span, "not an exit name")
+                            .with_help("write the exits that count as success: `success: done`");
+                    self.report(d);
+                }
+            }
+        }
+        let mut exits: Vec<&str> = Vec::new();
+        for id in &checked.skills {
+            for x in table
+                .skills
+                .get(id.0 as usize)
+                .map_or(&[][..], |r| &r.exits[..])
+            {
+                if !exits.contains(&x.as_str()) {
+                    exits.push(x);
+                }
+            }
+        }
+        self.success_exits(&names, &exits, "the exits of the search's skills")
     }
 
     /// Refuses a search whose first generation would not fit in memory

@@ -3,7 +3,7 @@
 
 use super::load::{checked_fsa_reading, set_threads};
 use super::trace::{self, Shown};
-use super::{Format, Status};
+use super::{verdict, Format, Status};
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::{SkillId, View};
@@ -60,13 +60,14 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     }
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
-    let usage = args.states.then(|| {
-        StatesReport::new(
-            &item.fsa,
-            &checked,
-            &sim.usage(&item.fsa, u64::from(args.trials), args.seed),
-        )
-    });
+    // Always counted: the warnings name the states no trial visited.
+    let usage = StatesReport::new(
+        &item.fsa,
+        &checked,
+        &sim.usage(&item.fsa, u64::from(args.trials), args.seed),
+    );
+    let warnings = eval_warnings(&args, &checked, &stats, &usage);
+    let usage = args.states.then_some(usage);
     match args.format {
         Format::Json => outln!(
             "{}",
@@ -74,6 +75,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats: &stats,
                 first_fault: first_fault.as_ref(),
                 states: usage.as_ref(),
+                warnings: &warnings,
             })
             .unwrap_or_default()
         ),
@@ -85,13 +87,9 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats.trials,
                 args.seed
             );
-            outln!(
-                "success rate  {:.2}%  (95% interval {:.2}% to {:.2}%)",
-                100.0 * stats.success_rate,
-                100.0 * stats.success_ci95[0],
-                100.0 * stats.success_ci95[1]
-            );
-            outln!("mean reward   {:.4}", stats.mean_reward);
+            for line in verdict::summary(&stats) {
+                outln!("{line}");
+            }
             outln!("mean transitions {:.2}", stats.mean_transitions);
             // Every exit by its own name, then the two endings that are not exits.
             let endings: Vec<String> = stats
@@ -112,9 +110,40 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                     crate::diag::render::render(&d, &checked.sources, super::render_options(color))
                 );
             }
+            verdict::print_warnings(&warnings);
         }
     }
     Status::Ok
+}
+
+/// `eval`'s warnings: mostly timeouts, exits and states never reached, and
+/// a result far from the search's estimate in an evolved file's header.
+fn eval_warnings(
+    args: &EvalArgs,
+    checked: &Checked,
+    stats: &Evaluation,
+    usage: &StatesReport,
+) -> Vec<verdict::Warning> {
+    let unvisited = usage.states.iter().filter(|s| s.visits == 0);
+    let entry = checked.sources.iter().next().map(|(_, s)| s.text.as_str());
+    let evidence = verdict::Evidence {
+        stats,
+        unvisited: Some(unvisited.map(|s| s.name.clone()).collect()),
+        estimate: entry
+            .and_then(verdict::header_estimate)
+            .map(|e| (e, stats.mean_reward)),
+    };
+    let name = args
+        .name
+        .as_ref()
+        .map_or(String::new(), |n| format!(" --name {n}"));
+    let look = format!(
+        "fsac eval {}{name} --trials {} --seed {} --states",
+        args.fsa.display(),
+        args.trials,
+        args.seed
+    );
+    verdict::warnings(&evidence, &look)
 }
 
 #[derive(Debug, Args)]
@@ -210,6 +239,8 @@ struct Report<'a> {
     first_fault: Option<&'a Fault>,
     #[serde(skip_serializing_if = "Option::is_none")]
     states: Option<&'a StatesReport>,
+    /// Signs of a reward hack or a dead end (`verdict::warnings`).
+    warnings: &'a [verdict::Warning],
 }
 
 /// `--states`: each state's visits, and the edges no trial took.
@@ -312,5 +343,6 @@ pub(super) fn simulation_reading(
         eprintln!("error: {}", d.message);
         Status::Failed
     })?;
+    let sim = sim.with_success(&item.success);
     Ok((checked, idx, sim, inputs))
 }

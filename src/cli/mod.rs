@@ -26,6 +26,7 @@ mod mpi;
 mod replay;
 mod serve;
 mod trace;
+mod verdict;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;

@@ -143,6 +143,7 @@ codes! {
     ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
     WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
     ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
+    UnknownSuccessExit = "E0460", Error, "a `success` line or setting naming an exit the automaton does not have";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
@@ -152,6 +153,7 @@ codes! {
     MissingSetting = "E0505", Error, "an `evolve` item without a required setting";
     BadModel = "E0506", Error, "a `model` of unknown kind or with invalid arguments";
     GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
+    TooManyMetrics = "E0560", Error, "more `metric` items than fsac reports for one program";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

@@ -5,7 +5,7 @@
 //! order, so the summary (and every float sum in it) is the same for any
 //! thread count.
 
-use crate::evolve::problem::{Ending, Problem, TrialOutcome};
+use crate::evolve::problem::{Ending, MetricInfo, Problem, TrialOutcome};
 use crate::rng::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -17,8 +17,12 @@ pub const Z95: f64 = 1.959_963_984_540_054;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     pub trials: u64,
-    /// Trials that ended with the exit named `success`.
+    /// Trials that ended with an exit that counts as success (those the
+    /// automaton or search declares, else the exit named `success`).
     pub successes: u64,
+    /// The exits that count as success, by name.
+    #[serde(default)]
+    pub success_exits: Vec<String>,
     /// Trials that ended with any other exit.
     pub failures: u64,
     pub timeouts: u64,
@@ -31,11 +35,76 @@ pub struct Evaluation {
     pub success_ci95: [f64; 2],
     /// Mean reward, summed in trial order.
     pub mean_reward: f64,
+    /// Its 95% interval (normal, from the sample variance), `[low, high]`.
+    #[serde(default)]
+    pub reward_ci95: [f64; 2],
+    /// Whether the reward is a cost (the search minimised it).
+    #[serde(default)]
+    pub cost: bool,
+    /// The problem's metrics, over the trials that did not fault.
+    #[serde(default)]
+    pub metrics: Vec<MetricSummary>,
     pub mean_transitions: f64,
     /// The first trial (in trial order) that ended in a fault, to show the
     /// user where: running that trial again reproduces it.
     #[serde(skip)]
     pub first_fault_trial: Option<u64>,
+}
+
+/// One metric over a set of trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricSummary {
+    pub name: String,
+    /// A `bool` metric: `mean` is the rate, `ci95` its Wilson interval.
+    pub rate: bool,
+    /// Trials it counted in: those that did not fault and whose metric did
+    /// not fault.
+    pub trials: u64,
+    /// Trials that did not count (a faulted trial, a metric that faulted).
+    pub not_counted: u64,
+    pub mean: f64,
+    /// 95% interval of the mean (Wilson for a rate, normal otherwise).
+    pub ci95: [f64; 2],
+}
+
+/// A running mean and sum of squared deviations (Welford), added in order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Welford {
+    pub n: u64,
+    /// The plain sum, in order: the mean reported is `sum / n`, as for
+    /// the mean reward (Welford's running mean only feeds `m2`).
+    pub sum: f64,
+    pub mean: f64,
+    pub m2: f64,
+}
+
+impl Welford {
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        self.sum += x;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// The sample variance (0 below two values).
+    pub fn variance(&self) -> f64 {
+        if self.n < 2 {
+            0.0
+        } else {
+            self.m2 / (self.n - 1) as f64
+        }
+    }
+}
+
+/// The 95% normal interval of a mean `mean` whose values have sample
+/// variance `var`, over `n` values (`[mean, mean]` below two).
+pub fn mean_ci(mean: f64, var: f64, n: u64) -> [f64; 2] {
+    if n < 2 {
+        return [mean, mean];
+    }
+    let half = Z95 * (var / n as f64).sqrt();
+    [mean - half, mean + half]
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -48,7 +117,11 @@ pub struct ExitCount {
 #[derive(Clone, Debug)]
 pub struct Tally {
     exits: Vec<ExitCount>,
-    success: Option<usize>,
+    /// Indices into `exits` of those that count as success.
+    success: Vec<usize>,
+    cost: bool,
+    metrics: Vec<(MetricInfo, Welford)>,
+    reward: Welford,
     trials: u64,
     timeouts: u64,
     faults: u64,
@@ -58,9 +131,41 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// `exits`: the names `Ending::Exit(i)` refers to.
+    /// `exits`: the names `Ending::Exit(i)` refers to; success is the exit
+    /// named `success`, and there are no metrics.
     pub fn new(exits: &[String]) -> Tally {
+        Tally::with(exits, &[], &[], false)
+    }
+
+    /// The tally of a problem's trials of `prepared`: its exits, success
+    /// exits, metrics and whether its reward is a cost.
+    pub fn of<P: Problem>(problem: &P, prepared: &P::Prepared) -> Tally {
+        let exits = problem.endings(prepared);
+        Tally::with(exits, problem.success(), problem.metrics(), problem.cost())
+    }
+
+    /// `success`: the names of the exits that count as success (empty: the
+    /// exit named `success`); `metrics`: what `TrialOutcome::metrics` holds.
+    pub fn with(exits: &[String], success: &[String], metrics: &[MetricInfo], cost: bool) -> Tally {
+        let success = if success.is_empty() {
+            exits
+                .iter()
+                .position(|e| e == "success")
+                .into_iter()
+                .collect()
+        } else {
+            (0..exits.len())
+                .filter(|&i| success.contains(&exits[i]))
+                .collect()
+        };
         Tally {
+            success,
+            cost,
+            metrics: metrics
+                .iter()
+                .map(|m| (m.clone(), Welford::default()))
+                .collect(),
+            reward: Welford::default(),
             exits: exits
                 .iter()
                 .map(|n| ExitCount {
@@ -68,7 +173,6 @@ impl Tally {
                     count: 0,
                 })
                 .collect(),
-            success: exits.iter().position(|e| e == "success"),
             trials: 0,
             timeouts: 0,
             faults: 0,
@@ -83,6 +187,12 @@ impl Tally {
         let trial = self.trials;
         self.trials += 1;
         self.reward_sum += outcome.reward;
+        self.reward.add(outcome.reward);
+        for (i, (_, w)) in self.metrics.iter_mut().enumerate() {
+            if let Some(v) = outcome.metrics.get(i) {
+                w.add(v);
+            }
+        }
         self.transitions_sum += f64::from(outcome.transitions);
         match outcome.ending {
             Ending::Exit(i) => {
@@ -99,16 +209,44 @@ impl Tally {
     }
 
     pub fn finish(&self) -> Evaluation {
-        let successes = self.success.map_or(0, |i| self.exits[i].count);
-        // Every exit but `success` is a failure (an exit index outside the
+        let successes: u64 = self.success.iter().map(|&i| self.exits[i].count).sum();
+        // Every exit that is not a success is a failure (an exit index outside the
         // list too, so the four counts always add up to the trials).
         let exited = self.trials - self.timeouts - self.faults;
         let n = self.trials;
         let mean = |sum: f64| if n == 0 { 0.0 } else { sum / n as f64 };
         let (lo, hi) = wilson(successes, n, Z95);
+        let mean_reward = mean(self.reward_sum);
+        let metrics = self
+            .metrics
+            .iter()
+            .map(|(m, w)| {
+                let avg = if w.n == 0 { 0.0 } else { w.sum / w.n as f64 };
+                let ci95 = if m.rate {
+                    // The values are 1.0 and 0.0, so the sum is exact.
+                    let (lo, hi) = wilson(w.sum as u64, w.n, Z95);
+                    [lo, hi]
+                } else {
+                    mean_ci(avg, w.variance(), w.n)
+                };
+                MetricSummary {
+                    name: m.name.clone(),
+                    rate: m.rate,
+                    trials: w.n,
+                    not_counted: n - w.n,
+                    mean: avg,
+                    ci95,
+                }
+            })
+            .collect();
         Evaluation {
             trials: n,
             successes,
+            success_exits: self
+                .success
+                .iter()
+                .map(|&i| self.exits[i].name.clone())
+                .collect(),
             failures: exited - successes,
             timeouts: self.timeouts,
             faults: self.faults,
@@ -119,7 +257,10 @@ impl Tally {
                 successes as f64 / n as f64
             },
             success_ci95: [lo, hi],
-            mean_reward: mean(self.reward_sum),
+            mean_reward,
+            reward_ci95: mean_ci(mean_reward, self.reward.variance(), n),
+            cost: self.cost,
+            metrics,
             mean_transitions: mean(self.transitions_sum),
             first_fault_trial: self.first_fault_trial,
         }
@@ -144,7 +285,7 @@ pub fn run_trials<P: Problem>(
     trials: u64,
     stream: impl Fn(u64) -> Rng,
 ) -> Evaluation {
-    let mut tally = Tally::new(problem.endings(prepared));
+    let mut tally = Tally::of(problem, prepared);
     let mut streams = Vec::with_capacity(BATCH.min(trials) as usize);
     let mut outcomes = Vec::with_capacity(streams.capacity());
     let mut start = 0;
@@ -171,7 +312,7 @@ pub fn run_trials_from<P: Problem>(
     starts: &[P::Start],
     streams: &[Rng],
 ) -> Evaluation {
-    let mut tally = Tally::new(problem.endings(prepared));
+    let mut tally = Tally::of(problem, prepared);
     let batch = BATCH as usize;
     let mut copies = Vec::with_capacity(batch.min(streams.len()));
     let mut outcomes = Vec::with_capacity(copies.capacity());
@@ -198,7 +339,7 @@ pub fn evaluate<P: Problem>(
     trials: u64,
     stream: impl Fn(u64) -> Rng + Sync,
 ) -> Evaluation {
-    let mut tally = Tally::new(problem.endings(prepared));
+    let mut tally = Tally::of(problem, prepared);
     let mut start = 0;
     while start < trials {
         let end = trials.min(start + CHUNK);

@@ -18,10 +18,11 @@ pub mod search;
 pub mod stats;
 
 pub use evaluation::{
-    evaluate, run_trials, run_trials_from, wilson, Evaluation, ExitCount, Tally, Z95,
+    evaluate, mean_ci, run_trials, run_trials_from, wilson, Evaluation, ExitCount, MetricSummary,
+    Tally, Welford, Z95,
 };
 pub use genome::{Genome, GenomeData, Pick, Shape, StateData};
-pub use problem::{Ending, Problem, TrialOutcome};
+pub use problem::{Ending, MetricInfo, Metrics, Problem, TrialOutcome, MAX_METRICS};
 pub use run::{evolve, Run, RunConfig};
 pub use search::{
     automaton, linear_scaling, load_checkpoint, save_checkpoint, tag, RunResult, RunState, Search,

@@ -27,6 +27,45 @@ pub struct TrialOutcome {
     pub ending: Ending,
     /// Skill executions in this trial.
     pub transitions: u32,
+    /// The values of the problem's metrics ([`Problem::metrics`]) at the end.
+    #[serde(default)]
+    pub metrics: Metrics,
+}
+
+/// At most this many metrics per problem (the checker's `ir::MAX_METRICS`
+/// is the same number): they are held inline, so a trial allocates nothing.
+pub const MAX_METRICS: usize = 8;
+
+/// A trial's metric values: `values[i]` counts only when bit `i` of
+/// `counted` is set (a faulted trial, or a metric that faulted, counts none).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    pub values: [f64; MAX_METRICS],
+    pub counted: u8,
+}
+
+impl Metrics {
+    /// Metric `i`'s value, if it counts in this trial.
+    pub fn get(&self, i: usize) -> Option<f64> {
+        let v = *self.values.get(i)?;
+        (self.counted >> i & 1 == 1).then_some(v)
+    }
+
+    /// Sets metric `i` (ignored past [`MAX_METRICS`]).
+    pub fn set(&mut self, i: usize, v: f64) {
+        if let Some(x) = self.values.get_mut(i) {
+            *x = v;
+            self.counted |= 1 << i;
+        }
+    }
+}
+
+/// A measure reported beside the reward: a rate (a `bool` metric) or a mean.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MetricInfo {
+    pub name: String,
+    /// A `bool` metric, reported as a rate with a Wilson interval.
+    pub rate: bool,
 }
 
 /// A search problem: the skills evolution may use, and a simulator of one trial.
@@ -54,6 +93,19 @@ pub trait Problem: Sync {
     /// (those of [`Problem::exits`] unless it was prepared with others).
     fn endings<'a>(&'a self, _prepared: &'a Self::Prepared) -> &'a [String] {
         self.exits()
+    }
+    /// The metrics each trial's outcome carries, in `Metrics` order.
+    fn metrics(&self) -> &[MetricInfo] {
+        &[]
+    }
+    /// The exits that count as success; empty: the exit named `success`.
+    fn success(&self) -> &[String] {
+        &[]
+    }
+    /// Whether the reward is a cost: the search minimises it (its fitness
+    /// is minus the mean).
+    fn cost(&self) -> bool {
+        false
     }
     /// Called once per evaluation of an automaton, before its trials.
     fn prepare(&self, fsa: &Fsa) -> Self::Prepared;

@@ -8,7 +8,7 @@
 //! pure function of its settings and problem, whatever the thread count, and
 //! a checkpoint (the population after a generation) resumes to the same end.
 
-use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
+use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from, Evaluation};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::islands::Exchange;
 use crate::evolve::operators;
@@ -185,6 +185,16 @@ fn island_ranges(population: usize, islands: usize) -> Vec<std::ops::Range<usize
             r
         })
         .collect()
+}
+
+/// The fitness of an evaluation: the mean reward, or minus the mean cost
+/// (so that every comparison of the search maximises).
+pub fn fitness<P: Problem>(problem: &P, ev: &Evaluation) -> f64 {
+    if problem.cost() {
+        -ev.mean_reward
+    } else {
+        ev.mean_reward
+    }
 }
 
 /// Indices by fitness, best first; ties keep the lower index first.
@@ -399,7 +409,7 @@ impl<'p, P: Problem> Search<'p, P> {
                         trial_rng(s, generation, slot, t as usize)
                     }),
                 };
-                (ev.mean_reward, ev.faults)
+                (fitness(problem, &ev), ev.faults)
             })
             .collect();
         let faults: u64 = scored.iter().map(|&(_, f)| f).sum();
@@ -716,10 +726,10 @@ impl<'p, P: Problem> Search<'p, P> {
                 None => {
                     let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
                     let prepared = self.problem.prepare(&fsa);
-                    evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
+                    let ev = evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
                         rng::stream(s.seed, &[tag::VALIDATE, t])
-                    })
-                    .mean_reward
+                    });
+                    fitness(self.problem, &ev)
                 }
             })
             .collect();

@@ -73,7 +73,8 @@ pub struct PreparedFsa {
     /// Outcome id of each exit for the reward's `exit` (u32::MAX when the
     /// program has no outcome of that name).
     exit_ids: Vec<OutcomeId>,
-    success_exit: Option<u32>,
+    /// Indices into `exits` of those that count as success.
+    success_exits: Vec<u32>,
     timeout_id: OutcomeId,
     fault_id: OutcomeId,
     broken: Vec<Fault>,
@@ -101,7 +102,12 @@ impl PreparedFsa {
             options,
             exits: exits.to_vec(),
             exit_ids: exits.iter().map(|e| outcome_id(e)).collect(),
-            success_exit: exits.iter().position(|e| e == "success").map(|i| i as u32),
+            success_exits: exits
+                .iter()
+                .position(|e| e == "success")
+                .map(|i| i as u32)
+                .into_iter()
+                .collect(),
             timeout_id: outcome_id("timeout"),
             fault_id: outcome_id("fault"),
             broken: Vec::new(),
@@ -255,10 +261,22 @@ impl PreparedFsa {
         self.names.get(i).map_or("?", String::as_str)
     }
 
-    /// The exit named `success`, which scores 1.0 when there is no reward.
+    /// Whether `ending` is an exit that counts as success, which scores 1.0
+    /// when there is no reward.
     #[inline]
-    pub(super) fn success_exit(&self) -> Option<u32> {
-        self.success_exit
+    pub(super) fn is_success(&self, ending: Ending) -> bool {
+        matches!(ending, Ending::Exit(i) if self.success_exits.contains(&i))
+    }
+
+    /// Makes the exits named `names` those that count as success (none
+    /// given: the exit named `success`, as bound).
+    pub(super) fn with_success(mut self, names: &[String]) -> PreparedFsa {
+        if !names.is_empty() {
+            self.success_exits = (0..self.exits.len() as u32)
+                .filter(|&i| names.contains(&self.exits[i as usize]))
+                .collect();
+        }
+        self
     }
 
     /// State `i` as `fsac serve --pure` runs its skill (`src/bridge/pure.rs`):

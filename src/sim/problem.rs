@@ -14,10 +14,13 @@ use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
 use super::trace::Trace;
 use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
-use crate::check::ir::{OutcomeId, Program};
+use crate::check::ir::{OutcomeId, Program, RewardRole};
 use crate::check::CheckedEvolve;
 use crate::diag::{Code, Diagnostic};
-use crate::evolve::{evaluate, tag, Evaluation, Problem, TrialOutcome};
+use crate::evolve::{evaluate, tag, Evaluation, MetricInfo, Problem, TrialOutcome, MAX_METRICS};
+
+// The checker bounds the metrics of a program by the number a trial holds.
+const _: () = assert!(crate::check::ir::MAX_METRICS == MAX_METRICS);
 use crate::fsa::{Fsa, SkillId, SkillSig};
 use crate::rng::{self, Rng};
 use std::cell::RefCell;
@@ -46,6 +49,12 @@ pub struct Simulation {
     sigs: Vec<SkillSig>,
     exits: Vec<String>,
     options: RunOptions,
+    /// The program's metrics, in the order trials hold them.
+    metrics: Vec<MetricInfo>,
+    /// The exits that count as success (empty: the exit named `success`).
+    success: Vec<String>,
+    /// The reward is a `cost`.
+    cost: bool,
 }
 
 impl Simulation {
@@ -87,12 +96,36 @@ impl Simulation {
                 return Err(internal(format!("reward index {r} out of range")));
             }
         }
+        let metrics = program
+            .rewards
+            .iter()
+            .filter(|r| r.role.is_metric())
+            .take(MAX_METRICS)
+            .map(|r| MetricInfo {
+                name: r.name.clone(),
+                rate: r.role == RewardRole::Rate,
+            })
+            .collect();
+        let cost = reward
+            .and_then(|r| program.rewards.get(r))
+            .is_some_and(|r| r.role == RewardRole::Cost);
         Ok(Simulation {
             exe: Arc::new(exe),
             sigs,
             exits,
             options: RunOptions { limit, reward },
+            metrics,
+            success: Vec::new(),
+            cost,
         })
+    }
+
+    /// The same simulation with the exits named `success` counting as
+    /// success (an automaton's `success` line, a search's setting; empty:
+    /// the exit named `success`).
+    pub fn with_success(mut self, success: &[String]) -> Simulation {
+        self.success = success.to_vec();
+        self
     }
 
     /// The simulation an `evolve` item describes: its skills, its reward and
@@ -104,6 +137,7 @@ impl Simulation {
             item.reward,
             item.settings.max_transitions,
         )
+        .map(|s| s.with_success(&item.success))
     }
 
     pub fn program(&self) -> &Program {
@@ -357,7 +391,21 @@ impl Problem for Simulation {
     }
 
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
-        self.exe.prepare(fsa, self.options)
+        self.exe
+            .prepare(fsa, self.options)
+            .with_success(&self.success)
+    }
+
+    fn metrics(&self) -> &[MetricInfo] {
+        &self.metrics
+    }
+
+    fn success(&self) -> &[String] {
+        &self.success
+    }
+
+    fn cost(&self) -> bool {
+        self.cost
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
@@ -393,6 +441,7 @@ fn missing_result() -> TrialResult {
             reward: 0.0,
             ending: crate::evolve::Ending::Fault,
             transitions: 0,
+            metrics: Default::default(),
         },
         fault: Some(Fault::new(
             Code::MalformedIr,

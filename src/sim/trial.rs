@@ -21,13 +21,16 @@
 //!
 //! The fault rule: **a trial that ends in a fault scores 0.0**, and its
 //! reward is not evaluated (a reward that faults makes the trial a fault
-//! too). `docs/cli.md` and `docs/language.md` say the same.
+//! too). `docs/cli.md` and `docs/language.md` say the same. Metrics are
+//! evaluated after the reward, on a trial that did not fault; a faulted
+//! trial counts in none, and a metric that faults counts in none but
+//! leaves the trial as it was.
 
 use super::bind::{internal, missing_automaton, too_deep, PreparedFsa, MAX_NESTING};
 use super::engine::Executable;
 use super::runtime::{Fault, Scratch, StateParams};
 use crate::check::ir::{OutcomeId, SkillImpl};
-use crate::evolve::{Ending, TrialOutcome};
+use crate::evolve::{Ending, Metrics, TrialOutcome, MAX_METRICS};
 use crate::rng::Rng;
 
 /// A world drawn from a trial's stream, kept to start that trial again
@@ -424,9 +427,7 @@ impl<'a> Trial<'a> {
         let (ending, reward, fault) = match (ending, top.options().reward) {
             (Ending::Fault, _) => (Ending::Fault, 0.0, fault),
             (ending, None) => {
-                let success = top
-                    .success_exit()
-                    .is_some_and(|s| ending == Ending::Exit(s));
+                let success = top.is_success(ending);
                 (ending, if success { 1.0 } else { 0.0 }, fault)
             }
             (ending, Some(r)) => {
@@ -437,16 +438,49 @@ impl<'a> Trial<'a> {
                 }
             }
         };
+        let metrics = if ending == Ending::Fault {
+            Metrics::default()
+        } else {
+            self.metrics(top.ending_id(ending), transitions, scratch, rng)
+        };
         let result = TrialResult {
             outcome: TrialOutcome {
                 reward,
                 ending,
                 transitions,
+                metrics,
             },
             fault,
         };
         obs.ended(top, &result);
         result
+    }
+
+    /// The program's metrics on the world the trial left, after the
+    /// reward: each on a copy of the stream, so a metric never moves the
+    /// trial's stream (nor the search), and one that faults is left
+    /// uncounted rather than faulting the trial.
+    fn metrics(
+        &self,
+        ending: OutcomeId,
+        transitions: u32,
+        scratch: &mut Scratch,
+        rng: &Rng,
+    ) -> Metrics {
+        let mut out = Metrics::default();
+        let metrics = self.exe.program().rewards.iter().enumerate();
+        let metrics = metrics.filter(|(_, r)| r.role.is_metric());
+        for (k, (i, _)) in metrics.enumerate().take(MAX_METRICS) {
+            let mut copy = rng.clone();
+            if let Ok(v) = self
+                .exe
+                .interp(scratch, &mut copy)
+                .reward(i, ending, transitions)
+            {
+                out.set(k, v);
+            }
+        }
+        out
     }
 }
 

@@ -293,12 +293,37 @@ pub struct ModelItem {
     pub span: Span,
 }
 
-/// `reward found = if exit == success { 1.0 } else { 0.0 }`
+/// `reward found = if exit == success { 1.0 } else { 0.0 }`, `cost energy =
+/// ...` or `metric in_box = ...`: one item shape, told apart by `kind`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RewardItem {
+    pub kind: RewardKind,
     pub name: Ident,
     pub value: Expr,
     pub span: Span,
+}
+
+/// Which of the three reward-shaped items a [`RewardItem`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RewardKind {
+    /// `reward`: the score the search maximises.
+    #[default]
+    Reward,
+    /// `cost`: a reward the search minimises.
+    Cost,
+    /// `metric`: a measure reported beside the reward (a `bool` or a `real`).
+    Metric,
+}
+
+impl RewardKind {
+    /// The keyword that starts the item.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            RewardKind::Reward => "reward",
+            RewardKind::Cost => "cost",
+            RewardKind::Metric => "metric",
+        }
+    }
 }
 
 /// `evolve Explorer { world: Room  skills: A, B  population: 200 ... }`
@@ -328,6 +353,9 @@ pub struct FsaItem {
     pub limit: Option<Num>,
     /// `reward name`: the reward `fsac eval` reports.
     pub reward: Option<Ident>,
+    /// `success a | b`: the exits that count as success (empty: the exit
+    /// named `success`).
+    pub success: Vec<Ident>,
     pub states: Vec<StateDecl>,
     pub span: Span,
 }

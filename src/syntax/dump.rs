@@ -197,7 +197,7 @@ fn item_(out: &mut String, item: &Item) {
         Item::Reward(r) => line(
             out,
             0,
-            &format!("reward {} = {}", r.name.name, expr(&r.value)),
+            &format!("{} {} = {}", r.kind.keyword(), r.name.name, expr(&r.value)),
         ),
         Item::Evolve(e) => {
             line(out, 0, &format!("evolve {}", e.name.name));
@@ -222,6 +222,13 @@ fn item_(out: &mut String, item: &Item) {
             }
             if let Some(r) = &f.reward {
                 line(out, 1, &format!("reward {}", r.name));
+            }
+            if !f.success.is_empty() {
+                line(
+                    out,
+                    1,
+                    &format!("success {}", names(&f.success).replace(", ", " | ")),
+                );
             }
             for s in &f.states {
                 line(

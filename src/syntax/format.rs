@@ -476,7 +476,8 @@ impl<'a> Fmt<'a> {
                 self.expr(&m.value),
             ]),
             Item::Reward(r) => concat(vec![
-                text("reward "),
+                text(r.kind.keyword()),
+                text(" "),
                 ident(&r.name),
                 text(" = "),
                 self.expr(&r.value),
@@ -629,6 +630,7 @@ impl<'a> Fmt<'a> {
             Start,
             Limit(&'t Num),
             Reward(&'t Ident),
+            Success,
             State(&'t StateDecl),
         }
         let mut lines = vec![Line::Start];
@@ -640,6 +642,10 @@ impl<'a> Fmt<'a> {
         if let Some(r) = &fsa.reward {
             lines.push(Line::Reward(r));
             units.push(simple_unit(r.span.start, r.span.end));
+        }
+        if let (Some(a), Some(b)) = (fsa.success.first(), fsa.success.last()) {
+            lines.push(Line::Success);
+            units.push(simple_unit(a.span.start, b.span.end));
         }
         for s in &fsa.states {
             lines.push(Line::State(s));
@@ -657,6 +663,7 @@ impl<'a> Fmt<'a> {
             Line::Start => concat(vec![text("start "), ident(&fsa.start)]),
             Line::Limit(n) => text(format!("limit {}", n.text)),
             Line::Reward(r) => concat(vec![text("reward "), ident(r)]),
+            Line::Success => concat(vec![text("success "), names(&fsa.success, " | ")]),
             Line::State(s) => f.state(s),
         });
         concat(vec![head, body])

@@ -139,8 +139,18 @@ impl<'t> Lower<'t> {
                     Item::Model(ModelItem { name, value, span })
                 }
                 Rule::reward_item => {
+                    let kind = match c.clone().into_inner().next().map(|k| k.as_rule()) {
+                        Some(Rule::kw_cost) => RewardKind::Cost,
+                        Some(Rule::kw_metric) => RewardKind::Metric,
+                        _ => RewardKind::Reward,
+                    };
                     let (name, value, span) = self.named_value(c)?;
-                    Item::Reward(RewardItem { name, value, span })
+                    Item::Reward(RewardItem {
+                        kind,
+                        name,
+                        value,
+                        span,
+                    })
                 }
                 Rule::evolve_item => Item::Evolve(self.evolve_item(c)?),
                 Rule::fsa_item => Item::Fsa(self.fsa_item(c)),
@@ -619,6 +629,7 @@ impl<'t> Lower<'t> {
             start: missing(span),
             limit: None,
             reward: None,
+            success: Vec::new(),
             states: Vec::new(),
             span,
         };
@@ -643,6 +654,11 @@ impl<'t> Lower<'t> {
                 Rule::fsa_reward => {
                     if let Some(i) = c.into_inner().find(|i| i.as_rule() == Rule::ident) {
                         fsa.reward = Some(self.ident(i));
+                    }
+                }
+                Rule::fsa_success => {
+                    for i in c.into_inner().filter(|i| i.as_rule() == Rule::ident) {
+                        fsa.success.push(self.ident(i));
                     }
                 }
                 Rule::state_decl => fsa.states.push(self.state_decl(c)),

@@ -646,6 +646,7 @@ mod roundtrip {
                 span: D
             })),
             (ident(), x.clone()).prop_map(|(name, value)| Item::Reward(RewardItem {
+                kind: RewardKind::Reward,
                 name,
                 value,
                 span: D
@@ -680,6 +681,7 @@ mod roundtrip {
                         start,
                         limit,
                         reward,
+                        success: Vec::new(),
                         states,
                         span: D
                     }

@@ -36,6 +36,7 @@ pub struct Program {
     pub slots: Vec<Slot>,
     pub fns: Vec<Function>,
     pub skills: Vec<Skill>,
+    /// Every `reward`, `cost` and `metric` item of the loaded files, in item order.
     pub rewards: Vec<Reward>,
     pub models: Vec<Model>,
     /// The automata used as skills: `SkillImpl::Automaton(i)` runs `automata[i]`.
@@ -159,14 +160,41 @@ pub struct Skill {
     pub span: Span,
 }
 
+/// A reward, a cost or a metric: each an expression scored once per trial
+/// on the final world.
 #[derive(Clone, Debug)]
 pub struct Reward {
     pub name: String,
     pub n_locals: u32,
-    /// Evaluated once per trial on the final world; must be `real`.
+    /// Evaluated once per trial on the final world: a `real` (a `bool`
+    /// metric's 1.0 or 0.0).
     pub body: Expr,
     pub span: Span,
+    pub role: RewardRole,
 }
+
+/// What a [`Reward`] is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardRole {
+    /// `reward`: the search maximises its mean.
+    Reward,
+    /// `cost`: the search minimises its mean.
+    Cost,
+    /// `metric` of type `bool`: reported as a rate.
+    Rate,
+    /// `metric` of type `real` or `int`: reported as a mean.
+    Mean,
+}
+
+impl RewardRole {
+    pub fn is_metric(self) -> bool {
+        matches!(self, RewardRole::Rate | RewardRole::Mean)
+    }
+}
+
+/// At most this many `metric` items in one program (E0560): a trial's
+/// outcome holds their values inline (`evolve::Metrics`).
+pub const MAX_METRICS: usize = 8;
 
 /// A trained model (trained at check time, from its source data).
 #[derive(Clone, Debug)]

@@ -242,14 +242,28 @@ impl<'f> Checker<'f> {
     pub(crate) fn lower_reward(&mut self, r: ItemRef, w: &'f ast::RewardItem) -> ir::Reward {
         let mut b = Body::new(r.file, Mode::Reward);
         let (t, x) = self.expr(&mut b, &w.value);
-        self.warn_int_division(&Ty::Real, &t, &w.value);
-        self.expect(&Ty::Real, &t, w.value.span, "a reward is a `real`");
-        self.check_frame(&b, "reward", &w.name);
+        let role = match w.kind {
+            ast::RewardKind::Metric if t == Ty::Bool => ir::RewardRole::Rate,
+            ast::RewardKind::Metric => ir::RewardRole::Mean,
+            ast::RewardKind::Cost => ir::RewardRole::Cost,
+            ast::RewardKind::Reward => ir::RewardRole::Reward,
+        };
+        if role != ir::RewardRole::Rate {
+            self.warn_int_division(&Ty::Real, &t, &w.value);
+            let what = match w.kind {
+                ast::RewardKind::Metric => "a metric is a `bool` or a `real`",
+                ast::RewardKind::Cost => "a cost is a `real`",
+                ast::RewardKind::Reward => "a reward is a `real`",
+            };
+            self.expect(&Ty::Real, &t, w.value.span, what);
+        }
+        self.check_frame(&b, w.kind.keyword(), &w.name);
         ir::Reward {
             name: w.name.name.clone(),
             n_locals: b.n_locals,
             body: x,
             span: w.span,
+            role,
         }
     }
 }
