@@ -21,6 +21,10 @@ const DEFAULT_LIMIT: u32 = Settings::DEFAULT.max_transitions;
 /// re-tests on the same worlds, so `fsac eval` repeats its figure).
 pub(super) const DEFAULT_TEST_SEED: u64 = 1;
 
+/// Trials whose state visits `eval` counts for its warnings without
+/// `--states` (a second, traced pass: a bound on what it adds).
+const USAGE_TRIALS: u64 = 1000;
+
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// A .fsa file declaring an automaton (hand-written or evolved).
@@ -60,12 +64,14 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     }
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
-    // Always counted: the warnings name the states no trial visited.
-    let usage = StatesReport::new(
-        &item.fsa,
-        &checked,
-        &sim.usage(&item.fsa, u64::from(args.trials), args.seed),
-    );
+    // Always counted, for the warnings (states no trial visited): on the
+    // first `USAGE_TRIALS` trials unless `--states` asks for all.
+    let counted = match args.states {
+        true => u64::from(args.trials),
+        false => u64::from(args.trials).min(USAGE_TRIALS),
+    };
+    let usage = sim.usage(&item.fsa, counted, args.seed);
+    let usage = StatesReport::new(&item.fsa, &checked, &usage);
     let warnings = eval_warnings(&args, &checked, &stats, &usage);
     let usage = args.states.then_some(usage);
     match args.format {
@@ -125,10 +131,11 @@ fn eval_warnings(
     usage: &StatesReport,
 ) -> Vec<verdict::Warning> {
     let unvisited = usage.states.iter().filter(|s| s.visits == 0);
+    let unvisited = unvisited.map(|s| s.name.clone()).collect();
     let entry = checked.sources.iter().next().map(|(_, s)| s.text.as_str());
     let evidence = verdict::Evidence {
         stats,
-        unvisited: Some(unvisited.map(|s| s.name.clone()).collect()),
+        unvisited: Some((unvisited, usage.trials)),
         estimate: entry
             .and_then(verdict::header_estimate)
             .map(|e| (e, stats.mean_reward)),
@@ -246,6 +253,8 @@ struct Report<'a> {
 /// `--states`: each state's visits, and the edges no trial took.
 #[derive(Serialize)]
 struct StatesReport {
+    #[serde(skip)]
+    trials: u64,
     states: Vec<StateVisits>,
     unused_edges: Vec<String>,
 }
@@ -268,6 +277,7 @@ impl StatesReport {
             }
         }
         StatesReport {
+            trials: usage.trials,
             states: view
                 .states
                 .iter()

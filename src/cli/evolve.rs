@@ -223,7 +223,8 @@ fn evolve(
 
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
-        .map_err(|d| fail(d.message))?;
+        .map_err(|d| fail(d.message))?
+        .with_success(&item.success);
     let mut search = start_search(&args, &problem, settings)?;
     if let Some(ex) = exchange {
         search = search.with_exchange(ex).map_err(fail)?;
@@ -276,8 +277,12 @@ fn evolve(
         state: run.search().state(),
         settings: &settings,
         begun,
+        cost: crate::evolve::Problem::cost(&problem),
     };
     report.print(&fsa, &answer, &end, &text);
+    let sigs = checked.table.signatures();
+    let warned = super::verdict::after_evolve(&problem, &fsa, &answer.result, &sigs, &files.output);
+    super::verdict::print_warnings(&warned);
     let reached = answer.retest.as_ref().is_some_and(|r| r.reached);
     Ok(if broken {
         Status::Failed
@@ -775,20 +780,28 @@ struct Report<'a> {
     state: &'a RunState,
     settings: &'a settings::Settings,
     begun: Instant,
+    /// The reward is a cost: the fitness is minus it.
+    cost: bool,
 }
 
 impl Report<'_> {
     fn print(&self, fsa: &crate::fsa::Fsa, answer: &Answer, end: &End, text: &str) {
         let result = &answer.result;
         let stopped = matches!(end, End::Stopped | End::Reached);
+        let (what, sign) = if self.cost {
+            ("cost", -1.0)
+        } else {
+            ("fitness", 1.0)
+        };
         eprintln!(
-            "{} generation {}: best fitness {:.4} ({} states){}",
+            "{} generation {}: best {what} {:.4} ({} states){}",
             if stopped { "stopped at" } else { "finished" },
             result.generation,
-            result.fitness,
+            sign * result.fitness,
             fsa.states.len(),
             result.validation.map_or(String::new(), |v| format!(
-                ", {v:.4} on {} re-test trials",
+                ", {:.4} on {} re-test trials",
+                sign * v,
                 self.settings.final_trials
             )),
         );

@@ -80,8 +80,9 @@ pub(super) struct Warning {
 /// What the warnings are drawn from.
 pub(super) struct Evidence<'a> {
     pub stats: &'a Evaluation,
-    /// States no trial visited, by name (`None`: not counted).
-    pub unvisited: Option<Vec<String>>,
+    /// States no trial visited, by name, and of how many trials (`None`:
+    /// not counted).
+    pub unvisited: Option<(Vec<String>, u64)>,
     /// The search's estimate of the reward (or cost) and the re-test's.
     pub estimate: Option<(f64, f64)>,
 }
@@ -114,11 +115,11 @@ pub(super) fn warnings(evidence: &Evidence<'_>, look: &str) -> Vec<Warning> {
             format!("exit `{}` ends none of the {n} trials", e.name),
         );
     }
-    if let Some(states) = evidence.unvisited.as_ref().filter(|s| !s.is_empty()) {
+    if let Some((states, of)) = evidence.unvisited.as_ref().filter(|s| !s.0.is_empty()) {
         warn(
             "unvisited_state",
             format!(
-                "{} never visited in {n} trials: {}",
+                "{} never visited in {of} trials: {}",
                 if states.len() == 1 {
                     "a state is"
                 } else {
@@ -171,4 +172,40 @@ pub(super) fn header_estimate(text: &str) -> Option<f64> {
         })?;
     let value: f64 = line.split_whitespace().next()?.parse().ok()?;
     value.is_finite().then_some(value)
+}
+
+/// Held-out worlds `evolve` plays its answer on to look for the warnings
+/// (`fsac eval`'s worlds, seed 1): enough to see most timeouts and dead
+/// states, few enough to add little to a run.
+const EVOLVE_CHECK_TRIALS: u64 = 1000;
+
+/// The end of `fsac evolve`: plays the answer on `fsac eval`'s held-out
+/// worlds and prints the warnings, with the `fsac eval --states` line for
+/// the written file (`shown`: how the user names it).
+pub(super) fn after_evolve(
+    problem: &crate::sim::Simulation,
+    fsa: &crate::fsa::Fsa,
+    result: &crate::evolve::RunResult,
+    sigs: &[crate::fsa::SkillSig],
+    shown: &std::path::Path,
+) -> Vec<Warning> {
+    let seed = super::eval::DEFAULT_TEST_SEED;
+    let stats = problem.evaluate(fsa, EVOLVE_CHECK_TRIALS, seed);
+    let usage = problem.usage(fsa, EVOLVE_CHECK_TRIALS, seed);
+    let unvisited = (0..fsa.states.len())
+        .filter(|&i| usage.visits.get(i) == Some(&0))
+        .map(|i| crate::fsa::model::state_name(fsa, i, sigs))
+        .collect();
+    // The search's fitness is minus a cost: compare costs with costs.
+    let sign = if stats.cost { -1.0 } else { 1.0 };
+    let evidence = Evidence {
+        stats: &stats,
+        unvisited: Some((unvisited, usage.trials)),
+        estimate: result.validation.map(|v| (sign * result.fitness, sign * v)),
+    };
+    let look = format!(
+        "fsac eval {} --trials {EVOLVE_CHECK_TRIALS} --states",
+        shown.display()
+    );
+    warnings(&evidence, &look)
 }
