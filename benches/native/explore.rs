@@ -347,6 +347,7 @@ impl Problem for Explore {
             reward: if ending == Ending::Exit(0) { 1.0 } else { 0.0 },
             ending,
             transitions,
+            metrics: Default::default(),
         };
         let Some(mut world) = World::draw(rng) else {
             return end(Ending::Fault, 0);
@@ -565,6 +566,7 @@ impl Explore {
             reward: if ending == Ending::Exit(0) { 1.0 } else { 0.0 },
             ending,
             transitions,
+            metrics: Default::default(),
         }
     }
 

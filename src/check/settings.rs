@@ -27,7 +27,11 @@ impl Checker<'_> {
             if let ast::Item::Evolve(e) = item {
                 let mut checked = self.check_evolve(r.file, e, index);
                 self.check_generation(e, &checked, table);
-                checked.success = self.evolve_success(e, &checked, table);
+                // Another file's item sees only the skills the entry file's
+                // table holds: its `success` is checked with its own file.
+                if r.file == 0 {
+                    checked.success = self.evolve_success(e, &checked, table);
+                }
                 if r.file == 0 {
                     out.push(checked);
                 }

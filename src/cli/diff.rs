@@ -230,7 +230,7 @@ fn simulation(checked: &Checked, idx: usize) -> Result<Simulation, Diagnostic> {
         .map(|i| SkillId(i as u32))
         .collect();
     let limit = item.limit.unwrap_or(Settings::DEFAULT.max_transitions);
-    Simulation::new(program, &all, item.reward, limit)
+    Simulation::new(program, &all, item.reward, limit).map(|s| s.with_success(&item.success))
 }
 
 /// git's external diff: `PATH OLD-FILE OLD-HEX OLD-MODE NEW-FILE NEW-HEX

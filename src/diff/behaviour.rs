@@ -2,9 +2,11 @@
 //!
 //! Trial `t` of each runs on the same test stream (`Simulation::test_stream`),
 //! so both meet the same world; the paired difference of their successes
-//! has a much narrower interval than two separate evaluations would.
+//! has a much narrower interval than two separate evaluations would. The
+//! same holds for the reward and for each metric both declare (by name):
+//! their paired differences carry a 95% interval.
 
-use crate::evolve::{Ending, Problem, TrialOutcome, Z95};
+use crate::evolve::{mean_ci, Ending, Problem, TrialOutcome, Welford, Z95};
 use crate::fsa::Fsa;
 use crate::sim::Simulation;
 use rayon::prelude::*;
@@ -33,9 +35,50 @@ pub struct Behaviour {
     pub difference_ci95: [f64; 2],
     pub old_mean_reward: f64,
     pub new_mean_reward: f64,
+    /// 95% interval of the paired difference of the rewards, new - old.
+    pub reward_difference_ci95: [f64; 2],
+    /// The rewards are costs (both sides).
+    pub cost: bool,
+    /// Each metric both automata report, paired on the worlds where both count.
+    pub metrics: Vec<PairedMetric>,
     /// Worlds on which the two end differently (another exit, a timeout, a fault).
     pub disagreements: u64,
     pub first: Vec<Disagreement>,
+}
+
+/// A metric of both automata on the same worlds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairedMetric {
+    pub name: String,
+    /// A `bool` metric: `old`, `new` and `difference` are rates.
+    pub rate: bool,
+    /// Worlds where it counted on both sides (neither trial faulted).
+    pub trials: u64,
+    pub old: f64,
+    pub new: f64,
+    /// new - old, per world, averaged.
+    pub difference: f64,
+    pub difference_ci95: [f64; 2],
+}
+
+/// The metrics both simulations report: (name, rate, index in old, index in new).
+fn shared_metrics(old: &Simulation, new: &Simulation) -> Vec<(String, bool, usize, usize)> {
+    old.metrics()
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| {
+            let j = new.metrics().iter().position(|n| n.name == m.name)?;
+            Some((m.name.clone(), m.rate, i, j))
+        })
+        .collect()
+}
+
+/// Whether an ending by this name counts as success in `sim`.
+fn counts(sim: &Simulation, name: &str) -> bool {
+    match sim.success() {
+        [] => name == "success",
+        names => names.iter().any(|n| n == name),
+    }
 }
 
 fn ending(
@@ -86,6 +129,10 @@ pub fn compare(
     // same as over a list of every trial); the paired differences are -1, 0
     // or +1, so their counts give the mean and variance exactly.
     let (mut so, mut sn, mut ro, mut rn) = (0.0, 0.0, 0.0, 0.0);
+    let shared = shared_metrics(old_sim, new_sim);
+    let mut rewards = Welford::default();
+    // Per shared metric: old values, new values, differences.
+    let mut paired = vec![[Welford::default(); 3]; shared.len()];
     let (mut up, mut down) = (0u64, 0u64);
     let mut disagreements = 0;
     let mut first = Vec::new();
@@ -103,11 +150,19 @@ pub fn compare(
             .collect();
         for (a, b) in &pairs {
             let (ea, eb) = (ending(old_sim, &po, a), ending(new_sim, &pn, b));
-            let (xa, xb) = (ea == "success", eb == "success");
+            let (xa, xb) = (counts(old_sim, &ea), counts(new_sim, &eb));
             so += f64::from(u8::from(xa));
             sn += f64::from(u8::from(xb));
             ro += a.reward;
             rn += b.reward;
+            rewards.add(b.reward - a.reward);
+            for ((_, _, i, j), w) in shared.iter().zip(paired.iter_mut()) {
+                if let (Some(x), Some(y)) = (a.metrics.get(*i), b.metrics.get(*j)) {
+                    w[0].add(x);
+                    w[1].add(y);
+                    w[2].add(y - x);
+                }
+            }
             up += u64::from(xb && !xa);
             down += u64::from(xa && !xb);
             if ea != eb {
@@ -138,6 +193,21 @@ pub fn compare(
         0.0
     };
     let half = Z95 * (var / n).sqrt();
+    let avg = |w: &Welford| if w.n == 0 { 0.0 } else { w.sum / w.n as f64 };
+    let metrics = shared
+        .into_iter()
+        .zip(&paired)
+        .map(|((name, rate, _, _), [o, m, d])| PairedMetric {
+            name,
+            rate,
+            trials: d.n,
+            old: avg(o),
+            new: avg(m),
+            difference: avg(d),
+            difference_ci95: mean_ci(avg(d), d.variance(), d.n),
+        })
+        .collect();
+    let reward_mean = (rn - ro) / n;
     Behaviour {
         trials,
         seed,
@@ -147,6 +217,9 @@ pub fn compare(
         difference_ci95: [mean - half, mean + half],
         old_mean_reward: ro / n,
         new_mean_reward: rn / n,
+        reward_difference_ci95: mean_ci(reward_mean, rewards.variance(), trials),
+        cost: old_sim.cost() && new_sim.cost(),
+        metrics,
         disagreements,
         first,
     }
@@ -168,10 +241,31 @@ pub fn text(b: &Behaviour) -> String {
         pts(b.difference_ci95[0]),
         pts(b.difference_ci95[1])
     ));
+    let d = b.new_mean_reward - b.old_mean_reward;
     out.push_str(&format!(
-        "    mean reward {:.4} → {:.4}\n",
-        b.old_mean_reward, b.new_mean_reward
+        "    mean {} {:.4} → {:.4}: {d:+.4} (95% interval {:+.4} to {:+.4})\n",
+        if b.cost { "cost" } else { "reward" },
+        b.old_mean_reward,
+        b.new_mean_reward,
+        b.reward_difference_ci95[0],
+        b.reward_difference_ci95[1]
     ));
+    for m in &b.metrics {
+        let (show, diff): (&dyn Fn(f64) -> String, &dyn Fn(f64) -> String) = match m.rate {
+            true => (&pct, &pts),
+            false => (&|x| format!("{x:.4}"), &|x| format!("{x:+.4}")),
+        };
+        out.push_str(&format!(
+            "    metric {} {} → {}: {}{} (95% interval {} to {})\n",
+            m.name,
+            show(m.old),
+            show(m.new),
+            diff(m.difference),
+            if m.rate { " points" } else { "" },
+            diff(m.difference_ci95[0]),
+            diff(m.difference_ci95[1]),
+        ));
+    }
     if b.disagreements == 0 {
         out.push_str("    they end the same way on every world\n");
         return out;

@@ -344,6 +344,8 @@ fn the_shipped_examples_run_the_same_in_every_driver() {
         ("figure2.fsa", 60),
         ("targets-evolved.fsa", 40),
         ("hop-evolved.fsa", 40),
+        // Metrics, evaluated by the trial machine in every driver.
+        ("tidy.fsa", 40),
     ] {
         for case in cases_of("examples", file) {
             let s = compare(&case, n);

@@ -39,4 +39,5 @@ mod target;
 mod tidy;
 mod traces;
 mod units;
+mod verdict;
 mod views;

@@ -1086,6 +1086,7 @@ fn explore_program() -> Program {
             n_locals: 0,
             body: found,
             span: Span::DETACHED,
+            role: fsac::check::ir::RewardRole::Reward,
         }],
         models: vec![],
         automata: vec![],
