@@ -511,8 +511,9 @@ cargo run -q -- evolve --list-settings --format markdown > docs/settings.md -->
 
 # `evolve` settings
 
-Every key an `evolve` item may set besides `world`, `skills` and `reward`,
-one per line; a key not written takes its default:
+Every key an `evolve` item may set besides `world`, `skills`, `reward` and
+`success` (the exits that count as success: docs/language.md), one per
+line; a key not written takes its default:
 
 ```fsa
 evolve Explorer {

@@ -281,7 +281,13 @@ fn evolve(
     };
     report.print(&fsa, &answer, &end, &text);
     let sigs = checked.table.signatures();
-    let warned = super::verdict::after_evolve(&problem, &fsa, &answer.result, &sigs, &files.output);
+    // Written to stdout, the file has no name yet: the user gives it one.
+    let named = match files.to_stdout {
+        true => Path::new("OUT.fsa"),
+        false => files.output.as_path(),
+    };
+    let look = (named, super::eval::DEFAULT_TEST_SEED);
+    let warned = super::verdict::after_evolve(&problem, &fsa, &answer.result, &sigs, look);
     super::verdict::print_warnings(&warned);
     let reached = answer.retest.as_ref().is_some_and(|r| r.reached);
     Ok(if broken {

@@ -180,16 +180,15 @@ pub(super) fn header_estimate(text: &str) -> Option<f64> {
 const EVOLVE_CHECK_TRIALS: u64 = 1000;
 
 /// The end of `fsac evolve`: plays the answer on `fsac eval`'s held-out
-/// worlds and prints the warnings, with the `fsac eval --states` line for
-/// the written file (`shown`: how the user names it).
+/// worlds (of `seed`) and gives the warnings, with the `fsac eval
+/// --states` line for the written file (`shown`: how the user names it).
 pub(super) fn after_evolve(
     problem: &crate::sim::Simulation,
     fsa: &crate::fsa::Fsa,
     result: &crate::evolve::RunResult,
     sigs: &[crate::fsa::SkillSig],
-    shown: &std::path::Path,
+    (shown, seed): (&std::path::Path, u64),
 ) -> Vec<Warning> {
-    let seed = super::eval::DEFAULT_TEST_SEED;
     let stats = problem.evaluate(fsa, EVOLVE_CHECK_TRIALS, seed);
     let usage = problem.usage(fsa, EVOLVE_CHECK_TRIALS, seed);
     let unvisited = (0..fsa.states.len())

@@ -446,13 +446,20 @@ pub fn completion(doc: &Doc, offset: usize) -> Vec<CompletionItem> {
 
 /// The keys of an `evolve` item that name items rather than settings
 /// (the checker's `ITEM_KEYS`), with what they take.
-const EVOLVE_ITEM_KEYS: [(&str, &str); 3] = [
+const EVOLVE_ITEM_KEYS: [(&str, &str); 4] = [
     ("world", "the `world` item the automata act in (required)"),
     (
         "skills",
         "the skills the automata's states may use, by name (required)",
     ),
-    ("reward", "the `reward` item that scores a trial (required)"),
+    (
+        "reward",
+        "the `reward` (or `cost`) item that scores a trial (required)",
+    ),
+    (
+        "success",
+        "the exits that count as success (default: the exit named `success`)",
+    ),
 ];
 
 /// The name of the `fsa` item whose text holds `at`, read from the text (a

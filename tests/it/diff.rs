@@ -792,7 +792,8 @@ fn git_commands_of_vcs_md() {
 
 /// `--eval` keeps running sums, not every trial's pair: the printed report
 /// is the one the list of pairs gave (recorded before the change in
-/// tests/data/diff/eval200.txt), and memory does not grow with the trials.
+/// tests/data/diff/eval200.txt; the reward line since gained its paired
+/// interval), and memory does not grow with the trials.
 #[test]
 fn eval_keeps_running_sums() {
     let dir = examples_copy();
