@@ -151,7 +151,8 @@ impl<'a, T: Transport> Session<'a, T> {
     /// Runs `options.trials` trials of `fsa` and ends the session.
     pub fn run(mut self, fsa: &Fsa) -> Summary {
         let started = Instant::now();
-        let prepared = self.sim.executable().prepare(fsa, self.sim.options());
+        // Through the simulation, so that its success exits hold here too.
+        let prepared = crate::evolve::Problem::prepare(self.sim, fsa);
         let program = self.sim.program();
         let link = &mut self.link;
         (self.log)(&Record::Start {
@@ -280,7 +281,11 @@ impl<'a, T: Transport> Session<'a, T> {
         let ending = prepared.ending_name(result.outcome.ending).to_string();
         let (reward, transitions) = (result.outcome.reward, result.outcome.transitions);
         link.summary.trials_run += 1;
-        if ending == "success" {
+        let counts = match crate::evolve::Problem::success(self.sim) {
+            [] => ending == "success",
+            names => names.contains(&ending),
+        };
+        if counts {
             link.summary.successes += 1;
         }
         log(&Record::End {

@@ -32,7 +32,7 @@ impl<'a> PureServer<'a> {
         PureServer {
             sim,
             table,
-            top: sim.executable().prepare(fsa, sim.options()),
+            top: crate::evolve::Problem::prepare(sim, fsa),
             seed,
             rng: Simulation::test_stream(seed, 0),
             scratch,
