@@ -281,7 +281,7 @@ pub fn symbols(doc: &Doc) -> DocumentSymbolResponse {
             Item::Slot(_) => (SymbolKind::VARIABLE, "slot"),
             Item::Skill(_) => (SymbolKind::METHOD, "skill"),
             Item::Model(_) => (SymbolKind::OBJECT, "model"),
-            Item::Reward(_) => (SymbolKind::FUNCTION, "reward"),
+            Item::Reward(r) => (SymbolKind::FUNCTION, r.kind.keyword()),
             Item::Evolve(_) => (SymbolKind::EVENT, "evolve"),
             Item::Fsa(_) => (SymbolKind::CLASS, "fsa"),
             Item::Project(_) | Item::Use(_) => continue,
