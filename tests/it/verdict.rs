@@ -307,3 +307,75 @@ fn a_cost_is_minimised_and_reported_as_a_cost() {
     let cost = ev["mean_reward"].as_f64().unwrap();
     assert!(cost < 0.5, "{cost}");
 }
+
+#[test]
+fn eval_warns_when_the_result_is_far_from_the_headers_estimate() {
+    let dir = examples_copy();
+    let file = dir.path().join("hop-evolved.fsa");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        text.contains("// Fitness 0.4873 over 200 trials."),
+        "{text}"
+    );
+    let ev = eval_json(dir.path(), &["hop-evolved.fsa", "--trials", "1000"]);
+    let kinds = |ev: &Value| -> Vec<String> {
+        ev["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w["kind"].as_str().unwrap().to_string())
+            .collect()
+    };
+    // The recorded estimate is within the re-test's reach: no warning.
+    assert!(!kinds(&ev).contains(&"estimate".to_string()), "{ev}");
+    std::fs::write(
+        &file,
+        text.replace("// Fitness 0.4873", "// Fitness 0.9000"),
+    )
+    .unwrap();
+    let ev = eval_json(dir.path(), &["hop-evolved.fsa", "--trials", "1000"]);
+    assert!(kinds(&ev).contains(&"estimate".to_string()), "{ev}");
+    let out = fsac(&["eval", "hop-evolved.fsa", "--trials", "1000"], dir.path());
+    assert!(
+        stderr(&out).contains("far from the search's estimate 0.9000"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn metrics_do_not_change_what_a_search_finds() {
+    let dir = examples_copy();
+    let with = std::fs::read_to_string(dir.path().join("tidy.fsa")).unwrap();
+    let without: String = with
+        .lines()
+        .filter(|l| !l.starts_with("metric "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(without.len() < with.len());
+    std::fs::write(dir.path().join("plain.fsa"), without).unwrap();
+    let run = |spec: &str, out: &str| {
+        let o = fsac(
+            &["evolve", spec, "-q", "--generations", "4", "-o", out],
+            dir.path(),
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let text = std::fs::read_to_string(dir.path().join(out)).unwrap();
+        // Past the provenance (the sources differ) and the `use` line.
+        text.lines()
+            .skip(4)
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+    };
+    let a = run("tidy.fsa", "a.fsa");
+    let b = run("plain.fsa", "b.fsa");
+    assert_eq!(a, b);
+    let csv = |f: &str| -> Vec<String> {
+        std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    assert_eq!(csv("a.stats.csv"), csv("b.stats.csv"));
+}
