@@ -101,12 +101,20 @@ pub(super) fn warnings(evidence: &Evidence<'_>, look: &str) -> Vec<Warning> {
     };
     let n = stats.trials;
     if n > 0 && stats.timeouts as f64 > TIMEOUT_SHARE * n as f64 {
+        let share = 100.0 * stats.timeouts as f64 / n as f64;
+        // Whether the timeouts are where the score comes from.
+        let scored = stats.timeout_reward.abs() > 0.5 * stats.mean_reward.abs();
+        let what = if stats.cost { "cost" } else { "reward" };
+        let why = match scored {
+            true => format!(
+                "they make {:.4} of the mean {what} {:.4}: the score is taken where the automaton stands at its transition limit, not where it finishes (a reward hack?)",
+                stats.timeout_reward, stats.mean_reward
+            ),
+            false => "most trials never finish (a dead end?)".to_string(),
+        };
         warn(
             "timeouts",
-            format!(
-                "{:.2}% of the trials end in `timeout`: the score is mostly taken where the automaton stands at its transition limit, not where it finishes (a reward hack?)",
-                100.0 * stats.timeouts as f64 / n as f64
-            ),
+            format!("{share:.2}% of the trials end in `timeout`; {why}"),
         );
     }
     for e in stats.exits.iter().filter(|e| n > 0 && e.count == 0) {

@@ -38,6 +38,10 @@ pub struct Evaluation {
     /// Its 95% interval (normal, from the sample variance), `[low, high]`.
     #[serde(default)]
     pub reward_ci95: [f64; 2],
+    /// The part of the mean reward that trials ending in `timeout` earned
+    /// (their rewards summed in trial order, over all trials).
+    #[serde(default)]
+    pub timeout_reward: f64,
     /// Whether the reward is a cost (the search minimised it).
     #[serde(default)]
     pub cost: bool,
@@ -122,6 +126,7 @@ pub struct Tally {
     cost: bool,
     metrics: Vec<(MetricInfo, Welford)>,
     reward: Welford,
+    timeout_reward_sum: f64,
     trials: u64,
     timeouts: u64,
     faults: u64,
@@ -166,6 +171,7 @@ impl Tally {
                 .map(|m| (m.clone(), Welford::default()))
                 .collect(),
             reward: Welford::default(),
+            timeout_reward_sum: 0.0,
             exits: exits
                 .iter()
                 .map(|n| ExitCount {
@@ -200,7 +206,10 @@ impl Tally {
                     e.count += 1;
                 }
             }
-            Ending::Timeout => self.timeouts += 1,
+            Ending::Timeout => {
+                self.timeouts += 1;
+                self.timeout_reward_sum += outcome.reward;
+            }
             Ending::Fault => {
                 self.faults += 1;
                 self.first_fault_trial.get_or_insert(trial);
@@ -259,6 +268,7 @@ impl Tally {
             success_ci95: [lo, hi],
             mean_reward,
             reward_ci95: mean_ci(mean_reward, self.reward.variance(), n),
+            timeout_reward: mean(self.timeout_reward_sum),
             cost: self.cost,
             metrics,
             mean_transitions: mean(self.transitions_sum),

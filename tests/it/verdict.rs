@@ -183,7 +183,11 @@ fn an_evolved_timeout_hack_ends_with_the_warning_in_text_and_json() {
     let lines: Vec<&str> = err.lines().collect();
     // The last lines, where a user looks: the warnings and what to run.
     let tail = lines[lines.len().saturating_sub(4)..].join("\n");
-    assert!(tail.contains("of the trials end in `timeout`"), "{err}");
+    assert!(
+        tail.contains("of the trials end in `timeout`; they make"),
+        "{err}"
+    );
+    assert!(tail.contains("(a reward hack?)"), "{err}");
     assert!(tail.contains("exit `done` ends none"), "{err}");
     assert!(
         tail.contains("look: fsac eval out.fsa --trials 1000 --states"),
