@@ -3,7 +3,7 @@
 
 use super::load::{checked_fsa_reading, set_threads};
 use super::trace::{self, Shown};
-use super::{Format, Status};
+use super::{verdict, Format, Status};
 use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::{SkillId, View};
@@ -20,6 +20,10 @@ const DEFAULT_LIMIT: u32 = Settings::DEFAULT.max_transitions;
 /// Seed of the test worlds when `--seed` is not given (`evolve --target`
 /// re-tests on the same worlds, so `fsac eval` repeats its figure).
 pub(super) const DEFAULT_TEST_SEED: u64 = 1;
+
+/// Trials whose state visits `eval` counts for its warnings without
+/// `--states` (a second, traced pass: a bound on what it adds).
+const USAGE_TRIALS: u64 = 1000;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -61,13 +65,16 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     }
     let stats = sim.evaluate(&item.fsa, u64::from(args.trials), args.seed);
     let first_fault = sim.first_fault(&item.fsa, &stats, args.seed);
-    let usage = args.states.then(|| {
-        StatesReport::new(
-            &item.fsa,
-            &checked,
-            &sim.usage(&item.fsa, u64::from(args.trials), args.seed),
-        )
-    });
+    // Always counted, for the warnings (states no trial visited): on the
+    // first `USAGE_TRIALS` trials unless `--states` asks for all.
+    let counted = match args.states {
+        true => u64::from(args.trials),
+        false => u64::from(args.trials).min(USAGE_TRIALS),
+    };
+    let usage = sim.usage(&item.fsa, counted, args.seed);
+    let usage = StatesReport::new(&item.fsa, &checked, &usage);
+    let warnings = eval_warnings(&args, &checked, &stats, &usage);
+    let usage = args.states.then_some(usage);
     match args.format {
         Format::Json => outln!(
             "{}",
@@ -76,6 +83,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 first_fault: first_fault.as_ref(),
                 states: usage.as_ref(),
                 stale_sources: &stale,
+                warnings: &warnings,
             })
             .unwrap_or_default()
         ),
@@ -87,13 +95,9 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats.trials,
                 args.seed
             );
-            outln!(
-                "success rate  {:.2}%  (95% interval {:.2}% to {:.2}%)",
-                100.0 * stats.success_rate,
-                100.0 * stats.success_ci95[0],
-                100.0 * stats.success_ci95[1]
-            );
-            outln!("mean reward   {:.4}", stats.mean_reward);
+            for line in verdict::summary(&stats) {
+                outln!("{line}");
+            }
             outln!("mean transitions {:.2}", stats.mean_transitions);
             // Every exit by its own name, then the two endings that are not exits.
             let endings: Vec<String> = stats
@@ -114,9 +118,41 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                     crate::diag::render::render(&d, &checked.sources, super::render_options(color))
                 );
             }
+            verdict::print_warnings(&warnings);
         }
     }
     Status::Ok
+}
+
+/// `eval`'s warnings: mostly timeouts, exits and states never reached, and
+/// a result far from the search's estimate in an evolved file's header.
+fn eval_warnings(
+    args: &EvalArgs,
+    checked: &Checked,
+    stats: &Evaluation,
+    usage: &StatesReport,
+) -> Vec<verdict::Warning> {
+    let unvisited = usage.states.iter().filter(|s| s.visits == 0);
+    let unvisited = unvisited.map(|s| s.name.clone()).collect();
+    let entry = checked.sources.iter().next().map(|(_, s)| s.text.as_str());
+    let evidence = verdict::Evidence {
+        stats,
+        unvisited: Some((unvisited, usage.trials)),
+        estimate: entry
+            .and_then(verdict::header_estimate)
+            .map(|e| (e, stats.mean_reward)),
+    };
+    let name = args
+        .name
+        .as_ref()
+        .map_or(String::new(), |n| format!(" --name {n}"));
+    let look = format!(
+        "fsac eval {}{name} --trials {} --seed {} --states",
+        args.fsa.display(),
+        args.trials,
+        args.seed
+    );
+    verdict::warnings(&evidence, &look)
 }
 
 #[derive(Debug, Args)]
@@ -219,6 +255,8 @@ struct Report<'a> {
     states: Option<&'a StatesReport>,
     /// The sources that changed since the file was evolved (`fsa::format`).
     stale_sources: &'a [crate::evolved::Stale],
+    /// Signs of a reward hack or a dead end (`verdict::warnings`).
+    warnings: &'a [verdict::Warning],
 }
 
 /// `fsac run --format json`: the trace, and the sources that changed since
@@ -233,6 +271,8 @@ struct RunReport<'a> {
 /// `--states`: each state's visits, and the edges no trial took.
 #[derive(Serialize)]
 struct StatesReport {
+    #[serde(skip)]
+    trials: u64,
     states: Vec<StateVisits>,
     unused_edges: Vec<String>,
 }
@@ -255,6 +295,7 @@ impl StatesReport {
             }
         }
         StatesReport {
+            trials: usage.trials,
             states: view
                 .states
                 .iter()
@@ -330,5 +371,6 @@ pub(super) fn simulation_reading(
         eprintln!("error: {}", d.message);
         Status::Failed
     })?;
+    let sim = sim.with_success(&item.success);
     Ok((checked, idx, sim, inputs))
 }

@@ -29,6 +29,7 @@ mod serve;
 mod sources;
 mod trace;
 mod upgrade;
+mod verdict;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;

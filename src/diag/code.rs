@@ -145,6 +145,7 @@ codes! {
     WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice, a list for a real), or a file in the gene format";
     UnknownFileFormat = "E0423", Error, "a file whose `fsac format` line names a format this fsac does not read";
     ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
+    UnknownSuccessExit = "E0460", Error, "a `success` line or setting naming an exit the automaton does not have";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
@@ -156,6 +157,7 @@ codes! {
     GenerationTooLarge = "E0550", Error, "an `evolve` item whose first generation would not fit in memory";
     EvolveWithoutExit = "E0560", Error, "an `evolve` item whose skills have no `exit` outcome, so no automaton of them can end";
     SeedDoesNotFit = "E0580", Error, "a `--from` automaton that does not fit the `evolve` item's skills";
+    TooManyMetrics = "E0561", Error, "more `metric` items than fsac reports for one program";
 
     // ---- E06xx: run time (owned by src/sim) ----
     RejectExhausted = "E0601", Error, "a world whose `reject if` rejects every draw";

@@ -14,7 +14,7 @@
 //! of that seed; the runs share the threads and are scored together, and
 //! the answer is chosen among them on common validation worlds.
 
-use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from};
+use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from, Evaluation};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::islands::Exchange;
 use crate::evolve::operators;
@@ -229,6 +229,16 @@ fn island_ranges(population: usize, islands: usize) -> Vec<std::ops::Range<usize
             r
         })
         .collect()
+}
+
+/// The fitness of an evaluation: the mean reward, or minus the mean cost
+/// (so that every comparison of the search maximises).
+pub fn fitness<P: Problem>(problem: &P, ev: &Evaluation) -> f64 {
+    if problem.cost() {
+        -ev.mean_reward
+    } else {
+        ev.mean_reward
+    }
 }
 
 /// Indices by fitness, best first; ties keep the lower index first.
@@ -615,7 +625,7 @@ impl<'p, P: Problem> Search<'p, P> {
                         trial_rng(s, seeds[run], generation, slot, t as usize)
                     }),
                 };
-                (ev.mean_reward, ev.faults)
+                (fitness(problem, &ev), ev.faults)
             })
             .collect();
         let faults: u64 = scored.iter().map(|&(_, f)| f).sum();
@@ -1025,10 +1035,10 @@ impl<'p, P: Problem> Search<'p, P> {
                 None => {
                     let fsa = c.genome.to_fsa("candidate", &self.shape, exits);
                     let prepared = self.problem.prepare(&fsa);
-                    evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
+                    let ev = evaluate(self.problem, &prepared, s.final_trials as u64, |t| {
                         rng::stream(s.seed, &[tag::VALIDATE, t])
-                    })
-                    .mean_reward
+                    });
+                    fitness(self.problem, &ev)
                 }
             })
             .collect();

@@ -42,5 +42,6 @@ mod target;
 mod tidy;
 mod traces;
 mod units;
+mod verdict;
 mod views;
 mod warm;
