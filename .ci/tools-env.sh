@@ -10,9 +10,11 @@ mkdir -p "$tools_dir"
 if [ ! -x "$tools_dir/venv/bin/python" ]; then
     python3 -m venv "$tools_dir/venv"
 fi
-if ! "$tools_dir/venv/bin/python" -c 'import jsonschema, pytest_lsp, smach, behaviortreepy' >/dev/null 2>&1; then
+if ! "$tools_dir/venv/bin/python" -c 'import jsonschema, pytest_lsp, smach, behaviortreepy, ltlf2dfa' >/dev/null 2>&1; then
+    # ltlf2dfa (with Debian's `mona`, which .ci/run installs) is the
+    # independent oracle of the LTLf translation (tests/it/props.rs).
     "$tools_dir/venv/bin/pip" install -q --disable-pip-version-check 'jsonschema>=4.20,<5' \
-        'pytest-lsp==1.0.1' 'pytest>=8' standalone-smach==0.0.9 behaviortreepy==0.1.4
+        'pytest-lsp==1.0.1' 'pytest>=8' standalone-smach==0.0.9 behaviortreepy==0.1.4 ltlf2dfa==2.0.0
 fi
 # The client is reinstalled every run: it is this checkout's code.
 "$tools_dir/venv/bin/pip" install -q --disable-pip-version-check ./bindings/python

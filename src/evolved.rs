@@ -100,6 +100,17 @@ pub fn use_lines(
             .unwrap_or_default();
         add(&file, &reward.name);
     }
+    // The properties it satisfies, from the files that declare them.
+    for p in &item.properties {
+        let file = checked
+            .sources
+            .iter()
+            .find(|(id, _)| *id == p.span.source)
+            .or_else(|| checked.sources.iter().next())
+            .map(|(_, s)| s.name.clone())
+            .unwrap_or_default();
+        add(&file, &p.name);
+    }
     let mut located = Vec::with_capacity(by_file.len());
     for (file, names) in by_file {
         let full = match file.strip_prefix("std/") {
@@ -221,6 +232,7 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
         uses: imports.uses,
         limit: Some(settings.max_transitions),
         reward,
+        satisfies: item.properties.iter().map(|p| p.name.clone()).collect(),
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
 
@@ -273,6 +285,13 @@ fn source(checked: &Checked, item: &CheckedEvolve, found: &Found<'_>, imports: I
             run.candidates
         )),
         None => header.push_str(".\n"),
+    }
+    if !item.properties.is_empty() {
+        let names: Vec<&str> = item.properties.iter().map(|p| p.name.as_str()).collect();
+        header.push_str(&format!(
+            "// Satisfies {} on every trace (proved; `fsac check` proves it again).\n",
+            names.join(", ")
+        ));
     }
     header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
     format!("{header}{}", crate::syntax::print(&file))

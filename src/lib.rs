@@ -21,6 +21,7 @@ pub mod evolved;
 mod export;
 pub mod fsa;
 pub mod lsp;
+pub mod props;
 mod rbf;
 pub mod rng;
 pub mod settings;

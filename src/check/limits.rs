@@ -113,3 +113,22 @@ pub fn max_limit() -> u32 {
         _ => 1_000_000,
     }
 }
+
+/// The most product states one property's proof may visit on one automaton
+/// (`props::product`). A node is a stack of running automata (each frame's
+/// state, and its own step count when its limit is below the trial's) with
+/// the step count and the property's DFA state, so the search grows as
+/// `limit × reachable stacks × DFA states`, and each node tries every
+/// outcome of its state's skill: about 100 ns a node here, so the bound is
+/// about 0.1 s of work. A proof that would visit more is E0475, never a
+/// verdict.
+pub const MAX_PROOF_NODES: usize = 1 << 20;
+
+/// The most distinct atoms a property may use: its DFA reads `2^atoms`
+/// letters, so the translation costs `DFA states × 2^atoms` progressions
+/// (`props::dfa`).
+pub const MAX_PROPERTY_ATOMS: usize = crate::props::dfa::MAX_PROPERTY_ATOMS;
+
+/// The most states a property's DFA may have before it is minimised: the
+/// translation stops there (E0473).
+pub const MAX_DFA_STATES: usize = crate::props::dfa::MAX_DFA_STATES;

@@ -15,6 +15,7 @@ pub mod limits;
 mod lower;
 mod models;
 mod modules;
+mod props;
 mod recursion;
 mod resolve;
 mod reuse;
@@ -26,6 +27,7 @@ pub mod table;
 mod ty;
 mod world;
 
+pub use props::{reading, CheckedProperty, ProofLine, DEFAULT_LIMIT};
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
 use crate::diag::Diagnostic;
@@ -62,6 +64,11 @@ pub struct CheckedEvolve {
     pub settings: crate::settings::Settings,
     /// The settings keys the item gives (with a valid value), in order.
     pub given: Vec<String>,
+    /// `satisfies: p, q` as written.
+    pub satisfies: Vec<ast::Ident>,
+    /// Those properties, resolved for the search's skills and translated:
+    /// every automaton the search keeps satisfies them.
+    pub properties: Vec<CheckedProperty>,
     pub span: Span,
 }
 
@@ -77,6 +84,8 @@ pub struct Checked {
     /// The automata of the skill table, in table order (`SkillImpl::Automaton(i)` is `fsas[i]`).
     pub fsas: Vec<CheckedFsa>,
     pub evolve: Vec<CheckedEvolve>,
+    /// Every property proved on an automaton (`satisfies`), with its verdict.
+    pub proofs: Vec<ProofLine>,
     /// Errors and warnings in source order.
     pub diagnostics: Vec<Diagnostic>,
     /// The entry file's syntax tree, if it parsed without errors (the
@@ -188,7 +197,8 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     }
     c.check_nesting(&list);
     c.check_robot_skills();
-    let evolve = c.check_evolves(&index, &table);
+    let mut evolve = c.check_evolves(&index, &table);
+    let proofs = c.check_properties(&list, &table, &index, &fsas, &mut evolve);
     c.report_world_mismatches(&list);
     c.check_slot_types(&list, &evolve, &slot_sets);
     c.warn_unused_imports();
@@ -238,6 +248,7 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
         table,
         fsas,
         evolve,
+        proofs,
         diagnostics,
         entry_tree,
     }

@@ -173,6 +173,7 @@ pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
         ast::Item::Reward(i) => &i.name,
         ast::Item::Evolve(i) => &i.name,
         ast::Item::Fsa(i) => &i.name,
+        ast::Item::Property(i) => &i.name,
     })
 }
 
@@ -192,6 +193,7 @@ pub(crate) fn item_kind(item: &ast::Item) -> &'static str {
         ast::Item::Reward(_) => "reward",
         ast::Item::Evolve(_) => "evolve item",
         ast::Item::Fsa(_) => "automaton",
+        ast::Item::Property(_) => "property",
     }
 }
 

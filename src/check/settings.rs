@@ -12,7 +12,7 @@ use crate::syntax::ast::{self, ExprKind};
 use std::collections::HashMap;
 
 /// The keys the checker handles itself, before the table's.
-const ITEM_KEYS: [&str; 3] = ["world", "skills", "reward"];
+const ITEM_KEYS: [&str; 4] = ["world", "skills", "reward", "satisfies"];
 
 impl Checker<'_> {
     /// Checks the `evolve` items of every file (so that what they use counts
@@ -48,6 +48,8 @@ impl Checker<'_> {
             reward: None,
             settings: Settings::default(),
             given: Vec::new(),
+            satisfies: Vec::new(),
+            properties: Vec::new(),
             span: e.span,
         };
         let mut seen: HashMap<&str, &ast::Setting> = HashMap::new();
@@ -86,6 +88,22 @@ impl Checker<'_> {
                         .expect_item(file, name, "reward", |i| matches!(i, ast::Item::Reward(_)))
                     {
                         res.reward = self.reward_ids.get(&r).copied();
+                    }
+                }
+                // Resolved and translated by the properties pass (`props.rs`).
+                "satisfies" => {
+                    for v in &s.values {
+                        match &v.kind {
+                            ExprKind::Name(n) => res.satisfies.push(n.clone()),
+                            _ => {
+                                let d = Diagnostic::new(
+                                    Code::SettingKindMismatch,
+                                    "`satisfies` lists property names",
+                                )
+                                .at(v.span, "not a property name");
+                                self.report(d);
+                            }
+                        }
                     }
                 }
                 "skills" => {

@@ -143,6 +143,12 @@ codes! {
     ParamValueOutOfRange = "E0420", Error, "a state's parameter value outside the parameter's declared range";
     WrongValueKind = "E0421", Error, "a state's parameter value of the wrong kind (a real for an int, a number for a bool or a choice)";
     ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
+    PropertyOutcome = "E0470", Error, "a property atom `Skill.outcome` naming an outcome the skill does not declare";
+    PropertyState = "E0471", Error, "a property atom `state S` naming no state of the automaton it is proved on";
+    PropertyExit = "E0472", Error, "a property atom `exit NAME` naming an exit the automaton cannot reach";
+    IllFormedProperty = "E0473", Error, "a property fsac cannot translate: a bound below 1 or too large, too many atoms, too large an automaton";
+    PropertyRefuted = "E0474", Error, "an automaton with a trace that violates a property it `satisfies`";
+    PropertyNotProved = "E0475", Error, "a property whose proof would search more of the automaton than a proof may";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
@@ -180,4 +186,5 @@ codes! {
     IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";
     SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
+    PropertyRefutedWarning = "W0474", Warning, "an automaton with a trace that violates a `warn property` it `satisfies`";
 }

@@ -31,6 +31,8 @@ pub struct EmitOptions {
     pub uses: Vec<UseLine>,
     pub limit: Option<u32>,
     pub reward: Option<String>,
+    /// The properties the automaton `satisfies` (its `satisfies` line).
+    pub satisfies: Vec<String>,
 }
 
 /// Builds the tree of a file holding `fsa`. `skills` is the skill table's
@@ -99,6 +101,7 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
         start: ident(&view.states[view.start].name),
         limit: options.limit.map(|l| num(&l.to_string())),
         reward: options.reward.as_deref().map(ident),
+        satisfies: options.satisfies.iter().map(|s| ident(s)).collect(),
         states,
         span: Span::DETACHED,
     }));

@@ -34,6 +34,7 @@ fn item_name(item: &Item) -> Option<&Ident> {
         Item::Reward(i) => &i.name,
         Item::Evolve(i) => &i.name,
         Item::Fsa(i) => &i.name,
+        Item::Property(i) => &i.name,
     })
 }
 
@@ -134,6 +135,21 @@ pub fn hover(server: &Server, doc: &Doc, offset: usize) -> Option<Hover> {
                         s.push_str(&state_markdown(c, &fsa.name.name, w));
                     }
                     parts.push(s);
+                }
+            }
+        }
+        // A property (its name, where declared or claimed): its reading in words.
+        if let Some(f) = file {
+            for item in &f.items {
+                let Item::Property(p) = item else { continue };
+                if p.name.name == w {
+                    parts.push(format!(
+                        "```fsa\n{}property {} = {}\n```\n{}",
+                        if p.warn { "warn " } else { "" },
+                        p.name.name,
+                        p.formula.text(),
+                        crate::check::reading(&p.formula)
+                    ));
                 }
             }
         }
@@ -284,6 +300,7 @@ pub fn symbols(doc: &Doc) -> DocumentSymbolResponse {
             Item::Reward(_) => (SymbolKind::FUNCTION, "reward"),
             Item::Evolve(_) => (SymbolKind::EVENT, "evolve"),
             Item::Fsa(_) => (SymbolKind::CLASS, "fsa"),
+            Item::Property(_) => (SymbolKind::PROPERTY, "property"),
             Item::Project(_) | Item::Use(_) => continue,
         };
         let children = match item {

@@ -45,6 +45,159 @@ pub enum Item {
     Reward(RewardItem),
     Evolve(EvolveItem),
     Fsa(FsaItem),
+    Property(PropertyItem),
+}
+
+/// `property NAME = formula` (`warn property ...`: a refutation is a warning).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropertyItem {
+    pub name: Ident,
+    pub warn: bool,
+    pub formula: Formula,
+    pub span: Span,
+}
+
+/// A temporal formula over finite traces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Formula {
+    pub kind: FormulaKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FormulaKind {
+    /// `true` / `false`.
+    Const(bool),
+    /// `timeout`: the trace ends at a transition limit.
+    Timeout,
+    /// `Skill` (it runs) or `Skill.outcome` (it returns that outcome).
+    Atom {
+        skill: Ident,
+        outcome: Option<Ident>,
+    },
+    /// `state S` or `state Automaton.S`: `path` has one or two names.
+    State(Vec<Ident>),
+    /// `exit NAME`.
+    Exit(Ident),
+    /// `step OP N`; `op` is the spelling (`<=`).
+    Step {
+        op: String,
+        n: Num,
+    },
+    Unary {
+        op: LtlUnary,
+        operand: Box<Formula>,
+    },
+    Binary {
+        op: LtlBinary,
+        lhs: Box<Formula>,
+        rhs: Box<Formula>,
+    },
+    Paren(Box<Formula>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LtlUnary {
+    Not,
+    Always,
+    Eventually,
+    Never,
+    Next,
+    WeakNext,
+    Within(Num),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LtlBinary {
+    And,
+    Or,
+    Implies,
+    Until,
+    Before,
+}
+
+impl LtlBinary {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LtlBinary::And => "and",
+            LtlBinary::Or => "or",
+            LtlBinary::Implies => "implies",
+            LtlBinary::Until => "until",
+            LtlBinary::Before => "before",
+        }
+    }
+}
+
+impl Formula {
+    /// The formula as it is written, one line, operators spaced, parentheses
+    /// where the source has them (what `fsac fmt` prints).
+    pub fn text(&self) -> String {
+        let mut out = String::new();
+        // An explicit stack: formulas are bounded (`MAX_FORMULA_NODES`) but
+        // this never recurses anyway.
+        enum Job<'f> {
+            F(&'f Formula),
+            S(&'static str),
+            O(String),
+        }
+        let mut stack = vec![Job::F(self)];
+        while let Some(job) = stack.pop() {
+            match job {
+                Job::S(s) => out.push_str(s),
+                Job::O(s) => out.push_str(&s),
+                Job::F(f) => match &f.kind {
+                    FormulaKind::Const(b) => out.push_str(if *b { "true" } else { "false" }),
+                    FormulaKind::Timeout => out.push_str("timeout"),
+                    FormulaKind::Atom { skill, outcome } => {
+                        out.push_str(&skill.name);
+                        if let Some(o) = outcome {
+                            out.push('.');
+                            out.push_str(&o.name);
+                        }
+                    }
+                    FormulaKind::State(path) => {
+                        out.push_str("state ");
+                        let names: Vec<&str> = path.iter().map(|i| i.name.as_str()).collect();
+                        out.push_str(&names.join("."));
+                    }
+                    FormulaKind::Exit(e) => {
+                        out.push_str("exit ");
+                        out.push_str(&e.name);
+                    }
+                    FormulaKind::Step { op, n } => {
+                        out.push_str("step ");
+                        out.push_str(op);
+                        out.push(' ');
+                        out.push_str(&n.text);
+                    }
+                    FormulaKind::Unary { op, operand } => {
+                        let word = match op {
+                            LtlUnary::Not => "not ".to_string(),
+                            LtlUnary::Always => "always ".to_string(),
+                            LtlUnary::Eventually => "eventually ".to_string(),
+                            LtlUnary::Never => "never ".to_string(),
+                            LtlUnary::Next => "next ".to_string(),
+                            LtlUnary::WeakNext => "wnext ".to_string(),
+                            LtlUnary::Within(n) => format!("within {} ", n.text),
+                        };
+                        out.push_str(&word);
+                        stack.push(Job::F(operand));
+                    }
+                    FormulaKind::Binary { op, lhs, rhs } => {
+                        stack.push(Job::F(rhs));
+                        stack.push(Job::O(format!(" {} ", op.as_str())));
+                        stack.push(Job::F(lhs));
+                    }
+                    FormulaKind::Paren(inner) => {
+                        out.push('(');
+                        stack.push(Job::S(")"));
+                        stack.push(Job::F(inner));
+                    }
+                },
+            }
+        }
+        out
+    }
 }
 
 /// `project "../examples"`: the folder this file's modules resolve from
@@ -328,6 +481,8 @@ pub struct FsaItem {
     pub limit: Option<Num>,
     /// `reward name`: the reward `fsac eval` reports.
     pub reward: Option<Ident>,
+    /// `satisfies p, q`: the properties `fsac check` proves on it.
+    pub satisfies: Vec<Ident>,
     pub states: Vec<StateDecl>,
     pub span: Span,
 }

@@ -199,6 +199,16 @@ fn item_(out: &mut String, item: &Item) {
             0,
             &format!("reward {} = {}", r.name.name, expr(&r.value)),
         ),
+        Item::Property(p) => line(
+            out,
+            0,
+            &format!(
+                "{}property {} = {}",
+                if p.warn { "warn " } else { "" },
+                p.name.name,
+                formula(&p.formula)
+            ),
+        ),
         Item::Evolve(e) => {
             line(out, 0, &format!("evolve {}", e.name.name));
             for s in &e.settings {
@@ -222,6 +232,9 @@ fn item_(out: &mut String, item: &Item) {
             }
             if let Some(r) = &f.reward {
                 line(out, 1, &format!("reward {}", r.name));
+            }
+            if !f.satisfies.is_empty() {
+                line(out, 1, &format!("satisfies {}", names(&f.satisfies)));
             }
             for s in &f.states {
                 line(
@@ -455,5 +468,29 @@ fn expr_into(s: &mut String, e: &Expr) {
             }
             s.push(')');
         }
+    }
+}
+
+/// A formula with every operator's operands in brackets, so the dump shows
+/// how precedence grouped it (depth bounded by the parser).
+pub fn formula(f: &Formula) -> String {
+    match &f.kind {
+        FormulaKind::Unary { op, operand } => {
+            let word = match op {
+                LtlUnary::Not => "not".to_string(),
+                LtlUnary::Always => "always".to_string(),
+                LtlUnary::Eventually => "eventually".to_string(),
+                LtlUnary::Never => "never".to_string(),
+                LtlUnary::Next => "next".to_string(),
+                LtlUnary::WeakNext => "wnext".to_string(),
+                LtlUnary::Within(n) => format!("within {}", n.text),
+            };
+            format!("{word}[{}]", formula(operand))
+        }
+        FormulaKind::Binary { op, lhs, rhs } => {
+            format!("[{} {} {}]", formula(lhs), op.as_str(), formula(rhs))
+        }
+        FormulaKind::Paren(inner) => formula(inner),
+        _ => f.text(),
     }
 }

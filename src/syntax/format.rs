@@ -499,6 +499,16 @@ impl<'a> Fmt<'a> {
                 concat(vec![text("evolve "), ident(&e.name), text(" "), body])
             }
             Item::Fsa(fsa) => self.fsa(fsa),
+            Item::Property(p) => concat(vec![
+                text(if p.warn {
+                    "warn property "
+                } else {
+                    "property "
+                }),
+                ident(&p.name),
+                text(" = "),
+                text(p.formula.text()),
+            ]),
         }
     }
 
@@ -629,6 +639,7 @@ impl<'a> Fmt<'a> {
             Start,
             Limit(&'t Num),
             Reward(&'t Ident),
+            Satisfies,
             State(&'t StateDecl),
         }
         let mut lines = vec![Line::Start];
@@ -640,6 +651,10 @@ impl<'a> Fmt<'a> {
         if let Some(r) = &fsa.reward {
             lines.push(Line::Reward(r));
             units.push(simple_unit(r.span.start, r.span.end));
+        }
+        if let (Some(first), Some(last)) = (fsa.satisfies.first(), fsa.satisfies.last()) {
+            lines.push(Line::Satisfies);
+            units.push(simple_unit(first.span.start, last.span.end));
         }
         for s in &fsa.states {
             lines.push(Line::State(s));
@@ -657,6 +672,7 @@ impl<'a> Fmt<'a> {
             Line::Start => concat(vec![text("start "), ident(&fsa.start)]),
             Line::Limit(n) => text(format!("limit {}", n.text)),
             Line::Reward(r) => concat(vec![text("reward "), ident(r)]),
+            Line::Satisfies => concat(vec![text("satisfies "), names(&fsa.satisfies, ", ")]),
             Line::State(s) => f.state(s),
         });
         concat(vec![head, body])
@@ -997,6 +1013,7 @@ pub fn item_span(item: &Item) -> crate::source::Span {
         Item::Reward(i) => i.span,
         Item::Evolve(i) => i.span,
         Item::Fsa(i) => i.span,
+        Item::Property(i) => i.span,
     }
 }
 
@@ -1017,5 +1034,7 @@ fn item_hoist(item: &Item) -> u32 {
         Item::Reward(i) => first_block(&i.value).unwrap_or(i.span.end),
         Item::Evolve(i) => i.name.span.end,
         Item::Fsa(i) => i.name.span.end,
+        // A formula is one line: its comments go above the item.
+        Item::Property(i) => i.span.end,
     }
 }

@@ -144,6 +144,7 @@ impl<'t> Lower<'t> {
                 }
                 Rule::evolve_item => Item::Evolve(self.evolve_item(c)?),
                 Rule::fsa_item => Item::Fsa(self.fsa_item(c)),
+                Rule::property_item => Item::Property(self.property_item(c)?),
                 _ => continue,
             };
             items.push(item);
@@ -619,6 +620,7 @@ impl<'t> Lower<'t> {
             start: missing(span),
             limit: None,
             reward: None,
+            satisfies: Vec::new(),
             states: Vec::new(),
             span,
         };
@@ -645,11 +647,248 @@ impl<'t> Lower<'t> {
                         fsa.reward = Some(self.ident(i));
                     }
                 }
+                Rule::fsa_satisfies => {
+                    for i in c.into_inner().filter(|i| i.as_rule() == Rule::ident) {
+                        fsa.satisfies.push(self.ident(i));
+                    }
+                }
                 Rule::state_decl => fsa.states.push(self.state_decl(c)),
                 _ => {}
             }
         }
         fsa
+    }
+
+    fn property_item(&mut self, p: P) -> R<PropertyItem> {
+        let span = self.span(&p);
+        let mut item = PropertyItem {
+            name: missing(span),
+            warn: false,
+            formula: Formula {
+                kind: FormulaKind::Const(true),
+                span,
+            },
+            span,
+        };
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::kw_warn => item.warn = true,
+                Rule::ident => item.name = self.ident(c),
+                Rule::ltl => item.formula = self.ltl(c)?.0,
+                _ => {}
+            }
+        }
+        Ok(item)
+    }
+
+    /// A formula: operands and binary operators arrive flat and are combined
+    /// by precedence on an explicit stack (right-associative within a level,
+    /// as `a implies b implies c` reads); parentheses recurse, bounded by the
+    /// bracket nesting limit.
+    fn ltl(&mut self, p: P) -> R<(Formula, u32)> {
+        fn prec(op: LtlBinary) -> u8 {
+            match op {
+                LtlBinary::Implies => 1,
+                LtlBinary::Or => 2,
+                LtlBinary::And => 3,
+                LtlBinary::Until | LtlBinary::Before => 4,
+            }
+        }
+        fn join(lhs: (Formula, u32), op: LtlBinary, rhs: (Formula, u32)) -> (Formula, u32) {
+            let span = lhs.0.span.to(rhs.0.span);
+            let depth = lhs.1.max(rhs.1) + 1;
+            (
+                Formula {
+                    kind: FormulaKind::Binary {
+                        op,
+                        lhs: Box::new(lhs.0),
+                        rhs: Box::new(rhs.0),
+                    },
+                    span,
+                },
+                depth,
+            )
+        }
+        let span = self.span(&p);
+        let mut operands: Vec<(Formula, u32)> = Vec::new();
+        let mut ops: Vec<LtlBinary> = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::ltl_unary => operands.push(self.ltl_unary(c)?),
+                Rule::ltl_binop => {
+                    let op = match c.as_str() {
+                        "and" => LtlBinary::And,
+                        "or" => LtlBinary::Or,
+                        "implies" => LtlBinary::Implies,
+                        "until" => LtlBinary::Until,
+                        _ => LtlBinary::Before,
+                    };
+                    // Left operands of a strictly tighter operator are
+                    // complete; an equal one stays (right-associative).
+                    while let Some(&top) = ops.last() {
+                        if prec(top) <= prec(op) {
+                            break;
+                        }
+                        ops.pop();
+                        let rhs = operands.pop();
+                        let lhs = operands.pop();
+                        if let (Some(l), Some(r)) = (lhs, rhs) {
+                            let j = join(l, top, r);
+                            self.check_formula_depth(&j)?;
+                            operands.push(j);
+                        }
+                    }
+                    ops.push(op);
+                }
+                _ => {}
+            }
+        }
+        while let Some(top) = ops.pop() {
+            let rhs = operands.pop();
+            let lhs = operands.pop();
+            if let (Some(l), Some(r)) = (lhs, rhs) {
+                let j = join(l, top, r);
+                self.check_formula_depth(&j)?;
+                operands.push(j);
+            }
+        }
+        Ok(operands.pop().unwrap_or((
+            Formula {
+                kind: FormulaKind::Const(true),
+                span,
+            },
+            1,
+        )))
+    }
+
+    fn check_formula_depth(&self, f: &(Formula, u32)) -> R<()> {
+        self.check_depth(f.1, f.0.span)
+    }
+
+    fn ltl_unary(&mut self, p: P) -> R<(Formula, u32)> {
+        let span = self.span(&p);
+        let mut prefixes = Vec::new();
+        let mut primary = None;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::ltl_prefix => {
+                    let start = self.span(&c);
+                    let Some(inner) = c.into_inner().next() else {
+                        continue;
+                    };
+                    let op = match inner.as_rule() {
+                        Rule::ltl_within => {
+                            let n = inner.into_inner().find(|i| i.as_rule() == Rule::integer);
+                            let n = match n {
+                                Some(n) => self.num(n),
+                                None => Num {
+                                    text: "1".into(),
+                                    span: start,
+                                },
+                            };
+                            LtlUnary::Within(n)
+                        }
+                        _ => match inner.as_str() {
+                            "not" => LtlUnary::Not,
+                            "always" => LtlUnary::Always,
+                            "eventually" => LtlUnary::Eventually,
+                            "never" => LtlUnary::Never,
+                            "next" => LtlUnary::Next,
+                            _ => LtlUnary::WeakNext,
+                        },
+                    };
+                    prefixes.push((op, start));
+                }
+                _ => primary = Some(self.ltl_primary(c)?),
+            }
+        }
+        let (mut f, mut depth) = primary.unwrap_or((
+            Formula {
+                kind: FormulaKind::Const(true),
+                span,
+            },
+            1,
+        ));
+        while let Some((op, start)) = prefixes.pop() {
+            let span = start.to(f.span);
+            depth += 1;
+            f = Formula {
+                kind: FormulaKind::Unary {
+                    op,
+                    operand: Box::new(f),
+                },
+                span,
+            };
+            self.check_depth(depth, span)?;
+        }
+        Ok((f, depth))
+    }
+
+    fn ltl_primary(&mut self, p: P) -> R<(Formula, u32)> {
+        let span = self.span(&p);
+        let rule = p.as_rule();
+        let text = p.as_str().to_string();
+        let mut inner = p.into_inner();
+        let kind = match rule {
+            Rule::ltl_paren => {
+                let Some(body) = inner.find(|i| i.as_rule() == Rule::ltl) else {
+                    return Ok((
+                        Formula {
+                            kind: FormulaKind::Const(true),
+                            span,
+                        },
+                        1,
+                    ));
+                };
+                let (f, depth) = self.ltl(body)?;
+                return Ok((
+                    Formula {
+                        kind: FormulaKind::Paren(Box::new(f)),
+                        span,
+                    },
+                    depth + 1,
+                ));
+            }
+            Rule::ltl_step => {
+                let mut op = String::from("==");
+                let mut n = Num {
+                    text: "0".into(),
+                    span,
+                };
+                for i in inner {
+                    match i.as_rule() {
+                        Rule::ltl_cmp => op = i.as_str().to_string(),
+                        Rule::integer => n = self.num(i),
+                        _ => {}
+                    }
+                }
+                FormulaKind::Step { op, n }
+            }
+            Rule::ltl_state => FormulaKind::State(
+                inner
+                    .filter(|i| i.as_rule() == Rule::ident)
+                    .map(|i| self.ident(i))
+                    .collect(),
+            ),
+            Rule::ltl_exit => match inner.find(|i| i.as_rule() == Rule::ident) {
+                Some(i) => FormulaKind::Exit(self.ident(i)),
+                None => FormulaKind::Exit(missing(span)),
+            },
+            Rule::ltl_const => match text.as_str() {
+                "true" => FormulaKind::Const(true),
+                "false" => FormulaKind::Const(false),
+                _ => FormulaKind::Timeout,
+            },
+            _ => {
+                let mut names = inner.filter(|i| i.as_rule() == Rule::ident);
+                let skill = names
+                    .next()
+                    .map_or_else(|| missing(span), |i| self.ident(i));
+                let outcome = names.next().map(|i| self.ident(i));
+                FormulaKind::Atom { skill, outcome }
+            }
+        };
+        Ok((Formula { kind, span }, 1))
     }
 
     fn state_decl(&mut self, p: P) -> StateDecl {
@@ -1311,7 +1550,12 @@ pub(crate) fn number_exprs(file: &mut File) {
     let mut next = 0u32;
     for item in &mut file.items {
         match item {
-            Item::Project(_) | Item::Use(_) | Item::Type(_) | Item::Enum(_) | Item::Slot(_) => {}
+            Item::Project(_)
+            | Item::Use(_)
+            | Item::Type(_)
+            | Item::Enum(_)
+            | Item::Slot(_)
+            | Item::Property(_) => {}
             Item::Const(c) => number(&mut c.value, &mut next),
             Item::Fn(f) => number_block(&mut f.body, &mut next),
             Item::World(w) => {

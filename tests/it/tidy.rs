@@ -36,23 +36,25 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("diag", &["source"]),
     ("syntax", &["source", "diag"]),
     ("fsa", &["syntax", "source"]),
+    ("props", &["fsa"]),
     (
         "check",
         &[
-            "syntax", "fsa", "settings", "rbf", "stdlib", "source", "diag", "detmath",
+            "syntax", "fsa", "props", "settings", "rbf", "stdlib", "source", "diag", "detmath",
         ],
     ),
     ("evolve", &["fsa", "rng", "settings"]),
     (
         "sim",
         &[
-            "check", "fsa", "evolve", "rng", "rbf", "settings", "source", "diag", "detmath",
+            "check", "fsa", "props", "evolve", "rng", "rbf", "settings", "source", "diag",
+            "detmath",
         ],
     ),
     (
         "evolved",
         &[
-            "sim", "evolve", "check", "fsa", "syntax", "settings", "source", "diag",
+            "sim", "evolve", "check", "fsa", "props", "syntax", "settings", "source", "diag",
         ],
     ),
     (
@@ -62,7 +64,9 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("export", &["fsa"]),
     (
         "lsp",
-        &["check", "fsa", "syntax", "settings", "source", "diag"],
+        &[
+            "check", "fsa", "props", "syntax", "settings", "source", "diag",
+        ],
     ),
     (
         "diff",
