@@ -56,6 +56,8 @@ pub struct ProofLine {
 enum Ctx<'a> {
     Fsa { fsa: &'a Fsa, sigs: &'a [SkillSig] },
     Evolve { skills: &'a [SkillId] },
+    /// A property nothing claims: only what does not depend on an automaton is checked.
+    Free,
 }
 
 /// Everything resolution needs besides the checker.
@@ -89,6 +91,8 @@ impl Checker<'_> {
         };
         let mut reported = HashSet::new();
         let mut proofs = Vec::new();
+        // A property resolved for several uses reports a bad name once.
+        let before = self.diags.len();
         let nested = nested_automata(fsas, sigs.len());
         for (i, &r) in list.iter().enumerate() {
             let ast::Item::Fsa(item) = self.item(r) else {
@@ -135,6 +139,13 @@ impl Checker<'_> {
                 }
             }
         }
+        // Every property once on its own, so that one nothing uses is checked too.
+        for (r, item) in self.all_items() {
+            if let ast::Item::Property(p) = item {
+                let name = p.name.clone();
+                let _ = self.use_property(r.file, &name, &Ctx::Free, &env, &mut reported);
+            }
+        }
         for e in evolve.iter_mut() {
             let names = e.satisfies.clone();
             let skills = e.skills.clone();
@@ -145,6 +156,14 @@ impl Checker<'_> {
                 }
             }
         }
+        let mut mine = self.diags.split_off(before);
+        let mut kept: Vec<Diagnostic> = Vec::with_capacity(mine.len());
+        for d in mine.drain(..) {
+            if !kept.contains(&d) {
+                kept.push(d);
+            }
+        }
+        self.diags.extend(kept);
         proofs
     }
 
@@ -376,6 +395,7 @@ impl Resolve {
             FormulaKind::Exit(e) => {
                 let exits: Vec<String> = match ctx {
                     Ctx::Fsa { fsa, .. } => fsa.exits.clone(),
+                    Ctx::Free => return Some(self.atom(Atom::Exit(e.name.clone()))),
                     Ctx::Evolve { skills } => {
                         let mut v: Vec<String> = Vec::new();
                         for s in skills.iter() {
@@ -492,6 +512,12 @@ impl Resolve {
                 );
                 return None;
             }
+            ([_], Ctx::Free) => {
+                return Some(self.atom(Atom::State {
+                    automaton: None,
+                    state: u32::MAX,
+                }))
+            }
             ([a, s], _) => {
                 let r = c.expect_item(self.file, a, "automaton", |i| {
                     matches!(i, ast::Item::Fsa(_))
@@ -510,7 +536,7 @@ impl Resolve {
         };
         let sigs = match ctx {
             Ctx::Fsa { sigs, .. } => sigs,
-            Ctx::Evolve { .. } => env.sigs,
+            Ctx::Evolve { .. } | Ctx::Free => env.sigs,
         };
         let names: Vec<String> = (0..fsa.states.len())
             .map(|i| state_name(fsa, i, sigs))

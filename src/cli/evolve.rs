@@ -223,7 +223,13 @@ fn evolve(
 
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
-        .map_err(|d| fail(d.message))?;
+        .map_err(|d| fail(d.message))?
+        .with_properties(&item.properties);
+    if let Err(d) = problem.check_first_generation(&settings, item) {
+        let shown = crate::diag::render::render(&d, &checked.sources, super::render_options(color));
+        eprintln!("{shown}");
+        return Err(fail("no automaton of the first generation satisfies the spec's properties"));
+    }
     let mut search = start_search(&args, &problem, settings)?;
     if let Some(ex) = exchange {
         search = search.with_exchange(ex).map_err(fail)?;

@@ -57,6 +57,16 @@ pub trait Problem: Sync {
     }
     /// Called once per evaluation of an automaton, before its trials.
     fn prepare(&self, fsa: &Fsa) -> Self::Prepared;
+    /// Whether the problem has rules a bred automaton must keep (the spec's
+    /// properties); when `false` the search never asks [`Problem::admissible`].
+    fn screens(&self) -> bool {
+        false
+    }
+    /// Whether the search may keep `fsa`: one that breaks the rules is
+    /// bred again before it costs a trial (`search::REDRAWS`).
+    fn admissible(&self, _fsa: &Fsa) -> bool {
+        true
+    }
     /// Plays one trial.
     fn trial(&self, prepared: &Self::Prepared, rng: &mut Rng) -> TrialOutcome;
     /// Plays one trial on each stream, in order, into `out` (cleared first):

@@ -211,6 +211,70 @@ pub fn automaton<P: Problem>(problem: &P, genome: &Genome, name: &str) -> Fsa {
 }
 
 /// Checks what the settings table's bounds cannot express.
+/// Tries of a child (or a first-generation automaton) that breaks the
+/// problem's rules before the search falls back (`Problem::admissible`).
+pub const REDRAWS: usize = 20;
+
+fn admissible<P: Problem>(problem: &P, g: &Genome) -> bool {
+    problem.admissible(&automaton(problem, g, "candidate"))
+}
+
+/// The first generation: `population` random genomes, each from its own
+/// stream. Under a problem that screens, each is drawn again (up to
+/// [`REDRAWS`] times) until it keeps the rules, and one that never does is
+/// replaced by a copy of one that does; if none does, they stay as drawn
+/// (see [`first_generation_admissible`]).
+pub fn initial_genomes<P: Problem>(problem: &P, s: &Settings) -> Vec<Genome> {
+    let shape = Shape::from_skills(problem.skills());
+    let drawn: Vec<(Genome, bool)> = (0..s.population)
+        .into_par_iter()
+        .map(|i| {
+            let mut r = rng::stream(s.seed, &[tag::INIT, i as u64]);
+            let mut g = operators::random_genome(&shape, s.initial_states, s, &mut r);
+            if !problem.screens() {
+                return (g, true);
+            }
+            for _ in 1..REDRAWS {
+                if admissible(problem, &g) {
+                    return (g, true);
+                }
+                g = operators::random_genome(&shape, s.initial_states, s, &mut r);
+            }
+            let ok = admissible(problem, &g);
+            (g, ok)
+        })
+        .collect();
+    let good: Vec<usize> = (0..drawn.len()).filter(|&i| drawn[i].1).collect();
+    if good.is_empty() {
+        return drawn.into_iter().map(|(g, _)| g).collect();
+    }
+    let mut k = 0;
+    (0..drawn.len())
+        .map(|i| {
+            if drawn[i].1 {
+                drawn[i].0.clone()
+            } else {
+                k += 1;
+                drawn[good[(k - 1) % good.len()]].0.clone()
+            }
+        })
+        .collect()
+}
+
+/// Whether the first generation holds an automaton that keeps the
+/// problem's rules (always, for a problem that does not screen); the first
+/// generation's first automaton otherwise, for the diagnostic.
+pub fn first_generation_admissible<P: Problem>(problem: &P, s: &Settings) -> Result<(), Fsa> {
+    if !problem.screens() {
+        return Ok(());
+    }
+    let genomes = initial_genomes(problem, s);
+    match genomes.first() {
+        Some(g) if !admissible(problem, g) => Err(automaton(problem, g, "candidate")),
+        _ => Ok(()),
+    }
+}
+
 fn validate(s: &Settings) -> Result<(), String> {
     if s.population < 2 {
         return Err("the population needs at least 2 individuals".into());
@@ -444,15 +508,7 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     fn initial_population(&self) -> Vec<Genome> {
-        let s = &self.state.settings;
-        let shape = &self.shape;
-        (0..s.population)
-            .into_par_iter()
-            .map(|i| {
-                let mut r = rng::stream(s.seed, &[tag::INIT, i as u64]);
-                operators::random_genome(shape, s.initial_states, s, &mut r)
-            })
-            .collect()
+        initial_genomes(self.problem, &self.state.settings)
     }
 
     /// `count` children bred from `pop` (one island); pair `p` draws from
@@ -475,14 +531,32 @@ impl<'p, P: Problem> Search<'p, P> {
                 let mut r = rng::stream(s.seed, &path);
                 let mom = &pop[selector.select(&mut r)].genome;
                 let dad = &pop[selector.select(&mut r)].genome;
-                let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
-                    operators::crossover(mom, dad, shape, s, &mut r)
-                } else {
-                    (mom.clone(), dad.clone())
-                };
-                operators::mutate(&mut a, shape, s, &mut r);
-                operators::mutate(&mut b, shape, s, &mut r);
-                (a, b)
+                let mut tries = 0;
+                loop {
+                    let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
+                        operators::crossover(mom, dad, shape, s, &mut r)
+                    } else {
+                        (mom.clone(), dad.clone())
+                    };
+                    operators::mutate(&mut a, shape, s, &mut r);
+                    operators::mutate(&mut b, shape, s, &mut r);
+                    // Children that break the problem's rules are bred again
+                    // from the same parents and stream; after REDRAWS tries
+                    // each is its parent (the parents keep the rules).
+                    tries += 1;
+                    if !self.problem.screens() {
+                        break (a, b);
+                    }
+                    let (ok_a, ok_b) = (admissible(self.problem, &a), admissible(self.problem, &b));
+                    if ok_a && ok_b {
+                        break (a, b);
+                    }
+                    if tries >= REDRAWS {
+                        let a = if ok_a { a } else { mom.clone() };
+                        let b = if ok_b { b } else { dad.clone() };
+                        break (a, b);
+                    }
+                }
             })
             .collect();
         children

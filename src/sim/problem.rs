@@ -14,8 +14,10 @@ use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
 use super::trace::Trace;
 use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
-use crate::check::ir::{OutcomeId, Program};
-use crate::check::CheckedEvolve;
+use crate::check::ir::{OutcomeId, Program, SkillImpl};
+use crate::check::limits::MAX_PROOF_NODES;
+use crate::check::{CheckedEvolve, CheckedProperty};
+use crate::props::{prove, Machine, Nested, Verdict};
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::{evaluate, tag, Evaluation, Problem, TrialOutcome};
 use crate::fsa::{Fsa, SkillId, SkillSig};
@@ -46,6 +48,17 @@ pub struct Simulation {
     sigs: Vec<SkillSig>,
     exits: Vec<String>,
     options: RunOptions,
+    /// The properties every automaton the search keeps must satisfy.
+    guard: Option<Arc<Guard>>,
+}
+
+/// What proving a property on a bred automaton needs: the properties, every
+/// skill's signature by `SkillId`, and the automata skills stand for.
+#[derive(Debug)]
+struct Guard {
+    properties: Vec<CheckedProperty>,
+    sigs: Vec<SkillSig>,
+    nested: Vec<Option<(Fsa, u32)>>,
 }
 
 impl Simulation {
@@ -92,7 +105,67 @@ impl Simulation {
             sigs,
             exits,
             options: RunOptions { limit, reward },
+            guard: None,
         })
+    }
+
+    /// The same simulation, whose search keeps only automata that satisfy
+    /// `properties` (an `evolve` item's `satisfies`): `Problem::admissible`
+    /// proves each on the bred automaton, with this simulation's limit.
+    pub fn with_properties(mut self, properties: &[CheckedProperty]) -> Simulation {
+        if properties.is_empty() {
+            self.guard = None;
+            return self;
+        }
+        let program = self.exe.program();
+        let sigs = (0..program.skills.len())
+            .filter_map(|i| signature(program, SkillId(i as u32)).ok())
+            .collect();
+        let nested = program
+            .skills
+            .iter()
+            .map(|s| match s.body {
+                SkillImpl::Automaton(i) => program
+                    .automata
+                    .get(i as usize)
+                    .map(|a| (a.fsa.clone(), a.limit.unwrap_or(u32::MAX))),
+                SkillImpl::Body(_) => None,
+            })
+            .collect();
+        self.guard = Some(Arc::new(Guard {
+            properties: properties.to_vec(),
+            sigs,
+            nested,
+        }));
+        self
+    }
+
+    /// The first property `fsa` violates, with the verdict (a refutation
+    /// with its counterexample, or a proof too large to finish, which the
+    /// search counts as a violation); `None` when it satisfies them all.
+    pub fn violation(&self, fsa: &Fsa) -> Option<(&CheckedProperty, Verdict)> {
+        let guard = self.guard.as_ref()?;
+        let nested: Vec<Option<Nested<'_>>> = guard
+            .nested
+            .iter()
+            .map(|n| n.as_ref().map(|(fsa, limit)| Nested { fsa, limit: *limit }))
+            .collect();
+        let machine = Machine {
+            top: fsa,
+            limit: self.options.limit,
+            skills: &guard.sigs,
+            nested: &nested,
+            max_depth: crate::check::limits::MAX_NESTING as usize,
+        };
+        guard.properties.iter().find_map(|p| {
+            let v = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
+            (!matches!(v, Verdict::Holds { .. }) && !p.warn).then_some((p, v))
+        })
+    }
+
+    /// The properties the search enforces.
+    pub fn properties(&self) -> &[CheckedProperty] {
+        self.guard.as_ref().map_or(&[], |g| &g.properties)
     }
 
     /// The simulation an `evolve` item describes: its skills, its reward and
@@ -104,6 +177,36 @@ impl Simulation {
             item.reward,
             item.settings.max_transitions,
         )
+        .map(|s| s.with_properties(&item.properties))
+    }
+
+    /// Refuses a search whose first generation holds no automaton that
+    /// satisfies the properties: the diagnostic of the first automaton's
+    /// first violation, at the `evolve` item (`Problem::admissible`).
+    pub fn check_first_generation(
+        &self,
+        settings: &crate::settings::Settings,
+        item: &CheckedEvolve,
+    ) -> Result<(), Diagnostic> {
+        let Err(fsa) = crate::evolve::search::first_generation_admissible(self, settings) else {
+            return Ok(());
+        };
+        let Some((p, verdict)) = self.violation(&fsa) else {
+            return Ok(());
+        };
+        let at = item
+            .satisfies
+            .iter()
+            .find(|n| n.name == p.name)
+            .map_or(item.span, |n| n.span);
+        let d = crate::check::props_diagnostic(&fsa.name, p, &verdict, at);
+        Err(d
+            .unwrap_or_else(|| Diagnostic::new(Code::PropertyRefuted, "no automaton of the first generation satisfies the properties"))
+            .with_note(format!(
+                "no automaton of the first generation satisfies `{}` (each drawn up to {} times): the search has nothing to start from",
+                p.name,
+                crate::evolve::search::REDRAWS
+            )))
     }
 
     pub fn program(&self) -> &Program {
@@ -358,6 +461,14 @@ impl Problem for Simulation {
 
     fn prepare(&self, fsa: &Fsa) -> PreparedFsa {
         self.exe.prepare(fsa, self.options)
+    }
+
+    fn screens(&self) -> bool {
+        self.guard.is_some()
+    }
+
+    fn admissible(&self, fsa: &Fsa) -> bool {
+        self.violation(fsa).is_none()
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
