@@ -27,7 +27,10 @@ pub mod table;
 mod ty;
 mod world;
 
-pub use props::{reading, verdict_diagnostic as props_diagnostic, CheckedProperty, ProofLine, DEFAULT_LIMIT};
+pub use props::{
+    reading, verdict_diagnostic as props_diagnostic, CheckedProperty, ProofLine, PropertyGuard,
+    DEFAULT_LIMIT,
+};
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
 use crate::diag::Diagnostic;

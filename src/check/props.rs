@@ -8,7 +8,7 @@
 use super::limits::{max_limit, MAX_NESTING, MAX_PROOF_NODES};
 use super::resolve::{Checker, ItemRef};
 use super::suggest;
-use super::{CheckedEvolve, CheckedFsa, SkillTable};
+use super::{ir, CheckedEvolve, CheckedFsa, SkillTable};
 use crate::diag::{Code, Diagnostic};
 use crate::fsa::model::state_name;
 use crate::fsa::{Fsa, SkillId, SkillSig};
@@ -54,8 +54,13 @@ pub struct ProofLine {
 
 /// Where a property is used: what `state` and `exit` atoms mean there.
 enum Ctx<'a> {
-    Fsa { fsa: &'a Fsa, sigs: &'a [SkillSig] },
-    Evolve { skills: &'a [SkillId] },
+    Fsa {
+        fsa: &'a Fsa,
+        sigs: &'a [SkillSig],
+    },
+    Evolve {
+        skills: &'a [SkillId],
+    },
     /// A property nothing claims: only what does not depend on an automaton is checked.
     Free,
 }
@@ -624,5 +629,88 @@ pub fn reading(f: &ast::Formula) -> String {
                 LtlBinary::Before => format!("not before {a}: {c}"),
             }
         }
+    }
+}
+
+/// The properties a search enforces, ready to prove on the automata it
+/// breeds (`sim::Simulation::with_properties`): every skill's signature and
+/// the automata skills stand for, taken from the program once.
+#[derive(Debug)]
+pub struct PropertyGuard {
+    properties: Vec<CheckedProperty>,
+    sigs: Vec<SkillSig>,
+    nested: Vec<Option<(Fsa, u32)>>,
+    limit: u32,
+}
+
+impl PropertyGuard {
+    /// `limit`: the transition limit the search's trials run with.
+    pub fn new(program: &ir::Program, properties: &[CheckedProperty], limit: u32) -> PropertyGuard {
+        let name = |o: &ir::OutcomeId| {
+            program
+                .outcomes
+                .get(o.0 as usize)
+                .cloned()
+                .unwrap_or_default()
+        };
+        let sigs = program
+            .skills
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SkillSig {
+                id: SkillId(i as u32),
+                name: s.name.clone(),
+                params: s
+                    .params
+                    .iter()
+                    .map(|p| (p.name.clone(), p.kind.clone()))
+                    .collect(),
+                wired: s.wired.iter().map(name).collect(),
+                exits: s.exits.iter().map(name).collect(),
+            })
+            .collect();
+        let nested = program
+            .skills
+            .iter()
+            .map(|s| match s.body {
+                ir::SkillImpl::Automaton(i) => program
+                    .automata
+                    .get(i as usize)
+                    .map(|a| (a.fsa.clone(), a.limit.unwrap_or(u32::MAX))),
+                ir::SkillImpl::Body(_) => None,
+            })
+            .collect();
+        PropertyGuard {
+            properties: properties.to_vec(),
+            sigs,
+            nested,
+            limit,
+        }
+    }
+
+    pub fn properties(&self) -> &[CheckedProperty] {
+        &self.properties
+    }
+
+    /// The first property (not marked `warn`) `fsa` violates, with the verdict
+    /// (a refutation, or a proof too large to finish); `None` when it
+    /// satisfies them all.
+    pub fn violation(&self, fsa: &Fsa) -> Option<(&CheckedProperty, Verdict)> {
+        let nested: Vec<Option<Nested<'_>>> = self
+            .nested
+            .iter()
+            .map(|n| n.as_ref().map(|(fsa, limit)| Nested { fsa, limit: *limit }))
+            .collect();
+        let machine = Machine {
+            top: fsa,
+            limit: self.limit,
+            skills: &self.sigs,
+            nested: &nested,
+            max_depth: MAX_NESTING as usize,
+        };
+        self.properties.iter().filter(|p| !p.warn).find_map(|p| {
+            let v = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
+            (!matches!(v, Verdict::Holds { .. })).then_some((p, v))
+        })
     }
 }

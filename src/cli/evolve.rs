@@ -228,7 +228,9 @@ fn evolve(
     if let Err(d) = problem.check_first_generation(&settings, item) {
         let shown = crate::diag::render::render(&d, &checked.sources, super::render_options(color));
         eprintln!("{shown}");
-        return Err(fail("no automaton of the first generation satisfies the spec's properties"));
+        return Err(fail(
+            "no automaton of the first generation satisfies the spec's properties",
+        ));
     }
     let mut search = start_search(&args, &problem, settings)?;
     if let Some(ex) = exchange {

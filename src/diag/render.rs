@@ -85,6 +85,9 @@ pub struct JsonDiagnostic {
     pub code: &'static str,
     pub message: String,
     pub help: Option<String>,
+    /// Further context (a property's counterexample); left out when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 pub fn to_json(diagnostic: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
@@ -98,6 +101,11 @@ pub fn to_json(diagnostic: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         code: diagnostic.code.as_str(),
         message: escape(&diagnostic.message).into_owned(),
         help: diagnostic.help.as_deref().map(|h| escape(h).into_owned()),
+        notes: diagnostic
+            .notes
+            .iter()
+            .map(|n| escape(n).into_owned())
+            .collect(),
     };
     if let Some(span) = diagnostic.primary_span() {
         if let Some(source) = sources.try_get(span.source) {

@@ -14,13 +14,12 @@ use super::lockstep::{self, LockstepScratch};
 use super::runtime::{Fault, Scratch};
 use super::trace::Trace;
 use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
-use crate::check::ir::{OutcomeId, Program, SkillImpl};
-use crate::check::limits::MAX_PROOF_NODES;
-use crate::check::{CheckedEvolve, CheckedProperty};
-use crate::props::{prove, Machine, Nested, Verdict};
+use crate::check::ir::{OutcomeId, Program};
+use crate::check::{CheckedEvolve, CheckedProperty, PropertyGuard};
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::{evaluate, tag, Evaluation, Problem, TrialOutcome};
 use crate::fsa::{Fsa, SkillId, SkillSig};
+use crate::props::Verdict;
 use crate::rng::{self, Rng};
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -49,16 +48,7 @@ pub struct Simulation {
     exits: Vec<String>,
     options: RunOptions,
     /// The properties every automaton the search keeps must satisfy.
-    guard: Option<Arc<Guard>>,
-}
-
-/// What proving a property on a bred automaton needs: the properties, every
-/// skill's signature by `SkillId`, and the automata skills stand for.
-#[derive(Debug)]
-struct Guard {
-    properties: Vec<CheckedProperty>,
-    sigs: Vec<SkillSig>,
-    nested: Vec<Option<(Fsa, u32)>>,
+    guard: Option<Arc<PropertyGuard>>,
 }
 
 impl Simulation {
@@ -113,30 +103,17 @@ impl Simulation {
     /// `properties` (an `evolve` item's `satisfies`): `Problem::admissible`
     /// proves each on the bred automaton, with this simulation's limit.
     pub fn with_properties(mut self, properties: &[CheckedProperty]) -> Simulation {
-        if properties.is_empty() {
-            self.guard = None;
-            return self;
-        }
-        let program = self.exe.program();
-        let sigs = (0..program.skills.len())
-            .filter_map(|i| signature(program, SkillId(i as u32)).ok())
-            .collect();
-        let nested = program
-            .skills
-            .iter()
-            .map(|s| match s.body {
-                SkillImpl::Automaton(i) => program
-                    .automata
-                    .get(i as usize)
-                    .map(|a| (a.fsa.clone(), a.limit.unwrap_or(u32::MAX))),
-                SkillImpl::Body(_) => None,
-            })
-            .collect();
-        self.guard = Some(Arc::new(Guard {
-            properties: properties.to_vec(),
-            sigs,
-            nested,
-        }));
+        // The proofs bound traces by this simulation's own limit.
+        let RunOptions {
+            limit: transitions, ..
+        } = self.options;
+        self.guard = (!properties.is_empty()).then(|| {
+            Arc::new(PropertyGuard::new(
+                self.exe.program(),
+                properties,
+                transitions,
+            ))
+        });
         self
     }
 
@@ -144,28 +121,12 @@ impl Simulation {
     /// with its counterexample, or a proof too large to finish, which the
     /// search counts as a violation); `None` when it satisfies them all.
     pub fn violation(&self, fsa: &Fsa) -> Option<(&CheckedProperty, Verdict)> {
-        let guard = self.guard.as_ref()?;
-        let nested: Vec<Option<Nested<'_>>> = guard
-            .nested
-            .iter()
-            .map(|n| n.as_ref().map(|(fsa, limit)| Nested { fsa, limit: *limit }))
-            .collect();
-        let machine = Machine {
-            top: fsa,
-            limit: self.options.limit,
-            skills: &guard.sigs,
-            nested: &nested,
-            max_depth: crate::check::limits::MAX_NESTING as usize,
-        };
-        guard.properties.iter().find_map(|p| {
-            let v = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
-            (!matches!(v, Verdict::Holds { .. }) && !p.warn).then_some((p, v))
-        })
+        self.guard.as_ref()?.violation(fsa)
     }
 
     /// The properties the search enforces.
     pub fn properties(&self) -> &[CheckedProperty] {
-        self.guard.as_ref().map_or(&[], |g| &g.properties)
+        self.guard.as_ref().map_or(&[], |g| g.properties())
     }
 
     /// The simulation an `evolve` item describes: its skills, its reward and

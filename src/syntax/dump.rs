@@ -206,7 +206,7 @@ fn item_(out: &mut String, item: &Item) {
                 "{}property {} = {}",
                 if p.warn { "warn " } else { "" },
                 p.name.name,
-                formula(&p.formula)
+                formula_tree(&p.formula)
             ),
         ),
         Item::Evolve(e) => {
@@ -473,7 +473,7 @@ fn expr_into(s: &mut String, e: &Expr) {
 
 /// A formula with every operator's operands in brackets, so the dump shows
 /// how precedence grouped it (depth bounded by the parser).
-pub fn formula(f: &Formula) -> String {
+pub fn formula_tree(f: &Formula) -> String {
     match &f.kind {
         FormulaKind::Unary { op, operand } => {
             let word = match op {
@@ -485,12 +485,17 @@ pub fn formula(f: &Formula) -> String {
                 LtlUnary::WeakNext => "wnext".to_string(),
                 LtlUnary::Within(n) => format!("within {}", n.text),
             };
-            format!("{word}[{}]", formula(operand))
+            format!("{word}[{}]", formula_tree(operand))
         }
         FormulaKind::Binary { op, lhs, rhs } => {
-            format!("[{} {} {}]", formula(lhs), op.as_str(), formula(rhs))
+            format!(
+                "[{} {} {}]",
+                formula_tree(lhs),
+                op.as_str(),
+                formula_tree(rhs)
+            )
         }
-        FormulaKind::Paren(inner) => formula(inner),
+        FormulaKind::Paren(inner) => formula_tree(inner),
         _ => f.text(),
     }
 }

@@ -15,7 +15,7 @@ mod grammar;
 mod lower;
 mod trivia;
 
-pub use dump::dump;
+pub use dump::{dump, formula_tree};
 pub use format::{format, format_source, item_span, print};
 
 use crate::diag::{Code, Diagnostic};

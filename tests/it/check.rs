@@ -563,6 +563,7 @@ fn emitted_automata_check_back_to_the_same() {
         }],
         limit: Some(30),
         reward: None,
+        satisfies: Vec::new(),
     };
     let text = fsac::syntax::print(&to_syntax(original, &shapes, &options));
     let again = check("emitted.fsa", &text, &DirLoader { root: examples() });
@@ -620,6 +621,7 @@ proptest::proptest! {
             uses: vec![UseLine { module: vec!["pr2".into(), "skills".into()], names: table.skills.iter().map(|s| s.name.clone()).collect() }],
             limit: None,
             reward: None,
+            satisfies: Vec::new(),
         };
         let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
         let checked = check("emitted.fsa", &text, &DirLoader { root: examples() });

@@ -680,6 +680,7 @@ mod roundtrip {
                         start,
                         limit,
                         reward,
+                        satisfies: Vec::new(),
                         states,
                         span: D
                     }

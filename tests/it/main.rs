@@ -28,6 +28,7 @@ mod lockstep;
 mod lsp;
 mod modules;
 mod paths;
+mod props;
 mod reuse;
 mod robot_py;
 mod runs;

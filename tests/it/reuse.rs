@@ -222,6 +222,7 @@ fn evolve_with_an_automaton_among_the_skills() {
         ],
         limit: Some(10),
         reward: Some("tally".into()),
+        satisfies: Vec::new(),
     };
     let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
     let rechecked = check(

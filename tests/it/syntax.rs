@@ -167,7 +167,8 @@ fn walk(file: &ast::File) -> Vec<&ast::Expr> {
             | ast::Item::Use(_)
             | ast::Item::Type(_)
             | ast::Item::Enum(_)
-            | ast::Item::Slot(_) => {}
+            | ast::Item::Slot(_)
+            | ast::Item::Property(_) => {}
             ast::Item::Const(c) => expr(&c.value, &mut out),
             ast::Item::Fn(f) => block(&f.body, &mut out),
             ast::Item::World(w) => {
@@ -240,6 +241,7 @@ fn check_ids_and_spans(text: &str, parsed: &Parsed) {
             ast::Item::Reward(i) => i.span,
             ast::Item::Evolve(i) => i.span,
             ast::Item::Fsa(i) => i.span,
+            ast::Item::Property(i) => i.span,
         };
         let s = &text[span.range()];
         assert!(s.trim() == s && !s.is_empty(), "item span has edges: {s:?}");
