@@ -28,8 +28,8 @@ mod ty;
 mod world;
 
 pub use props::{
-    reading, verdict_diagnostic as props_diagnostic, CheckedProperty, ProofLine, PropertyGuard,
-    DEFAULT_LIMIT,
+    reading, reprove, verdict_diagnostic as props_diagnostic, CheckedProperty, ProofLine,
+    PropertyGuard, DEFAULT_LIMIT,
 };
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 

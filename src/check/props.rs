@@ -50,6 +50,29 @@ pub struct ProofLine {
     /// Product nodes visited.
     pub nodes: usize,
     pub dfa_states: usize,
+    /// The automaton's row in the skill table.
+    #[serde(skip)]
+    pub skill: SkillId,
+    /// The property as resolved for this automaton.
+    #[serde(skip)]
+    pub resolved: CheckedProperty,
+}
+
+/// Proves `line`'s property on its automaton again, from `checked` (what
+/// `fsac check` did; for the benches).
+pub fn reprove(checked: &super::Checked, line: &ProofLine) -> Option<Verdict> {
+    let f = checked.fsas.iter().find(|f| f.skill == line.skill)?;
+    let sigs = checked.table.signatures();
+    let nested = nested_automata(&checked.fsas, sigs.len());
+    let machine = Machine {
+        top: &f.fsa,
+        limit: f.limit.unwrap_or(DEFAULT_LIMIT),
+        skills: &sigs,
+        nested: &nested,
+        max_depth: MAX_NESTING as usize,
+    };
+    let p = &line.resolved;
+    Some(prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES))
 }
 
 /// Where a property is used: what `state` and `exit` atoms mean there.
@@ -138,6 +161,8 @@ impl Checker<'_> {
                         Verdict::Refuted(_) => 0,
                     },
                     dfa_states: p.dfa.states(),
+                    skill: f.skill,
+                    resolved: p.clone(),
                 });
                 if let Some(d) = verdict_diagnostic(&f.fsa.name, &p, &verdict, name.span) {
                     self.report(d);
