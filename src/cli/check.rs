@@ -25,6 +25,10 @@ pub struct CheckArgs {
     /// Print the explanation of a diagnostic code instead of checking.
     #[arg(long, value_name = "CODE")]
     explain: Option<String>,
+    /// Print each property proved on an automaton (`satisfies`): its
+    /// verdict, the product states visited and the proof's time (median of 11).
+    #[arg(long)]
+    proofs: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -102,6 +106,9 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
                 _ => outln!("{}", crate::check::table::render_table(&checked.table)),
             }
         }
+        if args.proofs {
+            proofs(&checked);
+        }
         if has_errors && status == Status::Ok {
             status = Status::Problems;
         }
@@ -114,6 +121,29 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
         outln!("{}", serde_json::to_string_pretty(&log).unwrap_or_default());
     }
     status
+}
+
+/// `--proofs`: one line per property proved, on stdout.
+fn proofs(checked: &crate::check::Checked) {
+    for line in &checked.proofs {
+        let mut times: Vec<std::time::Duration> = (0..11)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                std::hint::black_box(crate::check::reprove(checked, line));
+                t.elapsed()
+            })
+            .collect();
+        times.sort();
+        outln!(
+            "{} on {}: {} ({} product states, DFA of {} states), {:.3} ms",
+            line.property,
+            line.automaton,
+            line.verdict,
+            line.nodes,
+            line.dfa_states,
+            times[5].as_secs_f64() * 1e3
+        );
+    }
 }
 
 /// What makes two diagnostics from two checks the same one: where it is

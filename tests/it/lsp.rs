@@ -1084,3 +1084,30 @@ fn big_documents_are_parsed_once_per_version() {
     );
     assert_eq!(c.finish(), 0);
 }
+
+/// Hover on a property (where it is declared, and where a `satisfies`
+/// claims it): the formula and its reading in words (issue 27).
+#[test]
+fn hover_reads_a_property_in_words() {
+    let dir = examples_copy();
+    let spec = dir.path().join("pregrasp.fsa");
+    let text = std::fs::read_to_string(&spec).expect("read");
+    let u = uri(&spec);
+    let mut c = Client::start(dir.path());
+    c.open(&u, &text);
+    assert!(c.diagnostics(&u).is_empty());
+    for needle in ["property found_first", "satisfies: found_first"] {
+        let (l, col) = find(&text, needle);
+        let col = col + needle.len() as u32 - 3;
+        let h = c.request("textDocument/hover", at(l, col, &u));
+        let v = h["result"]["contents"]["value"].as_str().unwrap_or("");
+        assert!(
+            v.contains("property found_first = Explorer.success before (Approach or RobotMoveTorso or ExitGraspable)"),
+            "{needle}: {h}"
+        );
+        assert!(
+            v.contains("not before `Explorer` returns `success`: (`Approach` runs, or (`RobotMoveTorso` runs, or `ExitGraspable` runs))"),
+            "{needle}: {v}"
+        );
+    }
+}
