@@ -116,9 +116,180 @@ struct Move {
     /// (skill, outcome) pairs taken at this step, innermost first.
     taken: Vec<(SkillId, String)>,
     ending: Option<Ending>,
+    /// Steps this move takes: 1, or the steps of a summarised nested run
+    /// (all but its last read the blank letter).
+    len: u32,
+}
+
+/// A frame's `state` while a summarised nested automaton runs.
+const SUMMARY: u32 = u32::MAX - 1;
+
+/// How a nested automaton's run can end, for a property that sees nothing
+/// inside it (no atom names its skills or states, no `step` atom): the
+/// property then reads a blank letter at each of its steps but the last, so
+/// a run is only its length and how it ends.
+#[derive(Clone, Debug, Default)]
+struct Summary {
+    /// Per exit name, the lengths (steps) after which a run takes it.
+    exits: Vec<(String, Vec<u32>)>,
+    /// Lengths after which a run ends in a broken exit.
+    faults: Vec<u32>,
+    /// `inside[j]`: some run is still running after `j` steps.
+    inside: Vec<bool>,
 }
 
 impl<'a> Machine<'a> {
+    /// The summary of every nested automaton `p` allows one for.
+    fn summaries(&self, p: &Property) -> Vec<Option<Summary>> {
+        let has_step = p.atoms.iter().any(|a| matches!(a, Atom::Step(..)));
+        (0..self.nested.len())
+            .map(|id| {
+                let n = self.nested[id].as_ref()?;
+                if has_step {
+                    return None;
+                }
+                let sees = |a: &Atom| match a {
+                    Atom::Runs(s) | Atom::Outcome(s, _) => n.fsa.states.iter().any(|st| st.skill == *s),
+                    Atom::State { automaton: Some(a), .. } => a.0 as usize == id,
+                    _ => false,
+                };
+                let flat = n.fsa.states.iter().all(|st| {
+                    self.nested
+                        .get(st.skill.0 as usize)
+                        .is_none_or(|x| x.is_none())
+                });
+                if !flat || p.atoms.iter().any(sees) {
+                    return None;
+                }
+                Some(self.summarise(n))
+            })
+            .collect()
+    }
+
+    /// Every run of `n` up to `min(its limit, the trial's)` steps, by length.
+    fn summarise(&self, n: &Nested<'_>) -> Summary {
+        let cap = n.limit.min(self.limit) as usize;
+        let mut sum = Summary {
+            inside: vec![false; cap + 1],
+            ..Summary::default()
+        };
+        let mut layer = vec![false; n.fsa.states.len()];
+        if let Some(l) = layer.get_mut(n.fsa.start as usize) {
+            *l = true;
+        }
+        sum.inside[0] = true;
+        for len in 1..=cap as u32 {
+            let mut next = vec![false; layer.len()];
+            for (i, _) in layer.iter().enumerate().filter(|(_, on)| **on) {
+                for (_, go) in self.inner_outcomes(n.fsa, i) {
+                    match go {
+                        InnerGo::Stay(t) => next[t as usize] = true,
+                        InnerGo::Exit(e) => match sum.exits.iter_mut().find(|(x, _)| *x == e) {
+                            Some((_, ls)) => {
+                                if ls.last() != Some(&len) {
+                                    ls.push(len)
+                                }
+                            }
+                            None => sum.exits.push((e, vec![len])),
+                        },
+                        InnerGo::Fault => {
+                            if sum.faults.last() != Some(&len) {
+                                sum.faults.push(len)
+                            }
+                        }
+                    }
+                }
+            }
+            sum.inside[len as usize] = next.iter().any(|&b| b);
+            layer = next;
+        }
+        sum
+    }
+
+    /// Where each outcome of state `i` of a flat nested automaton leads, in
+    /// outcome order.
+    fn inner_outcomes(&self, fsa: &Fsa, i: usize) -> Vec<(String, InnerGo)> {
+        let Some(st) = fsa.states.get(i) else {
+            return Vec::new();
+        };
+        let Some(sig) = self.sig(st.skill) else {
+            return Vec::new();
+        };
+        let exit = |name: &String| {
+            if fsa.exits.contains(name) {
+                InnerGo::Exit(name.clone())
+            } else {
+                InnerGo::Fault
+            }
+        };
+        let mut out = Vec::new();
+        for (k, o) in sig.wired.iter().enumerate() {
+            let go = match st.next.get(k) {
+                Some(Target::State(t)) => InnerGo::Stay(*t),
+                Some(Target::Exit(x)) => match fsa.exits.get(*x as usize) {
+                    Some(e) => InnerGo::Exit(e.clone()),
+                    None => InnerGo::Fault,
+                },
+                None => InnerGo::Fault,
+            };
+            out.push((o.clone(), go));
+        }
+        for o in &sig.exits {
+            out.push((o.clone(), exit(o)));
+        }
+        out
+    }
+
+    /// A run of `len` steps of the flat nested automaton `fsa` that ends as
+    /// `end` says (`None`: still running after it): its states and outcomes.
+    fn inner_path(&self, fsa: &Fsa, len: u32, end: &Option<InnerGo>) -> Vec<(usize, String)> {
+        // layers[j][state] = (previous state, outcome) of a run that is in `state` after j steps.
+        let n = fsa.states.len();
+        let mut layers: Vec<Vec<Option<(usize, String)>>> = vec![vec![None; n]];
+        let start = fsa.start as usize;
+        if start < n {
+            layers[0][start] = Some((usize::MAX, String::new()));
+        }
+        for j in 0..len as usize {
+            let mut next: Vec<Option<(usize, String)>> = vec![None; n];
+            for i in 0..n {
+                if layers[j][i].is_none() {
+                    continue;
+                }
+                for (o, go) in self.inner_outcomes(fsa, i) {
+                    // The last step must end as asked.
+                    if j + 1 == len as usize {
+                        if let Some(want) = end {
+                            if go == *want {
+                                let mut path = back(&layers, j, i);
+                                path.push((i, o));
+                                return path;
+                            }
+                            continue;
+                        }
+                    }
+                    if let InnerGo::Stay(t) = go {
+                        if next[t as usize].is_none() {
+                            next[t as usize] = Some((i, o));
+                        }
+                    }
+                }
+            }
+            layers.push(next);
+        }
+        // Still running after `len` steps: any state of the last layer.
+        let last = layers.len() - 1;
+        match (0..n).find(|&i| layers[last][i].is_some()) {
+            Some(i) if last > 0 => {
+                let (prev, o) = layers[last][i].clone().unwrap_or_default();
+                let mut path = back(&layers, last - 1, prev);
+                path.push((prev, o));
+                path
+            }
+            _ => Vec::new(),
+        }
+    }
+
     fn fsa(&self, auto: u32) -> Option<&'a Fsa> {
         if auto == TOP {
             Some(self.top)
@@ -144,11 +315,15 @@ impl<'a> Machine<'a> {
         self.skills.get(id.0 as usize)
     }
 
-    /// Every way the next step (number `count + 1`) can go from `frames`.
-    fn moves(&self, frames: &[Frame], count: u32) -> Vec<Move> {
+    /// Every way the next step (number `count + 1`) can go from `frames`
+    /// (a summarised nested run: every way it can end).
+    fn moves(&self, sums: &[Option<Summary>], frames: &[Frame], count: u32) -> Vec<Move> {
         let Some(&cur) = frames.last() else {
             return Vec::new();
         };
+        if cur.state == SUMMARY {
+            return self.summarised_moves(sums, frames, count);
+        }
         let Some(fsa) = self.fsa(cur.auto) else {
             return Vec::new();
         };
@@ -171,9 +346,10 @@ impl<'a> Machine<'a> {
             let ending = if frames.len() > self.max_depth {
                 Some(Ending::Fault)
             } else {
+                let summarised = sums.get(st.skill.0 as usize).is_some_and(|x| x.is_some());
                 frames.push(Frame {
                     auto: st.skill.0,
-                    state: inner.fsa.start,
+                    state: if summarised { SUMMARY } else { inner.fsa.start },
                     own: 0,
                 });
                 self.timeout(&frames, count)
@@ -184,6 +360,7 @@ impl<'a> Machine<'a> {
                 outcome: None,
                 taken: Vec::new(),
                 ending,
+                len: 1,
             }];
         }
         let Some(sig) = self.sig(st.skill) else {
@@ -211,9 +388,121 @@ impl<'a> Machine<'a> {
                 outcome: Some(name.clone()),
                 taken,
                 ending,
+                len: 1,
             });
         }
         out
+    }
+
+    /// The ways a summarised nested run (the last frame) can end, `count`
+    /// steps into the trace: each exit at each length it can take, a broken
+    /// exit, or the first limit reached while it still runs.
+    fn summarised_moves(&self, sums: &[Option<Summary>], frames: &[Frame], count: u32) -> Vec<Move> {
+        let Some(&cur) = frames.last() else {
+            return Vec::new();
+        };
+        let (Some(Some(sum)), Some(Some(n))) = (sums.get(cur.auto as usize), self.nested.get(cur.auto as usize)) else {
+            return Vec::new();
+        };
+        // After inner step j the trace stops at a limit when count + j
+        // reaches the trial's or j the automaton's own.
+        let room = self.limit.saturating_sub(count).min(n.limit);
+        let mut out = Vec::new();
+        let parent = &frames[..frames.len() - 1];
+        for (e, lengths) in &sum.exits {
+            for &len in lengths.iter().filter(|&&l| l <= room) {
+                let mut fr = parent.to_vec();
+                let mut taken = vec![(SkillId(cur.auto), e.clone())];
+                let go = fr.last().and_then(|p| {
+                    let pst = self.fsa(p.auto)?.states.get(p.state as usize)?;
+                    let psig = self.sig(pst.skill)?;
+                    match psig.wired.iter().position(|o| o == e) {
+                        Some(k) => pst.next.get(k).copied().map(Go::Target),
+                        None => psig.exits.contains(e).then(|| Go::Named(e.clone())),
+                    }
+                });
+                let ending = self.follow(&mut fr, go, &mut taken);
+                let ending = ending.or_else(|| self.timeout(&fr, count + len));
+                out.push(Move {
+                    frames: fr,
+                    choice: out.len() as u32,
+                    outcome: None,
+                    taken,
+                    ending,
+                    len,
+                });
+            }
+        }
+        for &len in sum.faults.iter().filter(|&&l| l <= room) {
+            out.push(Move {
+                frames: frames.to_vec(),
+                choice: out.len() as u32,
+                outcome: None,
+                taken: Vec::new(),
+                ending: Some(Ending::Fault),
+                len,
+            });
+        }
+        if room > 0 && sum.inside.get(room as usize).copied().unwrap_or(false) {
+            out.push(Move {
+                frames: frames.to_vec(),
+                choice: out.len() as u32,
+                outcome: None,
+                taken: Vec::new(),
+                ending: Some(Ending::Timeout),
+                len: room,
+            });
+        }
+        out
+    }
+
+    /// The steps of a summarised move, for a counterexample: a run of the
+    /// nested automaton of its length that ends as the move does.
+    fn summarised_steps(&self, frames: &[Frame], count: u32, m: &Move) -> Vec<Step> {
+        let Some(&cur) = frames.last() else {
+            return Vec::new();
+        };
+        let Some(fsa) = self.fsa(cur.auto) else {
+            return Vec::new();
+        };
+        // An exit it took (whatever the parent made of it), else a broken
+        // exit inside it, else a limit while it ran.
+        let end = match (m.taken.first(), &m.ending) {
+            (Some((_, e)), _) => Some(InnerGo::Exit(e.clone())),
+            (None, Some(Ending::Fault)) => Some(InnerGo::Fault),
+            _ => None,
+        };
+        let mut prefix = Vec::new();
+        for f in &frames[..frames.len() - 1] {
+            if let Some(pf) = self.fsa(f.auto) {
+                prefix.push(state_name(pf, f.state as usize, self.skills));
+            }
+        }
+        let path = self.inner_path(fsa, m.len, &end);
+        let last = path.len();
+        path.into_iter()
+            .enumerate()
+            .map(|(j, (state, outcome))| {
+                let mut names = prefix.clone();
+                names.push(state_name(fsa, state, self.skills));
+                let skill = fsa.states.get(state).map(|s| s.skill);
+                Step {
+                    step: count + 1 + j as u32,
+                    depth: frames.len() - 1,
+                    automaton: fsa.name.clone(),
+                    state: names.join("/"),
+                    skill: skill
+                        .and_then(|s| self.sig(s))
+                        .map_or("?".into(), |s| s.name.clone()),
+                    outcome: Some(outcome),
+                    exits: if j + 1 == last {
+                        m.taken.iter().map(|(_, o)| o.clone()).collect()
+                    } else {
+                        Vec::new()
+                    },
+                }
+            })
+            .collect()
     }
 
     /// Follows an outcome of the running frame out of every automaton it
@@ -313,6 +602,30 @@ enum Go {
     Named(String),
 }
 
+/// Where an outcome leads inside a flat nested automaton.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum InnerGo {
+    Stay(u32),
+    Exit(String),
+    Fault,
+}
+
+/// The run that reaches `state` after `j` steps, as (state, outcome) steps.
+fn back(layers: &[Vec<Option<(usize, String)>>], j: usize, state: usize) -> Vec<(usize, String)> {
+    let mut path = Vec::new();
+    let (mut j, mut i) = (j, state);
+    while j > 0 {
+        let Some((prev, o)) = layers[j][i].clone() else {
+            break;
+        };
+        path.push((prev, o));
+        i = prev;
+        j -= 1;
+    }
+    path.reverse();
+    path
+}
+
 struct Node {
     frames: Vec<Frame>,
     count: u32,
@@ -324,6 +637,7 @@ struct Node {
 /// Proves `p` (translated to `dfa`) on `m`, visiting at most `max_nodes` nodes.
 pub fn prove(m: &Machine<'_>, p: &Property, dfa: &Dfa, max_nodes: usize) -> Verdict {
     let settled = dfa.settled();
+    let sums = m.summaries(p);
     let start = vec![Frame {
         auto: TOP,
         state: m.top.start,
@@ -341,44 +655,69 @@ pub fn prove(m: &Machine<'_>, p: &Property, dfa: &Dfa, max_nodes: usize) -> Verd
     }];
     let mut seen: HashSet<(Vec<Frame>, u32, u32)> = HashSet::new();
     seen.insert((start, 0, dfa.start));
-    let mut at = 0;
-    while at < nodes.len() {
-        let (frames, count, d) = (nodes[at].frames.clone(), nodes[at].count, nodes[at].dfa);
-        for mv in m.moves(&frames, count) {
-            let letter = m.letter(p, &frames, count, &mv);
-            let next = dfa.step(d, letter);
-            if mv.ending.is_some() {
-                if !dfa.accepting[next as usize] {
-                    return Verdict::Refuted(counterexample(m, &nodes, at, &mv));
-                }
-                continue;
-            }
-            if settled[next as usize] == Some(true) {
-                continue;
-            }
-            let key = (mv.frames.clone(), count + 1, next);
-            if seen.contains(&key) {
-                continue;
-            }
-            if nodes.len() >= max_nodes {
-                return Verdict::TooLarge { nodes: nodes.len() };
-            }
-            seen.insert(key);
-            nodes.push(Node {
-                frames: mv.frames,
-                count: count + 1,
-                dfa: next,
-                parent: at as u32,
-                choice: mv.choice,
-            });
+    // Nodes by steps taken: a summarised move takes several, so nodes are
+    // expanded in order of steps, and a refutation is the shortest once no
+    // node with fewer steps is left.
+    let mut buckets: Vec<Vec<u32>> = vec![vec![0]];
+    let mut best: Option<(u32, usize, Move)> = None;
+    let mut b = 0usize;
+    while b < buckets.len() {
+        if best.as_ref().is_some_and(|(len, _, _)| *len as usize <= b + 1) {
+            break;
         }
-        at += 1;
+        let mut k = 0;
+        while k < buckets[b].len() {
+            let at = buckets[b][k] as usize;
+            k += 1;
+            let (frames, count, d) = (nodes[at].frames.clone(), nodes[at].count, nodes[at].dfa);
+            for mv in m.moves(&sums, &frames, count) {
+                let letter = m.letter(p, &frames, count, &mv);
+                let mut next = d;
+                for _ in 1..mv.len {
+                    next = dfa.step(next, 0);
+                }
+                let next = dfa.step(next, letter);
+                let to = count + mv.len;
+                if mv.ending.is_some() {
+                    if !dfa.accepting[next as usize] && best.as_ref().is_none_or(|(l, _, _)| to < *l) {
+                        best = Some((to, at, mv));
+                    }
+                    continue;
+                }
+                if settled[next as usize] == Some(true) {
+                    continue;
+                }
+                let key = (mv.frames.clone(), to, next);
+                if seen.contains(&key) {
+                    continue;
+                }
+                if nodes.len() >= max_nodes {
+                    return Verdict::TooLarge { nodes: nodes.len() };
+                }
+                seen.insert(key);
+                if buckets.len() <= to as usize {
+                    buckets.resize(to as usize + 1, Vec::new());
+                }
+                buckets[to as usize].push(nodes.len() as u32);
+                nodes.push(Node {
+                    frames: mv.frames,
+                    count: to,
+                    dfa: next,
+                    parent: at as u32,
+                    choice: mv.choice,
+                });
+            }
+        }
+        b += 1;
     }
-    Verdict::Holds { nodes: nodes.len() }
+    match best {
+        Some((_, at, mv)) => Verdict::Refuted(counterexample(m, &sums, &nodes, at, &mv)),
+        None => Verdict::Holds { nodes: nodes.len() },
+    }
 }
 
 /// The trace to node `at`, then `last`: the choices replayed from the start.
-fn counterexample(m: &Machine<'_>, nodes: &[Node], at: usize, last: &Move) -> Counterexample {
+fn counterexample(m: &Machine<'_>, sums: &[Option<Summary>], nodes: &[Node], at: usize, last: &Move) -> Counterexample {
     let mut path = Vec::new();
     let mut i = at;
     while i != 0 {
@@ -387,20 +726,27 @@ fn counterexample(m: &Machine<'_>, nodes: &[Node], at: usize, last: &Move) -> Co
     }
     path.reverse();
     let mut steps = Vec::new();
+    let describe = |steps: &mut Vec<Step>, frames: &[Frame], count: u32, mv: &Move| {
+        if mv.len > 1 || frames.last().is_some_and(|f| f.state == SUMMARY) {
+            steps.extend(m.summarised_steps(frames, count, mv));
+        } else {
+            steps.extend(m.describe(frames, count, mv));
+        }
+    };
     let mut prev = 0usize;
     for &i in &path {
         let (frames, count) = (&nodes[prev].frames, nodes[prev].count);
         let choice = nodes[i].choice;
         if let Some(mv) = m
-            .moves(frames, count)
+            .moves(sums, frames, count)
             .into_iter()
             .find(|mv| mv.choice == choice)
         {
-            steps.extend(m.describe(frames, count, &mv));
+            describe(&mut steps, frames, count, &mv);
         }
         prev = i;
     }
-    steps.extend(m.describe(&nodes[at].frames, nodes[at].count, last));
+    describe(&mut steps, &nodes[at].frames, nodes[at].count, last);
     let ending = match &last.ending {
         Some(Ending::Exit(e)) => format!("exit {e}"),
         Some(Ending::Timeout) => "timeout".to_string(),
