@@ -149,8 +149,12 @@ impl<'a> Machine<'a> {
                     return None;
                 }
                 let sees = |a: &Atom| match a {
-                    Atom::Runs(s) | Atom::Outcome(s, _) => n.fsa.states.iter().any(|st| st.skill == *s),
-                    Atom::State { automaton: Some(a), .. } => a.0 as usize == id,
+                    Atom::Runs(s) | Atom::Outcome(s, _) => {
+                        n.fsa.states.iter().any(|st| st.skill == *s)
+                    }
+                    Atom::State {
+                        automaton: Some(a), ..
+                    } => a.0 as usize == id,
                     _ => false,
                 };
                 let flat = n.fsa.states.iter().all(|st| {
@@ -397,11 +401,19 @@ impl<'a> Machine<'a> {
     /// The ways a summarised nested run (the last frame) can end, `count`
     /// steps into the trace: each exit at each length it can take, a broken
     /// exit, or the first limit reached while it still runs.
-    fn summarised_moves(&self, sums: &[Option<Summary>], frames: &[Frame], count: u32) -> Vec<Move> {
+    fn summarised_moves(
+        &self,
+        sums: &[Option<Summary>],
+        frames: &[Frame],
+        count: u32,
+    ) -> Vec<Move> {
         let Some(&cur) = frames.last() else {
             return Vec::new();
         };
-        let (Some(Some(sum)), Some(Some(n))) = (sums.get(cur.auto as usize), self.nested.get(cur.auto as usize)) else {
+        let (Some(Some(sum)), Some(Some(n))) = (
+            sums.get(cur.auto as usize),
+            self.nested.get(cur.auto as usize),
+        ) else {
             return Vec::new();
         };
         // After inner step j the trace stops at a limit when count + j
@@ -662,7 +674,10 @@ pub fn prove(m: &Machine<'_>, p: &Property, dfa: &Dfa, max_nodes: usize) -> Verd
     let mut best: Option<(u32, usize, Move)> = None;
     let mut b = 0usize;
     while b < buckets.len() {
-        if best.as_ref().is_some_and(|(len, _, _)| *len as usize <= b + 1) {
+        if best
+            .as_ref()
+            .is_some_and(|(len, _, _)| *len as usize <= b + 1)
+        {
             break;
         }
         let mut k = 0;
@@ -679,7 +694,9 @@ pub fn prove(m: &Machine<'_>, p: &Property, dfa: &Dfa, max_nodes: usize) -> Verd
                 let next = dfa.step(next, letter);
                 let to = count + mv.len;
                 if mv.ending.is_some() {
-                    if !dfa.accepting[next as usize] && best.as_ref().is_none_or(|(l, _, _)| to < *l) {
+                    if !dfa.accepting[next as usize]
+                        && best.as_ref().is_none_or(|(l, _, _)| to < *l)
+                    {
                         best = Some((to, at, mv));
                     }
                     continue;
@@ -717,7 +734,13 @@ pub fn prove(m: &Machine<'_>, p: &Property, dfa: &Dfa, max_nodes: usize) -> Verd
 }
 
 /// The trace to node `at`, then `last`: the choices replayed from the start.
-fn counterexample(m: &Machine<'_>, sums: &[Option<Summary>], nodes: &[Node], at: usize, last: &Move) -> Counterexample {
+fn counterexample(
+    m: &Machine<'_>,
+    sums: &[Option<Summary>],
+    nodes: &[Node],
+    at: usize,
+    last: &Move,
+) -> Counterexample {
     let mut path = Vec::new();
     let mut i = at;
     while i != 0 {

@@ -627,7 +627,7 @@ fn product_search_matches_enumerating_every_trace() {
         };
         let verdict = prove(&machine, &property, &dfa, 1 << 20);
         let traces = enumerate(&top, limit, &nested, nested_limit, &sigs);
-        let shortest_violation = traces
+        let violating: Vec<&Vec<Event>> = traces
             .iter()
             .filter(|t| {
                 let letters: Vec<u32> = t
@@ -637,12 +637,21 @@ fn product_search_matches_enumerating_every_trace() {
                     .collect();
                 !formula.holds(&letters, 0)
             })
-            .map(Vec::len)
-            .min();
+            .collect();
+        let shortest_violation = violating.iter().map(|t| t.len()).min();
         match (&verdict, shortest_violation) {
             (Verdict::Holds { .. }, None) => holds += 1,
             (Verdict::Refuted(cx), Some(n)) => {
                 assert_eq!(cx.steps.len(), n, "case {i}: {formula:?} on {top:?}\n{:?}", cx.lines());
+                // Steps 1..=n, and a violating trace of that length ends as it does.
+                let numbers: Vec<u32> = cx.steps.iter().map(|s| s.step).collect();
+                assert_eq!(numbers, (1..=n as u32).collect::<Vec<_>>(), "case {i}");
+                assert!(
+                    violating.iter().any(|t| t.len() == n
+                        && t.last().and_then(|e| e.ending.as_deref()) == Some(cx.ending.as_str())),
+                    "case {i}: no violating trace of {n} steps ends with {}",
+                    cx.ending
+                );
                 refuted += 1;
             }
             _ => panic!("case {i}: {verdict:?}, enumeration {shortest_violation:?}\n{formula:?}\n{top:?}\n{nested:?}"),
