@@ -100,6 +100,17 @@ pub fn use_lines(
             .unwrap_or_default();
         add(&file, &reward.name);
     }
+    // The properties it satisfies, from the files that declare them.
+    for p in &item.properties {
+        let file = checked
+            .sources
+            .iter()
+            .find(|(id, _)| *id == p.span.source)
+            .or_else(|| checked.sources.iter().next())
+            .map(|(_, s)| s.name.clone())
+            .unwrap_or_default();
+        add(&file, &p.name);
+    }
     let mut located = Vec::with_capacity(by_file.len());
     for (file, names) in by_file {
         let full = match file.strip_prefix("std/") {
@@ -229,6 +240,7 @@ fn source(
         limit: Some(settings.max_transitions),
         reward,
         success: item.success.clone(),
+        satisfies: item.properties.iter().map(|p| p.name.clone()).collect(),
     };
     let file = to_syntax(fsa, &checked.table.signatures(), &options);
     let hash = sources_hash(checked);
@@ -268,6 +280,13 @@ fn source(
             run.candidates
         )),
         None => header.push_str(".\n"),
+    }
+    if !item.properties.is_empty() {
+        let names: Vec<&str> = item.properties.iter().map(|p| p.name.as_str()).collect();
+        header.push_str(&format!(
+            "// Satisfies {} on every trace (proved; `fsac check` proves it again).\n",
+            names.join(", ")
+        ));
     }
     header.push_str("// Re-test on fresh worlds with `fsac eval`.\n");
     header.push_str(&crate::fsa::format::lines(records));

@@ -177,6 +177,7 @@ pub(crate) fn item_name(item: &ast::Item) -> Option<&ast::Ident> {
         ast::Item::Reward(i) => &i.name,
         ast::Item::Evolve(i) => &i.name,
         ast::Item::Fsa(i) => &i.name,
+        ast::Item::Property(i) => &i.name,
     })
 }
 
@@ -196,6 +197,7 @@ pub(crate) fn item_kind(item: &ast::Item) -> &'static str {
         ast::Item::Reward(r) => r.kind.keyword(),
         ast::Item::Evolve(_) => "evolve item",
         ast::Item::Fsa(_) => "automaton",
+        ast::Item::Property(_) => "property",
     }
 }
 

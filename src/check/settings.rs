@@ -12,7 +12,7 @@ use crate::syntax::ast::{self, ExprKind};
 use std::collections::HashMap;
 
 /// The keys the checker handles itself, before the table's.
-const ITEM_KEYS: [&str; 4] = ["world", "skills", "reward", "success"];
+const ITEM_KEYS: [&str; 5] = ["world", "skills", "reward", "success", "satisfies"];
 
 impl Checker<'_> {
     /// Checks the `evolve` items of every file (so that what they use counts
@@ -55,6 +55,8 @@ impl Checker<'_> {
             success: Vec::new(),
             settings: Settings::default(),
             given: Vec::new(),
+            satisfies: Vec::new(),
+            properties: Vec::new(),
             span: e.span,
         };
         let mut seen: HashMap<&str, &ast::Setting> = HashMap::new();
@@ -97,6 +99,22 @@ impl Checker<'_> {
                 }
                 // Names of exits, checked once the skills are known (`evolve_success`).
                 "success" => {}
+                // Resolved and translated by the properties pass (`props.rs`).
+                "satisfies" => {
+                    for v in &s.values {
+                        match &v.kind {
+                            ExprKind::Name(n) => res.satisfies.push(n.clone()),
+                            _ => {
+                                let d = Diagnostic::new(
+                                    Code::SettingKindMismatch,
+                                    "`satisfies` lists property names",
+                                )
+                                .at(v.span, "not a property name");
+                                self.report(d);
+                            }
+                        }
+                    }
+                }
                 "skills" => {
                     for v in &s.values {
                         let ExprKind::Name(n) = &v.kind else {

@@ -242,7 +242,15 @@ fn evolve(
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
         .map_err(|d| fail(d.message))?
-        .with_success(&item.success);
+        .with_success(&item.success)
+        .with_properties(&item.properties);
+    if let Err(d) = problem.check_first_generation(&settings, item) {
+        let shown = crate::diag::render::render(&d, &checked.sources, super::render_options(color));
+        eprintln!("{shown}");
+        return Err(fail(
+            "no automaton of the first generation satisfies the spec's properties",
+        ));
+    }
     let seeds = match args.from.is_empty() {
         true => Vec::new(),
         false => super::seeds::read(&args.from, &problem, color)?,

@@ -113,6 +113,21 @@ pub fn fit(
         start: f.fsa.start,
         states,
     };
+    // A seed must keep the spec's properties, as every automaton the search keeps does.
+    if let Some((p, _)) = problem.violation(&fitted) {
+        return Err(vec![Diagnostic::new(
+            Code::SeedDoesNotFit,
+            format!(
+                "`{}` does not satisfy the property `{}` the search keeps",
+                f.fsa.name, p.name
+            ),
+        )
+        .at(head, "this automaton")
+        .with_help(format!(
+            "`fsac check` on a copy that claims it (`satisfies {}`) prints the counterexample",
+            p.name
+        ))]);
+    }
     let shape = Shape::from_skills(ours);
     let genome = Genome::from_fsa(&fitted, &shape)
         .and_then(|g| g.check(&shape, false).map(|()| g))

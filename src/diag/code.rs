@@ -146,6 +146,12 @@ codes! {
     UnknownFileFormat = "E0423", Error, "a file whose `fsac format` line names a format this fsac does not read";
     ReservedOutcome = "E0450", Error, "an outcome or exit named `timeout` or `fault`, the endings fsac itself gives a run";
     UnknownSuccessExit = "E0460", Error, "a `success` line or setting naming an exit the automaton does not have";
+    PropertyOutcome = "E0470", Error, "a property atom `Skill.outcome` naming an outcome the skill does not declare";
+    PropertyState = "E0471", Error, "a property atom `state S` naming no state of the automaton it is proved on";
+    PropertyExit = "E0472", Error, "a property atom `exit NAME` naming an exit the automaton cannot reach";
+    IllFormedProperty = "E0473", Error, "a property fsac cannot translate: a bound below 1 or too large, too many atoms, too large an automaton";
+    PropertyRefuted = "E0474", Error, "an automaton with a trace that violates a property it `satisfies`";
+    PropertyNotProved = "E0475", Error, "a property whose proof would search more of the automaton than a proof may";
 
     // ---- E05xx: evolve settings and models (owned by src/check) ----
     UnknownSetting = "E0501", Error, "an `evolve` setting fsac does not know";
@@ -186,4 +192,5 @@ codes! {
     IntDivisionAsReal = "W0201", Warning, "an integer division whose result is used as a real";
     SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
+    PropertyRefutedWarning = "W0474", Warning, "an automaton with a trace that violates a `warn property` it `satisfies`";
 }

@@ -33,6 +33,8 @@ pub struct EmitOptions {
     pub reward: Option<String>,
     /// The `success` line: the exits that count as success (none: no line).
     pub success: Vec<String>,
+    /// The properties the automaton `satisfies` (its `satisfies` line).
+    pub satisfies: Vec<String>,
 }
 
 /// Builds the tree of a file holding `fsa`. `skills` is the skill table's
@@ -102,6 +104,7 @@ pub fn to_syntax(fsa: &Fsa, skills: &[SkillSig], options: &EmitOptions) -> File 
         limit: options.limit.map(|l| num(&l.to_string())),
         reward: options.reward.as_deref().map(ident),
         success: options.success.iter().map(|s| ident(s)).collect(),
+        satisfies: options.satisfies.iter().map(|s| ident(s)).collect(),
         states,
         span: Span::DETACHED,
     }));

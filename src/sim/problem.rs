@@ -15,13 +15,14 @@ use super::runtime::{Fault, Scratch};
 use super::trace::Trace;
 use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
 use crate::check::ir::{OutcomeId, Program, RewardRole};
-use crate::check::CheckedEvolve;
+use crate::check::{CheckedEvolve, CheckedProperty, PropertyGuard};
 use crate::diag::{Code, Diagnostic};
 use crate::evolve::{evaluate, tag, Evaluation, MetricInfo, Problem, TrialOutcome, MAX_METRICS};
 
 // The checker bounds the metrics of a program by the number a trial holds.
 const _: () = assert!(crate::check::ir::MAX_METRICS == MAX_METRICS);
 use crate::fsa::{Fsa, SkillId, SkillSig};
+use crate::props::Verdict;
 use crate::rng::{self, Rng};
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -55,6 +56,8 @@ pub struct Simulation {
     success: Vec<String>,
     /// The reward is a `cost`.
     cost: bool,
+    /// The properties every automaton the search keeps must satisfy.
+    guard: Option<Arc<PropertyGuard>>,
 }
 
 impl Simulation {
@@ -117,6 +120,7 @@ impl Simulation {
             metrics,
             success: Vec::new(),
             cost,
+            guard: None,
         })
     }
 
@@ -128,6 +132,36 @@ impl Simulation {
         self
     }
 
+    /// The same simulation, whose search keeps only automata that satisfy
+    /// `properties` (an `evolve` item's `satisfies`): `Problem::admissible`
+    /// proves each on the bred automaton, with this simulation's limit.
+    pub fn with_properties(mut self, properties: &[CheckedProperty]) -> Simulation {
+        // The proofs bound traces by this simulation's own limit.
+        let RunOptions {
+            limit: transitions, ..
+        } = self.options;
+        self.guard = (!properties.is_empty()).then(|| {
+            Arc::new(PropertyGuard::new(
+                self.exe.program(),
+                properties,
+                transitions,
+            ))
+        });
+        self
+    }
+
+    /// The first property `fsa` violates, with the verdict (a refutation
+    /// with its counterexample, or a proof too large to finish, which the
+    /// search counts as a violation); `None` when it satisfies them all.
+    pub fn violation(&self, fsa: &Fsa) -> Option<(&CheckedProperty, Verdict)> {
+        self.guard.as_ref()?.violation(fsa)
+    }
+
+    /// The properties the search enforces.
+    pub fn properties(&self) -> &[CheckedProperty] {
+        self.guard.as_ref().map_or(&[], |g| g.properties())
+    }
+
     /// The simulation an `evolve` item describes: its skills, its reward and
     /// its `max_transitions` setting.
     pub fn from_evolve(program: Program, item: &CheckedEvolve) -> Result<Simulation, Diagnostic> {
@@ -137,7 +171,39 @@ impl Simulation {
             item.reward,
             item.settings.max_transitions,
         )
-        .map(|s| s.with_success(&item.success))
+        .map(|s| {
+            s.with_success(&item.success)
+                .with_properties(&item.properties)
+        })
+    }
+
+    /// Refuses a search whose first generation holds no automaton that
+    /// satisfies the properties: the diagnostic of the first automaton's
+    /// first violation, at the `evolve` item (`Problem::admissible`).
+    pub fn check_first_generation(
+        &self,
+        settings: &crate::settings::Settings,
+        item: &CheckedEvolve,
+    ) -> Result<(), Diagnostic> {
+        let Err(fsa) = crate::evolve::search::first_generation_admissible(self, settings) else {
+            return Ok(());
+        };
+        let Some((p, verdict)) = self.violation(&fsa) else {
+            return Ok(());
+        };
+        let at = item
+            .satisfies
+            .iter()
+            .find(|n| n.name == p.name)
+            .map_or(item.span, |n| n.span);
+        let d = crate::check::props_diagnostic(&fsa.name, p, &verdict, at);
+        Err(d
+            .unwrap_or_else(|| Diagnostic::new(Code::PropertyRefuted, "no automaton of the first generation satisfies the properties"))
+            .with_note(format!(
+                "no automaton of the first generation satisfies `{}` (each drawn up to {} times): the search has nothing to start from",
+                p.name,
+                crate::evolve::search::REDRAWS
+            )))
     }
 
     pub fn program(&self) -> &Program {
@@ -406,6 +472,14 @@ impl Problem for Simulation {
 
     fn cost(&self) -> bool {
         self.cost
+    }
+
+    fn screens(&self) -> bool {
+        self.guard.is_some()
+    }
+
+    fn admissible(&self, fsa: &Fsa) -> bool {
+        self.violation(fsa).is_none()
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {

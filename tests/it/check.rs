@@ -564,6 +564,7 @@ fn emitted_automata_check_back_to_the_same() {
         limit: Some(30),
         reward: None,
         success: Vec::new(),
+        satisfies: Vec::new(),
     };
     let text = fsac::syntax::print(&to_syntax(original, &shapes, &options));
     let again = check("emitted.fsa", &text, &DirLoader { root: examples() });
@@ -622,6 +623,7 @@ proptest::proptest! {
             limit: None,
             reward: None,
             success: Vec::new(),
+            satisfies: Vec::new(),
         };
         let text = fsac::syntax::print(&to_syntax(&fsa, &shapes, &options));
         let checked = check("emitted.fsa", &text, &DirLoader { root: examples() });

@@ -682,6 +682,7 @@ mod roundtrip {
                         limit,
                         reward,
                         success: Vec::new(),
+                        satisfies: Vec::new(),
                         states,
                         span: D
                     }

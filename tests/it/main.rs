@@ -31,6 +31,7 @@ mod lsp;
 mod modules;
 mod paths;
 mod portfolio;
+mod props;
 mod reuse;
 mod robot_py;
 mod runs;
