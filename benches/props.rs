@@ -76,7 +76,7 @@ fn main() {
     let sim = Simulation::from_evolve(program, item).expect("simulation");
     assert!(sim.screens());
     let settings = item.settings.clone();
-    let genomes = fsac::evolve::search::initial_genomes(&sim, &settings);
+    let genomes = fsac::evolve::search::initial_genomes(&sim, &settings, settings.seed);
     let automata: Vec<fsac::Fsa> = genomes
         .iter()
         .map(|g| fsac::evolve::automaton(&sim, g, "candidate"))
