@@ -210,24 +210,12 @@ fn evolve(
     let mut settings = settings_of(&args, item)?;
     refuse_too_large(&checked, item, &settings)?;
     // The output must not replace an automaton it starts from.
-    let inputs: Vec<PathBuf> = inputs
-        .into_iter()
-        .chain(
-            args.from
-                .iter()
-                .filter_map(|p| std::fs::canonicalize(p).ok()),
-        )
-        .collect();
-    if let Some(ex) = exchange.filter(|_| settings.runs <= 1) {
-        if settings.islands != 1 && settings.islands != ex.size() {
-            return Err(fail(format!(
-                "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
-                ex.size(),
-                settings.islands
-            )));
-        }
-        settings.islands = ex.size();
-    }
+    let from = args
+        .from
+        .iter()
+        .filter_map(|p| std::fs::canonicalize(p).ok());
+    let inputs: Vec<PathBuf> = inputs.into_iter().chain(from).collect();
+    one_island_per_rank(exchange, &mut settings)?;
     let files = Files::plan(&args, &spec, item, &inputs)?;
     let place = Place {
         root: super::fs::project_root(&files.out_dir.join("x.fsa")),
@@ -239,18 +227,7 @@ fn evolve(
 
     super::load::set_threads(args.threads)?;
 
-    let program = checked.program.clone().ok_or(Status::Problems)?;
-    let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
-        .map_err(|d| fail(d.message))?
-        .with_success(&item.success)
-        .with_properties(&item.properties);
-    if let Err(d) = problem.check_first_generation(&settings, item) {
-        let shown = crate::diag::render::render(&d, &checked.sources, super::render_options(color));
-        eprintln!("{shown}");
-        return Err(fail(
-            "no automaton of the first generation satisfies the spec's properties",
-        ));
-    }
+    let problem = simulation(&checked, item, &settings, color)?;
     let seeds = match args.from.is_empty() {
         true => Vec::new(),
         false => super::seeds::read(&args.from, &problem, color)?,
@@ -331,6 +308,49 @@ fn evolve(
     } else {
         Status::Ok
     })
+}
+
+/// `--islands` with one run: one island per rank (a portfolio's ranks share
+/// its runs' islands instead, `Search::with_exchange`).
+fn one_island_per_rank(
+    exchange: Option<&dyn Exchange>,
+    settings: &mut settings::Settings,
+) -> Result<(), Status> {
+    let Some(ex) = exchange.filter(|_| settings.runs <= 1) else {
+        return Ok(());
+    };
+    if settings.islands != 1 && settings.islands != ex.size() {
+        return Err(fail(format!(
+            "`--islands` runs one island per rank: {} ranks, but the settings ask for islands = {}",
+            ex.size(),
+            settings.islands
+        )));
+    }
+    settings.islands = ex.size();
+    Ok(())
+}
+
+/// The item's simulation (its success exits, its properties), refused when
+/// no automaton of the first generation satisfies the properties.
+fn simulation(
+    checked: &crate::check::Checked,
+    item: &crate::check::CheckedEvolve,
+    settings: &settings::Settings,
+    color: bool,
+) -> Result<Simulation, Status> {
+    let program = checked.program.clone().ok_or(Status::Problems)?;
+    let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
+        .map_err(|d| fail(d.message))?
+        .with_success(&item.success)
+        .with_properties(&item.properties);
+    if let Err(d) = problem.check_first_generation(settings, item) {
+        let shown = crate::diag::render::render(&d, &checked.sources, super::render_options(color));
+        eprintln!("{shown}");
+        return Err(fail(
+            "no automaton of the first generation satisfies the spec's properties",
+        ));
+    }
+    Ok(problem)
 }
 
 /// The success rate to stop at: `--target`, else the `target` setting (0: none).

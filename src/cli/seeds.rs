@@ -87,6 +87,7 @@ pub fn fit(
             .with_help("seed a search with automata of the same exits (`fsa Name -> exit, ...`)"),
         );
     }
+    let view = fsa::View::new(&f.fsa, &theirs);
     let mut states = Vec::with_capacity(f.fsa.states.len());
     for (i, state) in f.fsa.states.iter().enumerate() {
         let name = fsa::model::state_name(&f.fsa, i, &theirs);
@@ -94,6 +95,7 @@ pub fn fit(
         let fitted = Fitting {
             sig: &theirs[state.skill.0 as usize],
             state,
+            params: &view.states[i].params,
             decl,
             span: decl.map_or(f.span, |d| d.span),
             exits: &f.fsa.exits,
@@ -146,6 +148,8 @@ struct Fitting<'a> {
     /// Its skill as the file declares it.
     sig: &'a SkillSig,
     state: &'a State,
+    /// Its parameters as the file gives them, through the one view.
+    params: &'a [fsa::view::Param],
     decl: Option<&'a ast::StateDecl>,
     span: Span,
     exits: &'a [String],
@@ -238,12 +242,11 @@ impl Fitting<'_> {
 
     /// The values in the search's parameter order, each in its range.
     fn values(&self, our: &SkillSig, diags: &mut Vec<Diagnostic>) -> Vec<f64> {
-        let mut at = 0;
-        let mut theirs = Vec::new();
-        for (name, kind) in &self.sig.params {
-            theirs.push((name, kind, &self.state.values[at..at + kind.n_genes()]));
-            at += kind.n_genes();
-        }
+        let theirs: Vec<(&String, &ParamKind, &[f64])> = self
+            .params
+            .iter()
+            .map(|p| (&p.name, &p.kind, p.units.as_slice()))
+            .collect();
         let mut values = Vec::with_capacity(our.n_genes());
         for (name, kind) in &our.params {
             let span = self

@@ -308,12 +308,15 @@ fn fsac_evolve_draws_the_library_loop() {
     s.population = 16;
     s.trials = 20;
     s.initial_states = 12;
+    // `TINY` runs one run with no target setting (the spec's are a portfolio's).
+    s.runs = 1;
+    s.target = 0.0;
     let config = RunConfig {
         target: Some(Target {
             rate: 0.99,
             every: 2,
             trials: 300,
-            seed: 1, // `fsac eval`'s default seed, which --target uses
+            seed: 1, // the seed --target's re-tests use (their RETEST worlds)
         }),
         checkpoint_every: None,
     };

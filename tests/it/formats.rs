@@ -137,11 +137,15 @@ fn the_old_examples_are_the_committed_ones_in_units() {
         assert!(!stdout(&out).contains("values moved"), "{}", stdout(&out));
         let out = fsac(&["upgrade", old], ex.path());
         assert_eq!(code(&out), 0, "{old}: {}", stderr(&out));
-        assert_eq!(
-            body(&read(&path)),
-            body(&read(&ex.path().join(new))),
-            "{old}"
-        );
+        // Since then the pre-grasp answer claims its spec's properties
+        // (issue 27): a `satisfies` line and their names in its `use` line.
+        let committed = body(&read(&ex.path().join(new)))
+            .replace(
+                "use pregrasp.{grasp, found_first, ends}",
+                "use pregrasp.grasp",
+            )
+            .replace("    satisfies found_first, ends\n", "");
+        assert_eq!(body(&read(&path)), committed, "{old}");
     }
 }
 
@@ -182,11 +186,7 @@ fn a_changed_source_is_named() {
     ] {
         let out = fsac(&["eval", file, "--trials", "20"], ex.path());
         assert_eq!(code(&out), 0, "{file}: {}", stderr(&out));
-        assert!(
-            !stderr(&out).contains("warning"),
-            "{file}: {}",
-            stderr(&out)
-        );
+        assert!(!stale(&stderr(&out)), "{file}: {}", stderr(&out));
     }
     let skills = ex.path().join("pr2/skills.fsa");
     std::fs::write(&skills, read(&skills) + "\n// edited\n").expect("write");
@@ -247,7 +247,7 @@ fn an_old_header_says_the_combined_hash_differs() {
         .collect();
     std::fs::write(&path, &old).expect("write");
     let out = fsac(&["eval", "explorer.fsa", "--trials", "20"], ex.path());
-    assert!(!stderr(&out).contains("warning"), "{}", stderr(&out));
+    assert!(!stale(&stderr(&out)), "{}", stderr(&out));
     let spec = ex.path().join("explore.fsa");
     std::fs::write(&spec, read(&spec) + "\n// edited\n").expect("write");
     let out = fsac(&["eval", "explorer.fsa", "--trials", "20"], ex.path());
@@ -272,7 +272,7 @@ fn evolve_records_each_source() {
     assert_eq!(header.sources.len(), 1, "{text}");
     assert_eq!(header.sources[0].0, "skills.fsa", "{text}");
     let out = fsac(&["eval", "walk.fsa", "--trials", "10"], dir.path());
-    assert!(!stderr(&out).contains("warning"), "{}", stderr(&out));
+    assert!(!stale(&stderr(&out)), "{}", stderr(&out));
     let spec = dir.path().join("skills.fsa");
     std::fs::write(
         &spec,
@@ -317,4 +317,10 @@ fn serve_names_a_changed_source_on_stderr() {
         stderr(&out)
     );
     assert!(!stdout(&out).contains("warning"), "{}", stdout(&out));
+}
+
+/// Whether a command's stderr warns of changed sources (other warnings,
+/// such as a state no trial visits, are not about the file's sources).
+fn stale(err: &str) -> bool {
+    err.contains("was evolved from")
 }

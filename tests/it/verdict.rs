@@ -367,7 +367,7 @@ fn metrics_do_not_change_what_a_search_finds() {
         let text = std::fs::read_to_string(dir.path().join(out)).unwrap();
         // Past the provenance (the sources differ) and the `use` line.
         text.lines()
-            .skip(4)
+            .filter(|l| !l.starts_with("//") && !l.starts_with("use "))
             .map(|l| format!("{l}\n"))
             .collect::<String>()
     };
