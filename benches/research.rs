@@ -17,7 +17,7 @@
 #[path = "native/explore.rs"]
 mod explore;
 
-use fsac::evolve::run::{Control, Event};
+use fsac::evolve::run::{Control, Event, Target};
 use fsac::evolve::{evaluate, tag, Genome, Problem, Run, RunConfig, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
@@ -145,8 +145,8 @@ fn main() {
         settings.set_text(k, v).expect("--switch setting");
     }
     let search = Search::new(&problem, settings).expect("settings");
-    let report = |search: &Search<explore::Explore>| {
-        let r = search.finish().expect("result");
+    let report = |search: &Search<explore::Explore>, answer: Option<fsac::evolve::RunResult>| {
+        let r = answer.or_else(|| search.finish()).expect("result");
         let ev = test(&r.best);
         // The plain best of the current generation, to measure what the re-test adds.
         let plain = search.best().map(|b| test(&b.genome).mean_reward);
@@ -189,8 +189,19 @@ fn main() {
                 .expect("write genome");
         }
     };
-    // The library's run loop, as `fsac evolve` runs it; this prints and reports.
-    let mut run = Run::new(search, RunConfig::default());
+    // The library's run loop, as `fsac evolve` runs it; this prints and
+    // reports. A `target` setting stops it as `fsac evolve` stops (re-tests
+    // every 5 generations on 5,000 `[RETEST, t]` worlds of seed 1).
+    let config = RunConfig {
+        target: (args.settings.target > 0.0).then_some(Target {
+            rate: args.settings.target,
+            every: 5,
+            trials: 5000,
+            seed: 1,
+        }),
+        checkpoint_every: None,
+    };
+    let mut run = Run::new(search, config);
     let on_event = |event: Event<'_, '_, explore::Explore>| {
         let Event::Generation(mut g) = event else {
             return Ok::<_, String>(Control::Continue);
@@ -208,7 +219,7 @@ fn main() {
             );
         }
         if args.at.contains(&stats.generation) && !g.search().is_done() {
-            report(g.search());
+            report(g.search(), None);
         }
         let next = stats.generation + 1;
         for (_, k, v) in args.switches.iter().filter(|(g, _, _)| *g == next) {
@@ -216,7 +227,25 @@ fn main() {
         }
         Ok(Control::Continue)
     };
-    run.run(&AtomicBool::new(false), on_event)
+    let end = run
+        .run(&AtomicBool::new(false), on_event)
         .expect("--switch setting");
-    report(run.search());
+    let answer = run
+        .answer(|_| Ok::<_, String>(Control::Continue))
+        .expect("answer")
+        .expect("an answer");
+    if let Some(r) = &answer.retest {
+        eprintln!(
+            "{} at generation {}: re-test {:.4} ({:?})",
+            if r.reached {
+                "target reached"
+            } else {
+                "target missed"
+            },
+            r.generation,
+            r.eval.success_rate,
+            end
+        );
+    }
+    report(run.search(), Some(answer.result));
 }

@@ -46,9 +46,11 @@ pub struct EvolveArgs {
     /// Print every setting (key, values, default, meaning) and exit; no spec needed.
     #[arg(long)]
     list_settings: bool,
-    /// How --list-settings prints: an aligned table, or the page docs/settings.md.
-    #[arg(long, value_enum, default_value_t = ListFormat::Text, requires = "list_settings")]
-    format: ListFormat,
+    /// How the end of the run is reported on stdout: `text` (nothing: the report
+    /// is on stderr) or `json` (the report as one JSON document; not with `-o -`).
+    /// With --list-settings: an aligned table (`text`) or the page docs/settings.md (`markdown`).
+    #[arg(long, value_enum, default_value_t = OutFormat::Text)]
+    format: OutFormat,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -150,21 +152,30 @@ fn figure(r: &Retest) -> String {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-enum ListFormat {
+enum OutFormat {
     Text,
+    /// Only with --list-settings.
     Markdown,
+    /// Not with --list-settings.
+    Json,
 }
 
 pub fn run(args: EvolveArgs, color: bool) -> Status {
     if args.list_settings {
-        out!(
-            "{}",
-            match args.format {
-                ListFormat::Text => settings::text(),
-                ListFormat::Markdown => settings::markdown(),
+        let listed = match args.format {
+            OutFormat::Text => settings::text(),
+            OutFormat::Markdown => settings::markdown(),
+            OutFormat::Json => {
+                return fail("--list-settings prints `text` or `markdown`, not `json`")
             }
-        );
+        };
+        out!("{listed}");
         return Status::Ok;
+    }
+    if args.format == OutFormat::Markdown {
+        return fail(
+            "`--format markdown` is for --list-settings; a run reports as `text` or `json`",
+        );
     }
     let world = match args.islands {
         true => match super::mpi::join() {
@@ -216,7 +227,7 @@ fn evolve(
         .filter_map(|p| std::fs::canonicalize(p).ok());
     let inputs: Vec<PathBuf> = inputs.into_iter().chain(from).collect();
     one_island_per_rank(exchange, &mut settings)?;
-    let files = Files::plan(&args, &spec, item, &inputs)?;
+    let mut files = Files::plan(&args, &spec, item, &inputs)?;
     let place = Place {
         root: super::fs::project_root(&files.out_dir.join("x.fsa")),
         dir: files.out_dir.clone(),
@@ -228,6 +239,10 @@ fn evolve(
     super::load::set_threads(args.threads)?;
 
     let problem = simulation(&checked, item, &settings, color)?;
+    files.metrics = crate::evolve::Problem::metrics(&problem)
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
     let seeds = match args.from.is_empty() {
         true => Vec::new(),
         false => super::seeds::read(&args.from, &problem, color)?,
@@ -290,24 +305,21 @@ fn evolve(
         cost: crate::evolve::Problem::cost(&problem),
     };
     report.print(&fsa, &answer, &end, &text);
-    let sigs = checked.table.signatures();
-    // Written to stdout, the file has no name yet: the user gives it one.
-    let named = match files.to_stdout {
-        true => Path::new("OUT.fsa"),
-        false => files.output.as_path(),
-    };
-    let look = (named, super::eval::DEFAULT_TEST_SEED);
-    let warned = super::verdict::after_evolve(&problem, &fsa, &answer.result, &sigs, look);
-    super::verdict::print_warnings(&warned);
+    let held_out = report.held_out(&problem, &fsa, &answer, &checked.table.signatures());
     let reached = answer.retest.as_ref().is_some_and(|r| r.reached);
-    Ok(if broken {
+    let status = if broken {
         Status::Failed
     } else if args.target.is_some() && !reached {
         // Like a failed check: the run worked, but the automaton is not good enough.
         Status::Problems
     } else {
         Status::Ok
-    })
+    };
+    if args.format == OutFormat::Json {
+        let json = report.json(&fsa, &answer, &end, &held_out, status);
+        outln!("{json}");
+    }
+    Ok(status)
 }
 
 /// `--islands` with one run: one island per rank (a portfolio's ranks share
@@ -449,6 +461,8 @@ struct Files {
     islands: PathBuf,
     /// `DIR/checkpoint.json` of `--checkpoint DIR`.
     checkpoint: Option<PathBuf>,
+    /// The problem's metrics by name: the stats CSV's last columns.
+    metrics: Vec<String>,
     /// The output's folder, absolute.
     out_dir: PathBuf,
 }
@@ -468,6 +482,11 @@ impl Files {
         let output = args.output.clone().unwrap_or_else(|| default.clone());
         // `-o -`: the automaton goes to stdout, the statistics beside the default output.
         let to_stdout = output.as_os_str() == "-";
+        if to_stdout && args.format == OutFormat::Json {
+            return Err(fail(
+                "`-o -` writes the automaton to stdout, where `--format json` writes the report: give the automaton a file",
+            ));
+        }
         let stats = if to_stdout { &default } else { &output }.with_extension("stats.csv");
         let islands = stats.with_extension("").with_extension("islands.csv");
         let checkpoint = args.checkpoint.as_ref().map(|d| d.join("checkpoint.json"));
@@ -512,6 +531,7 @@ impl Files {
             islands,
             checkpoint,
             out_dir,
+            metrics: Vec::new(),
         })
     }
 
@@ -530,7 +550,7 @@ impl Files {
             true => &state.history,
             false => &state.run_history,
         };
-        write_stats(&self.stats, rows).map_err(fail)?;
+        write_stats(&self.stats, &self.metrics, rows).map_err(fail)?;
         write_islands(&self.islands, &state.island_history).map_err(fail)
     }
 }
@@ -951,6 +971,134 @@ impl Report<'_> {
     }
 }
 
+/// The answer played on `fsac eval`'s held-out worlds at the end of `evolve`.
+struct HeldOut {
+    stats: crate::evolve::Evaluation,
+    warnings: Vec<super::verdict::Warning>,
+}
+
+/// `fsac evolve --format json`: what the text report says, for a script.
+#[derive(serde::Serialize)]
+struct JsonReport<'a> {
+    /// `done`, `stopped`, `reached` (the target).
+    end: &'static str,
+    /// The exit status the run ends with (0 ok, 1 target missed or problems, 2 failed).
+    status: i32,
+    /// The evolved file (`null`: none, see `-o`), the statistics.
+    output: Option<String>,
+    stats: String,
+    generation: u64,
+    states: usize,
+    /// `reward` or `cost`: what `search_estimate` and `validation` measure.
+    measure: &'static str,
+    /// The answer's score on its generation's trials.
+    search_estimate: f64,
+    /// Its score on the final re-test's common worlds, if any.
+    validation: Option<f64>,
+    evaluations: u64,
+    elapsed_s: f64,
+    runs: usize,
+    /// The run that gave the answer, and its own seed (`--seed` replays it alone).
+    run: usize,
+    run_seed: u64,
+    /// (run, generation) of each run successive halving dropped.
+    dropped: &'a [(usize, u64)],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target: Option<JsonTarget<'a>>,
+    /// The answer on `fsac eval`'s held-out worlds: headline, reward, metrics.
+    held_out: &'a crate::evolve::Evaluation,
+    held_out_seed: u64,
+    /// Signs of a reward hack or a dead end, as in the text's last lines.
+    warnings: &'a [super::verdict::Warning],
+}
+
+#[derive(serde::Serialize)]
+struct JsonTarget<'a> {
+    rate: f64,
+    reached: bool,
+    generation: u64,
+    retest: &'a crate::evolve::Evaluation,
+}
+
+impl Report<'_> {
+    /// Plays the answer on `fsac eval`'s held-out worlds and says what they
+    /// show (its headline, reward and metrics, then the warnings): the last
+    /// lines, where a user looks.
+    fn held_out(
+        &self,
+        problem: &Simulation,
+        fsa: &crate::fsa::Fsa,
+        answer: &Answer,
+        sigs: &[crate::fsa::SkillSig],
+    ) -> HeldOut {
+        // Written to stdout, the file has no name yet: the user gives it one.
+        let named = match self.files.to_stdout {
+            true => Path::new("OUT.fsa"),
+            false => self.files.output.as_path(),
+        };
+        let look = (named, super::eval::DEFAULT_TEST_SEED);
+        let (stats, warnings) =
+            super::verdict::after_evolve(problem, fsa, &answer.result, sigs, look);
+        eprintln!(
+            "on {} of `fsac eval`'s held-out worlds:",
+            grouped(super::verdict::EVOLVE_CHECK_TRIALS)
+        );
+        for line in super::verdict::summary(&stats) {
+            eprintln!("  {line}");
+        }
+        super::verdict::print_warnings(&warnings);
+        HeldOut { stats, warnings }
+    }
+
+    fn json(
+        &self,
+        fsa: &crate::fsa::Fsa,
+        answer: &Answer,
+        end: &End,
+        held_out: &HeldOut,
+        status: Status,
+    ) -> String {
+        let result = &answer.result;
+        let sign = if self.cost { -1.0 } else { 1.0 };
+        let s = self.settings;
+        let target = target_of(self.args, s).and_then(|rate| {
+            let r = answer.retest.as_ref()?;
+            Some(JsonTarget {
+                rate,
+                reached: r.reached,
+                generation: r.generation,
+                retest: &r.eval,
+            })
+        });
+        let report = JsonReport {
+            end: match end {
+                End::Reached => "reached",
+                End::Stopped => "stopped",
+                _ => "done",
+            },
+            status: status as i32,
+            output: (!self.files.to_stdout).then(|| self.files.output.display().to_string()),
+            stats: self.files.stats.display().to_string(),
+            generation: result.generation,
+            states: fsa.states.len(),
+            measure: if self.cost { "cost" } else { "reward" },
+            search_estimate: sign * result.fitness,
+            validation: result.validation.map(|v| sign * v),
+            evaluations: self.state.evaluations,
+            elapsed_s: self.begun.elapsed().as_secs_f64(),
+            runs: s.runs.max(1),
+            run: result.run,
+            run_seed: crate::evolve::search::run_seed(s.seed, result.run),
+            dropped: &self.state.dropped,
+            target,
+            held_out: &held_out.stats,
+            held_out_seed: super::eval::DEFAULT_TEST_SEED,
+            warnings: &held_out.warnings,
+        };
+        serde_json::to_string_pretty(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}
+
 /// Which run of a portfolio gave the answer, and which runs were dropped.
 fn portfolio_line(state: &RunState, result: &RunResult) -> String {
     let s = &state.settings;
@@ -1059,10 +1207,10 @@ fn time_left(history: &[GenerationStats], generations: u64) -> String {
     }
 }
 
-fn write_stats(path: &Path, history: &[GenerationStats]) -> Result<(), String> {
+fn write_stats(path: &Path, metrics: &[String], history: &[GenerationStats]) -> Result<(), String> {
     write_csv(
         path,
-        GenerationStats::CSV_HEADER,
+        &GenerationStats::csv_header(metrics),
         history.iter().map(|s| s.csv_row()),
     )
 }
@@ -1106,6 +1254,7 @@ mod tests {
             trials: 0,
             faults: 0,
             elapsed,
+            metrics: Vec::new(),
         }
     }
 

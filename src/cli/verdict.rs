@@ -185,18 +185,19 @@ pub(super) fn header_estimate(text: &str) -> Option<f64> {
 /// Held-out worlds `evolve` plays its answer on to look for the warnings
 /// (`fsac eval`'s worlds, seed 1): enough to see most timeouts and dead
 /// states, few enough to add little to a run.
-const EVOLVE_CHECK_TRIALS: u64 = 1000;
+pub(super) const EVOLVE_CHECK_TRIALS: u64 = 1000;
 
 /// The end of `fsac evolve`: plays the answer on `fsac eval`'s held-out
-/// worlds (of `seed`) and gives the warnings, with the `fsac eval
-/// --states` line for the written file (`shown`: how the user names it).
+/// worlds (of `seed`); the evaluation (the headline, reward and metrics
+/// the report shows) and the warnings, with the `fsac eval --states` line
+/// for the written file (`shown`: how the user names it).
 pub(super) fn after_evolve(
     problem: &crate::sim::Simulation,
     fsa: &crate::fsa::Fsa,
     result: &crate::evolve::RunResult,
     sigs: &[crate::fsa::SkillSig],
     (shown, seed): (&std::path::Path, u64),
-) -> Vec<Warning> {
+) -> (Evaluation, Vec<Warning>) {
     let stats = problem.evaluate(fsa, EVOLVE_CHECK_TRIALS, seed);
     let usage = problem.usage(fsa, EVOLVE_CHECK_TRIALS, seed);
     let unvisited = (0..fsa.states.len())
@@ -214,5 +215,6 @@ pub(super) fn after_evolve(
         "fsac eval {} --trials {EVOLVE_CHECK_TRIALS} --states",
         shown.display()
     );
-    warnings(&evidence, &look)
+    let warned = warnings(&evidence, &look);
+    (stats, warned)
 }

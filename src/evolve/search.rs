@@ -940,6 +940,9 @@ impl<'p, P: Problem> Search<'p, P> {
         let mut stats = self.stats();
         stats.trials = self.state.evaluations - evaluations_before;
         stats.faults = self.faults.load(Ordering::Relaxed);
+        stats.metrics = self
+            .best_slot(None)
+            .map_or(Vec::new(), |i| self.metrics_of(i));
         let slots = run_slots(&s);
         for k in self.alive_runs() {
             if s.final_candidates == 0 {
@@ -960,6 +963,9 @@ impl<'p, P: Problem> Search<'p, P> {
             for k in self.alive_runs() {
                 let pop = &self.state.population[slots[k].range.clone()];
                 let line = IslandStats::of(self.state.generation, k, pop);
+                let metrics = self
+                    .best_slot(Some(k))
+                    .map_or(Vec::new(), |i| self.metrics_of(i));
                 self.state.run_history.push(GenerationStats {
                     generation: line.generation,
                     run: k,
@@ -968,6 +974,7 @@ impl<'p, P: Problem> Search<'p, P> {
                     worst: line.worst,
                     best_states: line.best_states,
                     mean_states: line.mean_states,
+                    metrics,
                     ..stats.clone()
                 });
             }
@@ -1015,6 +1022,49 @@ impl<'p, P: Problem> Search<'p, P> {
             .extend(dropped.into_iter().map(|k| (k, g)));
     }
 
+    /// The population index of the best individual of run `k` (`None`: of
+    /// the runs still going), as [`Search::best`] picks it.
+    fn best_slot(&self, k: Option<usize>) -> Option<usize> {
+        let slots = run_slots(&self.state.settings);
+        let runs = match k {
+            Some(k) => vec![k],
+            None => self.alive_runs(),
+        };
+        let pop = &self.state.population;
+        let mut best: Option<usize> = None;
+        for k in runs {
+            let range = slots.get(k)?.range.clone();
+            let slice = pop.get(range.clone()).unwrap_or(&[]);
+            if let Some(&i) = ranking(slice).first() {
+                if best.is_none_or(|b| slice[i].fitness > pop[b].fitness) {
+                    best = Some(range.start + i);
+                }
+            }
+        }
+        best
+    }
+
+    /// The mean of each of the problem's metrics for the individual in
+    /// `slot`, over the current generation's trials (replayed: the
+    /// population keeps scores only; nothing without metrics). Every rank
+    /// of a distributed run computes the same, so nothing is exchanged.
+    fn metrics_of(&self, slot: usize) -> Vec<f64> {
+        let problem = self.problem;
+        if problem.metrics().is_empty() {
+            return Vec::new();
+        }
+        let s = &self.state.settings;
+        let (run, local) = self.locate(slot);
+        let seed = run_slots(s)[run].seed;
+        let genome = &self.state.population[slot].genome;
+        let prepared = problem.prepare(&genome.to_fsa("candidate", &self.shape, problem.exits()));
+        let g = self.state.generation;
+        let ev = run_trials(problem, &prepared, s.trials.max(1) as u64, |t| {
+            trial_rng(s, seed, g, local, t as usize)
+        });
+        ev.metrics.iter().map(|m| m.mean).collect()
+    }
+
     /// Statistics of the individuals of the runs still going.
     fn stats(&self) -> GenerationStats {
         let slots = run_slots(&self.state.settings);
@@ -1037,6 +1087,7 @@ impl<'p, P: Problem> Search<'p, P> {
             trials: 0,
             faults: 0,
             elapsed: self.state.elapsed,
+            metrics: Vec::new(),
         }
     }
 

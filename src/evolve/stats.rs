@@ -40,17 +40,33 @@ pub struct GenerationStats {
     pub faults: u64,
     /// Wall time of the run so far, in seconds (the only field that varies between equal runs).
     pub elapsed: f64,
+    /// The best individual's mean of each of the problem's metrics over
+    /// this generation's trials, in the spec's order (none without metrics).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub metrics: Vec<f64>,
 }
 
 impl GenerationStats {
-    /// Column names of [`GenerationStats::csv_row`].
+    /// Column names of [`GenerationStats::csv_row`] for a problem without metrics.
     pub const CSV_HEADER: &'static str =
         "generation,run,best,mean,worst,best_states,mean_states,evaluations,faults,elapsed";
 
+    /// The header for a problem with these metrics: one column
+    /// `metric_NAME` each after [`GenerationStats::CSV_HEADER`]'s (the
+    /// prefix keeps a metric named `best` apart from the column `best`).
+    pub fn csv_header(metrics: &[String]) -> String {
+        let mut header = Self::CSV_HEADER.to_string();
+        for name in metrics {
+            header.push_str(",metric_");
+            header.push_str(name);
+        }
+        header
+    }
+
     /// One CSV line (no newline): floats in their shortest exact form,
-    /// `elapsed` to the millisecond.
+    /// `elapsed` to the millisecond, then the metrics.
     pub fn csv_row(&self) -> String {
-        format!(
+        let mut row = format!(
             "{},{},{},{},{},{},{},{},{},{:.3}",
             self.generation,
             self.run,
@@ -62,7 +78,11 @@ impl GenerationStats {
             self.evaluations,
             self.faults,
             self.elapsed
-        )
+        );
+        for m in &self.metrics {
+            row.push_str(&format!(",{m}"));
+        }
+        row
     }
 }
 

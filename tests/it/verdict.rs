@@ -225,6 +225,76 @@ fn an_evolved_timeout_hack_ends_with_the_warning_in_text_and_json() {
 }
 
 #[test]
+fn evolve_reports_the_hack_and_its_metrics_in_json_and_the_stats() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    copy_dir(&root().join("tests/data/verdict"), dir.path());
+    let args = [
+        "evolve",
+        "hover.fsa",
+        "-q",
+        "-o",
+        "out.fsa",
+        "--format",
+        "json",
+    ];
+    let out = fsac(&args, dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let report = json(&out);
+    let kinds: Vec<&str> = report["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect();
+    assert!(
+        kinds.contains(&"timeouts") && kinds.contains(&"unreached_exit"),
+        "{report}"
+    );
+    assert_eq!(report["end"], "done");
+    assert_eq!(report["status"], 0);
+    assert_eq!(report["output"], "out.fsa");
+    assert_eq!(report["generation"], 8);
+    assert_eq!(report["measure"], "reward");
+    assert_eq!(report["held_out"]["trials"], 1000);
+    assert_eq!(report["held_out"]["metrics"][0]["name"], "dropped");
+    assert_eq!(report["held_out"]["metrics"][0]["mean"], 0.0);
+    // The text report is on stderr as without --format json.
+    assert!(
+        stderr(&out).contains("on 1,000 of `fsac eval`'s held-out worlds:"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(stderr(&out).contains("  metric dropped  0.00%"));
+    // A generation's row carries its best's metrics, by name.
+    let stats = std::fs::read_to_string(dir.path().join("out.stats.csv")).unwrap();
+    let mut lines = stats.lines();
+    let header = lines.next().unwrap();
+    assert!(header.ends_with(",elapsed,metric_dropped"), "{stats}");
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 9, "{stats}");
+    let rates: Vec<f64> = rows
+        .iter()
+        .map(|row| row.rsplit(',').next().unwrap().parse().expect("a rate"))
+        .collect();
+    for r in &rates {
+        // A share of the generation's 40 trials.
+        assert!((0.0..=1.0).contains(r), "{stats}");
+        assert_eq!((r * 40.0).round() / 40.0, *r, "{stats}");
+    }
+    // Some generations' best drops, some hover (a hack the answer takes).
+    assert!(
+        rates.iter().any(|&r| r > 0.0) && rates.contains(&0.0),
+        "{stats}"
+    );
+
+    // The automaton and the report cannot both go to stdout.
+    let args = ["evolve", "hover.fsa", "-q", "-o", "-", "--format", "json"];
+    let out = fsac(&args, dir.path());
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(stderr(&out).contains("give the automaton a file"));
+}
+
+#[test]
 fn eval_names_the_states_no_trial_visits() {
     let dir = examples_copy();
     // A state nothing leads to.
@@ -378,8 +448,15 @@ fn metrics_do_not_change_what_a_search_finds() {
         std::fs::read_to_string(dir.path().join(f))
             .unwrap()
             .lines()
-            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            // Up to `elapsed` (the one column that varies), without the metrics.
+            .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
             .collect()
     };
     assert_eq!(csv("a.stats.csv"), csv("b.stats.csv"));
+    let header = |f: &str| {
+        let text = std::fs::read_to_string(dir.path().join(f)).unwrap();
+        text.lines().next().unwrap().to_string()
+    };
+    assert!(header("a.stats.csv").contains(",elapsed,metric_"));
+    assert!(header("b.stats.csv").ends_with(",elapsed"));
 }
