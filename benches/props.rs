@@ -17,7 +17,84 @@ use fsac::source::Loader;
 use fsac::{Search, Simulation};
 use shared::{median, time};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// A problem whose `admissible` is timed: the screening's share of a search.
+struct Timed<'a> {
+    inner: &'a Simulation,
+    /// `admissible` as the search calls it (remembered verdicts), else a proof each time.
+    memo: bool,
+    nanos: AtomicU64,
+    calls: AtomicU64,
+}
+
+impl fsac::evolve::Problem for Timed<'_> {
+    type Prepared = <Simulation as fsac::evolve::Problem>::Prepared;
+    type Start = <Simulation as fsac::evolve::Problem>::Start;
+    fn skills(&self) -> &[fsac::fsa::SkillSig] {
+        self.inner.skills()
+    }
+    fn exits(&self) -> &[String] {
+        self.inner.exits()
+    }
+    fn endings<'a>(&'a self, prepared: &'a Self::Prepared) -> &'a [String] {
+        self.inner.endings(prepared)
+    }
+    fn metrics(&self) -> &[fsac::evolve::MetricInfo] {
+        self.inner.metrics()
+    }
+    fn success(&self) -> &[String] {
+        self.inner.success()
+    }
+    fn cost(&self) -> bool {
+        self.inner.cost()
+    }
+    fn prepare(&self, fsa: &fsac::Fsa) -> Self::Prepared {
+        self.inner.prepare(fsa)
+    }
+    fn screens(&self) -> bool {
+        self.inner.screens()
+    }
+    fn admissible(&self, fsa: &fsac::Fsa) -> bool {
+        let t = Instant::now();
+        let ok = match self.memo {
+            true => self.inner.admissible(fsa),
+            false => self.inner.violation(fsa).is_none(),
+        };
+        self.nanos
+            .fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        ok
+    }
+    fn trial(
+        &self,
+        prepared: &Self::Prepared,
+        rng: &mut fsac::rng::Rng,
+    ) -> fsac::evolve::TrialOutcome {
+        self.inner.trial(prepared, rng)
+    }
+    fn trials(
+        &self,
+        prepared: &Self::Prepared,
+        streams: &mut [fsac::rng::Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        self.inner.trials(prepared, streams, out)
+    }
+    fn start(&self, rng: &mut fsac::rng::Rng) -> Self::Start {
+        self.inner.start(rng)
+    }
+    fn trials_from(
+        &self,
+        prepared: &Self::Prepared,
+        starts: &[Self::Start],
+        streams: &mut [fsac::rng::Rng],
+        out: &mut Vec<fsac::evolve::TrialOutcome>,
+    ) {
+        self.inner.trials_from(prepared, starts, streams, out)
+    }
+}
 
 struct Examples;
 
@@ -67,9 +144,25 @@ fn main() {
         total.as_secs_f64() * 1e3
     );
 
-    // Screening bred candidates against one generation of the spec's search.
     let (_, spec) = Examples.load("", "pregrasp.fsa").expect("example");
-    let checked = fsac::check::check("pregrasp.fsa", &spec, &Examples);
+    screening("pregrasp.fsa", &spec);
+    // The explorer's search with the two properties of docs/results.md
+    // (one run: the portfolio is not what is measured).
+    let (_, explore) = Examples.load("", "explore.fsa").expect("example");
+    let explore = explore
+        .replace(
+            "evolve Explorer {",
+            "property moved_first = RobotMove before ExitSuccess\nproperty ends = eventually (exit success or timeout)\n\nevolve Explorer {\n    satisfies: moved_first, ends",
+        )
+        .replace("    runs: 8\n", "")
+        .replace("    target: 0.94\n", "");
+    screening("explore.fsa", &explore);
+}
+
+/// Screening bred candidates against the generations of the spec's search.
+fn screening(name: &str, spec: &str) {
+    println!("{name}:");
+    let checked = fsac::check::check(name, spec, &Examples);
     assert!(!checked.has_errors(), "the spec checks");
     let item = &checked.evolve[0];
     let program = checked.program.clone().expect("program");
@@ -86,7 +179,7 @@ fn main() {
             .map(|_| {
                 let t = Instant::now();
                 for a in &automata {
-                    std::hint::black_box(sim.admissible(a));
+                    std::hint::black_box(sim.violation(a).is_none());
                 }
                 t.elapsed() / automata.len() as u32
             })
@@ -100,6 +193,45 @@ fn main() {
     search.step();
     let generation = t.elapsed();
     let screening = per * settings.population as u32;
+    // What screening costs inside real generations: the same search with
+    // every `admissible` call timed (on whichever thread breeds), its CPU
+    // time beside the generations' CPU time (their wall time × threads).
+    // Without the memo of verdicts by structure (every child proved) as the
+    // baseline, in the same run: the two searches must breed the same.
+    let threads = rayon::current_num_threads() as f64;
+    let mut populations = Vec::new();
+    for memo in [false, true] {
+        let timed = Timed {
+            inner: &sim,
+            memo,
+            nanos: AtomicU64::new(0),
+            calls: AtomicU64::new(0),
+        };
+        let mut search = Search::new(&timed, settings.clone()).expect("search");
+        search.step();
+        let (mut wall, gens) = (std::time::Duration::ZERO, 5);
+        timed.nanos.store(0, Ordering::Relaxed);
+        timed.calls.store(0, Ordering::Relaxed);
+        for _ in 0..gens {
+            let t = Instant::now();
+            search.step();
+            wall += t.elapsed();
+        }
+        let screened = timed.nanos.load(Ordering::Relaxed) as f64 * 1e-9;
+        println!(
+            "in generations 1-{gens} of the search ({}): {} screenings took {:.1} ms of CPU, {:.2}% of the generations' {:.0} ms × {threads} threads",
+            if memo { "verdicts remembered by structure" } else { "every child proved" },
+            timed.calls.load(Ordering::Relaxed),
+            screened * 1e3,
+            100.0 * screened / (wall.as_secs_f64() * threads),
+            wall.as_secs_f64() * 1e3
+        );
+        populations.push(search.state().population.clone());
+    }
+    assert_eq!(
+        populations[0], populations[1],
+        "the memo changes no verdict"
+    );
     println!(
         "screening one candidate ({} states at the start): {:.3} ms; a generation of {} candidates: {:.1} ms of screening beside {:.0} ms of trials ({:.2}%; first generation {:.0} ms)",
         settings.initial_states,

@@ -11,7 +11,7 @@ use super::suggest;
 use super::{ir, CheckedEvolve, CheckedFsa, SkillTable};
 use crate::diag::{Code, Diagnostic};
 use crate::fsa::model::state_name;
-use crate::fsa::{Fsa, SkillId, SkillSig};
+use crate::fsa::{Fsa, SkillId, SkillSig, Target};
 use crate::props::dfa::{translate, MAX_PROPERTY_ATOMS};
 use crate::props::{
     prove, Atom, Cmp, Dfa, Ltl, Machine, Nested, Property, TranslateError, Verdict,
@@ -19,6 +19,7 @@ use crate::props::{
 use crate::source::Span;
 use crate::syntax::ast::{self, FormulaKind, LtlBinary, LtlUnary};
 use std::collections::{HashMap, HashSet};
+use std::sync::Mutex;
 
 /// The transition limit of an automaton without `limit`, as `fsac run` and
 /// `fsac eval` use it: its proofs bound traces by this.
@@ -666,6 +667,47 @@ pub struct PropertyGuard {
     sigs: Vec<SkillSig>,
     nested: Vec<Option<(Fsa, u32)>>,
     limit: u32,
+    /// Verdicts by [`structure_key`]: a child that differs from its parent
+    /// only in parameters, or in states it cannot reach, is not proved again.
+    admitted: Mutex<HashMap<Vec<u32>, bool>>,
+}
+
+/// Verdicts kept at most; past it the memo starts again (its hits come from
+/// parents and children of the last generations).
+const MAX_MEMO: usize = 50_000;
+
+/// What a proof on `fsa` depends on: its start, and its states reachable
+/// from it (each by its index and number, with its skill and transitions), in the
+/// order a walk from the start meets them. Parameters and unreachable
+/// states are left out: no atom reads them, and no trace visits them.
+pub fn structure_key(fsa: &Fsa) -> Vec<u32> {
+    let n = fsa.states.len();
+    let mut seen = vec![false; n];
+    let mut order = Vec::new();
+    let mut key = vec![fsa.start, n as u32];
+    if (fsa.start as usize) < n {
+        seen[fsa.start as usize] = true;
+        order.push(fsa.start as usize);
+    }
+    let mut i = 0;
+    while let Some(&at) = order.get(i) {
+        i += 1;
+        let st = &fsa.states[at];
+        key.extend([at as u32, st.number, st.skill.0, st.next.len() as u32]);
+        for t in &st.next {
+            match *t {
+                Target::State(to) => {
+                    key.push(to << 1);
+                    if let Some(s) = seen.get_mut(to as usize).filter(|s| !**s) {
+                        *s = true;
+                        order.push(to as usize);
+                    }
+                }
+                Target::Exit(x) => key.push((x << 1) | 1),
+            }
+        }
+    }
+    key
 }
 
 impl PropertyGuard {
@@ -710,7 +752,31 @@ impl PropertyGuard {
             sigs,
             nested,
             limit,
+            admitted: Mutex::new(HashMap::new()),
         }
+    }
+
+    /// Whether `fsa` satisfies every property not marked `warn` (what
+    /// [`PropertyGuard::violation`] says, remembered by structure).
+    pub fn admits(&self, fsa: &Fsa) -> bool {
+        let key = structure_key(fsa);
+        // A poisoned lock only means another thread panicked; the map is whole.
+        let memo = |m: &Mutex<HashMap<Vec<u32>, bool>>| {
+            m.lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .get(&key)
+                .copied()
+        };
+        if let Some(ok) = memo(&self.admitted) {
+            return ok;
+        }
+        let ok = self.violation(fsa).is_none();
+        let mut map = self.admitted.lock().unwrap_or_else(|e| e.into_inner());
+        if map.len() >= MAX_MEMO {
+            map.clear();
+        }
+        map.insert(key, ok);
+        ok
     }
 
     pub fn properties(&self) -> &[CheckedProperty] {
@@ -737,5 +803,60 @@ impl PropertyGuard {
             let v = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
             (!matches!(v, Verdict::Holds { .. })).then_some((p, v))
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fsa::State;
+
+    fn state(number: u32, skill: u32, value: f64, next: Vec<Target>) -> State {
+        State {
+            number,
+            skill: SkillId(skill),
+            values: vec![value],
+            next,
+            name: None,
+        }
+    }
+
+    fn fsa(states: Vec<State>) -> Fsa {
+        Fsa {
+            name: "A".into(),
+            exits: vec!["success".into()],
+            start: 0,
+            states,
+        }
+    }
+
+    #[test]
+    fn the_structure_key_ignores_parameters_and_unreachable_states() {
+        let base = || {
+            vec![
+                state(1, 0, 0.5, vec![Target::State(1), Target::Exit(0)]),
+                state(2, 1, 0.1, vec![Target::State(0)]),
+                state(3, 1, 0.2, vec![Target::State(2)]),
+            ]
+        };
+        let key = structure_key(&fsa(base()));
+        let mut other = base();
+        other[0].values = vec![0.9];
+        other[2] = state(3, 0, 0.7, vec![Target::Exit(0), Target::Exit(0)]);
+        assert_eq!(structure_key(&fsa(other)), key);
+        // A transition, a skill, a start: another structure.
+        let mut moved = base();
+        moved[1].next = vec![Target::State(2)];
+        assert_ne!(structure_key(&fsa(moved)), key);
+        let mut skill = base();
+        skill[1].skill = SkillId(0);
+        assert_ne!(structure_key(&fsa(skill)), key);
+        let mut start = fsa(base());
+        start.start = 1;
+        assert_ne!(structure_key(&start), key);
+        // An exit is not a state of the same index.
+        let mut exit = base();
+        exit[1].next = vec![Target::Exit(0)];
+        assert_ne!(structure_key(&fsa(exit)), key);
     }
 }

@@ -479,7 +479,7 @@ impl Problem for Simulation {
     }
 
     fn admissible(&self, fsa: &Fsa) -> bool {
-        self.violation(fsa).is_none()
+        self.guard.as_ref().is_none_or(|g| g.admits(fsa))
     }
 
     fn trial(&self, prepared: &PreparedFsa, rng: &mut Rng) -> TrialOutcome {
