@@ -5,15 +5,11 @@
 // Settings read best as a list of overrides.
 #![allow(clippy::field_reassign_with_default)]
 
-// A private copy, as tests/it/sim.rs keeps one, so the test modules stay independent.
-#[path = "../../benches/native/explore.rs"]
-#[allow(clippy::duplicate_mod)]
-mod explore;
+use crate::native::{explore, group, single};
 
-use crate::support::timeless;
 use fsac::evolve::islands::{Exchange, LocalGroup};
 use fsac::evolve::run::{Control, End, Event};
-use fsac::evolve::{Run, RunConfig, RunResult, Search};
+use fsac::evolve::{Run, RunConfig, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 
@@ -32,53 +28,6 @@ fn settings(islands: usize) -> Settings {
     s.migration_interval = 2;
     s.migrants = 2;
     s
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-}
-
-/// One process, `s.islands` islands.
-fn single(s: &Settings, threads: usize) -> (RunResult, String) {
-    pool(threads).install(|| {
-        let problem = explore::Explore::new(s.max_transitions);
-        let stop = AtomicBool::new(false);
-        let (result, state) = fsac::evolve::evolve(&problem, s.clone(), &stop, |_| {}).unwrap();
-        (result, timeless(&state))
-    })
-}
-
-/// `ranks` threads, one island each, each scoring on its own `threads` pool:
-/// what every rank ends with.
-fn group(s: &Settings, ranks: usize, threads: usize) -> Vec<(RunResult, String)> {
-    let group = LocalGroup::new(ranks);
-    let handles = group.ranks();
-    std::thread::scope(|scope| {
-        let runs: Vec<_> = handles
-            .iter()
-            .map(|rank| {
-                scope.spawn(move || {
-                    pool(threads).install(|| {
-                        let problem = explore::Explore::new(s.max_transitions);
-                        let search = Search::new(&problem, s.clone())
-                            .unwrap()
-                            .with_exchange(rank as &dyn Exchange)
-                            .unwrap();
-                        let mut run = Run::new(search, RunConfig::default());
-                        let go =
-                            |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
-                        assert_eq!(run.run(&AtomicBool::new(false), go), Ok(End::Done));
-                        let answer = run.answer(go).unwrap().unwrap();
-                        (answer.result, timeless(run.search().state()))
-                    })
-                })
-            })
-            .collect();
-        runs.into_iter().map(|r| r.join().unwrap()).collect()
-    })
 }
 
 #[test]

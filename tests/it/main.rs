@@ -29,6 +29,7 @@ mod knows;
 mod lockstep;
 mod lsp;
 mod modules;
+mod native;
 mod paths;
 mod portfolio;
 mod props;

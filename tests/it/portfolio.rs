@@ -7,9 +7,7 @@
 // Settings read best as a list of overrides.
 #![allow(clippy::field_reassign_with_default)]
 
-#[path = "../../benches/native/explore.rs"]
-#[allow(clippy::duplicate_mod)]
-mod explore;
+use crate::native::{explore, group, single as whole};
 
 use crate::support::timeless;
 use fsac::evolve::islands::{Exchange, LocalGroup};
@@ -35,22 +33,6 @@ fn settings(runs: usize) -> Settings {
     s.final_trials = 40;
     s.runs = runs;
     s
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-}
-
-fn whole(s: &Settings, threads: usize) -> (RunResult, String) {
-    pool(threads).install(|| {
-        let problem = explore::Explore::new(s.max_transitions);
-        let stop = AtomicBool::new(false);
-        let (result, state) = fsac::evolve::evolve(&problem, s.clone(), &stop, |_| {}).unwrap();
-        (result, timeless(&state))
-    })
 }
 
 #[test]
@@ -193,42 +175,13 @@ fn a_portfolio_resumes_from_a_checkpoint_as_if_never_stopped() {
     assert_eq!(timeless(run.search().state()), timeless(&straight_state));
 }
 
-/// `ranks` in-process ranks of a portfolio: what each ends with.
-fn ranks(s: &Settings, ranks: usize) -> Vec<(RunResult, String)> {
-    let group = LocalGroup::new(ranks);
-    let handles = group.ranks();
-    std::thread::scope(|scope| {
-        let runs: Vec<_> = handles
-            .iter()
-            .map(|rank| {
-                scope.spawn(move || {
-                    pool(1).install(|| {
-                        let problem = explore::Explore::new(s.max_transitions);
-                        let search = Search::new(&problem, s.clone())
-                            .unwrap()
-                            .with_exchange(rank as &dyn Exchange)
-                            .unwrap();
-                        let mut run = Run::new(search, RunConfig::default());
-                        let go =
-                            |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
-                        assert_eq!(run.run(&AtomicBool::new(false), go), Ok(End::Done));
-                        let answer = run.answer(go).unwrap().unwrap();
-                        (answer.result, timeless(run.search().state()))
-                    })
-                })
-            })
-            .collect();
-        runs.into_iter().map(|r| r.join().unwrap()).collect()
-    })
-}
-
 #[test]
 fn ranks_that_divide_the_runs_give_the_single_process_bytes() {
     let mut s = settings(4);
     s.halving_every = 3;
     let want = whole(&s, 2);
     for n in [2, 4] {
-        for (rank, got) in ranks(&s, n).iter().enumerate() {
+        for (rank, got) in group(&s, n, 1).iter().enumerate() {
             assert_eq!(got, &want, "rank {rank} of {n}");
         }
     }
