@@ -33,7 +33,7 @@ pub use props::{
 };
 pub use table::{render_table, ModelRow, Origin, ParamRow, SkillRow, SkillTable, SlotRow};
 
-use crate::diag::Diagnostic;
+use crate::diag::{Code, Diagnostic};
 use crate::fsa::{Fsa, SkillId};
 use crate::source::{Loader, SourceMap, Span};
 use crate::syntax::ast;
@@ -219,7 +219,12 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     let mut diagnostics = std::mem::take(&mut c.diags);
     let upgrade = std::mem::take(&mut c.upgrade);
     diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.source, s.start)));
-    let failed = crate::diag::has_errors(&diagnostics);
+    // A property that is refuted or not proved says nothing of the program's
+    // lowering: it is still built (`fsac run --outcomes` replays the
+    // counterexample), and `Checked::has_errors` still stops every command.
+    let verdict =
+        |d: &Diagnostic| matches!(d.code, Code::PropertyRefuted | Code::PropertyNotProved);
+    let failed = diagnostics.iter().any(|d| d.is_error() && !verdict(d));
     let program = (!failed).then(|| ir::Program {
         world: world.unwrap_or_else(|| empty_world(&loaded.files)),
         slots: c

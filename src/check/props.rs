@@ -318,6 +318,10 @@ pub fn verdict_diagnostic(
                 trace.push_str("\n  ");
                 trace.push_str(&l);
             }
+            trace.push_str(&format!(
+                "\nreplay it in the simulator, to see the world along it: fsac run FILE --name {automaton} --trace --outcomes {}",
+                cx.outcomes_arg()
+            ));
             Some(
                 Diagnostic::new(
                     code,

@@ -28,10 +28,11 @@ pub struct DotArgs {
 }
 
 pub fn dot(args: DotArgs, color: bool) -> Status {
-    let (checked, idx, inputs) = match checked_fsa_reading(&args.fsa, args.name.as_deref(), color) {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
+    let (checked, idx, inputs) =
+        match checked_fsa_reading(&args.fsa, args.name.as_deref(), color, &[]) {
+            Ok(c) => c,
+            Err(s) => return s,
+        };
     if let Some(out) = &args.output {
         if let Err(s) = guard(&[out], &inputs) {
             return s;

@@ -178,8 +178,50 @@ pub struct RunArgs {
     /// Show slot values and every changed world field after each step.
     #[arg(long)]
     trace: bool,
+    /// Dictate the outcomes of the first steps, as a property's counterexample
+    /// lists them: `success,failure,-,success` (`-`: what the skill returns, as
+    /// for a state that starts a nested automaton). Each body still runs.
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        conflicts_with = "replay"
+    )]
+    outcomes: Vec<String>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
+}
+
+/// `--outcomes` as outcome ids (`None` for `-`); an unknown name is an error
+/// naming the program's outcomes.
+fn dictated(
+    names: &[String],
+    program: &crate::check::ir::Program,
+) -> Result<Vec<Option<crate::check::ir::OutcomeId>>, Status> {
+    names
+        .iter()
+        .map(|n| {
+            let n = n.trim();
+            if n == "-" {
+                return Ok(None);
+            }
+            match program.outcomes.iter().position(|o| o == n) {
+                Some(i) => Ok(Some(crate::check::ir::OutcomeId(i as u32))),
+                None => {
+                    let hint = crate::check::suggest::did_you_mean(
+                        n,
+                        program.outcomes.iter().map(String::as_str),
+                    )
+                    .map(|h| format!("\nhelp: {h}"))
+                    .unwrap_or_default();
+                    eprintln!(
+                        "error: `--outcomes`: no skill of the program has an outcome `{n}`{hint}"
+                    );
+                    Err(Status::Failed)
+                }
+            }
+        })
+        .collect()
 }
 
 pub fn run(args: RunArgs, color: bool) -> Status {
@@ -189,15 +231,42 @@ pub fn run(args: RunArgs, color: bool) -> Status {
     let Some(path) = args.fsa.as_deref() else {
         return Status::Failed;
     };
-    let (checked, idx, sim) = match simulation(path, args.name.as_deref(), args.limit, color) {
-        Ok(c) => c,
+    // A replay of a counterexample runs the automaton that refutes it.
+    let tolerated = match args.outcomes.is_empty() {
+        true => &[][..],
+        false => &[crate::diag::Code::PropertyRefuted][..],
+    };
+    let reading = simulation_reading(path, args.name.as_deref(), args.limit, color, tolerated);
+    let (checked, idx, sim) = match reading {
+        Ok((c, i, s, _)) => (c, i, s),
         Err(s) => return s,
     };
     let item = &checked.fsas[idx];
     let stale = super::sources::warn_stale(path, &checked);
     let mut trace = Trace::default();
     let mut stream = Simulation::test_stream(args.seed, args.trial);
-    let result = sim.trace(&sim.prepare(&item.fsa), &mut stream, &mut trace);
+    let prepared = sim.prepare(&item.fsa);
+    let result = if args.outcomes.is_empty() {
+        sim.trace(&prepared, &mut stream, &mut trace)
+    } else {
+        let forced = match dictated(&args.outcomes, sim.program()) {
+            Ok(f) => f,
+            Err(s) => return s,
+        };
+        match sim.trace_forced(&prepared, &mut stream, &mut trace, &forced) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!(
+                    "error: `--outcomes`: step {} runs `{}`, which has no outcome `{}` (it has {})",
+                    e.step,
+                    e.skill,
+                    e.outcome,
+                    e.declared.join(", ")
+                );
+                return Status::Failed;
+            }
+        }
+    };
     let shown = Shown::new(&trace, sim.program());
     if args.format == Format::Json {
         outln!(
@@ -349,7 +418,7 @@ pub(super) fn simulation(
     limit: Option<u32>,
     color: bool,
 ) -> Result<(Checked, usize, Simulation), Status> {
-    simulation_reading(path, name, limit, color).map(|(c, i, s, _)| (c, i, s))
+    simulation_reading(path, name, limit, color, &[]).map(|(c, i, s, _)| (c, i, s))
 }
 
 /// [`simulation`] and the canonical paths of every file the check read
@@ -359,8 +428,9 @@ pub(super) fn simulation_reading(
     name: Option<&str>,
     limit: Option<u32>,
     color: bool,
+    tolerated: &[crate::diag::Code],
 ) -> Result<(Checked, usize, Simulation, Vec<std::path::PathBuf>), Status> {
-    let (checked, idx, inputs) = checked_fsa_reading(path, name, color)?;
+    let (checked, idx, inputs) = checked_fsa_reading(path, name, color, tolerated)?;
     let item = &checked.fsas[idx];
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let limit = limit.or(item.limit).unwrap_or(DEFAULT_LIMIT);

@@ -41,10 +41,11 @@ pub struct ExportArgs {
 }
 
 pub fn run(args: ExportArgs, color: bool) -> Status {
-    let (checked, idx, inputs) = match checked_fsa_reading(&args.fsa, args.name.as_deref(), color) {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
+    let (checked, idx, inputs) =
+        match checked_fsa_reading(&args.fsa, args.name.as_deref(), color, &[]) {
+            Ok(c) => c,
+            Err(s) => return s,
+        };
     if let Err(s) = guard(&[&args.output], &inputs) {
         return s;
     }

@@ -38,6 +38,17 @@ pub fn checked_reading(
     path: &Path,
     color: bool,
 ) -> Result<(Checked, Vec<PathBuf>, PathBuf), Status> {
+    checked_reading_tolerating(path, color, &[])
+}
+
+/// [`checked_reading`], running despite the errors of `tolerated` codes
+/// (`fsac run --outcomes` replays a refuted property's counterexample: that
+/// E0474 is why it runs).
+pub fn checked_reading_tolerating(
+    path: &Path,
+    color: bool,
+    tolerated: &[diag::Code],
+) -> Result<(Checked, Vec<PathBuf>, PathBuf), Status> {
     let (name, text) = read_source(path)?;
     let loader = FsLoader::for_entry(path);
     let res = crate::check::check(&name, &text, &loader);
@@ -49,7 +60,11 @@ pub fn checked_reading(
             diag::render::render_all(&res.diagnostics, &res.sources, render_options(color))
         );
     }
-    if res.has_errors() || res.program.is_none() {
+    let blocking = res
+        .diagnostics
+        .iter()
+        .any(|d| d.is_error() && !tolerated.contains(&d.code));
+    if blocking || res.program.is_none() {
         eprintln!("{name}: cannot run a spec with errors; `fsac check {name}` lists them");
         return Err(Status::Problems);
     }
@@ -63,8 +78,9 @@ pub fn checked_fsa_reading(
     path: &Path,
     name: Option<&str>,
     color: bool,
+    tolerated: &[diag::Code],
 ) -> Result<(Checked, usize, Vec<PathBuf>), Status> {
-    let (res, read, _) = checked_reading(path, color)?;
+    let (res, read, _) = checked_reading_tolerating(path, color, tolerated)?;
     let item = entry_fsa(&res, name, path)?;
     let idx = res
         .fsas

@@ -186,7 +186,7 @@ fn serve(args: ServeArgs, color: bool) -> Result<Status, Status> {
         skill_timeouts.insert(skill.trim().to_string(), seconds(secs, "--skill-timeout")?);
     }
     let (checked, idx, sim, inputs) =
-        simulation_reading(&args.fsa, args.name.as_deref(), args.limit, color)?;
+        simulation_reading(&args.fsa, args.name.as_deref(), args.limit, color, &[])?;
     // On stderr: stdout is the robot's protocol.
     super::sources::warn_stale(&args.fsa, &checked);
     if let Some(log) = &args.log {

@@ -782,6 +782,19 @@ impl Counterexample {
     /// The trace as `fsac run --trace` prints one: a line per state as it
     /// finishes (a nested automaton's states before the state that ran it),
     /// then how it ended.
+    /// The outcomes step by step, as `fsac run --outcomes` takes them (`-`
+    /// for a state that starts a nested automaton: its outcome is the exit
+    /// of that automaton, which its own steps decide).
+    pub fn outcomes_arg(&self) -> String {
+        let mut steps: Vec<&Step> = self.steps.iter().collect();
+        steps.sort_by_key(|s| s.step);
+        let each: Vec<&str> = steps
+            .iter()
+            .map(|s| s.outcome.as_deref().unwrap_or("-"))
+            .collect();
+        each.join(",")
+    }
+
     pub fn lines(&self) -> Vec<String> {
         let mut out = Vec::new();
         // States that started a nested automaton, waiting for its exit.

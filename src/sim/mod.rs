@@ -11,13 +11,15 @@
 //! (`Executable` and its entry points: draw a world, run a body, score a
 //! reward); `trial` (the trial machine, the only code that steps an
 //! automaton, and the scalar driver); `trace` (the observer behind
-//! `run --trace`); `lockstep` (the driver that runs trials side by side);
+//! `run --trace`); `forced` (the driver of `run --outcomes`, which replays
+//! a counterexample's outcomes); `lockstep` (the driver that runs trials side by side);
 //! `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
 
 mod bind;
 mod compile;
 pub mod ctrnn;
 mod engine;
+mod forced;
 mod inline;
 mod lockstep;
 mod problem;
@@ -30,6 +32,7 @@ mod walk;
 pub use bind::{PreparedFsa, RunOptions, MAX_NESTING};
 pub use ctrnn::Ctrnn;
 pub use engine::Executable;
+pub use forced::NotDeclared;
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;
 pub use problem::{Simulation, Usage};

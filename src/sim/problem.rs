@@ -277,6 +277,28 @@ impl Simulation {
         prepared.run_trial(&self.exe, rng, &mut Scratch::new(), Some(trace))
     }
 
+    /// [`Simulation::trace`] with the outcomes of the first steps dictated
+    /// (`fsac run --outcomes`; `sim::forced`).
+    pub fn trace_forced(
+        &self,
+        prepared: &PreparedFsa,
+        rng: &mut Rng,
+        trace: &mut Trace,
+        forced: &[Option<OutcomeId>],
+    ) -> Result<TrialResult, super::NotDeclared> {
+        let mut tracer = super::Tracer::new(self.exe.program());
+        let result = super::forced::run(
+            &self.exe,
+            prepared,
+            rng,
+            &mut Scratch::new(),
+            forced,
+            &mut tracer,
+        )?;
+        *trace = tracer.trace;
+        Ok(result)
+    }
+
     /// The held-out test stream of trial `t` for `seed` (`fsac eval`, `fsac
     /// run`, research): never one the search trains on.
     pub fn test_stream(seed: u64, t: u64) -> Rng {

@@ -748,3 +748,88 @@ fn evolve_stops_when_the_first_generation_cannot_satisfy() {
     );
     assert!(!dir.path().join("out.fsa").exists());
 }
+
+/// The counterexample's replay line runs in the simulator: the trace takes
+/// exactly the counterexample's outcomes; an outcome the step's skill does
+/// not declare, or no skill has, is refused with the step and the skill.
+#[test]
+fn a_counterexample_replays_in_the_simulator() {
+    let dir = crate::support::examples_copy();
+    let path = dir.path().join("explorer.fsa");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = text.find("fsa Explorer").unwrap();
+    let claimed = format!(
+        "{}property replan = always (RobotMove.failure implies wnext not RobotMove)\n\n{}",
+        &text[..at],
+        &text[at..]
+    )
+    .replacen(
+        "    reward found\n",
+        "    reward found\n    satisfies replan\n",
+        1,
+    );
+    std::fs::write(&path, claimed).unwrap();
+    let out = fsac_command()
+        .current_dir(dir.path())
+        .args(["check", "explorer.fsa", "--format", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let line = text
+        .split("--trace --outcomes ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no replay line: {text}"));
+    let list: String = line
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == ',' || *c == '-' || *c == '_')
+        .collect();
+    assert_eq!(list, "success,failure,success,success", "{text}");
+    let run = |list: &str| {
+        fsac_command()
+            .current_dir(dir.path())
+            .args([
+                "run",
+                "explorer.fsa",
+                "--name",
+                "Explorer",
+                "--outcomes",
+                list,
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = run(&list);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let shown = String::from_utf8_lossy(&out.stdout).into_owned();
+    let outcomes: Vec<&str> = shown
+        .lines()
+        .filter_map(|l| l.split(" -> ").nth(1))
+        .collect();
+    assert_eq!(
+        outcomes,
+        ["success", "failure", "success", "success"],
+        "{shown}"
+    );
+    assert!(
+        shown.contains("ended: success after 4 transitions"),
+        "{shown}"
+    );
+    // Without it, the same world goes its own way.
+    let own = fsac_command()
+        .current_dir(dir.path())
+        .args(["run", "explorer.fsa", "--name", "Explorer"])
+        .output()
+        .unwrap();
+    assert_ne!(String::from_utf8_lossy(&own.stdout), shown);
+    let out = run("failure");
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("step 1 runs `NeuralNetwork`, which has no outcome `failure`"),
+        "{}",
+        stderr(&out)
+    );
+    let out = run("succes");
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("no skill of the program has an outcome `succes`"));
+}
