@@ -2,8 +2,10 @@
 //!
 //! `cargo bench --bench research -- [key=value ...] [--test N] [--test-seed S]
 //! [--at g1,g2,...] [--every N] [--out FILE] [--threads N] [--eval FILE]
-//! [--population-test K] [--switch G:key=value,...]` (K: also held-out test
-//! the K fittest of the population; G: change settings from generation G on)
+//! [--population-test K] [--switch G:key=value,...] [--properties]` (K: also
+//! held-out test the K fittest of the population; G: change settings from
+//! generation G on; `--properties`: the search keeps docs/results.md's
+//! `moved_first` and `ends`, proved on every bred automaton)
 //!
 //! `key=value` are `evolve` settings. The held-out test uses streams
 //! `stream(test_seed, [TEST, t])`, which the search never draws from. With
@@ -36,6 +38,46 @@ struct Args {
     population_test: usize,
     /// Settings changed from a generation on: (generation, key, value).
     switches: Vec<(u64, String, String)>,
+    /// Enforce docs/results.md's two properties (`moved_first`, `ends`).
+    properties: bool,
+}
+
+/// The properties `moved_first` (the success check runs only once the robot
+/// moved) and `ends` (every trial ends with `success` or at the limit), as
+/// the checker resolves them for the exploration skills (declared here in
+/// the native world's order, so their ids are its ids), proved on every
+/// bred automaton as `fsac evolve` proves them (`PropertyGuard::admits`).
+fn guard(limit: u32) -> impl Fn(&fsac::Fsa) -> bool + Sync + 'static {
+    const SPEC: &str = "world W { x: real = 0.0 }
+skill NeuralNetwork -> success { success }
+skill RobotMove -> success | failure { success }
+skill ExitSuccess -> failure | exit success { success }
+reward r = 0.0
+property moved_first = RobotMove before ExitSuccess
+property ends = eventually (exit success or timeout)
+evolve E {
+    world: W
+    skills: NeuralNetwork, RobotMove, ExitSuccess
+    reward: r
+    satisfies: moved_first, ends
+}
+";
+    struct None_;
+    impl fsac::Loader for None_ {
+        fn load(&self, _: &str, path: &str) -> Result<(String, String), String> {
+            Err(format!("no module `{path}`"))
+        }
+    }
+    let checked = fsac::check("properties.fsa", SPEC, &None_);
+    assert!(!checked.has_errors(), "the properties' spec checks");
+    let program = checked.program.clone().expect("program");
+    let native = explore::Explore::new(limit);
+    for (i, sig) in native.skills().iter().enumerate() {
+        let row = &checked.table.skills[i];
+        assert_eq!(row.name, sig.name, "skill {i} is the native world's");
+    }
+    let g = fsac::check::PropertyGuard::new(&program, &checked.evolve[0].properties, limit);
+    move |fsa| g.admits(fsa)
 }
 
 fn parse() -> Result<Args, String> {
@@ -51,6 +93,7 @@ fn parse() -> Result<Args, String> {
         eval: None,
         population_test: 0,
         switches: Vec::new(),
+        properties: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -89,6 +132,7 @@ fn parse() -> Result<Args, String> {
                     a.switches.push((g, k.to_string(), v.to_string()));
                 }
             }
+            "--properties" => a.properties = true,
             "--population-test" => {
                 a.population_test = value("--population-test")?
                     .parse()
@@ -120,7 +164,10 @@ fn main() {
             .build_global()
             .ok();
     }
-    let problem = explore::Explore::new(args.settings.max_transitions);
+    let mut problem = explore::Explore::new(args.settings.max_transitions);
+    if args.properties {
+        problem = problem.with_screen(guard(args.settings.max_transitions));
+    }
     let test = |genome: &Genome| {
         let fsa = fsac::evolve::automaton(&problem, genome, "Explorer");
         let prepared = problem.prepare(&fsa);

@@ -50,6 +50,9 @@ pub struct Explore {
     pub max_transitions: u32,
     skills: Vec<SkillSig>,
     exits: Vec<String>,
+    /// The rules a bred automaton must keep (`Problem::admissible`), if any:
+    /// the research runner's `--properties`.
+    screen: Option<Box<dyn Fn(&Fsa) -> bool + Sync>>,
 }
 
 fn names(v: &[&str]) -> Vec<String> {
@@ -94,7 +97,15 @@ impl Explore {
             max_transitions,
             skills,
             exits: names(&["success"]),
+            screen: None,
         }
+    }
+
+    /// The same problem, whose search keeps only automata `screen` admits.
+    #[allow(dead_code)]
+    pub fn with_screen(mut self, screen: impl Fn(&Fsa) -> bool + Sync + 'static) -> Explore {
+        self.screen = Some(Box::new(screen));
+        self
     }
 }
 
@@ -321,6 +332,14 @@ impl Problem for Explore {
 
     fn exits(&self) -> &[String] {
         &self.exits
+    }
+
+    fn screens(&self) -> bool {
+        self.screen.is_some()
+    }
+
+    fn admissible(&self, fsa: &Fsa) -> bool {
+        self.screen.as_ref().is_none_or(|s| s(fsa))
     }
 
     fn prepare(&self, fsa: &Fsa) -> Prepared {
