@@ -45,7 +45,8 @@ pub struct CheckedProperty {
 pub struct ProofLine {
     pub automaton: String,
     pub property: String,
-    /// `holds`, `refuted` or `not proved`.
+    /// `holds`, `refuted`, `not proved`, or `monitored` (a property with a
+    /// world atom: not proved, `fsac eval` measures its violation rate).
     pub verdict: &'static str,
     /// Product nodes visited.
     pub nodes: usize,
@@ -59,8 +60,11 @@ pub struct ProofLine {
 }
 
 /// Proves `line`'s property on its automaton again, from `checked` (what
-/// `fsac check` did; for the benches).
+/// `fsac check` did; for the benches). `None` for a monitored property.
 pub fn reprove(checked: &super::Checked, line: &ProofLine) -> Option<Verdict> {
+    if line.resolved.property.is_monitored() {
+        return None;
+    }
     let f = checked.fsas.iter().find(|f| f.skill == line.skill)?;
     let sigs = checked.table.signatures();
     let nested = nested_automata(&checked.fsas, sigs.len());
@@ -147,6 +151,19 @@ impl Checker<'_> {
                 let Some(p) = self.use_property(r.file, name, &ctx, &env, &mut reported) else {
                     continue;
                 };
+                if p.property.is_monitored() {
+                    // The abstraction cannot decide a world atom: `fsac eval` monitors it.
+                    proofs.push(ProofLine {
+                        automaton: f.fsa.name.clone(),
+                        property: p.name.clone(),
+                        verdict: "monitored",
+                        nodes: 0,
+                        dfa_states: p.dfa.states(),
+                        skill: f.skill,
+                        resolved: p,
+                    });
+                    continue;
+                }
                 let verdict = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
                 proofs.push(ProofLine {
                     automaton: f.fsa.name.clone(),
@@ -214,11 +231,13 @@ impl Checker<'_> {
         };
         let mut res = Resolve {
             file: r.file,
+            name: item.name.clone(),
             atoms: Vec::new(),
             errors: Vec::new(),
+            broken: false,
         };
         let formula = res.formula(self, &item.formula, ctx, env);
-        let mut ok = res.errors.is_empty();
+        let mut ok = res.errors.is_empty() && !res.broken;
         for d in std::mem::take(&mut res.errors) {
             if let Some(s) = d.primary_span() {
                 if reported.insert((s, d.code)) {
@@ -349,8 +368,12 @@ pub fn verdict_diagnostic(
 
 struct Resolve {
     file: usize,
+    /// The property's name (for a world atom's frame diagnostic).
+    name: ast::Ident,
     atoms: Vec<Atom>,
     errors: Vec<Diagnostic>,
+    /// A world atom did not type-check (its diagnostics are reported).
+    broken: bool,
 }
 
 impl Resolve {
@@ -385,10 +408,28 @@ impl Resolve {
         Some((env.index.get(&r).copied().unwrap_or(ABSENT), outcomes))
     }
 
-    fn formula(
+    /// A `world(EXPR)` atom: EXPR lowered once (by its span) into the
+    /// checker's monitor expressions, the atom their index in the program.
+    fn world<'f>(&mut self, c: &mut Checker<'f>, e: &'f ast::Expr) -> Ltl {
+        let k = match c.monitor_atoms.iter().position(|(s, ..)| *s == e.span) {
+            Some(k) => k,
+            None => {
+                let before = c.diags.len();
+                let x = c.lower_world_atom(self.file, e, &self.name);
+                let broken = crate::diag::has_errors(&c.diags[before..]);
+                c.monitor_atoms.push((e.span, x, broken));
+                c.monitor_atoms.len() - 1
+            }
+        };
+        // Broken at its first use: every use leaves the property unresolved.
+        self.broken |= c.monitor_atoms[k].2;
+        self.atom(Atom::World((c.monitor_base + k) as u32))
+    }
+
+    fn formula<'f>(
         &mut self,
-        c: &mut Checker<'_>,
-        f: &ast::Formula,
+        c: &mut Checker<'f>,
+        f: &'f ast::Formula,
         ctx: &Ctx<'_>,
         env: &Env<'_>,
     ) -> Option<Ltl> {
@@ -467,6 +508,7 @@ impl Resolve {
                 let v = self.bound(n, 0)?;
                 self.atom(Atom::Step(cmp, v))
             }
+            FormulaKind::World(e) => self.world(c, e),
             FormulaKind::Paren(inner) => self.formula(c, inner, ctx, env)?,
             FormulaKind::Unary { op, operand } => {
                 let x = self.formula(c, operand, ctx, env);
@@ -620,6 +662,10 @@ pub fn reading(f: &ast::Formula) -> String {
             format!("state `{}` is entered", names.join("."))
         }
         FormulaKind::Exit(e) => format!("the trial ends with exit `{}`", e.name),
+        FormulaKind::World(e) => format!(
+            "`{}` holds in the world",
+            crate::syntax::expr_text(e)
+        ),
         FormulaKind::Step { op, n } => {
             let rel = match op.as_str() {
                 "<" => "below",
@@ -733,7 +779,11 @@ impl PropertyGuard {
             nested: &nested,
             max_depth: MAX_NESTING as usize,
         };
-        self.properties.iter().filter(|p| !p.warn).find_map(|p| {
+        // A monitored property (a world atom) cannot be screened before
+        // trials: the search does not enforce it.
+        let screened = self.properties.iter();
+        let mut screened = screened.filter(|p| !p.warn && !p.property.is_monitored());
+        screened.find_map(|p| {
             let v = prove(&machine, &p.property, &p.dfa, MAX_PROOF_NODES);
             (!matches!(v, Verdict::Holds { .. })).then_some((p, v))
         })

@@ -153,6 +153,12 @@ pub(crate) struct Checker<'f> {
     pub gene_files: HashMap<usize, bool>,
     /// The rewrite of gene-form state values into units (`Checked::upgrade`).
     pub upgrade: Vec<(Span, String)>,
+    /// The `world(...)` atoms of properties, lowered once each (by the
+    /// atom's span): they join `Program::rewards` after its items, from
+    /// index `monitor_base` on (`check/props.rs`).
+    /// Each with whether it had errors.
+    pub monitor_atoms: Vec<(Span, crate::check::ir::Reward, bool)>,
+    pub monitor_base: usize,
 }
 
 /// The type of an `enum` item (`Ty::Enum`).
@@ -241,6 +247,8 @@ impl<'f> Checker<'f> {
             fsa_depths: HashMap::new(),
             gene_files: HashMap::new(),
             upgrade: Vec::new(),
+            monitor_atoms: Vec::new(),
+            monitor_base: 0,
         }
     }
 

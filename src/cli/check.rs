@@ -126,6 +126,15 @@ pub fn run(args: CheckArgs, color: bool) -> Status {
 /// `--proofs`: one line per property proved, on stdout.
 fn proofs(checked: &crate::check::Checked) {
     for line in &checked.proofs {
+        if line.resolved.property.is_monitored() {
+            outln!(
+                "{} on {}: monitored (a world atom: not decided on the abstraction; `fsac eval` measures its violation rate), DFA of {} states",
+                line.property,
+                line.automaton,
+                line.dfa_states
+            );
+            continue;
+        }
         let mut times: Vec<std::time::Duration> = (0..11)
             .map(|_| {
                 let t = std::time::Instant::now();

@@ -60,6 +60,18 @@ pub enum Atom {
     Timeout,
     /// The step's number (1-based) compared with a constant.
     Step(Cmp, u32),
+    /// A `bool` expression over the world after the step's skill ran: the
+    /// program's monitor expression of this index (`check::ir::Program::
+    /// rewards`). The abstraction cannot decide it: a property with one is
+    /// monitored on trials (`sim::monitor`), never proved.
+    World(u32),
+}
+
+impl Property {
+    /// Whether a world atom makes this property one to monitor, not prove.
+    pub fn is_monitored(&self) -> bool {
+        self.atoms.iter().any(|a| matches!(a, Atom::World(_)))
+    }
 }
 
 /// An LTLf formula; `Atom(i)` is `Property::atoms[i]`.

@@ -581,6 +581,8 @@ impl<'a> Machine<'a> {
                 Atom::Exit(e) => matches!(&m.ending, Some(Ending::Exit(x)) if x == e),
                 Atom::Timeout => m.ending == Some(Ending::Timeout),
                 Atom::Step(c, n) => c.holds(count + 1, *n),
+                // Not decided here: the checker never proves a monitored property.
+                Atom::World(_) => false,
             };
             if holds {
                 bits |= 1 << k;

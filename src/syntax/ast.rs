@@ -79,6 +79,8 @@ pub enum FormulaKind {
     State(Vec<Ident>),
     /// `exit NAME`.
     Exit(Ident),
+    /// `world(EXPR)`: a `bool` expression over the world after the step.
+    World(Box<Expr>),
     /// `step OP N`; `op` is the spelling (`<=`).
     Step {
         op: String,
@@ -163,6 +165,11 @@ impl Formula {
                     FormulaKind::Exit(e) => {
                         out.push_str("exit ");
                         out.push_str(&e.name);
+                    }
+                    FormulaKind::World(e) => {
+                        out.push_str("world(");
+                        out.push_str(&super::format::expr_text(e));
+                        out.push(')');
                     }
                     FormulaKind::Step { op, n } => {
                         out.push_str("step ");

@@ -46,6 +46,18 @@ pub fn print(file: &File) -> String {
     format(file, &Trivia::default(), "")
 }
 
+/// The canonical text of one expression on one line (a `world(...)` atom
+/// in a formula, which prints as one line).
+pub fn expr_text(e: &Expr) -> String {
+    let trivia = Trivia::default();
+    let mut f = Fmt {
+        text: "",
+        trivia: &trivia,
+        next: 0,
+    };
+    doc::render(&f.expr(e), usize::MAX / 2)
+}
+
 /// Parses and formats `text`; the parse diagnostics if it has errors.
 pub fn format_source(source: SourceId, text: &str) -> Result<String, Vec<Diagnostic>> {
     let parsed = super::parse(source, text);

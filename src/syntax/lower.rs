@@ -890,6 +890,20 @@ impl<'t> Lower<'t> {
                 Some(i) => FormulaKind::Exit(self.ident(i)),
                 None => FormulaKind::Exit(missing(span)),
             },
+            Rule::ltl_world => match inner.find(|i| i.as_rule() == Rule::expr) {
+                Some(e) => {
+                    let (e, depth) = self.expr(e)?;
+                    self.check_depth(depth + 1, span)?;
+                    return Ok((
+                        Formula {
+                            kind: FormulaKind::World(Box::new(e)),
+                            span,
+                        },
+                        depth + 1,
+                    ));
+                }
+                None => FormulaKind::Const(true),
+            },
             Rule::ltl_const => match text.as_str() {
                 "true" => FormulaKind::Const(true),
                 "false" => FormulaKind::Const(false),
@@ -1570,8 +1584,8 @@ pub(crate) fn number_exprs(file: &mut File) {
             | Item::Use(_)
             | Item::Type(_)
             | Item::Enum(_)
-            | Item::Slot(_)
-            | Item::Property(_) => {}
+            | Item::Slot(_) => {}
+            Item::Property(p) => number_formula(&mut p.formula, &mut next),
             Item::Const(c) => number(&mut c.value, &mut next),
             Item::Fn(f) => number_block(&mut f.body, &mut next),
             Item::World(w) => {
@@ -1604,6 +1618,20 @@ pub(crate) fn number_exprs(file: &mut File) {
                 }
             }
         }
+    }
+}
+
+/// The expressions of a formula's `world(...)` atoms (depth bounded by the parser).
+fn number_formula(f: &mut Formula, next: &mut u32) {
+    match &mut f.kind {
+        FormulaKind::World(e) => number(e, next),
+        FormulaKind::Unary { operand, .. } => number_formula(operand, next),
+        FormulaKind::Binary { lhs, rhs, .. } => {
+            number_formula(lhs, next);
+            number_formula(rhs, next);
+        }
+        FormulaKind::Paren(inner) => number_formula(inner, next),
+        _ => {}
     }
 }
 

@@ -16,7 +16,7 @@ mod lower;
 mod trivia;
 
 pub use dump::{dump, formula_tree};
-pub use format::{format, format_source, item_span, print};
+pub use format::{expr_text, format, format_source, item_span, print};
 
 use crate::diag::{Code, Diagnostic};
 use crate::source::{SourceId, Span};

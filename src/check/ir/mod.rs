@@ -184,6 +184,10 @@ pub enum RewardRole {
     Rate,
     /// `metric` of type `real` or `int`: reported as a mean.
     Mean,
+    /// A property's `world(...)` atom (a `bool`, 1.0 or 0.0), read after
+    /// every step by the trials that monitor the property (`sim::monitor`);
+    /// never a score nor a metric.
+    Monitor,
 }
 
 impl RewardRole {

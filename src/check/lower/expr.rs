@@ -949,7 +949,7 @@ impl<'f> Checker<'f> {
                     .take(drawn)
                     .map(|f| f.name.clone()),
             );
-        } else if matches!(b.mode, Mode::Skill(_) | Mode::Reward) {
+        } else if matches!(b.mode, Mode::Skill(_) | Mode::Reward | Mode::Monitor) {
             for w in self.scope_names(b.file, |i| matches!(i, ast::Item::World(_))) {
                 let r = self.scopes[b.file].names[&w].0;
                 candidates.extend(self.worlds[&r].fields.iter().map(|f| f.name.clone()));

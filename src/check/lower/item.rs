@@ -266,4 +266,30 @@ impl<'f> Checker<'f> {
             role,
         }
     }
+
+    /// A property's `world(EXPR)` atom: EXPR typed as a `bool` over the
+    /// world's fields, lowered like a metric (`property`: for its name).
+    pub(crate) fn lower_world_atom(
+        &mut self,
+        file: usize,
+        e: &'f ast::Expr,
+        property: &ast::Ident,
+    ) -> ir::Reward {
+        let mut b = Body::new(file, Mode::Monitor);
+        let (t, x) = self.expr(&mut b, e);
+        self.expect(
+            &Ty::Bool,
+            &t,
+            e.span,
+            "a `world(...)` atom is a `bool` (true or false after each step)",
+        );
+        self.check_frame(&b, "property", property);
+        ir::Reward {
+            name: format!("{} (world atom)", property.name),
+            n_locals: b.n_locals,
+            body: x,
+            span: e.span,
+            role: ir::RewardRole::Monitor,
+        }
+    }
 }

@@ -43,6 +43,9 @@ pub(crate) enum Mode {
         drawn: usize,
     },
     Reward,
+    /// A property's `world(...)` atom: world fields and constants, but not
+    /// a reward's `exit`, `transitions` or outcome names.
+    Monitor,
     Const,
 }
 
@@ -227,7 +230,7 @@ impl<'f> Checker<'f> {
             Mode::World { world, .. } => has(&world),
             // `any` gives the same answer in every order.
             #[allow(clippy::disallowed_methods)]
-            Mode::Skill(_) | Mode::Reward => self.scopes[b.file]
+            Mode::Skill(_) | Mode::Reward | Mode::Monitor => self.scopes[b.file]
                 .names
                 .values()
                 .any(|(r, _)| matches!(self.item(*r), ast::Item::World(_)) && has(r)),
@@ -285,7 +288,7 @@ impl<'f> Checker<'f> {
                     None => FieldLookup::None,
                 };
             }
-            Mode::Skill(_) | Mode::Reward => {
+            Mode::Skill(_) | Mode::Reward | Mode::Monitor => {
                 let worlds = self.scope_names(b.file, |i| matches!(i, ast::Item::World(_)));
                 match worlds.len() {
                     0 => return FieldLookup::None,
