@@ -214,7 +214,11 @@ pub fn check(entry_name: &str, entry_text: &str, loader: &dyn Loader) -> Checked
     c.monitor_base = rewards.len();
     let proofs = c.check_properties(&list, &table, &index, &fsas, &mut evolve);
     // The properties' world atoms, after every item (indices stay put).
-    rewards.extend(std::mem::take(&mut c.monitor_atoms).into_iter().map(|(_, r, _)| r));
+    rewards.extend(
+        std::mem::take(&mut c.monitor_atoms)
+            .into_iter()
+            .map(|(_, r, _)| r),
+    );
     c.report_world_mismatches(&list);
     c.check_slot_types(&list, &evolve, &slot_sets);
     c.warn_unused_imports();

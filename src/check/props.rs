@@ -662,10 +662,7 @@ pub fn reading(f: &ast::Formula) -> String {
             format!("state `{}` is entered", names.join("."))
         }
         FormulaKind::Exit(e) => format!("the trial ends with exit `{}`", e.name),
-        FormulaKind::World(e) => format!(
-            "`{}` holds in the world",
-            crate::syntax::expr_text(e)
-        ),
+        FormulaKind::World(e) => format!("`{}` holds in the world", crate::syntax::expr_text(e)),
         FormulaKind::Step { op, n } => {
             let rel = match op.as_str() {
                 "<" => "below",

@@ -8,7 +8,7 @@ use crate::check::Checked;
 use crate::evolve::{Evaluation, Problem};
 use crate::fsa::{SkillId, View};
 use crate::settings::Settings;
-use crate::sim::{Fault, Simulation, Trace};
+use crate::sim::{Fault, Monitors, Simulation, Trace};
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -74,6 +74,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     let usage = sim.usage(&item.fsa, counted, args.seed);
     let usage = StatesReport::new(&item.fsa, &checked, &usage);
     let warnings = eval_warnings(&args, &checked, &stats, &usage);
+    let monitored = monitored(&checked, idx, &sim, u64::from(args.trials), args.seed);
     let usage = args.states.then_some(usage);
     match args.format {
         Format::Json => outln!(
@@ -82,6 +83,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 stats: &stats,
                 first_fault: first_fault.as_ref(),
                 states: usage.as_ref(),
+                monitored: &monitored,
                 stale_sources: &stale,
                 warnings: &warnings,
             })
@@ -108,6 +110,17 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 .map(|(name, n)| format!("{name} {n} ({:.2}%)", pct(n)))
                 .collect();
             outln!("endings       {}", endings.join(", "));
+            for m in &monitored {
+                outln!(
+                    "property {} violated on {:.2}% of {} trials ({} of them; 95% CI {:.2}%..{:.2}%; monitored, faults not counted)",
+                    m.property,
+                    100.0 * m.rate,
+                    m.trials,
+                    m.violations,
+                    100.0 * m.ci95[0],
+                    100.0 * m.ci95[1]
+                );
+            }
             if let Some(u) = &usage {
                 u.print(stats.trials);
             }
@@ -122,6 +135,31 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
         }
     }
     Status::Ok
+}
+
+/// The violation rates of the monitored properties (a `world(...)` atom)
+/// the automaton claims (`satisfies`; an evolved file claims its evolve
+/// item's), over the same trials; empty when it claims none.
+fn monitored(
+    checked: &Checked,
+    idx: usize,
+    sim: &Simulation,
+    trials: u64,
+    seed: u64,
+) -> Vec<crate::sim::Violations> {
+    let item = &checked.fsas[idx];
+    let claimed: Vec<crate::check::CheckedProperty> = checked
+        .proofs
+        .iter()
+        .filter(|l| l.skill == item.skill && l.resolved.property.is_monitored())
+        .map(|l| l.resolved.clone())
+        .collect();
+    let monitors = Monitors::new(sim.program(), &claimed);
+    if monitors.is_empty() {
+        return Vec::new();
+    }
+    sim.monitor(&item.fsa, &monitors, trials, seed)
+        .finish(&monitors)
 }
 
 /// `eval`'s warnings: mostly timeouts, exits and states never reached, and
@@ -253,6 +291,8 @@ struct Report<'a> {
     first_fault: Option<&'a Fault>,
     #[serde(skip_serializing_if = "Option::is_none")]
     states: Option<&'a StatesReport>,
+    /// Each monitored property's violation rate (`sim::monitor`).
+    monitored: &'a [crate::sim::Violations],
     /// The sources that changed since the file was evolved (`fsa::format`).
     stale_sources: &'a [crate::evolved::Stale],
     /// Signs of a reward hack or a dead end (`verdict::warnings`).

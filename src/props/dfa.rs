@@ -96,6 +96,58 @@ impl Dfa {
     }
 }
 
+/// A DFA read one step at a time while a trace is still being made (a
+/// monitored property on a running trial): a step's letter is known only
+/// once the next step begins or the trace ends (whether the trace ends
+/// after it is part of the letter), so the last letter waits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Monitor {
+    state: u32,
+    pending: Option<u32>,
+}
+
+impl Monitor {
+    pub fn new(dfa: &Dfa) -> Monitor {
+        Monitor {
+            state: dfa.start,
+            pending: None,
+        }
+    }
+
+    /// A step's letter (its end bits clear): the previous step, if any, is read.
+    #[inline]
+    pub fn step(&mut self, dfa: &Dfa, letter: u32) {
+        if let Some(l) = self.pending.replace(letter) {
+            self.state = dfa.step(self.state, l);
+        }
+    }
+
+    /// Adds `bits` to the waiting letter (a world atom evaluated later in its step).
+    #[inline]
+    pub fn or_bits(&mut self, bits: u32) {
+        if let Some(l) = &mut self.pending {
+            *l |= bits;
+        }
+    }
+
+    /// Clears `bits` from the waiting letter (re-evaluated atoms).
+    #[inline]
+    pub fn clear_bits(&mut self, bits: u32) {
+        if let Some(l) = &mut self.pending {
+            *l &= !bits;
+        }
+    }
+
+    /// The trace ended: the last letter is read with `end` (the end atoms
+    /// that hold) added. Whether the trace satisfies the property; `None`
+    /// for an empty trace (no step: LTLf traces are not empty).
+    pub fn end(mut self, dfa: &Dfa, end: u32) -> Option<bool> {
+        let l = self.pending.take()?;
+        self.state = dfa.step(self.state, l | end);
+        Some(dfa.accepting[self.state as usize])
+    }
+}
+
 /// A node of the formula in negation normal form.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 enum Node {

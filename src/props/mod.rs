@@ -18,6 +18,6 @@ pub mod dfa;
 pub mod formula;
 pub mod product;
 
-pub use dfa::{Dfa, TranslateError};
+pub use dfa::{Dfa, Monitor, TranslateError};
 pub use formula::{Atom, Cmp, Ltl, Property};
 pub use product::{prove, Counterexample, Machine, Nested, Step, Verdict};

@@ -12,7 +12,8 @@
 //! reward); `trial` (the trial machine, the only code that steps an
 //! automaton, and the scalar driver); `trace` (the observer behind
 //! `run --trace`); `lockstep` (the driver that runs trials side by side);
-//! `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
+//! `monitor` (the observer that runs monitored properties' DFAs on
+//! trials); `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
 
 mod bind;
 mod compile;
@@ -20,6 +21,7 @@ pub mod ctrnn;
 mod engine;
 mod inline;
 mod lockstep;
+mod monitor;
 mod problem;
 mod runtime;
 mod trace;
@@ -32,6 +34,7 @@ pub use ctrnn::Ctrnn;
 pub use engine::Executable;
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;
+pub use monitor::{MonitorTally, Monitors, Violations};
 pub use problem::{Simulation, Usage};
 pub use runtime::{
     Fault, Interp, Scratch, Slots, StateParams, MAX_SETTLE_STEPS, MAX_WORLD_ATTEMPTS,

@@ -11,6 +11,7 @@
 use super::bind::{PreparedFsa, RunOptions};
 use super::engine::Executable;
 use super::lockstep::{self, LockstepScratch};
+use super::monitor::{MonitorTally, Monitors, Watch};
 use super::runtime::{Fault, Scratch};
 use super::trace::Trace;
 use super::trial::{self, At, DrawnWorld, Observer, TrialResult};
@@ -337,6 +338,32 @@ impl Simulation {
                 },
             )
             .reduce(|| Usage::zero(fsa), Usage::add)
+    }
+
+    /// Runs the held-out trials of [`Simulation::evaluate`] again, each
+    /// watched by `monitors` (`sim::monitor`): per monitored property, the
+    /// trials that did not fault and those that violated it. Integer sums:
+    /// the same for any thread count. Nothing runs without monitors.
+    pub fn monitor(&self, fsa: &Fsa, monitors: &Monitors, trials: u64, seed: u64) -> MonitorTally {
+        use rayon::prelude::*;
+        if monitors.is_empty() {
+            return MonitorTally::zero(monitors);
+        }
+        let prepared = self.prepare(fsa);
+        (0..trials)
+            .into_par_iter()
+            .fold(
+                || MonitorTally::zero(monitors),
+                |mut tally, t| {
+                    let mut watch = Watch::new(&self.exe, monitors, &mut tally);
+                    with_scratch(|scratch| {
+                        let mut rng = Simulation::test_stream(seed, t);
+                        trial::run(&self.exe, &prepared, &mut rng, scratch, None, &mut watch)
+                    });
+                    tally
+                },
+            )
+            .reduce(|| MonitorTally::zero(monitors), MonitorTally::add)
     }
 
     /// The fault of the first faulting trial of an evaluation of `fsa` made

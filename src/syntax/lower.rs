@@ -1580,11 +1580,7 @@ pub(crate) fn number_exprs(file: &mut File) {
     let mut next = 0u32;
     for item in &mut file.items {
         match item {
-            Item::Project(_)
-            | Item::Use(_)
-            | Item::Type(_)
-            | Item::Enum(_)
-            | Item::Slot(_) => {}
+            Item::Project(_) | Item::Use(_) | Item::Type(_) | Item::Enum(_) | Item::Slot(_) => {}
             Item::Property(p) => number_formula(&mut p.formula, &mut next),
             Item::Const(c) => number(&mut c.value, &mut next),
             Item::Fn(f) => number_block(&mut f.body, &mut next),
