@@ -29,6 +29,7 @@ mod knows;
 mod lockstep;
 mod lsp;
 mod modules;
+mod monitor;
 mod paths;
 mod portfolio;
 mod props;

@@ -131,7 +131,7 @@ fn formulas_parse_by_precedence_and_format_back() {
 
 // ---------------------------------------------------------------- random formulas
 
-fn random_formula(r: &mut Rng, atoms: usize, depth: u32) -> Ltl {
+pub(crate) fn random_formula(r: &mut Rng, atoms: usize, depth: u32) -> Ltl {
     let b = Box::new;
     if depth == 0 || r.random_range(0..4) == 0 {
         return match r.random_range(0..12) {
@@ -552,6 +552,8 @@ fn letter(atoms: &[Atom], e: &Event, step: u32) -> u32 {
             Atom::Exit(x) => e.ending.as_deref() == Some(&format!("exit {x}")),
             Atom::Timeout => e.ending.as_deref() == Some("timeout"),
             Atom::Step(c, n) => c.holds(step, *n),
+            // The random properties have no world atoms.
+            Atom::World(_) => false,
         };
         if holds {
             bits |= 1 << k;
