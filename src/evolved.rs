@@ -281,10 +281,21 @@ fn source(
         )),
         None => header.push_str(".\n"),
     }
-    if !item.properties.is_empty() {
-        let names: Vec<&str> = item.properties.iter().map(|p| p.name.as_str()).collect();
+    let (monitored, proved): (Vec<_>, Vec<_>) = item
+        .properties
+        .iter()
+        .partition(|p| p.property.is_monitored());
+    if !proved.is_empty() {
+        let names: Vec<&str> = proved.iter().map(|p| p.name.as_str()).collect();
         header.push_str(&format!(
             "// Satisfies {} on every trace (proved; `fsac check` proves it again).\n",
+            names.join(", ")
+        ));
+    }
+    if !monitored.is_empty() {
+        let names: Vec<&str> = monitored.iter().map(|p| p.name.as_str()).collect();
+        header.push_str(&format!(
+            "// Monitors {} (a world atom: not enforced by the search; `fsac eval` reports the violation rate).\n",
             names.join(", ")
         ));
     }

@@ -199,6 +199,9 @@ impl Checker<'_> {
             for name in &names {
                 let ctx = Ctx::Evolve { skills: &skills };
                 if let Some(p) = self.use_property(0, name, &ctx, &env, &mut reported) {
+                    if p.property.is_monitored() {
+                        self.report(monitored_in_search(&p, name.span));
+                    }
                     e.properties.push(p);
                 }
             }
@@ -312,6 +315,22 @@ pub(crate) fn nested_automata(fsas: &[CheckedFsa], skills: usize) -> Vec<Option<
         }
     }
     nested
+}
+
+/// W0476: the search screens bred automata on the abstraction, which cannot
+/// decide a world atom; the answer claims the property and `fsac eval`
+/// reports its violation rate.
+fn monitored_in_search(p: &CheckedProperty, at: Span) -> Diagnostic {
+    Diagnostic::new(
+        Code::MonitoredNotEnforced,
+        format!(
+            "the search cannot enforce property `{}`: a `world(...)` atom is not decided before trials",
+            p.name
+        ),
+    )
+    .at(at, "not enforced by the search")
+    .with_label(p.span, "this property reads the world")
+    .with_help("the answer claims it, and `fsac eval` on the answer reports its violation rate; state what the search must keep without world atoms")
 }
 
 /// The diagnostic of a verdict (`None` when the property holds).

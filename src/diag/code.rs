@@ -193,4 +193,5 @@ codes! {
     SeparateSlots = "W0301", Warning, "a reused automaton and the skills beside it using two different slots of one name";
     UnreachableState = "W0401", Warning, "a state that no transition reaches from the start";
     PropertyRefutedWarning = "W0474", Warning, "an automaton with a trace that violates a `warn property` it `satisfies`";
+    MonitoredNotEnforced = "W0476", Warning, "a monitored property (a `world(...)` atom) in an `evolve` item's `satisfies`: the search cannot enforce it";
 }

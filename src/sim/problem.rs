@@ -141,7 +141,10 @@ impl Simulation {
         let RunOptions {
             limit: transitions, ..
         } = self.options;
-        self.guard = (!properties.is_empty()).then(|| {
+        // A monitored property (a world atom) cannot be screened: with only
+        // those, the search has nothing to prove (`Problem::screens`).
+        let screened = properties.iter().any(|p| !p.property.is_monitored());
+        self.guard = screened.then(|| {
             Arc::new(PropertyGuard::new(
                 self.exe.program(),
                 properties,

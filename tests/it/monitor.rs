@@ -137,10 +137,7 @@ fn bad_world_atoms_get_codes_and_spans() {
         ("always world(exit == done)", "E0110", "exit"),
     ];
     for (formula, want, at) in cases {
-        let text = base.replace(
-            "always world(x >= 0.0 && x <= 10.0)",
-            &formula.to_string(),
-        );
+        let text = base.replace("always world(x >= 0.0 && x <= 10.0)", &formula.to_string());
         assert_ne!(text, base);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("spec.fsa");
@@ -251,6 +248,10 @@ fn monitor_agrees_with_the_semantics() {
                 m.step(&dfa, 0);
             }
         }
-        assert_eq!(m.end(&dfa, end), Some(f.holds(&trace, 0)), "{f:?} {trace:?}");
+        assert_eq!(
+            m.end(&dfa, end),
+            Some(f.holds(&trace, 0)),
+            "{f:?} {trace:?}"
+        );
     }
 }
