@@ -310,4 +310,11 @@ impl<'a> Interp<'a> {
         }
         Ok(v)
     }
+
+    /// A property's `world(...)` atom (`Program::rewards[index]`, role
+    /// `Monitor`) on the world as it is: whether it holds (`sim::monitor`).
+    pub fn world_atom(&mut self, index: usize) -> Result<bool, Fault> {
+        // Its body reads neither `exit` nor `transitions` (`Mode::Monitor`).
+        self.reward(index, OutcomeId(u32::MAX), 0).map(|v| v != 0.0)
+    }
 }

@@ -236,6 +236,9 @@ impl<'m> Watch<'m> {
     /// skill) and puts its bit in this step's letters.
     fn world(&mut self, world: &[f64]) {
         let exe = self.exe;
+        // An expression reads the world and never writes it: one copy serves every atom.
+        self.scratch.world.clear();
+        self.scratch.world.extend_from_slice(world);
         for (k, w) in self.monitors.watched.iter().enumerate() {
             if w.world_bits == 0 || self.broken[k] {
                 continue;
@@ -243,16 +246,10 @@ impl<'m> Watch<'m> {
             let mut bits = 0u32;
             for (b, probe) in w.probes.iter().enumerate() {
                 let Probe::World(r) = *probe else { continue };
-                self.scratch.world.clear();
-                self.scratch.world.extend_from_slice(world);
                 self.scratch.steps = 0;
                 let mut rng = self.rng.clone();
-                match exe
-                    .interp(&mut self.scratch, &mut rng)
-                    .reward(r, OutcomeId(u32::MAX), 0)
-                {
-                    Ok(v) if v != 0.0 => bits |= 1 << b,
-                    Ok(_) => {}
+                match exe.interp(&mut self.scratch, &mut rng).world_atom(r) {
+                    Ok(holds) => bits |= u32::from(holds) << b,
                     Err(_) => self.broken[k] = true,
                 }
             }

@@ -58,6 +58,83 @@ pub fn expr_text(e: &Expr) -> String {
     doc::render(&f.expr(e), usize::MAX / 2)
 }
 
+impl Formula {
+    /// The formula as it is written, one line, operators spaced, parentheses
+    /// where the source has them (what `fsac fmt` prints).
+    pub fn text(&self) -> String {
+        let mut out = String::new();
+        // An explicit stack: formulas are bounded (`MAX_FORMULA_NODES`) but
+        // this never recurses anyway.
+        enum Job<'f> {
+            F(&'f Formula),
+            S(&'static str),
+            O(String),
+        }
+        let mut stack = vec![Job::F(self)];
+        while let Some(job) = stack.pop() {
+            match job {
+                Job::S(s) => out.push_str(s),
+                Job::O(s) => out.push_str(&s),
+                Job::F(f) => match &f.kind {
+                    FormulaKind::Const(b) => out.push_str(if *b { "true" } else { "false" }),
+                    FormulaKind::Timeout => out.push_str("timeout"),
+                    FormulaKind::Atom { skill, outcome } => {
+                        out.push_str(&skill.name);
+                        if let Some(o) = outcome {
+                            out.push('.');
+                            out.push_str(&o.name);
+                        }
+                    }
+                    FormulaKind::State(path) => {
+                        out.push_str("state ");
+                        let names: Vec<&str> = path.iter().map(|i| i.name.as_str()).collect();
+                        out.push_str(&names.join("."));
+                    }
+                    FormulaKind::Exit(e) => {
+                        out.push_str("exit ");
+                        out.push_str(&e.name);
+                    }
+                    FormulaKind::World(e) => {
+                        out.push_str("world(");
+                        out.push_str(&expr_text(e));
+                        out.push(')');
+                    }
+                    FormulaKind::Step { op, n } => {
+                        out.push_str("step ");
+                        out.push_str(op);
+                        out.push(' ');
+                        out.push_str(&n.text);
+                    }
+                    FormulaKind::Unary { op, operand } => {
+                        let word = match op {
+                            LtlUnary::Not => "not ".to_string(),
+                            LtlUnary::Always => "always ".to_string(),
+                            LtlUnary::Eventually => "eventually ".to_string(),
+                            LtlUnary::Never => "never ".to_string(),
+                            LtlUnary::Next => "next ".to_string(),
+                            LtlUnary::WeakNext => "wnext ".to_string(),
+                            LtlUnary::Within(n) => format!("within {} ", n.text),
+                        };
+                        out.push_str(&word);
+                        stack.push(Job::F(operand));
+                    }
+                    FormulaKind::Binary { op, lhs, rhs } => {
+                        stack.push(Job::F(rhs));
+                        stack.push(Job::O(format!(" {} ", op.as_str())));
+                        stack.push(Job::F(lhs));
+                    }
+                    FormulaKind::Paren(inner) => {
+                        out.push('(');
+                        stack.push(Job::S(")"));
+                        stack.push(Job::F(inner));
+                    }
+                },
+            }
+        }
+        out
+    }
+}
+
 /// Parses and formats `text`; the parse diagnostics if it has errors.
 pub fn format_source(source: SourceId, text: &str) -> Result<String, Vec<Diagnostic>> {
     let parsed = super::parse(source, text);
