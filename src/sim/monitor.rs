@@ -151,7 +151,7 @@ impl MonitorTally {
         }
     }
 
-    pub fn add(mut self, other: MonitorTally) -> MonitorTally {
+    pub fn merge(mut self, other: MonitorTally) -> MonitorTally {
         for (a, b) in self.counted.iter_mut().zip(other.counted) {
             *a += b;
         }

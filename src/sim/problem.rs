@@ -366,7 +366,7 @@ impl Simulation {
                     tally
                 },
             )
-            .reduce(|| MonitorTally::zero(monitors), MonitorTally::add)
+            .reduce(|| MonitorTally::zero(monitors), MonitorTally::merge)
     }
 
     /// The fault of the first faulting trial of an evaluation of `fsa` made

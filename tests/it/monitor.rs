@@ -137,7 +137,7 @@ fn bad_world_atoms_get_codes_and_spans() {
         ("always world(exit == done)", "E0110", "exit"),
     ];
     for (formula, want, at) in cases {
-        let text = base.replace("always world(x >= 0.0 && x <= 10.0)", &formula.to_string());
+        let text = base.replace("always world(x >= 0.0 && x <= 10.0)", formula);
         assert_ne!(text, base);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("spec.fsa");
