@@ -20,8 +20,21 @@ fn room() -> String {
 }
 
 fn eval_json(trials: u32) -> serde_json::Value {
+    eval_json_of("Roam", trials)
+}
+
+fn eval_json_of(name: &str, trials: u32) -> serde_json::Value {
     let out = fsac_command()
-        .args(["eval", &room(), "--format", "json", "--seed", "1"])
+        .args([
+            "eval",
+            &room(),
+            "--format",
+            "json",
+            "--seed",
+            "1",
+            "--name",
+            name,
+        ])
         .args(["--trials", &trials.to_string()])
         .output()
         .unwrap();
@@ -60,11 +73,27 @@ fn eval_reports_violation_rates_in_text_and_json() {
     let near = monitored(&report, "near_room");
     assert_eq!(near["violations"], 0, "{near}");
     assert_eq!(near["trials"], 2000, "{near}");
+    // Read after the step's skill, with its outcome and the exit: these
+    // hold on every trial (read before the step, `stuck_is_out` would not).
+    for name in ["stuck_is_out", "stops_outside"] {
+        let m = monitored(&report, name);
+        assert_eq!(m["violations"], 0, "{m}");
+        assert_eq!(m["trials"], 2000, "{m}");
+    }
     // `ends` is proved, not monitored.
-    assert_eq!(report["monitored"].as_array().unwrap().len(), 2, "{report}");
+    assert_eq!(report["monitored"].as_array().unwrap().len(), 4, "{report}");
 
     let out = fsac_command()
-        .args(["eval", &room(), "--seed", "1", "--trials", "2000"])
+        .args([
+            "eval",
+            &room(),
+            "--seed",
+            "1",
+            "--trials",
+            "2000",
+            "--name",
+            "Roam",
+        ])
         .output()
         .unwrap();
     let text = stdout(&out);
@@ -89,7 +118,16 @@ fn violations_match_the_trials_traces() {
     let mut violated = 0;
     for t in 0..trials {
         let out = fsac_command()
-            .args(["run", &room(), "--seed", "1", "--format", "json"])
+            .args([
+                "run",
+                &room(),
+                "--seed",
+                "1",
+                "--format",
+                "json",
+                "--name",
+                "Roam",
+            ])
             .args(["--trial", &t.to_string()])
             .output()
             .unwrap();
@@ -112,6 +150,21 @@ fn violations_match_the_trials_traces() {
     assert!(violated > 0 && violated < u64::from(trials), "{violated}");
 }
 
+/// An automaton used as a skill: its exit is seen at the step of its last
+/// state, with the world that step left; the same worlds give the nested
+/// run's violations.
+#[test]
+fn nested_automata_are_monitored_at_their_steps() {
+    let outer = eval_json_of("Outer", 1000);
+    let nested = monitored(&outer, "nested_done");
+    assert_eq!(nested["violations"], 0, "{nested}");
+    assert_eq!(nested["trials"], 1000, "{nested}");
+    let roam = eval_json_of("Roam", 1000);
+    let (a, b) = (monitored(&outer, "in_room"), monitored(&roam, "in_room"));
+    assert_eq!(a["violations"], b["violations"], "{a} {b}");
+    assert!(a["violations"].as_u64().unwrap() > 0, "{a}");
+}
+
 /// `fsac check` proves what it can and says which properties it monitors.
 #[test]
 fn check_proofs_show_monitored_properties() {
@@ -123,6 +176,7 @@ fn check_proofs_show_monitored_properties() {
     let text = stdout(&out);
     assert!(text.contains("in_room on Roam: monitored"), "{text}");
     assert!(text.contains("near_room on Roam: monitored"), "{text}");
+    assert!(text.contains("nested_done on Outer: monitored"), "{text}");
     assert!(text.contains("ends on Roam: holds"), "{text}");
 }
 
@@ -254,4 +308,47 @@ fn monitor_agrees_with_the_semantics() {
             "{f:?} {trace:?}"
         );
     }
+}
+
+/// An `evolve` item's monitored property: W0476, the search runs without
+/// screening it, and the answer claims it, says it is monitored, and `fsac
+/// eval` on the answer reports its rate.
+#[test]
+fn evolve_lets_monitored_properties_through_to_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("spec.fsa");
+    let text = "world Line {\n    x: real = uniform(0.5, 9.5)\n}\n\
+        skill Walk -> moved | stuck {\n    x = x + uniform(-1.0, 1.0)\n    if x < 0.0 { stuck } else { moved }\n}\n\
+        skill Stop -> exit done {\n    done\n}\n\
+        reward inside = if x >= 0.0 { 1.0 } else { 0.0 }\n\
+        property in_room = always world(x >= 0.0 && x <= 10.0)\n\
+        evolve Roam {\n    world: Line\n    skills: Walk, Stop\n    reward: inside\n    success: done\n    satisfies: in_room\n\
+        \x20   population: 20\n    generations: 3\n    trials: 20\n    final_candidates: 2\n    final_trials: 50\n    seed: 1\n}\n";
+    std::fs::write(&spec, text).unwrap();
+    let answer = dir.path().join("answer.fsa");
+    let out = fsac_command()
+        .args([
+            "evolve",
+            spec.to_str().unwrap(),
+            "-o",
+            answer.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(code(&out), 0, "{err}");
+    assert!(err.contains("W0476"), "{err}");
+    let evolved = std::fs::read_to_string(&answer).unwrap();
+    assert!(evolved.contains("// Monitors in_room"), "{evolved}");
+    assert!(!evolved.contains("// Satisfies in_room"), "{evolved}");
+    assert!(evolved.contains("satisfies in_room"), "{evolved}");
+    let out = fsac_command()
+        .args(["eval", answer.to_str().unwrap(), "--trials", "500"])
+        .output()
+        .unwrap();
+    let text = stdout(&out);
+    assert!(
+        text.contains("property in_room violated on") && text.contains("of 500 trials"),
+        "{text}"
+    );
 }
