@@ -13,7 +13,8 @@
 //! automaton, and the scalar driver); `trace` (the observer behind
 //! `run --trace`); `forced` (the driver of `run --outcomes`, which replays
 //! a counterexample's outcomes); `lockstep` (the driver that runs trials side by side);
-//! `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
+//! `monitor` (the observer that runs monitored properties' DFAs on
+//! trials); `problem` (`Simulation`). The bridge (`src/bridge`) is one more driver.
 
 mod bind;
 mod compile;
@@ -22,6 +23,7 @@ mod engine;
 mod forced;
 mod inline;
 mod lockstep;
+mod monitor;
 mod problem;
 mod runtime;
 mod trace;
@@ -35,6 +37,7 @@ pub use engine::Executable;
 pub use forced::NotDeclared;
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;
+pub use monitor::{MonitorTally, Monitors, Violations};
 pub use problem::{Simulation, Usage};
 pub use runtime::{
     Fault, Interp, Scratch, Slots, StateParams, MAX_SETTLE_STEPS, MAX_WORLD_ATTEMPTS,
