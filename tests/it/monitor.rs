@@ -352,3 +352,21 @@ fn evolve_lets_monitored_properties_through_to_eval() {
         "{text}"
     );
 }
+
+/// The counts are integer sums over the same worlds: the same report for
+/// any thread count.
+#[test]
+fn monitoring_does_not_depend_on_the_thread_count() {
+    let run = |threads: &str| {
+        let out = fsac_command()
+            .args(["eval", &room(), "--format", "json", "--name", "Roam"])
+            .args(["--trials", "3000", "--threads", threads])
+            .output()
+            .unwrap();
+        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        v["monitored"].clone()
+    };
+    let one = run("1");
+    assert_eq!(one.as_array().map(Vec::len), Some(4), "{one}");
+    assert_eq!(one, run("2"));
+}
