@@ -52,8 +52,11 @@ pub struct Explore {
     exits: Vec<String>,
     /// The rules a bred automaton must keep (`Problem::admissible`), if any:
     /// the research runner's `--properties`.
-    screen: Option<Box<dyn Fn(&Fsa) -> bool + Sync>>,
+    screen: Option<Box<Screen>>,
 }
+
+/// What `Explore::with_screen` keeps: whether a bred automaton may stay.
+type Screen = dyn Fn(&Fsa) -> bool + Sync;
 
 fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
