@@ -23,13 +23,11 @@ use super::runtime::Scratch;
 use super::trial::{At, Observer, TrialResult};
 use crate::check::ir::{OutcomeId, Program, SkillImpl};
 use crate::check::CheckedProperty;
-use crate::evolve::{wilson, Ending};
+use crate::evolve::{wilson, Ending, Z95};
 use crate::fsa::SkillId;
 use crate::props::{Atom, Cmp, Dfa, Monitor};
 use crate::rng::{self, Rng};
 
-/// The normal quantile of a two-sided 95% interval.
-const Z95: f64 = 1.959_963_984_540_054;
 
 /// What one atom reads at run time.
 #[derive(Clone, Copy, Debug)]
