@@ -415,6 +415,17 @@ settings! {
          still going, by their answers on the validation worlds (successive halving; \
          0: never)",
         "fsac (docs/search.md)";
+    age_layers: usize = 0, Int { min: 0, max: 100 },
+        "age layers of each island (ALPS, Hornby 2006; 0 or 1: off): the island is split \
+         into this many equal layers; layer i admits automata whose random ancestor is \
+         younger than age_gap × 1, 2, 4, 9, 16, … generations (the top layer: any age), \
+         parents come from a layer and the one below, an automaton too old for its layer \
+         moves up if it beats the worst there, and every age_gap generations the bottom \
+         layer is drawn afresh (with elitism_mode `copy`)",
+        "Hornby 2006 (docs/search.md, \"ALPS\")";
+    age_gap: u64 = 10, Int { min: 1, max: 1_000_000 },
+        "generations between fresh draws of the bottom age layer (with age_layers > 1)",
+        "Hornby 2006 (docs/search.md, \"ALPS\")";
 }
 
 impl Default for Settings {
@@ -596,7 +607,7 @@ mod tests {
         assert_eq!(
             now,
             format!(
-                "{},\"runs\":1,\"target\":0.0,\"halving_every\":0}}",
+                "{},\"runs\":1,\"target\":0.0,\"halving_every\":0,\"age_layers\":0,\"age_gap\":10}}",
                 &old[..old.len() - 1]
             )
         );

@@ -8,6 +8,7 @@
 //! on nothing but its settings. Design choices and measurements are in
 //! docs/search.md.
 
+pub mod alps;
 pub mod evaluation;
 pub mod genome;
 pub mod islands;

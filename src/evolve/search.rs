@@ -14,6 +14,7 @@
 //! of that seed; the runs share the threads and are scored together, and
 //! the answer is chosen among them on common validation worlds.
 
+use crate::evolve::alps;
 use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from, Evaluation};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::islands::Exchange;
@@ -48,6 +49,9 @@ pub mod tag {
     /// `fsac eval`'s default worlds (`[TEST, trial]`) are not the ones a
     /// target answer was chosen on.
     pub const RETEST: u64 = 7;
+    /// Fresh automata of the bottom age layer (ALPS, src/evolve/alps.rs):
+    /// `[ALPS, generation, index in the run]`.
+    pub const ALPS: u64 = 8;
 }
 
 /// The seed of run `run` of a portfolio: the run seed itself for run 0, so
@@ -104,6 +108,11 @@ pub struct RunState {
     /// one-island checkpoints keep their shape).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub island_history: Vec<IslandStats>,
+    /// With age layers (src/evolve/alps.rs), the age of each individual of
+    /// `population`; empty without them, and until the first generation
+    /// bred with them (generation 0's ages are all 0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ages: Vec<u64>,
 }
 
 /// The outcome of a run.
@@ -316,11 +325,24 @@ fn admissible<P: Problem>(problem: &P, g: &Genome) -> bool {
 /// replaced by a copy of one that does; if none does, they stay as drawn
 /// (see [`first_generation_admissible`]).
 pub fn initial_genomes<P: Problem>(problem: &P, s: &Settings, seed: u64) -> Vec<Genome> {
+    draw_genomes(problem, s, s.population, |i| {
+        rng::stream(seed, &[tag::INIT, i as u64])
+    })
+}
+
+/// `count` random genomes as [`initial_genomes`] draws them, genome `i`
+/// from `stream(i)`.
+pub fn draw_genomes<P: Problem>(
+    problem: &P,
+    s: &Settings,
+    count: usize,
+    stream: impl Fn(usize) -> Rng + Sync,
+) -> Vec<Genome> {
     let shape = Shape::from_skills(problem.skills());
-    let drawn: Vec<(Genome, bool)> = (0..s.population)
+    let drawn: Vec<(Genome, bool)> = (0..count)
         .into_par_iter()
         .map(|i| {
-            let mut r = rng::stream(seed, &[tag::INIT, i as u64]);
+            let mut r = stream(i);
             let mut g = operators::random_genome(&shape, s.initial_states, s, &mut r);
             if !problem.screens() {
                 return (g, true);
@@ -379,7 +401,7 @@ fn validate(s: &Settings) -> Result<(), String> {
     if s.trials == 0 || s.final_trials == 0 {
         return Err("trials and final_trials must be at least 1".into());
     }
-    Ok(())
+    alps::validate(s)
 }
 
 const NO_RECENT: &VecDeque<Individual> = &VecDeque::new();
@@ -421,6 +443,7 @@ impl<'p, P: Problem> Search<'p, P> {
             seeds: Vec::new(),
             run_history: Vec::new(),
             island_history: Vec::new(),
+            ages: Vec::new(),
         };
         Ok(Search {
             problem,
@@ -463,6 +486,9 @@ impl<'p, P: Problem> Search<'p, P> {
         let s = &state.settings;
         if !state.population.is_empty() && state.population.len() != total_population(s) {
             return Err("the checkpoint's population does not match its settings".into());
+        }
+        if !state.ages.is_empty() && state.ages.len() != state.population.len() {
+            return Err("the checkpoint's ages do not match its population".into());
         }
         if state.recent_best_of_runs.len() > s.runs.max(1) - 1
             || state.dropped.iter().any(|&(k, _)| k >= s.runs.max(1))
@@ -765,19 +791,33 @@ impl<'p, P: Problem> Search<'p, P> {
         first_pair: usize,
         count: usize,
     ) -> Vec<Genome> {
+        let children = self.breed_with_parents(pop, seed, generation, first_pair, count);
+        children.into_iter().map(|(child, _)| child).collect()
+    }
+
+    /// [`Search::breed`], with each child's parents (positions in `pop`).
+    fn breed_with_parents(
+        &self,
+        pop: &[Individual],
+        seed: u64,
+        generation: u64,
+        first_pair: usize,
+        count: usize,
+    ) -> Vec<(Genome, [usize; 2])> {
         let s = &self.state.settings;
         let selector = Selector::new(pop, s);
         let shape = &self.shape;
         let pairs = count.div_ceil(2);
-        let children: Vec<(Genome, Genome)> = (0..pairs)
+        let children: Vec<(Genome, Genome, [usize; 2])> = (0..pairs)
             .into_par_iter()
             .map(|p| {
                 let path = [tag::BREED, generation, (first_pair + p) as u64];
                 let mut r = rng::stream(seed, &path);
-                let mom = &pop[selector.select(&mut r)].genome;
-                let dad = &pop[selector.select(&mut r)].genome;
+                let parents = [selector.select(&mut r), selector.select(&mut r)];
+                let mom = &pop[parents[0]].genome;
+                let dad = &pop[parents[1]].genome;
                 let mut tries = 0;
-                loop {
+                let (a, b) = loop {
                     let (mut a, mut b) = if r.random::<f64>() < s.crossover_rate {
                         operators::crossover(mom, dad, shape, s, &mut r)
                     } else {
@@ -801,12 +841,13 @@ impl<'p, P: Problem> Search<'p, P> {
                         let b = if ok_b { b } else { dad.clone() };
                         break (a, b);
                     }
-                }
+                };
+                (a, b, parents)
             })
             .collect();
         children
             .into_iter()
-            .flat_map(|(a, b)| [a, b])
+            .flat_map(|(a, b, parents)| [(a, parents), (b, parents)])
             .take(count)
             .collect()
     }
@@ -818,6 +859,20 @@ impl<'p, P: Problem> Search<'p, P> {
         let runs = run_slots(s);
         let alive = self.alive();
         let old = std::mem::take(&mut self.state.population);
+        // With age layers, the ages of `old` (all 0 in the first generation
+        // bred with layers) and of the new generation (src/evolve/alps.rs).
+        let layered = alps::on(s);
+        let mut ages = std::mem::take(&mut self.state.ages);
+        if layered && ages.len() != old.len() {
+            ages = vec![0; old.len()];
+        }
+        let mut next_ages: Vec<u64> = Vec::new();
+        let cx = alps::Context {
+            old: &old,
+            ages: &ages,
+            s,
+            g,
+        };
         // Genomes of the new generation, and the scores of those that keep theirs.
         let mut genomes: Vec<Genome> = Vec::with_capacity(old.len());
         let mut kept: Vec<Option<f64>> = Vec::with_capacity(old.len());
@@ -828,10 +883,28 @@ impl<'p, P: Problem> Search<'p, P> {
                     genomes.push(ind.genome.clone());
                     kept.push(Some(ind.fitness));
                 }
+                if layered {
+                    next_ages.extend_from_slice(&ages[run.range.clone()]);
+                }
                 continue;
             }
             let mut first_pair = 0;
             for range in &run.islands {
+                if layered {
+                    let plan = alps::plan_island(
+                        &cx,
+                        range.clone(),
+                        run.range.start,
+                        first_pair,
+                        |pool, pair, n| self.breed_with_parents(pool, run.seed, g, pair, n),
+                        |first, n| alps::fresh_genomes(self.problem, s, run.seed, g, first, n),
+                    );
+                    genomes.extend(plan.genomes);
+                    kept.extend(plan.kept);
+                    next_ages.extend(plan.ages);
+                    first_pair += plan.pairs;
+                    continue;
+                }
                 let sub = &old[range.clone()];
                 let order = ranking(sub);
                 let e = s.elitism.min(sub.len().saturating_sub(1));
@@ -894,9 +967,10 @@ impl<'p, P: Problem> Search<'p, P> {
         }
         for (run, going) in runs.iter().zip(&alive) {
             if *going {
-                migrate(&mut next, &run.islands, s, g);
+                migrate(&mut next, &mut next_ages, &run.islands, s, g);
             }
         }
+        self.state.ages = next_ages;
         next
     }
 
@@ -1146,12 +1220,19 @@ impl<'p, P: Problem> Search<'p, P> {
 }
 
 /// Ring migration among the islands of one run: the best of each island
-/// replace the worst of the next, all chosen before any is moved.
-fn migrate(next: &mut [Individual], islands: &[std::ops::Range<usize>], s: &Settings, g: u64) {
+/// replace the worst of the next, all chosen before any is moved; their
+/// ages (if any: age layers) go with them.
+fn migrate(
+    next: &mut [Individual],
+    ages: &mut [u64],
+    islands: &[std::ops::Range<usize>],
+    s: &Settings,
+    g: u64,
+) {
     if islands.len() < 2 || s.migrants == 0 || !g.is_multiple_of(s.migration_interval.max(1)) {
         return;
     }
-    let moves: Vec<(usize, Vec<Individual>)> = islands
+    let moves: Vec<(usize, Vec<(Individual, u64)>)> = islands
         .iter()
         .enumerate()
         .map(|(j, r)| {
@@ -1159,7 +1240,10 @@ fn migrate(next: &mut [Individual], islands: &[std::ops::Range<usize>], s: &Sett
             let m = s.migrants.min(r.len() - 1);
             let out = order[..m]
                 .iter()
-                .map(|&i| next[r.start + i].clone())
+                .map(|&i| {
+                    let at = r.start + i;
+                    (next[at].clone(), ages.get(at).copied().unwrap_or(0))
+                })
                 .collect();
             ((j + 1) % islands.len(), out)
         })
@@ -1167,9 +1251,12 @@ fn migrate(next: &mut [Individual], islands: &[std::ops::Range<usize>], s: &Sett
     for (to, migrants) in moves {
         let r = islands[to].clone();
         let order = ranking(&next[r.clone()]);
-        for (k, m) in migrants.into_iter().enumerate() {
+        for (k, (m, age)) in migrants.into_iter().enumerate() {
             let worst = r.start + order[order.len() - 1 - k];
             next[worst] = m;
+            if let Some(a) = ages.get_mut(worst) {
+                *a = age;
+            }
         }
     }
 }
