@@ -6,6 +6,7 @@
 // Tests read data files and the environment, and print what they compare.
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
+mod alps;
 mod arrays;
 mod bounds;
 mod bridge;
