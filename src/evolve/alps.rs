@@ -24,13 +24,12 @@
 //! (elitism × layer / island, rounded up, at least 1 with elitism > 0) and
 //! breeds the rest from its own and the lower layer's automata; every G
 //! generations the bottom layer is instead drawn afresh, as the first
-//! generation is drawn, from the streams `[ALPS, generation, index in run]`.
+//! generation is drawn, from the streams `[ALPS, generation, index in run]`
+//! (`search::fresh_genomes`, passed in as a closure so that this module
+//! does not import the loop).
 
 use crate::evolve::genome::Genome;
-use crate::evolve::problem::Problem;
-use crate::evolve::search::{draw_genomes, tag};
 use crate::evolve::stats::Individual;
-use crate::rng;
 use crate::settings::{ElitismMode, Settings};
 use std::ops::Range;
 
@@ -222,19 +221,4 @@ pub fn plan_island(
         plan.pairs += count.div_ceil(2);
     }
     plan
-}
-
-/// `count` random automata of generation `g` for the places `first..` of
-/// the run of `seed`, drawn as the first generation's are.
-pub fn fresh_genomes<P: Problem>(
-    problem: &P,
-    s: &Settings,
-    seed: u64,
-    g: u64,
-    first: usize,
-    count: usize,
-) -> Vec<Genome> {
-    draw_genomes(problem, s, count, |i| {
-        rng::stream(seed, &[tag::ALPS, g, (first + i) as u64])
-    })
 }

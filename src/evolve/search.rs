@@ -374,6 +374,22 @@ pub fn draw_genomes<P: Problem>(
         .collect()
 }
 
+/// `count` random automata of generation `g` for the places `first..` of
+/// the run of `seed`, drawn as the first generation's are: ALPS's fresh
+/// bottom layer (src/evolve/alps.rs).
+pub fn fresh_genomes<P: Problem>(
+    problem: &P,
+    s: &Settings,
+    seed: u64,
+    g: u64,
+    first: usize,
+    count: usize,
+) -> Vec<Genome> {
+    draw_genomes(problem, s, count, |i| {
+        rng::stream(seed, &[tag::ALPS, g, (first + i) as u64])
+    })
+}
+
 /// Whether the first generation holds an automaton that keeps the
 /// problem's rules (always, for a problem that does not screen); the first
 /// generation's first automaton otherwise, for the diagnostic.
@@ -897,7 +913,7 @@ impl<'p, P: Problem> Search<'p, P> {
                         run.range.start,
                         first_pair,
                         |pool, pair, n| self.breed_with_parents(pool, run.seed, g, pair, n),
-                        |first, n| alps::fresh_genomes(self.problem, s, run.seed, g, first, n),
+                        |first, n| fresh_genomes(self.problem, s, run.seed, g, first, n),
                     );
                     genomes.extend(plan.genomes);
                     kept.extend(plan.kept);

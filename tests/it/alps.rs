@@ -140,7 +140,8 @@ fn ages_grow_and_the_bottom_layer_is_drawn_afresh_every_age_gap() {
         if g % gap == 0 {
             refreshed += 1;
             assert!(st.ages[bottom.clone()].iter().all(|&a| a == 0), "{g}");
-            let fresh = alps::fresh_genomes(&problem, &s, s.seed, g, 0, bottom.len());
+            let fresh =
+                fsac::evolve::search::fresh_genomes(&problem, &s, s.seed, g, 0, bottom.len());
             let got: Vec<Genome> = st.population[bottom.clone()]
                 .iter()
                 .map(|i| i.genome.clone())
