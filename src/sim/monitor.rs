@@ -28,7 +28,6 @@ use crate::fsa::SkillId;
 use crate::props::{Atom, Cmp, Dfa, Monitor};
 use crate::rng::{self, Rng};
 
-
 /// What one atom reads at run time.
 #[derive(Clone, Copy, Debug)]
 enum Probe {
