@@ -111,15 +111,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
                 .collect();
             outln!("endings       {}", endings.join(", "));
             for m in &monitored {
-                outln!(
-                    "property {} violated on {:.2}% of {} trials ({} of them; 95% CI {:.2}%..{:.2}%; monitored, faults not counted)",
-                    m.property,
-                    100.0 * m.rate,
-                    m.trials,
-                    m.violations,
-                    100.0 * m.ci95[0],
-                    100.0 * m.ci95[1]
-                );
+                outln!("{}", verdict::monitored_line(m));
             }
             if let Some(u) = &usage {
                 u.print(stats.trials);

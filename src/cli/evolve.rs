@@ -305,7 +305,7 @@ fn evolve(
         cost: crate::evolve::Problem::cost(&problem),
     };
     report.print(&fsa, &answer, &end, &text);
-    let held_out = report.held_out(&problem, &fsa, &answer, &checked.table.signatures());
+    let held_out = report.held_out(&problem, &fsa, &answer, &checked.table.signatures(), item);
     let reached = answer.retest.as_ref().is_some_and(|r| r.reached);
     let status = if broken {
         Status::Failed
@@ -975,6 +975,8 @@ impl Report<'_> {
 struct HeldOut {
     stats: crate::evolve::Evaluation,
     warnings: Vec<super::verdict::Warning>,
+    /// The violation rates of the item's monitored properties.
+    monitored: Vec<crate::sim::Violations>,
 }
 
 /// `fsac evolve --format json`: what the text report says, for a script.
@@ -1008,6 +1010,8 @@ struct JsonReport<'a> {
     /// The answer on `fsac eval`'s held-out worlds: headline, reward, metrics.
     held_out: &'a crate::evolve::Evaluation,
     held_out_seed: u64,
+    /// The violation rate of each monitored property of the item, on the same worlds.
+    monitored: &'a [crate::sim::Violations],
     /// Signs of a reward hack or a dead end, as in the text's last lines.
     warnings: &'a [super::verdict::Warning],
 }
@@ -1030,6 +1034,7 @@ impl Report<'_> {
         fsa: &crate::fsa::Fsa,
         answer: &Answer,
         sigs: &[crate::fsa::SkillSig],
+        item: &crate::check::CheckedEvolve,
     ) -> HeldOut {
         // Written to stdout, the file has no name yet: the user gives it one.
         let named = match self.files.to_stdout {
@@ -1046,8 +1051,34 @@ impl Report<'_> {
         for line in super::verdict::summary(&stats) {
             eprintln!("  {line}");
         }
+        // The properties the search could not enforce (W0476), on the same worlds.
+        let claimed: Vec<_> = item
+            .properties
+            .iter()
+            .filter(|p| p.property.is_monitored())
+            .cloned()
+            .collect();
+        let monitors = crate::sim::Monitors::new(problem.program(), &claimed);
+        let monitored = match monitors.is_empty() {
+            true => Vec::new(),
+            false => problem
+                .monitor(
+                    fsa,
+                    &monitors,
+                    super::verdict::EVOLVE_CHECK_TRIALS,
+                    super::eval::DEFAULT_TEST_SEED,
+                )
+                .finish(&monitors),
+        };
+        for m in &monitored {
+            eprintln!("  {}", super::verdict::monitored_line(m));
+        }
         super::verdict::print_warnings(&warnings);
-        HeldOut { stats, warnings }
+        HeldOut {
+            stats,
+            warnings,
+            monitored,
+        }
     }
 
     fn json(
@@ -1093,6 +1124,7 @@ impl Report<'_> {
             target,
             held_out: &held_out.stats,
             held_out_seed: super::eval::DEFAULT_TEST_SEED,
+            monitored: &held_out.monitored,
             warnings: &held_out.warnings,
         };
         serde_json::to_string_pretty(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))

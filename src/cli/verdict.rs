@@ -67,6 +67,20 @@ fn metric_line(m: &MetricSummary, trials: u64) -> String {
     )
 }
 
+/// A monitored property's violation rate, one line (`fsac eval`, the end of
+/// `fsac evolve`).
+pub(super) fn monitored_line(m: &crate::sim::Violations) -> String {
+    format!(
+        "property {} violated on {:.2}% of {} trials ({} of them; 95% CI {:.2}%..{:.2}%; monitored, faults not counted)",
+        m.property,
+        100.0 * m.rate,
+        m.trials,
+        m.violations,
+        100.0 * m.ci95[0],
+        100.0 * m.ci95[1]
+    )
+}
+
 /// A sign that the answer may not do what the reward meant.
 #[derive(Clone, Debug, Serialize)]
 pub(super) struct Warning {

@@ -338,6 +338,11 @@ fn evolve_lets_monitored_properties_through_to_eval() {
     let err = stderr(&out);
     assert_eq!(code(&out), 0, "{err}");
     assert!(err.contains("W0476"), "{err}");
+    // The end of the run reports it on eval's held-out worlds, as eval does.
+    assert!(
+        err.contains("  property in_room violated on") && err.contains("of 1000 trials"),
+        "{err}"
+    );
     let evolved = std::fs::read_to_string(&answer).unwrap();
     assert!(evolved.contains("// Monitors in_room"), "{evolved}");
     assert!(!evolved.contains("// Satisfies in_room"), "{evolved}");
