@@ -19,6 +19,10 @@
 #[path = "native/explore.rs"]
 mod explore;
 
+#[path = "support/shared.rs"]
+#[allow(dead_code)]
+mod shared;
+
 use fsac::evolve::run::{Control, Event, Target};
 use fsac::evolve::{evaluate, tag, Genome, Problem, Run, RunConfig, Search};
 use fsac::settings::Settings;
@@ -62,13 +66,7 @@ evolve E {
     satisfies: moved_first, ends
 }
 ";
-    struct None_;
-    impl fsac::Loader for None_ {
-        fn load(&self, _: &str, path: &str) -> Result<(String, String), String> {
-            Err(format!("no module `{path}`"))
-        }
-    }
-    let checked = fsac::check("properties.fsa", SPEC, &None_);
+    let checked = fsac::check("properties.fsa", SPEC, &shared::MapLoader(Vec::new()));
     assert!(!checked.has_errors(), "the properties' spec checks");
     let program = checked.program.clone().expect("program");
     let native = explore::Explore::new(limit);

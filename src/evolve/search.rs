@@ -227,17 +227,9 @@ impl Selector {
 /// Contiguous slices of the population, one per island; the first
 /// `population % islands` islands get one more individual.
 fn island_ranges(population: usize, islands: usize) -> Vec<std::ops::Range<usize>> {
+    // The even split ALPS cuts an island into layers with.
     let n = islands.clamp(1, (population / 2).max(1));
-    let (base, extra) = (population / n, population % n);
-    let mut start = 0;
-    (0..n)
-        .map(|j| {
-            let len = base + usize::from(j < extra);
-            let r = start..start + len;
-            start += len;
-            r
-        })
-        .collect()
+    super::alps::layer_ranges(0..population, n)
 }
 
 /// The fitness of an evaluation: the mean reward, or minus the mean cost
@@ -630,18 +622,7 @@ impl<'p, P: Problem> Search<'p, P> {
 
     /// The best individual of the current generation (among the runs still going).
     pub fn best(&self) -> Option<&Individual> {
-        let pop = &self.state.population;
-        let slots = run_slots(&self.state.settings);
-        let mut best: Option<&Individual> = None;
-        for k in self.alive_runs() {
-            let slice = pop.get(slots[k].range.clone()).unwrap_or(&[]);
-            if let Some(&i) = ranking(slice).first() {
-                if best.is_none_or(|b| slice[i].fitness > b.fitness) {
-                    best = Some(&slice[i]);
-                }
-            }
-        }
-        best
+        self.best_slot(None).map(|i| &self.state.population[i])
     }
 
     /// The best of each recent generation of run `k`, oldest first.
@@ -1113,7 +1094,7 @@ impl<'p, P: Problem> Search<'p, P> {
     }
 
     /// The population index of the best individual of run `k` (`None`: of
-    /// the runs still going), as [`Search::best`] picks it.
+    /// the runs still going): the first of equal fitness, in run order.
     fn best_slot(&self, k: Option<usize>) -> Option<usize> {
         let slots = run_slots(&self.state.settings);
         let runs = match k {

@@ -13,12 +13,7 @@ mod explore;
 
 use crate::support::timeless;
 use fsac::evolve::alps;
-use fsac::evolve::run::{Control, Event};
-use fsac::evolve::Problem as _;
-use fsac::evolve::{
-    evaluate, load_checkpoint, save_checkpoint, tag, Genome, Run, RunConfig, RunState, Search,
-};
-use fsac::rng;
+use fsac::evolve::{load_checkpoint, save_checkpoint, Genome, RunState, Search};
 use fsac::settings::{ElitismMode, Selection, Settings};
 use std::sync::atomic::AtomicBool;
 
@@ -235,21 +230,6 @@ fn a_small_layered_search_beats_its_first_generation() {
     s.seed = 3;
     s.age_layers = 4;
     s.age_gap = 5;
-    let problem = explore::Explore::new(s.max_transitions);
-    let mut search = Search::new(&problem, s.clone()).unwrap();
-    search.step();
-    let first = search.best().unwrap().genome.clone();
-    let mut run = Run::new(search, RunConfig::default());
-    let go = |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
-    run.run(&AtomicBool::new(false), go).unwrap();
-    let last = run.answer(go).unwrap().unwrap().result.best;
-    let score = |g: &Genome| {
-        let prepared = problem.prepare(&fsac::evolve::automaton(&problem, g, "x"));
-        evaluate(&problem, &prepared, 400, |t| {
-            rng::stream(99, &[tag::TEST, t])
-        })
-        .mean_reward
-    };
-    let (a, b) = (score(&first), score(&last));
+    let (a, b) = crate::native::first_and_answer_held_out(&s);
     assert!(b > a + 0.05, "first {a}, last {b}");
 }

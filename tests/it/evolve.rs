@@ -319,22 +319,7 @@ fn a_small_evolution_beats_its_first_generation() {
     s.selection = Selection::Tournament;
     s.elitism = 2;
     s.seed = 3;
-    let problem = explore::Explore::new(s.max_transitions);
-    let mut search = Search::new(&problem, s.clone()).unwrap();
-    search.step();
-    let first = search.best().unwrap().genome.clone();
-    let mut run = Run::new(search, RunConfig::default());
-    let go = |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
-    run.run(&AtomicBool::new(false), go).unwrap();
-    let last = run.answer(go).unwrap().unwrap().result.best;
-    let score = |g: &Genome| {
-        let prepared = problem.prepare(&fsac::evolve::automaton(&problem, g, "x"));
-        evaluate(&problem, &prepared, 400, |t| {
-            rng::stream(99, &[tag::TEST, t])
-        })
-        .mean_reward
-    };
-    let (a, b) = (score(&first), score(&last));
+    let (a, b) = crate::native::first_and_answer_held_out(&s);
     assert!(b > a + 0.05, "first {a}, last {b}");
 }
 

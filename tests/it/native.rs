@@ -5,7 +5,7 @@
 use crate::support::timeless;
 use fsac::evolve::islands::{Exchange, LocalGroup};
 use fsac::evolve::run::{Control, End, Event};
-use fsac::evolve::{Run, RunConfig, RunResult, Search};
+use fsac::evolve::{evaluate, tag, Genome, Problem as _, Run, RunConfig, RunResult, Search};
 use fsac::settings::Settings;
 use std::sync::atomic::AtomicBool;
 
@@ -18,6 +18,27 @@ pub fn pool(threads: usize) -> rayon::ThreadPool {
         .num_threads(threads)
         .build()
         .unwrap()
+}
+
+/// A run of `s` to its end: the held-out mean reward (400 `[TEST, t]`
+/// worlds of seed 99) of generation 0's best, and of the answer.
+pub fn first_and_answer_held_out(s: &Settings) -> (f64, f64) {
+    let problem = explore::Explore::new(s.max_transitions);
+    let mut search = Search::new(&problem, s.clone()).unwrap();
+    search.step();
+    let first = search.best().unwrap().genome.clone();
+    let mut run = Run::new(search, RunConfig::default());
+    let go = |_: Event<'_, '_, explore::Explore>| Ok::<_, ()>(Control::Continue);
+    run.run(&AtomicBool::new(false), go).unwrap();
+    let last = run.answer(go).unwrap().unwrap().result.best;
+    let score = |g: &Genome| {
+        let prepared = problem.prepare(&fsac::evolve::automaton(&problem, g, "x"));
+        evaluate(&problem, &prepared, 400, |t| {
+            fsac::rng::stream(99, &[tag::TEST, t])
+        })
+        .mean_reward
+    };
+    (score(&first), score(&last))
 }
 
 /// One process on `threads` threads: the answer and the state.

@@ -24,6 +24,16 @@ fn eval_json(dir: &Path, args: &[&str]) -> Value {
     json(&out)
 }
 
+/// The `kind` of each warning of a JSON report.
+fn warning_kinds(report: &Value) -> Vec<&str> {
+    report["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect()
+}
+
 /// `(low, high)` of a JSON interval.
 fn interval(v: &Value) -> (f64, f64) {
     (v[0].as_f64().expect("low"), v[1].as_f64().expect("high"))
@@ -206,12 +216,7 @@ fn an_evolved_timeout_hack_ends_with_the_warning_in_text_and_json() {
         "{err}"
     );
     let ev = eval_json(dir.path(), &["out.fsa"]);
-    let kinds: Vec<&str> = ev["warnings"]
-        .as_array()
-        .expect("warnings")
-        .iter()
-        .map(|w| w["kind"].as_str().unwrap())
-        .collect();
+    let kinds = warning_kinds(&ev);
     assert!(
         kinds.contains(&"timeouts") && kinds.contains(&"unreached_exit"),
         "{ev}"
@@ -240,12 +245,7 @@ fn evolve_reports_the_hack_and_its_metrics_in_json_and_the_stats() {
     let out = fsac(&args, dir.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let report = json(&out);
-    let kinds: Vec<&str> = report["warnings"]
-        .as_array()
-        .expect("warnings")
-        .iter()
-        .map(|w| w["kind"].as_str().unwrap())
-        .collect();
+    let kinds = warning_kinds(&report);
     assert!(
         kinds.contains(&"timeouts") && kinds.contains(&"unreached_exit"),
         "{report}"
