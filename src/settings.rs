@@ -426,6 +426,17 @@ settings! {
     age_gap: u64 = 10, Int { min: 1, max: 1_000_000 },
         "generations between fresh draws of the bottom age layer (with age_layers > 1)",
         "Hornby 2006 (docs/search.md, \"ALPS\")";
+    map_elites: usize = 0, Int { min: 0, max: 1_000_000 },
+        "MAP-Elites archive of each island (Mouret & Clune 2015; 0: off): each generation \
+         keeps the best automaton of each cell, at most this many (the best cells), and \
+         breeds the rest of the island from them; a cell is, per skill, the octave of its \
+         count of reachable states (none, 1, 2–3, 4–7, …, up to cell_states) (with elitism_mode `copy`; tournament_size 1 selects \
+         parents uniformly, as MAP-Elites does)",
+        "Mouret & Clune 2015 (docs/search.md, \"MAP-Elites\")";
+    cell_states: usize = 6, Int { min: 1, max: 32 },
+        "with map_elites: the octave of a skill's state count (1: one state, 2: 2–3, 3: 4–7, …) \
+         from which a cell stops telling counts apart",
+        "fsac (docs/search.md, \"MAP-Elites\")";
 }
 
 impl Default for Settings {
@@ -607,7 +618,7 @@ mod tests {
         assert_eq!(
             now,
             format!(
-                "{},\"runs\":1,\"target\":0.0,\"halving_every\":0,\"age_layers\":0,\"age_gap\":10}}",
+                "{},\"runs\":1,\"target\":0.0,\"halving_every\":0,\"age_layers\":0,\"age_gap\":10,\"map_elites\":0,\"cell_states\":6}}",
                 &old[..old.len() - 1]
             )
         );

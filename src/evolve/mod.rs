@@ -9,6 +9,7 @@
 //! docs/search.md.
 
 pub mod alps;
+pub mod elites;
 pub mod evaluation;
 pub mod genome;
 pub mod islands;

@@ -15,6 +15,7 @@
 //! the answer is chosen among them on common validation worlds.
 
 use crate::evolve::alps;
+use crate::evolve::elites;
 use crate::evolve::evaluation::{evaluate, run_trials, run_trials_from, Evaluation};
 use crate::evolve::genome::{Genome, Shape};
 use crate::evolve::islands::Exchange;
@@ -409,7 +410,8 @@ fn validate(s: &Settings) -> Result<(), String> {
     if s.trials == 0 || s.final_trials == 0 {
         return Err("trials and final_trials must be at least 1".into());
     }
-    alps::validate(s)
+    alps::validate(s)?;
+    elites::validate(s)
 }
 
 const NO_RECENT: &VecDeque<Individual> = &VecDeque::new();
@@ -899,6 +901,20 @@ impl<'p, P: Problem> Search<'p, P> {
                     genomes.extend(plan.genomes);
                     kept.extend(plan.kept);
                     next_ages.extend(plan.ages);
+                    first_pair += plan.pairs;
+                    continue;
+                }
+                if elites::on(s) {
+                    let plan = elites::plan_island(
+                        &old,
+                        range.clone(),
+                        &self.shape,
+                        s,
+                        first_pair,
+                        |pool, pair, n| self.breed(pool, run.seed, g, pair, n),
+                    );
+                    genomes.extend(plan.genomes);
+                    kept.extend(plan.kept);
                     first_pair += plan.pairs;
                     continue;
                 }

@@ -17,7 +17,7 @@ use fsac::evolve::{load_checkpoint, save_checkpoint, Genome, RunState, Search};
 use fsac::settings::{ElitismMode, Selection, Settings};
 use std::sync::atomic::AtomicBool;
 
-fn settings() -> Settings {
+pub fn settings() -> Settings {
     let mut s = Settings::default();
     s.population = 24;
     s.generations = 9;
@@ -34,7 +34,7 @@ fn settings() -> Settings {
     s
 }
 
-fn whole(s: &Settings, threads: usize) -> String {
+pub fn whole(s: &Settings, threads: usize) -> String {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -53,7 +53,7 @@ fn whole(s: &Settings, threads: usize) -> String {
 
 /// The population's genomes and scores, and the history's scores: what
 /// the search computed, without the settings (whose keys grow).
-fn digest(state: &RunState) -> u64 {
+pub fn digest(state: &RunState) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
         for &b in bytes {
@@ -71,7 +71,7 @@ fn digest(state: &RunState) -> u64 {
     h
 }
 
-fn state_of(s: &Settings) -> RunState {
+pub fn state_of(s: &Settings) -> RunState {
     let problem = explore::Explore::new(s.max_transitions);
     let stop = AtomicBool::new(false);
     fsac::evolve::evolve(&problem, s.clone(), &stop, |_| {})

@@ -15,6 +15,7 @@ mod ci_formats;
 mod cli;
 mod diff;
 mod drivers;
+mod elites;
 mod evolve;
 mod evolve_run;
 mod evolved;

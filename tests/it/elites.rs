@@ -1,0 +1,152 @@
+//! The MAP-Elites archive (src/evolve/elites.rs): off it leaves the search
+//! as it was, on it gives the same bytes whatever the threads and across a
+//! checkpoint, each generation opens with the best automaton of each cell
+//! of the last one (one per cell, the best cells first), the best is never
+//! lost, bad settings are refused, and a small search with it still learns.
+
+// Settings read best as a list of overrides.
+#![allow(clippy::field_reassign_with_default)]
+
+#[path = "../../benches/native/explore.rs"]
+#[allow(clippy::duplicate_mod)]
+mod explore;
+
+use crate::alps::{digest, state_of, whole};
+use crate::support::timeless;
+use fsac::evolve::{elites, load_checkpoint, save_checkpoint, Problem, Search, Shape};
+use fsac::settings::{ElitismMode, Selection, Settings};
+use std::collections::BTreeSet;
+
+fn settings() -> Settings {
+    let mut s = crate::alps::settings();
+    s.age_layers = 0;
+    s.map_elites = 8;
+    s.cell_states = 3;
+    s
+}
+
+#[test]
+fn without_an_archive_the_search_is_what_it_was() {
+    // ALPS's pinned digest of the plain search (tests/it/alps.rs), taken
+    // before either option existed.
+    let mut s = settings();
+    s.map_elites = 0;
+    let plain = state_of(&s);
+    assert_eq!(digest(&plain), 0x203f_7da9_f387_b25a);
+    s.map_elites = 8;
+    assert_ne!(state_of(&s).population, plain.population);
+}
+
+#[test]
+fn the_archive_gives_the_same_bytes_whatever_the_threads() {
+    let s = settings();
+    assert_eq!(whole(&s, 1), whole(&s, 2));
+    // Inside each island of each run of a portfolio, with migration.
+    let mut s = settings();
+    s.population = 36;
+    s.islands = 2;
+    s.migrants = 1;
+    s.runs = 2;
+    s.halving_every = 4;
+    s.map_elites = 6;
+    assert_eq!(whole(&s, 1), whole(&s, 3));
+}
+
+#[test]
+fn each_generation_opens_with_the_last_ones_best_of_each_cell() {
+    let mut s = settings();
+    s.elite_reevaluate = false;
+    let problem = explore::Explore::new(s.max_transitions);
+    let shape = Shape::from_skills(problem.skills());
+    let mut search = Search::new(&problem, s.clone()).unwrap();
+    search.step();
+    let mut best_before = f64::MIN;
+    let mut widest = 0;
+    for g in 1..=s.generations {
+        let old = search.state().population.clone();
+        let archive = elites::archive(&old, 0..old.len(), &shape, s.cell_states, s.map_elites);
+        search.step();
+        let new = &search.state().population;
+        assert_eq!(new.len(), s.population);
+        // One per cell, best cells first, each the best of its cell.
+        let cells: BTreeSet<Vec<u8>> = archive
+            .iter()
+            .map(|&i| elites::cell(&old[i].genome, &shape, s.cell_states))
+            .collect();
+        assert_eq!(cells.len(), archive.len(), "generation {g}");
+        for w in archive.windows(2) {
+            assert!(old[w[0]].fitness >= old[w[1]].fitness);
+        }
+        for &i in &archive {
+            let c = elites::cell(&old[i].genome, &shape, s.cell_states);
+            for o in &old {
+                if elites::cell(&o.genome, &shape, s.cell_states) == c {
+                    assert!(o.fitness <= old[i].fitness, "generation {g}");
+                }
+            }
+        }
+        // The next generation starts with them, scores kept.
+        for (k, &i) in archive.iter().enumerate() {
+            assert_eq!(new[k].genome, old[i].genome, "generation {g}, elite {k}");
+            assert_eq!(new[k].fitness, old[i].fitness);
+        }
+        widest = widest.max(archive.len());
+        let best = new.iter().map(|i| i.fitness).fold(f64::MIN, f64::max);
+        assert!(best >= best_before, "generation {g}");
+        best_before = best;
+    }
+    // The archive holds more than one structure: it is not plain elitism.
+    assert!(widest > 2, "{widest}");
+}
+
+#[test]
+fn a_checkpoint_resumes_to_the_same_bytes() {
+    let s = settings();
+    let straight = state_of(&s);
+    let mut first = s.clone();
+    first.generations = 4;
+    let half = state_of(&first);
+    let mut loaded = load_checkpoint(&save_checkpoint(&half).unwrap()).unwrap();
+    loaded.settings.generations = s.generations;
+    let problem = explore::Explore::new(s.max_transitions);
+    let mut search = Search::resume(&problem, loaded).unwrap();
+    while !search.is_done() {
+        search.step();
+    }
+    assert_eq!(timeless(search.state()), timeless(&straight));
+}
+
+#[test]
+fn settings_an_archive_cannot_hold_are_refused() {
+    let problem = explore::Explore::new(30);
+    let mut s = settings();
+    s.elitism_mode = ElitismMode::Original;
+    let e = Search::new(&problem, s).err().unwrap();
+    assert!(e.contains("elitism_mode"), "{e}");
+    let mut s = settings();
+    s.map_elites = 23;
+    let e = Search::new(&problem, s).err().unwrap();
+    assert!(e.contains("fewer than 2 children in an island of 24"), "{e}");
+    let mut s = settings();
+    s.age_layers = 2;
+    let e = Search::new(&problem, s).err().unwrap();
+    assert!(e.contains("choose one"), "{e}");
+    let mut s = settings();
+    s.islands = 4;
+    assert!(Search::new(&problem, s).is_err());
+}
+
+#[test]
+fn a_small_search_with_an_archive_beats_its_first_generation() {
+    let mut s = Settings::default();
+    s.population = 40;
+    s.generations = 25;
+    s.trials = 40;
+    s.initial_states = 30;
+    s.selection = Selection::Tournament;
+    s.elitism = 2;
+    s.seed = 3;
+    s.map_elites = 12;
+    let (a, b) = crate::native::first_and_answer_held_out(&s);
+    assert!(b > a + 0.05, "first {a}, last {b}");
+}
