@@ -142,3 +142,58 @@ pub fn plan_island(
     plan.pairs = count.div_ceil(2);
     plan
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evolve::genome::{GenomeData, Pick, StateData};
+
+    fn shape(skills: usize) -> Shape {
+        Shape {
+            degrees: vec![1; skills],
+            genes: vec![0; skills],
+            levels: vec![Vec::new(); skills],
+            ids: Vec::new(),
+            sigs: Vec::new(),
+        }
+    }
+
+    /// A chain of states with these skills, the last leading to itself,
+    /// and one unreachable state of skill 2.
+    fn chain(skills: &[u32]) -> Genome {
+        let n = skills.len() as u32;
+        let mut states: Vec<StateData> = skills
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| StateData {
+                number: i as u32,
+                skill: Pick(k),
+                genes: Vec::new(),
+                next: vec![(i as u32 + 1).min(n - 1)],
+            })
+            .collect();
+        states.push(StateData {
+            number: n,
+            skill: Pick(2),
+            genes: Vec::new(),
+            next: vec![0],
+        });
+        Genome::from_data(&GenomeData {
+            start: 0,
+            next_number: n + 1,
+            states,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_cell_is_the_octave_of_each_skills_reachable_states() {
+        let s = shape(3);
+        // Skill 0: 1 state, skill 1: 5 states (octave 3: 4–7), skill 2: only unreachable.
+        let g = chain(&[0, 1, 1, 1, 1, 1]);
+        assert_eq!(cell(&g, &s, 6), vec![1, 3, 0]);
+        assert_eq!(cell(&g, &s, 2), vec![1, 2, 0]);
+        let g = chain(&[1, 1, 0, 0, 0]);
+        assert_eq!(cell(&g, &s, 6), vec![2, 2, 0]);
+    }
+}

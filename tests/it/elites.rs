@@ -126,7 +126,10 @@ fn settings_an_archive_cannot_hold_are_refused() {
     let mut s = settings();
     s.map_elites = 23;
     let e = Search::new(&problem, s).err().unwrap();
-    assert!(e.contains("fewer than 2 children in an island of 24"), "{e}");
+    assert!(
+        e.contains("fewer than 2 children in an island of 24"),
+        "{e}"
+    );
     let mut s = settings();
     s.age_layers = 2;
     let e = Search::new(&problem, s).err().unwrap();
