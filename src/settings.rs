@@ -428,14 +428,16 @@ settings! {
         "Hornby 2006 (docs/search.md, \"ALPS\")";
     map_elites: usize = 0, Int { min: 0, max: 1_000_000 },
         "MAP-Elites archive of each island (Mouret & Clune 2015; 0: off): each generation \
-         keeps the best automaton of each cell, at most this many (the best cells), and \
-         breeds the rest of the island from them; a cell is, per skill, the octave of its \
-         count of reachable states (none, 1, 2–3, 4–7, …, up to cell_states) (with elitism_mode `copy`; tournament_size 1 selects \
-         parents uniformly, as MAP-Elites does)",
+         keeps the best automaton of each cell, at most this many (the best cells, and at \
+         most half the island), and breeds the rest of the island from them; a \
+         cell is, per skill, the octave of its count of reachable states (none, 1, 2–3, \
+         4–7, …, up to cell_states); needs elitism_mode `copy`; tournament_size 1 selects \
+         parents uniformly, as MAP-Elites does",
         "Mouret & Clune 2015 (docs/search.md, \"MAP-Elites\")";
-    cell_states: usize = 6, Int { min: 1, max: 32 },
+    cell_states: usize = 6, Int { min: 0, max: 32 },
         "with map_elites: the octave of a skill's state count (1: one state, 2: 2–3, 3: 4–7, …) \
-         from which a cell stops telling counts apart",
+         from which a cell stops telling counts apart (0: no cells, the archive is the \
+         island's map_elites best automata: truncation selection, for comparison)",
         "fsac (docs/search.md, \"MAP-Elites\")";
 }
 

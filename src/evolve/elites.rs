@@ -47,16 +47,6 @@ pub fn validate(s: &Settings) -> Result<(), String> {
     if s.age_layers > 1 {
         return Err("map_elites and age_layers are two population structures: choose one".into());
     }
-    let per_island = s.population / s.islands.max(1);
-    if s.map_elites + 2 > per_island {
-        return Err(format!(
-            "map_elites = {} leaves fewer than 2 children in an island of {} (population {} over {} island(s))",
-            s.map_elites,
-            per_island,
-            s.population,
-            s.islands.max(1)
-        ));
-    }
     Ok(())
 }
 
@@ -82,7 +72,8 @@ pub fn cell(genome: &Genome, shape: &Shape, cap: usize) -> Vec<u8> {
 
 /// The archive of `island` (indices into `old`): the best of each cell
 /// (ties to the earlier), the `limit` best cells, best first (ties to the
-/// earlier individual).
+/// earlier individual). With `cap` 0 there are no cells: the archive is
+/// the `limit` best automata.
 pub fn archive(
     old: &[Individual],
     island: Range<usize>,
@@ -92,7 +83,12 @@ pub fn archive(
 ) -> Vec<usize> {
     let mut best: BTreeMap<Vec<u8>, usize> = BTreeMap::new();
     for i in island {
-        let key = cell(&old[i].genome, shape, cap);
+        // `cap` 0: no cells, each automaton its own (the ablation of docs/search.md §9).
+        let key = if cap == 0 {
+            i.to_le_bytes().to_vec()
+        } else {
+            cell(&old[i].genome, shape, cap)
+        };
         match best.get(&key) {
             Some(&j) if old[j].fitness >= old[i].fitness => {}
             _ => {
@@ -127,7 +123,10 @@ pub fn plan_island(
     breed: impl Fn(&[Individual], usize, usize) -> Vec<Genome>,
 ) -> Plan {
     let len = island.len();
-    let limit = s.map_elites.min(len.saturating_sub(1));
+    // An archive fills at most half an island, so that a small island
+    // still breeds (with 16, an archive of 10 leaves 6 children a
+    // generation, too few: measured, a 40-generation run found nothing).
+    let limit = s.map_elites.min(len / 2).max(1);
     let elites = archive(old, island, shape, s.cell_states, limit);
     let mut plan = Plan::default();
     for &x in &elites {

@@ -220,13 +220,15 @@ fn a_misspelt_set_key_gets_a_suggestion() {
     assert!(!stderr(&out).contains("did you mean"), "{}", stderr(&out));
 }
 
-/// A small search, as one run with no target (the spec's portfolio and
-/// target are for users, not for tests that need a quick answer).
-pub const TINY: [&str; 10] = [
+/// A small search, as one run with no target nor archive (the spec's
+/// portfolio, target and archive are for users, not for tests that need a quick answer).
+pub const TINY: [&str; 12] = [
     "--set",
     "runs=1",
     "--set",
     "target=0",
+    "--set",
+    "map_elites=0",
     "--set",
     "population=16",
     "--set",

@@ -124,19 +124,34 @@ fn settings_an_archive_cannot_hold_are_refused() {
     let e = Search::new(&problem, s).err().unwrap();
     assert!(e.contains("elitism_mode"), "{e}");
     let mut s = settings();
-    s.map_elites = 23;
-    let e = Search::new(&problem, s).err().unwrap();
-    assert!(
-        e.contains("fewer than 2 children in an island of 24"),
-        "{e}"
-    );
-    let mut s = settings();
     s.age_layers = 2;
     let e = Search::new(&problem, s).err().unwrap();
     assert!(e.contains("choose one"), "{e}");
+}
+
+#[test]
+fn an_island_smaller_than_the_archive_keeps_fewer_cells() {
+    // 24 over 4 islands: 6 each, so at most 3 cells and 3 children each.
     let mut s = settings();
     s.islands = 4;
-    assert!(Search::new(&problem, s).is_err());
+    s.map_elites = 10;
+    s.elite_reevaluate = false;
+    let problem = explore::Explore::new(s.max_transitions);
+    let shape = Shape::from_skills(problem.skills());
+    let mut search = Search::new(&problem, s.clone()).unwrap();
+    search.step();
+    for _ in 0..4 {
+        let old = search.state().population.clone();
+        search.step();
+        let new = &search.state().population;
+        for island in 0..4 {
+            let r = island * 6..island * 6 + 6;
+            let archive = elites::archive(&old, r.clone(), &shape, s.cell_states, 3);
+            // The archive's best opens the island (migrants replace the worst).
+            assert_eq!(new[r.start].genome, old[archive[0]].genome);
+        }
+    }
+    assert_eq!(whole(&s, 1), whole(&s, 2));
 }
 
 #[test]

@@ -128,6 +128,8 @@ const TINY: &[&str] = &[
     "runs=1",
     "--set",
     "target=0",
+    "--set",
+    "map_elites=0",
     "--generations",
     "2",
     "--set",

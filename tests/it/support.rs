@@ -194,13 +194,15 @@ pub fn node_package(package: &str) -> Option<PathBuf> {
 
 /// The smallest search `fsac evolve` accepts, for tests that need a written
 /// automaton, not a good one.
-pub const TINY_EVOLVE: [&str; 15] = [
+pub const TINY_EVOLVE: [&str; 17] = [
     "--generations",
     "1",
     "--set",
     "runs=1",
     "--set",
     "target=0",
+    "--set",
+    "map_elites=0",
     "--set",
     "population=4",
     "--set",

@@ -81,6 +81,8 @@ const TINY: &[&str] = &[
     "--set",
     "target=0",
     "--set",
+    "map_elites=0",
+    "--set",
     "population=12",
     "--set",
     "trials=10",
