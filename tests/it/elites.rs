@@ -168,3 +168,62 @@ fn a_small_search_with_an_archive_beats_its_first_generation() {
     let (a, b) = crate::native::first_and_answer_held_out(&s);
     assert!(b > a + 0.05, "first {a}, last {b}");
 }
+
+#[test]
+fn the_shipped_explorer_searches_with_its_archive() {
+    // examples/explore.fsa says `map_elites: 10`: `fsac evolve` uses it (the
+    // answer differs from the one without), and its bytes do not depend on
+    // the threads.
+    use crate::support::{code, examples_copy, fsac_bin, stderr};
+    let dir = examples_copy();
+    let run = |out: &str, threads: &str, extra: &[&str]| {
+        let mut args = vec![
+            "evolve",
+            "explore.fsa",
+            "-q",
+            "-o",
+            out,
+            "--threads",
+            threads,
+            "--generations",
+            "3",
+            "--set",
+            "runs=1",
+            "--set",
+            "target=0",
+            "--set",
+            "population=24",
+            "--set",
+            "trials=10",
+            "--set",
+            "initial_states=10",
+        ];
+        args.extend_from_slice(extra);
+        let o = fsac_bin(&args, dir.path());
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let stats = out.replace(".fsa", ".stats.csv");
+        // The statistics without their wall-time column.
+        let stats = std::fs::read_to_string(dir.path().join(stats)).unwrap();
+        let header = stats.lines().next().unwrap().split(',').collect::<Vec<_>>();
+        let keep: Vec<usize> = (0..header.len())
+            .filter(|&i| header[i] != "elapsed")
+            .collect();
+        let stats: Vec<String> = stats
+            .lines()
+            .map(|l| {
+                let cells: Vec<&str> = l.split(',').collect();
+                keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
+            })
+            .collect();
+        (
+            std::fs::read_to_string(dir.path().join(out)).unwrap(),
+            stats,
+        )
+    };
+    let with = run("a.fsa", "1", &[]);
+    assert_eq!(with, run("b.fsa", "2", &[]));
+    let without = run("c.fsa", "1", &["--set", "map_elites=0"]);
+    // The same first generation, then other populations.
+    assert_eq!(with.1[..2], without.1[..2]);
+    assert_ne!(with.1, without.1);
+}
