@@ -429,7 +429,8 @@ settings! {
     map_elites: usize = 0, Int { min: 0, max: 1_000_000 },
         "MAP-Elites archive of each island (Mouret & Clune 2015; 0: off): each generation \
          keeps the best automaton of each cell, at most this many (the best cells, and at \
-         most half the island), and breeds the rest of the island from them; a \
+         most half the island) in place of `elitism`'s elites, and breeds the rest of the \
+         island from them; a \
          cell is, per skill, the octave of its count of reachable states (none, 1, 2–3, \
          4–7, …, up to cell_states); needs elitism_mode `copy`; tournament_size 1 selects \
          parents uniformly, as MAP-Elites does",
