@@ -40,6 +40,12 @@ macro_rules! walk {
 pub struct Executable {
     pub(super) program: Program,
     pub(super) code: EngineCode,
+    /// The bodies compiled to machine code (`sim::jit`), run instead of
+    /// their closures; `None` with `Engine::Closures` or when none could be.
+    #[cfg(feature = "jit")]
+    pub(super) jit: Option<super::jit::JitCode>,
+    /// Why the machine code was not built, when it was asked for.
+    pub(super) jit_note: Option<String>,
     /// `SkillImpl::Automaton(i)` runs `automata[i]`.
     pub(super) automata: Vec<PreparedFsa>,
 }
@@ -59,14 +65,81 @@ impl std::fmt::Debug for Executable {
     }
 }
 
+/// Which code runs the skill bodies. Both give the same results, bit for bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// Machine code where the host and the body allow it (`sim::jit`),
+    /// closures elsewhere.
+    #[default]
+    Jit,
+    /// The closures only (`sim::compile`).
+    Closures,
+}
+
+impl Engine {
+    /// Reads `jit` or `closures`.
+    pub fn parse(text: &str) -> Option<Engine> {
+        match text {
+            "jit" => Some(Engine::Jit),
+            "closures" => Some(Engine::Closures),
+            _ => None,
+        }
+    }
+}
+
 impl Executable {
     /// Inlines small calls (`sim::inline`), compiles the program
-    /// (`sim::compile`) and prepares its nested automata; none of it changes
-    /// any result.
-    pub fn new(mut program: Program) -> Executable {
+    /// (`sim::compile`, and `sim::jit` where it can) and prepares its nested
+    /// automata; none of it changes any result.
+    pub fn new(program: Program) -> Executable {
+        Executable::with_engine(program, Engine::default())
+    }
+
+    /// As [`Executable::new`], with the bodies run by `engine`'s code.
+    pub fn with_engine(mut program: Program, engine: Engine) -> Executable {
         super::inline::inline_calls(&mut program);
         let code = compile(&program);
-        Executable::with_code(program, EngineCode::Compiled(code))
+        let mut exe = Executable::with_code(program, EngineCode::Compiled(code));
+        if engine == Engine::Jit {
+            exe.build_jit();
+        }
+        exe
+    }
+
+    #[cfg(feature = "jit")]
+    fn build_jit(&mut self) {
+        match super::jit::compile(&self.program) {
+            Ok(j) => self.jit = Some(j),
+            Err(e) => {
+                self.jit_note = Some(format!("machine code not built ({e}); running closures"))
+            }
+        }
+    }
+
+    #[cfg(not(feature = "jit"))]
+    fn build_jit(&mut self) {
+        self.jit_note = Some("built without the `jit` feature; running closures".into());
+    }
+
+    /// Why the machine code asked for was not built (one line), if it was not.
+    pub fn jit_note(&self) -> Option<&str> {
+        self.jit_note.as_deref()
+    }
+
+    /// Per skill of the program: whether its body runs as machine code
+    /// (`Ok(true)`), runs as closures because the engine or the host gave no
+    /// machine code (`Ok(false)`, and automata), or why `sim::jit` refused
+    /// it (`Err`).
+    pub fn jit_report(&self) -> Vec<Result<bool, String>> {
+        #[cfg(feature = "jit")]
+        if let Some(j) = &self.jit {
+            return j
+                .report()
+                .into_iter()
+                .map(|r| r.map_err(|e| e.0.to_string()))
+                .collect();
+        }
+        self.program.skills.iter().map(|_| Ok(false)).collect()
     }
 
     /// The same program run by the reference tree walk, exactly as given (not
@@ -91,6 +164,9 @@ impl Executable {
         Executable {
             program,
             code,
+            #[cfg(feature = "jit")]
+            jit: None,
+            jit_note: None,
             automata,
         }
     }
@@ -114,7 +190,13 @@ impl Executable {
             #[cfg(feature = "reference")]
             EngineCode::Walk => None,
         };
-        Interp::new(&self.program, code, scratch, rng)
+        let it = Interp::new(&self.program, code, scratch, rng);
+        #[cfg(feature = "jit")]
+        let it = match &self.jit {
+            Some(j) => it.with_jit(j),
+            None => it,
+        };
+        it
     }
 
     /// The cut body of skill `skill` (`sim::lockstep`), when it has one.
@@ -144,6 +226,13 @@ impl<'a> Interp<'a> {
     /// The closures of the program being run; `None` when it is walked.
     fn compiled(&self) -> Option<&'a Code> {
         self.code.and_then(|c| c.downcast_ref::<Code>())
+    }
+
+    /// The machine code of the program being run, if it has any.
+    #[cfg(feature = "jit")]
+    fn jitted(&self) -> Option<&'a super::jit::JitCode> {
+        self.jit
+            .and_then(|c| c.downcast_ref::<super::jit::JitCode>())
     }
 
     /// Draws the world into `scratch.world`: runs `World::init`, then the
@@ -227,6 +316,12 @@ impl<'a> Interp<'a> {
             }
         };
         self.enter_top_frame(skill.n_locals);
+        #[cfg(feature = "jit")]
+        if let Some(body) = self.jitted().and_then(|j| j.skill(index)) {
+            if let Some(ran) = super::jit::run_skill(self, body) {
+                return self.skill_outcome(index, ran);
+            }
+        }
         let ran = match self.compiled() {
             Some(c) => match c.skills.get(index) {
                 Some(Some(code)) => compile::skill(self, code),

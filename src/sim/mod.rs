@@ -22,6 +22,8 @@ pub mod ctrnn;
 mod engine;
 mod forced;
 mod inline;
+#[cfg(feature = "jit")]
+mod jit;
 mod lockstep;
 mod monitor;
 mod problem;
@@ -33,7 +35,7 @@ mod walk;
 
 pub use bind::{PreparedFsa, RunOptions, MAX_NESTING};
 pub use ctrnn::Ctrnn;
-pub use engine::Executable;
+pub use engine::{Engine, Executable};
 pub use forced::NotDeclared;
 #[cfg(feature = "reference")]
 pub use inline::inline_calls;

@@ -244,6 +244,8 @@ pub struct Interp<'a> {
     /// runtime sits below the closure compiler and never names its types);
     /// `None` when the tree walk runs the program.
     pub(super) code: Option<&'a (dyn Any + Send + Sync)>,
+    /// The machine code `jit` built for the program, opaque here too.
+    pub(super) jit: Option<&'a (dyn Any + Send + Sync)>,
     pub(super) params: StateParams<'a>,
     pub(super) rng: &'a mut Rng,
     pub(super) s: &'a mut Scratch,
@@ -276,6 +278,7 @@ impl<'a> Interp<'a> {
         Interp {
             program,
             code,
+            jit: None,
             params: StateParams::NONE,
             rng,
             s: scratch,
@@ -285,6 +288,13 @@ impl<'a> Interp<'a> {
             unwound: None,
             loop_exit: None,
         }
+    }
+
+    /// Runs the bodies `jit` compiled as machine code.
+    #[inline]
+    pub(super) fn with_jit(mut self, jit: &'a (dyn Any + Send + Sync)) -> Interp<'a> {
+        self.jit = Some(jit);
+        self
     }
 
     /// The parameters of the state whose skill runs next.
