@@ -44,6 +44,10 @@ pub struct EvalArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Which code runs skill bodies: machine code (`jit`, where the host
+    /// allows it) or `closures`. Results do not depend on it.
+    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    engine: super::load::EngineArg,
     /// Also count how the trials use the automaton: visits per state, and
     /// the states and edges no trial reached.
     #[arg(long)]
@@ -60,6 +64,7 @@ pub fn eval(args: EvalArgs, color: bool) -> Status {
     let item = &checked.fsas[idx];
     let stale = super::sources::warn_stale(&args.fsa, &checked);
     let limit = sim.options().limit;
+    super::load::set_engine(args.engine);
     if let Err(s) = set_threads(args.threads) {
         return s;
     }
@@ -218,6 +223,10 @@ pub struct RunArgs {
         conflicts_with = "replay"
     )]
     outcomes: Vec<String>,
+    /// Which code runs skill bodies: machine code (`jit`, where the host
+    /// allows it) or `closures`. Results do not depend on it.
+    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    engine: super::load::EngineArg,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
 }
@@ -266,6 +275,7 @@ pub fn run(args: RunArgs, color: bool) -> Status {
         true => &[][..],
         false => &[crate::diag::Code::PropertyRefuted][..],
     };
+    super::load::set_engine(args.engine);
     let reading = simulation_reading(path, args.name.as_deref(), args.limit, color, tolerated);
     let (checked, idx, sim) = match reading {
         Ok((c, i, s, _)) => (c, i, s),
@@ -473,6 +483,7 @@ pub(super) fn simulation_reading(
         eprintln!("error: {}", d.message);
         Status::Failed
     })?;
+    super::load::engine_note(sim.executable());
     let sim = sim.with_success(&item.success);
     Ok((checked, idx, sim, inputs))
 }

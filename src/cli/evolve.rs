@@ -54,6 +54,10 @@ pub struct EvolveArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Which code runs skill bodies: machine code (`jit`, where the host
+    /// allows it) or `closures`. Results do not depend on it.
+    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    engine: super::load::EngineArg,
     /// Save the whole run state to DIR/checkpoint.json every --checkpoint-every generations.
     #[arg(long, value_name = "DIR")]
     checkpoint: Option<PathBuf>,
@@ -237,6 +241,7 @@ fn evolve(
     evolved::use_lines(&checked, item, &place, None).map_err(fail)?;
 
     super::load::set_threads(args.threads)?;
+    super::load::set_engine(args.engine);
 
     let problem = simulation(&checked, item, &settings, color)?;
     files.metrics = crate::evolve::Problem::metrics(&problem)
@@ -352,7 +357,9 @@ fn simulation(
 ) -> Result<Simulation, Status> {
     let program = checked.program.clone().ok_or(Status::Problems)?;
     let problem = Simulation::new(program, &item.skills, item.reward, settings.max_transitions)
-        .map_err(|d| fail(d.message))?
+        .map_err(|d| fail(d.message))?;
+    super::load::engine_note(problem.executable());
+    let problem = problem
         .with_success(&item.success)
         .with_properties(&item.properties);
     if let Err(d) = problem.check_first_generation(settings, item) {

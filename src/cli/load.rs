@@ -31,6 +31,30 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), Status> {
         })
 }
 
+/// Which code runs skill bodies (`--engine`); no result depends on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum EngineArg {
+    /// Machine code where the host allows it, closures elsewhere.
+    Jit,
+    /// The closures only.
+    Closures,
+}
+
+/// Builds the executables of this process with `engine`'s code.
+pub fn set_engine(engine: EngineArg) {
+    crate::sim::Engine::set_current(match engine {
+        EngineArg::Jit => crate::sim::Engine::Jit,
+        EngineArg::Closures => crate::sim::Engine::Closures,
+    });
+}
+
+/// The one-line note of an executable whose machine code was asked for and not built.
+pub fn engine_note(exe: &crate::sim::Executable) {
+    if let Some(n) = exe.jit_note() {
+        eprintln!("note: {n}");
+    }
+}
+
 /// Reads and checks `path`; prints its diagnostics (warnings too). On errors
 /// the status to exit with. Also the canonical paths of every file the check
 /// read (the spec, its modules, model data), and the spec's project folder.

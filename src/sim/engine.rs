@@ -65,18 +65,36 @@ impl std::fmt::Debug for Executable {
     }
 }
 
-/// Which code runs the skill bodies. Both give the same results, bit for bit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which code runs the skill bodies. Both give the same results, bit for
+/// bit, so the choice is the process's (`--engine`), as the thread count is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
     /// Machine code where the host and the body allow it (`sim::jit`),
     /// closures elsewhere.
-    #[default]
     Jit,
     /// The closures only (`sim::compile`).
     Closures,
 }
 
+/// The engine [`Executable::new`] uses: 0 `Jit`, 1 `Closures`.
+static CURRENT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
 impl Engine {
+    /// The engine executables of this process are built with (`Jit` unless set).
+    pub fn current() -> Engine {
+        match CURRENT.load(std::sync::atomic::Ordering::Relaxed) {
+            0 => Engine::Jit,
+            _ => Engine::Closures,
+        }
+    }
+
+    /// Chooses the engine of the executables built from now on (`--engine`);
+    /// no result depends on it.
+    pub fn set_current(engine: Engine) {
+        let v = u8::from(engine == Engine::Closures);
+        CURRENT.store(v, std::sync::atomic::Ordering::Relaxed);
+    }
+
     /// Reads `jit` or `closures`.
     pub fn parse(text: &str) -> Option<Engine> {
         match text {
@@ -92,7 +110,7 @@ impl Executable {
     /// (`sim::compile`, and `sim::jit` where it can) and prepares its nested
     /// automata; none of it changes any result.
     pub fn new(program: Program) -> Executable {
-        Executable::with_engine(program, Engine::default())
+        Executable::with_engine(program, Engine::current())
     }
 
     /// As [`Executable::new`], with the bodies run by `engine`'s code.

@@ -133,6 +133,95 @@ fn cli_functions_are_short() {
     );
 }
 
+/// The one module allowed `unsafe` (issue 28: the JIT's calls into finished code).
+const UNSAFE_MODULE: &str = "src/sim/jit/native.rs";
+
+/// `unsafe` (the keyword, and `allow(unsafe_code)`) appears in no source
+/// file but [`UNSAFE_MODULE`], where each `unsafe` block, function and
+/// call carries a `// SAFETY:` comment just above it; the crate still
+/// denies `unsafe_code` everywhere else.
+#[test]
+fn unsafe_only_in_the_jit_module() {
+    let files = src_files();
+    let found = unsafe_violations(&as_refs(&files));
+    assert!(
+        found.is_empty(),
+        "{} `unsafe` use(s) outside {UNSAFE_MODULE} or without a SAFETY comment:\n{}",
+        found.len(),
+        found.join("\n")
+    );
+    let manifest =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml"))
+            .expect("Cargo.toml");
+    assert!(
+        manifest.contains("unsafe_code = \"deny\""),
+        "Cargo.toml no longer denies unsafe_code"
+    );
+}
+
+#[test]
+fn unsafe_checker_reports_what_it_should() {
+    let files = [
+        ("src/sim/engine.rs", "fn f() { unsafe { g() } }\n"),
+        (
+            "src/sim/x.rs",
+            "#![allow(unsafe_code)]\n// unsafe in a comment\nconst S: &str = \"unsafe\";\n",
+        ),
+        (
+            UNSAFE_MODULE,
+            "fn f() {\n    // SAFETY: argued.\n    unsafe { g() }\n    unsafe { h() }\n}\n",
+        ),
+    ];
+    assert_eq!(
+        unsafe_violations(&files),
+        [
+            "src/sim/engine.rs:1: `unsafe` outside the JIT's native module",
+            "src/sim/x.rs:1: `unsafe` outside the JIT's native module",
+            "src/sim/jit/native.rs:4: `unsafe` without a `// SAFETY:` comment right above it",
+        ]
+    );
+}
+
+fn unsafe_violations(files: &[(&str, &str)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (path, text) in files {
+        let lines: Vec<&str> = text.lines().collect();
+        for t in lex(text) {
+            let hit = t.is_ident() && (t.is("unsafe") || t.is("unsafe_code"));
+            if !hit {
+                continue;
+            }
+            if *path != UNSAFE_MODULE {
+                out.push(format!(
+                    "{path}:{}: `unsafe` outside the JIT's native module",
+                    t.line
+                ));
+                continue;
+            }
+            if !t.is("unsafe") {
+                continue;
+            }
+            // The comment lines right above (attributes skipped) must argue it.
+            let mut k = t.line.saturating_sub(1);
+            while k > 0 && lines[k - 1].trim_start().starts_with("#[") {
+                k -= 1;
+            }
+            let mut argued = false;
+            while k > 0 && lines[k - 1].trim_start().starts_with("//") {
+                argued |= lines[k - 1].contains("SAFETY:") || lines[k - 1].contains("# Safety");
+                k -= 1;
+            }
+            if !argued {
+                out.push(format!(
+                    "{path}:{}: `unsafe` without a `// SAFETY:` comment right above it",
+                    t.line
+                ));
+            }
+        }
+    }
+    out
+}
+
 /// Every `.rs` file below `src/` as (path relative to the crate with `/`, text),
 /// sorted so that the report is stable.
 fn src_files() -> Vec<(String, String)> {

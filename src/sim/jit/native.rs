@@ -22,6 +22,7 @@ use cranelift_module::FuncId;
 
 /// The compiled body's signature: the context, the world, the frame's
 /// locals, the state's parameters; the status (`super::DONE`, ...).
+// SAFETY: `unsafe` to call: only `Entry::call`, after its checks, calls one.
 type EntryFn = unsafe extern "C" fn(*mut u8, *mut f64, *mut f64, *const f64) -> u32;
 
 /// A finished body's code.
@@ -133,6 +134,7 @@ unsafe fn with<T>(cx: *mut u8, f: impl FnOnce(&mut Ctx<'_, '_>) -> T) -> T {
 macro_rules! ctx_shims {
     ($($name:ident($($a:ident: $t:ty),*) $(-> $r:ty)?;)*) => {
         $(
+            // SAFETY: `unsafe` to call: the pointer must be the code's context.
             unsafe extern "C" fn $name(cx: *mut u8 $(, $a: $t)*) $(-> $r)? {
                 // SAFETY: called only by compiled code, with its context.
                 unsafe { with(cx, |cx| shims::$name(cx $(, $a)*)) }
