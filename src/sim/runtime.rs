@@ -245,6 +245,7 @@ pub struct Interp<'a> {
     /// `None` when the tree walk runs the program.
     pub(super) code: Option<&'a (dyn Any + Send + Sync)>,
     /// The machine code `jit` built for the program, opaque here too.
+    #[cfg(feature = "jit")]
     pub(super) jit: Option<&'a (dyn Any + Send + Sync)>,
     pub(super) params: StateParams<'a>,
     pub(super) rng: &'a mut Rng,
@@ -278,6 +279,7 @@ impl<'a> Interp<'a> {
         Interp {
             program,
             code,
+            #[cfg(feature = "jit")]
             jit: None,
             params: StateParams::NONE,
             rng,
@@ -291,6 +293,7 @@ impl<'a> Interp<'a> {
     }
 
     /// Runs the bodies `jit` compiled as machine code.
+    #[cfg(feature = "jit")]
     #[inline]
     pub(super) fn with_jit(mut self, jit: &'a (dyn Any + Send + Sync)) -> Interp<'a> {
         self.jit = Some(jit);

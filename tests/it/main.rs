@@ -26,6 +26,7 @@ mod formats;
 mod fuzz;
 mod ir_bounds;
 mod islands;
+#[cfg(feature = "jit")]
 mod jit;
 mod knows;
 mod lockstep;

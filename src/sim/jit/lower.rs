@@ -459,7 +459,7 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
         ));
         let zero = self.f64(0.0);
         for k in 0..frame {
-            let v = if k < pw { a[k] } else { zero };
+            let v = a.get(k).copied().unwrap_or(zero);
             self.b
                 .ins()
                 .stack_store(self.ptr, v, slot, Self::byte_offset(k)?);
