@@ -144,6 +144,21 @@ impl Executable {
         self.jit_note.as_deref()
     }
 
+    /// Whether the world's draw, each of its `reject if` clauses and each
+    /// reward (`Program::rewards`) run as machine code.
+    pub fn jit_report_world(&self) -> (bool, Vec<bool>, Vec<bool>) {
+        #[cfg(feature = "jit")]
+        if let Some(j) = &self.jit {
+            return j.report_world();
+        }
+        let p = &self.program;
+        (
+            false,
+            p.world.rejects.iter().map(|_| false).collect(),
+            p.rewards.iter().map(|_| false).collect(),
+        )
+    }
+
     /// Per skill of the program: whether its body runs as machine code
     /// (`Ok(true)`), runs as closures because the engine or the host gave no
     /// machine code (`Ok(false)`, and automata), or why `sim::jit` refused
@@ -253,6 +268,25 @@ impl<'a> Interp<'a> {
             .and_then(|c| c.downcast_ref::<super::jit::JitCode>())
     }
 
+    /// The value of the compiled expression `pick` chooses (a reject, a
+    /// reward), when there is one and it ran.
+    #[cfg(feature = "jit")]
+    fn jit_value(
+        &mut self,
+        pick: impl FnOnce(&'a super::jit::JitCode) -> Option<&'a super::jit::Body>,
+    ) -> Option<R<f64>> {
+        let body = self.jitted().and_then(pick)?;
+        super::jit::run(self, body).map(|r| {
+            r.and_then(|v| match v {
+                Some(v) => Ok(v),
+                None => malformed(
+                    crate::source::Span::DETACHED,
+                    "compiled value without a number",
+                ),
+            })
+        })
+    }
+
     /// Draws the world into `scratch.world`: runs `World::init`, then the
     /// rejects, redrawing the whole world while one is true, at most
     /// `MAX_WORLD_ATTEMPTS` times (then E0601 naming the last rejecting clause).
@@ -264,9 +298,16 @@ impl<'a> Interp<'a> {
             self.enter_top_frame(world.n_locals);
             self.s.world.clear();
             self.s.world.resize(world.width as usize, 0.0);
-            let drawn = match self.compiled() {
-                Some(c) => compile::run(self, &c.world_init),
-                None => walk!(self.block(&world.init), world.span),
+            #[cfg(feature = "jit")]
+            let jitted = self.jitted().and_then(|j| j.world_init());
+            #[cfg(feature = "jit")]
+            let ran = jitted.and_then(|body| super::jit::run(self, body));
+            #[cfg(not(feature = "jit"))]
+            let ran: Option<R<Option<f64>>> = None;
+            let drawn = match (ran, self.compiled()) {
+                (Some(r), _) => r.map(|_| ()),
+                (None, Some(c)) => compile::run(self, &c.world_init),
+                (None, None) => walk!(self.block(&world.init), world.span),
             };
             match drawn {
                 Ok(()) => {}
@@ -281,12 +322,17 @@ impl<'a> Interp<'a> {
             }
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
-                let v = match self.compiled() {
-                    Some(c) => match c.rejects.get(k) {
+                #[cfg(feature = "jit")]
+                let jv = self.jit_value(|j| j.reject(k));
+                #[cfg(not(feature = "jit"))]
+                let jv: Option<R<f64>> = None;
+                let v = match (jv, self.compiled()) {
+                    (Some(v), _) => v,
+                    (None, Some(c)) => match c.rejects.get(k) {
                         Some(f) => compile::value(self, f),
                         None => malformed(r.span, "a reject without code"),
                     },
-                    None => walk!(self.scalar(r), r.span),
+                    (None, None) => walk!(self.scalar(r), r.span),
                 };
                 match v {
                     Ok(v) if v != 0.0 => {
@@ -336,7 +382,7 @@ impl<'a> Interp<'a> {
         self.enter_top_frame(skill.n_locals);
         #[cfg(feature = "jit")]
         if let Some(body) = self.jitted().and_then(|j| j.skill(index)) {
-            if let Some(ran) = super::jit::run_skill(self, body) {
+            if let Some(ran) = super::jit::run(self, body) {
                 return self.skill_outcome(index, ran);
             }
         }
@@ -403,12 +449,17 @@ impl<'a> Interp<'a> {
         self.ending = ending.0 as f64;
         self.transitions = transitions as f64;
         self.enter_top_frame(reward.n_locals);
-        let v = match self.compiled() {
-            Some(c) => match c.rewards.get(index) {
+        #[cfg(feature = "jit")]
+        let jv = self.jit_value(|j| j.reward(index));
+        #[cfg(not(feature = "jit"))]
+        let jv: Option<R<f64>> = None;
+        let v = match (jv, self.compiled()) {
+            (Some(v), _) => v,
+            (None, Some(c)) => match c.rewards.get(index) {
                 Some(f) => compile::value(self, f),
                 None => malformed(reward.span, "a reward without code"),
             },
-            None => walk!(self.scalar(&reward.body), reward.span),
+            (None, None) => walk!(self.scalar(&reward.body), reward.span),
         };
         let v = match v {
             Ok(v) => v,

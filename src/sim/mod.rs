@@ -5,7 +5,9 @@
 //! `ctrnn` (the paper's recurrent network); `runtime` (a trial's buffers,
 //! faults, the evaluation context and the helpers both executors share);
 //! `walk` (the reference tree walk, feature `reference`: the tests'
-//! oracle); `compile` (the IR as closures, what every command runs);
+//! oracle); `compile` (the IR as closures, what every command runs); `jit` (feature
+//! `jit`: bodies as machine code beside the closures, the only module
+//! allowed `unsafe`);
 //! `inline` (calls of one-expression functions replaced by their bodies);
 //! `bind` (an automaton bound to a program, `PreparedFsa`); `engine`
 //! (`Executable` and its entry points: draw a world, run a body, score a

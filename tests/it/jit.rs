@@ -175,6 +175,17 @@ fn the_bodies_of_explore_fsa_are_compiled() {
             "{n} is not a skill of explore.fsa"
         );
     }
+    // Its world's draw, rejects and reward too.
+    let (init, rejects, rewards) = exe.jit_report_world();
+    assert!(init, "the world's draw was not compiled");
+    assert!(
+        !rejects.is_empty() && rejects.iter().all(|&r| r),
+        "{rejects:?}"
+    );
+    assert!(
+        !rewards.is_empty() && rewards.iter().all(|&r| r),
+        "{rewards:?}"
+    );
     // And the closures engine compiles none.
     let closures = Executable::with_engine(checked.program.unwrap(), Engine::Closures);
     assert!(closures.jit_report().iter().all(|r| r == &Ok(false)));

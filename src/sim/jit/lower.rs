@@ -36,6 +36,10 @@ type L<T> = Result<T, Refused>;
 /// Values wider than this are not kept in registers; their bodies keep their closures.
 const MAX_WIDTH: usize = 256;
 
+/// Nodes one function may lower (calls are compiled into their callers,
+/// so a tree of calls could otherwise grow the code exponentially).
+const MAX_NODES: usize = 4_000;
+
 /// The shims as the module declared them.
 pub(super) struct Imports {
     pub(super) ids: Vec<(Shim, FuncId)>,
@@ -99,6 +103,8 @@ pub(super) struct Lower<'b, 'f, 'p, M: Module> {
     ret_to: Option<(cranelift_codegen::ir::Block, usize)>,
     /// Calls being compiled one inside another.
     depth: usize,
+    /// Expression and statement nodes lowered so far (`MAX_NODES`).
+    nodes: usize,
     /// Returns `STOP` (the fault is in `Interp::unwound`).
     stop: Option<cranelift_codegen::ir::Block>,
 }
@@ -145,6 +151,7 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
             frame_len: n_locals,
             ret_to: None,
             depth: 0,
+            nodes: 0,
             stop: None,
         }
     }
@@ -153,7 +160,8 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
     pub(super) fn body(&mut self, body: &Block) -> L<()> {
         let v = self.block(body)?;
         match v.len() {
-            0 if body.tail.is_none() => {
+            // No value: the closures' pushing form finds none either.
+            0 => {
                 let s = self.b.ins().iconst(types::I32, i64::from(NONE));
                 self.b.ins().return_(&[s]);
             }
@@ -164,6 +172,20 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
             }
             _ => return Err(Refused("a body ending with a value wider than one number")),
         }
+        if let Some(stop) = self.stop {
+            self.b.switch_to_block(stop);
+            let s = self.b.ins().iconst(types::I32, i64::from(STOP));
+            self.b.ins().return_(&[s]);
+        }
+        Ok(())
+    }
+
+    /// A one-number expression (a reject, a reward): its value.
+    pub(super) fn value(&mut self, e: &Expr) -> L<()> {
+        let v = self.scalar(e)?;
+        self.b.ins().store(flags(), v, self.cx, 0);
+        let s = self.b.ins().iconst(types::I32, i64::from(DONE));
+        self.b.ins().return_(&[s]);
         if let Some(stop) = self.stop {
             self.b.switch_to_block(stop);
             let s = self.b.ins().iconst(types::I32, i64::from(STOP));
@@ -329,7 +351,17 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
 
     // ---- expressions ----
 
+    /// Counts one node against `MAX_NODES`.
+    fn count(&mut self) -> L<()> {
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(Refused("a body larger than the compiled code takes"));
+        }
+        Ok(())
+    }
+
     pub(super) fn expr(&mut self, e: &Expr) -> L<Vec<Value>> {
+        self.count()?;
         let w = e.width as usize;
         if w > MAX_WIDTH {
             return Err(Refused("a value wider than the compiled code keeps"));
@@ -413,9 +445,9 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
             } => self.if_expr(cond, then_block, else_block.as_ref(), w)?,
             ExprKind::Block(b) => self.block(b)?,
             ExprKind::Call { func, args } => self.call_fn(func.0 as usize, args, e)?,
-            ExprKind::Ending | ExprKind::Transitions => {
-                return Err(Refused("a reward's `exit` or `transitions`"))
-            }
+            // Copied into the context for the call (`Ctx::ending`, `Ctx::transitions`).
+            ExprKind::Ending => vec![self.b.ins().load(types::F64, flags(), self.cx, 8)],
+            ExprKind::Transitions => vec![self.b.ins().load(types::F64, flags(), self.cx, 16)],
         };
         if v.len() != w {
             return Err(Refused("a value of another width than its node's"));
@@ -940,6 +972,7 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
     }
 
     fn stmt(&mut self, s: &Stmt) -> L<()> {
+        self.count()?;
         match s {
             Stmt::Let { offset, value } => {
                 let v = self.expr(value)?;

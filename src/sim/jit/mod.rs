@@ -42,13 +42,16 @@ pub(super) struct Body {
     sites: Vec<Span>,
 }
 
-/// The compiled bodies of a program; indices as in `Program::skills`.
+/// The compiled code of a program; indices as in `Program`.
 pub(crate) struct JitCode {
     skills: Vec<Option<Body>>,
+    world_init: Option<Body>,
+    rejects: Vec<Option<Body>>,
+    rewards: Vec<Option<Body>>,
     /// Why each skill body without code was refused (`None`: compiled, or
     /// an automaton).
     refused: Vec<Option<Refused>>,
-    /// Holds the code's memory; dropped after `skills` (field order).
+    /// Holds the code's memory; dropped after the bodies (field order).
     _machine: native::Machine,
 }
 
@@ -66,6 +69,21 @@ impl JitCode {
         self.skills.get(index).and_then(Option::as_ref)
     }
 
+    /// The code of the world's draw, when it was compiled.
+    pub(super) fn world_init(&self) -> Option<&Body> {
+        self.world_init.as_ref()
+    }
+
+    /// The code of `reject if` clause `index`, when it was compiled.
+    pub(super) fn reject(&self, index: usize) -> Option<&Body> {
+        self.rejects.get(index).and_then(Option::as_ref)
+    }
+
+    /// The code of reward `index`, when it was compiled.
+    pub(super) fn reward(&self, index: usize) -> Option<&Body> {
+        self.rewards.get(index).and_then(Option::as_ref)
+    }
+
     /// Per skill: compiled (`Ok`), or why not (`Err`); automata are `Ok(false)`.
     pub(super) fn report(&self) -> Vec<Result<bool, Refused>> {
         self.skills
@@ -77,6 +95,15 @@ impl JitCode {
                 (None, None) => Ok(false),
             })
             .collect()
+    }
+
+    /// Whether the world's draw, each reject and each reward are machine code.
+    pub(super) fn report_world(&self) -> (bool, Vec<bool>, Vec<bool>) {
+        (
+            self.world_init.is_some(),
+            self.rejects.iter().map(Option::is_some).collect(),
+            self.rewards.iter().map(Option::is_some).collect(),
+        )
     }
 }
 
@@ -98,8 +125,62 @@ fn host_module() -> Result<JITModule, String> {
     Ok(JITModule::new(builder))
 }
 
-/// Compiles every skill body of `p` that `lower` takes. `Err`: no code at
-/// all (the host is not supported, or Cranelift failed), with the reason.
+/// What one compiled function computes.
+enum Unit<'p> {
+    /// A block: a skill body (its outcome, or none), the world's draw.
+    Block(&'p crate::check::ir::Block),
+    /// A one-number expression: a reject, a reward.
+    Value(&'p crate::check::ir::Expr),
+}
+
+/// The module being filled, with the shims it imports.
+struct Builder {
+    m: JITModule,
+    imports: lower::Imports,
+    ctx: cranelift_codegen::Context,
+    defined: Vec<(cranelift_module::FuncId, Need, Vec<Span>)>,
+}
+
+impl Builder {
+    /// Compiles `unit` (with a frame of `n_locals`): the index of its code
+    /// in `defined`, or why it was refused.
+    fn unit(&mut self, p: &Program, unit: Unit<'_>, n_locals: u32) -> Result<usize, Refused> {
+        self.m.clear_context(&mut self.ctx);
+        self.ctx.func.signature = lower::entry_signature(&self.m);
+        // A fresh builder context: a refused body leaves its own unfinished.
+        let mut fctx = FunctionBuilderContext::new();
+        let (sites, need) = {
+            let mut b = FunctionBuilder::new(&mut self.ctx.func, &mut fctx);
+            let mut l = lower::Lower::new(&mut b, &mut self.m, &self.imports, p, n_locals as usize);
+            let r = match unit {
+                Unit::Block(body) => l.body(body),
+                Unit::Value(e) => l.value(e),
+            };
+            let r = r.map(|()| (l.sites, l.need));
+            if r.is_ok() {
+                b.seal_all_blocks();
+                b.finalize(self.m.target_config());
+            }
+            r?
+        };
+        let name = format!("unit{}", self.defined.len());
+        let sig = self.ctx.func.signature.clone();
+        let id = self
+            .m
+            .declare_function(&name, Linkage::Local, &sig)
+            .map_err(|_| Refused("a name Cranelift did not accept"))?;
+        // Cranelift refusing what `lower` built leaves the unit its closures.
+        self.m
+            .define_function(id, &mut self.ctx)
+            .map_err(|_| Refused("code Cranelift did not accept"))?;
+        self.defined.push((id, need, sites));
+        Ok(self.defined.len() - 1)
+    }
+}
+
+/// Compiles every skill body, the world's draw, its rejects and the rewards
+/// of `p` that `lower` takes. `Err`: no code at all (the host is not
+/// supported, or Cranelift failed), with the reason.
 pub(crate) fn compile(p: &Program) -> Result<JitCode, String> {
     let mut m = host_module()?;
     let mut ids = Vec::new();
@@ -110,68 +191,74 @@ pub(crate) fn compile(p: &Program) -> Result<JitCode, String> {
             .map_err(|e| format!("declaring {}: {e}", s.name()))?;
         ids.push((s, id));
     }
-    let imports = lower::Imports { ids };
-    let mut ctx = m.make_context();
-    let mut defined = Vec::new();
+    let ctx = m.make_context();
+    let mut b = Builder {
+        m,
+        imports: lower::Imports { ids },
+        ctx,
+        defined: Vec::new(),
+    };
     let mut refused = Vec::new();
-    for (k, skill) in p.skills.iter().enumerate() {
+    let mut skills = Vec::new();
+    for skill in &p.skills {
         let SkillImpl::Body(body) = &skill.body else {
             refused.push(None);
+            skills.push(None);
             continue;
         };
-        m.clear_context(&mut ctx);
-        ctx.func.signature = lower::entry_signature(&m);
-        // A fresh builder context: a refused body leaves its own unfinished.
-        let mut fctx = FunctionBuilderContext::new();
-        let built = {
-            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
-            let mut l = lower::Lower::new(&mut b, &mut m, &imports, p, skill.n_locals as usize);
-            let r = l.body(body).map(|()| (l.sites, l.need));
-            if r.is_ok() {
-                b.seal_all_blocks();
-                b.finalize(m.target_config());
+        match b.unit(p, Unit::Block(body), skill.n_locals) {
+            Ok(k) => {
+                refused.push(None);
+                skills.push(Some(k));
             }
-            r
-        };
-        let (sites, need) = match built {
-            Ok(x) => x,
             Err(r) => {
                 refused.push(Some(r));
-                continue;
+                skills.push(None);
             }
-        };
-        let id = m
-            .declare_function(&format!("skill{k}"), Linkage::Local, &ctx.func.signature)
-            .map_err(|e| format!("declaring skill {k}: {e}"))?;
-        if m.define_function(id, &mut ctx).is_err() {
-            // Cranelift refused what `lower` built: that body keeps its closures.
-            refused.push(Some(Refused("code Cranelift did not accept")));
-            continue;
         }
-        refused.push(None);
-        defined.push((k, id, need, sites));
     }
-    m.clear_context(&mut ctx);
-    let finished: Vec<_> = defined
+    let w = &p.world;
+    let world_init = b.unit(p, Unit::Block(&w.init), w.n_locals).ok();
+    let rejects: Vec<_> = w
+        .rejects
         .iter()
-        .map(|(_, id, need, _)| (*id, *need))
+        .map(|r| b.unit(p, Unit::Value(r), w.n_locals).ok())
         .collect();
+    let rewards: Vec<_> = p
+        .rewards
+        .iter()
+        .map(|r| b.unit(p, Unit::Value(&r.body), r.n_locals).ok())
+        .collect();
+    let Builder {
+        m,
+        mut ctx,
+        defined,
+        ..
+    } = b;
+    m.clear_context(&mut ctx);
+    let finished: Vec<_> = defined.iter().map(|(id, need, _)| (*id, *need)).collect();
     let (machine, entries) = native::Machine::finish(m, &finished)?;
-    let mut skills: Vec<Option<Body>> = p.skills.iter().map(|_| None).collect();
-    for ((k, _, _, sites), entry) in defined.into_iter().zip(entries) {
-        skills[k] = Some(Body { entry, sites });
-    }
+    let mut bodies: Vec<Option<Body>> = defined
+        .into_iter()
+        .zip(entries)
+        .map(|((_, _, sites), entry)| Some(Body { entry, sites }))
+        .collect();
+    let mut take = |k: Option<usize>| k.and_then(|k| bodies.get_mut(k).and_then(Option::take));
     Ok(JitCode {
-        skills,
+        skills: skills.into_iter().map(&mut take).collect(),
+        world_init: take(world_init),
+        rejects: rejects.into_iter().map(&mut take).collect(),
+        rewards: rewards.into_iter().map(&mut take).collect(),
         refused,
         _machine: machine,
     })
 }
 
-/// Runs a compiled skill body in `it`'s frame (entered by the caller): as
-/// `compile::skill` would, the number it ended with, if any. `None`: not
-/// run (its buffers are shorter than its code reads), for the closures to run.
-pub(super) fn run_skill(it: &mut Interp<'_>, body: &Body) -> Option<R<Option<f64>>> {
+/// Runs compiled code in `it`'s frame (entered by the caller): as
+/// `compile::skill`, `run` or `value` would, the number it ended with, if
+/// any. `None`: not run (its buffers are shorter than its code reads), for
+/// the closures to run.
+pub(super) fn run(it: &mut Interp<'_>, body: &Body) -> Option<R<Option<f64>>> {
     let fp = it.fp;
     let world = (it.s.world.as_mut_ptr(), it.s.world.len());
     let frame = it.s.locals.get_mut(fp..)?;
@@ -179,6 +266,8 @@ pub(super) fn run_skill(it: &mut Interp<'_>, body: &Body) -> Option<R<Option<f64
     let params = (it.params.values.as_ptr(), it.params.values.len());
     let mut cx = shims::Ctx {
         val: 0.0,
+        ending: it.ending,
+        transitions: it.transitions,
         it: &mut *it,
         sites: &body.sites,
     };

@@ -10,8 +10,8 @@
 //! itself bounds-checks against the array's length before using it (and the
 //! array was checked to lie inside the buffer). [`Entry::call`] checks the
 //! buffers are at least that long before it runs the code. The code writes
-//! nothing else but `Ctx::val` (offset 0 of the context it is handed) and
-//! the stack slots of its own frame; everything else it does through the
+//! nothing else but `Ctx::val` (offset 0 of the context it is handed; it
+//! reads offsets 0 to 23) and the stack slots of its own frame; everything else it does through the
 //! shims, which are safe Rust.
 #![allow(unsafe_code)]
 
@@ -52,7 +52,7 @@ impl Entry {
         // owns both). The code reads and writes `world`, `locals` and
         // `params` only inside the lengths checked just above (see the
         // module comment), writes `Ctx::val` (an `f64` at offset 0 of the
-        // `repr(C)` context) and passes the context on, untouched otherwise,
+        // `repr(C)` context), reads it and the two `f64`s after it, and passes the context on, untouched otherwise,
         // to the shims. The three pointers come from live `Vec`s or slices
         // that no shim resizes or moves while the code runs.
         Some(unsafe { (self.f)(cx.cast(), world.0, locals.0, params.0) })

@@ -28,10 +28,14 @@ pub(super) const OK: u32 = 0;
 pub(super) const YES: u32 = 1;
 
 /// What compiled code runs in. `repr(C)`: the code reads and writes `val`
-/// at offset 0 (a fallible shim's number, and the body's result).
+/// at offset 0 (a fallible shim's number, and the body's result) and reads
+/// `ending` and `transitions` at offsets 8 and 16 (a reward's `exit` and
+/// `transitions`, copied from the interpreter).
 #[repr(C)]
 pub(super) struct Ctx<'i, 'a> {
     pub(super) val: f64,
+    pub(super) ending: f64,
+    pub(super) transitions: f64,
     pub(super) it: &'i mut Interp<'a>,
     /// The spans of the body's fault sites; the code passes indices into it.
     pub(super) sites: &'i [Span],
