@@ -134,10 +134,10 @@ impl Executable {
         }
     }
 
+    /// A build without the backend has the closures only, as it was built
+    /// to: nothing to note on every command.
     #[cfg(not(feature = "jit"))]
-    fn build_jit(&mut self) {
-        self.jit_note = Some("built without the `jit` feature; running closures".into());
-    }
+    fn build_jit(&mut self) {}
 
     /// Why the machine code asked for was not built (one line), if it was not.
     pub fn jit_note(&self) -> Option<&str> {

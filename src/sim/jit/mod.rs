@@ -259,20 +259,7 @@ pub(crate) fn compile(p: &Program) -> Result<JitCode, String> {
 /// any. `None`: not run (its buffers are shorter than its code reads), for
 /// the closures to run.
 pub(super) fn run(it: &mut Interp<'_>, body: &Body) -> Option<R<Option<f64>>> {
-    let fp = it.fp;
-    let world = (it.s.world.as_mut_ptr(), it.s.world.len());
-    let frame = it.s.locals.get_mut(fp..)?;
-    let locals = (frame.as_mut_ptr(), frame.len());
-    let params = (it.params.values.as_ptr(), it.params.values.len());
-    let mut cx = shims::Ctx {
-        val: 0.0,
-        ending: it.ending,
-        transitions: it.transitions,
-        it: &mut *it,
-        sites: &body.sites,
-    };
-    let status = body.entry.call(&mut cx, world, locals, params)?;
-    let val = cx.val;
+    let (status, val) = body.entry.call(it, &body.sites)?;
     Some(match status {
         shims::DONE => Ok(Some(val)),
         // As the closures' pushing form: the value stack holds nothing of its own here.

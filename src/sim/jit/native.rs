@@ -11,12 +11,14 @@
 //! array was checked to lie inside the buffer). [`Entry::call`] checks the
 //! buffers are at least that long before it runs the code. The code writes
 //! nothing else but `Ctx::val` (offset 0 of the context it is handed; it
-//! reads offsets 0 to 23) and the stack slots of its own frame; everything else it does through the
-//! shims, which are safe Rust.
+//! reads offsets 0 to 23) and the stack slots of its own frame; everything
+//! else it does through the shims, which are safe Rust.
 #![allow(unsafe_code)]
 
 use super::shims::{self, Ctx, Shim};
 use super::Need;
+use crate::sim::runtime::Interp;
+use crate::source::Span;
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::FuncId;
 
@@ -33,29 +35,38 @@ pub(super) struct Entry {
 }
 
 impl Entry {
-    /// Runs the code on the buffers; `None` (nothing run) when one of them is
-    /// shorter than the code reads, which the closures then report.
-    pub(super) fn call(
-        self,
-        cx: &mut Ctx<'_, '_>,
-        world: (*mut f64, usize),
-        locals: (*mut f64, usize),
-        params: (*const f64, usize),
-    ) -> Option<u32> {
+    /// Runs the code in `it`'s current frame: its status and `Ctx::val`.
+    /// `None` (nothing run) when a buffer is shorter than the code reads,
+    /// which the closures then report.
+    pub(super) fn call(self, it: &mut Interp<'_>, sites: &[Span]) -> Option<(u32, f64)> {
+        let fp = it.fp;
+        let world = (it.s.world.as_mut_ptr(), it.s.world.len());
+        let frame = it.s.locals.get_mut(fp..)?;
+        let locals = (frame.as_mut_ptr(), frame.len());
+        let params = (it.params.values.as_ptr(), it.params.values.len());
         if world.1 < self.need.world || locals.1 < self.need.locals || params.1 < self.need.params {
             return None;
         }
-        let cx: *mut Ctx<'_, '_> = cx;
+        let mut cx = Ctx {
+            val: 0.0,
+            ending: it.ending,
+            transitions: it.transitions,
+            it,
+            sites,
+        };
+        let p: *mut Ctx<'_, '_> = &mut cx;
         // SAFETY: `f` was finished by `finish` from a function `lower` built
-        // with exactly this signature (`super::entry_signature`) and is alive
-        // while the `Machine` holding its module is (the caller's `JitCode`
-        // owns both). The code reads and writes `world`, `locals` and
-        // `params` only inside the lengths checked just above (see the
-        // module comment), writes `Ctx::val` (an `f64` at offset 0 of the
-        // `repr(C)` context), reads it and the two `f64`s after it, and passes the context on, untouched otherwise,
-        // to the shims. The three pointers come from live `Vec`s or slices
-        // that no shim resizes or moves while the code runs.
-        Some(unsafe { (self.f)(cx.cast(), world.0, locals.0, params.0) })
+        // with exactly this signature (`super::lower::entry_signature`) and
+        // is alive while the `Machine` holding its module is (the caller's
+        // `JitCode` owns both). The code reads and writes the world, the
+        // frame's locals and the parameters only inside the lengths checked
+        // just above (see the module comment); of the `repr(C)` context it
+        // writes `val` (offset 0) and reads the three `f64`s at offsets 0 to
+        // 23, and passes it on, untouched otherwise, to the shims. The three
+        // buffers are live `Vec`s and a slice, which no shim resizes or
+        // moves while the code runs (they read, and write in place).
+        let status = unsafe { (self.f)(p.cast(), world.0, locals.0, params.0) };
+        Some((status, cx.val))
     }
 }
 
