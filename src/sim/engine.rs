@@ -40,6 +40,12 @@ macro_rules! walk {
 pub struct Executable {
     pub(super) program: Program,
     pub(super) code: EngineCode,
+    /// The bodies compiled to machine code (`sim::jit`), run instead of
+    /// their closures; `None` with `Engine::Closures` or when none could be.
+    #[cfg(feature = "jit")]
+    pub(super) jit: Option<super::jit::JitCode>,
+    /// Why the machine code was not built, when it was asked for.
+    pub(super) jit_note: Option<String>,
     /// `SkillImpl::Automaton(i)` runs `automata[i]`.
     pub(super) automata: Vec<PreparedFsa>,
 }
@@ -59,14 +65,114 @@ impl std::fmt::Debug for Executable {
     }
 }
 
+/// Which code runs the skill bodies. Both give the same results, bit for
+/// bit, so the choice is the process's (`--engine`), as the thread count is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// Machine code where the host and the body allow it (`sim::jit`),
+    /// closures elsewhere.
+    Jit,
+    /// The closures only (`sim::compile`).
+    Closures,
+}
+
+/// The engine [`Executable::new`] uses: 0 `Jit`, 1 `Closures`.
+static CURRENT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+impl Engine {
+    /// The engine executables of this process are built with (`Jit` unless set).
+    pub fn current() -> Engine {
+        match CURRENT.load(std::sync::atomic::Ordering::Relaxed) {
+            0 => Engine::Jit,
+            _ => Engine::Closures,
+        }
+    }
+
+    /// Chooses the engine of the executables built from now on (`--engine`);
+    /// no result depends on it.
+    pub fn set_current(engine: Engine) {
+        let v = u8::from(engine == Engine::Closures);
+        CURRENT.store(v, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Reads `jit` or `closures`.
+    pub fn parse(text: &str) -> Option<Engine> {
+        match text {
+            "jit" => Some(Engine::Jit),
+            "closures" => Some(Engine::Closures),
+            _ => None,
+        }
+    }
+}
+
 impl Executable {
     /// Inlines small calls (`sim::inline`), compiles the program
-    /// (`sim::compile`) and prepares its nested automata; none of it changes
-    /// any result.
-    pub fn new(mut program: Program) -> Executable {
+    /// (`sim::compile`, and `sim::jit` where it can) and prepares its nested
+    /// automata; none of it changes any result.
+    pub fn new(program: Program) -> Executable {
+        Executable::with_engine(program, Engine::current())
+    }
+
+    /// As [`Executable::new`], with the bodies run by `engine`'s code.
+    pub fn with_engine(mut program: Program, engine: Engine) -> Executable {
         super::inline::inline_calls(&mut program);
         let code = compile(&program);
-        Executable::with_code(program, EngineCode::Compiled(code))
+        let mut exe = Executable::with_code(program, EngineCode::Compiled(code));
+        if engine == Engine::Jit {
+            exe.build_jit();
+        }
+        exe
+    }
+
+    #[cfg(feature = "jit")]
+    fn build_jit(&mut self) {
+        match super::jit::compile(&self.program) {
+            Ok(j) => self.jit = Some(j),
+            Err(e) => {
+                self.jit_note = Some(format!("machine code not built ({e}); running closures"))
+            }
+        }
+    }
+
+    /// A build without the backend has the closures only, as it was built
+    /// to: nothing to note on every command.
+    #[cfg(not(feature = "jit"))]
+    fn build_jit(&mut self) {}
+
+    /// Why the machine code asked for was not built (one line), if it was not.
+    pub fn jit_note(&self) -> Option<&str> {
+        self.jit_note.as_deref()
+    }
+
+    /// Whether the world's draw, each of its `reject if` clauses and each
+    /// reward (`Program::rewards`) run as machine code.
+    pub fn jit_report_world(&self) -> (bool, Vec<bool>, Vec<bool>) {
+        #[cfg(feature = "jit")]
+        if let Some(j) = &self.jit {
+            return j.report_world();
+        }
+        let p = &self.program;
+        (
+            false,
+            p.world.rejects.iter().map(|_| false).collect(),
+            p.rewards.iter().map(|_| false).collect(),
+        )
+    }
+
+    /// Per skill of the program: whether its body runs as machine code
+    /// (`Ok(true)`), runs as closures because the engine or the host gave no
+    /// machine code (`Ok(false)`, and automata), or why `sim::jit` refused
+    /// it (`Err`).
+    pub fn jit_report(&self) -> Vec<Result<bool, String>> {
+        #[cfg(feature = "jit")]
+        if let Some(j) = &self.jit {
+            return j
+                .report()
+                .into_iter()
+                .map(|r| r.map_err(|e| e.0.to_string()))
+                .collect();
+        }
+        self.program.skills.iter().map(|_| Ok(false)).collect()
     }
 
     /// The same program run by the reference tree walk, exactly as given (not
@@ -91,6 +197,9 @@ impl Executable {
         Executable {
             program,
             code,
+            #[cfg(feature = "jit")]
+            jit: None,
+            jit_note: None,
             automata,
         }
     }
@@ -114,7 +223,13 @@ impl Executable {
             #[cfg(feature = "reference")]
             EngineCode::Walk => None,
         };
-        Interp::new(&self.program, code, scratch, rng)
+        let it = Interp::new(&self.program, code, scratch, rng);
+        #[cfg(feature = "jit")]
+        let it = match &self.jit {
+            Some(j) => it.with_jit(j),
+            None => it,
+        };
+        it
     }
 
     /// The cut body of skill `skill` (`sim::lockstep`), when it has one.
@@ -146,6 +261,32 @@ impl<'a> Interp<'a> {
         self.code.and_then(|c| c.downcast_ref::<Code>())
     }
 
+    /// The machine code of the program being run, if it has any.
+    #[cfg(feature = "jit")]
+    fn jitted(&self) -> Option<&'a super::jit::JitCode> {
+        self.jit
+            .and_then(|c| c.downcast_ref::<super::jit::JitCode>())
+    }
+
+    /// The value of the compiled expression `pick` chooses (a reject, a
+    /// reward), when there is one and it ran.
+    #[cfg(feature = "jit")]
+    fn jit_value(
+        &mut self,
+        pick: impl FnOnce(&'a super::jit::JitCode) -> Option<&'a super::jit::Body>,
+    ) -> Option<R<f64>> {
+        let body = self.jitted().and_then(pick)?;
+        super::jit::run(self, body).map(|r| {
+            r.and_then(|v| match v {
+                Some(v) => Ok(v),
+                None => malformed(
+                    crate::source::Span::DETACHED,
+                    "compiled value without a number",
+                ),
+            })
+        })
+    }
+
     /// Draws the world into `scratch.world`: runs `World::init`, then the
     /// rejects, redrawing the whole world while one is true, at most
     /// `MAX_WORLD_ATTEMPTS` times (then E0601 naming the last rejecting clause).
@@ -157,9 +298,16 @@ impl<'a> Interp<'a> {
             self.enter_top_frame(world.n_locals);
             self.s.world.clear();
             self.s.world.resize(world.width as usize, 0.0);
-            let drawn = match self.compiled() {
-                Some(c) => compile::run(self, &c.world_init),
-                None => walk!(self.block(&world.init), world.span),
+            #[cfg(feature = "jit")]
+            let jitted = self.jitted().and_then(|j| j.world_init());
+            #[cfg(feature = "jit")]
+            let ran = jitted.and_then(|body| super::jit::run(self, body));
+            #[cfg(not(feature = "jit"))]
+            let ran: Option<R<Option<f64>>> = None;
+            let drawn = match (ran, self.compiled()) {
+                (Some(r), _) => r.map(|_| ()),
+                (None, Some(c)) => compile::run(self, &c.world_init),
+                (None, None) => walk!(self.block(&world.init), world.span),
             };
             match drawn {
                 Ok(()) => {}
@@ -174,12 +322,17 @@ impl<'a> Interp<'a> {
             }
             let mut rejected = None;
             for (k, r) in world.rejects.iter().enumerate() {
-                let v = match self.compiled() {
-                    Some(c) => match c.rejects.get(k) {
+                #[cfg(feature = "jit")]
+                let jv = self.jit_value(|j| j.reject(k));
+                #[cfg(not(feature = "jit"))]
+                let jv: Option<R<f64>> = None;
+                let v = match (jv, self.compiled()) {
+                    (Some(v), _) => v,
+                    (None, Some(c)) => match c.rejects.get(k) {
                         Some(f) => compile::value(self, f),
                         None => malformed(r.span, "a reject without code"),
                     },
-                    None => walk!(self.scalar(r), r.span),
+                    (None, None) => walk!(self.scalar(r), r.span),
                 };
                 match v {
                     Ok(v) if v != 0.0 => {
@@ -227,6 +380,12 @@ impl<'a> Interp<'a> {
             }
         };
         self.enter_top_frame(skill.n_locals);
+        #[cfg(feature = "jit")]
+        if let Some(body) = self.jitted().and_then(|j| j.skill(index)) {
+            if let Some(ran) = super::jit::run(self, body) {
+                return self.skill_outcome(index, ran);
+            }
+        }
         let ran = match self.compiled() {
             Some(c) => match c.skills.get(index) {
                 Some(Some(code)) => compile::skill(self, code),
@@ -290,12 +449,17 @@ impl<'a> Interp<'a> {
         self.ending = ending.0 as f64;
         self.transitions = transitions as f64;
         self.enter_top_frame(reward.n_locals);
-        let v = match self.compiled() {
-            Some(c) => match c.rewards.get(index) {
+        #[cfg(feature = "jit")]
+        let jv = self.jit_value(|j| j.reward(index));
+        #[cfg(not(feature = "jit"))]
+        let jv: Option<R<f64>> = None;
+        let v = match (jv, self.compiled()) {
+            (Some(v), _) => v,
+            (None, Some(c)) => match c.rewards.get(index) {
                 Some(f) => compile::value(self, f),
                 None => malformed(reward.span, "a reward without code"),
             },
-            None => walk!(self.scalar(&reward.body), reward.span),
+            (None, None) => walk!(self.scalar(&reward.body), reward.span),
         };
         let v = match v {
             Ok(v) => v,

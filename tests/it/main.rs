@@ -27,6 +27,8 @@ mod formats;
 mod fuzz;
 mod ir_bounds;
 mod islands;
+#[cfg(feature = "jit")]
+mod jit;
 mod knows;
 mod lockstep;
 mod lsp;
