@@ -170,10 +170,10 @@ fn a_small_search_with_an_archive_beats_its_first_generation() {
 }
 
 #[test]
-fn the_shipped_explorer_searches_with_its_archive() {
-    // examples/explore.fsa says `map_elites: 10`: `fsac evolve` uses it (the
-    // answer differs from the one without), and its bytes do not depend on
-    // the threads.
+fn fsac_evolve_searches_with_an_archive() {
+    // `--set map_elites=10` on examples/explore.fsa: `fsac evolve` uses it
+    // (the populations differ from the ones without), and its bytes do
+    // not depend on the threads.
     use crate::support::{code, examples_copy, fsac_bin, stderr};
     let dir = examples_copy();
     let run = |out: &str, threads: &str, extra: &[&str]| {
@@ -220,9 +220,10 @@ fn the_shipped_explorer_searches_with_its_archive() {
             stats,
         )
     };
-    let with = run("a.fsa", "1", &[]);
-    assert_eq!(with, run("b.fsa", "2", &[]));
-    let without = run("c.fsa", "1", &["--set", "map_elites=0"]);
+    let archive = ["--set", "map_elites=10"];
+    let with = run("a.fsa", "1", &archive);
+    assert_eq!(with, run("b.fsa", "2", &archive));
+    let without = run("c.fsa", "1", &[]);
     // The same first generation, then other populations.
     assert_eq!(with.1[..2], without.1[..2]);
     assert_ne!(with.1, without.1);

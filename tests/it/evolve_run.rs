@@ -311,6 +311,7 @@ fn fsac_evolve_draws_the_library_loop() {
     // `TINY` runs one run with no target setting (the spec's are a portfolio's).
     s.runs = 1;
     s.target = 0.0;
+    s.map_elites = 0;
     let config = RunConfig {
         target: Some(Target {
             rate: 0.99,
