@@ -220,14 +220,7 @@ fn settings_layers_cannot_hold_are_refused() {
 
 #[test]
 fn a_small_layered_search_beats_its_first_generation() {
-    let mut s = Settings::default();
-    s.population = 40;
-    s.generations = 25;
-    s.trials = 40;
-    s.initial_states = 30;
-    s.selection = Selection::Tournament;
-    s.elitism = 2;
-    s.seed = 3;
+    let mut s = crate::native::small_search();
     s.age_layers = 4;
     s.age_gap = 5;
     let (a, b) = crate::native::first_and_answer_held_out(&s);

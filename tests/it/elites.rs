@@ -14,7 +14,7 @@ mod explore;
 use crate::alps::{digest, state_of, whole};
 use crate::support::timeless;
 use fsac::evolve::{elites, load_checkpoint, save_checkpoint, Problem, Search, Shape};
-use fsac::settings::{ElitismMode, Selection, Settings};
+use fsac::settings::{ElitismMode, Settings};
 use std::collections::BTreeSet;
 
 fn settings() -> Settings {
@@ -156,14 +156,7 @@ fn an_island_smaller_than_the_archive_keeps_fewer_cells() {
 
 #[test]
 fn a_small_search_with_an_archive_beats_its_first_generation() {
-    let mut s = Settings::default();
-    s.population = 40;
-    s.generations = 25;
-    s.trials = 40;
-    s.initial_states = 30;
-    s.selection = Selection::Tournament;
-    s.elitism = 2;
-    s.seed = 3;
+    let mut s = crate::native::small_search();
     s.map_elites = 12;
     let (a, b) = crate::native::first_and_answer_held_out(&s);
     assert!(b > a + 0.05, "first {a}, last {b}");

@@ -311,14 +311,7 @@ fn finish_with_a_memo_answers_as_finish_does() {
 
 #[test]
 fn a_small_evolution_beats_its_first_generation() {
-    let mut s = Settings::default();
-    s.population = 40;
-    s.generations = 25;
-    s.trials = 40;
-    s.initial_states = 30;
-    s.selection = Selection::Tournament;
-    s.elitism = 2;
-    s.seed = 3;
+    let s = crate::native::small_search();
     let (a, b) = crate::native::first_and_answer_held_out(&s);
     assert!(b > a + 0.05, "first {a}, last {b}");
 }

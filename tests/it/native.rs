@@ -20,6 +20,21 @@ pub fn pool(threads: usize) -> rayon::ThreadPool {
         .unwrap()
 }
 
+/// The small search whose answer the "beats its first generation" tests
+/// of the plain search, ALPS and the archive compare with its start.
+pub fn small_search() -> Settings {
+    Settings {
+        population: 40,
+        generations: 25,
+        trials: 40,
+        initial_states: 30,
+        selection: fsac::settings::Selection::Tournament,
+        elitism: 2,
+        seed: 3,
+        ..Settings::default()
+    }
+}
+
 /// A run of `s` to its end: the held-out mean reward (400 `[TEST, t]`
 /// worlds of seed 99) of generation 0's best, and of the answer.
 pub fn first_and_answer_held_out(s: &Settings) -> (f64, f64) {
