@@ -13,30 +13,18 @@
 #[path = "native/explore.rs"]
 mod native;
 
+#[path = "support/shared.rs"]
+#[allow(dead_code)]
+mod shared;
+
 use fsac::evolve::search::Search;
 use fsac::evolve::Problem;
 use fsac::fsa::Fsa;
 use fsac::settings::Settings;
 use fsac::sim::Simulation;
 use fsac::source::Loader;
-use std::path::Path;
+use shared::Examples;
 use std::time::Instant;
-
-/// Reads files below `examples/`.
-struct Examples;
-
-impl Loader for Examples {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let name = dir.join(path).to_string_lossy().replace('\\', "/");
-        let full = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("examples")
-            .join(&name);
-        std::fs::read_to_string(full)
-            .map(|t| (name, t))
-            .map_err(|e| e.to_string())
-    }
-}
 
 fn interpreted() -> Simulation {
     let (_, text) = Examples

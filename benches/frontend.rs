@@ -8,6 +8,7 @@
 #![allow(clippy::print_stdout, clippy::print_stderr, clippy::disallowed_methods)]
 
 #[path = "support/shared.rs"]
+#[allow(dead_code)]
 mod shared;
 
 use fsac::source::SourceId;

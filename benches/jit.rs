@@ -17,29 +17,18 @@
 #[path = "native/explore.rs"]
 mod native;
 
+#[path = "support/shared.rs"]
+#[allow(dead_code)]
+mod shared;
+
 use fsac::check::Checked;
 use fsac::evolve::Problem;
 use fsac::fsa::{Fsa, SkillId};
 use fsac::sim::{Engine, Executable, Simulation};
 use fsac::source::Loader;
+use shared::Examples;
 use std::path::Path;
 use std::time::Instant;
-
-/// Reads files below `examples/`.
-struct Examples;
-
-impl Loader for Examples {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let name = dir.join(path).to_string_lossy().replace('\\', "/");
-        let full = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("examples")
-            .join(&name);
-        std::fs::read_to_string(full)
-            .map(|t| (name, t))
-            .map_err(|e| e.to_string())
-    }
-}
 
 fn checked(file: &str) -> Checked {
     let (_, text) = Examples.load(file, file).expect("an example");

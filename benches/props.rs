@@ -15,8 +15,8 @@ mod shared;
 use fsac::evolve::Problem as _;
 use fsac::source::Loader;
 use fsac::{Search, Simulation};
+use shared::Examples;
 use shared::{median, time};
-use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -93,21 +93,6 @@ impl fsac::evolve::Problem for Timed<'_> {
         out: &mut Vec<fsac::evolve::TrialOutcome>,
     ) {
         self.inner.trials_from(prepared, starts, streams, out)
-    }
-}
-
-struct Examples;
-
-impl Loader for Examples {
-    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
-        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
-        let name = dir.join(path).to_string_lossy().replace('\\', "/");
-        let full = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("examples")
-            .join(&name);
-        std::fs::read_to_string(full)
-            .map(|t| (name, t))
-            .map_err(|e| e.to_string())
     }
 }
 

@@ -1,7 +1,9 @@
-//! What the front-end and tools benchmarks share: the generated big spec, a
-//! loader serving the example modules it imports from memory, and medians.
+//! What the benchmarks share: the generated big spec, a loader serving the
+//! example modules it imports from memory, a loader reading `examples/`,
+//! and medians.
 
 use fsac::source::Loader;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// Serves the stdlib-free example modules from memory.
@@ -25,6 +27,22 @@ impl Loader for MapLoader {
             .find(|(n, _)| n == path)
             .map(|(n, t)| (n.clone(), t.clone()))
             .ok_or_else(|| format!("no {path}"))
+    }
+}
+
+/// Reads files below `examples/`.
+pub struct Examples;
+
+impl Loader for Examples {
+    fn load(&self, relative_to: &str, path: &str) -> Result<(String, String), String> {
+        let dir = Path::new(relative_to).parent().unwrap_or(Path::new(""));
+        let name = dir.join(path).to_string_lossy().replace('\\', "/");
+        let full = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples")
+            .join(&name);
+        std::fs::read_to_string(full)
+            .map(|t| (name, t))
+            .map_err(|e| e.to_string())
     }
 }
 
