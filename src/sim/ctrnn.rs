@@ -386,6 +386,17 @@ impl LaneSettle {
 
     #[inline(always)]
     fn run_here(&mut self, steps: u32) {
+        // The paper's shapes run on stack arrays with the sizes known at
+        // compile time, as `Ctrnn::settle`'s do (the same operations in the
+        // same order): `cargo bench --bench kernel`.
+        let fixed = match (self.n, self.inputs) {
+            (6, 3) => self.run_fixed::<6, 3, 3>(steps),
+            (13, 6) => self.run_fixed::<13, 6, 7>(steps),
+            _ => false,
+        };
+        if fixed {
+            return;
+        }
         let (n, i0) = (self.n, self.inputs);
         if steps == 0 || self.w.is_empty() {
             return;
@@ -429,6 +440,59 @@ impl LaneSettle {
             squash_rows(&mut self.next[i0..]);
             std::mem::swap(&mut self.x, &mut self.next);
         }
+    }
+
+    /// `run_here` for `N` neurons of which `I` are inputs (`R` = N − I
+    /// rows); `false`, touching nothing, for another shape.
+    #[inline(always)]
+    fn run_fixed<const N: usize, const I: usize, const R: usize>(&mut self, steps: u32) -> bool {
+        if N != I + R
+            || self.n != N
+            || self.w.len() != R * N
+            || self.bias.len() != R
+            || self.u.len() != I
+            || self.x.len() != N
+        {
+            return false;
+        }
+        if steps == 0 {
+            return true;
+        }
+        let mut x = [[0.0; LANES]; N];
+        x.copy_from_slice(&self.x);
+        for (x, u) in x.iter_mut().zip(&self.u) {
+            for l in 0..LANES {
+                x[l] = sigmoid(u[l]);
+            }
+        }
+        let mut w = [[[0.0; LANES]; N]; R];
+        for (row, col) in w.iter_mut().zip(self.w.chunks_exact(N)) {
+            row.copy_from_slice(col);
+        }
+        let mut pre = [[0.0; LANES]; R];
+        for ((p, row), b) in pre.iter_mut().zip(&w).zip(&self.bias) {
+            let mut acc = *b;
+            for (w, xj) in row[..I].iter().zip(&x[..I]) {
+                for l in 0..LANES {
+                    acc[l] += w[l] * xj[l];
+                }
+            }
+            *p = acc;
+        }
+        for _ in 0..steps {
+            let mut next = pre;
+            for (acc, row) in next.iter_mut().zip(&w) {
+                for (w, xj) in row[I..].iter().zip(&x[I..]) {
+                    for l in 0..LANES {
+                        acc[l] += w[l] * xj[l];
+                    }
+                }
+            }
+            squash_rows(&mut next);
+            x[I..].copy_from_slice(&next);
+        }
+        self.x.copy_from_slice(&x);
+        true
     }
 
     /// Lane `l`'s outputs x[I..I+O] after `run`, in order.
