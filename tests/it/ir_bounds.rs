@@ -33,10 +33,12 @@ fn both_ways(c: &fsac::Checked, limit: u32, t: u64) -> (TrialResult, u64, Trace)
         limit,
         reward: c.fsas[0].reward,
     };
-    let compiled = Executable::new(program.clone());
+    // Machine code (where a body compiles), closures, the walk: all three count steps.
+    let jit = Executable::with_engine(program.clone(), fsac::sim::Engine::Jit);
+    let compiled = Executable::with_engine(program.clone(), fsac::sim::Engine::Closures);
     let walked = Executable::walking_the_tree(program);
     let mut out = Vec::new();
-    for exe in [&compiled, &walked] {
+    for exe in [&jit, &compiled, &walked] {
         let mut rng = Simulation::test_stream(3, t);
         let mut scratch = Scratch::new();
         let mut trace = Trace::default();
@@ -48,12 +50,21 @@ fn both_ways(c: &fsac::Checked, limit: u32, t: u64) -> (TrialResult, u64, Trace)
         );
         out.push((r, scratch.steps(), trace, rng));
     }
-    let (walk, closures) = (out.pop().expect("walk"), out.pop().expect("closures"));
-    assert_eq!(closures.0, walk.0, "trial {t}: closures and the walk");
-    assert_eq!(closures.1, walk.1, "trial {t}: steps taken");
-    assert_eq!(closures.2, walk.2, "trial {t}: traces");
-    assert_eq!(closures.3, walk.3, "trial {t}: streams");
+    let walk = out.pop().expect("walk");
+    for (closures, what) in out.iter().zip(["machine code", "closures"]) {
+        assert_eq!(closures.0, walk.0, "trial {t}: {what} and the walk");
+        assert_eq!(closures.1, walk.1, "trial {t}: {what}: steps taken");
+        assert_eq!(closures.2, walk.2, "trial {t}: {what}: traces");
+        assert_eq!(closures.3, walk.3, "trial {t}: {what}: streams");
+    }
     (walk.0, walk.1, walk.2)
+}
+
+/// Whether a skill of `c` runs as machine code, so that its steps are the
+/// compiled code's count (a build without the backend has none to check).
+fn a_skill_compiles(c: &fsac::Checked) -> bool {
+    let exe = Executable::with_engine(c.program.clone().expect("program"), fsac::sim::Engine::Jit);
+    !cfg!(feature = "jit") || exe.jit_report().iter().any(|r| matches!(r, Ok(true)))
 }
 
 fn span_text(text: &str, r: &TrialResult) -> String {
@@ -92,6 +103,7 @@ fsa F -> done {
 #[test]
 fn calls_of_one_expression_functions_are_steps_the_same_in_both_engines() {
     let c = checked(MIX);
+    assert!(a_skill_compiles(&c), "Loop runs as machine code");
     for t in 0..2 {
         let (r, steps, _) = both_ways(&c, 2, t);
         assert_eq!(r.outcome.ending, Ending::Fault, "{r:?}");
@@ -303,6 +315,7 @@ fsa F -> done {{
 "
         );
         let c = checked(&text);
+        assert!(a_skill_compiles(&c), "S runs as machine code");
         let (r, steps, _) = both_ways(&c, 3, 0);
         assert_eq!(r.fault.as_ref().map(|f| f.code.as_str()), Some("E0650"));
         assert_eq!(steps, MAX_TRIAL_STEPS + 1);

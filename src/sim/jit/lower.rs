@@ -455,12 +455,28 @@ impl<'b, 'f, 'p, M: Module> Lower<'b, 'f, 'p, M> {
         Ok(v)
     }
 
-    /// One step of the trial at `span` (`what`: 0 a call, 1 a loop iteration).
+    /// One step of the trial at `span` (`what`: 0 a call, 1 a loop
+    /// iteration): `Ctx::steps` counted in place, as `runtime::step` counts
+    /// them; past the budget, `Shim::Step` reports the fault.
     fn step(&mut self, span: Span, what: u32) {
+        use crate::check::limits::MAX_TRIAL_STEPS;
+        let n = self.b.ins().load(types::I64, flags(), self.cx, 24);
+        let n = self.b.ins().iadd_imm_s(n, 1);
+        self.b.ins().store(flags(), n, self.cx, 24);
+        let over = self
+            .b
+            .ins()
+            .icmp_imm_u(IntCC::UnsignedGreaterThan, n, MAX_TRIAL_STEPS as i64);
+        let (spent, go) = (self.b.create_block(), self.b.create_block());
+        self.b.ins().brif(over, spent, &[], go, &[]);
+        self.b.set_cold_block(spent);
+        self.b.switch_to_block(spent);
         let site = self.site(span);
         let (s, w) = (self.i32(site), self.i32(what));
         let st = self.call_v(Shim::Step, &[s, w]);
-        self.check(st);
+        let stop = self.stop_block();
+        self.b.ins().brif(st, stop, &[], go, &[]);
+        self.b.switch_to_block(go);
     }
 
     /// A call: the arguments in order into a fresh frame of zeros (a stack

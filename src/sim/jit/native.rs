@@ -10,8 +10,9 @@
 //! itself bounds-checks against the array's length before using it (and the
 //! array was checked to lie inside the buffer). [`Entry::call`] checks the
 //! buffers are at least that long before it runs the code. The code writes
-//! nothing else but `Ctx::val` (offset 0 of the context it is handed; it
-//! reads offsets 0 to 23) and the stack slots of its own frame; everything
+//! nothing else but `Ctx::val` and `Ctx::steps` (offsets 0 and 24 of the
+//! context it is handed; it reads offsets 0 to 31) and the stack slots of
+//! its own frame; everything
 //! else it does through the shims, which are safe Rust.
 #![allow(unsafe_code)]
 
@@ -51,6 +52,7 @@ impl Entry {
             val: 0.0,
             ending: it.ending,
             transitions: it.transitions,
+            steps: it.s.steps,
             it,
             sites,
         };
@@ -61,11 +63,12 @@ impl Entry {
         // `JitCode` owns both). The code reads and writes the world, the
         // frame's locals and the parameters only inside the lengths checked
         // just above (see the module comment); of the `repr(C)` context it
-        // writes `val` (offset 0) and reads the three `f64`s at offsets 0 to
-        // 23, and passes it on, untouched otherwise, to the shims. The three
+        // writes `val` (offset 0) and `steps` (24), reads the numbers at
+        // offsets 0 to 31, and passes it on, untouched otherwise, to the shims. The three
         // buffers are live `Vec`s and a slice, which no shim resizes or
         // moves while the code runs (they read, and write in place).
         let status = unsafe { (self.f)(p.cast(), world.0, locals.0, params.0) };
+        cx.it.s.steps = cx.steps;
         Some((status, cx.val))
     }
 }

@@ -28,14 +28,16 @@ pub(super) const OK: u32 = 0;
 pub(super) const YES: u32 = 1;
 
 /// What compiled code runs in. `repr(C)`: the code reads and writes `val`
-/// at offset 0 (a fallible shim's number, and the body's result) and reads
+/// at offset 0 (a fallible shim's number, and the body's result), reads
 /// `ending` and `transitions` at offsets 8 and 16 (a reward's `exit` and
-/// `transitions`, copied from the interpreter).
+/// `transitions`, copied from the interpreter), and counts `steps` at
+/// offset 24 (the trial's, copied in and back out by `native`).
 #[repr(C)]
 pub(super) struct Ctx<'i, 'a> {
     pub(super) val: f64,
     pub(super) ending: f64,
     pub(super) transitions: f64,
+    pub(super) steps: u64,
     pub(super) it: &'i mut Interp<'a>,
     /// The spans of the body's fault sites; the code passes indices into it.
     pub(super) sites: &'i [Span],
@@ -237,10 +239,14 @@ pub(super) extern "C" fn rem(x: f64, y: f64) -> f64 {
     ops::rem(x, y).unwrap_or(f64::NAN)
 }
 
+/// The fault of a step the code counted past the budget (`runtime::step`
+/// on the count before it, so the same fault; `OK` should it not be past).
 pub(super) fn step(cx: &mut Ctx<'_, '_>, site: u32, what: u32) -> u32 {
     let span = cx.span(site);
     let what = if what == 0 { "call" } else { "loop iteration" };
-    let r = stepped(&mut cx.it.s.steps, span, what);
+    let mut n = cx.steps.saturating_sub(1);
+    let r = stepped(&mut n, span, what);
+    cx.steps = n;
     cx.status(r)
 }
 
