@@ -11,10 +11,10 @@
 use fsac::check::Checked;
 use fsac::diag::render::{render_all, to_json, RenderOptions};
 use fsac::rng::Rng;
-use fsac::sim::{Executable, PreparedFsa, RunOptions, Scratch, Simulation, Trace};
+use fsac::sim::{Engine, Executable, PreparedFsa, RunOptions, Scratch, Simulation, Trace};
 use fsac::source::{Loader, SourceId};
 use fsac::syntax;
-use rand::SeedableRng;
+use rand::{RngCore as _, SeedableRng};
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
@@ -261,7 +261,9 @@ pub fn run_width(checked: &Checked) -> u64 {
 
 /// `run_trial`: a program that checks without errors compiles, and one trial
 /// of each of its automata (seed 1, at most `TRIAL_LIMIT` transitions) runs
-/// without panicking, traced and untraced alike; each `evolve` item builds
+/// without panicking, traced and untraced alike, and machine code, closures
+/// and the tree walk give it the same result and leave the stream at the
+/// same place; each `evolve` item builds
 /// its simulation. A fault is an ordinary outcome, not a finding.
 pub fn run_trials(checked: &Checked) -> Ran {
     let Some(program) = checked.program.as_ref() else {
@@ -273,25 +275,35 @@ pub fn run_trials(checked: &Checked) -> Ran {
     if run_width(checked) > MAX_RUN_WIDTH {
         return Ran::TooWide;
     }
-    let exe = Executable::new(program.clone());
+    // The three engines (issue 28): machine code, closures, the tree walk.
+    let exe = Executable::with_engine(program.clone(), Engine::Jit);
+    let closures = Executable::with_engine(program.clone(), Engine::Closures);
+    let walk = Executable::walking_the_tree(program.clone());
     let mut scratch = Scratch::new();
     for cf in &checked.fsas {
         let options = RunOptions {
             limit: cf.limit.unwrap_or(TRIAL_LIMIT).min(TRIAL_LIMIT),
             reward: cf.reward,
         };
-        let prepared = PreparedFsa::new(&exe, &cf.fsa, options);
-        let mut rng = Rng::seed_from_u64(1);
-        let plain = prepared.run_trial(&exe, &mut rng, &mut scratch, None);
-        let mut rng = Rng::seed_from_u64(1);
+        // A trial on `exe` from seed 1: its result and where it left the stream.
+        let mut one = |exe: &Executable, trace: Option<&mut Trace>| {
+            let prepared = PreparedFsa::new(exe, &cf.fsa, options);
+            let mut rng = Rng::seed_from_u64(1);
+            let r = prepared.run_trial(exe, &mut rng, &mut scratch, trace);
+            let bits = r.outcome.reward.to_bits();
+            (format!("{r:?}"), bits, rng.next_u64())
+        };
+        let plain = one(&exe, None);
         let mut trace = Trace::default();
-        let traced = prepared.run_trial(&exe, &mut rng, &mut scratch, Some(&mut trace));
+        let traced = one(&exe, Some(&mut trace));
         // Tracing only records: the same stream gives the same trial.
+        assert_eq!(plain, traced, "a traced trial differs from the untraced one");
         assert_eq!(
-            format!("{plain:?}"),
-            format!("{traced:?}"),
-            "a traced trial differs from the untraced one"
+            plain,
+            one(&closures, None),
+            "machine code and closures differ"
         );
+        assert_eq!(plain, one(&walk, None), "machine code and the tree walk differ");
     }
     for ev in &checked.evolve {
         let _ = Simulation::from_evolve(program.clone(), ev);
