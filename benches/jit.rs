@@ -163,6 +163,20 @@ fn run() {
     println!(
         "identical: 2400 trials of 8 Figure-2-shaped automata, machine code == closures == native"
     );
+    // `FSAC_PROFILE=jit|native`: only that side's lockstep trials, for
+    // about 20 s, under a profiler (`perf record`).
+    if let Ok(side) = std::env::var("FSAC_PROFILE") {
+        let t0 = Instant::now();
+        let mut n = 0u64;
+        while t0.elapsed().as_secs() < 20 {
+            match side.as_str() {
+                "native" => rate(&nat, &fsas, 250, n, true),
+                _ => rate(&jit, &fsas, 250, n, true),
+            };
+            n += 1;
+        }
+        return;
+    }
 
     let (samples, trials) = (31u64, 250);
     for lockstep in [true, false] {
