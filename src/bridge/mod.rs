@@ -251,7 +251,7 @@ impl<'a, T: Transport> Session<'a, T> {
                         let mut request = machine.proceed(scratch, &mut rng, &mut observer);
                         let done = loop {
                             let (at, params) = match request {
-                                Request::Done(done) => break done,
+                                Request::Done(done) => break *done,
                                 Request::Run { at, params } => (at, params),
                             };
                             let answer = if link.cancel.load(Ordering::Relaxed) {

@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use rand::Rng as _;
 
 /// A network with its weights in units.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone)]
 pub struct Ctrnn {
     inputs: usize,
     outputs: usize,
@@ -31,6 +31,33 @@ pub struct Ctrnn {
     w: DMatrix<f64>,
     /// Biases of neurons `inputs..n`.
     bias: Vec<f64>,
+    /// A number no other network built by this process has (a clone, with
+    /// the same weights, keeps it): how `LaneSettle` knows a lane already
+    /// holds these weights. Never part of a result, an equality or a print.
+    id: u64,
+}
+
+/// The last `Ctrnn::id` given (0: none yet).
+static LAST_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+impl PartialEq for Ctrnn {
+    fn eq(&self, other: &Ctrnn) -> bool {
+        (self.inputs, self.outputs, self.n) == (other.inputs, other.outputs, other.n)
+            && self.w == other.w
+            && self.bias == other.bias
+    }
+}
+
+impl std::fmt::Debug for Ctrnn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ctrnn")
+            .field("inputs", &self.inputs)
+            .field("outputs", &self.outputs)
+            .field("n", &self.n)
+            .field("w", &self.w)
+            .field("bias", &self.bias)
+            .finish()
+    }
 }
 
 /// Why `settle` refused its input.
@@ -76,6 +103,7 @@ impl Ctrnn {
             n,
             w,
             bias,
+            id: LAST_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
         })
     }
 
@@ -323,12 +351,24 @@ pub struct LaneSettle {
     x: Vec<Lanes>,
     next: Vec<Lanes>,
     pre: Vec<Lanes>,
+    /// The `Ctrnn::id` whose weights and biases each lane holds (0: none).
+    held: [u64; LANES],
 }
 
 impl LaneSettle {
-    /// Empties every lane for networks of this shape.
+    /// Makes the lanes ready for networks of this shape. The lanes keep the
+    /// weights they hold when the shape is the one they have (a lane loaded
+    /// again with the same network then copies only its input and state);
+    /// lanes not loaded after this compute on whatever they hold, unread.
     pub fn begin(&mut self, n: usize, inputs: usize, outputs: usize) {
         let rows = n.saturating_sub(inputs);
+        if (self.n, self.inputs, self.outputs) == (n, inputs, outputs)
+            && self.w.len() == rows * n
+            && self.x.len() == n
+        {
+            return;
+        }
+        self.held = [0; LANES];
         self.n = n;
         self.inputs = inputs;
         self.outputs = outputs;
@@ -361,11 +401,14 @@ impl LaneSettle {
         {
             return false;
         }
-        for (dst, &v) in self.w.iter_mut().zip(weights) {
-            dst[l] = v;
-        }
-        for (dst, &v) in self.bias.iter_mut().zip(&net.bias) {
-            dst[l] = v;
+        if self.held[l] != net.id {
+            for (dst, &v) in self.w.iter_mut().zip(weights) {
+                dst[l] = v;
+            }
+            for (dst, &v) in self.bias.iter_mut().zip(&net.bias) {
+                dst[l] = v;
+            }
+            self.held[l] = net.id;
         }
         for (dst, &v) in self.u.iter_mut().zip(u) {
             dst[l] = v;

@@ -41,7 +41,7 @@ pub fn run<O: Observer>(
     let mut request = trial.start(scratch, rng, None, obs);
     loop {
         match request {
-            Request::Done(result) => return Ok(result),
+            Request::Done(result) => return Ok(*result),
             Request::Run { at, params } => {
                 let mut answer = exe
                     .interp(scratch, rng)

@@ -252,7 +252,7 @@ impl<'a> Run<'a> {
         let exe = self.exe;
         loop {
             let (at, params) = match request {
-                Request::Done(result) => return Some(result),
+                Request::Done(result) => return Some(*result),
                 Request::Run { at, params } => (at, params),
             };
             let split = exe.split(at.skill);

@@ -96,7 +96,8 @@ pub enum Request<'a> {
     /// robot) and resume the trial with the outcome it returned, or its fault.
     Run { at: At<'a>, params: StateParams<'a> },
     /// The trial ended.
-    Done(TrialResult),
+    /// Boxed: a request is moved at every step, and a result is large.
+    Done(Box<TrialResult>),
 }
 
 /// What a driver sees of a trial, as it runs. Every hook does nothing by
@@ -224,7 +225,7 @@ impl<'a> Trial<'a> {
         obs: &mut O,
     ) -> Request<'a> {
         match self.begin(scratch, rng, start, obs) {
-            Some(done) => Request::Done(done),
+            Some(done) => Request::Done(Box::new(done)),
             None => self.proceed(scratch, rng, obs),
         }
     }
@@ -239,7 +240,7 @@ impl<'a> Trial<'a> {
         obs: &mut O,
     ) -> Request<'a> {
         match self.follow(answer, scratch, rng, obs) {
-            Some(done) => Request::Done(done),
+            Some(done) => Request::Done(Box::new(done)),
             None => self.advance(scratch, rng, obs),
         }
     }
@@ -319,19 +320,19 @@ impl<'a> Trial<'a> {
         loop {
             let Some(nested) = self.depth.checked_sub(1) else {
                 let f = internal("no automaton");
-                return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
+                return self.ended(Ending::Fault, Some(f), scratch, rng, obs);
             };
             let fsa = self.cur.fsa;
             if self.count >= top_limit || self.cur.own >= fsa.options().limit {
-                return Request::Done(self.end(Ending::Timeout, None, scratch, rng, obs));
+                return self.ended(Ending::Timeout, None, scratch, rng, obs);
             }
             let Some(st) = fsa.states.get(self.cur.cur) else {
                 let f = internal("state index out of range");
-                return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
+                return self.ended(Ending::Fault, Some(f), scratch, rng, obs);
             };
             let Some(skill) = program.skills.get(st.skill) else {
                 let f = internal("skill index out of range");
-                return Request::Done(self.end(Ending::Fault, Some(f), scratch, rng, obs));
+                return self.ended(Ending::Fault, Some(f), scratch, rng, obs);
             };
             self.count += 1;
             self.cur.own += 1;
@@ -353,7 +354,7 @@ impl<'a> Trial<'a> {
                     Some(inner) => {
                         if let Some(f) = inner.invalid() {
                             let f = Some(f.clone());
-                            return Request::Done(self.end(Ending::Fault, f, scratch, rng, obs));
+                            return self.ended(Ending::Fault, f, scratch, rng, obs);
                         }
                         self.push(inner, Some(*i));
                         continue;
@@ -368,7 +369,7 @@ impl<'a> Trial<'a> {
                 }
             };
             if let Some(done) = self.follow(answer, scratch, rng, obs) {
-                return Request::Done(done);
+                return Request::Done(Box::new(done));
             }
         }
     }
@@ -413,6 +414,18 @@ impl<'a> Trial<'a> {
 
     /// Ends the trial with `ending` (and `fault`): the reward, by the one
     /// fault rule (see the module header).
+    /// [`Trial::end`] as the request that says so.
+    fn ended<O: Observer>(
+        &mut self,
+        ending: Ending,
+        fault: Option<Fault>,
+        scratch: &mut Scratch,
+        rng: &mut Rng,
+        obs: &mut O,
+    ) -> Request<'a> {
+        Request::Done(Box::new(self.end(ending, fault, scratch, rng, obs)))
+    }
+
     fn end<O: Observer>(
         &mut self,
         ending: Ending,
@@ -523,7 +536,7 @@ pub fn run<O: Observer>(
     let mut request = trial.start(scratch, rng, start, obs);
     loop {
         match request {
-            Request::Done(result) => return result,
+            Request::Done(result) => return *result,
             Request::Run { at, params } => {
                 let answer = exe
                     .interp(scratch, rng)

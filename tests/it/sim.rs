@@ -446,7 +446,8 @@ fn ctrnn_matches_the_plain_equations_bit_for_bit() {
 
 /// The lockstep kernel (`LaneSettle`) against the plain equations, lane by
 /// lane: shapes with an odd and an even number of updated rows (the σ runs
-/// two rows at a time), partly filled batches, zero and few steps.
+/// two rows at a time), partly filled batches, zero and few steps, and
+/// lanes loaded again with the network they hold or with another.
 #[test]
 fn lane_settles_match_the_plain_equations_bit_for_bit() {
     use fsac::sim::ctrnn::{LaneSettle, LANES};
@@ -465,24 +466,34 @@ fn lane_settles_match_the_plain_equations_bit_for_bit() {
                 .iter()
                 .map(|(genes, _, _)| net_from_genes(i, o, h, -3.0, 3.0, genes).unwrap())
                 .collect();
-            lanes.begin(i + o + h, i, o);
-            let mut streams: Vec<Rng> = cases.iter().map(|c| rng(c.2)).collect();
-            for (l, ((net, case), r)) in nets.iter().zip(&cases).zip(&mut streams).enumerate() {
-                assert!(lanes.load(l, net, &case.1, r));
-            }
-            lanes.run(steps);
-            for (l, (genes, u, seed)) in cases.iter().enumerate() {
-                let mut r = rng(*seed);
-                let want = reference_settle(i, o, h, genes, u, steps, &mut r);
-                let got: Vec<f64> = lanes.output(l).collect();
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(
-                    bits(&got),
-                    bits(&want),
-                    "{i}/{o}/{h}, lane {l}, {steps} steps"
-                );
-                // The same draws: both streams are at the same place.
-                assert_eq!(streams[l].random::<u64>(), r.random::<u64>());
+            // Twice: the second time with the lanes in the other order, so
+            // that a lane keeps the network it held or is given another.
+            for round in 0..2 {
+                let order: Vec<usize> = match round {
+                    0 => (0..filled).collect(),
+                    _ => (0..filled).rev().collect(),
+                };
+                lanes.begin(i + o + h, i, o);
+                let mut streams: Vec<Rng> =
+                    order.iter().map(|&c| rng(cases[c].2 + round)).collect();
+                for (l, (&c, r)) in order.iter().zip(&mut streams).enumerate() {
+                    assert!(lanes.load(l, &nets[c], &cases[c].1, r));
+                }
+                lanes.run(steps);
+                for (l, &c) in order.iter().enumerate() {
+                    let (genes, u, seed) = &cases[c];
+                    let mut r = rng(*seed + round);
+                    let want = reference_settle(i, o, h, genes, u, steps, &mut r);
+                    let got: Vec<f64> = lanes.output(l).collect();
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "{i}/{o}/{h}, lane {l}, {steps} steps, round {round}"
+                    );
+                    // The same draws: both streams are at the same place.
+                    assert_eq!(streams[l].random::<u64>(), r.random::<u64>());
+                }
             }
         }
     }
