@@ -21,19 +21,30 @@ use fsac::evolve::search::Search;
 use fsac::evolve::Problem;
 use fsac::fsa::Fsa;
 use fsac::settings::Settings;
-use fsac::sim::Simulation;
+use fsac::sim::{Engine, Executable, Simulation};
 use fsac::source::Loader;
 use shared::Examples;
 use std::time::Instant;
 
-fn interpreted() -> Simulation {
+/// `explore.fsa`'s search problem, its bodies run by `engine`'s code.
+fn interpreted_with(engine: Engine) -> Simulation {
     let (_, text) = Examples
         .load("explore.fsa", "explore.fsa")
         .expect("examples/explore.fsa");
     let checked = fsac::check::check("explore.fsa", &text, &Examples);
     assert!(!checked.has_errors(), "examples/explore.fsa must check");
     let item = &checked.evolve[0];
-    Simulation::from_evolve(checked.program.clone().expect("program"), item).expect("simulation")
+    let exe = Executable::with_engine(checked.program.clone().expect("program"), engine);
+    Simulation::on(exe, &item.skills, item.reward, item.settings.max_transitions)
+        .expect("simulation")
+        .with_success(&item.success)
+        .with_properties(&item.properties)
+}
+
+/// `explore.fsa`'s search problem with the default engine (machine code
+/// where the host allows it).
+fn interpreted() -> Simulation {
+    interpreted_with(Engine::current())
 }
 
 /// A problem that shares no trial starts between automata (each trial
@@ -333,6 +344,30 @@ fn main() {
         "one generation, lockstep: 1 thread {:.3} s, 2 threads {:.3} s, speed-up {speedup:.2} (target >= 1.8; medians of 9 pairs)",
         1.0 / one,
         1.0 / two
+    );
+
+    // One generation with the skill bodies as machine code (the default)
+    // against closures, and against the native world (issue 28).
+    let clo = interpreted_with(Engine::Closures);
+    let (c, j, gain) = paired(
+        9,
+        |_| 1.0 / generation_seconds(&clo, &pool1),
+        |_| 1.0 / generation_seconds(&sim, &pool1),
+    );
+    println!(
+        "one generation, lockstep, 1 thread: closures {:.3} s, machine code {:.3} s, machine code / closures: median ratio {gain:.2} (9 pairs)",
+        1.0 / c,
+        1.0 / j
+    );
+    let (n, j, ratio) = paired(
+        9,
+        |_| 1.0 / generation_seconds(&nat, &pool1),
+        |_| 1.0 / generation_seconds(&sim, &pool1),
+    );
+    println!(
+        "one generation, lockstep, 1 thread: native {:.3} s, machine code {:.3} s, machine code / native: median ratio {ratio:.3} (target >= 0.8; 9 pairs)",
+        1.0 / n,
+        1.0 / j
     );
 
     // 4. Peak memory of this process, which has run whole generations of the search.
