@@ -45,8 +45,9 @@ pub struct EvalArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Which code runs skill bodies: machine code (`jit`, where the host
-    /// allows it) or `closures`. Results do not depend on it.
-    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    /// allows it) or `closures`. Results do not depend on it. The
+    /// environment variable sets it for every run that does not give it.
+    #[arg(long, value_enum, env = "FSAC_ENGINE", default_value_t = super::load::EngineArg::Jit)]
     engine: super::load::EngineArg,
     /// Also count how the trials use the automaton: visits per state, and
     /// the states and edges no trial reached.
@@ -224,8 +225,9 @@ pub struct RunArgs {
     )]
     outcomes: Vec<String>,
     /// Which code runs skill bodies: machine code (`jit`, where the host
-    /// allows it) or `closures`. Results do not depend on it.
-    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    /// allows it) or `closures`. Results do not depend on it. The
+    /// environment variable sets it for every run that does not give it.
+    #[arg(long, value_enum, env = "FSAC_ENGINE", default_value_t = super::load::EngineArg::Jit)]
     engine: super::load::EngineArg,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,

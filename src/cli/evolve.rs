@@ -55,8 +55,9 @@ pub struct EvolveArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Which code runs skill bodies: machine code (`jit`, where the host
-    /// allows it) or `closures`. Results do not depend on it.
-    #[arg(long, value_enum, default_value_t = super::load::EngineArg::Jit)]
+    /// allows it) or `closures`. Results do not depend on it. The
+    /// environment variable sets it for every run that does not give it.
+    #[arg(long, value_enum, env = "FSAC_ENGINE", default_value_t = super::load::EngineArg::Jit)]
     engine: super::load::EngineArg,
     /// Save the whole run state to DIR/checkpoint.json every --checkpoint-every generations.
     #[arg(long, value_name = "DIR")]

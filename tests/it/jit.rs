@@ -6,7 +6,7 @@
 //! under `tests/data/`. Which bodies compiled is checked too, so a body that
 //! silently fell back to its closures cannot pass for compiled code.
 
-use crate::support::{examples_loader, root, DirLoader};
+use crate::support::{examples_loader, fsac_command, root, DirLoader};
 use fsac::check::Checked;
 use fsac::evolve::operators::random_genome;
 use fsac::evolve::{Ending, Problem, Shape};
@@ -252,4 +252,52 @@ fn faulting_programs_fault_the_same_compiled() {
         faults > 0,
         "no trial faulted: the fault paths went untested"
     );
+}
+
+/// `--engine` and the `FSAC_ENGINE` variable choose the code (the flag
+/// over the variable), `fsac eval` prints the same bytes with each, and a
+/// value that names no engine is refused.
+#[test]
+fn the_engine_flag_and_variable_choose_and_change_nothing() {
+    let dir = root().join("examples");
+    let run = |extra: &[&str], var: Option<&str>| {
+        let mut c = fsac_command();
+        c.args(["eval", "explorer.fsa", "--trials", "300", "--threads", "1"])
+            .args(extra)
+            .current_dir(&dir);
+        match var {
+            Some(v) => c.env("FSAC_ENGINE", v),
+            None => c.env_remove("FSAC_ENGINE"),
+        };
+        c.output().expect("fsac runs")
+    };
+    let jit = run(&[], None);
+    assert!(
+        jit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&jit.stderr)
+    );
+    assert!(String::from_utf8_lossy(&jit.stdout).contains("success rate"));
+    for (extra, var) in [
+        (&["--engine", "closures"][..], None),
+        (&[][..], Some("closures")),
+        (&["--engine", "jit"][..], Some("closures")),
+        (&["--engine", "closures"][..], Some("jit")),
+    ] {
+        let other = run(extra, var);
+        assert!(other.status.success(), "{extra:?} {var:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&other.stdout),
+            String::from_utf8_lossy(&jit.stdout),
+            "{extra:?} with FSAC_ENGINE={var:?}"
+        );
+    }
+    let bad = run(&[], Some("fast"));
+    assert_eq!(
+        bad.status.code(),
+        Some(2),
+        "an unknown engine is a usage error"
+    );
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("fast") && err.contains("closures"), "{err}");
 }
