@@ -35,10 +35,15 @@ fn interpreted_with(engine: Engine) -> Simulation {
     assert!(!checked.has_errors(), "examples/explore.fsa must check");
     let item = &checked.evolve[0];
     let exe = Executable::with_engine(checked.program.clone().expect("program"), engine);
-    Simulation::on(exe, &item.skills, item.reward, item.settings.max_transitions)
-        .expect("simulation")
-        .with_success(&item.success)
-        .with_properties(&item.properties)
+    Simulation::on(
+        exe,
+        &item.skills,
+        item.reward,
+        item.settings.max_transitions,
+    )
+    .expect("simulation")
+    .with_success(&item.success)
+    .with_properties(&item.properties)
 }
 
 /// `explore.fsa`'s search problem with the default engine (machine code
