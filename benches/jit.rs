@@ -163,18 +163,30 @@ fn run() {
     println!(
         "identical: 2400 trials of 8 Figure-2-shaped automata, machine code == closures == native"
     );
-    // `FSAC_PROFILE=jit|native`: only that side's lockstep trials, for
-    // about 20 s, under a profiler (`perf record`).
+    // `FSAC_PROFILE=jit|closures|native`: only that side's lockstep
+    // trials, for `FSAC_PROFILE_SECS` (20) seconds, under a profiler
+    // (`perf record`), or `perf stat` for the cycles of a trial.
     if let Ok(side) = std::env::var("FSAC_PROFILE") {
         let t0 = Instant::now();
         let mut n = 0u64;
-        while t0.elapsed().as_secs() < 20 {
+        let secs: u64 = std::env::var("FSAC_PROFILE_SECS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(20);
+        while t0.elapsed().as_secs() < secs {
             match side.as_str() {
                 "native" => rate(&nat, &fsas, 250, n, true),
+                "closures" => rate(&clo, &fsas, 250, n, true),
                 _ => rate(&jit, &fsas, 250, n, true),
             };
             n += 1;
         }
+        let trials = n * 250 * fsas.len() as u64;
+        println!(
+            "{side}: {trials} lockstep trials in {:.1} s, {:.0} trials/s",
+            t0.elapsed().as_secs_f64(),
+            trials as f64 / t0.elapsed().as_secs_f64()
+        );
         return;
     }
 
