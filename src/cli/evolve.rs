@@ -270,6 +270,7 @@ fn evolve(
         place: &place,
         output: &files.output,
         spec: &spec,
+        inputs: &inputs,
         color,
     };
     job.check()?;
@@ -630,6 +631,8 @@ struct Job<'a> {
     place: &'a Place<'a>,
     output: &'a Path,
     spec: &'a Path,
+    /// What the spec's check read (canonical), and what `--from` starts from.
+    inputs: &'a [PathBuf],
     color: bool,
 }
 
@@ -663,6 +666,16 @@ impl Job<'_> {
         let written =
             evolved::assemble(self.checked, self.item, &found, self.place, &name, &loader)
                 .map_err(fail)?;
+        // A module beside the output with the name of one the spec uses
+        // would be read in its place: the file would name other skills
+        // than the search ran, even where it checks.
+        if let Some(other) = shadowing(&loader.files_read(), self.inputs).first() {
+            return Err(fail(format!(
+                "the evolved automaton would read `{}` in place of the spec's module of that name: a file beside the output (`{name}`) shadows it; write the automaton into another folder (such as the spec's project `{}`), or move that file",
+                other.display(),
+                self.place.spec_root.display()
+            )));
+        }
         if !written.recheck.has_errors() {
             return Ok(());
         }
@@ -1171,6 +1184,16 @@ fn absolute(path: &Path) -> Result<PathBuf, String> {
 /// An automaton with one state of each skill the search may use (every
 /// outcome back to the first state) and a run result for it: what `evolve`
 /// will write at most, made before the search to see that it checks.
+/// The files a re-check of the evolved file read that the spec's own
+/// check did not (`inputs`): modules beside the output that shadow the
+/// spec's modules of the same names.
+fn shadowing(read: &[PathBuf], inputs: &[PathBuf]) -> Vec<PathBuf> {
+    read.iter()
+        .filter(|p| !inputs.contains(p))
+        .cloned()
+        .collect()
+}
+
 fn probe(problem: &Simulation, name: &str) -> Option<(crate::fsa::Fsa, crate::evolve::RunResult)> {
     use crate::evolve::Problem;
     use crate::fsa::{Fsa, State, Target};

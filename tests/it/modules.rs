@@ -161,3 +161,38 @@ fn project_lines_that_cannot_be_used_are_diagnostics() {
     let out = fsac_bin(&["check", "runs/a.fsa"], dir.path());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
 }
+
+/// A module beside the output with the name of one the spec uses would be
+/// read in its place by the written file, which would then name other
+/// skills than the search ran: `evolve` refuses before the search, and
+/// writes nothing.
+#[test]
+fn evolve_refuses_an_output_folder_that_shadows_a_module() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    copy_dir(&root().join("examples"), &dir.path().join("examples"));
+    std::fs::create_dir_all(dir.path().join("out")).expect("dir");
+    // Another file of the name of the explorer `pregrasp.fsa` uses.
+    std::fs::copy(
+        dir.path().join("examples/figure2.fsa"),
+        dir.path().join("out/explorer.fsa"),
+    )
+    .expect("copy");
+    let args = [
+        &["evolve", "examples/pregrasp.fsa", "-o", "out/pre.fsa"][..],
+        &TINY[..],
+    ]
+    .concat();
+    let out = fsac_bin(&args, dir.path());
+    assert_ne!(code(&out), 0, "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("shadows") && err.contains("explorer.fsa"),
+        "{err}"
+    );
+    assert!(!dir.path().join("out/pre.fsa").exists());
+    // The same output folder without that file is fine to write to: the
+    // refusal is about the shadow, not the folder.
+    std::fs::remove_file(dir.path().join("out/explorer.fsa")).expect("rm");
+    let out = fsac_bin(&args, dir.path());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
