@@ -21,35 +21,15 @@ use fsac::evolve::search::Search;
 use fsac::evolve::Problem;
 use fsac::fsa::Fsa;
 use fsac::settings::Settings;
-use fsac::sim::{Engine, Executable, Simulation};
+use fsac::sim::{Engine, Simulation};
 use fsac::source::Loader;
-use shared::Examples;
+use shared::{explore, median_of, paired, Examples};
 use std::time::Instant;
-
-/// `explore.fsa`'s search problem, its bodies run by `engine`'s code.
-fn interpreted_with(engine: Engine) -> Simulation {
-    let (_, text) = Examples
-        .load("explore.fsa", "explore.fsa")
-        .expect("examples/explore.fsa");
-    let checked = fsac::check::check("explore.fsa", &text, &Examples);
-    assert!(!checked.has_errors(), "examples/explore.fsa must check");
-    let item = &checked.evolve[0];
-    let exe = Executable::with_engine(checked.program.clone().expect("program"), engine);
-    Simulation::on(
-        exe,
-        &item.skills,
-        item.reward,
-        item.settings.max_transitions,
-    )
-    .expect("simulation")
-    .with_success(&item.success)
-    .with_properties(&item.properties)
-}
 
 /// `explore.fsa`'s search problem with the default engine (machine code
 /// where the host allows it).
 fn interpreted() -> Simulation {
-    interpreted_with(Engine::current())
+    explore(Engine::current())
 }
 
 /// A problem that shares no trial starts between automata (each trial
@@ -139,30 +119,6 @@ fn trials_per_second<P: Problem>(problem: &P, fsas: &[Fsa], trials: usize, sampl
     (fsas.len() * trials) as f64 / t0.elapsed().as_secs_f64()
 }
 
-/// `samples` pairs of rates, `a` and `b` back to back (alternating which
-/// goes first, so that a burst of load hits a pair, not one side): the
-/// medians of `a`, of `b`, and of the pairs' ratios b / a.
-fn paired(
-    samples: u64,
-    mut a: impl FnMut(u64) -> f64,
-    mut b: impl FnMut(u64) -> f64,
-) -> (f64, f64, f64) {
-    let (mut ra, mut rb, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    for s in 0..samples {
-        let (x, y) = if s % 2 == 0 {
-            let x = a(s);
-            (x, b(s))
-        } else {
-            let y = b(s);
-            (a(s), y)
-        };
-        ra.push(x);
-        rb.push(y);
-        ratios.push(y / x);
-    }
-    (median(ra), median(rb), median(ratios))
-}
-
 /// The evolved explorer users evaluate (`fsac eval examples/explorer.fsa`).
 fn explorer() -> (Simulation, Fsa) {
     let (_, text) = Examples
@@ -182,11 +138,6 @@ fn explorer() -> (Simulation, Fsa) {
     let sim =
         Simulation::new(program, &all, item.reward, item.limit.unwrap_or(30)).expect("simulation");
     (sim, item.fsa.clone())
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {
@@ -312,7 +263,7 @@ fn main() {
     }
     println!(
         "compiled closures / tree walk, both scalar: median ratio {:.3} (15 pairs)",
-        median(gains)
+        median_of(gains)
     );
 
     // 3. One generation of population 200 x 300 trials: scalar against
@@ -353,7 +304,7 @@ fn main() {
 
     // One generation with the skill bodies as machine code (the default)
     // against closures, and against the native world (issue 28).
-    let clo = interpreted_with(Engine::Closures);
+    let clo = explore(Engine::Closures);
     let (c, j, gain) = paired(
         9,
         |_| 1.0 / generation_seconds(&clo, &pool1),

@@ -26,7 +26,7 @@ use fsac::evolve::Problem;
 use fsac::fsa::{Fsa, SkillId};
 use fsac::sim::{Engine, Executable, Simulation};
 use fsac::source::Loader;
-use shared::Examples;
+use shared::{explore, median_of, paired, Examples};
 use std::path::Path;
 use std::time::Instant;
 
@@ -51,21 +51,6 @@ fn automaton(file: &str, name: &str, engine: Engine) -> (Simulation, Fsa) {
     (sim, item.fsa.clone())
 }
 
-/// `explore.fsa`'s search problem with `engine`.
-fn explore(engine: Engine) -> Simulation {
-    let c = checked("explore.fsa");
-    let item = &c.evolve[0];
-    let exe = Executable::with_engine(c.program.clone().expect("program"), engine);
-    Simulation::on(
-        exe,
-        &item.skills,
-        item.reward,
-        item.settings.max_transitions,
-    )
-    .expect("simulation")
-    .with_success(&item.success)
-}
-
 /// Trials per second of `fsas` (`trials` each), lockstep (`run_trials`) or
 /// trial by trial.
 fn rate<P: Problem>(problem: &P, fsas: &[Fsa], trials: usize, sample: u64, lockstep: bool) -> f64 {
@@ -87,34 +72,6 @@ fn rate<P: Problem>(problem: &P, fsas: &[Fsa], trials: usize, sample: u64, locks
     }
     std::hint::black_box(sink);
     (fsas.len() * trials) as f64 / t0.elapsed().as_secs_f64()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// `samples` pairs, `a` and `b` back to back (alternating which goes
-/// first): the medians of `a`, of `b`, and of the pairs' ratios b / a.
-fn paired(
-    samples: u64,
-    mut a: impl FnMut(u64) -> f64,
-    mut b: impl FnMut(u64) -> f64,
-) -> (f64, f64, f64) {
-    let (mut ra, mut rb, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    for s in 0..samples {
-        let (x, y) = if s % 2 == 0 {
-            let x = a(s);
-            (x, b(s))
-        } else {
-            let y = b(s);
-            (a(s), y)
-        };
-        ra.push(x);
-        rb.push(y);
-        ratios.push(y / x);
-    }
-    (median(ra), median(rb), median(ratios))
 }
 
 fn main() {
@@ -264,7 +221,7 @@ fn run() {
             .iter()
             .filter(|r| matches!(r, Ok(true)))
             .count();
-        let (w, wo) = (median(with), median(without));
+        let (w, wo) = (median_of(with), median_of(without));
         println!(
             "build {file} ({nodes} IR nodes, {compiled} bodies as machine code): with machine code {:.2} ms, closures only {:.2} ms, machine code adds {:.2} ms (medians of 15)",
             w * 1e3,

@@ -1,6 +1,6 @@
 //! What the benchmarks share: the generated big spec, a loader serving the
 //! example modules it imports from memory, a loader reading `examples/`,
-//! and medians.
+//! `explore.fsa`'s search problem, medians and alternated pairs.
 
 use fsac::source::Loader;
 use std::path::Path;
@@ -134,4 +134,55 @@ pub fn cpu_per_call(runs: usize, mut f: impl FnMut()) -> Option<Duration> {
         f();
     }
     Some((cpu_time()? - before) / runs as u32)
+}
+
+/// `explore.fsa`'s search problem, its bodies run by `engine`'s code.
+pub fn explore(engine: fsac::sim::Engine) -> fsac::sim::Simulation {
+    let (_, text) = Examples
+        .load("explore.fsa", "explore.fsa")
+        .expect("examples/explore.fsa");
+    let checked = fsac::check::check("explore.fsa", &text, &Examples);
+    assert!(!checked.has_errors(), "examples/explore.fsa must check");
+    let item = &checked.evolve[0];
+    let program = checked.program.clone().expect("program");
+    let exe = fsac::sim::Executable::with_engine(program, engine);
+    fsac::sim::Simulation::on(
+        exe,
+        &item.skills,
+        item.reward,
+        item.settings.max_transitions,
+    )
+    .expect("simulation")
+    .with_success(&item.success)
+    .with_properties(&item.properties)
+}
+
+/// The median of numbers (rates, ratios).
+pub fn median_of(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// `samples` pairs of rates, `a` and `b` back to back (alternating which
+/// goes first, so that a burst of load hits a pair, not one side): the
+/// medians of `a`, of `b`, and of the pairs' ratios b / a.
+pub fn paired(
+    samples: u64,
+    mut a: impl FnMut(u64) -> f64,
+    mut b: impl FnMut(u64) -> f64,
+) -> (f64, f64, f64) {
+    let (mut ra, mut rb, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for s in 0..samples {
+        let (x, y) = if s % 2 == 0 {
+            let x = a(s);
+            (x, b(s))
+        } else {
+            let y = b(s);
+            (a(s), y)
+        };
+        ra.push(x);
+        rb.push(y);
+        ratios.push(y / x);
+    }
+    (median_of(ra), median_of(rb), median_of(ratios))
 }
